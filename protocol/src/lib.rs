@@ -1,0 +1,31 @@
+//! The shared vocabulary of dirloco, the API boundary between the learner and the simulator.
+//!
+//! # Brief overview
+//!
+//! * [`body`]: a robot's module tree ([`Body`]), validated; [`revolve`] reads the original
+//!   robot files and [`robot_file`] this project's format and the nine built-in robots.
+//! * [`layout`]: where each module sits at rest, each hinge's joint, the module grid and the
+//!   coupled hinge pairs.
+//! * [`controller`]: the CPG's parameters ([`CpgParams`]), also the controller file format.
+//! * [`profile`]: every simulation setting ([`SimProfile`]), versioned.
+//! * [`fitness`]: the directed-locomotion fitness, Eq. 1-5 of the paper.
+//! * [`evaluation`]: what a worker is asked ([`EvaluationRequest`]) and answers
+//!   ([`EvaluationResult`]).
+//!
+//! This crate knows nothing of rapier or zenoh: it is data and pure functions.
+
+pub mod body;
+pub mod controller;
+pub mod evaluation;
+pub mod fitness;
+pub mod layout;
+pub mod profile;
+pub mod revolve;
+pub mod robot_file;
+
+pub use body::{Body, BodyError, BodyErrorKind, Module, ModuleKind};
+pub use controller::{ControllerError, Coupling, CpgParams, Oscillator};
+pub use evaluation::{EvaluationRequest, EvaluationResult, Sample, Validity};
+pub use fitness::{Fitness, FitnessSettings};
+pub use layout::{Geometry, Layout};
+pub use profile::{JointModel, SimProfile};
