@@ -1,2 +1,19 @@
 //! The dirloco simulator: one evaluation of a modular robot under a CPG controller.
+//!
+//! # Layout
+//!
+//! * [`evaluate`]: the evaluation loop (settle, walk, sample, score): start reading here.
+//! * [`physics`]: the rapier3d world of one robot; the only module that knows rapier.
+//! * [`cpg`]: the CPG network, integrated exactly between controller updates.
+//! * [`servo`]: the velocity-servo law of a hinge.
+//! * [`controller`]: random controllers and controller files.
+//! * [`bench`]: the `worker bench` and `worker converge` measurements.
+//! * [`body_view`], [`output`]: what the CLI prints and writes.
+pub mod bench;
 pub mod body_view;
+pub mod controller;
+pub mod cpg;
+pub mod evaluate;
+pub mod output;
+pub mod physics;
+pub mod servo;

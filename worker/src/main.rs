@@ -1,12 +1,20 @@
 //! The `worker` binary: parses arguments and calls the library.
 
-use anyhow::Context;
-use clap::{Parser, Subcommand};
+use anyhow::{Context, bail};
+use clap::{Args, Parser, Subcommand};
+use protocol::profile::JointModel;
+use protocol::{EvaluationRequest, Layout, SimProfile, Validity};
+use std::path::PathBuf;
 use std::process::ExitCode;
+use std::time::Instant;
+use worker::{bench, body_view, controller, evaluate, output};
 
 /// dirloco's simulator: evaluates modular robots walking in a commanded direction.
+///
+/// ROBOT is a built-in robot (spider9, spider13, spider17, gecko7, gecko12, gecko17, babyA,
+/// babyB, babyC) or the path of a robot file: Revolve YAML, or this project's JSON body format.
 #[derive(Parser)]
-#[command(name = "worker", version, about, long_about = None)]
+#[command(name = "worker", version, about, long_about)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -16,12 +24,54 @@ struct Cli {
 enum Command {
     /// Print a robot's layout: module poses, joints, grid cells and coupled hinges.
     Body {
-        /// A built-in robot (spider9, spider13, spider17, gecko7, gecko12, gecko17, babyA,
-        /// babyB, babyC) or the path of a robot file (Revolve .yaml, or this project's .json).
+        /// A built-in robot name or the path of a robot file.
         robot: String,
-        /// Print the documented JSON instead of a top view.
+        /// Print JSON: {"robot", "modules": [{"id", "type", "parent", "slot", "position",
+        /// "rotation", "grid", "joint"}], "couplings"}, positions in metres, robot frame.
         #[arg(long)]
         json: bool,
+    },
+    /// Simulate one evaluation and write DIR/trajectory.csv and DIR/result.json.
+    Simulate {
+        /// A built-in robot name or the path of a robot file.
+        robot: String,
+        /// Target direction in degrees relative to the robot's heading at T0; + is to its left.
+        #[arg(long, allow_hyphen_values = true)]
+        target: f64,
+        /// `random` (drawn from --seed) or a controller JSON file (see protocol::controller).
+        #[arg(long, default_value = "random")]
+        controller: String,
+        /// Seed of the random controller.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// The folder to write into (created if missing).
+        #[arg(long)]
+        out: PathBuf,
+        #[command(flatten)]
+        profile: ProfileArgs,
+    },
+    /// Time 60 s evaluations of random controllers on one core, per robot (default: all nine).
+    Bench {
+        robots: Vec<String>,
+        /// Evaluations per robot.
+        #[arg(long, default_value_t = 5)]
+        evaluations: usize,
+        #[command(flatten)]
+        profile: ProfileArgs,
+    },
+    /// Compare the distance random controllers walk at the profile's step and at half of it.
+    Converge {
+        robots: Vec<String>,
+        /// Random controllers per robot.
+        #[arg(long, default_value_t = 20)]
+        controllers: usize,
+        #[command(flatten)]
+        profile: ProfileArgs,
+    },
+    /// Print the sim profile (the default, or the one the flags make) as TOML.
+    Profile {
+        #[command(flatten)]
+        profile: ProfileArgs,
     },
     /// Print a robot in this project's JSON body format (e.g. to convert a Revolve file).
     Convert {
@@ -30,7 +80,73 @@ enum Command {
     },
 }
 
+/// Sim profile settings: a file, then individual overrides.
+#[derive(Args)]
+struct ProfileArgs {
+    /// A sim profile TOML file (`worker profile` prints the default).
+    #[arg(long, value_name = "FILE.toml")]
+    profile: Option<PathBuf>,
+    /// Evaluation time in seconds after settling.
+    #[arg(long)]
+    duration: Option<f64>,
+    /// Physics steps per second.
+    #[arg(long)]
+    step_hz: Option<u32>,
+    /// Solver substeps per physics step.
+    #[arg(long)]
+    substeps: Option<u32>,
+    /// Joint model: multibody or impulse.
+    #[arg(long, value_parser = parse_joints)]
+    joints: Option<JointModel>,
+    /// Let modules that are not attached to each other collide: true or false.
+    #[arg(long)]
+    self_collisions: Option<bool>,
+}
+
+fn parse_joints(s: &str) -> Result<JointModel, String> {
+    match s {
+        "multibody" => Ok(JointModel::Multibody),
+        "impulse" => Ok(JointModel::Impulse),
+        _ => Err(format!("`{s}` is not a joint model (multibody or impulse)")),
+    }
+}
+
+impl ProfileArgs {
+    fn build(&self) -> anyhow::Result<SimProfile> {
+        let mut p = match &self.profile {
+            None => SimProfile::default(),
+            Some(path) => {
+                let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+                toml::from_str(&text).with_context(|| format!("{}: not a valid sim profile", path.display()))?
+            }
+        };
+        if let Some(d) = self.duration {
+            p.timing.duration_seconds = d;
+        }
+        if let Some(v) = self.step_hz {
+            p.physics.step_hz = v;
+        }
+        if let Some(v) = self.substeps {
+            p.physics.substeps = v;
+        }
+        if let Some(v) = self.joints {
+            p.physics.joints = v;
+        }
+        if let Some(v) = self.self_collisions {
+            p.physics.self_collisions = v;
+        }
+        p.validate()?;
+        Ok(p)
+    }
+}
+
 fn main() -> ExitCode {
+    tracing_subscriber::fmt()
+        .with_writer(std::io::stderr)
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "warn".into()),
+        )
+        .init();
     match run(Cli::parse()) {
         Ok(()) => ExitCode::SUCCESS,
         Err(err) => {
@@ -40,17 +156,119 @@ fn main() -> ExitCode {
     }
 }
 
+fn robots_or_all(robots: Vec<String>) -> Vec<String> {
+    if robots.is_empty() { protocol::robot_file::builtin_names().into_iter().map(String::from).collect() } else { robots }
+}
+
+fn profile_summary(p: &SimProfile) -> String {
+    format!(
+        "sim profile v{}: {:?} joints, {} Hz x {} substeps, length_unit {}, self-collisions {}, controller {} Hz, settle {} s, {} s evaluations",
+        p.version,
+        p.physics.joints,
+        p.physics.step_hz,
+        p.physics.substeps,
+        p.physics.length_unit,
+        p.physics.self_collisions,
+        p.cpg.controller_hz,
+        p.timing.settle_seconds,
+        p.timing.duration_seconds
+    )
+}
+
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Body { robot, json } => {
             let body = protocol::robot_file::load(&robot)?;
-            let layout = protocol::Layout::new(&body, &protocol::Geometry::default())?;
-            let text = if json {
-                worker::body_view::to_json(&body, &layout)
-            } else {
-                worker::body_view::top_view(&body, &layout)
-            };
+            let layout = Layout::new(&body, &protocol::Geometry::default())?;
+            let text = if json { body_view::to_json(&body, &layout) } else { body_view::top_view(&body, &layout) };
             print!("{text}");
+        }
+        Command::Simulate { robot, target, controller: source, seed, out, profile } => {
+            let profile = profile.build()?;
+            let body = protocol::robot_file::load(&robot)?;
+            let layout = Layout::new(&body, &profile.geometry)?;
+            let (controller, seed) = if source == "random" {
+                (controller::random(&body, &layout, seed), Some(seed))
+            } else {
+                (controller::load(source.as_ref(), &body, &layout)?, None)
+            };
+            let request = EvaluationRequest { body, controller, target_deg: target, profile };
+            let started = Instant::now();
+            let result = evaluate::evaluate(&request)?;
+            let wall = started.elapsed().as_secs_f64();
+            std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+            output::write_atomic(&out.join("trajectory.csv"), &output::trajectory_csv(&result.trajectory))
+                .with_context(|| format!("writing {}", out.join("trajectory.csv").display()))?;
+            let summary = output::ResultJson::new(&request.body.name, target, &result, wall, seed);
+            output::write_atomic(&out.join("result.json"), &(serde_json::to_string_pretty(&summary)? + "\n"))
+                .with_context(|| format!("writing {}", out.join("result.json").display()))?;
+            match (&result.validity, result.fitness) {
+                (Validity::Valid, Some(f)) => println!(
+                    "{} target {target:+}°: fitness {:.5}, δ {:.1}°, distProjection {:.4} m, lengthTra {:.4} m, penalty {:.5}; {:.0} s simulated in {wall:.2} s -> {}",
+                    request.body.name,
+                    f.fitness,
+                    f.delta.to_degrees(),
+                    f.dist_projection,
+                    f.length_tra,
+                    f.penalty,
+                    result.sim_seconds,
+                    out.display()
+                ),
+                (Validity::Invalid(reason), _) => println!(
+                    "{} target {target:+}°: INVALID: {reason}; {wall:.2} s -> {}",
+                    request.body.name,
+                    out.display()
+                ),
+                (Validity::Valid, None) => bail!("a valid result without a fitness"),
+            }
+        }
+        Command::Bench { robots, evaluations, profile } => {
+            let profile = profile.build()?;
+            println!("{}", profile_summary(&profile));
+            println!("one core, {evaluations} random controllers per robot; CPU and wall are medians per evaluation");
+            println!(
+                "{:<9} {:>6} {:>8} {:>8} {:>9} {:>8} {:>10} {:>8} {:>9}",
+                "robot", "hinges", "cpu s", "wall s", "RT factor", "invalid", "joint gap", "min up", "max v m/s"
+            );
+            for name in robots_or_all(robots) {
+                let body = protocol::robot_file::load(&name)?;
+                let r = bench::bench(&body, &profile, evaluations);
+                println!(
+                    "{:<9} {:>6} {:>8.3} {:>8.3} {:>9.0} {:>8} {:>10.1e} {:>8.3} {:>9.3}",
+                    r.robot, r.hinges, r.cpu_median, r.wall_median, r.real_time_factor, r.invalid,
+                    r.worst.max_joint_gap, r.worst.min_up_z, r.worst.max_speed
+                );
+            }
+        }
+        Command::Converge { robots, controllers, profile } => {
+            let profile = profile.build()?;
+            println!("{}", profile_summary(&profile));
+            println!(
+                "{controllers} random controllers per robot, each at {} Hz and at {} Hz; errors relative to the finer step (floor {} m)",
+                profile.physics.step_hz,
+                profile.physics.step_hz * 2,
+                bench::DISTANCE_FLOOR
+            );
+            println!("{:<9} {:>14} {:>14} {:>12} {:>8}", "robot", "distance err", "vector err", "distance m", "invalid");
+            let mut all = Vec::new();
+            for name in robots_or_all(robots) {
+                let body = protocol::robot_file::load(&name)?;
+                let r = bench::converge(&body, &profile, controllers);
+                println!(
+                    "{:<9} {:>13.1}% {:>13.1}% {:>12.3} {:>8}",
+                    r.robot,
+                    100.0 * r.median_distance_error,
+                    100.0 * r.median_vector_error,
+                    r.median_distance,
+                    r.invalid
+                );
+                all.push(r.median_distance_error);
+            }
+            let worst = all.iter().copied().fold(0.0, f64::max);
+            println!("worst robot's median distance error: {:.1}%", 100.0 * worst);
+        }
+        Command::Profile { profile } => {
+            print!("{}", toml::to_string(&profile.build()?)?);
         }
         Command::Convert { robot } => {
             let body = protocol::robot_file::load(&robot).context("reading the robot")?;

@@ -1,0 +1,147 @@
+//! Measurements behind BENCHMARKS.md: the cost of an evaluation (`worker bench`) and the
+//! convergence of its outcome in the physics step (`worker converge`).
+
+use crate::controller;
+use crate::evaluate::{Diagnostics, evaluate_with_diagnostics};
+use protocol::layout::Layout;
+use protocol::{Body, EvaluationRequest, EvaluationResult, SimProfile};
+use std::time::Instant;
+
+/// This thread's CPU time in seconds (Linux), so a busy machine does not inflate the figures.
+pub fn thread_cpu_seconds() -> Option<f64> {
+    let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: f64 = text.split_whitespace().next()?.parse().ok()?;
+    Some(ns * 1e-9)
+}
+
+/// One robot's cost figures.
+#[derive(Clone, Debug)]
+pub struct BenchRow {
+    pub robot: String,
+    pub hinges: usize,
+    pub evaluations: usize,
+    /// Median wall seconds per evaluation.
+    pub wall_median: f64,
+    /// Median CPU seconds per evaluation (NaN where the platform does not say).
+    pub cpu_median: f64,
+    /// Simulated seconds (settling included) per CPU second of the median evaluation.
+    pub real_time_factor: f64,
+    pub invalid: usize,
+    pub worst: Diagnostics,
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 { v[n / 2] } else { (v[n / 2 - 1] + v[n / 2]) / 2.0 }
+}
+
+/// A request for `body` under the random controller of `seed`, walking straight ahead.
+pub fn random_request(body: &Body, profile: &SimProfile, seed: u64) -> EvaluationRequest {
+    let layout = Layout::new(body, &profile.geometry).expect("a laid-out body");
+    EvaluationRequest {
+        body: body.clone(),
+        controller: controller::random(body, &layout, seed),
+        target_deg: 0.0,
+        profile: profile.clone(),
+    }
+}
+
+/// Times `evaluations` evaluations of random controllers (seeds 1..) of `body` on this thread.
+pub fn bench(body: &Body, profile: &SimProfile, evaluations: usize) -> BenchRow {
+    let mut walls = Vec::new();
+    let mut cpus = Vec::new();
+    let mut invalid = 0;
+    let mut worst = Diagnostics { min_up_z: 1.0, ..Default::default() };
+    for seed in 1..=evaluations as u64 {
+        let request = random_request(body, profile, seed);
+        let (t0, c0) = (Instant::now(), thread_cpu_seconds());
+        let e = evaluate_with_diagnostics(&request, false).expect("built-in bodies and random controllers are valid");
+        walls.push(t0.elapsed().as_secs_f64());
+        cpus.push(match (c0, thread_cpu_seconds()) {
+            (Some(a), Some(b)) => b - a,
+            _ => f64::NAN,
+        });
+        invalid += usize::from(e.result.fitness.is_none());
+        let d = e.diagnostics;
+        worst.max_joint_gap = worst.max_joint_gap.max(d.max_joint_gap);
+        worst.max_hinge_angle = worst.max_hinge_angle.max(d.max_hinge_angle);
+        worst.min_up_z = worst.min_up_z.min(d.min_up_z);
+        worst.max_speed = worst.max_speed.max(d.max_speed);
+    }
+    let cpu_median = median(cpus);
+    let wall_median = median(walls);
+    let simulated = profile.timing.duration_seconds + profile.settle_steps() as f64 / profile.physics.step_hz as f64;
+    let per = if cpu_median.is_finite() { cpu_median } else { wall_median };
+    BenchRow {
+        robot: body.name.clone(),
+        hinges: body.hinges().len(),
+        evaluations,
+        wall_median,
+        cpu_median,
+        real_time_factor: simulated / per,
+        invalid,
+        worst,
+    }
+}
+
+/// The planar displacement from T0 to T1 of a result's trajectory (m).
+pub fn displacement(result: &EvaluationResult) -> Option<[f64; 2]> {
+    let (a, b) = (result.trajectory.first()?, result.trajectory.last()?);
+    Some([b.x - a.x, b.y - a.y])
+}
+
+/// One robot's convergence figures: the same random controllers at the profile's step and at
+/// half of it.
+#[derive(Clone, Debug)]
+pub struct ConvergeRow {
+    pub robot: String,
+    pub controllers: usize,
+    /// Median |d_h − d_{h/2}| / |d_{h/2}| of the 60 s distance travelled.
+    pub median_distance_error: f64,
+    /// The same for the displacement vector (direction included).
+    pub median_vector_error: f64,
+    /// Median distance at half the step (m): how far these controllers move.
+    pub median_distance: f64,
+    /// Evaluations invalid at either step.
+    pub invalid: usize,
+}
+
+/// Relative differences below this distance (m) are measured against it instead, so that
+/// controllers that barely move do not dominate the median with noise over nothing.
+pub const DISTANCE_FLOOR: f64 = 0.02;
+
+/// Compares `controllers` random controllers of `body` at the profile's step and at half it.
+pub fn converge(body: &Body, profile: &SimProfile, controllers: usize) -> ConvergeRow {
+    let mut fine = profile.clone();
+    fine.physics.step_hz *= 2;
+    let mut distance_errors = Vec::new();
+    let mut vector_errors = Vec::new();
+    let mut distances = Vec::new();
+    let mut invalid = 0;
+    for seed in 1..=controllers as u64 {
+        let coarse_result = crate::evaluate::evaluate(&random_request(body, profile, seed)).expect("valid request");
+        let fine_result = crate::evaluate::evaluate(&random_request(body, &fine, seed)).expect("valid request");
+        match (coarse_result.fitness.and(displacement(&coarse_result)), fine_result.fitness.and(displacement(&fine_result))) {
+            (Some(c), Some(f)) => {
+                let (dc, df) = (c[0].hypot(c[1]), f[0].hypot(f[1]));
+                let scale = df.max(DISTANCE_FLOOR);
+                distance_errors.push((dc - df).abs() / scale);
+                vector_errors.push((c[0] - f[0]).hypot(c[1] - f[1]) / scale);
+                distances.push(df);
+            }
+            _ => invalid += 1,
+        }
+    }
+    ConvergeRow {
+        robot: body.name.clone(),
+        controllers,
+        median_distance_error: median(distance_errors),
+        median_vector_error: median(vector_errors),
+        median_distance: median(distances),
+        invalid,
+    }
+}

@@ -1,0 +1,74 @@
+//! Controllers for `worker simulate`: random CPG parameters from a seed, or a JSON file.
+
+use protocol::layout::Layout;
+use protocol::{Body, Coupling, CpgParams, Oscillator};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// Random CPG parameters for `body`, the same for the same seed on every machine.
+///
+/// Each oscillator gets opposite-sign weights w_xy ∈ [1, 4] and w_yx ∈ [−4, −1] (so it
+/// oscillates at 0.16-0.64 Hz, the range a servo with P = 0.9 can follow), w_xo ∈ [−1, 1],
+/// biases ∈ [−0.2, 0.2] and gain ∈ [0.5, 1.5]; each coupling, in both directions, ∈ [−0.5, 0.5].
+pub fn random(body: &Body, layout: &Layout, seed: u64) -> CpgParams {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let oscillators = body
+        .hinges()
+        .into_iter()
+        .map(|h| {
+            let sign = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+            Oscillator {
+                hinge: body.modules[h].id.clone(),
+                w_xy: sign * rng.random_range(1.0..4.0),
+                w_yx: -sign * rng.random_range(1.0..4.0),
+                w_xo: rng.random_range(-1.0..1.0),
+                bias_x: rng.random_range(-0.2..0.2),
+                bias_y: rng.random_range(-0.2..0.2),
+                bias_o: rng.random_range(-0.2..0.2),
+                gain: rng.random_range(0.5..1.5),
+            }
+        })
+        .collect();
+    let mut couplings = Vec::new();
+    for &(a, b) in &layout.couplings {
+        for (from, to) in [(a, b), (b, a)] {
+            couplings.push(Coupling {
+                from: body.modules[from].id.clone(),
+                to: body.modules[to].id.clone(),
+                weight: rng.random_range(-0.5..0.5),
+            });
+        }
+    }
+    CpgParams { oscillators, couplings }
+}
+
+/// Reads a controller file (the JSON form documented in `protocol::controller`) and checks it
+/// fits the body.
+pub fn load(path: &std::path::Path, body: &Body, layout: &Layout) -> anyhow::Result<CpgParams> {
+    use anyhow::Context;
+    let text = std::fs::read_to_string(path).with_context(|| format!("reading controller file {}", path.display()))?;
+    let params: CpgParams =
+        serde_json::from_str(&text).with_context(|| format!("{}: not a valid controller file", path.display()))?;
+    params
+        .validate(body, layout)
+        .with_context(|| format!("{}: the controller does not fit robot `{}`", path.display(), body.name))?;
+    Ok(params)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn random_controllers_are_valid_and_reproducible() {
+        for name in protocol::robot_file::builtin_names() {
+            let body = protocol::robot_file::builtin(name).unwrap();
+            let layout = Layout::new(&body, &Default::default()).unwrap();
+            let a = random(&body, &layout, 7);
+            a.validate(&body, &layout).unwrap();
+            assert_eq!(a, random(&body, &layout, 7));
+            assert_ne!(a, random(&body, &layout, 8));
+            assert_eq!(a.couplings.len(), 2 * layout.couplings.len());
+        }
+    }
+}

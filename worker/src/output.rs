@@ -1,0 +1,69 @@
+//! The files `worker simulate` writes: `trajectory.csv` and `result.json`.
+
+use protocol::{EvaluationResult, Sample, Validity};
+use serde::Serialize;
+use std::io::Write;
+use std::path::Path;
+
+/// `t,x,y,z,heading`, one row per sample; t in s since T0, x, y, z in m, heading in rad.
+pub fn trajectory_csv(samples: &[Sample]) -> String {
+    let mut out = String::from("t,x,y,z,heading\n");
+    for s in samples {
+        out.push_str(&format!("{},{},{},{},{}\n", s.t, s.x, s.y, s.z, s.heading));
+    }
+    out
+}
+
+/// The summary of one evaluation, as `result.json` holds it.
+#[derive(Serialize)]
+pub struct ResultJson<'a> {
+    pub robot: &'a str,
+    pub fitness: Option<f64>,
+    /// Radians.
+    pub delta: Option<f64>,
+    pub dist_projection: Option<f64>,
+    pub penalty: Option<f64>,
+    pub length_tra: Option<f64>,
+    pub target_deg: f64,
+    pub valid: bool,
+    pub reason: Option<&'a str>,
+    pub sim_seconds: f64,
+    pub wall_seconds: f64,
+    /// The seed of a random controller; null for a controller file.
+    pub seed: Option<u64>,
+}
+
+impl<'a> ResultJson<'a> {
+    pub fn new(robot: &'a str, target_deg: f64, result: &'a EvaluationResult, wall_seconds: f64, seed: Option<u64>) -> Self {
+        let f = result.fitness;
+        ResultJson {
+            robot,
+            fitness: f.map(|f| f.fitness),
+            delta: f.map(|f| f.delta),
+            dist_projection: f.map(|f| f.dist_projection),
+            penalty: f.map(|f| f.penalty),
+            length_tra: f.map(|f| f.length_tra),
+            target_deg,
+            valid: result.validity == Validity::Valid,
+            reason: match &result.validity {
+                Validity::Valid => None,
+                Validity::Invalid(r) => Some(r),
+            },
+            sim_seconds: result.sim_seconds,
+            wall_seconds,
+            seed,
+        }
+    }
+}
+
+/// Writes `text` to `path` through a temporary file and a rename, so that a reader never sees
+/// half a file.
+pub fn write_atomic(path: &Path, text: &str) -> std::io::Result<()> {
+    let tmp = path.with_extension("tmp");
+    {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(text.as_bytes())?;
+        f.sync_all()?;
+    }
+    std::fs::rename(tmp, path)
+}
