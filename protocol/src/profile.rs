@@ -30,6 +30,8 @@ pub struct PhysicsSettings {
     pub step_hz: u32,
     /// Solver substeps per step (rapier's `num_solver_iterations`).
     pub substeps: u32,
+    /// Projected Gauss-Seidel sweeps per substep (rapier's `num_internal_pgs_iterations`).
+    pub solver_iterations: u32,
     /// Joint model.
     pub joints: JointModel,
     /// rapier's `length_unit` (m): scales its contact tolerances to the robot's size.
@@ -42,6 +44,8 @@ pub struct PhysicsSettings {
     pub self_collisions: bool,
     /// Viscous damping on each hinge (N·m·s/rad): gear and bearing losses.
     pub hinge_damping: f64,
+    /// The servo's reflected rotor inertia on each hinge (kg·m², rapier's multibody armature).
+    pub hinge_armature: f64,
 }
 
 /// The servo of an active hinge (MODEL.md §3): a velocity servo, ω = P·(θ_target − θ).
@@ -123,19 +127,21 @@ impl Default for SimProfile {
             physics: PhysicsSettings {
                 step_hz: 120,
                 substeps: 1,
+                solver_iterations: 4,
                 joints: JointModel::Multibody,
                 length_unit: 0.1,
                 friction: 1.0,
                 gravity: 9.81,
                 self_collisions: true,
                 hinge_damping: 0.0,
+                hinge_armature: 1e-3,
             },
             servo: ServoSettings {
                 p_gain: 0.9,
                 max_torque: 0.17658,
                 max_speed: 5.235988,
                 range_deg: 45.0,
-                velocity_stiffness: 1.0,
+                velocity_stiffness: 10.0,
             },
             cpg: CpgSettings {
                 controller_hz: 8,
@@ -203,8 +209,8 @@ impl SimProfile {
             return fail(format!("version {} is not the supported version {PROFILE_VERSION}", self.version));
         }
         let p = &self.physics;
-        if p.step_hz == 0 || p.substeps == 0 || p.substeps > 64 {
-            return fail(format!("physics.step_hz ({}) and physics.substeps ({}, at most 64) must be positive", p.step_hz, p.substeps));
+        if p.step_hz == 0 || p.substeps == 0 || p.substeps > 64 || p.solver_iterations == 0 || p.solver_iterations > 64 {
+            return fail(format!("physics.step_hz ({}), physics.substeps ({}) and physics.solver_iterations ({}) must be positive, the last two at most 64", p.step_hz, p.substeps, p.solver_iterations));
         }
         if self.cpg.controller_hz == 0 || p.step_hz % self.cpg.controller_hz != 0 {
             return fail(format!(
@@ -240,6 +246,7 @@ impl SimProfile {
         let non_negative = [
             ("physics.friction", p.friction),
             ("physics.hinge_damping", p.hinge_damping),
+            ("physics.hinge_armature", p.hinge_armature),
             ("timing.settle_seconds", self.timing.settle_seconds),
             ("fitness.penalty_factor", self.fitness.penalty_factor),
             ("fitness.epsilon", self.fitness.epsilon),

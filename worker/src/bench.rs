@@ -28,6 +28,8 @@ pub struct BenchRow {
     pub real_time_factor: f64,
     pub invalid: usize,
     pub worst: Diagnostics,
+    /// How far the core moves in the evaluation time with every servo holding 0 (m).
+    pub hold_drift: f64,
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -77,6 +79,7 @@ pub fn bench(body: &Body, profile: &SimProfile, evaluations: usize) -> BenchRow 
     let simulated = profile.timing.duration_seconds + profile.settle_steps() as f64 / profile.physics.step_hz as f64;
     let per = if cpu_median.is_finite() { cpu_median } else { wall_median };
     BenchRow {
+        hold_drift: hold_drift(body, profile),
         robot: body.name.clone(),
         hinges: body.hinges().len(),
         evaluations,
@@ -85,6 +88,18 @@ pub fn bench(body: &Body, profile: &SimProfile, evaluations: usize) -> BenchRow 
         real_time_factor: simulated / per,
         invalid,
         worst,
+    }
+}
+
+/// How far (m, in 3-D) the core moves from T0 to T1 with every servo holding 0; infinite if
+/// the evaluation is invalid.
+pub fn hold_drift(body: &Body, profile: &SimProfile) -> f64 {
+    let request = random_request(body, profile, 0);
+    let zeros = vec![0.0; body.hinges().len()];
+    let e = crate::evaluate::evaluate_fixed_targets(&request, &zeros).expect("valid request");
+    match (e.result.fitness, e.result.trajectory.first(), e.result.trajectory.last()) {
+        (Some(_), Some(a), Some(b)) => ((b.x - a.x).powi(2) + (b.y - a.y).powi(2) + (b.z - a.z).powi(2)).sqrt(),
+        _ => f64::INFINITY,
     }
 }
 

@@ -16,4 +16,5 @@ pub mod cpg;
 pub mod evaluate;
 pub mod output;
 pub mod physics;
+pub mod profile_edit;
 pub mod servo;

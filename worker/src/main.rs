@@ -101,6 +101,10 @@ struct ProfileArgs {
     /// Let modules that are not attached to each other collide: true or false.
     #[arg(long)]
     self_collisions: Option<bool>,
+    /// Set any profile setting, e.g. `--set servo.p_gain=2` or `--set physics.solver_iterations=2`
+    /// (repeatable; names as `worker profile` prints them).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
 }
 
 fn parse_joints(s: &str) -> Result<JointModel, String> {
@@ -134,6 +138,9 @@ impl ProfileArgs {
         }
         if let Some(v) = self.self_collisions {
             p.physics.self_collisions = v;
+        }
+        for assignment in &self.set {
+            p = worker::profile_edit::set(&p, assignment)?;
         }
         p.validate()?;
         Ok(p)
@@ -227,16 +234,16 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             println!("{}", profile_summary(&profile));
             println!("one core, {evaluations} random controllers per robot; CPU and wall are medians per evaluation");
             println!(
-                "{:<9} {:>6} {:>8} {:>8} {:>9} {:>8} {:>10} {:>8} {:>9}",
-                "robot", "hinges", "cpu s", "wall s", "RT factor", "invalid", "joint gap", "min up", "max v m/s"
+                "{:<9} {:>6} {:>8} {:>8} {:>9} {:>8} {:>10} {:>8} {:>9} {:>10}",
+                "robot", "hinges", "cpu s", "wall s", "RT factor", "invalid", "joint gap", "min up", "max v m/s", "hold drift"
             );
             for name in robots_or_all(robots) {
                 let body = protocol::robot_file::load(&name)?;
                 let r = bench::bench(&body, &profile, evaluations);
                 println!(
-                    "{:<9} {:>6} {:>8.3} {:>8.3} {:>9.0} {:>8} {:>10.1e} {:>8.3} {:>9.3}",
+                    "{:<9} {:>6} {:>8.3} {:>8.3} {:>9.0} {:>8} {:>10.1e} {:>8.3} {:>9.3} {:>8.1e} m",
                     r.robot, r.hinges, r.cpu_median, r.wall_median, r.real_time_factor, r.invalid,
-                    r.worst.max_joint_gap, r.worst.min_up_z, r.worst.max_speed
+                    r.worst.max_joint_gap, r.worst.min_up_z, r.worst.max_speed, r.hold_drift
                 );
             }
         }

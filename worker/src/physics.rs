@@ -54,6 +54,7 @@ impl RobotWorld {
         let ip = &mut world.integration_parameters;
         ip.dt = 1.0 / p.step_hz as f32;
         ip.num_solver_iterations = p.substeps as usize;
+        ip.num_internal_pgs_iterations = p.solver_iterations as usize;
         ip.length_unit = p.length_unit as f32;
 
         let ground_groups = InteractionGroups::new(GROUND, ROBOT, InteractionTestMode::And);
@@ -166,8 +167,11 @@ impl RobotWorld {
             let hinge_dofs: Vec<usize> = mb.links().filter(|l| !l.is_root()).map(|l| l.assembly_id()).collect();
             let damping = mb.damping_mut();
             damping.fill(0.0);
-            for k in hinge_dofs {
+            for &k in &hinge_dofs {
                 damping[k] = p.hinge_damping as f32;
+            }
+            for &k in &hinge_dofs {
+                mb.armature_mut()[k] = p.hinge_armature as f32;
             }
         }
         let core = segments[0];
