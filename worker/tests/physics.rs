@@ -206,3 +206,47 @@ fn trajectories_sample_at_ten_hertz_and_at_every_path_instant() {
         assert!(t.iter().any(|&x| (x - at).abs() < 1e-9), "no sample at {at}");
     }
 }
+
+/// Modules that are not attached to each other collide. Two legs on adjacent faces of one
+/// brick, swung towards each other, stop on contact; without self-collisions they pass through.
+/// Within ±45° such legs end parallel and apart (as do the nine robots' legs), so this test
+/// widens the hinge range to ±80° to make them cross.
+#[test]
+fn legs_swung_into_each_other_collide() {
+    let yaml = "body:
+  id: Core
+  type: Core
+  children:
+    0:
+      id: Hub
+      type: FixedBrick
+      children:
+        1: {id: HipA, type: ActiveHinge, orientation: 90, children: {1: {id: FootA, type: FixedBrick, orientation: -90}}}
+        2: {id: HipB, type: ActiveHinge, orientation: 90, children: {1: {id: FootB, type: FixedBrick, orientation: -90}}}
+";
+    let body = protocol::revolve::parse(yaml, "pair.yaml", "pair").unwrap();
+    let layout = Layout::new(&body, &Default::default()).unwrap();
+    let mut profile = SimProfile::default();
+    profile.timing.duration_seconds = 12.0;
+    profile.servo.range_deg = 80.0;
+    let request = EvaluationRequest { controller: controller::random(&body, &layout, 1), body, target_deg: 0.0, profile };
+    let swing = |self_collisions: bool, a: f64, b: f64| {
+        let mut r = request.clone();
+        r.profile.physics.self_collisions = self_collisions;
+        let e = evaluate_fixed_targets(&r, &[a, b]).unwrap();
+        assert!(e.result.fitness.is_some(), "{:?}", e.result.validity);
+        let last = |k: usize| *e.diagnostics.hinge_angles[k].last().unwrap();
+        (last(0), last(1))
+    };
+    let q = 75f64.to_radians();
+    let mut blocked = 0;
+    for (a, b) in [(q, q), (q, -q), (-q, q), (-q, -q)] {
+        let (fa, fb) = swing(false, a, b);
+        assert!((fa - a).abs() < 0.03 && (fb - b).abs() < 0.03, "without self-collisions every swing completes");
+        let (fa, fb) = swing(true, a, b);
+        if (fa - a).abs() > 0.1 || (fb - b).abs() > 0.1 {
+            blocked += 1;
+        }
+    }
+    assert_eq!(blocked, 1, "exactly the swing of the two legs towards each other is blocked");
+}
