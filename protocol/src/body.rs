@@ -77,16 +77,21 @@ impl Body {
             .collect()
     }
 
-    /// The path of a module from the core, e.g. `Core/0:Leg00Joint/1:Leg00`.
+    /// The path of a module from the core, e.g. `Core/0:Leg00Joint/1:Leg00`. It does not
+    /// trust the parent links (on an invalid body they may be what is wrong): a cycle ends in `…`.
     pub fn path_of(&self, index: usize) -> String {
         let mut parts = Vec::new();
         let mut at = Some(index);
-        while let Some(i) = at {
-            let m = &self.modules[i];
-            match m.parent {
-                Some(_) => parts.push(format!("{}:{}", m.parent_slot, m.id)),
-                None => parts.push(m.id.clone()),
+        while let Some(i) = at.filter(|&i| i < self.modules.len()) {
+            if parts.len() > self.modules.len() {
+                parts.push("…".to_string());
+                break;
             }
+            let m = &self.modules[i];
+            parts.push(match m.parent {
+                Some(_) => format!("{}:{}", m.parent_slot, m.id),
+                None => m.id.clone(),
+            });
             at = m.parent;
         }
         parts.reverse();
@@ -98,7 +103,7 @@ impl Body {
         let err = |index: usize, kind| BodyError {
             source_name: self.name.clone(),
             module: Some(self.modules[index].id.clone()),
-            path: Some(self.path_of_checked(index)),
+            path: Some(self.path_of(index)),
             line: None,
             index: Some(index),
             kind,
@@ -145,28 +150,6 @@ impl Body {
             taken[i][m.slot as usize] = true;
         }
         Ok(())
-    }
-
-    // `path_of` without trusting the parent links (they may be what is wrong).
-    fn path_of_checked(&self, index: usize) -> String {
-        let mut parts = Vec::new();
-        let mut at = Some(index);
-        let mut steps = 0;
-        while let Some(i) = at.filter(|&i| i < self.modules.len()) {
-            let m = &self.modules[i];
-            parts.push(match m.parent {
-                Some(_) => format!("{}:{}", m.parent_slot, m.id),
-                None => m.id.clone(),
-            });
-            at = m.parent;
-            steps += 1;
-            if steps > self.modules.len() {
-                parts.push("…".into());
-                break;
-            }
-        }
-        parts.reverse();
-        parts.join("/")
     }
 }
 
@@ -270,6 +253,27 @@ mod tests {
         let e = body.validate().unwrap_err();
         assert_eq!(e.module.as_deref(), Some("B"));
         assert!(matches!(e.kind, BodyErrorKind::SlotTaken { slot: 2, .. }), "{e}");
+    }
+
+    #[test]
+    fn broken_parent_links_are_not_a_tree() {
+        for parent in [Some(2), Some(1), None, Some(99)] {
+            let body = Body {
+                name: "t".into(),
+                modules: vec![
+                    m("Core", ModuleKind::Core, None, 0),
+                    m("A", ModuleKind::FixedBrick, parent, 1),
+                    m("B", ModuleKind::FixedBrick, Some(0), 2),
+                ],
+            };
+            let e = body.validate().unwrap_err();
+            assert_eq!(e.kind, BodyErrorKind::NotATree, "{parent:?}: {e}");
+            assert_eq!(e.module.as_deref(), Some("A"));
+        }
+        let empty = Body { name: "t".into(), modules: vec![] };
+        assert_eq!(empty.validate().unwrap_err().kind, BodyErrorKind::NoCore);
+        let headless = Body { name: "t".into(), modules: vec![m("B", ModuleKind::FixedBrick, None, 0)] };
+        assert_eq!(headless.validate().unwrap_err().kind, BodyErrorKind::NoCore);
     }
 
     #[test]

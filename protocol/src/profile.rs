@@ -127,7 +127,7 @@ impl Default for SimProfile {
             physics: PhysicsSettings {
                 step_hz: 120,
                 substeps: 1,
-                solver_iterations: 4,
+                solver_iterations: 8,
                 joints: JointModel::Multibody,
                 length_unit: 0.1,
                 friction: 1.0,

@@ -178,7 +178,8 @@ mod tests {
 
     #[test]
     fn same_signs_saturate_without_nan() {
-        for (w_xy, w_yx) in [(1.0, 1.0), (-2.0, -3.0), (1e4, 1e4)] {
+        // Equal weights would decay: the default start (√2/2, −√2/2) is their decaying eigenvector.
+        for (w_xy, w_yx) in [(1.0, 2.0), (-2.0, -3.0), (1e4, 5e3)] {
             let (body, layout, params) = single(w_xy, w_yx);
             let mut cpg = Cpg::new(&body, &layout, &params, &protocol::SimProfile::default().cpg, 0.125);
             for _ in 0..8 * 60 {
