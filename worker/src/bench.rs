@@ -2,7 +2,7 @@
 //! convergence of its outcome in the physics step (`worker converge`).
 
 use crate::controller;
-use crate::evaluate::{Diagnostics, evaluate_with_diagnostics};
+use crate::evaluate::{Diagnostics, EvaluationError, evaluate, evaluate_fixed_targets, evaluate_with_diagnostics};
 use protocol::layout::Layout;
 use protocol::{Body, EvaluationRequest, EvaluationResult, SimProfile};
 use std::time::Instant;
@@ -42,26 +42,26 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 /// A request for `body` under the random controller of `seed`, walking straight ahead.
-pub fn random_request(body: &Body, profile: &SimProfile, seed: u64) -> EvaluationRequest {
-    let layout = Layout::new(body, &profile.geometry).expect("a laid-out body");
-    EvaluationRequest {
+pub fn random_request(body: &Body, profile: &SimProfile, seed: u64) -> Result<EvaluationRequest, EvaluationError> {
+    let layout = Layout::new(body, &profile.geometry)?;
+    Ok(EvaluationRequest {
         body: body.clone(),
         controller: controller::random(body, &layout, seed),
         target_deg: 0.0,
         profile: profile.clone(),
-    }
+    })
 }
 
 /// Times `evaluations` evaluations of random controllers (seeds 1..) of `body` on this thread.
-pub fn bench(body: &Body, profile: &SimProfile, evaluations: usize) -> BenchRow {
+pub fn bench(body: &Body, profile: &SimProfile, evaluations: usize) -> Result<BenchRow, EvaluationError> {
     let mut walls = Vec::new();
     let mut cpus = Vec::new();
     let mut invalid = 0;
     let mut worst = Diagnostics { min_up_z: 1.0, ..Default::default() };
     for seed in 1..=evaluations as u64 {
-        let request = random_request(body, profile, seed);
+        let request = random_request(body, profile, seed)?;
         let (t0, c0) = (Instant::now(), thread_cpu_seconds());
-        let e = evaluate_with_diagnostics(&request, false).expect("built-in bodies and random controllers are valid");
+        let e = evaluate_with_diagnostics(&request, false)?;
         walls.push(t0.elapsed().as_secs_f64());
         cpus.push(match (c0, thread_cpu_seconds()) {
             (Some(a), Some(b)) => b - a,
@@ -78,8 +78,8 @@ pub fn bench(body: &Body, profile: &SimProfile, evaluations: usize) -> BenchRow 
     let wall_median = median(walls);
     let simulated = profile.timing.duration_seconds + profile.settle_steps() as f64 / profile.physics.step_hz as f64;
     let per = if cpu_median.is_finite() { cpu_median } else { wall_median };
-    BenchRow {
-        hold_drift: hold_drift(body, profile),
+    Ok(BenchRow {
+        hold_drift: hold_drift(body, profile)?,
         robot: body.name.clone(),
         hinges: body.hinges().len(),
         evaluations,
@@ -88,19 +88,19 @@ pub fn bench(body: &Body, profile: &SimProfile, evaluations: usize) -> BenchRow 
         real_time_factor: simulated / per,
         invalid,
         worst,
-    }
+    })
 }
 
 /// How far (m, in 3-D) the core moves from T0 to T1 with every servo holding 0; infinite if
 /// the evaluation is invalid.
-pub fn hold_drift(body: &Body, profile: &SimProfile) -> f64 {
-    let request = random_request(body, profile, 0);
+pub fn hold_drift(body: &Body, profile: &SimProfile) -> Result<f64, EvaluationError> {
+    let request = random_request(body, profile, 0)?;
     let zeros = vec![0.0; body.hinges().len()];
-    let e = crate::evaluate::evaluate_fixed_targets(&request, &zeros).expect("valid request");
-    match (e.result.fitness, e.result.trajectory.first(), e.result.trajectory.last()) {
+    let e = evaluate_fixed_targets(&request, &zeros)?;
+    Ok(match (e.result.fitness, e.result.trajectory.first(), e.result.trajectory.last()) {
         (Some(_), Some(a), Some(b)) => ((b.x - a.x).powi(2) + (b.y - a.y).powi(2) + (b.z - a.z).powi(2)).sqrt(),
         _ => f64::INFINITY,
-    }
+    })
 }
 
 /// The planar displacement from T0 to T1 of a result's trajectory (m).
@@ -130,7 +130,7 @@ pub struct ConvergeRow {
 pub const DISTANCE_FLOOR: f64 = 0.02;
 
 /// Compares `controllers` random controllers of `body` at the profile's step and at half it.
-pub fn converge(body: &Body, profile: &SimProfile, controllers: usize) -> ConvergeRow {
+pub fn converge(body: &Body, profile: &SimProfile, controllers: usize) -> Result<ConvergeRow, EvaluationError> {
     let mut fine = profile.clone();
     fine.physics.step_hz *= 2;
     let mut distance_errors = Vec::new();
@@ -138,8 +138,8 @@ pub fn converge(body: &Body, profile: &SimProfile, controllers: usize) -> Conver
     let mut distances = Vec::new();
     let mut invalid = 0;
     for seed in 1..=controllers as u64 {
-        let coarse_result = crate::evaluate::evaluate(&random_request(body, profile, seed)).expect("valid request");
-        let fine_result = crate::evaluate::evaluate(&random_request(body, &fine, seed)).expect("valid request");
+        let coarse_result = evaluate(&random_request(body, profile, seed)?)?;
+        let fine_result = evaluate(&random_request(body, &fine, seed)?)?;
         match (coarse_result.fitness.and(displacement(&coarse_result)), fine_result.fitness.and(displacement(&fine_result))) {
             (Some(c), Some(f)) => {
                 let (dc, df) = (c[0].hypot(c[1]), f[0].hypot(f[1]));
@@ -151,12 +151,12 @@ pub fn converge(body: &Body, profile: &SimProfile, controllers: usize) -> Conver
             _ => invalid += 1,
         }
     }
-    ConvergeRow {
+    Ok(ConvergeRow {
         robot: body.name.clone(),
         controllers,
         median_distance_error: median(distance_errors),
         median_vector_error: median(vector_errors),
         median_distance: median(distances),
         invalid,
-    }
+    })
 }

@@ -166,7 +166,7 @@ fn failure(world: &RobotWorld, profile: &protocol::SimProfile, t: f64, diagnosti
             profile.validity.max_speed
         ));
     }
-    let z = world.core_pose().position[2];
+    let z = world.core_height();
     if z > profile.validity.max_core_height {
         return Some(format!(
             "the robot left the ground: the core reached z = {z:.3} m (limit {}) at t = {t:.3} s",

@@ -239,7 +239,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             );
             for name in robots_or_all(robots) {
                 let body = protocol::robot_file::load(&name)?;
-                let r = bench::bench(&body, &profile, evaluations);
+                let r = bench::bench(&body, &profile, evaluations)?;
                 println!(
                     "{:<9} {:>6} {:>8.3} {:>8.3} {:>9.0} {:>8} {:>10.1e} {:>8.3} {:>9.3} {:>8.1e} m",
                     r.robot, r.hinges, r.cpu_median, r.wall_median, r.real_time_factor, r.invalid,
@@ -260,7 +260,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let mut all = Vec::new();
             for name in robots_or_all(robots) {
                 let body = protocol::robot_file::load(&name)?;
-                let r = bench::converge(&body, &profile, controllers);
+                let r = bench::converge(&body, &profile, controllers)?;
                 println!(
                     "{:<9} {:>13.1}% {:>13.1}% {:>12.3} {:>8}",
                     r.robot,

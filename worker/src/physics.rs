@@ -230,6 +230,11 @@ impl RobotWorld {
         }
     }
 
+    /// The height of the core's centre above the ground (m).
+    pub fn core_height(&self) -> f64 {
+        self.world.bodies[self.core].translation().z as f64
+    }
+
     /// The fastest linear speed of any segment (m/s), NaN if any state is not finite.
     pub fn max_speed(&self) -> f64 {
         let mut fastest = 0.0f64;

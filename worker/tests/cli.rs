@@ -135,6 +135,20 @@ fn bad_input_gets_a_clear_message_and_a_non_zero_exit() {
     let err = text(&out.stderr);
     assert!(err.contains("broken.yaml") && err.contains("Wheel0") && err.contains("Core/2:Wheel0") && err.contains("unknown module type"), "{err}");
     assert!(!out_dir.join("result.json").exists(), "nothing is written for bad input");
+
+    // A body that folds back onto its core parses, but cannot be laid out.
+    let folded = dir.join("folded.yaml");
+    std::fs::write(
+        &folded,
+        "body:\n  id: Core\n  type: Core\n  children:\n    2:\n      id: A\n      type: FixedBrick\n      children:\n        2:\n          id: B\n          type: FixedBrick\n          children:\n            2:\n              id: C\n              type: FixedBrick\n              children:\n                2: {id: D, type: FixedBrick}\n",
+    )
+    .unwrap();
+    for args in [vec!["bench", folded.to_str().unwrap(), "--evaluations", "1"], vec!["simulate", folded.to_str().unwrap(), "--target", "0", "--out", o]] {
+        let out = worker(&args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = text(&out.stderr);
+        assert!(err.contains("module `D`") && err.contains("already taken by `Core`"), "{args:?}: {err}");
+    }
     std::fs::remove_dir_all(dir).unwrap();
 }
 
