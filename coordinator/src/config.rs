@@ -1,0 +1,209 @@
+//! The experiment config: every parameter of the learner, one TOML section per component.
+//!
+//! The defaults are the paper's (Table 1) where it gives them and this project's documented
+//! choice elsewhere; `experiments/default.toml` repeats them with the reason for each value.
+
+use crate::activation::Activation;
+use serde::{Deserialize, Serialize};
+
+/// How a generation is selected and bred (paper Table 1).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EvolutionConfig {
+    /// Individuals per generation. Paper: 20.
+    pub population: usize,
+    /// Generations per run. Paper: 300.
+    pub generations: u32,
+    /// Individuals drawn for each tournament. Paper: 4.
+    pub tournament_size: usize,
+    /// The probability that a child is mutated. Paper: 0.8.
+    pub mutation_probability: f64,
+    /// The probability that a child has two parents (when its species has two members).
+    pub crossover_probability: f64,
+    /// The best individuals of a generation copied unchanged into the next.
+    pub elitism: usize,
+}
+
+impl Default for EvolutionConfig {
+    fn default() -> Self {
+        EvolutionConfig {
+            population: 20,
+            generations: 300,
+            tournament_size: 4,
+            mutation_probability: 0.8,
+            crossover_probability: 0.5,
+            elitism: 1,
+        }
+    }
+}
+
+/// What a mutation of a CPPN does.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MutationConfig {
+    /// σ of the Gaussian added to a weight when it is perturbed. The original learner's 0.8.
+    pub weight_sigma: f64,
+    /// The probability that each weight is perturbed in a mutation.
+    pub weight_perturb_probability: f64,
+    /// The probability that each weight is replaced by a fresh draw in a mutation.
+    pub weight_replace_probability: f64,
+    /// σ of fresh weights (initial and replaced).
+    pub initial_weight_sigma: f64,
+    /// Weights are kept within ± this.
+    pub weight_limit: f64,
+    /// The probability, per mutation, of adding a connection.
+    pub add_connection_probability: f64,
+    /// The probability, per mutation, of splitting a connection with a new node.
+    pub add_node_probability: f64,
+    /// The probability, per mutation, of changing one hidden node's activation.
+    pub activation_probability: f64,
+}
+
+impl Default for MutationConfig {
+    fn default() -> Self {
+        MutationConfig {
+            weight_sigma: 0.8,
+            weight_perturb_probability: 0.8,
+            weight_replace_probability: 0.1,
+            initial_weight_sigma: 1.0,
+            weight_limit: 8.0,
+            add_connection_probability: 0.2,
+            add_node_probability: 0.2,
+            activation_probability: 0.1,
+        }
+    }
+}
+
+/// How genomes are grouped into species.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SpeciesConfig {
+    /// The number of species the threshold adapts towards.
+    pub target_species: usize,
+    /// The compatibility threshold at the start.
+    pub initial_threshold: f64,
+    /// How much the threshold moves per generation towards the target.
+    pub threshold_step: f64,
+    /// The threshold never goes below this.
+    pub min_threshold: f64,
+    /// Weight of excess genes in the compatibility distance.
+    pub excess_coefficient: f64,
+    /// Weight of disjoint genes.
+    pub disjoint_coefficient: f64,
+    /// Weight of the mean weight difference of matching genes.
+    pub weight_coefficient: f64,
+}
+
+impl Default for SpeciesConfig {
+    fn default() -> Self {
+        SpeciesConfig {
+            target_species: 4,
+            initial_threshold: 2.0,
+            threshold_step: 0.1,
+            min_threshold: 0.2,
+            excess_coefficient: 1.0,
+            disjoint_coefficient: 1.0,
+            weight_coefficient: 0.4,
+        }
+    }
+}
+
+/// The CPPN's structure.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CppnConfig {
+    /// Activations a hidden node may have.
+    pub hidden_activations: Vec<Activation>,
+    /// Whether add-connection may close a cycle.
+    pub allow_recurrent: bool,
+    /// Relaxation passes when the network has cycles.
+    pub recurrent_passes: u32,
+}
+
+impl Default for CppnConfig {
+    fn default() -> Self {
+        CppnConfig {
+            hidden_activations: vec![
+                Activation::Sigmoid,
+                Activation::Tanh,
+                Activation::Sine,
+                Activation::Gaussian,
+                Activation::Abs,
+                Activation::Linear,
+            ],
+            allow_recurrent: false,
+            recurrent_passes: 3,
+        }
+    }
+}
+
+/// Every learner parameter.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct ExperimentConfig {
+    pub evolution: EvolutionConfig,
+    pub mutation: MutationConfig,
+    pub species: SpeciesConfig,
+    pub cppn: CppnConfig,
+}
+
+impl ExperimentConfig {
+    /// Checks every value is usable, naming the first that is not.
+    pub fn validate(&self) -> Result<(), String> {
+        let e = &self.evolution;
+        if e.population < 2 || e.population > 100_000 {
+            return Err(format!("evolution.population must be 2 to 100000, not {}", e.population));
+        }
+        if e.tournament_size == 0 {
+            return Err("evolution.tournament_size must be at least 1".into());
+        }
+        if e.elitism >= e.population {
+            return Err(format!("evolution.elitism ({}) must be below the population ({})", e.elitism, e.population));
+        }
+        let m = &self.mutation;
+        let probabilities = [
+            ("evolution.mutation_probability", e.mutation_probability),
+            ("evolution.crossover_probability", e.crossover_probability),
+            ("mutation.weight_perturb_probability", m.weight_perturb_probability),
+            ("mutation.weight_replace_probability", m.weight_replace_probability),
+            ("mutation.add_connection_probability", m.add_connection_probability),
+            ("mutation.add_node_probability", m.add_node_probability),
+            ("mutation.activation_probability", m.activation_probability),
+        ];
+        for (name, p) in probabilities {
+            if !(0.0..=1.0).contains(&p) {
+                return Err(format!("{name} must be a probability in [0, 1], not {p}"));
+            }
+        }
+        let s = &self.species;
+        let positive = [
+            ("mutation.weight_sigma", m.weight_sigma),
+            ("mutation.initial_weight_sigma", m.initial_weight_sigma),
+            ("mutation.weight_limit", m.weight_limit),
+            ("species.initial_threshold", s.initial_threshold),
+            ("species.min_threshold", s.min_threshold),
+        ];
+        for (name, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("{name} must be a positive number, not {v}"));
+            }
+        }
+        for (name, v) in [
+            ("species.threshold_step", s.threshold_step),
+            ("species.excess_coefficient", s.excess_coefficient),
+            ("species.disjoint_coefficient", s.disjoint_coefficient),
+            ("species.weight_coefficient", s.weight_coefficient),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(format!("{name} must be a number ≥ 0, not {v}"));
+            }
+        }
+        if s.target_species == 0 {
+            return Err("species.target_species must be at least 1".into());
+        }
+        if self.cppn.hidden_activations.is_empty() {
+            return Err("cppn.hidden_activations must list at least one activation".into());
+        }
+        Ok(())
+    }
+}

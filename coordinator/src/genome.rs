@@ -1,0 +1,364 @@
+//! A CPPN's genome: node and connection genes, NEAT's mutations, crossover and distance.
+//!
+//! Node ids: 0-5 are the six inputs (the source and destination substrate positions), 6 is the
+//! bias, 7-9 are the outputs (weight, bias, gain); hidden nodes are numbered from 10.
+
+use crate::activation::Activation;
+use crate::config::{CppnConfig, MutationConfig, SpeciesConfig};
+use crate::innovation::Innovations;
+use rand::Rng;
+use rand::seq::IndexedRandom;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+/// Inputs of the CPPN.
+pub const INPUTS: u32 = 6;
+/// The bias node's id.
+pub const BIAS: u32 = 6;
+/// Outputs of the CPPN.
+pub const OUTPUTS: u32 = 3;
+/// The first output's id.
+pub const FIRST_OUTPUT: u32 = 7;
+/// The first hidden node's id.
+pub const FIRST_HIDDEN: u32 = FIRST_OUTPUT + OUTPUTS;
+/// Connections of the initial genome: every input and the bias to every output.
+pub const INITIAL_CONNECTIONS: u32 = (INPUTS + 1) * OUTPUTS;
+
+/// What a node is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NodeKind {
+    Input,
+    Bias,
+    Output,
+    Hidden,
+}
+
+/// A node gene.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct NodeGene {
+    pub id: u32,
+    pub kind: NodeKind,
+    pub activation: Activation,
+}
+
+/// A connection gene.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ConnectionGene {
+    /// The global innovation number that aligns this gene in crossover.
+    pub innovation: u32,
+    pub from: u32,
+    pub to: u32,
+    pub weight: f64,
+    pub enabled: bool,
+}
+
+/// A genome: nodes sorted by id, connections sorted by innovation.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Genome {
+    pub nodes: Vec<NodeGene>,
+    pub connections: Vec<ConnectionGene>,
+}
+
+/// A Gaussian draw (Box-Muller on the seeded generator, with pinned transcendentals).
+pub fn gaussian(rng: &mut ChaCha8Rng, sigma: f64) -> f64 {
+    let u1: f64 = 1.0 - rng.random::<f64>(); // (0, 1]
+    let u2: f64 = rng.random();
+    sigma * libm::sqrt(-2.0 * libm::log(u1)) * libm::cos(2.0 * std::f64::consts::PI * u2)
+}
+
+impl Genome {
+    /// The minimal genome: every input and the bias connected to every output, with random
+    /// weights. Innovation of input i → output k is i·3 + k, the same in every genome.
+    pub fn initial(rng: &mut ChaCha8Rng, mutation: &MutationConfig) -> Genome {
+        let mut nodes: Vec<NodeGene> =
+            (0..INPUTS).map(|id| NodeGene { id, kind: NodeKind::Input, activation: Activation::Linear }).collect();
+        nodes.push(NodeGene { id: BIAS, kind: NodeKind::Bias, activation: Activation::Linear });
+        nodes.extend((0..OUTPUTS).map(|k| NodeGene { id: FIRST_OUTPUT + k, kind: NodeKind::Output, activation: Activation::Linear }));
+        let mut connections = Vec::new();
+        for from in 0..=BIAS {
+            for k in 0..OUTPUTS {
+                connections.push(ConnectionGene {
+                    innovation: from * OUTPUTS + k,
+                    from,
+                    to: FIRST_OUTPUT + k,
+                    weight: gaussian(rng, mutation.initial_weight_sigma).clamp(-mutation.weight_limit, mutation.weight_limit),
+                    enabled: true,
+                });
+            }
+        }
+        Genome { nodes, connections }
+    }
+
+    fn node(&self, id: u32) -> Option<&NodeGene> {
+        self.nodes.binary_search_by_key(&id, |n| n.id).ok().map(|i| &self.nodes[i])
+    }
+
+    fn insert_connection(&mut self, gene: ConnectionGene) {
+        let at = self.connections.partition_point(|c| c.innovation < gene.innovation);
+        self.connections.insert(at, gene);
+    }
+
+    fn insert_node(&mut self, gene: NodeGene) {
+        let at = self.nodes.partition_point(|n| n.id < gene.id);
+        self.nodes.insert(at, gene);
+    }
+
+    /// Whether `to` reaches `from` through enabled or disabled connections (so from → to
+    /// would close a cycle).
+    pub fn reaches(&self, to: u32, from: u32) -> bool {
+        let mut stack = vec![to];
+        let mut seen = vec![to];
+        while let Some(n) = stack.pop() {
+            if n == from {
+                return true;
+            }
+            for c in self.connections.iter().filter(|c| c.from == n) {
+                if !seen.contains(&c.to) {
+                    seen.push(c.to);
+                    stack.push(c.to);
+                }
+            }
+        }
+        false
+    }
+
+    /// Mutates in place: weights always, and each structural or activation mutation with its
+    /// probability.
+    pub fn mutate(&mut self, rng: &mut ChaCha8Rng, innovations: &mut Innovations, mutation: &MutationConfig, cppn: &CppnConfig) {
+        for c in &mut self.connections {
+            let r: f64 = rng.random();
+            if r < mutation.weight_replace_probability {
+                c.weight = gaussian(rng, mutation.initial_weight_sigma);
+            } else if r < mutation.weight_replace_probability + mutation.weight_perturb_probability {
+                c.weight += gaussian(rng, mutation.weight_sigma);
+            }
+            c.weight = c.weight.clamp(-mutation.weight_limit, mutation.weight_limit);
+        }
+        if rng.random_bool(mutation.add_connection_probability) {
+            self.add_connection(rng, innovations, mutation, cppn);
+        }
+        if rng.random_bool(mutation.add_node_probability) {
+            self.add_node(rng, innovations, cppn);
+        }
+        if rng.random_bool(mutation.activation_probability) {
+            let hidden: Vec<usize> = (0..self.nodes.len()).filter(|&i| self.nodes[i].kind == NodeKind::Hidden).collect();
+            if let Some(&i) = hidden.choose(rng) {
+                self.nodes[i].activation = *cppn.hidden_activations.choose(rng).expect("validated non-empty");
+            }
+        }
+    }
+
+    /// Adds a connection between two unconnected nodes, never into an input or the bias, and
+    /// never closing a cycle unless the config allows it. Gives up after a few tries.
+    pub fn add_connection(&mut self, rng: &mut ChaCha8Rng, innovations: &mut Innovations, mutation: &MutationConfig, cppn: &CppnConfig) -> bool {
+        let sources: Vec<u32> =
+            self.nodes.iter().filter(|n| cppn.allow_recurrent || n.kind != NodeKind::Output).map(|n| n.id).collect();
+        let targets: Vec<u32> =
+            self.nodes.iter().filter(|n| matches!(n.kind, NodeKind::Hidden | NodeKind::Output)).map(|n| n.id).collect();
+        for _ in 0..20 {
+            let (&from, &to) = (sources.choose(rng).expect("inputs exist"), targets.choose(rng).expect("outputs exist"));
+            if self.connections.iter().any(|c| c.from == from && c.to == to) {
+                continue;
+            }
+            if !cppn.allow_recurrent && (from == to || self.reaches(to, from)) {
+                continue;
+            }
+            let innovation = innovations.connection(from, to);
+            if self.connections.iter().any(|c| c.innovation == innovation) {
+                continue;
+            }
+            let weight = gaussian(rng, mutation.initial_weight_sigma).clamp(-mutation.weight_limit, mutation.weight_limit);
+            self.insert_connection(ConnectionGene { innovation, from, to, weight, enabled: true });
+            return true;
+        }
+        false
+    }
+
+    /// Splits a random enabled connection a → b into a → new → b: the old one is disabled, the
+    /// first new one weighs 1 and the second the old weight.
+    pub fn add_node(&mut self, rng: &mut ChaCha8Rng, innovations: &mut Innovations, cppn: &CppnConfig) -> bool {
+        let enabled: Vec<usize> = (0..self.connections.len()).filter(|&i| self.connections[i].enabled).collect();
+        let Some(&i) = enabled.choose(rng) else { return false };
+        let old = self.connections[i].clone();
+        let (node, in_innovation, out_innovation) = innovations.split(old.innovation);
+        if self.node(node).is_some() {
+            return false;
+        }
+        let activation = *cppn.hidden_activations.choose(rng).expect("validated non-empty");
+        self.connections[i].enabled = false;
+        self.insert_node(NodeGene { id: node, kind: NodeKind::Hidden, activation });
+        self.insert_connection(ConnectionGene { innovation: in_innovation, from: old.from, to: node, weight: 1.0, enabled: true });
+        self.insert_connection(ConnectionGene { innovation: out_innovation, from: node, to: old.to, weight: old.weight, enabled: true });
+        true
+    }
+
+    /// The child of `fitter` and `other`: genes aligned by innovation; matching genes from either
+    /// parent at random, disjoint and excess genes from the fitter. A gene disabled in either
+    /// parent stays disabled with probability 0.75.
+    pub fn crossover(fitter: &Genome, other: &Genome, rng: &mut ChaCha8Rng) -> Genome {
+        let mut connections = Vec::with_capacity(fitter.connections.len());
+        let mut j = 0;
+        for c in &fitter.connections {
+            while j < other.connections.len() && other.connections[j].innovation < c.innovation {
+                j += 1;
+            }
+            let matching = other.connections.get(j).filter(|o| o.innovation == c.innovation);
+            let mut gene = match matching {
+                Some(o) if rng.random_bool(0.5) => o.clone(),
+                _ => c.clone(),
+            };
+            if let Some(o) = matching {
+                gene.enabled = if !c.enabled || !o.enabled { !rng.random_bool(0.75) } else { true };
+            }
+            connections.push(gene);
+        }
+        let nodes = fitter
+            .nodes
+            .iter()
+            .map(|n| match other.node(n.id) {
+                Some(o) if n.kind == NodeKind::Hidden && rng.random_bool(0.5) => o.clone(),
+                _ => n.clone(),
+            })
+            .collect();
+        Genome { nodes, connections }
+    }
+
+    /// The compatibility distance c_e·E/N + c_d·D/N + c_w·W̄: E excess and D disjoint genes,
+    /// W̄ the mean weight difference of matching genes, N the larger genome's gene count.
+    pub fn distance(&self, other: &Genome, species: &SpeciesConfig) -> f64 {
+        let (a, b) = (&self.connections, &other.connections);
+        let max_a = a.last().map_or(0, |c| c.innovation);
+        let max_b = b.last().map_or(0, |c| c.innovation);
+        let (mut i, mut j) = (0, 0);
+        let (mut disjoint, mut excess, mut matching, mut weight_diff) = (0usize, 0usize, 0usize, 0.0f64);
+        while i < a.len() || j < b.len() {
+            match (a.get(i), b.get(j)) {
+                (Some(x), Some(y)) if x.innovation == y.innovation => {
+                    matching += 1;
+                    weight_diff += (x.weight - y.weight).abs();
+                    i += 1;
+                    j += 1;
+                }
+                (Some(x), Some(y)) if x.innovation < y.innovation => {
+                    if x.innovation > max_b { excess += 1 } else { disjoint += 1 }
+                    i += 1;
+                }
+                (Some(_), Some(y)) => {
+                    if y.innovation > max_a { excess += 1 } else { disjoint += 1 }
+                    j += 1;
+                }
+                (Some(_), None) => {
+                    excess += 1;
+                    i += 1;
+                }
+                (None, Some(_)) => {
+                    excess += 1;
+                    j += 1;
+                }
+                (None, None) => unreachable!(),
+            }
+        }
+        let n = a.len().max(b.len()).max(1) as f64;
+        let w = if matching > 0 { weight_diff / matching as f64 } else { 0.0 };
+        species.excess_coefficient * excess as f64 / n + species.disjoint_coefficient * disjoint as f64 / n + species.weight_coefficient * w
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    fn conn(innovation: u32, from: u32, to: u32, weight: f64) -> ConnectionGene {
+        ConnectionGene { innovation, from, to, weight, enabled: true }
+    }
+
+    fn bare(connections: Vec<ConnectionGene>) -> Genome {
+        let mut g = Genome::initial(&mut ChaCha8Rng::seed_from_u64(0), &MutationConfig::default());
+        g.connections = connections;
+        g
+    }
+
+    #[test]
+    fn the_initial_genome_is_fully_connected_with_shared_innovations() {
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let a = Genome::initial(&mut rng, &MutationConfig::default());
+        let b = Genome::initial(&mut rng, &MutationConfig::default());
+        assert_eq!(a.nodes.len(), 10);
+        assert_eq!(a.connections.len() as u32, INITIAL_CONNECTIONS);
+        let inn = |g: &Genome| g.connections.iter().map(|c| (c.innovation, c.from, c.to)).collect::<Vec<_>>();
+        assert_eq!(inn(&a), inn(&b));
+        assert_ne!(a.connections[0].weight, b.connections[0].weight);
+    }
+
+    #[test]
+    fn compatibility_distance_on_a_hand_example() {
+        // a: innovations 1 2 3 5 (max 5); b: 1 2 4 6 7 (max 7).
+        let a = bare(vec![conn(1, 0, 7, 1.0), conn(2, 1, 7, 2.0), conn(3, 2, 7, 0.0), conn(5, 3, 7, 0.0)]);
+        let b = bare(vec![conn(1, 0, 7, 1.5), conn(2, 1, 7, 1.0), conn(4, 2, 8, 0.0), conn(6, 3, 8, 0.0), conn(7, 4, 8, 0.0)]);
+        // Matching 1, 2 (mean |Δw| = (0.5 + 1.0) / 2 = 0.75); disjoint 3, 4, 5; excess 6, 7; N = 5.
+        let s = SpeciesConfig { excess_coefficient: 1.0, disjoint_coefficient: 2.0, weight_coefficient: 0.4, ..Default::default() };
+        let expected = 1.0 * 2.0 / 5.0 + 2.0 * 3.0 / 5.0 + 0.4 * 0.75;
+        assert!((a.distance(&b, &s) - expected).abs() < 1e-12);
+        assert!((b.distance(&a, &s) - expected).abs() < 1e-12);
+        assert_eq!(a.distance(&a, &s), 0.0);
+    }
+
+    #[test]
+    fn crossover_aligns_by_innovation_and_takes_the_fitter_parents_extra_genes() {
+        let fitter = bare(vec![conn(1, 0, 7, 1.0), conn(2, 1, 7, 1.0), conn(5, 3, 7, 1.0), conn(9, 4, 7, 1.0)]);
+        let other = bare(vec![conn(1, 0, 7, -1.0), conn(3, 2, 7, -1.0), conn(5, 3, 7, -1.0), conn(12, 5, 7, -1.0)]);
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let mut from_other = 0;
+        for _ in 0..200 {
+            let child = Genome::crossover(&fitter, &other, &mut rng);
+            let inn: Vec<u32> = child.connections.iter().map(|c| c.innovation).collect();
+            assert_eq!(inn, vec![1, 2, 5, 9], "the fitter parent's genes, in order");
+            assert_eq!(child.connections[1].weight, 1.0, "disjoint from the fitter");
+            assert_eq!(child.connections[3].weight, 1.0, "excess from the fitter");
+            from_other += child.connections.iter().filter(|c| c.weight == -1.0).count();
+        }
+        // Matching genes (1 and 5) come from either parent.
+        assert!(from_other > 100 && from_other < 300, "{from_other}");
+    }
+
+    #[test]
+    fn add_connection_never_closes_a_cycle() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let (m, c) = (MutationConfig::default(), CppnConfig::default());
+        let mut inn = Innovations::new(INITIAL_CONNECTIONS, FIRST_HIDDEN);
+        let mut g = Genome::initial(&mut rng, &m);
+        for _ in 0..60 {
+            g.add_node(&mut rng, &mut inn, &c);
+            g.add_connection(&mut rng, &mut inn, &m, &c);
+        }
+        assert!(g.nodes.len() > 30);
+        // Acyclic: no connection's destination reaches its source.
+        for conn in &g.connections {
+            assert!(!g.reaches(conn.to, conn.from), "{} -> {} closes a cycle", conn.from, conn.to);
+            assert!(!matches!(g.node(conn.to).unwrap().kind, NodeKind::Input | NodeKind::Bias));
+        }
+        let mut pairs: Vec<(u32, u32)> = g.connections.iter().map(|c| (c.from, c.to)).collect();
+        pairs.sort();
+        let n = pairs.len();
+        pairs.dedup();
+        assert_eq!(pairs.len(), n, "no duplicate connections");
+        assert!(g.connections.windows(2).all(|w| w[0].innovation < w[1].innovation));
+    }
+
+    #[test]
+    fn add_node_splits_a_connection() {
+        let mut rng = ChaCha8Rng::seed_from_u64(6);
+        let mut inn = Innovations::new(INITIAL_CONNECTIONS, FIRST_HIDDEN);
+        let mut g = Genome::initial(&mut rng, &MutationConfig::default());
+        assert!(g.add_node(&mut rng, &mut inn, &CppnConfig::default()));
+        let disabled: Vec<&ConnectionGene> = g.connections.iter().filter(|c| !c.enabled).collect();
+        assert_eq!(disabled.len(), 1);
+        let old = disabled[0].clone();
+        let into = g.connections.iter().find(|c| c.to == FIRST_HIDDEN).unwrap();
+        let out = g.connections.iter().find(|c| c.from == FIRST_HIDDEN).unwrap();
+        assert_eq!((into.from, into.weight, out.to, out.weight), (old.from, 1.0, old.to, old.weight));
+        assert_eq!((into.innovation, out.innovation), (INITIAL_CONNECTIONS, INITIAL_CONNECTIONS + 1));
+    }
+}

@@ -1,0 +1,20 @@
+//! The dirloco learner: HyperNEAT over CPPNs that set a robot's CPG (paper §3.2-3.3).
+//!
+//! # Layout
+//!
+//! * [`population`]: the evolution loop; start reading here.
+//! * [`genome`], [`innovation`], [`species`], [`activation`]: NEAT for CPPNs.
+//! * [`cppn`]: a genome as a network; [`substrate`]: querying it for a body's CPG.
+//! * [`evaluator`]: the seam where evaluations are computed (a local thread pool here).
+//! * [`config`]: every learner parameter.
+//!
+//! **Invariant:** the algorithm modules do no IO.
+pub mod activation;
+pub mod config;
+pub mod cppn;
+pub mod evaluator;
+pub mod genome;
+pub mod innovation;
+pub mod population;
+pub mod species;
+pub mod substrate;

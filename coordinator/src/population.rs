@@ -1,0 +1,237 @@
+//! The evolution loop (neat-python's `Population`, paper §3.3):
+//!
+//! 1. Build each genome's CPPN and query the substrate for its CPG parameters.
+//! 2. Evaluate the batch (through any [`Evaluator`]).
+//! 3. Sort the genomes into species; the threshold adapts.
+//! 4. Breed the next generation: elites copied, then per species, in proportion to its mean
+//!    fitness rank, children of tournament-selected parents, crossed over and mutated.
+//!
+//! Selection uses ranks and tournaments only, so negative fitness (common in directed
+//! locomotion) needs no shifting. Everything random comes from one seeded generator.
+
+use crate::config::ExperimentConfig;
+use crate::cppn::Cppn;
+use crate::evaluator::Evaluator;
+use crate::genome::{FIRST_HIDDEN, Genome, INITIAL_CONNECTIONS};
+use crate::innovation::Innovations;
+use crate::species::Speciation;
+use crate::substrate::Substrate;
+use protocol::{CpgParams, EvaluationRequest, EvaluationResult};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+/// One evaluated generation.
+#[derive(Clone, Debug)]
+pub struct Generation {
+    pub number: u32,
+    pub genomes: Vec<Genome>,
+    pub params: Vec<CpgParams>,
+    pub results: Vec<EvaluationResult>,
+    /// Eq. 5 per individual, −∞ for an invalid evaluation.
+    pub fitness: Vec<f64>,
+    pub species: usize,
+    pub threshold: f64,
+}
+
+impl Generation {
+    /// The index of the fittest individual (the first of equals).
+    pub fn best(&self) -> usize {
+        best_index(&self.fitness)
+    }
+}
+
+fn best_index(fitness: &[f64]) -> usize {
+    (0..fitness.len()).max_by(|&a, &b| fitness[a].total_cmp(&fitness[b]).then(b.cmp(&a))).expect("a non-empty population")
+}
+
+/// The learner's whole state between generations.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Population {
+    pub config: ExperimentConfig,
+    /// The generation the current genomes belong to (0 for the initial one).
+    pub generation: u32,
+    pub genomes: Vec<Genome>,
+    rng: ChaCha8Rng,
+    innovations: Innovations,
+    speciation: Speciation,
+}
+
+impl Population {
+    /// The initial population of minimal genomes, from `seed`.
+    pub fn new(config: ExperimentConfig, seed: u64) -> Population {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let genomes = (0..config.evolution.population).map(|_| Genome::initial(&mut rng, &config.mutation)).collect();
+        let speciation = Speciation::new(&config.species);
+        Population {
+            config,
+            generation: 0,
+            genomes,
+            rng,
+            innovations: Innovations::new(INITIAL_CONNECTIONS, FIRST_HIDDEN),
+            speciation,
+        }
+    }
+
+    /// Each genome's CPG parameters on `substrate`.
+    pub fn cpg_params(&self, substrate: &Substrate) -> Vec<CpgParams> {
+        self.genomes.iter().map(|g| substrate.cpg_params(&Cppn::new(g, self.config.cppn.recurrent_passes))).collect()
+    }
+
+    /// Evaluates the current generation: `request` turns CPG parameters into a request.
+    pub fn evaluate(
+        &mut self,
+        substrate: &Substrate,
+        request: impl Fn(CpgParams) -> EvaluationRequest,
+        evaluator: &mut dyn Evaluator,
+    ) -> Generation {
+        let params = self.cpg_params(substrate);
+        let batch: Vec<EvaluationRequest> = params.iter().cloned().map(request).collect();
+        let results = evaluator.evaluate(&batch);
+        assert_eq!(results.len(), batch.len(), "an evaluator returns one result per request");
+        let fitness: Vec<f64> = results.iter().map(EvaluationResult::score).collect();
+        self.speciation.speciate(&self.genomes, &self.config.species);
+        self.speciation.choose_representatives(&self.genomes, &fitness);
+        Generation {
+            number: self.generation,
+            genomes: self.genomes.clone(),
+            params,
+            results,
+            fitness,
+            species: self.speciation.species.len(),
+            threshold: self.speciation.threshold,
+        }
+    }
+
+    /// Breeds the next generation from the evaluated one's fitness.
+    pub fn advance(&mut self, fitness: &[f64]) {
+        let e = self.config.evolution.clone();
+        let n = self.genomes.len();
+        self.innovations.new_generation();
+
+        // Ranks 1 (worst) to n (best); equal fitness: the earlier individual ranks higher.
+        let mut order: Vec<usize> = (0..n).collect();
+        order.sort_by(|&a, &b| fitness[a].total_cmp(&fitness[b]).then(b.cmp(&a)));
+        let mut rank = vec![0.0; n];
+        for (r, &i) in order.iter().enumerate() {
+            rank[i] = (r + 1) as f64;
+        }
+
+        let mut next: Vec<Genome> = order.iter().rev().take(e.elitism).map(|&i| self.genomes[i].clone()).collect();
+
+        // Offspring per species in proportion to mean rank, by largest remainder.
+        let species = &self.speciation.species;
+        let scores: Vec<f64> = species.iter().map(|s| s.members.iter().map(|&i| rank[i]).sum::<f64>() / s.members.len() as f64).collect();
+        let total: f64 = scores.iter().sum();
+        let to_breed = n - next.len();
+        let exact: Vec<f64> = scores.iter().map(|s| s / total * to_breed as f64).collect();
+        let mut counts: Vec<usize> = exact.iter().map(|x| x.floor() as usize).collect();
+        let mut by_remainder: Vec<usize> = (0..species.len()).collect();
+        by_remainder.sort_by(|&a, &b| (exact[b] - exact[b].floor()).total_cmp(&(exact[a] - exact[a].floor())).then(a.cmp(&b)));
+        let mut short = to_breed - counts.iter().sum::<usize>();
+        for &s in by_remainder.iter().cycle() {
+            if short == 0 {
+                break;
+            }
+            counts[s] += 1;
+            short -= 1;
+        }
+
+        for (s, &count) in species.iter().zip(&counts) {
+            for _ in 0..count {
+                let first = tournament(&mut self.rng, &s.members, fitness, e.tournament_size);
+                let mut child = if s.members.len() >= 2 && self.rng.random_bool(e.crossover_probability) {
+                    let second = tournament(&mut self.rng, &s.members, fitness, e.tournament_size);
+                    let (fitter, other) = if fitness[second].total_cmp(&fitness[first]).is_gt() { (second, first) } else { (first, second) };
+                    Genome::crossover(&self.genomes[fitter], &self.genomes[other], &mut self.rng)
+                } else {
+                    self.genomes[first].clone()
+                };
+                if self.rng.random_bool(e.mutation_probability) {
+                    child.mutate(&mut self.rng, &mut self.innovations, &self.config.mutation, &self.config.cppn);
+                }
+                next.push(child);
+            }
+        }
+        debug_assert_eq!(next.len(), n);
+        self.genomes = next;
+        self.generation += 1;
+    }
+}
+
+/// The best of `size` members drawn with replacement (the earlier of equals).
+fn tournament(rng: &mut ChaCha8Rng, members: &[usize], fitness: &[f64], size: usize) -> usize {
+    let mut best = members[rng.random_range(0..members.len())];
+    for _ in 1..size {
+        let c = members[rng.random_range(0..members.len())];
+        if fitness[c].total_cmp(&fitness[best]).then(best.cmp(&c)).is_gt() {
+            best = c;
+        }
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use protocol::{Fitness, Layout, Validity};
+
+    /// Scores a controller by how close its first oscillator's w_xy is to 3: a landscape the
+    /// CPPN must learn, with negative fitness everywhere.
+    struct Toy;
+    impl Evaluator for Toy {
+        fn evaluate(&mut self, batch: &[EvaluationRequest]) -> Vec<EvaluationResult> {
+            batch
+                .iter()
+                .map(|r| {
+                    let w = r.controller.oscillators[0].w_xy;
+                    let f = -(w - 3.0).abs();
+                    EvaluationResult {
+                        trajectory: vec![],
+                        fitness: Some(Fitness { delta: 0.0, dist_projection: f, penalty: 0.0, length_tra: 1.0, fitness: f }),
+                        validity: Validity::Valid,
+                        sim_seconds: 0.0,
+                    }
+                })
+                .collect()
+        }
+    }
+
+    fn run(seed: u64, generations: u32) -> Vec<(Vec<Genome>, Vec<f64>)> {
+        let body = protocol::robot_file::builtin("spider9").unwrap();
+        let layout = Layout::new(&body, &Default::default()).unwrap();
+        let substrate = Substrate::new(&body, &layout);
+        let mut p = Population::new(ExperimentConfig::default(), seed);
+        let mut history = Vec::new();
+        for _ in 0..generations {
+            let g = p.evaluate(
+                &substrate,
+                |controller| EvaluationRequest { body: body.clone(), controller, target_deg: 0.0, profile: Default::default() },
+                &mut Toy,
+            );
+            p.advance(&g.fitness);
+            history.push((g.genomes, g.fitness));
+        }
+        history
+    }
+
+    #[test]
+    fn the_same_seed_gives_the_same_run() {
+        let a = run(7, 15);
+        assert_eq!(a, run(7, 15));
+        assert_ne!(a, run(8, 15));
+    }
+
+    #[test]
+    fn selection_improves_negative_fitness() {
+        let h = run(3, 60);
+        let best = |g: &(Vec<Genome>, Vec<f64>)| g.1.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let first = best(&h[0]);
+        let last = best(h.last().unwrap());
+        assert!(last > first, "{first} -> {last}");
+        assert!(last > -0.2, "the toy optimum is 0; reached {last}");
+        // Elitism: the best never gets worse.
+        assert!(h.windows(2).all(|w| best(&w[1]) >= best(&w[0])));
+        assert!(h.iter().all(|g| g.0.len() == 20));
+    }
+}

@@ -1,0 +1,138 @@
+//! The HyperNEAT substrate (paper §3.2, MODEL.md §5): the CPG's nodes placed in 3-D, and the
+//! CPPN queried for every CPG connection and node.
+//!
+//! A hinge on grid cell (i, j) has its x neuron at (i, j, 1), its y neuron at (i, j, −1) and its
+//! output at (i, j, 0). A connection src → dst is queried with (pos(src), pos(dst)) and takes
+//! output 0 as its weight; a node with (pos(node), 0, 0, 0), taking output 1 as its bias and
+//! output 2 as its gain (only the output neuron has a gain).
+
+use crate::cppn::Cppn;
+use protocol::controller::MAX_PARAMETER;
+use protocol::layout::Layout;
+use protocol::{Body, Coupling, CpgParams, Oscillator};
+
+/// A body's CPG nodes and connections, in substrate coordinates.
+#[derive(Clone, Debug)]
+pub struct Substrate {
+    /// Per hinge, in body hinge order: (id, grid cell).
+    hinges: Vec<(String, [f64; 2])>,
+    /// Coupled hinge pairs as hinge indices (a < b).
+    couplings: Vec<(usize, usize)>,
+}
+
+impl Substrate {
+    /// The substrate of a laid-out body.
+    pub fn new(body: &Body, layout: &Layout) -> Substrate {
+        let hinges = body.hinges();
+        let index = |m: usize| hinges.iter().position(|&h| h == m).expect("couplings are between hinges");
+        Substrate {
+            hinges: hinges.iter().map(|&h| (body.modules[h].id.clone(), layout.modules[h].grid.map(f64::from))).collect(),
+            couplings: layout.couplings.iter().map(|&(a, b)| (index(a), index(b))).collect(),
+        }
+    }
+
+    /// How many CPPN queries [`Substrate::cpg_params`] makes: one per CPG connection
+    /// (x→y, y→x, x→o per hinge, and both directions of each coupling) plus one per node.
+    pub fn query_count(&self) -> usize {
+        self.connection_count() + self.node_count()
+    }
+
+    /// CPG connections: 3 per hinge, 2 per coupled pair.
+    pub fn connection_count(&self) -> usize {
+        3 * self.hinges.len() + 2 * self.couplings.len()
+    }
+
+    /// CPG nodes: x, y and output per hinge.
+    pub fn node_count(&self) -> usize {
+        3 * self.hinges.len()
+    }
+
+    /// Queries `cppn` for every parameter of the CPG, once per connection and once per node.
+    /// Values are clamped into the range a controller may hold (±`MAX_PARAMETER`), so any CPPN
+    /// gives a valid controller.
+    pub fn cpg_params(&self, cppn: &Cppn) -> CpgParams {
+        let clamp = |v: f64| v.clamp(-MAX_PARAMETER, MAX_PARAMETER);
+        let weight = |a: [f64; 3], b: [f64; 3]| clamp(cppn.query([a[0], a[1], a[2], b[0], b[1], b[2]])[0]);
+        let node = |a: [f64; 3]| cppn.query([a[0], a[1], a[2], 0.0, 0.0, 0.0]).map(clamp);
+        let x_of = |g: [f64; 2]| [g[0], g[1], 1.0];
+        let y_of = |g: [f64; 2]| [g[0], g[1], -1.0];
+        let o_of = |g: [f64; 2]| [g[0], g[1], 0.0];
+        let oscillators = self
+            .hinges
+            .iter()
+            .map(|(id, g)| {
+                let (x, y, o) = (x_of(*g), y_of(*g), o_of(*g));
+                let output = node(o);
+                Oscillator {
+                    hinge: id.clone(),
+                    w_xy: weight(x, y),
+                    w_yx: weight(y, x),
+                    w_xo: weight(x, o),
+                    bias_x: node(x)[1],
+                    bias_y: node(y)[1],
+                    bias_o: output[1],
+                    gain: output[2],
+                }
+            })
+            .collect();
+        let mut couplings = Vec::with_capacity(2 * self.couplings.len());
+        for &(a, b) in &self.couplings {
+            for (from, to) in [(a, b), (b, a)] {
+                couplings.push(Coupling {
+                    from: self.hinges[from].0.clone(),
+                    to: self.hinges[to].0.clone(),
+                    weight: weight(x_of(self.hinges[from].1), x_of(self.hinges[to].1)),
+                });
+            }
+        }
+        CpgParams { oscillators, couplings }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::MutationConfig;
+    use crate::genome::Genome;
+    use rand::SeedableRng;
+
+    #[test]
+    fn one_query_per_cpg_connection_and_node_on_every_robot() {
+        let genome = Genome::initial(&mut rand_chacha::ChaCha8Rng::seed_from_u64(1), &MutationConfig::default());
+        for name in protocol::robot_file::builtin_names() {
+            let body = protocol::robot_file::builtin(name).unwrap();
+            let layout = Layout::new(&body, &Default::default()).unwrap();
+            let substrate = Substrate::new(&body, &layout);
+            let cppn = Cppn::new(&genome, 1);
+            let params = substrate.cpg_params(&cppn);
+            let hinges = body.hinges().len();
+            let connections = 3 * hinges + params.couplings.len();
+            assert_eq!(cppn.queries(), connections + 3 * hinges, "{name}");
+            assert_eq!(substrate.query_count(), cppn.queries(), "{name}");
+            assert_eq!(params.couplings.len(), 2 * layout.couplings.len());
+            params.validate(&body, &layout).unwrap();
+        }
+    }
+
+    #[test]
+    fn a_connection_is_queried_with_source_then_destination() {
+        // A CPPN whose weight output is input 2 − input 5: z(src) − z(dst).
+        let mut genome = Genome::initial(&mut rand_chacha::ChaCha8Rng::seed_from_u64(1), &MutationConfig::default());
+        for c in &mut genome.connections {
+            c.weight = match (c.from, c.to) {
+                (2, 7) => 1.0,
+                (5, 7) => -1.0,
+                (6, 8) => 0.25, // every bias 0.25
+                (6, 9) => 2.0,  // every gain 2
+                _ => 0.0,
+            };
+        }
+        let body = protocol::robot_file::builtin("spider9").unwrap();
+        let layout = Layout::new(&body, &Default::default()).unwrap();
+        let params = Substrate::new(&body, &layout).cpg_params(&Cppn::new(&genome, 1));
+        let o = &params.oscillators[0];
+        assert_eq!((o.w_xy, o.w_yx, o.w_xo), (2.0, -2.0, 1.0)); // x at z=1, y at z=−1, o at z=0
+        assert_eq!((o.bias_x, o.bias_y, o.bias_o, o.gain), (0.25, 0.25, 0.25, 2.0));
+        assert!(params.couplings.iter().all(|c| c.weight == 0.0), "x → x: z(src) − z(dst) = 0");
+    }
+}
