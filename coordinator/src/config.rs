@@ -98,7 +98,7 @@ impl Default for SpeciesConfig {
     fn default() -> Self {
         SpeciesConfig {
             target_species: 4,
-            initial_threshold: 2.0,
+            initial_threshold: 1.0,
             threshold_step: 0.1,
             min_threshold: 0.2,
             excess_coefficient: 1.0,
@@ -205,5 +205,29 @@ impl ExperimentConfig {
             return Err("cppn.hidden_activations must list at least one activation".into());
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_shipped_default_file_equals_the_built_in_defaults() {
+        let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../experiments/default.toml")).unwrap();
+        let file: ExperimentConfig = toml::from_str(&text).unwrap();
+        assert_eq!(file, ExperimentConfig::default());
+        file.validate().unwrap();
+    }
+
+    #[test]
+    fn partial_files_keep_defaults_and_unknown_keys_are_refused() {
+        let c: ExperimentConfig = toml::from_str("[evolution]\ngenerations = 7\n").unwrap();
+        assert_eq!(c.evolution.generations, 7);
+        assert_eq!(c.evolution.population, 20);
+        assert!(toml::from_str::<ExperimentConfig>("[evolution]\ngenerashuns = 7\n").is_err());
+        let mut bad = ExperimentConfig::default();
+        bad.evolution.mutation_probability = 1.5;
+        assert!(bad.validate().unwrap_err().contains("mutation_probability"));
     }
 }

@@ -15,6 +15,8 @@ pub mod cppn;
 pub mod evaluator;
 pub mod genome;
 pub mod innovation;
+pub mod plots;
 pub mod population;
+pub mod run;
 pub mod species;
 pub mod substrate;

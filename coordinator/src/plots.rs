@@ -1,0 +1,138 @@
+//! The run's figures, as PNG and SVG: fitness and the population's mean δ against
+//! generation (the paper's Fig. 4), and the best three trajectories seen from above with the
+//! target direction (Fig. 5).
+
+use crate::run::{Champion, GenerationSummary, RunConfig, planar};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+
+static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+
+fn register_font() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        plotters::style::register_font("sans-serif", FontStyle::Normal, FONT).map_err(|_| ()).expect("the embedded font is valid");
+    });
+}
+
+type DrawResult = Result<(), Box<dyn std::error::Error>>;
+
+/// Writes `fitness`, `delta` and `trajectories`, each as `.png` and `.svg`, into `dir`.
+pub fn draw_all(dir: &Path, summaries: &[GenerationSummary], champions: &[Champion], config: &RunConfig) -> anyhow::Result<()> {
+    register_font();
+    let size = (900, 600);
+    let title = format!("{}, target {:+}°, seed {}", config.robot, config.target_deg, config.seed);
+    let err = |what: &str, e: Box<dyn std::error::Error>| anyhow::anyhow!("drawing {what}: {e}");
+    let png = |name: &str| dir.join(format!("{name}.png"));
+    let svg = |name: &str| dir.join(format!("{name}.svg"));
+    fitness(&BitMapBackend::new(&png("fitness"), size).into_drawing_area(), summaries, &title).map_err(|e| err("fitness.png", e))?;
+    fitness(&SVGBackend::new(&svg("fitness"), size).into_drawing_area(), summaries, &title).map_err(|e| err("fitness.svg", e))?;
+    delta(&BitMapBackend::new(&png("delta"), size).into_drawing_area(), summaries, &title).map_err(|e| err("delta.png", e))?;
+    delta(&SVGBackend::new(&svg("delta"), size).into_drawing_area(), summaries, &title).map_err(|e| err("delta.svg", e))?;
+    let square = (800, 800);
+    trajectories(&BitMapBackend::new(&png("trajectories"), square).into_drawing_area(), champions, config, &title)
+        .map_err(|e| err("trajectories.png", e))?;
+    trajectories(&SVGBackend::new(&svg("trajectories"), square).into_drawing_area(), champions, config, &title)
+        .map_err(|e| err("trajectories.svg", e))?;
+    Ok(())
+}
+
+fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = values.filter(|v| v.is_finite()).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    let pad = ((hi - lo) * 0.05).max(1e-6);
+    (lo - pad, hi + pad)
+}
+
+fn fitness<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, s: &[GenerationSummary], title: &str) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    area.fill(&WHITE)?;
+    let last = s.last().map_or(1, |g| g.generation.max(1));
+    let (lo, hi) = range(s.iter().flat_map(|g| [g.best_fitness, g.mean_fitness]));
+    let mut chart = ChartBuilder::on(area)
+        .caption(format!("Fitness: {title}"), ("sans-serif", 22))
+        .margin(15)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0u32..last, lo..hi)?;
+    chart.configure_mesh().x_desc("generation").y_desc("fitness (Eq. 5)").label_style(("sans-serif", 14)).draw()?;
+    let series = |f: fn(&GenerationSummary) -> f64| s.iter().filter(move |g| f(g).is_finite()).map(move |g| (g.generation, f(g)));
+    chart.draw_series(LineSeries::new(series(|g| g.best_fitness), BLUE.stroke_width(2)))?.label("best").legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLUE));
+    chart.draw_series(LineSeries::new(series(|g| g.mean_fitness), RED))?.label("mean").legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], RED));
+    chart.configure_series_labels().background_style(WHITE).border_style(BLACK).label_font(("sans-serif", 14)).draw()?;
+    area.present()?;
+    Ok(())
+}
+
+fn delta<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, s: &[GenerationSummary], title: &str) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    area.fill(&WHITE)?;
+    let last = s.last().map_or(1, |g| g.generation.max(1));
+    let mut chart = ChartBuilder::on(area)
+        .caption(format!("Mean deviation δ of the population: {title}"), ("sans-serif", 22))
+        .margin(15)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0u32..last, 0.0..180.0)?;
+    chart.configure_mesh().x_desc("generation").y_desc("mean δ (degrees)").label_style(("sans-serif", 14)).draw()?;
+    chart.draw_series(LineSeries::new(
+        s.iter().filter(|g| g.mean_delta_deg.is_finite()).map(|g| (g.generation, g.mean_delta_deg)),
+        BLUE.stroke_width(2),
+    ))?;
+    area.present()?;
+    Ok(())
+}
+
+fn trajectories<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, champions: &[Champion], config: &RunConfig, title: &str) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    area.fill(&WHITE)?;
+    // Relative to each trajectory's start, so they share an origin.
+    let paths: Vec<Vec<(f64, f64)>> = champions
+        .iter()
+        .map(|c| {
+            let p = planar(&c.result.trajectory);
+            let (x0, y0) = p.first().copied().unwrap_or((0.0, 0.0));
+            p.into_iter().map(|(x, y)| (x - x0, y - y0)).collect()
+        })
+        .collect();
+    let heading = champions.first().and_then(|c| c.result.trajectory.first()).map_or(-std::f64::consts::FRAC_PI_2, |s| s.heading);
+    let extent = paths.iter().flatten().map(|(x, y)| x.abs().max(y.abs())).fold(0.1, f64::max) * 1.15;
+    let mut chart = ChartBuilder::on(area)
+        .caption(format!("Best trajectories: {title}"), ("sans-serif", 22))
+        .margin(15)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(-extent..extent, -extent..extent)?;
+    chart.configure_mesh().x_desc("x (m)").y_desc("y (m)").label_style(("sans-serif", 14)).draw()?;
+    let target = heading + config.target_deg.to_radians();
+    let arrow = (extent * 0.9 * libm::cos(target), extent * 0.9 * libm::sin(target));
+    chart
+        .draw_series(LineSeries::new([(0.0, 0.0), arrow], BLACK.stroke_width(2)))?
+        .label(format!("target {:+}°", config.target_deg))
+        .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK));
+    // The arrow head.
+    let back = |turn: f64| (arrow.0 - extent * 0.06 * libm::cos(target + turn), arrow.1 - extent * 0.06 * libm::sin(target + turn));
+    chart.draw_series(LineSeries::new([back(0.4), arrow, back(-0.4)], BLACK.stroke_width(2)))?;
+    let colours = [BLUE, RED, GREEN];
+    for (k, (c, p)) in champions.iter().zip(&paths).enumerate() {
+        let colour = colours[k % 3];
+        let f = c.result.fitness.expect("champions are valid");
+        chart
+            .draw_series(LineSeries::new(p.iter().copied(), colour.stroke_width(2)))?
+            .label(format!("#{} gen {} fitness {:.4} δ {:.1}°", k + 1, c.generation, f.fitness, f.delta.to_degrees()))
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour));
+    }
+    chart.draw_series(std::iter::once(Circle::new((0.0, 0.0), 4, BLACK.filled())))?;
+    chart.configure_series_labels().background_style(WHITE).border_style(BLACK).label_font(("sans-serif", 14)).draw()?;
+    area.present()?;
+    Ok(())
+}

@@ -1,0 +1,288 @@
+//! One learning run and its folder: `config.toml`, `body.json`, `generations.csv`,
+//! `evaluations.csv`, `best/` and the figures.
+
+use crate::config::ExperimentConfig;
+use crate::evaluator::Evaluator;
+use crate::genome::Genome;
+use crate::population::{Generation, Population};
+use crate::substrate::Substrate;
+use anyhow::{Context, bail};
+use protocol::{Body, CpgParams, EvaluationRequest, EvaluationResult, Layout, Sample, SimProfile, Validity};
+use serde::{Deserialize, Serialize};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Everything a run used: written as `config.toml`, read back by `replay`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunConfig {
+    /// The robot's name; the body itself is in `body.json` beside this file.
+    pub robot: String,
+    /// Target angle (degrees, + to the robot's left).
+    pub target_deg: f64,
+    /// The one seed of the run.
+    pub seed: u64,
+    pub experiment: ExperimentConfig,
+    pub profile: SimProfile,
+}
+
+/// The summary of one generation: a `generations.csv` row.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct GenerationSummary {
+    pub generation: u32,
+    pub best_fitness: f64,
+    pub mean_fitness: f64,
+    pub median_fitness: f64,
+    pub best_delta_deg: f64,
+    pub mean_delta_deg: f64,
+    pub best_dist_projection: f64,
+    pub best_length_tra: f64,
+    pub species: usize,
+    pub evaluations: usize,
+    pub wall_seconds: f64,
+}
+
+const GENERATION_HEADER: &str = "generation,best_fitness,mean_fitness,median_fitness,best_delta_deg,mean_delta_deg,best_dist_projection,best_length_tra,species,evaluations,wall_seconds";
+
+impl GenerationSummary {
+    /// Summarises a generation. Means and the median are over valid evaluations; the best is
+    /// the fittest individual (NaN figures if none was valid).
+    pub fn of(g: &Generation, evaluations: usize, wall_seconds: f64) -> Self {
+        let valid: Vec<&protocol::Fitness> = g.results.iter().filter_map(|r| r.fitness.as_ref()).collect();
+        let mut fit: Vec<f64> = valid.iter().map(|f| f.fitness).collect();
+        fit.sort_by(f64::total_cmp);
+        let n = fit.len();
+        let mean = |v: &mut dyn Iterator<Item = f64>| if n == 0 { f64::NAN } else { v.sum::<f64>() / n as f64 };
+        let median = if n == 0 { f64::NAN } else if n % 2 == 1 { fit[n / 2] } else { (fit[n / 2 - 1] + fit[n / 2]) / 2.0 };
+        let best = g.results[g.best()].fitness;
+        GenerationSummary {
+            generation: g.number,
+            best_fitness: best.map_or(f64::NAN, |f| f.fitness),
+            mean_fitness: mean(&mut fit.iter().copied()),
+            median_fitness: median,
+            best_delta_deg: best.map_or(f64::NAN, |f| f.delta.to_degrees()),
+            mean_delta_deg: mean(&mut valid.iter().map(|f| f.delta.to_degrees())),
+            best_dist_projection: best.map_or(f64::NAN, |f| f.dist_projection),
+            best_length_tra: best.map_or(f64::NAN, |f| f.length_tra),
+            species: g.species,
+            evaluations,
+            wall_seconds,
+        }
+    }
+
+    fn csv_row(&self) -> String {
+        format!(
+            "{},{},{},{},{},{},{},{},{},{},{:.3}\n",
+            self.generation,
+            self.best_fitness,
+            self.mean_fitness,
+            self.median_fitness,
+            self.best_delta_deg,
+            self.mean_delta_deg,
+            self.best_dist_projection,
+            self.best_length_tra,
+            self.species,
+            self.evaluations,
+            self.wall_seconds
+        )
+    }
+}
+
+/// An individual worth keeping: one of the best seen so far.
+#[derive(Clone, Debug)]
+pub struct Champion {
+    pub generation: u32,
+    pub individual: usize,
+    pub genome: Genome,
+    pub controller: CpgParams,
+    pub result: EvaluationResult,
+}
+
+impl Champion {
+    pub fn fitness(&self) -> f64 {
+        self.result.score()
+    }
+}
+
+/// What a finished (or stopped) run reports.
+#[derive(Clone, Debug)]
+pub struct RunOutcome {
+    pub summaries: Vec<GenerationSummary>,
+    /// The best three individuals seen, best first.
+    pub champions: Vec<Champion>,
+    /// Whether the run was stopped before its last generation.
+    pub interrupted: bool,
+}
+
+/// Hooks for showing progress; the library itself prints nothing.
+pub trait Progress {
+    fn generation(&mut self, _summary: &GenerationSummary, _best_ever: f64) {}
+}
+
+impl Progress for () {}
+
+/// Runs the experiment of `config` on `body`, writing into `out` as it goes. `stop` is checked
+/// between generations: when set, the run ends after the generation in flight and keeps what
+/// is done.
+pub fn run(
+    config: &RunConfig,
+    body: &Body,
+    out: &Path,
+    evaluator: &mut dyn Evaluator,
+    progress: &mut dyn Progress,
+    stop: &AtomicBool,
+) -> anyhow::Result<RunOutcome> {
+    config.experiment.validate().map_err(anyhow::Error::msg).context("the experiment config")?;
+    config.profile.validate()?;
+    let layout = Layout::new(body, &config.profile.geometry)?;
+    let substrate = Substrate::new(body, &layout);
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    write(&out.join("config.toml"), &toml::to_string(config)?)?;
+    write(&out.join("body.json"), &protocol::robot_file::to_json(body))?;
+    let mut generations_csv = csv(&out.join("generations.csv"), GENERATION_HEADER)?;
+    let mut evaluations_csv = csv(&out.join("evaluations.csv"), "generation,individual,fitness,delta,dist_projection,penalty,length_tra,valid,reason")?;
+
+    let mut population = Population::new(config.experiment.clone(), config.seed);
+    let mut summaries = Vec::new();
+    let mut champions: Vec<Champion> = Vec::new();
+    let started = std::time::Instant::now();
+    let mut evaluations = 0;
+    let generations = config.experiment.evolution.generations;
+    let mut interrupted = false;
+    for number in 0..generations {
+        if stop.load(Ordering::SeqCst) {
+            interrupted = true;
+            break;
+        }
+        let request = |controller| EvaluationRequest {
+            body: body.clone(),
+            controller,
+            target_deg: config.target_deg,
+            profile: config.profile.clone(),
+        };
+        let g = population.evaluate(&substrate, request, evaluator);
+        evaluations += g.results.len();
+        for (i, r) in g.results.iter().enumerate() {
+            evaluations_csv.write_all(evaluation_row(number, i, r).as_bytes())?;
+        }
+        let summary = GenerationSummary::of(&g, evaluations, started.elapsed().as_secs_f64());
+        generations_csv.write_all(summary.csv_row().as_bytes())?;
+        generations_csv.flush()?;
+        evaluations_csv.flush()?;
+        keep_champions(&mut champions, &g);
+        progress.generation(&summary, champions.first().map_or(f64::NEG_INFINITY, Champion::fitness));
+        summaries.push(summary);
+        if number + 1 < generations {
+            population.advance(&g.fitness);
+        }
+    }
+    if let Some(best) = champions.first() {
+        write_best(&out.join("best"), best)?;
+    }
+    crate::plots::draw_all(out, &summaries, &champions, config)?;
+    Ok(RunOutcome { summaries, champions, interrupted })
+}
+
+fn evaluation_row(generation: u32, individual: usize, r: &EvaluationResult) -> String {
+    let reason = match &r.validity {
+        Validity::Valid => String::new(),
+        Validity::Invalid(why) => format!("\"{}\"", why.replace('"', "'")),
+    };
+    match r.fitness {
+        Some(f) => format!(
+            "{generation},{individual},{},{},{},{},{},true,{reason}\n",
+            f.fitness, f.delta, f.dist_projection, f.penalty, f.length_tra
+        ),
+        None => format!("{generation},{individual},,,,,,false,{reason}\n"),
+    }
+}
+
+/// Keeps the three fittest distinct genomes seen so far (earlier ones win ties). Elites come
+/// back every generation with the same result, so a genome already kept is skipped.
+fn keep_champions(champions: &mut Vec<Champion>, g: &Generation) {
+    for i in 0..g.genomes.len() {
+        if g.results[i].fitness.is_none() || champions.iter().any(|c| c.genome == g.genomes[i]) {
+            continue;
+        }
+        champions.push(Champion {
+            generation: g.number,
+            individual: i,
+            genome: g.genomes[i].clone(),
+            controller: g.params[i].clone(),
+            result: g.results[i].clone(),
+        });
+    }
+    champions.sort_by(|a, b| b.fitness().total_cmp(&a.fitness()).then((a.generation, a.individual).cmp(&(b.generation, b.individual))));
+    champions.truncate(3);
+}
+
+/// `best/`: the genome, its controller (the JSON `worker simulate --controller` reads), its
+/// trajectory and its result.
+fn write_best(dir: &Path, best: &Champion) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir)?;
+    write(&dir.join("genome.json"), &(serde_json::to_string_pretty(&best.genome)? + "\n"))?;
+    write(&dir.join("controller.json"), &(serde_json::to_string_pretty(&best.controller)? + "\n"))?;
+    write(&dir.join("trajectory.csv"), &worker::output::trajectory_csv(&best.result.trajectory))?;
+    let f = best.result.fitness.expect("champions are valid");
+    let result = serde_json::json!({
+        "generation": best.generation,
+        "individual": best.individual,
+        "fitness": f.fitness,
+        "delta": f.delta,
+        "dist_projection": f.dist_projection,
+        "penalty": f.penalty,
+        "length_tra": f.length_tra,
+        "fitness_bits": format!("{:016x}", f.fitness.to_bits()),
+    });
+    write(&dir.join("result.json"), &(serde_json::to_string_pretty(&result)? + "\n"))
+}
+
+fn write(path: &Path, text: &str) -> anyhow::Result<()> {
+    worker::output::write_atomic(path, text).with_context(|| format!("writing {}", path.display()))
+}
+
+fn csv(path: &Path, header: &str) -> anyhow::Result<std::io::BufWriter<std::fs::File>> {
+    let mut f = std::io::BufWriter::new(std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?);
+    writeln!(f, "{header}")?;
+    Ok(f)
+}
+
+/// What `replay` found.
+#[derive(Clone, Debug)]
+pub struct Replay {
+    pub stored_fitness: f64,
+    pub replayed_fitness: f64,
+    pub trajectory_identical: bool,
+}
+
+impl Replay {
+    pub fn exact(&self) -> bool {
+        self.stored_fitness.to_bits() == self.replayed_fitness.to_bits() && self.trajectory_identical
+    }
+}
+
+/// Re-evaluates the stored best controller of the run in `dir`.
+pub fn replay(dir: &Path) -> anyhow::Result<Replay> {
+    let read = |name: &str| -> anyhow::Result<String> {
+        let p: PathBuf = dir.join(name);
+        std::fs::read_to_string(&p).with_context(|| format!("reading {} (is {} a run folder?)", p.display(), dir.display()))
+    };
+    let config: RunConfig = toml::from_str(&read("config.toml")?).context("config.toml")?;
+    let body = protocol::robot_file::parse(&read("body.json")?, "body.json")?;
+    let controller: CpgParams = serde_json::from_str(&read("best/controller.json")?).context("best/controller.json")?;
+    let stored: serde_json::Value = serde_json::from_str(&read("best/result.json")?).context("best/result.json")?;
+    let Some(bits) = stored["fitness_bits"].as_str().and_then(|b| u64::from_str_radix(b, 16).ok()) else {
+        bail!("best/result.json has no fitness_bits");
+    };
+    let request = EvaluationRequest { body, controller, target_deg: config.target_deg, profile: config.profile };
+    let result = worker::evaluate::evaluate(&request)?;
+    let replayed_fitness = result.score();
+    let trajectory_identical = worker::output::trajectory_csv(&result.trajectory) == read("best/trajectory.csv")?;
+    Ok(Replay { stored_fitness: f64::from_bits(bits), replayed_fitness, trajectory_identical })
+}
+
+/// The core's trajectory from T0, for figures.
+pub fn planar(trajectory: &[Sample]) -> Vec<(f64, f64)> {
+    trajectory.iter().map(|s| (s.x, s.y)).collect()
+}

@@ -1,0 +1,158 @@
+//! Learning runs end to end, small enough for CI: the run folder, determinism, replay and
+//! stopping.
+
+use coordinator::config::ExperimentConfig;
+use coordinator::evaluator::{Evaluator, LocalEvaluator};
+use coordinator::run::{RunConfig, replay, run};
+use protocol::{EvaluationRequest, EvaluationResult, SimProfile};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::atomic::AtomicBool;
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("dirloco-run-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+fn small(seed: u64) -> RunConfig {
+    let mut experiment = ExperimentConfig::default();
+    experiment.evolution.generations = 3;
+    experiment.evolution.population = 8;
+    let mut profile = SimProfile::default();
+    profile.timing.duration_seconds = 3.0;
+    RunConfig { robot: "gecko7".into(), target_deg: -20.0, seed, experiment, profile }
+}
+
+fn body() -> protocol::Body {
+    protocol::robot_file::builtin("gecko7").unwrap()
+}
+
+/// generations.csv without its wall-clock column.
+fn generations_without_time(dir: &Path) -> String {
+    std::fs::read_to_string(dir.join("generations.csv"))
+        .unwrap()
+        .lines()
+        .map(|l| l.rsplit_once(',').unwrap().0.to_string())
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+#[test]
+fn a_run_writes_its_folder_and_replays_exactly() {
+    let dir = scratch("folder");
+    let outcome = run(&small(1), &body(), &dir, &mut LocalEvaluator::new(2), &mut (), &AtomicBool::new(false)).unwrap();
+    assert!(!outcome.interrupted);
+    assert_eq!(outcome.summaries.len(), 3);
+    for f in ["config.toml", "body.json", "generations.csv", "evaluations.csv", "best/genome.json", "best/controller.json", "best/trajectory.csv", "best/result.json"] {
+        assert!(dir.join(f).is_file(), "{f} missing");
+    }
+    for f in ["fitness", "delta", "trajectories"] {
+        for ext in ["png", "svg"] {
+            let p = dir.join(format!("{f}.{ext}"));
+            assert!(std::fs::metadata(&p).unwrap().len() > 1000, "{} is empty", p.display());
+        }
+    }
+    let generations = std::fs::read_to_string(dir.join("generations.csv")).unwrap();
+    assert_eq!(
+        generations.lines().next().unwrap(),
+        "generation,best_fitness,mean_fitness,median_fitness,best_delta_deg,mean_delta_deg,best_dist_projection,best_length_tra,species,evaluations,wall_seconds"
+    );
+    assert_eq!(generations.lines().count(), 4);
+    assert_eq!(std::fs::read_to_string(dir.join("evaluations.csv")).unwrap().lines().count(), 1 + 3 * 8);
+    // The best controller is the JSON `worker simulate --controller` reads, for this body.
+    let params: protocol::CpgParams = serde_json::from_str(&std::fs::read_to_string(dir.join("best/controller.json")).unwrap()).unwrap();
+    params.validate(&body(), &protocol::Layout::new(&body(), &Default::default()).unwrap()).unwrap();
+    // Elitism: the best fitness never falls.
+    assert!(outcome.summaries.windows(2).all(|w| w[1].best_fitness >= w[0].best_fitness));
+    let r = replay(&dir).unwrap();
+    assert!(r.exact(), "{r:?}");
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+/// Evaluates like the local pool but hands results back in reverse order of completion work.
+struct Reversed;
+impl Evaluator for Reversed {
+    fn evaluate(&mut self, batch: &[EvaluationRequest]) -> Vec<EvaluationResult> {
+        let mut out: Vec<(usize, EvaluationResult)> =
+            batch.iter().enumerate().rev().map(|(i, r)| (i, coordinator::evaluator::evaluate_one(r))).collect();
+        out.sort_by_key(|(i, _)| *i);
+        out.into_iter().map(|(_, r)| r).collect()
+    }
+}
+
+#[test]
+fn the_same_seed_gives_the_same_run_whatever_the_threads() {
+    let (a, b, c, d) = (scratch("det-a"), scratch("det-b"), scratch("det-c"), scratch("det-d"));
+    run(&small(4), &body(), &a, &mut LocalEvaluator::new(1), &mut (), &AtomicBool::new(false)).unwrap();
+    run(&small(4), &body(), &b, &mut LocalEvaluator::new(2), &mut (), &AtomicBool::new(false)).unwrap();
+    run(&small(4), &body(), &c, &mut Reversed, &mut (), &AtomicBool::new(false)).unwrap();
+    run(&small(5), &body(), &d, &mut LocalEvaluator::new(2), &mut (), &AtomicBool::new(false)).unwrap();
+    assert_eq!(generations_without_time(&a), generations_without_time(&b));
+    assert_eq!(generations_without_time(&a), generations_without_time(&c));
+    let read = |d: &Path, f: &str| std::fs::read_to_string(d.join(f)).unwrap();
+    assert_eq!(read(&a, "evaluations.csv"), read(&b, "evaluations.csv"));
+    assert_eq!(read(&a, "best/genome.json"), read(&c, "best/genome.json"));
+    assert_ne!(read(&a, "evaluations.csv"), read(&d, "evaluations.csv"), "another seed, another run");
+    for dir in [a, b, c, d] {
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+}
+
+#[test]
+fn a_stopped_run_keeps_what_is_done() {
+    let dir = scratch("stop");
+    let outcome = run(&small(2), &body(), &dir, &mut LocalEvaluator::new(2), &mut (), &AtomicBool::new(true)).unwrap();
+    assert!(outcome.interrupted);
+    assert!(outcome.summaries.is_empty());
+    assert!(dir.join("config.toml").is_file() && dir.join("generations.csv").is_file());
+
+    /// Stops after the first generation, as Ctrl-C would.
+    struct StopAfterOne<'a>(&'a AtomicBool);
+    impl coordinator::run::Progress for StopAfterOne<'_> {
+        fn generation(&mut self, _: &coordinator::run::GenerationSummary, _: f64) {
+            self.0.store(true, std::sync::atomic::Ordering::SeqCst);
+        }
+    }
+    let dir2 = scratch("stop2");
+    let stop = AtomicBool::new(false);
+    let outcome = run(&small(2), &body(), &dir2, &mut LocalEvaluator::new(2), &mut StopAfterOne(&stop), &stop).unwrap();
+    assert!(outcome.interrupted);
+    assert_eq!(outcome.summaries.len(), 1);
+    assert!(dir2.join("best/controller.json").is_file(), "the best so far is kept");
+    assert!(replay(&dir2).unwrap().exact());
+    std::fs::remove_dir_all(dir).unwrap();
+    std::fs::remove_dir_all(dir2).unwrap();
+}
+
+#[test]
+fn the_cli_refuses_bad_input_clearly() {
+    let bin = env!("CARGO_BIN_EXE_coordinator");
+    let dir = scratch("cli");
+    let out = dir.to_str().unwrap();
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["run", "spider9", "--seed", "1", "--out", out], "--target"),
+        (vec!["run", "spider9", "--target", "0", "--out", out], "--seed"),
+        (vec!["run", "nosuch", "--target", "0", "--seed", "1", "--out", out], "built-in robots"),
+        (vec!["run", "spider9", "--target", "0", "--seed", "1", "--population", "1", "--out", out], "population"),
+        (vec!["run", "spider9", "--target", "0", "--seed", "1", "--config", "/nonexistent.toml", "--out", out], "/nonexistent.toml"),
+        (vec!["replay", "/nonexistent-run"], "run folder"),
+    ];
+    for (args, needle) in cases {
+        let o = Command::new(bin).args(&args).output().unwrap();
+        assert!(!o.status.success(), "{args:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(needle) && !err.contains("panicked"), "{args:?}: {err}");
+    }
+    let o = Command::new(bin)
+        .args(["run", "gecko7", "--target", "10", "--seed", "3", "--generations", "2", "--population", "4", "--duration", "2", "--out", out])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("generation 1 best"));
+    let again = Command::new(bin).args(["run", "gecko7", "--target", "10", "--seed", "3", "--out", out]).output().unwrap();
+    assert!(String::from_utf8_lossy(&again.stderr).contains("already holds a run"));
+    let r = Command::new(bin).args(["replay", out]).output().unwrap();
+    assert!(r.status.success() && String::from_utf8_lossy(&r.stdout).contains("exactly"));
+    std::fs::remove_dir_all(dir).unwrap();
+}
