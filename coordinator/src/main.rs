@@ -113,10 +113,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             experiment.validate().map_err(anyhow::Error::msg).context("the experiment config")?;
             let mut sim = match &profile {
                 None => protocol::SimProfile::default(),
-                Some(p) => {
-                    let text = std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
-                    toml::from_str(&text).with_context(|| format!("{}: not a valid sim profile", p.display()))?
-                }
+                Some(p) => worker::profile_edit::load(p)?,
             };
             if let Some(d) = duration {
                 sim.timing.duration_seconds = d;

@@ -119,10 +119,7 @@ impl ProfileArgs {
     fn build(&self) -> anyhow::Result<SimProfile> {
         let mut p = match &self.profile {
             None => SimProfile::default(),
-            Some(path) => {
-                let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-                toml::from_str(&text).with_context(|| format!("{}: not a valid sim profile", path.display()))?
-            }
+            Some(path) => worker::profile_edit::load(path)?,
         };
         if let Some(d) = self.duration {
             p.timing.duration_seconds = d;

@@ -1,7 +1,13 @@
-//! `--set section.key=value`: changing one sim-profile setting from the command line.
+//! Sim profiles from the command line: `--profile FILE.toml` and `--set section.key=value`.
 
 use anyhow::{Context, bail};
 use protocol::SimProfile;
+
+/// Reads a sim profile TOML file (the form `worker profile` prints).
+pub fn load(path: &std::path::Path) -> anyhow::Result<SimProfile> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    toml::from_str(&text).with_context(|| format!("{}: not a valid sim profile", path.display()))
+}
 
 /// Returns `profile` with the setting at the dotted `key` replaced by `value`, read as a TOML
 /// value (`2`, `1e-3`, `true`, `"impulse"` or a bare word, `[0.1, 0.1, 0.05]`).
