@@ -60,6 +60,11 @@ pub struct Genome {
     pub connections: Vec<ConnectionGene>,
 }
 
+/// A fresh weight: N(0, initial σ), within the weight limit.
+fn fresh_weight(rng: &mut ChaCha8Rng, mutation: &MutationConfig) -> f64 {
+    gaussian(rng, mutation.initial_weight_sigma).clamp(-mutation.weight_limit, mutation.weight_limit)
+}
+
 /// A Gaussian draw (Box-Muller on the seeded generator, with pinned transcendentals).
 pub fn gaussian(rng: &mut ChaCha8Rng, sigma: f64) -> f64 {
     let u1: f64 = 1.0 - rng.random::<f64>(); // (0, 1]
@@ -82,7 +87,7 @@ impl Genome {
                     innovation: from * OUTPUTS + k,
                     from,
                     to: FIRST_OUTPUT + k,
-                    weight: gaussian(rng, mutation.initial_weight_sigma).clamp(-mutation.weight_limit, mutation.weight_limit),
+                    weight: fresh_weight(rng, mutation),
                     enabled: true,
                 });
             }
@@ -168,8 +173,7 @@ impl Genome {
             if self.connections.iter().any(|c| c.innovation == innovation) {
                 continue;
             }
-            let weight = gaussian(rng, mutation.initial_weight_sigma).clamp(-mutation.weight_limit, mutation.weight_limit);
-            self.insert_connection(ConnectionGene { innovation, from, to, weight, enabled: true });
+            self.insert_connection(ConnectionGene { innovation, from, to, weight: fresh_weight(rng, mutation), enabled: true });
             return true;
         }
         false

@@ -42,7 +42,12 @@ impl Generation {
 }
 
 fn best_index(fitness: &[f64]) -> usize {
-    (0..fitness.len()).max_by(|&a, &b| fitness[a].total_cmp(&fitness[b]).then(b.cmp(&a))).expect("a non-empty population")
+    (0..fitness.len()).max_by(|&a, &b| by_fitness(fitness, a, b)).expect("a non-empty population")
+}
+
+/// Orders individuals by fitness; of equals, the earlier (lower index) counts as fitter.
+pub fn by_fitness(fitness: &[f64], a: usize, b: usize) -> std::cmp::Ordering {
+    fitness[a].total_cmp(&fitness[b]).then(b.cmp(&a))
 }
 
 /// The learner's whole state between generations.
@@ -111,7 +116,7 @@ impl Population {
 
         // Ranks 1 (worst) to n (best); equal fitness: the earlier individual ranks higher.
         let mut order: Vec<usize> = (0..n).collect();
-        order.sort_by(|&a, &b| fitness[a].total_cmp(&fitness[b]).then(b.cmp(&a)));
+        order.sort_by(|&a, &b| by_fitness(fitness, a, b));
         let mut rank = vec![0.0; n];
         for (r, &i) in order.iter().enumerate() {
             rank[i] = (r + 1) as f64;
@@ -164,7 +169,7 @@ fn tournament(rng: &mut ChaCha8Rng, members: &[usize], fitness: &[f64], size: us
     let mut best = members[rng.random_range(0..members.len())];
     for _ in 1..size {
         let c = members[rng.random_range(0..members.len())];
-        if fitness[c].total_cmp(&fitness[best]).then(best.cmp(&c)).is_gt() {
+        if by_fitness(fitness, c, best).is_gt() {
             best = c;
         }
     }

@@ -54,7 +54,7 @@ impl GenerationSummary {
         fit.sort_by(f64::total_cmp);
         let n = fit.len();
         let mean = |v: &mut dyn Iterator<Item = f64>| if n == 0 { f64::NAN } else { v.sum::<f64>() / n as f64 };
-        let median = if n == 0 { f64::NAN } else if n % 2 == 1 { fit[n / 2] } else { (fit[n / 2 - 1] + fit[n / 2]) / 2.0 };
+        let median = worker::bench::median(fit.clone());
         let best = g.results[g.best()].fitness;
         GenerationSummary {
             generation: g.number,

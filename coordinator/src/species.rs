@@ -55,7 +55,7 @@ impl Speciation {
     /// Makes each species' best member (by `fitness`) its representative for the next generation.
     pub fn choose_representatives(&mut self, genomes: &[Genome], fitness: &[f64]) {
         for s in &mut self.species {
-            let best = *s.members.iter().max_by(|&&a, &&b| fitness[a].total_cmp(&fitness[b]).then(b.cmp(&a))).expect("non-empty");
+            let best = *s.members.iter().max_by(|&&a, &&b| crate::population::by_fitness(fitness, a, b)).expect("non-empty");
             s.representative = genomes[best].clone();
         }
     }

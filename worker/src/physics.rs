@@ -225,7 +225,8 @@ impl RobotWorld {
         let up = *r * GVec3::Z;
         CorePose {
             position: [t.x as f64, t.y as f64, t.z as f64],
-            heading: libm_atan2(front.y as f64, front.x as f64),
+            // Pinned atan2, so headings do not depend on the platform's libm.
+            heading: libm::atan2(front.y as f64, front.x as f64),
             up_z: up.z as f64,
         }
     }
@@ -280,9 +281,4 @@ impl RobotWorld {
 fn quat(r: &Mat3) -> Quat {
     let col = |j: usize| GVec3::new(r[0][j] as f32, r[1][j] as f32, r[2][j] as f32);
     Quat::from_mat3(&GMat3::from_cols(col(0), col(1), col(2)))
-}
-
-/// atan2 from a pinned implementation, so headings do not depend on the platform's libm.
-fn libm_atan2(y: f64, x: f64) -> f64 {
-    libm::atan2(y, x)
 }
