@@ -1,14 +1,17 @@
 //! The evaluation seam: the learner hands over a batch of requests and gets one result per
 //! request back, in the batch's order, whoever computed them and in whatever order they ended.
+//! [`LocalEvaluator`] is a thread pool in this process; [`crate::cluster`] sends the batch to
+//! Zenoh workers.
 
-use protocol::{EvaluationRequest, EvaluationResult, Validity};
+use protocol::{EvaluationRequest, EvaluationResult};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Evaluates batches of requests.
 pub trait Evaluator {
-    /// One result per request, in the order of `batch`.
-    fn evaluate(&mut self, batch: &[EvaluationRequest]) -> Vec<EvaluationResult>;
+    /// One result per request, in the order of `batch` (generation `generation`'s individuals).
+    /// An error means the batch could not be evaluated at all (no result is made up).
+    fn evaluate(&mut self, generation: u32, batch: &[EvaluationRequest]) -> anyhow::Result<Vec<EvaluationResult>>;
 }
 
 /// Runs evaluations on this machine, one simulation per thread.
@@ -28,21 +31,14 @@ impl LocalEvaluator {
     }
 }
 
-/// One evaluation, with a bad request turned into an invalid result rather than an abort.
+/// One evaluation, with a bad request turned into an invalid result rather than an abort
+/// (the same function the Zenoh workers run).
 pub fn evaluate_one(request: &EvaluationRequest) -> EvaluationResult {
-    match worker::evaluate::evaluate(request) {
-        Ok(result) => result,
-        Err(e) => EvaluationResult {
-            trajectory: Vec::new(),
-            fitness: None,
-            validity: Validity::Invalid(format!("the request was refused: {e}")),
-            sim_seconds: 0.0,
-        },
-    }
+    worker::serve::simulate(request)
 }
 
 impl Evaluator for LocalEvaluator {
-    fn evaluate(&mut self, batch: &[EvaluationRequest]) -> Vec<EvaluationResult> {
+    fn evaluate(&mut self, _generation: u32, batch: &[EvaluationRequest]) -> anyhow::Result<Vec<EvaluationResult>> {
         let next = AtomicUsize::new(0);
         let results: Vec<Mutex<Option<EvaluationResult>>> = batch.iter().map(|_| Mutex::new(None)).collect();
         std::thread::scope(|s| {
@@ -56,6 +52,6 @@ impl Evaluator for LocalEvaluator {
                 });
             }
         });
-        results.into_iter().map(|m| m.into_inner().expect("unpoisoned").expect("every job ran")).collect()
+        Ok(results.into_iter().map(|m| m.into_inner().expect("unpoisoned").expect("every job ran")).collect())
     }
 }

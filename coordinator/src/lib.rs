@@ -5,16 +5,21 @@
 //! * [`population`]: the evolution loop; start reading here.
 //! * [`genome`], [`innovation`], [`species`], [`activation`]: NEAT for CPPNs.
 //! * [`cppn`]: a genome as a network; [`substrate`]: querying it for a body's CPG.
-//! * [`evaluator`]: the seam where evaluations are computed (a local thread pool here).
+//! * [`evaluator`]: the seam where evaluations are computed: a local thread pool, or
+//!   [`cluster`], Zenoh workers on any number of hosts.
+//! * [`run`]: one learning run and its folder; [`plots`]: its figures; [`launch`]: several
+//!   runs at once over one pool.
 //! * [`config`]: every learner parameter.
 //!
 //! **Invariant:** the algorithm modules do no IO.
 pub mod activation;
+pub mod cluster;
 pub mod config;
 pub mod cppn;
 pub mod evaluator;
 pub mod genome;
 pub mod innovation;
+pub mod launch;
 pub mod plots;
 pub mod population;
 pub mod run;

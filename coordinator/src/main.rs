@@ -1,11 +1,13 @@
 //! The `coordinator` binary: parses arguments and calls the library.
 
 use anyhow::{Context, bail};
-use clap::{Parser, Subcommand};
+use clap::{Args, Parser, Subcommand};
+use coordinator::cluster::{ClusterOptions, ClusterStatus};
 use coordinator::config::ExperimentConfig;
-use coordinator::evaluator::LocalEvaluator;
+use coordinator::launch::{self, Backend, Observer, PlannedRun};
 use coordinator::run::{GenerationSummary, Progress, RunConfig};
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
+use std::time::Duration;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::Arc;
@@ -23,17 +25,78 @@ struct Cli {
     command: Command,
 }
 
+/// Where the evaluations run.
+#[derive(Args)]
+struct ClusterArgs {
+    /// Simulations this process runs itself, over the same Zenoh keys as remote workers
+    /// (default: one per core; 0: remote workers only).
+    #[arg(long)]
+    local_workers: Option<usize>,
+    /// Where remote workers connect, e.g. tcp/0.0.0.0:7447 (repeatable). Without it nothing
+    /// listens and only the local workers evaluate.
+    #[arg(long, value_name = "ENDPOINT")]
+    listen: Vec<String>,
+    /// The cluster: keys live under dirloco/<cluster>/, so clusters on one network never mix.
+    #[arg(long, default_value = protocol::keys::DEFAULT_CLUSTER)]
+    cluster: String,
+    /// A Zenoh config file (JSON5), e.g. deploy/coordinator-tls.json5; --listen overrides its
+    /// endpoints.
+    #[arg(long, value_name = "FILE")]
+    zenoh_config: Option<PathBuf>,
+    /// Seconds after which a job that has not come back goes to another worker.
+    #[arg(long, default_value_t = 120.0)]
+    eval_timeout: f64,
+    /// Evaluate in this process's threads, without Zenoh (for comparison and debugging).
+    #[arg(long, conflicts_with_all = ["listen", "zenoh_config"])]
+    in_process: bool,
+}
+
+impl ClusterArgs {
+    fn backend(&self, experiment: &str) -> anyhow::Result<Backend> {
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let local_workers = self.local_workers.unwrap_or(cores);
+        if self.in_process {
+            if local_workers == 0 {
+                bail!("--in-process needs at least one local worker");
+            }
+            return Ok(Backend::InProcess { threads: local_workers });
+        }
+        if !(self.eval_timeout.is_finite() && self.eval_timeout > 0.0) {
+            bail!("--eval-timeout {}: expected a positive number of seconds", self.eval_timeout);
+        }
+        protocol::keys::check_chunk("cluster", &self.cluster).map_err(anyhow::Error::msg)?;
+        if local_workers == 0 && self.listen.is_empty() && self.zenoh_config.is_none() {
+            bail!("--local-workers 0 needs --listen ENDPOINT (or a --zenoh-config that listens): no worker could reach this coordinator");
+        }
+        Ok(Backend::Cluster(ClusterOptions {
+            cluster: self.cluster.clone(),
+            experiment: launch::key_safe(experiment),
+            listen: self.listen.clone(),
+            zenoh_config: self.zenoh_config.clone(),
+            local_workers,
+            job_timeout: Duration::from_secs_f64(self.eval_timeout),
+            ..ClusterOptions::default()
+        }))
+    }
+}
+
 #[derive(Subcommand)]
 enum Command {
-    /// Run one learning run and write its folder: config.toml, body.json, generations.csv,
-    /// evaluations.csv, best/ and figures (PNG and SVG). Ctrl-C stops after the generation in
-    /// flight and keeps what is done.
+    /// Run learning runs and write their folders: config.toml, body.json, generations.csv,
+    /// evaluations.csv, dispatch.csv, best/ and figures (PNG and SVG).
+    ///
+    /// The evaluations go to Zenoh workers: the coordinator's own (--local-workers, one per
+    /// core by default, so one machine needs no setup) and any `worker serve` that connects to
+    /// --listen. Several targets (--target -40,-20,0,20,40) learn at once and share the
+    /// workers. The same seed gives the same run, whatever the workers. Ctrl-C stops after the
+    /// generation in flight and keeps what is done.
     Run {
         /// A built-in robot name or the path of a robot file.
         robot: String,
-        /// Target direction in degrees relative to the robot's heading; + is to its left.
-        #[arg(long, allow_hyphen_values = true)]
-        target: f64,
+        /// Target direction(s) in degrees relative to the robot's heading; + is to its left.
+        /// Several, comma-separated, run at once, each in OUT/<robot>_t<target>_s<seed>/.
+        #[arg(long, allow_hyphen_values = true, value_delimiter = ',', required = true)]
+        target: Vec<f64>,
         /// The run's one seed: the same seed and config give the same run.
         #[arg(long)]
         seed: u64,
@@ -52,12 +115,12 @@ enum Command {
         /// A sim profile TOML file (`worker profile` prints the default).
         #[arg(long, value_name = "FILE.toml")]
         profile: Option<PathBuf>,
-        /// Simulations at once on this machine (0: one per core).
-        #[arg(long, default_value_t = 0)]
-        threads: usize,
-        /// The run folder (created; an existing run there is refused).
+        /// The run folder (one target), or the folder of the run folders (several). An
+        /// existing run is refused.
         #[arg(long)]
         out: PathBuf,
+        #[command(flatten)]
+        cluster: ClusterArgs,
     },
     /// Re-evaluate a run's stored best controller and check it reproduces the stored fitness
     /// and trajectory exactly.
@@ -81,10 +144,36 @@ fn main() -> ExitCode {
     }
 }
 
-/// The progress bar: generation, best fitness and δ, species, ETA.
-struct Bar(ProgressBar);
+/// One progress bar per run, and a line for the cluster.
+struct Bars {
+    runs: Vec<ProgressBar>,
+    cluster: ProgressBar,
+}
 
-impl Progress for Bar {
+impl Bars {
+    fn new(runs: &[PlannedRun], generations: u32) -> Bars {
+        let multi = MultiProgress::new();
+        let style = ProgressStyle::with_template("{prefix:24} gen {pos:>3}/{len} [{bar:25}] {elapsed_precise} ETA {eta_precise}  {msg}")
+            .expect("a valid template")
+            .progress_chars("=> ");
+        let runs = runs
+            .iter()
+            .map(|r| {
+                let bar = multi.add(ProgressBar::new(generations as u64));
+                bar.set_style(style.clone());
+                bar.set_prefix(r.name.clone());
+                bar
+            })
+            .collect();
+        let cluster = multi.add(ProgressBar::new_spinner());
+        cluster.set_style(ProgressStyle::with_template("{msg}").expect("a valid template"));
+        Bars { runs, cluster }
+    }
+}
+
+struct RunBar(ProgressBar);
+
+impl Progress for RunBar {
     fn generation(&mut self, s: &GenerationSummary, best_ever: f64) {
         self.0.set_position(s.generation as u64 + 1);
         self.0.set_message(format!(
@@ -94,9 +183,30 @@ impl Progress for Bar {
     }
 }
 
+impl Observer for Bars {
+    fn run(&self, index: usize) -> Box<dyn Progress + '_> {
+        Box::new(RunBar(self.runs[index].clone()))
+    }
+
+    fn cluster(&self, s: &ClusterStatus) {
+        let waiting = if s.workers == 0 { "  (waiting for workers)" } else { "" };
+        self.cluster.set_message(format!(
+            "workers {} ({} slots)  busy {}  queued {}  {:.1} evaluations/s  done {}  re-queued {}  dropped {}{waiting}",
+            s.workers,
+            s.slots,
+            s.busy,
+            s.queued,
+            s.per_second,
+            s.completed,
+            s.requeued,
+            s.duplicates + s.rejected
+        ));
+    }
+}
+
 fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
-        Command::Run { robot, target, seed, generations, population, duration, config, profile, threads, out } => {
+        Command::Run { robot, target, seed, generations, population, duration, config, profile, out, cluster } => {
             let mut experiment = match &config {
                 None => ExperimentConfig::default(),
                 Some(p) => {
@@ -119,15 +229,27 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 sim.timing.duration_seconds = d;
             }
             sim.validate()?;
-            if !(target.is_finite() && target.abs() <= 360.0) {
-                bail!("--target {target}: expected degrees in [-360, 360]");
-            }
-            if out.join("config.toml").exists() {
-                bail!("{} already holds a run; choose another --out", out.display());
+            if target.iter().any(|t| !(t.is_finite() && t.abs() <= 360.0)) {
+                bail!("--target {target:?}: expected degrees in [-360, 360]");
             }
             let body = protocol::robot_file::load(&robot)?;
             protocol::Layout::new(&body, &sim.geometry)?;
-            let run_config = RunConfig { robot: body.name.clone(), target_deg: target, seed, experiment, profile: sim };
+            let runs: Vec<PlannedRun> = target
+                .iter()
+                .map(|&t| {
+                    let name = launch::run_name(&body.name, t, seed);
+                    let folder = if target.len() == 1 { out.clone() } else { out.join(&name) };
+                    let config = RunConfig { robot: body.name.clone(), target_deg: t, seed, experiment: experiment.clone(), profile: sim.clone() };
+                    PlannedRun { name, config, body: body.clone(), out: folder }
+                })
+                .collect();
+            for r in &runs {
+                if r.out.join("config.toml").exists() {
+                    bail!("{} already holds a run; choose another --out", r.out.display());
+                }
+            }
+            let experiment_name = out.file_name().map_or("experiment".into(), |n| n.to_string_lossy().into_owned());
+            let backend = cluster.backend(&experiment_name)?;
 
             let stop = Arc::new(AtomicBool::new(false));
             let flag = stop.clone();
@@ -139,46 +261,65 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             })
             .context("installing the Ctrl-C handler")?;
 
-            let mut evaluator = LocalEvaluator::new(threads);
-            let total = run_config.experiment.evolution.generations;
-            let bar = ProgressBar::new(total as u64);
-            bar.set_style(
-                ProgressStyle::with_template("{prefix} gen {pos}/{len} [{bar:30}] {elapsed_precise} ETA {eta_precise}  {msg}")
-                    .expect("a valid template")
-                    .progress_chars("=> "),
-            );
-            bar.set_prefix(format!("{} {:+}° seed {}", run_config.robot, target, seed));
+            let generations = experiment.evolution.generations;
+            let how = match &backend {
+                Backend::InProcess { threads } => format!("{threads} threads in this process"),
+                Backend::Cluster(o) => format!(
+                    "{} local worker slots{}, cluster {:?}",
+                    o.local_workers,
+                    if o.listen.is_empty() { String::new() } else { format!(", remote workers on {}", o.listen.join(" ")) },
+                    o.cluster
+                ),
+            };
             eprintln!(
-                "coordinator: {} generations × {} on {} threads -> {}",
-                total,
-                run_config.experiment.evolution.population,
-                evaluator.threads(),
+                "coordinator: {} run(s) of {} generations × {} on {how} -> {}",
+                runs.len(),
+                generations,
+                experiment.evolution.population,
                 out.display()
             );
-            let mut progress = Bar(bar.clone());
-            let outcome = coordinator::run::run(&run_config, &body, &out, &mut evaluator, &mut progress, &stop)?;
-            bar.finish();
-            let first = outcome.summaries.first();
-            let last = outcome.summaries.last();
-            if let (Some(a), Some(b)) = (first, last) {
-                println!(
-                    "{} {:+}° seed {}: generation 0 best {:.4} (δ {:.1}°), generation {} best {:.4} (δ {:.1}°, distProjection {:.3} m); {} evaluations in {:.0} s{} -> {}",
-                    run_config.robot,
-                    target,
-                    seed,
-                    a.best_fitness,
-                    a.best_delta_deg,
-                    b.generation,
-                    b.best_fitness,
-                    b.best_delta_deg,
-                    b.best_dist_projection,
-                    b.evaluations,
-                    b.wall_seconds,
-                    if outcome.interrupted { " (stopped early)" } else { "" },
-                    out.display()
-                );
+            let bars = Bars::new(&runs, generations);
+            let outcomes = launch::run_all(&runs, &backend, &bars, &stop)?;
+            for b in &bars.runs {
+                b.finish();
             }
-            Ok(if outcome.interrupted { ExitCode::from(130) } else { ExitCode::SUCCESS })
+            bars.cluster.finish();
+            let mut failed = false;
+            let mut interrupted = false;
+            for (r, outcome) in runs.iter().zip(outcomes) {
+                match outcome {
+                    Err(e) => {
+                        failed = true;
+                        eprintln!("coordinator: {e:#}");
+                    }
+                    Ok(outcome) => {
+                        interrupted |= outcome.interrupted;
+                        if let (Some(a), Some(b)) = (outcome.summaries.first(), outcome.summaries.last()) {
+                            println!(
+                                "{}: generation 0 best {:.4} (δ {:.1}°), generation {} best {:.4} (δ {:.1}°, distProjection {:.3} m); {} evaluations in {:.0} s{} -> {}",
+                                r.name,
+                                a.best_fitness,
+                                a.best_delta_deg,
+                                b.generation,
+                                b.best_fitness,
+                                b.best_delta_deg,
+                                b.best_dist_projection,
+                                b.evaluations,
+                                b.wall_seconds,
+                                if outcome.interrupted { " (stopped early)" } else { "" },
+                                r.out.display()
+                            );
+                        }
+                    }
+                }
+            }
+            Ok(if failed {
+                ExitCode::from(2)
+            } else if interrupted {
+                ExitCode::from(130)
+            } else {
+                ExitCode::SUCCESS
+            })
         }
         Command::Replay { dir } => {
             let r = coordinator::run::replay(&dir)?;

@@ -89,15 +89,15 @@ impl Population {
         substrate: &Substrate,
         request: impl Fn(CpgParams) -> EvaluationRequest,
         evaluator: &mut dyn Evaluator,
-    ) -> Generation {
+    ) -> anyhow::Result<Generation> {
         let params = self.cpg_params(substrate);
         let batch: Vec<EvaluationRequest> = params.iter().cloned().map(request).collect();
-        let results = evaluator.evaluate(&batch);
-        assert_eq!(results.len(), batch.len(), "an evaluator returns one result per request");
+        let results = evaluator.evaluate(self.generation, &batch)?;
+        anyhow::ensure!(results.len() == batch.len(), "the evaluator returned {} results for {} requests", results.len(), batch.len());
         let fitness: Vec<f64> = results.iter().map(EvaluationResult::score).collect();
         self.speciation.speciate(&self.genomes, &self.config.species);
         self.speciation.choose_representatives(&self.genomes, &fitness);
-        Generation {
+        Ok(Generation {
             number: self.generation,
             genomes: self.genomes.clone(),
             params,
@@ -105,7 +105,7 @@ impl Population {
             fitness,
             species: self.speciation.species.len(),
             threshold: self.speciation.threshold,
-        }
+        })
     }
 
     /// Breeds the next generation from the evaluated one's fitness.
@@ -185,8 +185,8 @@ mod tests {
     /// CPPN must learn, with negative fitness everywhere.
     struct Toy;
     impl Evaluator for Toy {
-        fn evaluate(&mut self, batch: &[EvaluationRequest]) -> Vec<EvaluationResult> {
-            batch
+        fn evaluate(&mut self, _generation: u32, batch: &[EvaluationRequest]) -> anyhow::Result<Vec<EvaluationResult>> {
+            Ok(batch
                 .iter()
                 .map(|r| {
                     let w = r.controller.oscillators[0].w_xy;
@@ -198,7 +198,7 @@ mod tests {
                         sim_seconds: 0.0,
                     }
                 })
-                .collect()
+                .collect())
         }
     }
 
@@ -213,7 +213,8 @@ mod tests {
                 &substrate,
                 |controller| EvaluationRequest { body: body.clone(), controller, target_deg: 0.0, profile: Default::default() },
                 &mut Toy,
-            );
+            )
+            .unwrap();
             p.advance(&g.fitness);
             history.push((g.genomes, g.fitness));
         }

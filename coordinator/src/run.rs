@@ -161,7 +161,7 @@ pub fn run(
             target_deg: config.target_deg,
             profile: config.profile.clone(),
         };
-        let g = population.evaluate(&substrate, request, evaluator);
+        let g = population.evaluate(&substrate, request, evaluator)?;
         evaluations += g.results.len();
         for (i, r) in g.results.iter().enumerate() {
             evaluations_csv.write_all(evaluation_row(number, i, r).as_bytes())?;

@@ -73,11 +73,11 @@ fn a_run_writes_its_folder_and_replays_exactly() {
 /// Evaluates like the local pool but hands results back in reverse order of completion work.
 struct Reversed;
 impl Evaluator for Reversed {
-    fn evaluate(&mut self, batch: &[EvaluationRequest]) -> Vec<EvaluationResult> {
+    fn evaluate(&mut self, _generation: u32, batch: &[EvaluationRequest]) -> anyhow::Result<Vec<EvaluationResult>> {
         let mut out: Vec<(usize, EvaluationResult)> =
             batch.iter().enumerate().rev().map(|(i, r)| (i, coordinator::evaluator::evaluate_one(r))).collect();
         out.sort_by_key(|(i, _)| *i);
-        out.into_iter().map(|(_, r)| r).collect()
+        Ok(out.into_iter().map(|(_, r)| r).collect())
     }
 }
 

@@ -11,6 +11,8 @@
 //! * [`fitness`]: the directed-locomotion fitness, Eq. 1-5 of the paper.
 //! * [`evaluation`]: what a worker is asked ([`EvaluationRequest`]) and answers
 //!   ([`EvaluationResult`]).
+//! * [`wire`]: those as postcard messages with a protocol version ([`wire::Job`],
+//!   [`wire::JobResult`]); [`keys`]: the Zenoh key space they travel on.
 //!
 //! This crate knows nothing of rapier or zenoh: it is data and pure functions.
 
@@ -18,10 +20,12 @@ pub mod body;
 pub mod controller;
 pub mod evaluation;
 pub mod fitness;
+pub mod keys;
 pub mod layout;
 pub mod profile;
 pub mod revolve;
 pub mod robot_file;
+pub mod wire;
 
 pub use body::{Body, BodyError, BodyErrorKind, Module, ModuleKind};
 pub use controller::{ControllerError, Coupling, CpgParams, Oscillator};

@@ -7,6 +7,7 @@
 //! * [`cpg`]: the CPG network, integrated exactly between controller updates.
 //! * [`servo`]: the velocity-servo law of a hinge.
 //! * [`controller`]: random controllers and controller files.
+//! * [`serve`]: `worker serve`, the Zenoh evaluation server.
 //! * [`bench`]: the `worker bench` and `worker converge` measurements.
 //! * [`body_view`], [`output`]: what the CLI prints and writes.
 pub mod bench;
@@ -17,4 +18,5 @@ pub mod evaluate;
 pub mod output;
 pub mod physics;
 pub mod profile_edit;
+pub mod serve;
 pub mod servo;

@@ -7,7 +7,7 @@ use protocol::{EvaluationRequest, Layout, SimProfile, Validity};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
-use worker::{bench, body_view, controller, evaluate, output};
+use worker::{bench, body_view, controller, evaluate, output, serve};
 
 /// dirloco's simulator: evaluates modular robots walking in a commanded direction.
 ///
@@ -77,6 +77,29 @@ enum Command {
     Convert {
         /// A built-in robot name or the path of a robot file.
         robot: String,
+    },
+    /// Serve evaluations to a coordinator over Zenoh until SIGTERM or Ctrl-C.
+    ///
+    /// The worker is stateless: every job carries its body, controller, target and sim
+    /// profile. It keeps retrying while the coordinator is not up, reconnects when it
+    /// restarts, and on SIGTERM finishes the jobs it is running before it exits.
+    Serve {
+        /// The coordinator's endpoint, e.g. tcp/10.0.0.5:7447 (repeatable; overrides the
+        /// endpoints of --zenoh-config).
+        #[arg(long, value_name = "ENDPOINT")]
+        connect: Vec<String>,
+        /// Simulations at once; default one per core.
+        #[arg(long)]
+        slots: Option<usize>,
+        /// The cluster to serve: keys live under dirloco/<cluster>/.
+        #[arg(long, default_value = protocol::keys::DEFAULT_CLUSTER)]
+        cluster: String,
+        /// A Zenoh config file (JSON5), e.g. deploy/worker-tls.json5 for TLS and a password.
+        #[arg(long, value_name = "FILE")]
+        zenoh_config: Option<PathBuf>,
+        /// The name this worker gives in logs and results; default host-pid.
+        #[arg(long)]
+        name: Option<String>,
     },
 }
 
@@ -148,7 +171,7 @@ fn main() -> ExitCode {
     tracing_subscriber::fmt()
         .with_writer(std::io::stderr)
         .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "warn".into()),
+            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "warn,worker=info".into()),
         )
         .init();
     match run(Cli::parse()) {
@@ -156,6 +179,22 @@ fn main() -> ExitCode {
         Err(err) => {
             eprintln!("worker: {err:#}");
             ExitCode::from(2)
+        }
+    }
+}
+
+/// Resolves on SIGTERM (systemd, kill) or Ctrl-C.
+async fn stop_signal() {
+    use tokio::signal::unix::{SignalKind, signal};
+    match signal(SignalKind::terminate()) {
+        Ok(mut term) => {
+            tokio::select! {
+                _ = term.recv() => {}
+                _ = tokio::signal::ctrl_c() => {}
+            }
+        }
+        Err(_) => {
+            let _ = tokio::signal::ctrl_c().await;
         }
     }
 }
@@ -273,6 +312,29 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         }
         Command::Profile { profile } => {
             print!("{}", toml::to_string(&profile.build()?)?);
+        }
+        Command::Serve { connect, slots, cluster, zenoh_config, name } => {
+            protocol::keys::check_chunk("cluster", &cluster).map_err(anyhow::Error::msg)?;
+            let slots = slots.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+            if slots == 0 {
+                bail!("--slots must be at least 1");
+            }
+            let config = serve::client_config(&connect, zenoh_config.as_deref())?;
+            let options = serve::ServeOptions {
+                cluster,
+                slots,
+                name: name.unwrap_or_else(serve::default_name),
+                simulator: std::sync::Arc::new(serve::simulate),
+            };
+            // Zenoh needs the multi-thread runtime; two threads drive the network side, the
+            // simulations run on blocking threads.
+            let runtime = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build()?;
+            runtime.block_on(async move {
+                let session = zenoh::open(config).await.map_err(|e| anyhow::anyhow!("opening the Zenoh session: {e}"))?;
+                serve::serve(session.clone(), options, stop_signal()).await?;
+                let _ = session.close().await;
+                anyhow::Ok(())
+            })?;
         }
         Command::Convert { robot } => {
             let body = protocol::robot_file::load(&robot).context("reading the robot")?;

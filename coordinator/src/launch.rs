@@ -1,0 +1,136 @@
+//! Several learning runs at once over one pool of evaluators: what `coordinator run` does with
+//! `--target -40,-20,0,20,40`, and what a suite builds on.
+//!
+//! Each run learns on its own thread and blocks while its generation is evaluated; the runs'
+//! jobs share the cluster round-robin, so the pool stays busy while any run has work.
+
+use crate::cluster::{Cluster, ClusterOptions, ClusterStatus};
+use crate::evaluator::{Evaluator, LocalEvaluator};
+use crate::run::{GenerationSummary, Progress, RunConfig, RunOutcome};
+use anyhow::Context;
+use protocol::Body;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+/// One run to do.
+#[derive(Clone, Debug)]
+pub struct PlannedRun {
+    /// The run's name: its job ids and its key `dirloco/<cluster>/runs/<name>/generation`.
+    pub name: String,
+    pub config: RunConfig,
+    pub body: Body,
+    /// Its folder.
+    pub out: PathBuf,
+}
+
+/// The name of a run: `<robot>_t<target>_s<seed>`, with anything a Zenoh key cannot hold
+/// replaced by `_`.
+pub fn run_name(robot: &str, target_deg: f64, seed: u64) -> String {
+    key_safe(&format!("{robot}_t{target_deg}_s{seed}"))
+}
+
+/// `name` with every character a Zenoh key chunk cannot hold replaced by `_`.
+pub fn key_safe(name: &str) -> String {
+    let safe: String = name.chars().map(|c| if c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.') { c } else { '_' }).collect();
+    if safe.is_empty() { "_".into() } else { safe }
+}
+
+/// Where the evaluations are computed.
+#[derive(Clone, Debug)]
+pub enum Backend {
+    /// A thread pool in this process per run, no Zenoh: `threads` simulations at once each.
+    InProcess { threads: usize },
+    /// The Zenoh cluster: local and remote workers.
+    Cluster(ClusterOptions),
+}
+
+/// Hooks for showing progress of several runs.
+pub trait Observer: Sync {
+    /// The progress hook of run `index` (called once, on the run's thread).
+    fn run(&self, index: usize) -> Box<dyn Progress + '_>;
+    /// The cluster's state, about twice a second while runs are going.
+    fn cluster(&self, _status: &ClusterStatus) {}
+}
+
+/// No display.
+pub struct Quiet;
+
+impl Observer for Quiet {
+    fn run(&self, _index: usize) -> Box<dyn Progress + '_> {
+        Box::new(())
+    }
+}
+
+/// Forwards a run's generations to its display and publishes them on Zenoh.
+struct Publishing<'a> {
+    inner: Box<dyn Progress + 'a>,
+    cluster: &'a Cluster,
+    run: &'a str,
+}
+
+impl Progress for Publishing<'_> {
+    fn generation(&mut self, summary: &GenerationSummary, best_ever: f64) {
+        let mut json = serde_json::to_value(summary).unwrap_or_default();
+        json["run"] = serde_json::Value::from(self.run);
+        self.cluster.publish_generation(self.run, json.to_string());
+        self.inner.generation(summary, best_ever);
+    }
+}
+
+/// Runs every planned run to its end (or until `stop`), all at once. One result per run, in
+/// order; a run that fails does not stop the others.
+pub fn run_all(runs: &[PlannedRun], backend: &Backend, observer: &dyn Observer, stop: &AtomicBool) -> anyhow::Result<Vec<anyhow::Result<RunOutcome>>> {
+    let cluster = match backend {
+        Backend::InProcess { .. } => None,
+        Backend::Cluster(options) => Some(Cluster::start(options.clone()).context("starting the evaluation cluster")?),
+    };
+    let mut evaluators: Vec<Box<dyn Evaluator + Send>> = Vec::new();
+    for run in runs {
+        std::fs::create_dir_all(&run.out).with_context(|| format!("creating {}", run.out.display()))?;
+        evaluators.push(match (&cluster, backend) {
+            (Some(c), _) => Box::new(c.evaluator(&run.name, Some(&run.out.join("dispatch.csv")))?),
+            (None, Backend::InProcess { threads }) => Box::new(LocalEvaluator::new(*threads)),
+            (None, Backend::Cluster(_)) => unreachable!("the cluster was started above"),
+        });
+    }
+    let done = AtomicBool::new(false);
+    let outcomes = std::thread::scope(|s| {
+        if let Some(c) = &cluster {
+            let done = &done;
+            s.spawn(move || {
+                while !done.load(Ordering::SeqCst) {
+                    observer.cluster(&c.status());
+                    std::thread::sleep(Duration::from_millis(500));
+                }
+                observer.cluster(&c.status());
+            });
+        }
+        let handles: Vec<_> = runs
+            .iter()
+            .zip(evaluators.iter_mut())
+            .enumerate()
+            .map(|(i, (run, evaluator))| {
+                let cluster = cluster.as_ref();
+                s.spawn(move || {
+                    let inner = observer.run(i);
+                    let mut progress: Box<dyn Progress> = match cluster {
+                        Some(c) => Box::new(Publishing { inner, cluster: c, run: &run.name }),
+                        None => inner,
+                    };
+                    crate::run::run(&run.config, &run.body, &run.out, evaluator.as_mut(), progress.as_mut(), stop)
+                        .with_context(|| format!("run {}", run.name))
+                })
+            })
+            .collect();
+        let outcomes: Vec<anyhow::Result<RunOutcome>> =
+            handles.into_iter().map(|h| h.join().unwrap_or_else(|_| Err(anyhow::anyhow!("a run's thread panicked")))).collect();
+        done.store(true, Ordering::SeqCst);
+        outcomes
+    });
+    drop(evaluators);
+    if let Some(c) = cluster {
+        c.shutdown();
+    }
+    Ok(outcomes)
+}
