@@ -1,0 +1,246 @@
+//! The harness of the end-to-end tests: it starts the real `coordinator` and `worker`
+//! binaries as processes, talks Zenoh to them, and compares run folders.
+//!
+//! The binaries are the ones `cargo test --workspace` builds beside the test executables
+//! (`target/<profile>/`). Run the tests through the workspace (the README's test command) so
+//! they are fresh.
+
+use anyhow::{Context, anyhow, bail};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// A built binary of the workspace.
+pub fn bin(name: &str) -> PathBuf {
+    let exe = std::env::current_exe().expect("the test executable's path");
+    // target/<profile>/deps/<test> -> target/<profile>/<name>
+    let dir = exe.parent().and_then(Path::parent).expect("target/<profile>/deps");
+    let path = dir.join(name);
+    assert!(
+        path.exists(),
+        "{} is missing: run the tests through the workspace (cargo test --release --workspace), which builds it",
+        path.display()
+    );
+    path
+}
+
+/// The workspace root (for deploy/ files).
+pub fn workspace() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("tests/ is in the workspace").to_path_buf()
+}
+
+/// A fresh empty folder under the system temp dir.
+pub fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("dirloco-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("creating a scratch dir");
+    dir
+}
+
+/// A TCP port nobody listens on now.
+pub fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0").and_then(|l| l.local_addr()).expect("a free port").port()
+}
+
+/// A child process, killed when dropped; its output goes to a log file.
+pub struct Proc {
+    pub child: Child,
+    pub log: PathBuf,
+    pub name: String,
+}
+
+impl Proc {
+    /// Starts `program args`, logging to `log`, with `RUST_LOG` set so its decisions show.
+    pub fn start(name: &str, program: &Path, args: &[String], log: &Path) -> Proc {
+        let file = std::fs::File::create(log).expect("creating a log file");
+        let child = Command::new(program)
+            .args(args)
+            .env("RUST_LOG", "info,zenoh=warn")
+            .stdout(file.try_clone().expect("a log handle"))
+            .stderr(file)
+            .stdin(Stdio::null())
+            .spawn()
+            .unwrap_or_else(|e| panic!("starting {}: {e}", program.display()));
+        Proc { child, log: log.to_path_buf(), name: name.to_string() }
+    }
+
+    pub fn pid(&self) -> i32 {
+        self.child.id() as i32
+    }
+
+    /// Sends a signal (SIGKILL, SIGSTOP, SIGCONT, SIGTERM).
+    pub fn signal(&self, signal: i32) {
+        // SAFETY: kill(2) on our own child's pid.
+        unsafe { libc::kill(self.pid(), signal) };
+    }
+
+    /// Waits for the process to exit, at most `timeout`; its exit status.
+    pub fn wait(&mut self, timeout: Duration) -> anyhow::Result<std::process::ExitStatus> {
+        let start = Instant::now();
+        loop {
+            if let Some(status) = self.child.try_wait()? {
+                return Ok(status);
+            }
+            if start.elapsed() > timeout {
+                bail!("{} did not exit within {timeout:?}; its log:\n{}", self.name, self.log_text());
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    }
+
+    /// Waits for a successful exit.
+    pub fn wait_success(&mut self, timeout: Duration) {
+        let status = self.wait(timeout).unwrap_or_else(|e| panic!("{e}"));
+        assert!(status.success(), "{} exited with {status}; its log:\n{}", self.name, self.log_text());
+    }
+
+    pub fn running(&mut self) -> bool {
+        matches!(self.child.try_wait(), Ok(None))
+    }
+
+    pub fn log_text(&self) -> String {
+        std::fs::read_to_string(&self.log).unwrap_or_default()
+    }
+}
+
+impl Drop for Proc {
+    fn drop(&mut self) {
+        self.signal(libc::SIGCONT);
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// The arguments of a short experiment every test uses: `generations` × 20 with 5 s
+/// evaluations on spider9, seed 3.
+pub fn experiment_args(generations: u32, out: &Path) -> Vec<String> {
+    let mut a: Vec<String> = ["run", "spider9", "--target", "20", "--seed", "3", "--population", "20", "--duration", "5"].iter().map(|s| s.to_string()).collect();
+    a.extend(["--generations".into(), generations.to_string(), "--out".into(), out.display().to_string()]);
+    a
+}
+
+/// The same experiment evaluated in the coordinator's own threads, without Zenoh: the
+/// reference every distributed run must equal.
+pub fn reference_run(generations: u32, dir: &Path) -> PathBuf {
+    let out = dir.join(format!("reference-{generations}"));
+    let mut args = experiment_args(generations, &out);
+    args.extend(["--in-process".into(), "--local-workers".into(), "2".into()]);
+    let mut p = Proc::start("reference coordinator", &bin("coordinator"), &args, &dir.join(format!("reference-{generations}.log")));
+    p.wait_success(Duration::from_secs(300));
+    out
+}
+
+/// A coordinator that only serves remote workers, listening on `port`.
+pub fn coordinator(dir: &Path, name: &str, generations: u32, port: u16, extra: &[&str]) -> (Proc, PathBuf) {
+    let out = dir.join(name);
+    let mut args = experiment_args(generations, &out);
+    args.extend(["--local-workers".into(), "0".into(), "--listen".into(), format!("tcp/127.0.0.1:{port}"), "--cluster".into(), "test".into()]);
+    args.extend(extra.iter().map(|s| s.to_string()));
+    (Proc::start(name, &bin("coordinator"), &args, &dir.join(format!("{name}.log"))), out)
+}
+
+/// A worker process serving the test cluster on `port`.
+pub fn worker(dir: &Path, name: &str, port: u16, slots: usize, extra: &[&str]) -> Proc {
+    let mut args: Vec<String> = ["serve", "--cluster", "test", "--name", name, "--slots", &slots.to_string(), "--connect", &format!("tcp/127.0.0.1:{port}")]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    args.extend(extra.iter().map(|s| s.to_string()));
+    Proc::start(name, &bin("worker"), &args, &dir.join(format!("{name}.log")))
+}
+
+/// Polls `done` every 20 ms until it holds, failing after `timeout` with `what`.
+pub fn wait_for(what: &str, timeout: Duration, mut done: impl FnMut() -> bool) {
+    let start = Instant::now();
+    while !done() {
+        assert!(start.elapsed() < timeout, "timed out after {timeout:?} waiting for {what}");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// Lines in a file (0 if it does not exist yet).
+pub fn lines(path: &Path) -> usize {
+    std::fs::read_to_string(path).map_or(0, |t| t.lines().count())
+}
+
+/// Asserts two run folders hold the same run: every result file equal byte for byte, and
+/// `generations.csv` equal but for its wall-clock column.
+pub fn assert_same_run(a: &Path, b: &Path) {
+    for file in ["config.toml", "body.json", "evaluations.csv", "best/genome.json", "best/controller.json", "best/trajectory.csv", "best/result.json"] {
+        let (x, y) = (read(&a.join(file)), read(&b.join(file)));
+        assert!(x == y, "{file} differs between {} and {}", a.display(), b.display());
+    }
+    let strip = |t: String| t.lines().map(|l| l.rsplit_once(',').map_or(l, |(head, _)| head).to_string()).collect::<Vec<_>>();
+    assert_eq!(strip(read(&a.join("generations.csv"))), strip(read(&b.join("generations.csv"))), "generations.csv differs");
+}
+
+fn read(path: &Path) -> String {
+    std::fs::read_to_string(path).unwrap_or_else(|e| panic!("reading {}: {e}", path.display()))
+}
+
+/// One row of a run's `dispatch.csv`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Attempt {
+    pub generation: u32,
+    pub individual: u32,
+    pub attempt: u32,
+    pub worker: String,
+    pub outcome: String,
+}
+
+/// Reads a run's `dispatch.csv`.
+pub fn dispatch(run: &Path) -> Vec<Attempt> {
+    read(&run.join("dispatch.csv"))
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let f: Vec<&str> = l.splitn(5, ',').collect();
+            Attempt {
+                generation: f[0].parse().unwrap(),
+                individual: f[1].parse().unwrap(),
+                attempt: f[2].parse().unwrap(),
+                worker: f[3].to_string(),
+                outcome: f[4].split("\",").next().unwrap_or("").trim_matches('"').to_string(),
+            }
+        })
+        .collect()
+}
+
+/// Asserts every evaluation of a `generations` × `population` run was accepted exactly once.
+pub fn assert_counted_once(run: &Path, generations: u32, population: u32) -> Vec<Attempt> {
+    let rows = dispatch(run);
+    let mut accepted: Vec<(u32, u32)> = rows.iter().filter(|r| r.outcome == "accepted").map(|r| (r.generation, r.individual)).collect();
+    accepted.sort();
+    let expected: Vec<(u32, u32)> = (0..generations).flat_map(|g| (0..population).map(move |i| (g, i))).collect();
+    assert_eq!(accepted, expected, "every evaluation accepted exactly once");
+    rows
+}
+
+/// A Zenoh client session of the test itself, connected to `endpoint`.
+pub async fn client(endpoint: &str) -> anyhow::Result<zenoh::Session> {
+    let mut c = zenoh::Config::default();
+    let set = |c: &mut zenoh::Config, k: &str, v: &str| c.insert_json5(k, v).map_err(|e| anyhow!("{k}: {e}"));
+    set(&mut c, "mode", r#""client""#)?;
+    set(&mut c, "scouting/multicast/enabled", "false")?;
+    set(&mut c, "connect/endpoints", &format!(r#"["{endpoint}"]"#))?;
+    set(&mut c, "connect/timeout_ms", "10000")?;
+    zenoh::open(c).await.map_err(|e| anyhow!("connecting to {endpoint}: {e}"))
+}
+
+/// Waits until `count` workers of `cluster` hold liveliness tokens (the same signal the
+/// coordinator dispatches on); their zids.
+pub async fn wait_for_workers(session: &zenoh::Session, cluster: &str, count: usize, timeout: Duration) -> anyhow::Result<Vec<String>> {
+    let sub = session.liveliness().declare_subscriber(protocol::keys::workers(cluster)).history(true).await.map_err(|e| anyhow!("{e}"))?;
+    let mut alive = std::collections::BTreeSet::new();
+    let deadline = tokio::time::Instant::now() + timeout;
+    while alive.len() < count {
+        let sample = tokio::time::timeout_at(deadline, sub.recv_async()).await.context("waiting for worker tokens")?.map_err(|e| anyhow!("{e}"))?;
+        if let Ok(t) = protocol::keys::parse_worker_token(cluster, sample.key_expr().as_str()) {
+            match sample.kind() {
+                zenoh::sample::SampleKind::Put => alive.insert(t.zid),
+                zenoh::sample::SampleKind::Delete => alive.remove(&t.zid),
+            };
+        }
+    }
+    Ok(alive.into_iter().collect())
+}

@@ -1,0 +1,176 @@
+//! The cluster end to end: a coordinator process and worker processes over loopback TCP.
+//! Every distributed run must equal the in-process run of the same seed, bit for bit, and
+//! count every evaluation exactly once, whatever happens to the workers.
+
+use harness::*;
+use std::path::PathBuf;
+use std::sync::OnceLock;
+use std::time::Duration;
+
+const GENERATIONS: u32 = 3;
+const LONG: u32 = 8;
+const POPULATION: u32 = 20;
+const RUN_TIMEOUT: Duration = Duration::from_secs(240);
+
+fn dir() -> &'static PathBuf {
+    static DIR: OnceLock<PathBuf> = OnceLock::new();
+    DIR.get_or_init(|| scratch("cluster"))
+}
+
+/// The in-process reference runs, computed once per test binary.
+fn reference(generations: u32) -> PathBuf {
+    static SHORT: OnceLock<PathBuf> = OnceLock::new();
+    static LONGER: OnceLock<PathBuf> = OnceLock::new();
+    let cell = if generations == GENERATIONS { &SHORT } else { &LONGER };
+    cell.get_or_init(|| reference_run(generations, dir())).clone()
+}
+
+fn runtime() -> tokio::runtime::Runtime {
+    // Zenoh needs the multi-thread runtime.
+    tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().unwrap()
+}
+
+#[test]
+fn two_processes_equal_the_in_process_run() {
+    let port = free_port();
+    let (mut c, out) = coordinator(dir(), "two-processes", GENERATIONS, port, &[]);
+    let _w = worker(dir(), "solo", port, 1, &[]);
+    c.wait_success(RUN_TIMEOUT);
+    assert_same_run(&out, &reference(GENERATIONS));
+    let rows = assert_counted_once(&out, GENERATIONS, POPULATION);
+    assert!(rows.iter().all(|r| r.worker.starts_with("solo/")), "all from the one worker");
+}
+
+#[test]
+fn three_workers_give_the_same_run_as_one() {
+    let port = free_port();
+    let (mut c, out) = coordinator(dir(), "three-workers", GENERATIONS, port, &[]);
+    let _w: Vec<Proc> = (0..3).map(|i| worker(dir(), &format!("trio{i}"), port, 1, &[])).collect();
+    c.wait_success(RUN_TIMEOUT);
+    assert_same_run(&out, &reference(GENERATIONS));
+    assert_counted_once(&out, GENERATIONS, POPULATION);
+}
+
+#[test]
+fn a_killed_worker_loses_nothing() {
+    let port = free_port();
+    let (mut c, out) = coordinator(dir(), "kill", LONG, port, &[]);
+    let victim = worker(dir(), "victim", port, 1, &[]);
+    let _survivor = worker(dir(), "survivor", port, 1, &[]);
+    // Kill -9 in the middle of a generation, once a first one is done.
+    wait_for("the first generation", RUN_TIMEOUT, || lines(&out.join("evaluations.csv")) > 1 + POPULATION as usize + 3);
+    victim.signal(libc::SIGKILL);
+    c.wait_success(RUN_TIMEOUT);
+    assert_same_run(&out, &reference(LONG));
+    let rows = assert_counted_once(&out, LONG, POPULATION);
+    let after_kill = rows.iter().filter(|r| r.worker.starts_with("survivor/") && r.outcome == "accepted").count();
+    assert!(after_kill > 0, "the survivor took over");
+}
+
+#[test]
+fn a_hung_worker_loses_its_jobs_at_the_deadline() {
+    let port = free_port();
+    let (mut c, out) = coordinator(dir(), "hang", LONG, port, &["--eval-timeout", "2"]);
+    let hung = worker(dir(), "hung", port, 1, &[]);
+    let _healthy = worker(dir(), "healthy", port, 1, &[]);
+    wait_for("the first generation", RUN_TIMEOUT, || lines(&out.join("evaluations.csv")) > 1 + POPULATION as usize);
+    // A frozen process keeps its connection: only the deadline can take its job back.
+    hung.signal(libc::SIGSTOP);
+    c.wait_success(RUN_TIMEOUT);
+    assert_same_run(&out, &reference(LONG));
+    let rows = assert_counted_once(&out, LONG, POPULATION);
+    assert!(
+        rows.iter().any(|r| r.outcome.contains("deadline")),
+        "the hung worker's job was re-queued at its deadline: {:?}",
+        rows.iter().filter(|r| r.outcome != "accepted").collect::<Vec<_>>()
+    );
+}
+
+#[test]
+fn a_worker_that_starts_late_joins() {
+    let port = free_port();
+    let (mut c, out) = coordinator(dir(), "late", LONG, port, &[]);
+    let _early = worker(dir(), "early", port, 1, &[]);
+    wait_for("the first generation", RUN_TIMEOUT, || lines(&out.join("generations.csv")) > 1);
+    let _late = worker(dir(), "late", port, 1, &[]);
+    c.wait_success(RUN_TIMEOUT);
+    assert_same_run(&out, &reference(LONG));
+    let rows = assert_counted_once(&out, LONG, POPULATION);
+    assert!(rows.iter().any(|r| r.worker.starts_with("late/") && r.outcome == "accepted"), "the late worker got work");
+}
+
+#[test]
+fn workers_reconnect_to_a_restarted_coordinator() {
+    let port = free_port();
+    let (first, out1) = coordinator(dir(), "restart-1", LONG, port, &[]);
+    let _w = worker(dir(), "faithful", port, 1, &[]);
+    wait_for("the first coordinator's first generation", RUN_TIMEOUT, || lines(&out1.join("generations.csv")) > 1);
+    first.signal(libc::SIGKILL);
+    drop(first);
+    // The same worker process, never restarted, serves the new coordinator on the same port.
+    let (mut second, out2) = coordinator(dir(), "restart-2", GENERATIONS, port, &[]);
+    second.wait_success(RUN_TIMEOUT);
+    assert_same_run(&out2, &reference(GENERATIONS));
+    let rows = assert_counted_once(&out2, GENERATIONS, POPULATION);
+    assert!(rows.iter().all(|r| r.worker.starts_with("faithful/")));
+}
+
+#[test]
+fn garbage_and_alien_messages_crash_neither_side() {
+    let port = free_port();
+    let (mut c, out) = coordinator(dir(), "garbage", LONG, port, &[]);
+    let mut w = worker(dir(), "sturdy", port, 1, &[]);
+    let rt = runtime();
+    let endpoint = format!("tcp/127.0.0.1:{port}");
+    let refusals = rt.block_on(async {
+        let s = client(&endpoint).await.unwrap();
+        let zids = wait_for_workers(&s, "test", 1, Duration::from_secs(30)).await.unwrap();
+        let jobs = protocol::keys::worker_jobs("test", &zids[0]);
+
+        // Tokens the coordinator must ignore: malformed, another version.
+        let _t1 = s.liveliness().declare_token("dirloco/test/workers/junk").await.unwrap();
+        let _t2 = s.liveliness().declare_token("dirloco/test/workers/ffff/99/4").await.unwrap();
+        // A worker of our version that answers garbage, then one that answers another version.
+        let me = s.zid().to_string();
+        let q = s.declare_queryable(protocol::keys::worker_jobs("test", &me)).complete(true).await.unwrap();
+        let _t3 = s.liveliness().declare_token(protocol::keys::worker_token("test", &me, protocol::wire::PROTOCOL_VERSION, 2)).await.unwrap();
+        let liar = tokio::spawn(async move {
+            let mut n = 0u32;
+            while let Ok(query) = q.recv_async().await {
+                let payload: Vec<u8> = if n % 2 == 0 { vec![0xde, 0xad, 0xbe, 0xef] } else { vec![42, 0, 1, 2, 3] };
+                let _ = query.reply(query.key_expr().clone(), payload).await;
+                n += 1;
+            }
+        });
+        // Garbage, a result where a job belongs, and another version, sent to the real worker.
+        let mut refusals = Vec::new();
+        for payload in [vec![1u8, 2, 3], vec![], vec![1, 1, 0, 0], vec![77, 0, 9, 9, 9]] {
+            let replies = s.get(&jobs).payload(payload).timeout(Duration::from_secs(10)).await.unwrap();
+            while let Ok(reply) = replies.recv_async().await {
+                match reply.result() {
+                    Err(e) => refusals.push(e.payload().try_to_string().unwrap().into_owned()),
+                    Ok(_) => panic!("the worker accepted garbage"),
+                }
+            }
+        }
+        // Garbage where generation summaries are published.
+        s.put("dirloco/test/runs/x/generation", vec![0xffu8; 16]).await.unwrap();
+        (refusals, liar, s, [_t1, _t2, _t3])
+    });
+    let (refusals, liar, session, tokens) = refusals;
+    assert_eq!(refusals.len(), 4);
+    assert!(refusals.iter().all(|r| r.starts_with("refused:")), "{refusals:?}");
+    assert!(refusals.iter().any(|r| r.contains("protocol version 77")), "{refusals:?}");
+    c.wait_success(RUN_TIMEOUT);
+    assert!(w.running(), "the worker survived");
+    assert_same_run(&out, &reference(LONG));
+    assert_counted_once(&out, LONG, POPULATION);
+    let log = c.log_text();
+    assert!(log.contains("malformed worker token") && log.contains("protocol version 99"), "the coordinator named the bad tokens:\n{log}");
+    assert!(log.contains("retiring a worker slot"), "the coordinator stopped using the worker that answers garbage:\n{log}");
+    rt.block_on(async {
+        drop(tokens);
+        liar.abort();
+        let _ = session.close().await;
+    });
+}
