@@ -13,6 +13,7 @@
 //!
 //! **Invariant:** the algorithm modules do no IO.
 pub mod activation;
+pub mod bench;
 pub mod cluster;
 pub mod config;
 pub mod cppn;

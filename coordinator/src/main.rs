@@ -122,6 +122,31 @@ enum Command {
         #[command(flatten)]
         cluster: ClusterArgs,
     },
+    /// Measure evaluations per second through the cluster: rounds of random controllers, as
+    /// a generation is sent. With --noop the local workers (and `worker serve --noop`) answer
+    /// without simulating, which measures the coordinator's and Zenoh's cost per evaluation.
+    Bench {
+        /// A built-in robot name or the path of a robot file.
+        #[arg(default_value = "spider9")]
+        robot: String,
+        /// Evaluations per round.
+        #[arg(long, default_value_t = 100)]
+        jobs: usize,
+        /// Rounds; the median round's rate is reported.
+        #[arg(long, default_value_t = 3)]
+        rounds: usize,
+        /// Seconds per evaluation after settling (default 60).
+        #[arg(long)]
+        duration: Option<f64>,
+        /// Local workers answer at once without simulating.
+        #[arg(long)]
+        noop: bool,
+        /// Wait for this many worker slots before timing (default: the local workers', or 1).
+        #[arg(long)]
+        min_slots: Option<usize>,
+        #[command(flatten)]
+        cluster: ClusterArgs,
+    },
     /// Re-evaluate a run's stored best controller and check it reproduces the stored fitness
     /// and trajectory exactly.
     Replay {
@@ -320,6 +345,41 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             } else {
                 ExitCode::SUCCESS
             })
+        }
+        Command::Bench { robot, jobs, rounds, duration, noop, min_slots, cluster } => {
+            let Backend::Cluster(options) = cluster.backend("bench")? else {
+                bail!("--in-process does not use the cluster: bench measures the cluster");
+            };
+            if jobs == 0 || rounds == 0 {
+                bail!("--jobs and --rounds must be at least 1");
+            }
+            let body = protocol::robot_file::load(&robot)?;
+            let mut profile = protocol::SimProfile::default();
+            if let Some(d) = duration {
+                profile.timing.duration_seconds = d;
+            }
+            profile.validate()?;
+            let min_slots = min_slots.unwrap_or(options.local_workers.max(1));
+            let simulator: worker::serve::Simulator = if noop { Arc::new(worker::serve::noop) } else { Arc::new(worker::serve::simulate) };
+            let setup = coordinator::bench::BenchSetup { options, simulator, body, profile: profile.clone(), jobs, rounds, min_slots };
+            let told = std::cell::Cell::new(false);
+            let report = coordinator::bench::run(setup, &|slots| {
+                if !told.replace(true) {
+                    eprintln!("coordinator: waiting for {min_slots} worker slots ({slots} so far)");
+                }
+            })?;
+            let rates: Vec<String> = report.rates.iter().map(|r| format!("{r:.1}")).collect();
+            println!(
+                "{robot}, {} s evaluations{}, {} workers with {} slots: {rounds} rounds of {jobs}: {} evaluations/s; median {:.1} µs per evaluation",
+                profile.timing.duration_seconds,
+                if noop { " (no-op simulation)" } else { "" },
+                report.workers,
+                report.slots,
+                rates.join(" "),
+                report.seconds_per_evaluation * 1e6
+            );
+            println!("payloads per evaluation: job {} bytes, result {} bytes (postcard, before Zenoh's framing)", report.job_bytes, report.result_bytes);
+            Ok(ExitCode::SUCCESS)
         }
         Command::Replay { dir } => {
             let r = coordinator::run::replay(&dir)?;

@@ -100,6 +100,10 @@ enum Command {
         /// The name this worker gives in logs and results; default host-pid.
         #[arg(long)]
         name: Option<String>,
+        /// Answer every job at once with an empty result of the right size, without
+        /// simulating: for measuring the dispatch path (`coordinator bench --noop`).
+        #[arg(long)]
+        noop: bool,
     },
 }
 
@@ -313,7 +317,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Profile { profile } => {
             print!("{}", toml::to_string(&profile.build()?)?);
         }
-        Command::Serve { connect, slots, cluster, zenoh_config, name } => {
+        Command::Serve { connect, slots, cluster, zenoh_config, name, noop } => {
             protocol::keys::check_chunk("cluster", &cluster).map_err(anyhow::Error::msg)?;
             let slots = slots.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
             if slots == 0 {
@@ -324,7 +328,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 cluster,
                 slots,
                 name: name.unwrap_or_else(serve::default_name),
-                simulator: std::sync::Arc::new(serve::simulate),
+                simulator: if noop { std::sync::Arc::new(serve::noop) } else { std::sync::Arc::new(serve::simulate) },
             };
             // Zenoh needs the multi-thread runtime; two threads drive the network side, the
             // simulations run on blocking threads.
