@@ -17,7 +17,7 @@
 #   deploy/start-workers.sh hosts.txt tls/coord.lab.example:7447 --zenoh-config /etc/dirloco/worker-tls.json5
 # For workers that survive reboots, use the systemd unit (deploy/dirloco-worker.service).
 set -euo pipefail
-usage() { sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'; exit 2; }
+usage() { sed -n '2,/^set /p' "$0" | grep '^#' | sed 's/^# \{0,1\}//'; exit 2; }
 stop=false
 if [ "${1:-}" = "--stop" ]; then stop=true; shift; fi
 [ $# -ge 1 ] || usage

@@ -595,3 +595,29 @@ impl ClusterEvaluator {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn runs_share_the_pool_round_robin() {
+        let request = Arc::new(EvaluationRequest {
+            body: protocol::robot_file::load("spider9").unwrap(),
+            controller: protocol::CpgParams { oscillators: Vec::new(), couplings: Vec::new() },
+            target_deg: 0.0,
+            profile: Default::default(),
+        });
+        let (tx, _rx) = mpsc::channel();
+        let mut state = State::default();
+        // Run 0 queues 4 jobs, run 1 two, run 2 none, run 3 three.
+        for (run, n) in [4, 2, 0, 3].into_iter().enumerate() {
+            let queue = (0..n)
+                .map(|i| PendingJob { run, generation: 0, individual: i, attempt: 0, request: request.clone(), deliver: tx.clone() })
+                .collect();
+            state.runs.push(RunQueue { name: format!("r{run}"), queue });
+        }
+        let order: Vec<(usize, u32)> = std::iter::from_fn(|| pop_round_robin(&mut state)).map(|j| (j.run, j.individual)).collect();
+        assert_eq!(order, [(0, 0), (1, 0), (3, 0), (0, 1), (1, 1), (3, 1), (0, 2), (3, 2), (0, 3)]);
+    }
+}

@@ -174,3 +174,37 @@ fn garbage_and_alien_messages_crash_neither_side() {
         let _ = session.close().await;
     });
 }
+
+#[test]
+fn several_targets_on_the_coordinators_own_workers() {
+    // The default setup of one machine: no --listen, local workers over the same keys.
+    let out = dir().join("targets");
+    let mut args = experiment_args(GENERATIONS, &out);
+    let t = args.iter().position(|a| a == "--target").unwrap();
+    args[t + 1] = "-20,20".into();
+    args.extend(["--local-workers".into(), "2".into()]);
+    let mut c = Proc::start("targets", &bin("coordinator"), &args, &dir().join("targets.log"));
+    c.wait_success(RUN_TIMEOUT);
+    assert_same_run(&out.join("spider9_t20_s3"), &reference(GENERATIONS));
+    let other = out.join("spider9_t-20_s3");
+    assert_counted_once(&other, GENERATIONS, POPULATION);
+    assert!(std::fs::read_to_string(other.join("config.toml")).unwrap().contains("target_deg = -20.0"));
+}
+
+#[test]
+fn a_worker_stopped_by_sigterm_finishes_its_jobs_and_exits() {
+    let port = free_port();
+    let (mut c, out) = coordinator(dir(), "sigterm", LONG, port, &[]);
+    let mut leaving = worker(dir(), "leaving", port, 2, &[]);
+    let _staying = worker(dir(), "staying", port, 1, &[]);
+    wait_for("the first generation", RUN_TIMEOUT, || lines(&out.join("evaluations.csv")) > 1 + POPULATION as usize);
+    leaving.signal(libc::SIGTERM);
+    leaving.wait_success(Duration::from_secs(60));
+    assert!(leaving.log_text().contains("stopped"), "{}", leaving.log_text());
+    c.wait_success(RUN_TIMEOUT);
+    assert_same_run(&out, &reference(LONG));
+    let rows = assert_counted_once(&out, LONG, POPULATION);
+    // Nothing it had taken was lost: every job was answered or handed back.
+    let lost: Vec<&Attempt> = rows.iter().filter(|r| r.outcome.contains("no reply")).collect();
+    assert!(lost.is_empty(), "jobs lost by a worker that stopped cleanly: {lost:?}");
+}
