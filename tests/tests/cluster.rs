@@ -33,8 +33,10 @@ fn runtime() -> tokio::runtime::Runtime {
 #[test]
 fn two_processes_equal_the_in_process_run() {
     let port = free_port();
+    // The worker starts first and keeps retrying until the coordinator is up.
+    let w = worker(dir(), "solo", port, 1, &[]);
+    wait_for("the worker to try", RUN_TIMEOUT, || w.log_text().contains("retrying until the coordinator is up"));
     let (mut c, out) = coordinator(dir(), "two-processes", GENERATIONS, port, &[]);
-    let _w = worker(dir(), "solo", port, 1, &[]);
     c.wait_success(RUN_TIMEOUT);
     assert_same_run(&out, &reference(GENERATIONS));
     let rows = assert_counted_once(&out, GENERATIONS, POPULATION);

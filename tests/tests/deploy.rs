@@ -27,6 +27,8 @@ fn start_workers_over_ssh_serves_a_run_and_stops_them() {
     let (mut c, out) = coordinator(&dir, "run", 3, port, &[]);
     let path = format!("{}:{}", fake.display(), std::env::var("PATH").unwrap_or_default());
     let script = workspace().join("deploy/start-workers.sh");
+    // Whatever happens below, the detached workers must not outlive the test.
+    let _cleanup = StopOnDrop(vec![dir.join("home-alpha/dirloco-worker.pid"), dir.join("home-beta/dirloco-worker.pid")]);
     let start = Command::new(&script)
         .args([hosts.to_str().unwrap(), &format!("tcp/127.0.0.1:{port}"), "--cluster", "test"])
         .env("PATH", &path)
@@ -47,5 +49,17 @@ fn start_workers_over_ssh_serves_a_run_and_stops_them() {
     for host in ["alpha", "beta"] {
         let log = dir.join(format!("home-{host}/dirloco-worker.log"));
         wait_for(&format!("{host}'s worker to stop"), Duration::from_secs(30), || std::fs::read_to_string(&log).unwrap_or_default().contains("stopped"));
+    }
+}
+
+/// Kills the workers named by pid files, if they still run.
+struct StopOnDrop(Vec<std::path::PathBuf>);
+
+impl Drop for StopOnDrop {
+    fn drop(&mut self) {
+        for pid in self.0.iter().filter_map(|f| std::fs::read_to_string(f).ok()).filter_map(|p| p.trim().parse::<i32>().ok()) {
+            // SAFETY: kill(2) on a pid this test started.
+            unsafe { libc::kill(pid, libc::SIGKILL) };
+        }
     }
 }

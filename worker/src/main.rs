@@ -333,7 +333,10 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             // Zenoh needs the multi-thread runtime; two threads drive the network side, the
             // simulations run on blocking threads.
             let runtime = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build()?;
+            let endpoints = config.get_json("connect/endpoints").unwrap_or_default();
             runtime.block_on(async move {
+                // open() returns once connected: it retries while the coordinator is down.
+                tracing::info!("connecting to {endpoints} (retrying until the coordinator is up)");
                 let session = zenoh::open(config).await.map_err(|e| anyhow::anyhow!("opening the Zenoh session: {e}"))?;
                 serve::serve(session.clone(), options, stop_signal()).await?;
                 let _ = session.close().await;
