@@ -18,7 +18,7 @@ pub fn bin(name: &str) -> PathBuf {
     let path = dir.join(name);
     assert!(
         path.exists(),
-        "{} is missing: run the tests through the workspace (cargo test --release --workspace), which builds it",
+        "{} is missing: run the tests through the workspace (cargo test --profile ci --workspace), which builds it",
         path.display()
     );
     path

@@ -1,4 +1,4 @@
-//! Physics sanity on all nine robots (run in release: `cargo test --release`).
+//! Physics sanity on all nine robots (run optimised: `cargo test --profile ci`, as CI does).
 
 use protocol::{EvaluationRequest, Layout, SimProfile, robot_file};
 use worker::evaluate::{evaluate, evaluate_fixed_targets, evaluate_with_diagnostics};
