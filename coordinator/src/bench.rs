@@ -57,7 +57,7 @@ pub fn run(setup: BenchSetup, waiting: &dyn Fn(usize)) -> anyhow::Result<BenchRe
         waiting(cluster.status().slots);
         std::thread::sleep(Duration::from_millis(200));
     }
-    let mut evaluator = cluster.evaluator("bench", None)?;
+    let mut evaluator = cluster.evaluator("bench", None, false)?;
     let mut rates = Vec::new();
     let mut first = None;
     for round in 0..setup.rounds {

@@ -246,12 +246,15 @@ impl Cluster {
         }
     }
 
-    /// An evaluator for one run; its jobs are named `run` and it appends every attempt to
-    /// `dispatch_log` (CSV) if given.
-    pub fn evaluator(&self, run: &str, dispatch_log: Option<&Path>) -> anyhow::Result<ClusterEvaluator> {
+    /// An evaluator for one run; its jobs are named `run` and it writes every attempt to
+    /// `dispatch_log` (CSV) if given, after what the file holds if `append`.
+    pub fn evaluator(&self, run: &str, dispatch_log: Option<&Path>, append: bool) -> anyhow::Result<ClusterEvaluator> {
         keys::check_chunk("run", run).map_err(anyhow::Error::msg)?;
         let log = match dispatch_log {
             None => None,
+            Some(path) if append && path.exists() => {
+                Some(std::io::BufWriter::new(std::fs::OpenOptions::new().append(true).open(path).with_context(|| format!("opening {}", path.display()))?))
+            }
             Some(path) => {
                 let mut f = std::io::BufWriter::new(std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?);
                 writeln!(f, "generation,individual,attempt,worker,outcome,wall_seconds,cpu_seconds")?;

@@ -22,6 +22,8 @@ pub struct PlannedRun {
     pub body: Body,
     /// Its folder.
     pub out: PathBuf,
+    /// Continue from the folder's checkpoint rather than start afresh.
+    pub resume: bool,
 }
 
 /// The name of a run: `<robot>_t<target>_s<seed>`, with anything a Zenoh key cannot hold
@@ -88,8 +90,11 @@ pub fn run_all(runs: &[PlannedRun], backend: &Backend, observer: &dyn Observer, 
     let mut evaluators: Vec<Box<dyn Evaluator + Send>> = Vec::new();
     for run in runs {
         std::fs::create_dir_all(&run.out).with_context(|| format!("creating {}", run.out.display()))?;
+        if run.resume {
+            prune_dispatch_log(&run.out)?;
+        }
         evaluators.push(match (&cluster, backend) {
-            (Some(c), _) => Box::new(c.evaluator(&run.name, Some(&run.out.join("dispatch.csv")))?),
+            (Some(c), _) => Box::new(c.evaluator(&run.name, Some(&run.out.join("dispatch.csv")), run.resume)?),
             (None, Backend::InProcess { threads }) => Box::new(LocalEvaluator::new(*threads)),
             (None, Backend::Cluster(_)) => unreachable!("the cluster was started above"),
         });
@@ -118,8 +123,8 @@ pub fn run_all(runs: &[PlannedRun], backend: &Backend, observer: &dyn Observer, 
                         Some(c) => Box::new(Publishing { inner, cluster: c, run: &run.name }),
                         None => inner,
                     };
-                    crate::run::run(&run.config, &run.body, &run.out, evaluator.as_mut(), progress.as_mut(), stop)
-                        .with_context(|| format!("run {}", run.name))
+                    let go = if run.resume { crate::run::resume } else { crate::run::run };
+                    go(&run.config, &run.body, &run.out, evaluator.as_mut(), progress.as_mut(), stop).with_context(|| format!("run {}", run.name))
                 })
             })
             .collect();
@@ -133,4 +138,19 @@ pub fn run_all(runs: &[PlannedRun], backend: &Backend, observer: &dyn Observer, 
         c.shutdown();
     }
     Ok(outcomes)
+}
+
+/// Before a resume: drops the dispatch rows of generations the checkpoint does not hold
+/// (they are evaluated again), so each evaluation stays counted once.
+fn prune_dispatch_log(out: &std::path::Path) -> anyhow::Result<()> {
+    let path = out.join("dispatch.csv");
+    let Ok(text) = std::fs::read_to_string(&path) else { return Ok(()) };
+    let done = crate::run::Checkpoint::read(&out.join(crate::run::CHECKPOINT))?.map_or(0, |c| c.done);
+    let kept: String = text
+        .lines()
+        .enumerate()
+        .filter(|(i, line)| *i == 0 || line.split(',').next().and_then(|g| g.parse::<u32>().ok()).is_some_and(|g| g < done))
+        .map(|(_, line)| format!("{line}\n"))
+        .collect();
+    worker::output::write_atomic(&path, &kept).with_context(|| format!("writing {}", path.display()))
 }

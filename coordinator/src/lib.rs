@@ -8,7 +8,8 @@
 //! * [`evaluator`]: the seam where evaluations are computed: a local thread pool, or
 //!   [`cluster`], Zenoh workers on any number of hosts.
 //! * [`run`]: one learning run and its folder; [`plots`]: its figures; [`launch`]: several
-//!   runs at once over one pool.
+//!   runs at once over one pool; [`suite`]: the grid of robots × targets × seeds; [`report`]:
+//!   the paper's figures and table from a suite; [`viewer`]: an HTML replay of a run's best.
 //! * [`config`]: every learner parameter.
 //!
 //! **Invariant:** the algorithm modules do no IO.
@@ -23,6 +24,9 @@ pub mod innovation;
 pub mod launch;
 pub mod plots;
 pub mod population;
+pub mod report;
 pub mod run;
 pub mod species;
 pub mod substrate;
+pub mod viewer;
+pub mod suite;

@@ -6,6 +6,7 @@ use coordinator::cluster::{ClusterOptions, ClusterStatus};
 use coordinator::config::ExperimentConfig;
 use coordinator::launch::{self, Backend, Observer, PlannedRun};
 use coordinator::run::{GenerationSummary, Progress, RunConfig};
+use coordinator::suite::SuiteConfig;
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use std::time::Duration;
 use std::path::PathBuf;
@@ -21,8 +22,18 @@ use std::sync::atomic::{AtomicBool, Ordering};
 #[derive(Parser)]
 #[command(name = "coordinator", version, about, long_about)]
 struct Cli {
+    /// Log lines as text or as JSON objects (one per line), on stderr. RUST_LOG sets the
+    /// level (default: errors only; `info` shows workers joining and leaving).
+    #[arg(long, global = true, value_enum, default_value_t = LogFormat::Text)]
+    log_format: LogFormat,
     #[command(subcommand)]
     command: Command,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum LogFormat {
+    Text,
+    Json,
 }
 
 /// Where the evaluations run.
@@ -116,11 +127,70 @@ enum Command {
         #[arg(long, value_name = "FILE.toml")]
         profile: Option<PathBuf>,
         /// The run folder (one target), or the folder of the run folders (several). An
-        /// existing run is refused.
+        /// existing run is refused unless --resume.
         #[arg(long)]
         out: PathBuf,
+        /// Continue the run(s) in OUT from their last checkpoint, with the same flags; the
+        /// result is the same as a run never interrupted.
+        #[arg(long)]
+        resume: bool,
         #[command(flatten)]
         cluster: ClusterArgs,
+    },
+    /// Run a suite: every robot × target × repeat (seed) of FILE.toml, all at once over the
+    /// worker pool, each run in OUT/<robot>_t<target>_s<seed>/ (the folder `run` writes).
+    ///
+    /// experiments/paper.toml is the paper's grid (9 robots × 5 targets × 5 repeats). Every
+    /// run writes a checkpoint after each generation; after a crash, the same command with
+    /// --resume continues, and the results are the same as an uninterrupted suite's.
+    Suite {
+        /// The suite file: [suite] robots, targets, repeats, first_seed; optional
+        /// [experiment.*] and [profile.*] tables.
+        file: PathBuf,
+        /// The suite folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// Continue the suite in OUT; refused if the (overridden) config differs from the stored one.
+        #[arg(long)]
+        resume: bool,
+        /// Only these robots (comma-separated).
+        #[arg(long, value_delimiter = ',')]
+        robots: Option<Vec<String>>,
+        /// Only these targets (comma-separated degrees).
+        #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+        targets: Option<Vec<f64>>,
+        /// Repeats (seeds first_seed, first_seed + 1, ...).
+        #[arg(long)]
+        repeats: Option<u32>,
+        /// Generations per run.
+        #[arg(long)]
+        generations: Option<u32>,
+        /// Population size.
+        #[arg(long)]
+        population: Option<usize>,
+        /// Seconds per evaluation after settling.
+        #[arg(long)]
+        duration: Option<f64>,
+        #[command(flatten)]
+        cluster: ClusterArgs,
+    },
+    /// Write DIR/report/: the paper's Fig. 4 (mean δ per generation, per robot, one line per
+    /// target), Fig. 5 (the best three trajectories per robot and target), a summary table
+    /// (summary.md, summary.csv) and index.html showing it all. Works on a suite that is still
+    /// running or was interrupted, and says what is missing.
+    Report {
+        /// A suite folder (or any folder of run folders).
+        dir: PathBuf,
+    },
+    /// Write a self-contained HTML viewer (no network) of a run's best individual: its robot
+    /// from above, animated from the simulated poses, with a time slider, the core's path and
+    /// the target direction.
+    View {
+        /// A run's best/ folder (or the run folder).
+        best: PathBuf,
+        /// Where to write it (default BEST/viewer.html).
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
     /// Measure evaluations per second through the cluster: rounds of random controllers, as
     /// a generation is sent. With --noop the local workers (and `worker serve --noop`) answer
@@ -156,11 +226,14 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    tracing_subscriber::fmt()
-        .with_writer(std::io::stderr)
-        .with_env_filter(tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "error".into()))
-        .init();
-    match run(Cli::parse()) {
+    let cli = Cli::parse();
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "error".into());
+    let logs = tracing_subscriber::fmt().with_writer(std::io::stderr).with_env_filter(filter);
+    match cli.log_format {
+        LogFormat::Text => logs.init(),
+        LogFormat::Json => logs.json().init(),
+    }
+    match run(cli) {
         Ok(code) => code,
         Err(err) => {
             eprintln!("coordinator: {err:#}");
@@ -169,11 +242,16 @@ fn main() -> ExitCode {
     }
 }
 
-/// One progress bar per run, and a line for the cluster.
+/// One progress bar per run (up to 16 runs), one for all runs together, and a line for the
+/// cluster.
 struct Bars {
-    runs: Vec<ProgressBar>,
+    runs: Vec<Option<ProgressBar>>,
+    total: ProgressBar,
     cluster: ProgressBar,
 }
+
+/// Above this many runs, only the whole and the cluster are shown.
+const RUN_BARS: usize = 16;
 
 impl Bars {
     fn new(runs: &[PlannedRun], generations: u32) -> Bars {
@@ -181,36 +259,71 @@ impl Bars {
         let style = ProgressStyle::with_template("{prefix:24} gen {pos:>3}/{len} [{bar:25}] {elapsed_precise} ETA {eta_precise}  {msg}")
             .expect("a valid template")
             .progress_chars("=> ");
-        let runs = runs
+        let runs_bars = runs
             .iter()
             .map(|r| {
-                let bar = multi.add(ProgressBar::new(generations as u64));
-                bar.set_style(style.clone());
-                bar.set_prefix(r.name.clone());
-                bar
+                (runs.len() <= RUN_BARS).then(|| {
+                    let bar = multi.add(ProgressBar::new(generations as u64));
+                    bar.set_style(style.clone());
+                    bar.set_prefix(r.name.clone());
+                    bar
+                })
             })
             .collect();
+        // Generations already done by resumed runs count as done.
+        let done: u64 = runs
+            .iter()
+            .filter(|r| r.resume)
+            .filter_map(|r| coordinator::run::Checkpoint::read(&r.out.join(coordinator::run::CHECKPOINT)).ok().flatten())
+            .map(|c| c.done as u64)
+            .sum();
+        let total = ProgressBar::new(runs.len() as u64 * generations as u64);
+        total.set_position(done);
+        total.reset_eta();
+        if runs.len() > 1 {
+            multi.add(total.clone());
+        }
+        total.set_style(
+            ProgressStyle::with_template("{prefix:24} gen {pos:>6}/{len} [{bar:25}] {elapsed_precise} ETA {eta_precise}  {msg}")
+                .expect("a valid template")
+                .progress_chars("=> "),
+        );
+        total.set_prefix(format!("all {} runs", runs.len()));
         let cluster = multi.add(ProgressBar::new_spinner());
         cluster.set_style(ProgressStyle::with_template("{msg}").expect("a valid template"));
-        Bars { runs, cluster }
+        Bars { runs: runs_bars, total, cluster }
+    }
+
+    fn finish(&self) {
+        for b in self.runs.iter().flatten() {
+            b.finish();
+        }
+        self.total.finish();
+        self.cluster.finish();
     }
 }
 
-struct RunBar(ProgressBar);
+struct RunBar {
+    run: Option<ProgressBar>,
+    total: ProgressBar,
+}
 
 impl Progress for RunBar {
     fn generation(&mut self, s: &GenerationSummary, best_ever: f64) {
-        self.0.set_position(s.generation as u64 + 1);
-        self.0.set_message(format!(
-            "best {:.4} (ever {best_ever:.4})  δ {:.1}°  distProjection {:.3} m  species {}",
-            s.best_fitness, s.best_delta_deg, s.best_dist_projection, s.species
-        ));
+        self.total.inc(1);
+        if let Some(bar) = &self.run {
+            bar.set_position(s.generation as u64 + 1);
+            bar.set_message(format!(
+                "best {:.4} (ever {best_ever:.4})  δ {:.1}°  distProjection {:.3} m  species {}",
+                s.best_fitness, s.best_delta_deg, s.best_dist_projection, s.species
+            ));
+        }
     }
 }
 
 impl Observer for Bars {
     fn run(&self, index: usize) -> Box<dyn Progress + '_> {
-        Box::new(RunBar(self.runs[index].clone()))
+        Box::new(RunBar { run: self.runs[index].clone(), total: self.total.clone() })
     }
 
     fn cluster(&self, s: &ClusterStatus) {
@@ -231,7 +344,7 @@ impl Observer for Bars {
 
 fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
-        Command::Run { robot, target, seed, generations, population, duration, config, profile, out, cluster } => {
+        Command::Run { robot, target, seed, generations, population, duration, config, profile, out, resume, cluster } => {
             let mut experiment = match &config {
                 None => ExperimentConfig::default(),
                 Some(p) => {
@@ -265,86 +378,65 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                     let name = launch::run_name(&body.name, t, seed);
                     let folder = if target.len() == 1 { out.clone() } else { out.join(&name) };
                     let config = RunConfig { robot: body.name.clone(), target_deg: t, seed, experiment: experiment.clone(), profile: sim.clone() };
-                    PlannedRun { name, config, body: body.clone(), out: folder }
+                    PlannedRun { name, config, body: body.clone(), out: folder, resume }
                 })
                 .collect();
             for r in &runs {
-                if r.out.join("config.toml").exists() {
-                    bail!("{} already holds a run; choose another --out", r.out.display());
+                if r.out.join("config.toml").exists() && !resume {
+                    bail!("{} already holds a run; add --resume to continue it, or choose another --out", r.out.display());
                 }
             }
             let experiment_name = out.file_name().map_or("experiment".into(), |n| n.to_string_lossy().into_owned());
             let backend = cluster.backend(&experiment_name)?;
 
-            let stop = Arc::new(AtomicBool::new(false));
-            let flag = stop.clone();
-            ctrlc::set_handler(move || {
-                if flag.swap(true, Ordering::SeqCst) {
-                    std::process::exit(130);
-                }
-                eprintln!("\ncoordinator: stopping after this generation (Ctrl-C again to quit at once)");
-            })
-            .context("installing the Ctrl-C handler")?;
-
-            let generations = experiment.evolution.generations;
-            let how = match &backend {
-                Backend::InProcess { threads } => format!("{threads} threads in this process"),
-                Backend::Cluster(o) => format!(
-                    "{} local worker slots{}, cluster {:?}",
-                    o.local_workers,
-                    if o.listen.is_empty() { String::new() } else { format!(", remote workers on {}", o.listen.join(" ")) },
-                    o.cluster
-                ),
-            };
-            eprintln!(
-                "coordinator: {} run(s) of {} generations × {} on {how} -> {}",
-                runs.len(),
-                generations,
-                experiment.evolution.population,
-                out.display()
-            );
-            let bars = Bars::new(&runs, generations);
-            let outcomes = launch::run_all(&runs, &backend, &bars, &stop)?;
-            for b in &bars.runs {
-                b.finish();
+            launch_runs(&runs, &backend, &experiment, &out)
+        }
+        Command::Suite { file, out, resume, robots, targets, repeats, generations, population, duration, cluster } => {
+            let mut suite = SuiteConfig::load(&file)?;
+            if let Some(r) = robots {
+                suite.suite.robots = r;
             }
-            bars.cluster.finish();
-            let mut failed = false;
-            let mut interrupted = false;
-            for (r, outcome) in runs.iter().zip(outcomes) {
-                match outcome {
-                    Err(e) => {
-                        failed = true;
-                        eprintln!("coordinator: {e:#}");
-                    }
-                    Ok(outcome) => {
-                        interrupted |= outcome.interrupted;
-                        if let (Some(a), Some(b)) = (outcome.summaries.first(), outcome.summaries.last()) {
-                            println!(
-                                "{}: generation 0 best {:.4} (δ {:.1}°), generation {} best {:.4} (δ {:.1}°, distProjection {:.3} m); {} evaluations in {:.0} s{} -> {}",
-                                r.name,
-                                a.best_fitness,
-                                a.best_delta_deg,
-                                b.generation,
-                                b.best_fitness,
-                                b.best_delta_deg,
-                                b.best_dist_projection,
-                                b.evaluations,
-                                b.wall_seconds,
-                                if outcome.interrupted { " (stopped early)" } else { "" },
-                                r.out.display()
-                            );
-                        }
-                    }
-                }
+            if let Some(t) = targets {
+                suite.suite.targets = t;
             }
-            Ok(if failed {
-                ExitCode::from(2)
-            } else if interrupted {
-                ExitCode::from(130)
-            } else {
-                ExitCode::SUCCESS
-            })
+            if let Some(n) = repeats {
+                suite.suite.repeats = n;
+            }
+            if let Some(g) = generations {
+                suite.experiment.evolution.generations = g;
+            }
+            if let Some(n) = population {
+                suite.experiment.evolution.population = n;
+            }
+            if let Some(d) = duration {
+                suite.profile.timing.duration_seconds = d;
+            }
+            suite.validate().with_context(|| format!("{}", file.display()))?;
+            let base = file.parent().unwrap_or(std::path::Path::new("."));
+            let mut runs = suite.plan(&out, base)?;
+            coordinator::suite::prepare(&suite, &out, resume)?;
+            for r in &mut runs {
+                r.resume = resume;
+            }
+            let experiment_name = out.file_name().map_or("suite".into(), |n| n.to_string_lossy().into_owned());
+            let backend = cluster.backend(&experiment_name)?;
+            launch_runs(&runs, &backend, &suite.experiment, &out)
+        }
+        Command::Report { dir } => {
+            let r = coordinator::report::write(&dir)?;
+            println!("{} of {} runs complete -> {}", r.complete, r.runs, r.dir.join("index.html").display());
+            for (name, done, of) in &r.partial {
+                println!("  in progress or interrupted: {name} ({done}/{of} generations)");
+            }
+            for name in &r.missing {
+                println!("  not started: {name}");
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::View { best, out } => {
+            let v = coordinator::viewer::write(&best, out.as_deref())?;
+            println!("{} frames of {} boxes -> {}", v.frames, v.parts, v.file.display());
+            Ok(ExitCode::SUCCESS)
         }
         Command::Bench { robot, jobs, rounds, duration, noop, min_slots, cluster } => {
             let Backend::Cluster(options) = cluster.backend("bench")? else {
@@ -400,4 +492,75 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             }
         }
     }
+}
+
+/// Runs every planned run at once with progress bars, prints a line per run, and says how it
+/// ended: 0 all done, 130 stopped by Ctrl-C, 2 a run failed.
+fn launch_runs(runs: &[PlannedRun], backend: &Backend, experiment: &ExperimentConfig, out: &std::path::Path) -> anyhow::Result<ExitCode> {
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    ctrlc::set_handler(move || {
+        if flag.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+        eprintln!("\ncoordinator: stopping after this generation (Ctrl-C again to quit at once)");
+    })
+    .context("installing the Ctrl-C handler")?;
+
+    let generations = experiment.evolution.generations;
+    let how = match backend {
+        Backend::InProcess { threads } => format!("{threads} threads in this process"),
+        Backend::Cluster(o) => format!(
+            "{} local worker slots{}, cluster {:?}",
+            o.local_workers,
+            if o.listen.is_empty() { String::new() } else { format!(", remote workers on {}", o.listen.join(" ")) },
+            o.cluster
+        ),
+    };
+    eprintln!(
+        "coordinator: {} run(s) of {} generations × {} on {how} -> {}",
+        runs.len(),
+        generations,
+        experiment.evolution.population,
+        out.display()
+    );
+    let bars = Bars::new(runs, generations);
+    let outcomes = launch::run_all(runs, backend, &bars, &stop)?;
+    bars.finish();
+    let mut failed = false;
+    let mut interrupted = false;
+    for (r, outcome) in runs.iter().zip(outcomes) {
+        match outcome {
+            Err(e) => {
+                failed = true;
+                eprintln!("coordinator: {e:#}");
+            }
+            Ok(outcome) => {
+                interrupted |= outcome.interrupted;
+                if let (Some(a), Some(b)) = (outcome.summaries.first(), outcome.summaries.last()) {
+                    println!(
+                        "{}: generation 0 best {:.4} (δ {:.1}°), generation {} best {:.4} (δ {:.1}°, distProjection {:.3} m); {} evaluations in {:.0} s{} -> {}",
+                        r.name,
+                        a.best_fitness,
+                        a.best_delta_deg,
+                        b.generation,
+                        b.best_fitness,
+                        b.best_delta_deg,
+                        b.best_dist_projection,
+                        b.evaluations,
+                        b.wall_seconds,
+                        if outcome.interrupted { " (stopped early)" } else { "" },
+                        r.out.display()
+                    );
+                }
+            }
+        }
+    }
+    Ok(if failed {
+        ExitCode::from(2)
+    } else if interrupted {
+        ExitCode::from(130)
+    } else {
+        ExitCode::SUCCESS
+    })
 }

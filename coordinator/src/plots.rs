@@ -30,11 +30,64 @@ pub fn draw_all(dir: &Path, summaries: &[GenerationSummary], champions: &[Champi
     fitness(&SVGBackend::new(&svg("fitness"), size).into_drawing_area(), summaries, &title).map_err(|e| err("fitness.svg", e))?;
     delta(&BitMapBackend::new(&png("delta"), size).into_drawing_area(), summaries, &title).map_err(|e| err("delta.png", e))?;
     delta(&SVGBackend::new(&svg("delta"), size).into_drawing_area(), summaries, &title).map_err(|e| err("delta.svg", e))?;
+    trajectories_figure(dir, "trajectories", champions, config.target_deg, &title)
+}
+
+/// Writes `<name>.png` and `<name>.svg` into `dir`: the champions' trajectories from their
+/// starts, seen from above, with the target direction (the paper's Fig. 5).
+pub fn trajectories_figure(dir: &Path, name: &str, champions: &[Champion], target_deg: f64, title: &str) -> anyhow::Result<()> {
+    register_font();
     let square = (800, 800);
-    trajectories(&BitMapBackend::new(&png("trajectories"), square).into_drawing_area(), champions, config, &title)
-        .map_err(|e| err("trajectories.png", e))?;
-    trajectories(&SVGBackend::new(&svg("trajectories"), square).into_drawing_area(), champions, config, &title)
-        .map_err(|e| err("trajectories.svg", e))?;
+    let err = |what: String, e: Box<dyn std::error::Error>| anyhow::anyhow!("drawing {what}: {e}");
+    let png = dir.join(format!("{name}.png"));
+    let svg = dir.join(format!("{name}.svg"));
+    trajectories(&BitMapBackend::new(&png, square).into_drawing_area(), champions, target_deg, title).map_err(|e| err(png.display().to_string(), e))?;
+    trajectories(&SVGBackend::new(&svg, square).into_drawing_area(), champions, target_deg, title).map_err(|e| err(svg.display().to_string(), e))?;
+    Ok(())
+}
+
+/// One line of a [`delta_by_target`] figure: a target and its mean δ per generation.
+pub struct DeltaLine {
+    pub target_deg: f64,
+    pub points: Vec<(u32, f64)>,
+}
+
+/// Writes `<name>.png` and `<name>.svg`: the population's mean δ against generation, one line
+/// per target (the paper's Fig. 4).
+pub fn delta_by_target(dir: &Path, name: &str, lines: &[DeltaLine], title: &str) -> anyhow::Result<()> {
+    register_font();
+    let size = (900, 600);
+    let err = |what: String, e: Box<dyn std::error::Error>| anyhow::anyhow!("drawing {what}: {e}");
+    let png = dir.join(format!("{name}.png"));
+    let svg = dir.join(format!("{name}.svg"));
+    delta_lines(&BitMapBackend::new(&png, size).into_drawing_area(), lines, title).map_err(|e| err(png.display().to_string(), e))?;
+    delta_lines(&SVGBackend::new(&svg, size).into_drawing_area(), lines, title).map_err(|e| err(svg.display().to_string(), e))?;
+    Ok(())
+}
+
+fn delta_lines<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, lines: &[DeltaLine], title: &str) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    area.fill(&WHITE)?;
+    let last = lines.iter().flat_map(|l| l.points.iter().map(|p| p.0)).max().unwrap_or(1).max(1);
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, ("sans-serif", 22))
+        .margin(15)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0u32..last, 0.0..180.0)?;
+    chart.configure_mesh().x_desc("generation").y_desc("mean δ of the population (degrees)").label_style(("sans-serif", 14)).draw()?;
+    let colours = [RGBColor(31, 119, 180), RGBColor(255, 127, 14), RGBColor(44, 160, 44), RGBColor(214, 39, 40), RGBColor(148, 103, 189), RGBColor(140, 86, 75)];
+    for (k, line) in lines.iter().enumerate() {
+        let colour = colours[k % colours.len()];
+        chart
+            .draw_series(LineSeries::new(line.points.iter().copied().filter(|p| p.1.is_finite()), colour.stroke_width(2)))?
+            .label(format!("{:+}°", line.target_deg))
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour));
+    }
+    chart.configure_series_labels().background_style(WHITE).border_style(BLACK).label_font(("sans-serif", 14)).draw()?;
+    area.present()?;
     Ok(())
 }
 
@@ -90,7 +143,7 @@ where
     Ok(())
 }
 
-fn trajectories<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, champions: &[Champion], config: &RunConfig, title: &str) -> DrawResult
+fn trajectories<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, champions: &[Champion], target_deg: f64, title: &str) -> DrawResult
 where
     DB::ErrorType: 'static,
 {
@@ -113,11 +166,11 @@ where
         .y_label_area_size(60)
         .build_cartesian_2d(-extent..extent, -extent..extent)?;
     chart.configure_mesh().x_desc("x (m)").y_desc("y (m)").label_style(("sans-serif", 14)).draw()?;
-    let target = heading + config.target_deg.to_radians();
+    let target = heading + target_deg.to_radians();
     let arrow = (extent * 0.9 * libm::cos(target), extent * 0.9 * libm::sin(target));
     chart
         .draw_series(LineSeries::new([(0.0, 0.0), arrow], BLACK.stroke_width(2)))?
-        .label(format!("target {:+}°", config.target_deg))
+        .label(format!("target {target_deg:+}°"))
         .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK));
     // The arrow head.
     let back = |turn: f64| (arrow.0 - extent * 0.06 * libm::cos(target + turn), arrow.1 - extent * 0.06 * libm::sin(target + turn));

@@ -28,7 +28,7 @@ pub struct RunConfig {
 }
 
 /// The summary of one generation: a `generations.csv` row.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct GenerationSummary {
     pub generation: u32,
     pub best_fitness: f64,
@@ -90,7 +90,7 @@ impl GenerationSummary {
 }
 
 /// An individual worth keeping: one of the best seen so far.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Champion {
     pub generation: u32,
     pub individual: usize,
@@ -122,6 +122,48 @@ pub trait Progress {
 
 impl Progress for () {}
 
+/// The file a run resumes from.
+pub const CHECKPOINT: &str = "checkpoint.bin";
+const CHECKPOINT_MAGIC: &[u8] = b"dirloco-checkpoint/1\n";
+
+/// Everything a run needs to continue exactly where it stopped: written after every
+/// generation (atomically: a temporary file, then a rename), postcard after a magic line, so
+/// every float and the generator's state come back bit for bit.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Checkpoint {
+    /// Generations evaluated and written to the CSVs.
+    pub done: u32,
+    /// The learner's state for generation `done`: genomes, RNG, innovations, species.
+    pub population: Population,
+    pub summaries: Vec<GenerationSummary>,
+    pub champions: Vec<Champion>,
+    pub evaluations: usize,
+    /// Wall seconds the run had taken when the checkpoint was written.
+    pub wall_seconds: f64,
+}
+
+impl Checkpoint {
+    fn write(&self, path: &Path) -> anyhow::Result<()> {
+        let mut bytes = CHECKPOINT_MAGIC.to_vec();
+        bytes.extend(postcard::to_stdvec(self).context("encoding the checkpoint")?);
+        worker::output::write_atomic_bytes(path, &bytes).with_context(|| format!("writing {}", path.display()))
+    }
+
+    /// Reads a checkpoint; None if there is none.
+    pub fn read(path: &Path) -> anyhow::Result<Option<Checkpoint>> {
+        let bytes = match std::fs::read(path) {
+            Ok(b) => b,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+            Err(e) => return Err(e).with_context(|| format!("reading {}", path.display())),
+        };
+        let Some(body) = bytes.strip_prefix(CHECKPOINT_MAGIC) else {
+            bail!("{} is not a dirloco checkpoint of this version", path.display());
+        };
+        let checkpoint = postcard::from_bytes(body).with_context(|| format!("{} is damaged", path.display()))?;
+        Ok(Some(checkpoint))
+    }
+}
+
 /// Runs the experiment of `config` on `body`, writing into `out` as it goes. `stop` is checked
 /// between generations: when set, the run ends after the generation in flight and keeps what
 /// is done.
@@ -133,6 +175,66 @@ pub fn run(
     progress: &mut dyn Progress,
     stop: &AtomicBool,
 ) -> anyhow::Result<RunOutcome> {
+    drive(config, body, out, evaluator, progress, stop, None)
+}
+
+/// Continues the run in `out` from its last checkpoint (or starts it, if it never finished a
+/// generation). The result is the same, bit for bit, as a run never interrupted. A `config`
+/// that differs from the one stored in `out` is refused, naming the first difference.
+pub fn resume(
+    config: &RunConfig,
+    body: &Body,
+    out: &Path,
+    evaluator: &mut dyn Evaluator,
+    progress: &mut dyn Progress,
+    stop: &AtomicBool,
+) -> anyhow::Result<RunOutcome> {
+    let stored_path = out.join("config.toml");
+    let Ok(stored_text) = std::fs::read_to_string(&stored_path) else {
+        return drive(config, body, out, evaluator, progress, stop, None);
+    };
+    let stored: toml::Value = toml::from_str(&stored_text).with_context(|| format!("{} is not valid TOML", stored_path.display()))?;
+    let given = toml::Value::try_from(config)?;
+    if let Some(difference) = first_difference(&stored, &given, "") {
+        bail!("cannot resume {}: the config differs from the stored one: {difference}", out.display());
+    }
+    let checkpoint = Checkpoint::read(&out.join(CHECKPOINT))?;
+    drive(config, body, out, evaluator, progress, stop, checkpoint)
+}
+
+/// The first key where two configs differ, as `key: stored X, now Y`.
+pub fn first_difference(stored: &toml::Value, given: &toml::Value, path: &str) -> Option<String> {
+    use toml::Value::Table;
+    match (stored, given) {
+        (Table(a), Table(b)) => {
+            let mut keys: Vec<&String> = a.keys().chain(b.keys()).collect();
+            keys.sort();
+            keys.dedup();
+            keys.into_iter().find_map(|k| {
+                let key = if path.is_empty() { k.clone() } else { format!("{path}.{k}") };
+                match (a.get(k), b.get(k)) {
+                    (Some(x), Some(y)) => first_difference(x, y, &key),
+                    (Some(x), None) => Some(format!("{key}: stored {x}, now absent")),
+                    (None, Some(y)) => Some(format!("{key}: absent from the stored config, now {y}")),
+                    (None, None) => None,
+                }
+            })
+        }
+        (a, b) if a == b => None,
+        (a, b) => Some(format!("{path}: stored {a}, now {b}")),
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn drive(
+    config: &RunConfig,
+    body: &Body,
+    out: &Path,
+    evaluator: &mut dyn Evaluator,
+    progress: &mut dyn Progress,
+    stop: &AtomicBool,
+    checkpoint: Option<Checkpoint>,
+) -> anyhow::Result<RunOutcome> {
     config.experiment.validate().map_err(anyhow::Error::msg).context("the experiment config")?;
     config.profile.validate()?;
     let layout = Layout::new(body, &config.profile.geometry)?;
@@ -140,17 +242,21 @@ pub fn run(
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     write(&out.join("config.toml"), &toml::to_string(config)?)?;
     write(&out.join("body.json"), &protocol::robot_file::to_json(body))?;
-    let mut generations_csv = csv(&out.join("generations.csv"), GENERATION_HEADER)?;
-    let mut evaluations_csv = csv(&out.join("evaluations.csv"), "generation,individual,fitness,delta,dist_projection,penalty,length_tra,valid,reason")?;
+    const EVALUATION_HEADER: &str = "generation,individual,fitness,delta,dist_projection,penalty,length_tra,valid,reason";
+    let population_size = config.experiment.evolution.population;
+    let (mut population, mut summaries, mut champions, mut evaluations, first, wall_before) = match checkpoint {
+        None => (Population::new(config.experiment.clone(), config.seed), Vec::new(), Vec::new(), 0, 0, 0.0),
+        Some(c) => (c.population, c.summaries, c.champions, c.evaluations, c.done, c.wall_seconds),
+    };
+    // Rows written after the checkpoint (a crash between the CSVs and the checkpoint) go: the
+    // generation is evaluated again, with the same result.
+    let mut generations_csv = csv(&out.join("generations.csv"), GENERATION_HEADER, first as usize)?;
+    let mut evaluations_csv = csv(&out.join("evaluations.csv"), EVALUATION_HEADER, first as usize * population_size)?;
 
-    let mut population = Population::new(config.experiment.clone(), config.seed);
-    let mut summaries = Vec::new();
-    let mut champions: Vec<Champion> = Vec::new();
     let started = std::time::Instant::now();
-    let mut evaluations = 0;
     let generations = config.experiment.evolution.generations;
     let mut interrupted = false;
-    for number in 0..generations {
+    for number in first..generations {
         if stop.load(Ordering::SeqCst) {
             interrupted = true;
             break;
@@ -166,7 +272,8 @@ pub fn run(
         for (i, r) in g.results.iter().enumerate() {
             evaluations_csv.write_all(evaluation_row(number, i, r).as_bytes())?;
         }
-        let summary = GenerationSummary::of(&g, evaluations, started.elapsed().as_secs_f64());
+        let wall_seconds = wall_before + started.elapsed().as_secs_f64();
+        let summary = GenerationSummary::of(&g, evaluations, wall_seconds);
         generations_csv.write_all(summary.csv_row().as_bytes())?;
         generations_csv.flush()?;
         evaluations_csv.flush()?;
@@ -176,6 +283,15 @@ pub fn run(
         if number + 1 < generations {
             population.advance(&g.fitness);
         }
+        Checkpoint {
+            done: number + 1,
+            population: population.clone(),
+            summaries: summaries.clone(),
+            champions: champions.clone(),
+            evaluations,
+            wall_seconds,
+        }
+        .write(&out.join(CHECKPOINT))?;
     }
     if let Some(best) = champions.first() {
         write_best(&out.join("best"), best)?;
@@ -242,10 +358,21 @@ fn write(path: &Path, text: &str) -> anyhow::Result<()> {
     worker::output::write_atomic(path, text).with_context(|| format!("writing {}", path.display()))
 }
 
-fn csv(path: &Path, header: &str) -> anyhow::Result<std::io::BufWriter<std::fs::File>> {
-    let mut f = std::io::BufWriter::new(std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?);
-    writeln!(f, "{header}")?;
-    Ok(f)
+/// Opens a CSV for appending after its header and its first `keep` rows (a fresh file when
+/// `keep` is 0); a file with fewer rows than that is damaged.
+fn csv(path: &Path, header: &str, keep: usize) -> anyhow::Result<std::io::BufWriter<std::fs::File>> {
+    let mut text = format!("{header}\n");
+    if keep > 0 {
+        let old = std::fs::read_to_string(path).with_context(|| format!("reading {} to resume", path.display()))?;
+        let rows: Vec<&str> = old.lines().skip(1).take(keep).collect();
+        if rows.len() < keep {
+            bail!("{} has {} rows, the checkpoint expects {keep}: the run folder is damaged", path.display(), rows.len());
+        }
+        text.extend(rows.iter().flat_map(|r| [*r, "\n"]));
+    }
+    write(path, &text)?;
+    let f = std::fs::OpenOptions::new().append(true).open(path).with_context(|| format!("opening {}", path.display()))?;
+    Ok(std::io::BufWriter::new(f))
 }
 
 /// What `replay` found.

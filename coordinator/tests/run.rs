@@ -3,7 +3,7 @@
 
 use coordinator::config::ExperimentConfig;
 use coordinator::evaluator::{Evaluator, LocalEvaluator};
-use coordinator::run::{RunConfig, replay, run};
+use coordinator::run::{RunConfig, replay, resume, run};
 use protocol::{EvaluationRequest, EvaluationResult, SimProfile};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -26,6 +26,10 @@ fn small(seed: u64) -> RunConfig {
 
 fn body() -> protocol::Body {
     protocol::robot_file::builtin("gecko7").unwrap()
+}
+
+fn read(dir: &Path, file: &str) -> String {
+    std::fs::read_to_string(dir.join(file)).unwrap_or_else(|e| panic!("{}: {e}", dir.join(file).display()))
 }
 
 /// generations.csv without its wall-clock column.
@@ -90,7 +94,6 @@ fn the_same_seed_gives_the_same_run_whatever_the_threads() {
     run(&small(5), &body(), &d, &mut LocalEvaluator::new(2), &mut (), &AtomicBool::new(false)).unwrap();
     assert_eq!(generations_without_time(&a), generations_without_time(&b));
     assert_eq!(generations_without_time(&a), generations_without_time(&c));
-    let read = |d: &Path, f: &str| std::fs::read_to_string(d.join(f)).unwrap();
     assert_eq!(read(&a, "evaluations.csv"), read(&b, "evaluations.csv"));
     assert_eq!(read(&a, "best/genome.json"), read(&c, "best/genome.json"));
     assert_ne!(read(&a, "evaluations.csv"), read(&d, "evaluations.csv"), "another seed, another run");
@@ -123,6 +126,53 @@ fn a_stopped_run_keeps_what_is_done() {
     assert!(replay(&dir2).unwrap().exact());
     std::fs::remove_dir_all(dir).unwrap();
     std::fs::remove_dir_all(dir2).unwrap();
+}
+
+/// Stops the run after `n` generations, as a crash or Ctrl-C would.
+struct StopAfter<'a>(&'a AtomicBool, u32);
+impl coordinator::run::Progress for StopAfter<'_> {
+    fn generation(&mut self, s: &coordinator::run::GenerationSummary, _: f64) {
+        if s.generation + 1 >= self.1 {
+            self.0.store(true, std::sync::atomic::Ordering::SeqCst);
+        }
+    }
+}
+
+#[test]
+fn a_resumed_run_equals_an_uninterrupted_one() {
+    let mut config = small(6);
+    config.experiment.evolution.generations = 5;
+    let whole = scratch("whole");
+    run(&config, &body(), &whole, &mut LocalEvaluator::new(2), &mut (), &AtomicBool::new(false)).unwrap();
+
+    let cut = scratch("cut");
+    let stop = AtomicBool::new(false);
+    let first = run(&config, &body(), &cut, &mut LocalEvaluator::new(2), &mut StopAfter(&stop, 2), &stop).unwrap();
+    assert!(first.interrupted && first.summaries.len() == 2);
+    // A crash after the CSVs were written but before the checkpoint: rows of a third
+    // generation that the checkpoint does not know of.
+    let rows = std::fs::read_to_string(cut.join("evaluations.csv")).unwrap();
+    let extra: String = rows.lines().skip(1).take(3).map(|l| format!("{l}\n")).collect();
+    std::fs::write(cut.join("evaluations.csv"), rows + &extra).unwrap();
+    let outcome = resume(&config, &body(), &cut, &mut LocalEvaluator::new(1), &mut (), &AtomicBool::new(false)).unwrap();
+    assert!(!outcome.interrupted);
+    assert_eq!(outcome.summaries.len(), 5, "the summaries of all generations, resumed or not");
+    for file in ["evaluations.csv", "config.toml", "best/genome.json", "best/controller.json", "best/trajectory.csv", "best/result.json"] {
+        assert_eq!(read(&whole, file), read(&cut, file), "{file}");
+    }
+    assert_eq!(generations_without_time(&whole), generations_without_time(&cut));
+    // A finished run resumes to itself.
+    resume(&config, &body(), &cut, &mut LocalEvaluator::new(1), &mut (), &AtomicBool::new(false)).unwrap();
+    assert_eq!(read(&whole, "evaluations.csv"), read(&cut, "evaluations.csv"));
+
+    // Another config is refused, by name.
+    let mut other = config.clone();
+    other.experiment.mutation.weight_sigma = 0.5;
+    let err = resume(&other, &body(), &cut, &mut LocalEvaluator::new(1), &mut (), &AtomicBool::new(false)).unwrap_err();
+    assert!(format!("{err:#}").contains("experiment.mutation.weight_sigma: stored 0.8, now 0.5"), "{err:#}");
+    for dir in [whole, cut] {
+        std::fs::remove_dir_all(dir).unwrap();
+    }
 }
 
 #[test]

@@ -6,7 +6,7 @@
 //! a result marked invalid with the reason, so a learner can carry on.
 
 use crate::cpg::Cpg;
-use crate::physics::RobotWorld;
+use crate::physics::{Part, RobotWorld};
 use crate::servo;
 use protocol::layout::Layout;
 use protocol::{EvaluationRequest, EvaluationResult, Sample, Validity, fitness};
@@ -46,23 +46,46 @@ pub struct Evaluation {
     pub diagnostics: Diagnostics,
 }
 
+/// Every box of the robot at every trajectory sample instant after T0: what a viewer draws.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Recording {
+    pub parts: Vec<Part>,
+    pub frames: Vec<Frame>,
+}
+
+/// The boxes' world poses at one instant: centre (m) and quaternion (x, y, z, w), in the
+/// order of [`Recording::parts`].
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Frame {
+    pub t: f64,
+    pub poses: Vec<[f64; 7]>,
+}
+
 /// Runs one evaluation.
 pub fn evaluate(request: &EvaluationRequest) -> Result<EvaluationResult, EvaluationError> {
-    run(request, None, false).map(|e| e.result)
+    run(request, None, false, None).map(|e| e.result)
+}
+
+/// Runs one evaluation and records every box's pose at each sample; the result is the same
+/// as [`evaluate`]'s.
+pub fn evaluate_recording(request: &EvaluationRequest) -> Result<(EvaluationResult, Recording), EvaluationError> {
+    let mut recording = Recording { parts: Vec::new(), frames: Vec::new() };
+    let e = run(request, None, false, Some(&mut recording))?;
+    Ok((e.result, recording))
 }
 
 /// Runs one evaluation and reports its diagnostics; `record_angles` keeps every hinge angle.
 pub fn evaluate_with_diagnostics(request: &EvaluationRequest, record_angles: bool) -> Result<Evaluation, EvaluationError> {
-    run(request, None, record_angles)
+    run(request, None, record_angles, None)
 }
 
 /// Runs an evaluation in which every hinge is commanded to a fixed target (rad) instead of
 /// following the CPG: the servo's step response, for tests.
 pub fn evaluate_fixed_targets(request: &EvaluationRequest, targets: &[f64]) -> Result<Evaluation, EvaluationError> {
-    run(request, Some(targets), true)
+    run(request, Some(targets), true, None)
 }
 
-fn run(request: &EvaluationRequest, fixed: Option<&[f64]>, record_angles: bool) -> Result<Evaluation, EvaluationError> {
+fn run(request: &EvaluationRequest, fixed: Option<&[f64]>, record_angles: bool, mut recording: Option<&mut Recording>) -> Result<Evaluation, EvaluationError> {
     let profile = &request.profile;
     profile.validate()?;
     request.body.validate()?;
@@ -96,6 +119,9 @@ fn run(request: &EvaluationRequest, fixed: Option<&[f64]>, record_angles: bool) 
         }
     }
 
+    if let Some(r) = recording.as_deref_mut() {
+        r.parts = world.parts();
+    }
     let path_steps = profile.path_steps();
     let mut next_path = 0;
     let mut path = Vec::with_capacity(path_steps.len());
@@ -109,6 +135,9 @@ fn run(request: &EvaluationRequest, fixed: Option<&[f64]>, record_angles: bool) 
             let pose = world.core_pose();
             let t = k as f64 * step_dt;
             trajectory.push(Sample { t, x: pose.position[0], y: pose.position[1], z: pose.position[2], heading: pose.heading });
+            if let Some(r) = recording.as_deref_mut().filter(|_| k % per_sample == 0) {
+                r.frames.push(Frame { t, poses: world.part_poses() });
+            }
             diagnostics.min_up_z = diagnostics.min_up_z.min(pose.up_z);
             diagnostics.max_joint_gap = diagnostics.max_joint_gap.max(world.max_joint_gap());
             if on_path {

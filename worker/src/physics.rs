@@ -34,6 +34,24 @@ pub struct CorePose {
     pub up_z: f64,
 }
 
+/// What a box of the robot is, for drawing it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PartKind {
+    Core,
+    Brick,
+    HingeFrame,
+    HingeServo,
+}
+
+/// One box of the robot: which module it belongs to, what it is, and its half extents (m).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Part {
+    pub module: usize,
+    pub kind: PartKind,
+    pub half_extents: [f64; 3],
+}
+
 /// A robot in a world with a ground plane, ready to step.
 pub struct RobotWorld {
     world: PhysicsWorld,
@@ -41,6 +59,7 @@ pub struct RobotWorld {
     segments: Vec<RigidBodyHandle>,
     hinges: Vec<Hinge>,
     velocity_stiffness: f32,
+    parts: Vec<(ColliderHandle, Part)>,
 }
 
 impl RobotWorld {
@@ -75,6 +94,7 @@ impl RobotWorld {
         let mut segment_origin: Vec<Vec3> = vec![[0.0; 3]];
         let mut joints: Vec<(usize, usize, usize)> = Vec::new(); // (hinge module, parent seg, child seg)
         let mut boxes: Vec<(usize, Vec3, Mat3, Vec3, f64)> = Vec::new();
+        let mut box_parts: Vec<(usize, PartKind)> = Vec::new(); // beside `boxes`
         for (i, m) in body.modules.iter().enumerate() {
             let l = &layout.modules[i];
             let seg = match m.parent {
@@ -84,8 +104,14 @@ impl RobotWorld {
             };
             segment_of[i] = seg;
             match m.kind {
-                ModuleKind::Core => boxes.push((seg, l.position, l.rotation, g.core_size, g.core_mass)),
-                ModuleKind::FixedBrick => boxes.push((seg, l.position, l.rotation, g.brick_size, g.brick_mass)),
+                ModuleKind::Core => {
+                    boxes.push((seg, l.position, l.rotation, g.core_size, g.core_mass));
+                    box_parts.push((i, PartKind::Core));
+                }
+                ModuleKind::FixedBrick => {
+                    boxes.push((seg, l.position, l.rotation, g.brick_size, g.brick_mass));
+                    box_parts.push((i, PartKind::Brick));
+                }
                 ModuleKind::ActiveHinge => {
                     let child = segment_origin.len();
                     segment_origin.push(l.joint.as_ref().expect("hinges have joints").anchor);
@@ -97,6 +123,8 @@ impl RobotWorld {
                     let servo = layout.along_hinge(i, g.hinge_servo_center);
                     boxes.push((frame_seg, frame, l.rotation, g.hinge_frame_size, g.hinge_frame_mass));
                     boxes.push((servo_seg, servo, l.rotation, g.hinge_servo_size, g.hinge_servo_mass));
+                    box_parts.push((i, PartKind::HingeFrame));
+                    box_parts.push((i, PartKind::HingeServo));
                 }
             }
         }
@@ -115,7 +143,8 @@ impl RobotWorld {
                 world.insert_body(RigidBodyBuilder::dynamic().translation(at).can_sleep(false))
             })
             .collect();
-        for (seg, centre, rotation, size, mass) in &boxes {
+        let mut parts = Vec::with_capacity(boxes.len());
+        for ((seg, centre, rotation, size, mass), &(module, kind)) in boxes.iter().zip(&box_parts) {
             let o = segment_origin[*seg];
             let local = GVec3::new((centre[0] - o[0]) as f32, (centre[1] - o[1]) as f32, (centre[2] - o[2]) as f32);
             let collider = ColliderBuilder::cuboid(size[0] as f32 / 2.0, size[1] as f32 / 2.0, size[2] as f32 / 2.0)
@@ -123,7 +152,8 @@ impl RobotWorld {
                 .mass(*mass as f32)
                 .friction(p.friction as f32)
                 .collision_groups(robot_groups);
-            world.insert_collider(collider, Some(segments[*seg]));
+            let handle = world.insert_collider(collider, Some(segments[*seg]));
+            parts.push((handle, Part { module, kind, half_extents: [size[0] / 2.0, size[1] / 2.0, size[2] / 2.0] }));
         }
 
         let range = profile.servo.range_deg.to_radians() as f32;
@@ -175,7 +205,24 @@ impl RobotWorld {
             }
         }
         let core = segments[0];
-        RobotWorld { world, core, segments, hinges, velocity_stiffness: profile.servo.velocity_stiffness as f32 }
+        RobotWorld { world, core, segments, hinges, velocity_stiffness: profile.servo.velocity_stiffness as f32, parts }
+    }
+
+    /// The robot's boxes, in the order of [`RobotWorld::part_poses`].
+    pub fn parts(&self) -> Vec<Part> {
+        self.parts.iter().map(|(_, p)| p.clone()).collect()
+    }
+
+    /// Every box's world pose now: centre (m) and rotation quaternion (x, y, z, w).
+    pub fn part_poses(&self) -> Vec<[f64; 7]> {
+        self.parts
+            .iter()
+            .map(|(h, _)| {
+                let pose = self.world.colliders[*h].position();
+                let (t, r) = (pose.translation, pose.rotation);
+                [t.x as f64, t.y as f64, t.z as f64, r.x as f64, r.y as f64, r.z as f64, r.w as f64]
+            })
+            .collect()
     }
 
     /// Advances the world by one step.

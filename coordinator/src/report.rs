@@ -1,0 +1,298 @@
+//! `coordinator report DIR`: the paper's figures and table from a suite folder (or any
+//! folder of run folders), finished, running or interrupted: it uses what the runs'
+//! checkpoints hold and says what is missing.
+//!
+//! * Fig. 4: per robot, the population's mean δ against generation, one line per target,
+//!   averaged over the repeats that reached that generation.
+//! * Fig. 5: per robot and target, the best three trajectories over all repeats.
+//! * A table per robot × target: the best individual's fitness, δ, distProjection, speed
+//!   (distProjection over the evaluation's duration) and lengthTra, mean ± sd over repeats.
+
+use crate::plots::{self, DeltaLine};
+use crate::run::{Champion, Checkpoint, RunConfig};
+use crate::suite::{SUITE_FILE, SuiteConfig};
+use anyhow::{Context, bail};
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// One run as the report sees it.
+#[derive(Clone, Debug)]
+pub struct RunState {
+    pub name: String,
+    pub robot: String,
+    pub target_deg: f64,
+    pub seed: u64,
+    /// Generations done, of how many; None when the run has no checkpoint yet.
+    pub progress: Option<(u32, u32)>,
+    checkpoint: Option<Checkpoint>,
+    duration_seconds: f64,
+}
+
+/// What the report found and wrote.
+#[derive(Clone, Debug)]
+pub struct ReportSummary {
+    pub dir: PathBuf,
+    pub runs: usize,
+    pub complete: usize,
+    /// Runs that have started but not finished: name, generations done, of how many.
+    pub partial: Vec<(String, u32, u32)>,
+    /// Runs of the suite with nothing to report yet.
+    pub missing: Vec<String>,
+}
+
+/// Mean and sample standard deviation (0 for one value).
+fn mean_sd(values: &[f64]) -> (f64, f64) {
+    let n = values.len() as f64;
+    let mean = values.iter().sum::<f64>() / n;
+    let var = if values.len() > 1 { values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0) } else { 0.0 };
+    (mean, var.sqrt())
+}
+
+/// The runs of `dir`: those its `suite.toml` plans, or else every sub-folder with a run in it.
+fn find_runs(dir: &Path) -> anyhow::Result<Vec<RunState>> {
+    let mut expected: Vec<(String, Option<RunConfig>)> = Vec::new();
+    if dir.join(SUITE_FILE).is_file() {
+        let suite = SuiteConfig::load(&dir.join(SUITE_FILE))?;
+        for robot in &suite.suite.robots {
+            let robot_name = protocol::robot_file::builtin(robot).map_or_else(|| robot_stem(robot), |b| b.name.clone());
+            for &target in &suite.suite.targets {
+                for k in 0..suite.suite.repeats {
+                    let seed = suite.suite.first_seed + k as u64;
+                    let config = RunConfig {
+                        robot: robot_name.clone(),
+                        target_deg: target,
+                        seed,
+                        experiment: suite.experiment.clone(),
+                        profile: suite.profile.clone(),
+                    };
+                    expected.push((crate::launch::run_name(&robot_name, target, seed), Some(config)));
+                }
+            }
+        }
+    } else {
+        let entries = std::fs::read_dir(dir).with_context(|| format!("reading {}", dir.display()))?;
+        let mut names: Vec<String> = entries.filter_map(|e| e.ok()).filter(|e| e.path().join("config.toml").is_file()).map(|e| e.file_name().to_string_lossy().into_owned()).collect();
+        names.sort();
+        expected.extend(names.into_iter().map(|n| (n, None)));
+    }
+    if expected.is_empty() {
+        bail!("{} holds no suite.toml and no run folders", dir.display());
+    }
+    let mut runs = Vec::new();
+    for (name, planned) in expected {
+        let folder = dir.join(&name);
+        let stored: Option<RunConfig> = std::fs::read_to_string(folder.join("config.toml")).ok().and_then(|t| toml::from_str(&t).ok());
+        let Some(config) = stored.or(planned) else { continue };
+        let checkpoint = Checkpoint::read(&folder.join(crate::run::CHECKPOINT)).with_context(|| format!("run {name}"))?;
+        let generations = config.experiment.evolution.generations;
+        runs.push(RunState {
+            name,
+            robot: config.robot.clone(),
+            target_deg: config.target_deg,
+            seed: config.seed,
+            progress: checkpoint.as_ref().map(|c| (c.done, generations)),
+            checkpoint,
+            duration_seconds: config.profile.timing.duration_seconds,
+        });
+    }
+    Ok(runs)
+}
+
+fn robot_stem(robot: &str) -> String {
+    Path::new(robot).file_stem().map_or(robot.to_string(), |s| s.to_string_lossy().into_owned())
+}
+
+/// Writes `dir/report/`: figures (PNG and SVG), `summary.md`, `summary.csv` and `index.html`.
+pub fn write(dir: &Path) -> anyhow::Result<ReportSummary> {
+    let runs = find_runs(dir)?;
+    let out = dir.join("report");
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    // Robots in the order they first appear, targets sorted.
+    let mut robots: Vec<String> = Vec::new();
+    for r in &runs {
+        if !robots.contains(&r.robot) {
+            robots.push(r.robot.clone());
+        }
+    }
+    let mut rows = Vec::new();
+    let mut html_sections = String::new();
+    for robot in &robots {
+        let mine: Vec<&RunState> = runs.iter().filter(|r| &r.robot == robot).collect();
+        let mut by_target: BTreeMap<i64, Vec<&RunState>> = BTreeMap::new();
+        for r in &mine {
+            by_target.entry((r.target_deg * 1000.0).round() as i64).or_default().push(r);
+        }
+        // Fig. 4.
+        let lines: Vec<DeltaLine> = by_target
+            .values()
+            .map(|group| {
+                let longest = group.iter().filter_map(|r| r.checkpoint.as_ref()).map(|c| c.summaries.len()).max().unwrap_or(0);
+                let points = (0..longest)
+                    .filter_map(|g| {
+                        let values: Vec<f64> = group
+                            .iter()
+                            .filter_map(|r| r.checkpoint.as_ref()?.summaries.get(g).map(|s| s.mean_delta_deg))
+                            .filter(|v| v.is_finite())
+                            .collect();
+                        (!values.is_empty()).then(|| (g as u32, values.iter().sum::<f64>() / values.len() as f64))
+                    })
+                    .collect();
+                DeltaLine { target_deg: group[0].target_deg, points }
+            })
+            .collect();
+        let fig4 = format!("fig4_{robot}");
+        let repeats = by_target.values().map(|g| g.len()).max().unwrap_or(0);
+        plots::delta_by_target(&out, &fig4, &lines, &format!("{robot}: mean δ of the population, averaged over up to {repeats} repeats"))?;
+        let _ = writeln!(html_sections, "<h2>{robot}</h2>\n<p><img src=\"{fig4}.svg\" alt=\"Fig. 4, {robot}\" width=\"720\"></p>\n<div class=\"row\">");
+        // Fig. 5 and the table rows.
+        for group in by_target.values() {
+            let target = group[0].target_deg;
+            let mut champions: Vec<&Champion> = group.iter().filter_map(|r| r.checkpoint.as_ref()).flat_map(|c| c.champions.iter()).collect();
+            champions.sort_by(|a, b| b.fitness().total_cmp(&a.fitness()));
+            let best3: Vec<Champion> = champions.iter().take(3).map(|c| (*c).clone()).collect();
+            let fig5 = format!("fig5_{}", crate::launch::key_safe(&format!("{robot}_t{target}")));
+            let with_data = group.iter().filter(|r| r.checkpoint.is_some()).count();
+            plots::trajectories_figure(&out, &fig5, &best3, target, &format!("{robot}, target {target:+}°: best 3 of {with_data} run(s)"))?;
+            let _ = writeln!(html_sections, "<img src=\"{fig5}.svg\" alt=\"Fig. 5, {robot} {target:+}\" width=\"360\">");
+            let bests: Vec<(&Champion, f64)> = group
+                .iter()
+                .filter_map(|r| r.checkpoint.as_ref().and_then(|c| c.champions.first()).map(|c| (c, r.duration_seconds)))
+                .collect();
+            rows.push(TableRow { robot: robot.clone(), target, bests: bests.iter().map(|(c, d)| Best::of(c, *d)).collect(), of: group.len() });
+        }
+        html_sections.push_str("</div>\n");
+    }
+    let complete = runs.iter().filter(|r| r.progress.is_some_and(|(d, g)| d >= g)).count();
+    let partial: Vec<(String, u32, u32)> = runs.iter().filter_map(|r| r.progress.filter(|(d, g)| d < g).map(|(d, g)| (r.name.clone(), d, g))).collect();
+    let missing: Vec<String> = runs.iter().filter(|r| r.progress.is_none()).map(|r| r.name.clone()).collect();
+    let summary = ReportSummary { dir: out.clone(), runs: runs.len(), complete, partial, missing };
+
+    write_file(&out.join("summary.csv"), &table_csv(&rows))?;
+    write_file(&out.join("summary.md"), &(status_markdown(&summary) + "\n" + &table_markdown(&rows)))?;
+    write_file(&out.join("index.html"), &index_html(dir, &summary, &rows, &html_sections))?;
+    Ok(summary)
+}
+
+fn write_file(path: &Path, text: &str) -> anyhow::Result<()> {
+    worker::output::write_atomic(path, text).with_context(|| format!("writing {}", path.display()))
+}
+
+/// The best individual of one run, in the table's units.
+struct Best {
+    fitness: f64,
+    delta_deg: f64,
+    dist_projection: f64,
+    speed: f64,
+    length_tra: f64,
+}
+
+impl Best {
+    fn of(c: &Champion, duration_seconds: f64) -> Best {
+        let f = c.result.fitness.expect("champions are valid");
+        Best { fitness: f.fitness, delta_deg: f.delta.to_degrees(), dist_projection: f.dist_projection, speed: f.dist_projection / duration_seconds, length_tra: f.length_tra }
+    }
+}
+
+struct TableRow {
+    robot: String,
+    target: f64,
+    bests: Vec<Best>,
+    /// Runs planned for this robot and target.
+    of: usize,
+}
+
+const COLUMNS: [(&str, fn(&Best) -> f64, usize); 5] = [
+    ("best fitness", |b| b.fitness, 4),
+    ("δ (°)", |b| b.delta_deg, 1),
+    ("distProjection (m)", |b| b.dist_projection, 3),
+    ("speed (m/s)", |b| b.speed, 4),
+    ("lengthTra (m)", |b| b.length_tra, 3),
+];
+
+fn stats(row: &TableRow) -> Vec<Option<(f64, f64)>> {
+    COLUMNS.iter().map(|(_, f, _)| (!row.bests.is_empty()).then(|| mean_sd(&row.bests.iter().map(f).collect::<Vec<_>>()))).collect()
+}
+
+fn table_csv(rows: &[TableRow]) -> String {
+    let mut s = String::from("robot,target_deg,runs,of,best_fitness_mean,best_fitness_sd,delta_deg_mean,delta_deg_sd,dist_projection_mean,dist_projection_sd,speed_mean,speed_sd,length_tra_mean,length_tra_sd\n");
+    for r in rows {
+        let _ = write!(s, "{},{},{},{}", r.robot, r.target, r.bests.len(), r.of);
+        for st in stats(r) {
+            match st {
+                Some((m, sd)) => {
+                    let _ = write!(s, ",{m},{sd}");
+                }
+                None => s.push_str(",,"),
+            }
+        }
+        s.push('\n');
+    }
+    s
+}
+
+fn table_markdown(rows: &[TableRow]) -> String {
+    let mut s = String::from("| robot | target | runs |");
+    for (name, _, _) in COLUMNS {
+        let _ = write!(s, " {name} |");
+    }
+    s.push_str("\n|---|---|---|");
+    s.push_str(&"---|".repeat(COLUMNS.len()));
+    s.push('\n');
+    for r in rows {
+        let _ = write!(s, "| {} | {:+}° | {}/{} |", r.robot, r.target, r.bests.len(), r.of);
+        for (st, (_, _, digits)) in stats(r).into_iter().zip(COLUMNS) {
+            match st {
+                Some((m, sd)) => {
+                    let _ = write!(s, " {m:.digits$} ± {sd:.digits$} |");
+                }
+                None => s.push_str(" – |"),
+            }
+        }
+        s.push('\n');
+    }
+    s.push_str("\nMean ± sample standard deviation over the repeats, of each run's best individual; speed is distProjection over the evaluation's duration.\n");
+    s
+}
+
+fn status_markdown(s: &ReportSummary) -> String {
+    let mut text = format!("{} of {} runs complete.", s.complete, s.runs);
+    if !s.partial.is_empty() {
+        let list: Vec<String> = s.partial.iter().map(|(n, d, g)| format!("{n} ({d}/{g} generations)")).collect();
+        let _ = write!(text, " In progress or interrupted: {}.", list.join(", "));
+    }
+    if !s.missing.is_empty() {
+        let _ = write!(text, " Not started (no checkpoint): {}.", s.missing.join(", "));
+    }
+    text + "\n"
+}
+
+fn html_escape(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+}
+
+fn index_html(dir: &Path, summary: &ReportSummary, rows: &[TableRow], sections: &str) -> String {
+    let mut table = String::from("<table>\n<tr><th>robot</th><th>target</th><th>runs</th>");
+    for (name, _, _) in COLUMNS {
+        let _ = write!(table, "<th>{}</th>", html_escape(name));
+    }
+    table.push_str("</tr>\n");
+    for r in rows {
+        let _ = write!(table, "<tr><td>{}</td><td>{:+}°</td><td>{}/{}</td>", html_escape(&r.robot), r.target, r.bests.len(), r.of);
+        for (st, (_, _, digits)) in stats(r).into_iter().zip(COLUMNS) {
+            match st {
+                Some((m, sd)) => {
+                    let _ = write!(table, "<td>{m:.digits$} ± {sd:.digits$}</td>");
+                }
+                None => table.push_str("<td>–</td>"),
+            }
+        }
+        table.push_str("</tr>\n");
+    }
+    table.push_str("</table>\n");
+    format!(
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>dirloco report: {title}</title>\n<style>\nbody {{ font-family: sans-serif; margin: 2em; }}\ntable {{ border-collapse: collapse; }}\ntd, th {{ border: 1px solid #999; padding: 0.2em 0.6em; text-align: right; }}\n.row img {{ margin: 0.2em; border: 1px solid #ddd; }}\n</style>\n</head>\n<body>\n<h1>Directed locomotion: {title}</h1>\n<p>{status}</p>\n<h2>Summary</h2>\n{table}<p>Mean ± sample standard deviation over repeats, of each run's best individual; speed is distProjection over the evaluation's duration. Also as <a href=\"summary.csv\">CSV</a> and <a href=\"summary.md\">Markdown</a>.</p>\n{sections}</body>\n</html>\n",
+        title = html_escape(&dir.display().to_string()),
+        status = html_escape(&status_markdown(summary)),
+    )
+}

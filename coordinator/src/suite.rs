@@ -1,0 +1,143 @@
+//! A suite: the grid of robots × targets × repeats (seeds) of the paper's experiment, every
+//! run in its own folder under the suite's, all learning at once over one worker pool.
+
+use crate::config::ExperimentConfig;
+use crate::launch::{self, PlannedRun};
+use crate::run::RunConfig;
+use anyhow::{Context, bail};
+use protocol::SimProfile;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// The grid.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Grid {
+    /// Built-in robot names or robot files (relative to the suite file).
+    pub robots: Vec<String>,
+    /// Target directions, degrees.
+    pub targets: Vec<f64>,
+    /// Runs per robot and target; repeat k uses seed `first_seed + k`.
+    pub repeats: u32,
+    #[serde(default = "one")]
+    pub first_seed: u64,
+}
+
+fn one() -> u64 {
+    1
+}
+
+/// A suite file: the grid, the learner config and the sim profile.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SuiteConfig {
+    pub suite: Grid,
+    #[serde(default)]
+    pub experiment: ExperimentConfig,
+    #[serde(default)]
+    pub profile: SimProfile,
+}
+
+/// The file the effective suite config is stored in, in the suite folder.
+pub const SUITE_FILE: &str = "suite.toml";
+
+impl SuiteConfig {
+    /// Reads a suite file; errors name the file.
+    pub fn load(path: &Path) -> anyhow::Result<SuiteConfig> {
+        let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        let mut table: toml::Table = toml::from_str(&text).with_context(|| format!("{}: not valid TOML", path.display()))?;
+        // A [profile] table may give only the settings it changes: lay it over the default.
+        if let Some(given) = table.remove("profile") {
+            let mut profile = toml::Value::try_from(SimProfile::default())?;
+            overlay(&mut profile, given);
+            table.insert("profile".into(), profile);
+        }
+        toml::Value::Table(table).try_into().with_context(|| format!("{}: not a valid suite file", path.display()))
+    }
+
+    /// Checks the grid, the learner config and the profile.
+    pub fn validate(&self) -> anyhow::Result<()> {
+        let g = &self.suite;
+        if g.robots.is_empty() || g.targets.is_empty() || g.repeats == 0 {
+            bail!("the suite grid is empty: give at least one robot, one target and one repeat");
+        }
+        if let Some(t) = g.targets.iter().find(|t| !(t.is_finite() && t.abs() <= 360.0)) {
+            bail!("suite target {t}: expected degrees in [-360, 360]");
+        }
+        self.experiment.validate().map_err(anyhow::Error::msg).context("the experiment config")?;
+        self.profile.validate()?;
+        Ok(())
+    }
+
+    /// Every run of the grid, robot by robot, target by target, seed by seed, each in
+    /// `out/<robot>_t<target>_s<seed>/`.
+    pub fn plan(&self, out: &Path, base: &Path) -> anyhow::Result<Vec<PlannedRun>> {
+        let mut runs = Vec::new();
+        for robot in &self.suite.robots {
+            let body = load_robot(robot, base)?;
+            protocol::Layout::new(&body, &self.profile.geometry).with_context(|| format!("robot {robot}"))?;
+            for &target in &self.suite.targets {
+                for k in 0..self.suite.repeats {
+                    let seed = self.suite.first_seed + k as u64;
+                    let name = launch::run_name(&body.name, target, seed);
+                    let config = RunConfig { robot: body.name.clone(), target_deg: target, seed, experiment: self.experiment.clone(), profile: self.profile.clone() };
+                    runs.push(PlannedRun { out: out.join(&name), name, config, body: body.clone(), resume: false });
+                }
+            }
+        }
+        let mut names: Vec<&str> = runs.iter().map(|r| r.name.as_str()).collect();
+        names.sort();
+        if let Some(w) = names.windows(2).find(|w| w[0] == w[1]) {
+            bail!("two runs of the suite would share the folder {}: a robot or target is listed twice", w[0]);
+        }
+        Ok(runs)
+    }
+}
+
+/// Lays `top`'s keys over `base`, table by table.
+fn overlay(base: &mut toml::Value, top: toml::Value) {
+    match (base, top) {
+        (toml::Value::Table(b), toml::Value::Table(t)) => {
+            for (k, v) in t {
+                match b.get_mut(&k) {
+                    Some(slot) => overlay(slot, v),
+                    None => {
+                        b.insert(k, v);
+                    }
+                }
+            }
+        }
+        (slot, top) => *slot = top,
+    }
+}
+
+/// A built-in robot, or a file relative to the suite file's folder.
+fn load_robot(robot: &str, base: &Path) -> anyhow::Result<protocol::Body> {
+    if protocol::robot_file::builtin(robot).is_some() {
+        return Ok(protocol::robot_file::load(robot)?);
+    }
+    let path: PathBuf = base.join(robot);
+    Ok(protocol::robot_file::load(path.to_str().unwrap_or(robot))?)
+}
+
+/// Prepares the suite folder: a fresh one gets `suite.toml`; `resume` requires the stored
+/// `suite.toml` to equal `config` and names the first difference if not.
+pub fn prepare(config: &SuiteConfig, out: &Path, resume: bool) -> anyhow::Result<()> {
+    let path = out.join(SUITE_FILE);
+    let text = toml::to_string(config)?;
+    match std::fs::read_to_string(&path) {
+        Ok(stored) if resume => {
+            let stored: toml::Value = toml::from_str(&stored).with_context(|| format!("{} is not valid TOML", path.display()))?;
+            let given = toml::Value::try_from(config)?;
+            if let Some(d) = crate::run::first_difference(&stored, &given, "") {
+                bail!("cannot resume {}: the suite config differs from the stored one: {d}", out.display());
+            }
+            Ok(())
+        }
+        Ok(_) => bail!("{} already holds a suite: add --resume to continue it, or choose another --out", out.display()),
+        Err(_) => {
+            std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+            worker::output::write_atomic(&path, &text).with_context(|| format!("writing {}", path.display()))
+        }
+    }
+}

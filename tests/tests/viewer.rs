@@ -1,0 +1,67 @@
+//! `coordinator view` in headless Chromium (Debian's `chromium`): the page loads without
+//! errors, its frames advance, and its screenshot is not blank. Skipped, saying so, where no
+//! Chromium is installed.
+
+use harness::*;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Duration;
+
+fn chromium() -> Option<PathBuf> {
+    ["chromium", "chromium-browser", "google-chrome"].iter().find_map(|name| {
+        std::env::var_os("PATH").and_then(|paths| std::env::split_paths(&paths).map(|d| d.join(name)).find(|p| p.is_file()))
+    })
+}
+
+fn headless(chromium: &Path, args: &[&str], url: &str) -> std::process::Output {
+    Command::new(chromium)
+        .args(["--headless", "--no-sandbox", "--disable-gpu", "--hide-scrollbars", "--no-first-run"])
+        .arg(format!("--user-data-dir={}", std::env::temp_dir().join(format!("dirloco-chromium-{}", std::process::id())).display()))
+        .args(args)
+        .arg(url)
+        .output()
+        .expect("running chromium")
+}
+
+#[test]
+fn the_viewer_plays_in_headless_chromium() {
+    let dir = scratch("viewer");
+    let out = dir.join("run");
+    let args: Vec<String> = ["run", "spider9", "--target", "20", "--seed", "2", "--generations", "2", "--population", "6", "--duration", "6", "--in-process", "--out"]
+        .iter()
+        .map(|s| s.to_string())
+        .chain([out.display().to_string()])
+        .collect();
+    Proc::start("run", &bin("coordinator"), &args, &dir.join("run.log")).wait_success(Duration::from_secs(120));
+    let view = Command::new(bin("coordinator")).arg("view").arg(out.join("best")).output().unwrap();
+    assert!(view.status.success(), "{}", String::from_utf8_lossy(&view.stderr));
+    let page = out.join("best/viewer.html");
+    let html = std::fs::read_to_string(&page).unwrap();
+    assert!(!html.contains("http://") && !html.contains("https://"), "the viewer must not need the network");
+
+    let Some(chromium) = chromium() else {
+        eprintln!("skipped: no chromium on PATH (apt install chromium); the viewer was written but not opened");
+        return;
+    };
+    let url = format!("file://{}", page.display());
+    // Let the page play for 3 s of virtual time, then read its state from the DOM.
+    let dom = headless(&chromium, &["--virtual-time-budget=3000", "--dump-dom"], &url);
+    let dom_text = String::from_utf8_lossy(&dom.stdout);
+    assert!(dom.status.success(), "chromium failed: {}", String::from_utf8_lossy(&dom.stderr));
+    assert!(!dom_text.contains("data-error"), "the page reported an error: {dom_text}");
+    let attr = |name: &str| -> u64 {
+        let key = format!("data-{name}=\"");
+        let at = dom_text.find(&key).unwrap_or_else(|| panic!("no {key} in the page: {dom_text}")) + key.len();
+        dom_text[at..].split('"').next().unwrap().parse().unwrap()
+    };
+    assert!(attr("drawn") > 2 && attr("frame") > 0, "frames advanced: drawn {} frame {}", attr("drawn"), attr("frame"));
+
+    // A screenshot of the viewer holds much more than one of an empty page.
+    let shot = dir.join("viewer.png");
+    let blank = dir.join("blank.png");
+    let size = "--window-size=900,1100";
+    headless(&chromium, &[size, "--virtual-time-budget=1000", &format!("--screenshot={}", shot.display())], &url);
+    headless(&chromium, &[size, &format!("--screenshot={}", blank.display())], "about:blank");
+    let (ours, empty) = (std::fs::metadata(&shot).map_or(0, |m| m.len()), std::fs::metadata(&blank).map_or(0, |m| m.len()));
+    assert!(empty > 0 && ours > 3 * empty, "the screenshot looks blank: {ours} bytes against {empty} for an empty page");
+}
