@@ -36,6 +36,34 @@ enum LogFormat {
     Json,
 }
 
+/// Overrides that shorten an experiment.
+#[derive(Args)]
+struct Shorter {
+    /// Generations per run (default: the config's, 300 as in the paper).
+    #[arg(long)]
+    generations: Option<u32>,
+    /// Population size (default: the config's, 20 as in the paper).
+    #[arg(long)]
+    population: Option<usize>,
+    /// Seconds per evaluation after settling (default: the sim profile's, 60).
+    #[arg(long)]
+    duration: Option<f64>,
+}
+
+impl Shorter {
+    fn apply(&self, experiment: &mut ExperimentConfig, profile: &mut protocol::SimProfile) {
+        if let Some(g) = self.generations {
+            experiment.evolution.generations = g;
+        }
+        if let Some(n) = self.population {
+            experiment.evolution.population = n;
+        }
+        if let Some(d) = self.duration {
+            profile.timing.duration_seconds = d;
+        }
+    }
+}
+
 /// Where the evaluations run.
 #[derive(Args)]
 struct ClusterArgs {
@@ -111,15 +139,8 @@ enum Command {
         /// The run's one seed: the same seed and config give the same run.
         #[arg(long)]
         seed: u64,
-        /// Generations (default: the config's, 300 as in the paper).
-        #[arg(long)]
-        generations: Option<u32>,
-        /// Population size (default: the config's, 20 as in the paper).
-        #[arg(long)]
-        population: Option<usize>,
-        /// Seconds per evaluation after settling (default: the sim profile's, 60).
-        #[arg(long)]
-        duration: Option<f64>,
+        #[command(flatten)]
+        shorter: Shorter,
         /// An experiment config TOML file (see experiments/default.toml).
         #[arg(long, value_name = "FILE.toml")]
         config: Option<PathBuf>,
@@ -162,15 +183,8 @@ enum Command {
         /// Repeats (seeds first_seed, first_seed + 1, ...).
         #[arg(long)]
         repeats: Option<u32>,
-        /// Generations per run.
-        #[arg(long)]
-        generations: Option<u32>,
-        /// Population size.
-        #[arg(long)]
-        population: Option<usize>,
-        /// Seconds per evaluation after settling.
-        #[arg(long)]
-        duration: Option<f64>,
+        #[command(flatten)]
+        shorter: Shorter,
         #[command(flatten)]
         cluster: ClusterArgs,
     },
@@ -344,7 +358,7 @@ impl Observer for Bars {
 
 fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
-        Command::Run { robot, target, seed, generations, population, duration, config, profile, out, resume, cluster } => {
+        Command::Run { robot, target, seed, shorter, config, profile, out, resume, cluster } => {
             let mut experiment = match &config {
                 None => ExperimentConfig::default(),
                 Some(p) => {
@@ -352,20 +366,12 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                     toml::from_str(&text).with_context(|| format!("{}: not a valid experiment config", p.display()))?
                 }
             };
-            if let Some(g) = generations {
-                experiment.evolution.generations = g;
-            }
-            if let Some(n) = population {
-                experiment.evolution.population = n;
-            }
-            experiment.validate().map_err(anyhow::Error::msg).context("the experiment config")?;
             let mut sim = match &profile {
                 None => protocol::SimProfile::default(),
                 Some(p) => worker::profile_edit::load(p)?,
             };
-            if let Some(d) = duration {
-                sim.timing.duration_seconds = d;
-            }
+            shorter.apply(&mut experiment, &mut sim);
+            experiment.validate().map_err(anyhow::Error::msg).context("the experiment config")?;
             sim.validate()?;
             if target.iter().any(|t| !(t.is_finite() && t.abs() <= 360.0)) {
                 bail!("--target {target:?}: expected degrees in [-360, 360]");
@@ -391,7 +397,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
 
             launch_runs(&runs, &backend, &experiment, &out)
         }
-        Command::Suite { file, out, resume, robots, targets, repeats, generations, population, duration, cluster } => {
+        Command::Suite { file, out, resume, robots, targets, repeats, shorter, cluster } => {
             let mut suite = SuiteConfig::load(&file)?;
             if let Some(r) = robots {
                 suite.suite.robots = r;
@@ -402,15 +408,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             if let Some(n) = repeats {
                 suite.suite.repeats = n;
             }
-            if let Some(g) = generations {
-                suite.experiment.evolution.generations = g;
-            }
-            if let Some(n) = population {
-                suite.experiment.evolution.population = n;
-            }
-            if let Some(d) = duration {
-                suite.profile.timing.duration_seconds = d;
-            }
+            shorter.apply(&mut suite.experiment, &mut suite.profile);
             suite.validate().with_context(|| format!("{}", file.display()))?;
             let base = file.parent().unwrap_or(std::path::Path::new("."));
             let mut runs = suite.plan(&out, base)?;

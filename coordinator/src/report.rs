@@ -144,7 +144,7 @@ pub fn write(dir: &Path) -> anyhow::Result<ReportSummary> {
         let fig4 = format!("fig4_{robot}");
         let repeats = by_target.values().map(|g| g.len()).max().unwrap_or(0);
         plots::delta_by_target(&out, &fig4, &lines, &format!("{robot}: mean δ of the population, averaged over up to {repeats} repeats"))?;
-        let _ = writeln!(html_sections, "<h2>{robot}</h2>\n<p><img src=\"{fig4}.svg\" alt=\"Fig. 4, {robot}\" width=\"720\"></p>\n<div class=\"row\">");
+        let _ = writeln!(html_sections, "<h2>{robot}</h2>\n<p><img src=\"{fig4}.png\" alt=\"Fig. 4, {robot}\" width=\"720\"></p>\n<div class=\"row\">");
         // Fig. 5 and the table rows.
         for group in by_target.values() {
             let target = group[0].target_deg;
@@ -154,7 +154,7 @@ pub fn write(dir: &Path) -> anyhow::Result<ReportSummary> {
             let fig5 = format!("fig5_{}", crate::launch::key_safe(&format!("{robot}_t{target}")));
             let with_data = group.iter().filter(|r| r.checkpoint.is_some()).count();
             plots::trajectories_figure(&out, &fig5, &best3, target, &format!("{robot}, target {target:+}°: best 3 of {with_data} run(s)"))?;
-            let _ = writeln!(html_sections, "<img src=\"{fig5}.svg\" alt=\"Fig. 5, {robot} {target:+}\" width=\"360\">");
+            let _ = writeln!(html_sections, "<img src=\"{fig5}.png\" alt=\"Fig. 5, {robot} {target:+}\" width=\"360\">");
             let bests: Vec<(&Champion, f64)> = group
                 .iter()
                 .filter_map(|r| r.checkpoint.as_ref().and_then(|c| c.champions.first()).map(|c| (c, r.duration_seconds)))

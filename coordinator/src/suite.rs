@@ -141,3 +141,50 @@ pub fn prepare(config: &SuiteConfig, out: &Path, resume: bool) -> anyhow::Result
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn load(text: &str) -> anyhow::Result<SuiteConfig> {
+        let path = std::env::temp_dir().join(format!("dirloco-suite-test-{}-{}.toml", std::process::id(), text.len()));
+        std::fs::write(&path, text).unwrap();
+        let r = SuiteConfig::load(&path);
+        std::fs::remove_file(&path).unwrap();
+        r
+    }
+
+    #[test]
+    fn the_paper_file_is_the_papers_grid() {
+        let paper = SuiteConfig::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../experiments/paper.toml")).unwrap();
+        paper.validate().unwrap();
+        assert_eq!(paper.suite.robots.len(), 9);
+        assert_eq!(paper.suite.targets, [-40.0, -20.0, 0.0, 20.0, 40.0]);
+        assert_eq!(paper.suite.repeats, 5);
+        assert_eq!(paper.experiment, ExperimentConfig::default());
+        assert_eq!(paper.profile, SimProfile::default());
+        let runs = paper.plan(Path::new("/x"), Path::new(".")).unwrap();
+        assert_eq!(runs.len(), 225);
+        assert_eq!(runs[0].out, Path::new("/x/spider9_t-40_s1"));
+    }
+
+    #[test]
+    fn a_partial_profile_keeps_the_other_defaults() {
+        let s = load("[suite]\nrobots = [\"gecko7\"]\ntargets = [0.0]\nrepeats = 2\n[profile.timing]\nduration_seconds = 5.0\n").unwrap();
+        let mut expected = SimProfile::default();
+        expected.timing.duration_seconds = 5.0;
+        assert_eq!(s.profile, expected);
+        assert_eq!(s.suite.first_seed, 1);
+    }
+
+    #[test]
+    fn bad_suites_say_what_is_wrong() {
+        let err = |text: &str| format!("{:#}", load(text).and_then(|s| s.validate()).unwrap_err());
+        assert!(err("[suite]\nrobots = []\ntargets = [0.0]\nrepeats = 1\n").contains("empty"));
+        assert!(err("[suite]\nrobots = [\"spider9\"]\ntargets = [400.0]\nrepeats = 1\n").contains("400"));
+        assert!(err("[suite]\nrobots = [\"spider9\"]\ntargets = [0.0]\nrepeats = 1\ncolour = 3\n").contains("colour"));
+        assert!(err("[suite]\nrobots = [\"spider9\"]\ntargets = [0.0]\nrepeats = 1\n[profile.timing]\nduration_secs = 5\n").contains("duration_secs"));
+        let twice = load("[suite]\nrobots = [\"spider9\", \"spider9\"]\ntargets = [0.0]\nrepeats = 1\n").unwrap();
+        assert!(format!("{:#}", twice.plan(Path::new("/x"), Path::new(".")).unwrap_err()).contains("listed twice"));
+    }
+}

@@ -187,6 +187,13 @@ fn the_cli_refuses_bad_input_clearly() {
         (vec!["run", "spider9", "--target", "0", "--seed", "1", "--population", "1", "--out", out], "population"),
         (vec!["run", "spider9", "--target", "0", "--seed", "1", "--config", "/nonexistent.toml", "--out", out], "/nonexistent.toml"),
         (vec!["replay", "/nonexistent-run"], "run folder"),
+        (vec!["run", "spider9", "--target", "0", "--seed", "1", "--local-workers", "0", "--out", out], "--listen"),
+        (vec!["run", "spider9", "--target", "0", "--seed", "1", "--cluster", "a/b", "--out", out], "cluster name"),
+        (vec!["run", "spider9", "--target", "0", "--seed", "1", "--eval-timeout", "0", "--out", out], "--eval-timeout"),
+        (vec!["suite", "/nonexistent.toml", "--out", out], "/nonexistent.toml"),
+        (vec!["report", "/nonexistent-suite"], "/nonexistent-suite"),
+        (vec!["view", "/nonexistent-run/best"], "neither a run's best/ folder nor a run folder"),
+        (vec!["bench", "--jobs", "0"], "--jobs"),
     ];
     for (args, needle) in cases {
         let o = Command::new(bin).args(&args).output().unwrap();

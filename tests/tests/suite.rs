@@ -66,7 +66,7 @@ fn a_killed_suite_resumes_to_the_same_results() {
     assert_eq!(csv.lines().count(), 1 + 4, "{csv}");
     assert!(csv.lines().skip(1).all(|l| l.split(',').nth(2) == Some("1")), "one run with data per cell: {csv}");
     let html = std::fs::read_to_string(report_dir.join("index.html")).unwrap();
-    assert!(html.contains("fig5_gecko7_t-20.svg") && html.contains("<table>"));
+    assert!(html.contains("fig5_gecko7_t-20.png") && html.contains("<table>"));
 }
 
 fn report(dir: &Path) -> String {
