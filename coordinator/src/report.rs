@@ -54,21 +54,9 @@ fn find_runs(dir: &Path) -> anyhow::Result<Vec<RunState>> {
     let mut expected: Vec<(String, Option<RunConfig>)> = Vec::new();
     if dir.join(SUITE_FILE).is_file() {
         let suite = SuiteConfig::load(&dir.join(SUITE_FILE))?;
-        for robot in &suite.suite.robots {
+        for (robot, target, seed) in suite.cells() {
             let robot_name = protocol::robot_file::builtin(robot).map_or_else(|| robot_stem(robot), |b| b.name.clone());
-            for &target in &suite.suite.targets {
-                for k in 0..suite.suite.repeats {
-                    let seed = suite.suite.first_seed + k as u64;
-                    let config = RunConfig {
-                        robot: robot_name.clone(),
-                        target_deg: target,
-                        seed,
-                        experiment: suite.experiment.clone(),
-                        profile: suite.profile.clone(),
-                    };
-                    expected.push((crate::launch::run_name(&robot_name, target, seed), Some(config)));
-                }
-            }
+            expected.push((crate::launch::run_name(&robot_name, target, seed), Some(suite.run_config(&robot_name, target, seed))));
         }
     } else {
         let entries = std::fs::read_dir(dir).with_context(|| format!("reading {}", dir.display()))?;
@@ -214,6 +202,15 @@ fn stats(row: &TableRow) -> Vec<Option<(f64, f64)>> {
     COLUMNS.iter().map(|(_, f, _)| (!row.bests.is_empty()).then(|| mean_sd(&row.bests.iter().map(f).collect::<Vec<_>>()))).collect()
 }
 
+/// The row's columns as "mean ± sd" at each column's precision, or "–" without data.
+fn formatted(row: &TableRow) -> Vec<String> {
+    stats(row)
+        .into_iter()
+        .zip(COLUMNS)
+        .map(|(st, (_, _, digits))| st.map_or_else(|| "–".to_string(), |(m, sd)| format!("{m:.digits$} ± {sd:.digits$}")))
+        .collect()
+}
+
 fn table_csv(rows: &[TableRow]) -> String {
     let mut s = String::from("robot,target_deg,runs,of,best_fitness_mean,best_fitness_sd,delta_deg_mean,delta_deg_sd,dist_projection_mean,dist_projection_sd,speed_mean,speed_sd,length_tra_mean,length_tra_sd\n");
     for r in rows {
@@ -241,13 +238,8 @@ fn table_markdown(rows: &[TableRow]) -> String {
     s.push('\n');
     for r in rows {
         let _ = write!(s, "| {} | {:+}° | {}/{} |", r.robot, r.target, r.bests.len(), r.of);
-        for (st, (_, _, digits)) in stats(r).into_iter().zip(COLUMNS) {
-            match st {
-                Some((m, sd)) => {
-                    let _ = write!(s, " {m:.digits$} ± {sd:.digits$} |");
-                }
-                None => s.push_str(" – |"),
-            }
+        for cell in formatted(r) {
+            let _ = write!(s, " {cell} |");
         }
         s.push('\n');
     }
@@ -279,13 +271,8 @@ fn index_html(dir: &Path, summary: &ReportSummary, rows: &[TableRow], sections: 
     table.push_str("</tr>\n");
     for r in rows {
         let _ = write!(table, "<tr><td>{}</td><td>{:+}°</td><td>{}/{}</td>", html_escape(&r.robot), r.target, r.bests.len(), r.of);
-        for (st, (_, _, digits)) in stats(r).into_iter().zip(COLUMNS) {
-            match st {
-                Some((m, sd)) => {
-                    let _ = write!(table, "<td>{m:.digits$} ± {sd:.digits$}</td>");
-                }
-                None => table.push_str("<td>–</td>"),
-            }
+        for cell in formatted(r) {
+            let _ = write!(table, "<td>{cell}</td>");
         }
         table.push_str("</tr>\n");
     }

@@ -389,24 +389,47 @@ impl Replay {
     }
 }
 
+/// A run's stored best individual, read back from its folder.
+pub struct StoredBest {
+    pub config: RunConfig,
+    /// The best controller's evaluation, as the run asked for it.
+    pub request: EvaluationRequest,
+    /// `best/trajectory.csv` as written.
+    pub trajectory_csv: String,
+}
+
+impl StoredBest {
+    /// Reads `config.toml`, `body.json`, `best/controller.json` and `best/trajectory.csv` of
+    /// the run in `dir`.
+    pub fn read(dir: &Path) -> anyhow::Result<StoredBest> {
+        let read = |name: &str| read_in(dir, name);
+        let config: RunConfig = toml::from_str(&read("config.toml")?).context("config.toml")?;
+        let body = protocol::robot_file::parse(&read("body.json")?, "body.json")?;
+        let controller: CpgParams = serde_json::from_str(&read("best/controller.json")?).context("best/controller.json")?;
+        let request = EvaluationRequest { body, controller, target_deg: config.target_deg, profile: config.profile.clone() };
+        Ok(StoredBest { config, request, trajectory_csv: read("best/trajectory.csv")? })
+    }
+
+    /// Whether `trajectory` is the stored one, bit for bit.
+    pub fn matches(&self, trajectory: &[Sample]) -> bool {
+        worker::output::trajectory_csv(trajectory) == self.trajectory_csv
+    }
+}
+
+fn read_in(dir: &Path, name: &str) -> anyhow::Result<String> {
+    let p: PathBuf = dir.join(name);
+    std::fs::read_to_string(&p).with_context(|| format!("reading {} (is {} a run folder?)", p.display(), dir.display()))
+}
+
 /// Re-evaluates the stored best controller of the run in `dir`.
 pub fn replay(dir: &Path) -> anyhow::Result<Replay> {
-    let read = |name: &str| -> anyhow::Result<String> {
-        let p: PathBuf = dir.join(name);
-        std::fs::read_to_string(&p).with_context(|| format!("reading {} (is {} a run folder?)", p.display(), dir.display()))
-    };
-    let config: RunConfig = toml::from_str(&read("config.toml")?).context("config.toml")?;
-    let body = protocol::robot_file::parse(&read("body.json")?, "body.json")?;
-    let controller: CpgParams = serde_json::from_str(&read("best/controller.json")?).context("best/controller.json")?;
-    let stored: serde_json::Value = serde_json::from_str(&read("best/result.json")?).context("best/result.json")?;
+    let best = StoredBest::read(dir)?;
+    let stored: serde_json::Value = serde_json::from_str(&read_in(dir, "best/result.json")?).context("best/result.json")?;
     let Some(bits) = stored["fitness_bits"].as_str().and_then(|b| u64::from_str_radix(b, 16).ok()) else {
         bail!("best/result.json has no fitness_bits");
     };
-    let request = EvaluationRequest { body, controller, target_deg: config.target_deg, profile: config.profile };
-    let result = worker::evaluate::evaluate(&request)?;
-    let replayed_fitness = result.score();
-    let trajectory_identical = worker::output::trajectory_csv(&result.trajectory) == read("best/trajectory.csv")?;
-    Ok(Replay { stored_fitness: f64::from_bits(bits), replayed_fitness, trajectory_identical })
+    let result = worker::evaluate::evaluate(&best.request)?;
+    Ok(Replay { stored_fitness: f64::from_bits(bits), replayed_fitness: result.score(), trajectory_identical: best.matches(&result.trajectory) })
 }
 
 /// The core's trajectory from T0, for figures.

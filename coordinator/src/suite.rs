@@ -69,21 +69,35 @@ impl SuiteConfig {
         Ok(())
     }
 
-    /// Every run of the grid, robot by robot, target by target, seed by seed, each in
+    /// The grid's cells in order, robot by robot, target by target, seed by seed: the robot as
+    /// the file gives it, the target and the seed.
+    pub fn cells(&self) -> impl Iterator<Item = (&str, f64, u64)> + '_ {
+        let g = &self.suite;
+        g.robots.iter().flat_map(move |robot| {
+            g.targets.iter().flat_map(move |&target| (0..g.repeats).map(move |k| (robot.as_str(), target, g.first_seed + k as u64)))
+        })
+    }
+
+    /// The config of one run of the suite.
+    pub fn run_config(&self, robot_name: &str, target_deg: f64, seed: u64) -> RunConfig {
+        RunConfig { robot: robot_name.to_string(), target_deg, seed, experiment: self.experiment.clone(), profile: self.profile.clone() }
+    }
+
+    /// Every run of the grid, in [`SuiteConfig::cells`] order, each in
     /// `out/<robot>_t<target>_s<seed>/`.
     pub fn plan(&self, out: &Path, base: &Path) -> anyhow::Result<Vec<PlannedRun>> {
-        let mut runs = Vec::new();
+        let mut bodies: Vec<(&str, protocol::Body)> = Vec::new();
         for robot in &self.suite.robots {
             let body = load_robot(robot, base)?;
             protocol::Layout::new(&body, &self.profile.geometry).with_context(|| format!("robot {robot}"))?;
-            for &target in &self.suite.targets {
-                for k in 0..self.suite.repeats {
-                    let seed = self.suite.first_seed + k as u64;
-                    let name = launch::run_name(&body.name, target, seed);
-                    let config = RunConfig { robot: body.name.clone(), target_deg: target, seed, experiment: self.experiment.clone(), profile: self.profile.clone() };
-                    runs.push(PlannedRun { out: out.join(&name), name, config, body: body.clone(), resume: false });
-                }
-            }
+            bodies.push((robot, body));
+        }
+        let mut runs = Vec::new();
+        for (robot, target, seed) in self.cells() {
+            let body = &bodies.iter().find(|(r, _)| *r == robot).expect("loaded above").1;
+            let name = launch::run_name(&body.name, target, seed);
+            let config = self.run_config(&body.name, target, seed);
+            runs.push(PlannedRun { out: out.join(&name), name, config, body: body.clone(), resume: false });
         }
         let mut names: Vec<&str> = runs.iter().map(|r| r.name.as_str()).collect();
         names.sort();

@@ -3,9 +3,8 @@
 //! direction. The poses come from the worker's simulation of the stored controller, which is
 //! checked to reproduce the stored trajectory bit for bit.
 
-use crate::run::RunConfig;
+use crate::run::StoredBest;
 use anyhow::{Context, bail};
-use protocol::{CpgParams, EvaluationRequest};
 use std::path::{Path, PathBuf};
 
 const TEMPLATE: &str = include_str!("viewer.html");
@@ -28,13 +27,10 @@ pub fn write(best: &Path, out: Option<&Path>) -> anyhow::Result<View> {
     } else {
         bail!("{} is neither a run's best/ folder nor a run folder (no controller.json)", best.display());
     };
-    let read = |p: PathBuf| std::fs::read_to_string(&p).with_context(|| format!("reading {}", p.display()));
-    let config: RunConfig = toml::from_str(&read(run.join("config.toml"))?).context("config.toml")?;
-    let body = protocol::robot_file::parse(&read(run.join("body.json"))?, "body.json")?;
-    let controller: CpgParams = serde_json::from_str(&read(best.join("controller.json"))?).context("best/controller.json")?;
-    let request = EvaluationRequest { body, controller, target_deg: config.target_deg, profile: config.profile.clone() };
-    let (result, recording) = worker::evaluate::evaluate_recording(&request)?;
-    if worker::output::trajectory_csv(&result.trajectory) != read(best.join("trajectory.csv"))? {
+    let stored = StoredBest::read(&run)?;
+    let config = &stored.config;
+    let (result, recording) = worker::evaluate::evaluate_recording(&stored.request)?;
+    if !stored.matches(&result.trajectory) {
         bail!("re-simulating best/controller.json does not reproduce best/trajectory.csv: was the run made by another build?");
     }
     let Some(f) = result.fitness else { bail!("the stored best controller gives an invalid result") };
