@@ -226,6 +226,10 @@ impl Cluster {
                 slots: options.local_workers,
                 name: format!("local-{}", std::process::id()),
                 simulator,
+                // It stops after this coordinator's dispatch has (see shutdown): nothing
+                // can be on its way to it.
+                linger: Duration::ZERO,
+                hold_until_stop: false,
             };
             // The local worker shares this session: the same keys and messages as a remote
             // one, without a port to pick.
@@ -421,7 +425,14 @@ async fn slot(shared: Arc<Shared>, querier: Arc<zenoh::query::Querier<'static>>,
         };
         shared.wake.notify_waiters();
         match failure {
-            Failure::HandedBack => {}
+            // The worker is stopping: send it nothing more, on any of its slots, without
+            // waiting for its token's Delete (it hands back whatever arrives meanwhile).
+            Failure::HandedBack => {
+                if let Some(w) = shared.state.lock().expect("cluster state").workers.get_mut(&zid).filter(|w| w.epoch == epoch) {
+                    w.alive = false;
+                }
+                return;
+            }
             // The worker left (its Delete follows) or is not routable yet (#2767): back off,
             // and give up the slot if it keeps happening.
             Failure::Empty if worker_alive && empties < 5 => {

@@ -197,16 +197,22 @@ fn several_targets_on_the_coordinators_own_workers() {
 fn a_worker_stopped_by_sigterm_finishes_its_jobs_and_exits() {
     let port = free_port();
     let (mut c, out) = coordinator(dir(), "sigterm", LONG, port, &[]);
-    let mut leaving = worker(dir(), "leaving", port, 2, &[]);
+    // It holds its results until SIGTERM, so it certainly has jobs in progress when the
+    // signal comes, and its replies race the coordinator's view of its leaving.
+    let mut leaving = worker(dir(), "leaving", port, 2, &["--hold-until-stop"]);
     let _staying = worker(dir(), "staying", port, 1, &[]);
-    wait_for("the first generation", RUN_TIMEOUT, || lines(&out.join("evaluations.csv")) > 1 + POPULATION as usize);
+    wait_for("the leaving worker to hold two jobs", RUN_TIMEOUT, || leaving.log_text().matches("holding the result until the stop").count() == 2);
     leaving.signal(libc::SIGTERM);
     leaving.wait_success(Duration::from_secs(60));
-    assert!(leaving.log_text().contains("stopped"), "{}", leaving.log_text());
+    let log = leaving.log_text();
+    assert!(log.contains("in_progress=2") && log.contains("stopped"), "it stopped with its two jobs in progress:\n{log}");
     c.wait_success(RUN_TIMEOUT);
     assert_same_run(&out, &reference(LONG));
     let rows = assert_counted_once(&out, LONG, POPULATION);
-    // Nothing it had taken was lost: every job was answered or handed back.
+    // The two jobs it held were answered, and nothing it had taken was lost: every later
+    // job was handed back.
+    let answered = rows.iter().filter(|r| r.worker.starts_with("leaving/") && r.outcome == "accepted").count();
+    assert_eq!(answered, 2, "the held jobs were answered: {rows:?}");
     let lost: Vec<&Attempt> = rows.iter().filter(|r| r.outcome.contains("no reply")).collect();
     assert!(lost.is_empty(), "jobs lost by a worker that stopped cleanly: {lost:?}");
 }

@@ -104,6 +104,10 @@ enum Command {
         /// simulating: for measuring the dispatch path (`coordinator bench --noop`).
         #[arg(long)]
         noop: bool,
+        /// For tests only: answer no job before SIGTERM, so a test can stop a worker that
+        /// certainly has jobs in progress.
+        #[arg(long, hide = true)]
+        hold_until_stop: bool,
     },
 }
 
@@ -317,7 +321,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Profile { profile } => {
             print!("{}", toml::to_string(&profile.build()?)?);
         }
-        Command::Serve { connect, slots, cluster, zenoh_config, name, noop } => {
+        Command::Serve { connect, slots, cluster, zenoh_config, name, noop, hold_until_stop } => {
             protocol::keys::check_chunk("cluster", &cluster).map_err(anyhow::Error::msg)?;
             let slots = slots.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
             if slots == 0 {
@@ -329,6 +333,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 slots,
                 name: name.unwrap_or_else(serve::default_name),
                 simulator: if noop { std::sync::Arc::new(serve::noop) } else { std::sync::Arc::new(serve::simulate) },
+                linger: serve::LINGER,
+                hold_until_stop,
             };
             // Zenoh needs the multi-thread runtime; two threads drive the network side, the
             // simulations run on blocking threads.

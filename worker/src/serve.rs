@@ -8,7 +8,8 @@
 //!
 //! Shutdown: the token goes first, so the coordinator stops sending; jobs already running
 //! finish and are answered; jobs that arrive after that are handed back with an error reply,
-//! which the coordinator re-queues.
+//! which the coordinator re-queues. The queryable stays until nothing has arrived for
+//! [`LINGER`], because undeclaring it would drop unanswered the jobs still in its channel.
 
 use anyhow::{Context, anyhow, bail};
 use protocol::wire::{self, Job, JobResult, PROTOCOL_VERSION};
@@ -16,10 +17,9 @@ use protocol::{EvaluationRequest, EvaluationResult, Validity, keys};
 use std::future::Future;
 use std::path::Path;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::time::Instant;
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
 use tokio::sync::Semaphore;
-use zenoh::Wait;
 
 /// The error text a worker that is stopping answers jobs with; the coordinator re-queues
 /// such a job without counting it against the worker.
@@ -67,7 +67,20 @@ pub struct ServeOptions {
     /// A human name for logs and results (`host-pid` by default).
     pub name: String,
     pub simulator: Simulator,
+    /// After the stop, how long the worker goes on handing back jobs that arrive, once its
+    /// running jobs have answered: a coordinator may send one more job per slot before it
+    /// has seen the token go. [`LINGER`] for a worker process; zero for the coordinator's
+    /// own worker, which stops only after the coordinator's dispatch has.
+    pub linger: Duration,
+    /// For tests only: answer no job before the stop begins, so that a test can stop a
+    /// worker that certainly has jobs in progress.
+    pub hold_until_stop: bool,
 }
+
+/// How long a stopping worker process lingers (see [`ServeOptions::linger`]): on a LAN a
+/// job already on its way arrives within milliseconds, and a coordinator sends no more once
+/// it has had one handed back.
+pub const LINGER: Duration = Duration::from_secs(1);
 
 /// What a worker did, for its exit log.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -115,6 +128,13 @@ pub fn set(config: &mut zenoh::Config, key: &str, json5: &str) -> anyhow::Result
 }
 
 /// Serves jobs on `session` until `shutdown` resolves, then stops cleanly.
+///
+/// The stop keeps the promise that every job the worker has taken is answered or handed
+/// back. Undeclaring the queryable drops, unanswered, every query still in its channel, and
+/// the coordinator sees those gets end empty, as if the worker had died. Such queries exist:
+/// a coordinator goes on sending to a slot until it has seen the token go, so a job can
+/// arrive just after the stop. So the worker keeps reading its queryable, handing back what
+/// arrives, until its running jobs have answered and `linger` has passed with nothing new.
 pub async fn serve(session: zenoh::Session, options: ServeOptions, shutdown: impl Future<Output = ()>) -> anyhow::Result<ServeStats> {
     keys::check_chunk("cluster", &options.cluster).map_err(anyhow::Error::msg)?;
     if options.slots == 0 {
@@ -127,72 +147,148 @@ pub async fn serve(session: zenoh::Session, options: ServeOptions, shutdown: imp
     let token = session.liveliness().declare_token(&token_key).await.map_err(|e| anyhow!("declaring {token_key}: {e}"))?;
     tracing::info!(worker = %options.name, %zid, slots = options.slots, cluster = %options.cluster, "serving");
 
-    let worker_id = format!("{}/{zid}", options.name);
-    let slots = Arc::new(Semaphore::new(options.slots));
-    let stopping = Arc::new(AtomicBool::new(false));
-    let counters = Arc::new([AtomicU64::new(0), AtomicU64::new(0), AtomicU64::new(0)]);
+    let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
+    let context = Arc::new(JobContext {
+        simulator: options.simulator.clone(),
+        worker_id: format!("{}/{zid}", options.name),
+        reply_key: jobs_key.clone(),
+        slots: Arc::new(Semaphore::new(options.slots)),
+        stopping: stop_rx,
+        hold_until_stop: options.hold_until_stop,
+        counters: Counters::default(),
+    });
+    // Every query's task, including those still waiting for a slot: the stop waits for all
+    // of them, so none is dropped unanswered when the process exits.
+    let mut tasks = tokio::task::JoinSet::new();
+    let mut closed = false;
     tokio::pin!(shutdown);
     loop {
-        let query = tokio::select! {
+        tokio::select! {
             q = queryable.recv_async() => match q {
-                Ok(q) => q,
-                Err(_) => break, // the session closed
-            },
-            () = &mut shutdown => break,
-        };
-        let (slots, stopping, counters) = (slots.clone(), stopping.clone(), counters.clone());
-        let (simulator, worker_id, reply_key) = (options.simulator.clone(), worker_id.clone(), jobs_key.clone());
-        tokio::spawn(async move {
-            let Ok(_permit) = slots.acquire_owned().await else { return };
-            if stopping.load(Ordering::SeqCst) {
-                counters[2].fetch_add(1, Ordering::Relaxed);
-                let _ = query.reply_err(SHUTTING_DOWN).await;
-                return;
-            }
-            // The simulation blocks a thread for up to a second: keep it off the runtime's
-            // and Zenoh's threads. The permit lives until the reply is sent.
-            let _ = tokio::task::spawn_blocking(move || {
-                let bytes = query.payload().map(|p| p.to_bytes().into_owned()).unwrap_or_default();
-                match wire::decode::<Job>(&bytes) {
-                    Ok(job) => {
-                        let result = run_job(job, &simulator, &worker_id);
-                        match wire::encode(&result) {
-                            Ok(out) => {
-                                if let Err(e) = query.reply(&reply_key, out).wait() {
-                                    tracing::warn!(job = %result.id, "the reply could not be sent: {e}");
-                                }
-                                counters[0].fetch_add(1, Ordering::Relaxed);
-                            }
-                            Err(e) => {
-                                let _ = query.reply_err(e.to_string()).wait();
-                            }
-                        }
-                    }
-                    Err(e) => {
-                        tracing::error!("refused a job on {reply_key}: {e}");
-                        counters[1].fetch_add(1, Ordering::Relaxed);
-                        let _ = query.reply_err(format!("refused: {e}")).wait();
-                    }
+                Ok(query) => {
+                    tasks.spawn(answer(query, context.clone()));
                 }
-            })
-            .await;
-        });
+                Err(_) => {
+                    closed = true; // the session closed
+                    break;
+                }
+            },
+            Some(_) = tasks.join_next(), if !tasks.is_empty() => {}
+            () = &mut shutdown => break,
+        }
     }
 
-    // Stop taking work: the token goes first so the coordinator sends nothing more, then the
-    // jobs in progress finish (each holds a slot until it has replied).
-    stopping.store(true, Ordering::SeqCst);
+    // Stop taking work: the token goes first, so the coordinator stops sending once it has
+    // seen it go (or has had a job handed back).
+    let _ = stop_tx.send(true);
     let _ = token.undeclare().await;
-    tracing::info!(worker = %options.name, "stopping: finishing the jobs in progress");
-    let _all = slots.acquire_many(options.slots as u32).await;
+    tracing::info!(worker = %options.name, in_progress = context.counters.in_progress.load(Ordering::SeqCst), "stopping: finishing the jobs in progress");
+    let mut quiet_until = tokio::time::Instant::now() + options.linger;
+    loop {
+        tokio::select! {
+            q = queryable.recv_async(), if !closed => match q {
+                Ok(query) => {
+                    context.counters.handed_back.fetch_add(1, Ordering::Relaxed);
+                    let _ = query.reply_err(SHUTTING_DOWN).await;
+                    quiet_until = tokio::time::Instant::now() + options.linger;
+                }
+                Err(_) => closed = true,
+            },
+            Some(_) = tasks.join_next(), if !tasks.is_empty() => {
+                quiet_until = tokio::time::Instant::now() + options.linger;
+            }
+            () = tokio::time::sleep_until(quiet_until), if tasks.is_empty() => break,
+            // Nothing can arrive any more and nothing is running.
+            () = std::future::ready(()), if closed && tasks.is_empty() => break,
+        }
+    }
     let _ = queryable.undeclare().await;
+    let c = &context.counters;
     let stats = ServeStats {
-        evaluated: counters[0].load(Ordering::Relaxed),
-        refused: counters[1].load(Ordering::Relaxed),
-        handed_back: counters[2].load(Ordering::Relaxed),
+        evaluated: c.evaluated.load(Ordering::Relaxed),
+        refused: c.refused.load(Ordering::Relaxed),
+        handed_back: c.handed_back.load(Ordering::Relaxed),
     };
     tracing::info!(worker = %options.name, evaluated = stats.evaluated, refused = stats.refused, handed_back = stats.handed_back, "stopped");
     Ok(stats)
+}
+
+/// What every job's task shares.
+struct JobContext {
+    simulator: Simulator,
+    worker_id: String,
+    reply_key: String,
+    /// One permit per simulation at once; a job holds its permit until it has replied.
+    slots: Arc<Semaphore>,
+    /// Becomes true when the worker starts to stop.
+    stopping: tokio::sync::watch::Receiver<bool>,
+    hold_until_stop: bool,
+    counters: Counters,
+}
+
+#[derive(Default)]
+struct Counters {
+    evaluated: AtomicU64,
+    refused: AtomicU64,
+    handed_back: AtomicU64,
+    /// Jobs that hold a slot now.
+    in_progress: AtomicUsize,
+}
+
+/// Answers one query: waits for a slot, simulates on a blocking thread, replies. A query
+/// that gets its slot after the stop began is handed back.
+async fn answer(query: zenoh::query::Query, context: Arc<JobContext>) {
+    let Ok(_permit) = context.slots.clone().acquire_owned().await else { return };
+    if *context.stopping.borrow() {
+        context.counters.handed_back.fetch_add(1, Ordering::Relaxed);
+        let _ = query.reply_err(SHUTTING_DOWN).await;
+        return;
+    }
+    context.counters.in_progress.fetch_add(1, Ordering::SeqCst);
+    let bytes = query.payload().map(|p| p.to_bytes().into_owned()).unwrap_or_default();
+    // The simulation blocks a thread for up to a second: keep it off the runtime's and
+    // Zenoh's threads.
+    let job_context = context.clone();
+    let outcome = tokio::task::spawn_blocking(move || {
+        let job = wire::decode::<Job>(&bytes).map_err(|e| Refusal::Job(e.to_string()))?;
+        let result = run_job(job, &job_context.simulator, &job_context.worker_id);
+        let encoded = wire::encode(&result).map_err(|e| Refusal::Result(e.to_string()))?;
+        Ok((result.id.to_string(), encoded))
+    })
+    .await
+    .unwrap_or_else(|e| Err(Refusal::Result(format!("the simulation panicked: {e}"))));
+    if context.hold_until_stop {
+        if let Ok((id, _)) = &outcome {
+            tracing::info!(job = %id, "holding the result until the stop");
+        }
+        let mut stopping = context.stopping.clone();
+        let _ = stopping.wait_for(|s| *s).await;
+    }
+    match outcome {
+        Ok((id, bytes)) => {
+            if let Err(e) = query.reply(&context.reply_key, bytes).await {
+                tracing::warn!(job = %id, "the reply could not be sent: {e}");
+            }
+            context.counters.evaluated.fetch_add(1, Ordering::Relaxed);
+        }
+        Err(Refusal::Job(e)) => {
+            tracing::error!("refused a job on {}: {e}", context.reply_key);
+            context.counters.refused.fetch_add(1, Ordering::Relaxed);
+            let _ = query.reply_err(format!("refused: {e}")).await;
+        }
+        Err(Refusal::Result(e)) => {
+            let _ = query.reply_err(e).await;
+        }
+    }
+    context.counters.in_progress.fetch_sub(1, Ordering::SeqCst);
+}
+
+/// Why a job got an error reply instead of a result.
+enum Refusal {
+    /// The job did not decode.
+    Job(String),
+    /// The result could not be made or encoded.
+    Result(String),
 }
 
 /// Runs one job and times it.
