@@ -137,6 +137,57 @@ impl Default for CppnConfig {
     }
 }
 
+/// How a hinge's grid cell becomes a CPPN input.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Coordinates {
+    /// The module-grid cell itself, integers up to ±3 on the nine robots (MODEL.md §5).
+    Grid,
+    /// The cell divided by the body's largest |coordinate|, so every body spans [−1, 1], as
+    /// in canonical HyperNEAT.
+    Normalised,
+}
+
+/// How the CPPN sets an oscillator's two weights.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum OscillatorWeights {
+    /// w_xy and w_yx queried separately (the paper's): an oscillator oscillates only while
+    /// the two have opposite signs.
+    Independent,
+    /// w_xy queried, w_yx = −w_xy: every oscillator on its own is a harmonic oscillator.
+    Antisymmetric,
+}
+
+/// How the CPPN is queried on the CPG's substrate (MODEL.md §5).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SubstrateConfig {
+    pub coordinates: Coordinates,
+    pub oscillator_weights: OscillatorWeights,
+}
+
+impl Default for SubstrateConfig {
+    fn default() -> Self {
+        SubstrateConfig { coordinates: Coordinates::Grid, oscillator_weights: OscillatorWeights::Independent }
+    }
+}
+
+/// How a run's evaluations are described in its CSVs and figures; no effect on learning.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DiagnosticsConfig {
+    /// An evaluation whose core ends at least this far (m) from where it started at T0 is a
+    /// *mover*. Below it, δ is the direction of a shuffle, close to random.
+    pub mover_displacement_m: f64,
+}
+
+impl Default for DiagnosticsConfig {
+    fn default() -> Self {
+        DiagnosticsConfig { mover_displacement_m: 0.1 }
+    }
+}
+
 /// Every learner parameter.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
@@ -145,6 +196,8 @@ pub struct ExperimentConfig {
     pub mutation: MutationConfig,
     pub species: SpeciesConfig,
     pub cppn: CppnConfig,
+    pub substrate: SubstrateConfig,
+    pub diagnostics: DiagnosticsConfig,
 }
 
 impl ExperimentConfig {
@@ -200,6 +253,10 @@ impl ExperimentConfig {
         }
         if s.target_species == 0 {
             return Err("species.target_species must be at least 1".into());
+        }
+        let d = self.diagnostics.mover_displacement_m;
+        if !(d.is_finite() && d >= 0.0) {
+            return Err(format!("diagnostics.mover_displacement_m must be a distance ≥ 0 in metres, not {d}"));
         }
         if self.cppn.hidden_activations.is_empty() {
             return Err("cppn.hidden_activations must list at least one activation".into());

@@ -122,6 +122,8 @@ where
     Ok(())
 }
 
+/// The population's mean δ (Fig. 4) beside the movers' own and the share of movers: a mean δ
+/// near 90° can be a population that walks anywhere, or one that barely moves.
 fn delta<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, s: &[GenerationSummary], title: &str) -> DrawResult
 where
     DB::ErrorType: 'static,
@@ -133,12 +135,27 @@ where
         .margin(15)
         .x_label_area_size(40)
         .y_label_area_size(60)
-        .build_cartesian_2d(0u32..last, 0.0..180.0)?;
+        .right_y_label_area_size(60)
+        .build_cartesian_2d(0u32..last, 0.0..180.0)?
+        .set_secondary_coord(0u32..last, 0.0..100.0);
     chart.configure_mesh().x_desc("generation").y_desc("mean δ (degrees)").label_style(("sans-serif", 14)).draw()?;
-    chart.draw_series(LineSeries::new(
-        s.iter().filter(|g| g.mean_delta_deg.is_finite()).map(|g| (g.generation, g.mean_delta_deg)),
-        BLUE.stroke_width(2),
-    ))?;
+    chart.configure_secondary_axes().y_desc("movers (% of the population)").label_style(("sans-serif", 14)).draw()?;
+    let series = |f: fn(&GenerationSummary) -> f64| s.iter().filter(move |g| f(g).is_finite()).map(move |g| (g.generation, f(g)));
+    chart
+        .draw_series(LineSeries::new(series(|g| g.mean_delta_deg), BLUE.stroke_width(2)))?
+        .label("mean δ, all")
+        .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLUE));
+    let movers = RGBColor(230, 120, 0);
+    chart
+        .draw_series(LineSeries::new(series(|g| g.mean_delta_deg_movers), movers))?
+        .label("mean δ, movers")
+        .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], movers));
+    let share = RGBColor(120, 120, 120);
+    chart
+        .draw_secondary_series(LineSeries::new(series(|g| 100.0 * g.mover_share), share))?
+        .label("movers (%, right axis)")
+        .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], share));
+    chart.configure_series_labels().position(SeriesLabelPosition::UpperRight).background_style(WHITE).border_style(BLACK).label_font(("sans-serif", 14)).draw()?;
     area.present()?;
     Ok(())
 }

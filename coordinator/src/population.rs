@@ -21,11 +21,57 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
+/// How an individual was made.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Making {
+    /// A genome of the first generation.
+    Initial,
+    /// One of the previous generation's best, copied unchanged.
+    Elite,
+    /// A tournament winner copied without mutation.
+    Clone,
+    /// A tournament winner, mutated.
+    Mutant,
+    /// The crossover of two tournament winners, not mutated.
+    Crossover,
+    /// The crossover of two tournament winners, mutated.
+    CrossoverMutant,
+}
+
+impl Making {
+    pub fn name(self) -> &'static str {
+        match self {
+            Making::Initial => "initial",
+            Making::Elite => "elite",
+            Making::Clone => "clone",
+            Making::Mutant => "mutant",
+            Making::Crossover => "crossover",
+            Making::CrossoverMutant => "crossover_mutant",
+        }
+    }
+}
+
+/// An individual's descent: how it was made, from which individuals of the previous
+/// generation (the fitter parent first), and that parent's fitness.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Origin {
+    pub making: Making,
+    pub parents: [Option<u32>; 2],
+    /// The first parent's fitness (−∞ if its evaluation was invalid; NaN for `Initial`).
+    pub parent_fitness: f64,
+}
+
+impl Origin {
+    const INITIAL: Origin = Origin { making: Making::Initial, parents: [None, None], parent_fitness: f64::NAN };
+}
+
 /// One evaluated generation.
 #[derive(Clone, Debug)]
 pub struct Generation {
     pub number: u32,
     pub genomes: Vec<Genome>,
+    /// How each genome was made.
+    pub origins: Vec<Origin>,
     pub params: Vec<CpgParams>,
     pub results: Vec<EvaluationResult>,
     /// Eq. 5 per individual, −∞ for an invalid evaluation.
@@ -57,6 +103,8 @@ pub struct Population {
     /// The generation the current genomes belong to (0 for the initial one).
     pub generation: u32,
     pub genomes: Vec<Genome>,
+    /// How each genome was made.
+    pub origins: Vec<Origin>,
     rng: ChaCha8Rng,
     innovations: Innovations,
     speciation: Speciation,
@@ -66,9 +114,10 @@ impl Population {
     /// The initial population of minimal genomes, from `seed`.
     pub fn new(config: ExperimentConfig, seed: u64) -> Population {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let genomes = (0..config.evolution.population).map(|_| Genome::initial(&mut rng, &config.mutation)).collect();
+        let genomes: Vec<Genome> = (0..config.evolution.population).map(|_| Genome::initial(&mut rng, &config.mutation)).collect();
         let speciation = Speciation::new(&config.species);
         Population {
+            origins: vec![Origin::INITIAL; genomes.len()],
             config,
             generation: 0,
             genomes,
@@ -100,6 +149,7 @@ impl Population {
         Ok(Generation {
             number: self.generation,
             genomes: self.genomes.clone(),
+            origins: self.origins.clone(),
             params,
             results,
             fitness,
@@ -123,6 +173,8 @@ impl Population {
         }
 
         let mut next: Vec<Genome> = order.iter().rev().take(e.elitism).map(|&i| self.genomes[i].clone()).collect();
+        let mut origins: Vec<Origin> =
+            order.iter().rev().take(e.elitism).map(|&i| Origin { making: Making::Elite, parents: [Some(i as u32), None], parent_fitness: fitness[i] }).collect();
 
         // Offspring per species in proportion to mean rank, by largest remainder.
         let species = &self.speciation.species;
@@ -145,21 +197,32 @@ impl Population {
         for (s, &count) in species.iter().zip(&counts) {
             for _ in 0..count {
                 let first = tournament(&mut self.rng, &s.members, fitness, e.tournament_size);
-                let mut child = if s.members.len() >= 2 && self.rng.random_bool(e.crossover_probability) {
+                let (mut child, parents) = if s.members.len() >= 2 && self.rng.random_bool(e.crossover_probability) {
                     let second = tournament(&mut self.rng, &s.members, fitness, e.tournament_size);
                     let (fitter, other) = if fitness[second].total_cmp(&fitness[first]).is_gt() { (second, first) } else { (first, second) };
-                    Genome::crossover(&self.genomes[fitter], &self.genomes[other], &mut self.rng)
+                    (Genome::crossover(&self.genomes[fitter], &self.genomes[other], &mut self.rng), [fitter, other])
                 } else {
-                    self.genomes[first].clone()
+                    (self.genomes[first].clone(), [first, first])
                 };
-                if self.rng.random_bool(e.mutation_probability) {
+                let mutated = self.rng.random_bool(e.mutation_probability);
+                if mutated {
                     child.mutate(&mut self.rng, &mut self.innovations, &self.config.mutation, &self.config.cppn);
                 }
+                let crossed = parents[0] != parents[1];
+                let making = match (crossed, mutated) {
+                    (false, false) => Making::Clone,
+                    (false, true) => Making::Mutant,
+                    (true, false) => Making::Crossover,
+                    (true, true) => Making::CrossoverMutant,
+                };
+                let second = if crossed { Some(parents[1] as u32) } else { None };
+                origins.push(Origin { making, parents: [Some(parents[0] as u32), second], parent_fitness: fitness[parents[0]] });
                 next.push(child);
             }
         }
         debug_assert_eq!(next.len(), n);
         self.genomes = next;
+        self.origins = origins;
         self.generation += 1;
     }
 }
@@ -205,7 +268,7 @@ mod tests {
     fn run(seed: u64, generations: u32) -> Vec<(Vec<Genome>, Vec<f64>)> {
         let body = protocol::robot_file::builtin("spider9").unwrap();
         let layout = Layout::new(&body, &Default::default()).unwrap();
-        let substrate = Substrate::new(&body, &layout);
+        let substrate = Substrate::new(&body, &layout, &Default::default());
         let mut p = Population::new(ExperimentConfig::default(), seed);
         let mut history = Vec::new();
         for _ in 0..generations {

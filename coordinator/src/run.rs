@@ -4,7 +4,7 @@
 use crate::config::ExperimentConfig;
 use crate::evaluator::Evaluator;
 use crate::genome::Genome;
-use crate::population::{Generation, Population};
+use crate::population::{Generation, Making, Population};
 use crate::substrate::Substrate;
 use anyhow::{Context, bail};
 use protocol::{Body, CpgParams, EvaluationRequest, EvaluationResult, Layout, Sample, SimProfile, Validity};
@@ -35,36 +35,83 @@ pub struct GenerationSummary {
     pub mean_fitness: f64,
     pub median_fitness: f64,
     pub best_delta_deg: f64,
+    /// The population's mean δ: the paper's Fig. 4 quantity.
     pub mean_delta_deg: f64,
     pub best_dist_projection: f64,
     pub best_length_tra: f64,
+    /// The share of evaluations that are movers (see [`EvaluationFacts`]).
+    pub mover_share: f64,
+    /// The mean δ over movers only.
+    pub mean_delta_deg_movers: f64,
+    /// The mean of (child's fitness − its first parent's), over the children that are not
+    /// elites and whose parent and own evaluations were valid: what breeding does to fitness.
+    pub mean_child_minus_parent: f64,
+    /// The mean number of oscillating hinges per individual.
+    pub mean_oscillating_hinges: f64,
     pub species: usize,
     pub evaluations: usize,
     pub wall_seconds: f64,
 }
 
-const GENERATION_HEADER: &str = "generation,best_fitness,mean_fitness,median_fitness,best_delta_deg,mean_delta_deg,best_dist_projection,best_length_tra,species,evaluations,wall_seconds";
+const GENERATION_HEADER: &str = "generation,best_fitness,mean_fitness,median_fitness,best_delta_deg,mean_delta_deg,best_dist_projection_m,best_length_tra_m,mover_share,mean_delta_deg_movers,mean_child_minus_parent,mean_oscillating_hinges,species,evaluations,wall_seconds";
+
+/// What is measured of one evaluation beyond its fitness, for the CSVs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EvaluationFacts {
+    /// |T1 − T0| of the core on the ground plane (m); NaN for an invalid evaluation.
+    pub displacement: f64,
+    /// Whether the displacement reaches `diagnostics.mover_displacement_m`.
+    pub mover: bool,
+    /// Hinges whose commanded angle oscillates over the second half (`worker::oscillation`).
+    pub oscillating_hinges: usize,
+}
+
+impl EvaluationFacts {
+    /// The facts of every individual of a generation.
+    pub fn of(g: &Generation, body: &Body, layout: &Layout, config: &RunConfig) -> Vec<EvaluationFacts> {
+        let threshold = config.experiment.diagnostics.mover_displacement_m;
+        g.results
+            .iter()
+            .zip(&g.params)
+            .map(|(r, params)| {
+                let displacement = match (r.fitness, r.trajectory.first(), r.trajectory.last()) {
+                    (Some(_), Some(a), Some(b)) => (b.x - a.x).hypot(b.y - a.y),
+                    _ => f64::NAN,
+                };
+                let oscillating_hinges = worker::oscillation::analyse(body, layout, params, &config.profile).oscillating();
+                EvaluationFacts { displacement, mover: displacement >= threshold, oscillating_hinges }
+            })
+            .collect()
+    }
+}
 
 impl GenerationSummary {
     /// Summarises a generation. Means and the median are over valid evaluations; the best is
     /// the fittest individual (NaN figures if none was valid).
-    pub fn of(g: &Generation, evaluations: usize, wall_seconds: f64) -> Self {
+    pub fn of(g: &Generation, facts: &[EvaluationFacts], evaluations: usize, wall_seconds: f64) -> Self {
         let valid: Vec<&protocol::Fitness> = g.results.iter().filter_map(|r| r.fitness.as_ref()).collect();
         let mut fit: Vec<f64> = valid.iter().map(|f| f.fitness).collect();
         fit.sort_by(f64::total_cmp);
-        let n = fit.len();
-        let mean = |v: &mut dyn Iterator<Item = f64>| if n == 0 { f64::NAN } else { v.sum::<f64>() / n as f64 };
         let median = worker::bench::median(fit.clone());
         let best = g.results[g.best()].fitness;
+        let movers: Vec<&protocol::Fitness> = g.results.iter().zip(facts).filter(|(_, f)| f.mover).filter_map(|(r, _)| r.fitness.as_ref()).collect();
+        let gains = g.results.iter().zip(&g.origins).filter(|(_, o)| !matches!(o.making, Making::Initial | Making::Elite)).filter_map(|(r, o)| {
+            let child = r.fitness?.fitness;
+            o.parent_fitness.is_finite().then(|| child - o.parent_fitness)
+        });
         GenerationSummary {
             generation: g.number,
             best_fitness: best.map_or(f64::NAN, |f| f.fitness),
-            mean_fitness: mean(&mut fit.iter().copied()),
+            mean_fitness: mean(fit.iter().copied()),
             median_fitness: median,
             best_delta_deg: best.map_or(f64::NAN, |f| f.delta.to_degrees()),
-            mean_delta_deg: mean(&mut valid.iter().map(|f| f.delta.to_degrees())),
+            mean_delta_deg: mean(valid.iter().map(|f| f.delta.to_degrees())),
             best_dist_projection: best.map_or(f64::NAN, |f| f.dist_projection),
             best_length_tra: best.map_or(f64::NAN, |f| f.length_tra),
+            mover_share: facts.iter().filter(|f| f.mover).count() as f64 / facts.len().max(1) as f64,
+            mean_delta_deg_movers: mean(movers.iter().map(|f| f.delta.to_degrees())),
+            mean_child_minus_parent: mean(gains),
+            mean_oscillating_hinges: mean(facts.iter().map(|f| f.oscillating_hinges as f64)),
             species: g.species,
             evaluations,
             wall_seconds,
@@ -73,7 +120,7 @@ impl GenerationSummary {
 
     fn csv_row(&self) -> String {
         format!(
-            "{},{},{},{},{},{},{},{},{},{},{:.3}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3}\n",
             self.generation,
             self.best_fitness,
             self.mean_fitness,
@@ -82,11 +129,21 @@ impl GenerationSummary {
             self.mean_delta_deg,
             self.best_dist_projection,
             self.best_length_tra,
+            self.mover_share,
+            self.mean_delta_deg_movers,
+            self.mean_child_minus_parent,
+            self.mean_oscillating_hinges,
             self.species,
             self.evaluations,
             self.wall_seconds
         )
     }
+}
+
+/// The mean of some numbers; NaN for none.
+fn mean(values: impl Iterator<Item = f64>) -> f64 {
+    let (sum, n) = values.fold((0.0, 0usize), |(s, n), v| (s + v, n + 1));
+    if n == 0 { f64::NAN } else { sum / n as f64 }
 }
 
 /// An individual worth keeping: one of the best seen so far.
@@ -124,7 +181,8 @@ impl Progress for () {}
 
 /// The file a run resumes from.
 pub const CHECKPOINT: &str = "checkpoint.bin";
-const CHECKPOINT_MAGIC: &[u8] = b"dirloco-checkpoint/1\n";
+// /2: descent (origins) in the population and the new summary columns.
+const CHECKPOINT_MAGIC: &[u8] = b"dirloco-checkpoint/2\n";
 
 /// Everything a run needs to continue exactly where it stopped: written after every
 /// generation (atomically: a temporary file, then a rename), postcard after a magic line, so
@@ -238,11 +296,12 @@ fn drive(
     config.experiment.validate().map_err(anyhow::Error::msg).context("the experiment config")?;
     config.profile.validate()?;
     let layout = Layout::new(body, &config.profile.geometry)?;
-    let substrate = Substrate::new(body, &layout);
+    let substrate = Substrate::new(body, &layout, &config.experiment.substrate);
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     write(&out.join("config.toml"), &toml::to_string(config)?)?;
     write(&out.join("body.json"), &protocol::robot_file::to_json(body))?;
-    const EVALUATION_HEADER: &str = "generation,individual,fitness,delta,dist_projection,penalty,length_tra,valid,reason";
+    const EVALUATION_HEADER: &str =
+        "generation,individual,origin,parent1,parent2,fitness,delta_deg,dist_projection_m,penalty,length_tra_m,displacement_m,oscillating_hinges,valid,reason";
     let population_size = config.experiment.evolution.population;
     let (mut population, mut summaries, mut champions, mut evaluations, first, wall_before) = match checkpoint {
         None => (Population::new(config.experiment.clone(), config.seed), Vec::new(), Vec::new(), 0, 0, 0.0),
@@ -269,11 +328,12 @@ fn drive(
         };
         let g = population.evaluate(&substrate, request, evaluator)?;
         evaluations += g.results.len();
-        for (i, r) in g.results.iter().enumerate() {
-            evaluations_csv.write_all(evaluation_row(number, i, r).as_bytes())?;
+        let facts = EvaluationFacts::of(&g, body, &layout, config);
+        for i in 0..g.results.len() {
+            evaluations_csv.write_all(evaluation_row(&g, i, &facts[i]).as_bytes())?;
         }
         let wall_seconds = wall_before + started.elapsed().as_secs_f64();
-        let summary = GenerationSummary::of(&g, evaluations, wall_seconds);
+        let summary = GenerationSummary::of(&g, &facts, evaluations, wall_seconds);
         generations_csv.write_all(summary.csv_row().as_bytes())?;
         generations_csv.flush()?;
         evaluations_csv.flush()?;
@@ -300,17 +360,27 @@ fn drive(
     Ok(RunOutcome { summaries, champions, interrupted })
 }
 
-fn evaluation_row(generation: u32, individual: usize, r: &EvaluationResult) -> String {
+fn evaluation_row(g: &Generation, i: usize, facts: &EvaluationFacts) -> String {
+    let (r, origin) = (&g.results[i], &g.origins[i]);
+    let parent = |p: Option<u32>| p.map_or(String::new(), |p| p.to_string());
+    let descent = format!("{},{},{}", origin.making.name(), parent(origin.parents[0]), parent(origin.parents[1]));
     let reason = match &r.validity {
         Validity::Valid => String::new(),
         Validity::Invalid(why) => format!("\"{}\"", why.replace('"', "'")),
     };
+    let generation = g.number;
     match r.fitness {
         Some(f) => format!(
-            "{generation},{individual},{},{},{},{},{},true,{reason}\n",
-            f.fitness, f.delta, f.dist_projection, f.penalty, f.length_tra
+            "{generation},{i},{descent},{},{},{},{},{},{},{},true,{reason}\n",
+            f.fitness,
+            f.delta.to_degrees(),
+            f.dist_projection,
+            f.penalty,
+            f.length_tra,
+            facts.displacement,
+            facts.oscillating_hinges
         ),
-        None => format!("{generation},{individual},,,,,,false,{reason}\n"),
+        None => format!("{generation},{i},{descent},,,,,,,{},false,{reason}\n", facts.oscillating_hinges),
     }
 }
 

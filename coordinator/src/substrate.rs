@@ -5,7 +5,11 @@
 //! output at (i, j, 0). A connection src → dst is queried with (pos(src), pos(dst)) and takes
 //! output 0 as its weight; a node with (pos(node), 0, 0, 0), taking output 1 as its bias and
 //! output 2 as its gain (only the output neuron has a gain).
+//!
+//! Two settings ([`SubstrateConfig`]) depart from that on request: cells scaled into [−1, 1],
+//! and w_yx = −w_xy (one query fewer per hinge).
 
+use crate::config::{Coordinates, OscillatorWeights, SubstrateConfig};
 use crate::cppn::Cppn;
 use protocol::controller::MAX_PARAMETER;
 use protocol::layout::Layout;
@@ -18,16 +22,23 @@ pub struct Substrate {
     hinges: Vec<(String, [f64; 2])>,
     /// Coupled hinge pairs as hinge indices (a < b).
     couplings: Vec<(usize, usize)>,
+    oscillator_weights: OscillatorWeights,
 }
 
 impl Substrate {
     /// The substrate of a laid-out body.
-    pub fn new(body: &Body, layout: &Layout) -> Substrate {
+    pub fn new(body: &Body, layout: &Layout, config: &SubstrateConfig) -> Substrate {
         let hinges = body.hinges();
         let index = |m: usize| hinges.iter().position(|&h| h == m).expect("couplings are between hinges");
+        // One scale for both axes, so the body keeps its shape; a body of one cell stays put.
+        let scale = match config.coordinates {
+            Coordinates::Grid => 1.0,
+            Coordinates::Normalised => layout.modules.iter().flat_map(|m| m.grid).map(|c| f64::from(c.abs())).fold(1.0, f64::max),
+        };
         Substrate {
-            hinges: hinges.iter().map(|&h| (body.modules[h].id.clone(), layout.modules[h].grid.map(f64::from))).collect(),
+            hinges: hinges.iter().map(|&h| (body.modules[h].id.clone(), layout.modules[h].grid.map(|c| f64::from(c) / scale))).collect(),
             couplings: layout.couplings.iter().map(|&(a, b)| (index(a), index(b))).collect(),
+            oscillator_weights: config.oscillator_weights,
         }
     }
 
@@ -37,9 +48,13 @@ impl Substrate {
         self.connection_count() + self.node_count()
     }
 
-    /// CPG connections: 3 per hinge, 2 per coupled pair.
+    /// CPG connections queried: 3 per hinge (2 with antisymmetric weights), 2 per coupled pair.
     pub fn connection_count(&self) -> usize {
-        3 * self.hinges.len() + 2 * self.couplings.len()
+        let per_hinge = match self.oscillator_weights {
+            OscillatorWeights::Independent => 3,
+            OscillatorWeights::Antisymmetric => 2,
+        };
+        per_hinge * self.hinges.len() + 2 * self.couplings.len()
     }
 
     /// CPG nodes: x, y and output per hinge.
@@ -63,10 +78,15 @@ impl Substrate {
             .map(|(id, g)| {
                 let (x, y, o) = (x_of(*g), y_of(*g), o_of(*g));
                 let output = node(o);
+                let w_xy = weight(x, y);
+                let w_yx = match self.oscillator_weights {
+                    OscillatorWeights::Independent => weight(y, x),
+                    OscillatorWeights::Antisymmetric => -w_xy,
+                };
                 Oscillator {
                     hinge: id.clone(),
-                    w_xy: weight(x, y),
-                    w_yx: weight(y, x),
+                    w_xy,
+                    w_yx,
                     w_xo: weight(x, o),
                     bias_x: node(x)[1],
                     bias_y: node(y)[1],
@@ -102,7 +122,7 @@ mod tests {
         for name in protocol::robot_file::builtin_names() {
             let body = protocol::robot_file::builtin(name).unwrap();
             let layout = Layout::new(&body, &Default::default()).unwrap();
-            let substrate = Substrate::new(&body, &layout);
+            let substrate = Substrate::new(&body, &layout, &SubstrateConfig::default());
             let cppn = Cppn::new(&genome, 1);
             let params = substrate.cpg_params(&cppn);
             let hinges = body.hinges().len();
@@ -129,10 +149,52 @@ mod tests {
         }
         let body = protocol::robot_file::builtin("spider9").unwrap();
         let layout = Layout::new(&body, &Default::default()).unwrap();
-        let params = Substrate::new(&body, &layout).cpg_params(&Cppn::new(&genome, 1));
+        let params = Substrate::new(&body, &layout, &SubstrateConfig::default()).cpg_params(&Cppn::new(&genome, 1));
         let o = &params.oscillators[0];
         assert_eq!((o.w_xy, o.w_yx, o.w_xo), (2.0, -2.0, 1.0)); // x at z=1, y at z=−1, o at z=0
         assert_eq!((o.bias_x, o.bias_y, o.bias_o, o.gain), (0.25, 0.25, 0.25, 2.0));
         assert!(params.couplings.iter().all(|c| c.weight == 0.0), "x → x: z(src) − z(dst) = 0");
+    }
+
+    /// A CPPN whose weight output is input 0 (the source's x coordinate) + input 2 (its z).
+    fn x_plus_z() -> Genome {
+        let mut genome = Genome::initial(&mut rand_chacha::ChaCha8Rng::seed_from_u64(1), &MutationConfig::default());
+        for c in &mut genome.connections {
+            c.weight = if (c.from, c.to) == (0, 7) || (c.from, c.to) == (2, 7) { 1.0 } else { 0.0 };
+        }
+        genome
+    }
+
+    #[test]
+    fn normalised_coordinates_span_minus_one_to_one() {
+        let body = protocol::robot_file::builtin("spider9").unwrap();
+        let layout = Layout::new(&body, &Default::default()).unwrap();
+        let largest = layout.modules.iter().flat_map(|m| m.grid).map(i32::abs).max().unwrap();
+        assert!(largest > 1, "spider9's legs reach beyond cell 1");
+        let config = SubstrateConfig { coordinates: Coordinates::Normalised, ..Default::default() };
+        let cppn = Cppn::new(&x_plus_z(), 1);
+        let grid = Substrate::new(&body, &layout, &SubstrateConfig::default()).cpg_params(&cppn);
+        let normalised = Substrate::new(&body, &layout, &config).cpg_params(&cppn);
+        for (g, n) in grid.oscillators.iter().zip(&normalised.oscillators) {
+            // w_xy = x(src) + z(src) = x + 1; the grid's x is the normalised one × largest.
+            assert!((g.w_xy - 1.0 - (n.w_xy - 1.0) * largest as f64).abs() < 1e-12, "{}", g.hinge);
+            assert!((n.w_xy - 1.0).abs() <= 1.0);
+        }
+    }
+
+    #[test]
+    fn antisymmetric_weights_make_every_oscillator_oscillate() {
+        let body = protocol::robot_file::builtin("spider9").unwrap();
+        let layout = Layout::new(&body, &Default::default()).unwrap();
+        let config = SubstrateConfig { oscillator_weights: OscillatorWeights::Antisymmetric, ..Default::default() };
+        let substrate = Substrate::new(&body, &layout, &config);
+        let cppn = Cppn::new(&x_plus_z(), 1);
+        let params = substrate.cpg_params(&cppn);
+        assert!(params.oscillators.iter().all(|o| o.w_yx == -o.w_xy));
+        assert_eq!(cppn.queries(), substrate.query_count(), "one query fewer per hinge");
+        // The independent query of y → x would have given x + (−1): the same sign as w_xy
+        // wherever x > 1, a diverging oscillator.
+        let independent = Substrate::new(&body, &layout, &SubstrateConfig::default()).cpg_params(&Cppn::new(&x_plus_z(), 1));
+        assert!(independent.oscillators.iter().any(|o| o.w_xy * o.w_yx > 0.0));
     }
 }

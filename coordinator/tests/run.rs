@@ -60,10 +60,16 @@ fn a_run_writes_its_folder_and_replays_exactly() {
     let generations = std::fs::read_to_string(dir.join("generations.csv")).unwrap();
     assert_eq!(
         generations.lines().next().unwrap(),
-        "generation,best_fitness,mean_fitness,median_fitness,best_delta_deg,mean_delta_deg,best_dist_projection,best_length_tra,species,evaluations,wall_seconds"
+        "generation,best_fitness,mean_fitness,median_fitness,best_delta_deg,mean_delta_deg,best_dist_projection_m,best_length_tra_m,mover_share,mean_delta_deg_movers,mean_child_minus_parent,mean_oscillating_hinges,species,evaluations,wall_seconds"
     );
     assert_eq!(generations.lines().count(), 4);
-    assert_eq!(std::fs::read_to_string(dir.join("evaluations.csv")).unwrap().lines().count(), 1 + 3 * 8);
+    let evaluations = std::fs::read_to_string(dir.join("evaluations.csv")).unwrap();
+    assert_eq!(
+        evaluations.lines().next().unwrap(),
+        "generation,individual,origin,parent1,parent2,fitness,delta_deg,dist_projection_m,penalty,length_tra_m,displacement_m,oscillating_hinges,valid,reason"
+    );
+    assert_eq!(evaluations.lines().count(), 1 + 3 * 8);
+    check_descent_and_facts(&evaluations, &generations, 8);
     // The best controller is the JSON `worker simulate --controller` reads, for this body.
     let params: protocol::CpgParams = serde_json::from_str(&std::fs::read_to_string(dir.join("best/controller.json")).unwrap()).unwrap();
     params.validate(&body(), &protocol::Layout::new(&body(), &Default::default()).unwrap()).unwrap();
@@ -72,6 +78,42 @@ fn a_run_writes_its_folder_and_replays_exactly() {
     let r = replay(&dir).unwrap();
     assert!(r.exact(), "{r:?}");
     std::fs::remove_dir_all(dir).unwrap();
+}
+
+/// The descent and the per-evaluation facts of a run's CSVs agree with each other and with
+/// the fitness components: generation 0 is all `initial`; every later generation starts with
+/// its elite, the previous generation's fittest; every child names parents that exist; the
+/// displacement is the length of the vector whose projection and penalty the fitness has; the
+/// share of movers is that of displacements ≥ 0.1 m.
+fn check_descent_and_facts(evaluations: &str, generations: &str, population: usize) {
+    let rows: Vec<Vec<&str>> = evaluations.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    let number = |s: &str| s.parse::<f64>().unwrap();
+    for (k, r) in rows.iter().enumerate() {
+        let (generation, individual) = (k / population, k % population);
+        assert_eq!((number(r[0]) as usize, number(r[1]) as usize), (generation, individual));
+        if generation == 0 {
+            assert_eq!(&r[2..5], ["initial", "", ""], "{r:?}");
+        } else if individual == 0 {
+            let previous = &rows[(generation - 1) * population..generation * population];
+            let best = (0..population).max_by(|&a, &b| number(previous[a][5]).total_cmp(&number(previous[b][5])).then(b.cmp(&a))).unwrap();
+            assert_eq!(&r[2..5], ["elite", &best.to_string(), ""], "{r:?}");
+            assert_eq!(r[5], previous[best][5], "an elite keeps its fitness");
+        } else {
+            assert!(["clone", "mutant", "crossover", "crossover_mutant"].contains(&r[2]), "{r:?}");
+            assert!(number(r[3]) < population as f64);
+            assert_eq!(r[4].is_empty(), !r[2].starts_with("crossover"), "{r:?}");
+        }
+        assert_eq!(r[12], "true", "{r:?}");
+        let (projection, penalty, displacement) = (number(r[7]), number(r[8]), number(r[10]));
+        let expected = projection.hypot(penalty / 0.01);
+        assert!((displacement - expected).abs() < 1e-9 * expected.max(1.0), "{r:?}: |d| {expected}");
+        assert!(number(r[11]) <= body().hinges().len() as f64, "{r:?}");
+    }
+    for (g, line) in generations.lines().skip(1).enumerate() {
+        let f: Vec<&str> = line.split(',').collect();
+        let movers = rows[g * population..(g + 1) * population].iter().filter(|r| number(r[10]) >= 0.1).count();
+        assert_eq!(number(f[8]), movers as f64 / population as f64, "mover share of generation {g}");
+    }
 }
 
 /// Evaluates like the local pool but hands results back in reverse order of completion work.

@@ -7,6 +7,7 @@
 //! * [`cpg`]: the CPG network, integrated exactly between controller updates.
 //! * [`servo`]: the velocity-servo law of a hinge.
 //! * [`controller`]: random controllers and controller files.
+//! * [`oscillation`]: what a controller's CPG commands each hinge to do (`worker cpg`).
 //! * [`serve`]: `worker serve`, the Zenoh evaluation server.
 //! * [`bench`]: the `worker bench` and `worker converge` measurements.
 //! * [`body_view`], [`output`]: what the CLI prints and writes.
@@ -15,6 +16,7 @@ pub mod body_view;
 pub mod controller;
 pub mod cpg;
 pub mod evaluate;
+pub mod oscillation;
 pub mod output;
 pub mod physics;
 pub mod profile_edit;

@@ -7,7 +7,7 @@ use protocol::{EvaluationRequest, Layout, SimProfile, Validity};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
-use worker::{bench, body_view, controller, evaluate, output, serve};
+use worker::{bench, body_view, controller, evaluate, oscillation, output, serve};
 
 /// dirloco's simulator: evaluates modular robots walking in a commanded direction.
 ///
@@ -65,6 +65,30 @@ enum Command {
         /// Random controllers per robot.
         #[arg(long, default_value_t = 20)]
         controllers: usize,
+        #[command(flatten)]
+        profile: ProfileArgs,
+    },
+    /// Explain a controller: per hinge, whether its commanded angle oscillates, is pinned at
+    /// a limit, drifts or stays still, with its amplitude and frequency; and the eigenvalues
+    /// of the CPG's matrix.
+    ///
+    /// The CPG is open loop, so this is exactly what the servos are commanded in an
+    /// evaluation. "Oscillating" (used by the learner's evaluations.csv): over the second half
+    /// of the evaluation, an amplitude of at least 5°, at least one full swing, and not at one
+    /// limit for 90% of the time.
+    Cpg {
+        /// A built-in robot name or the path of a robot file.
+        robot: String,
+        /// `random` (drawn from --seed) or a controller JSON file, e.g. a run's
+        /// best/controller.json.
+        #[arg(long)]
+        controller: String,
+        /// Seed of the random controller.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
         #[command(flatten)]
         profile: ProfileArgs,
     },
@@ -211,6 +235,33 @@ fn robots_or_all(robots: Vec<String>) -> Vec<String> {
     if robots.is_empty() { protocol::robot_file::builtin_names().into_iter().map(String::from).collect() } else { robots }
 }
 
+/// `worker cpg`'s table.
+fn oscillation_table(robot: &str, report: &oscillation::CpgReport, profile: &SimProfile) -> String {
+    let seconds = profile.timing.duration_seconds;
+    let mut t = format!(
+        "{robot}: {} of {} hinges oscillate over the second half of a {seconds} s evaluation (amplitude >= {}°, a full swing, < {:.0}% at one limit)\n",
+        report.oscillating(),
+        report.hinges.len(),
+        oscillation::MIN_AMPLITUDE_DEG,
+        100.0 * oscillation::PINNED_SHARE
+    );
+    t += &format!("{:<14} {:<12} {:>9} {:>8} {:>9} {:>9}\n", "hinge", "motion", "amp (deg)", "mean", "freq (Hz)", "at limit");
+    for h in &report.hinges {
+        t += &format!("{:<14} {:<12} {:>9.1} {:>8.1} {:>9.3} {:>8.0}%\n", h.hinge, h.motion.name(), h.amplitude_deg, h.mean_deg, h.frequency_hz, 100.0 * h.at_limit_share);
+    }
+    let growing = report.eigenvalues.iter().filter(|e| e.0 > 1e-9).count();
+    t += &format!(
+        "CPG matrix: {} eigenvalues, {growing} with a positive real part (growing modes); largest |state| at the end {:.3e} (saturation {:.0e})\n",
+        report.eigenvalues.len(),
+        report.final_max_state,
+        report.saturation
+    );
+    for (re, im) in &report.eigenvalues {
+        t += &format!("  {re:+.4} {im:+.4}i\n");
+    }
+    t
+}
+
 fn profile_summary(p: &SimProfile) -> String {
     format!(
         "sim profile v{}: {:?} joints, {} Hz x {} substeps, length_unit {}, self-collisions {}, controller {} Hz, settle {} s, {} s evaluations",
@@ -317,6 +368,18 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
             let worst = all.iter().copied().fold(0.0, f64::max);
             println!("worst robot's median distance error: {:.1}%", 100.0 * worst);
+        }
+        Command::Cpg { robot, controller: source, seed, json, profile } => {
+            let profile = profile.build()?;
+            let body = protocol::robot_file::load(&robot)?;
+            let layout = Layout::new(&body, &profile.geometry)?;
+            let params = if source == "random" { controller::random(&body, &layout, seed) } else { controller::load(source.as_ref(), &body, &layout)? };
+            let report = oscillation::analyse(&body, &layout, &params, &profile);
+            if json {
+                println!("{}", serde_json::to_string_pretty(&report)?);
+            } else {
+                print!("{}", oscillation_table(&body.name, &report, &profile));
+            }
         }
         Command::Profile { profile } => {
             print!("{}", toml::to_string(&profile.build()?)?);
