@@ -10,12 +10,14 @@
 //! * [`run`]: one learning run and its folder; [`plots`]: its figures; [`launch`]: several
 //!   runs at once over one pool; [`suite`]: the grid of robots × targets × seeds; [`report`]:
 //!   the paper's figures and table from a suite; [`viewer`]: an HTML replay of a run's best.
+//! * [`compare`]: runs side by side over a window of generations (`coordinator compare`).
 //! * [`config`]: every learner parameter.
 //!
 //! **Invariant:** the algorithm modules do no IO.
 pub mod activation;
 pub mod bench;
 pub mod cluster;
+pub mod compare;
 pub mod config;
 pub mod cppn;
 pub mod evaluator;

@@ -231,6 +231,26 @@ enum Command {
         #[command(flatten)]
         cluster: ClusterArgs,
     },
+    /// Compare runs over a window of generations, as a Markdown table: the share of movers
+    /// (evaluations whose core ends at least the config's mover_displacement_m, 0.1 m, from
+    /// its start), the population's mean δ and the movers' (means of the per-generation means),
+    /// that mean δ over the same number of generations from generation 0, the best individual
+    /// at the window's last generation, and how many of the stored champion's hinges
+    /// oscillate (see `worker cpg`).
+    Compare {
+        /// Run folders written by `coordinator run` (or suites' run folders).
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// The window's first generation.
+        #[arg(long, default_value_t = 80)]
+        from: u32,
+        /// The window's last generation (default: each run's last).
+        #[arg(long)]
+        to: Option<u32>,
+        /// How many trailing components of a folder name its row.
+        #[arg(long, default_value_t = 2)]
+        name_depth: usize,
+    },
     /// Re-evaluate a run's stored best controller and check it reproduces the stored fitness
     /// and trajectory exactly.
     Replay {
@@ -242,7 +262,9 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let filter = tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "error".into());
-    let logs = tracing_subscriber::fmt().with_writer(std::io::stderr).with_env_filter(filter);
+    // Colours only on a terminal: a log file or journal gets plain text.
+    let ansi = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let logs = tracing_subscriber::fmt().with_writer(std::io::stderr).with_ansi(ansi).with_env_filter(filter);
     match cli.log_format {
         LogFormat::Text => logs.init(),
         LogFormat::Json => logs.json().init(),
@@ -469,6 +491,11 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 report.seconds_per_evaluation * 1e6
             );
             println!("payloads per evaluation: job {} bytes, result {} bytes (postcard, before Zenoh's framing)", report.job_bytes, report.result_bytes);
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Compare { dirs, from, to, name_depth } => {
+            let windows = dirs.iter().map(|d| coordinator::compare::window(d, from, to)).collect::<anyhow::Result<Vec<_>>>()?;
+            print!("{}", coordinator::compare::markdown(&windows, name_depth));
             Ok(ExitCode::SUCCESS)
         }
         Command::Replay { dir } => {

@@ -200,7 +200,9 @@ impl ProfileArgs {
 }
 
 fn main() -> ExitCode {
+    // Colours only on a terminal: a log file or journal gets plain text.
     tracing_subscriber::fmt()
+        .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
         .with_writer(std::io::stderr)
         .with_env_filter(
             tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "warn,worker=info".into()),

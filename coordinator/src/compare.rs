@@ -1,0 +1,135 @@
+//! `coordinator compare`: runs side by side over a window of generations, from their folders
+//! (`generations.csv`, `best/`, `config.toml`, `body.json`), as a Markdown table. It is how an
+//! ablation is read: whether a population walks (movers), in the target direction (mean δ),
+//! and what its champion's controller does (oscillating hinges).
+
+use crate::run::RunConfig;
+use anyhow::{Context, bail};
+use protocol::{CpgParams, Layout};
+use std::path::{Path, PathBuf};
+
+/// One run over a window of generations.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunWindow {
+    pub dir: PathBuf,
+    /// The generations averaged (inclusive).
+    pub from: u32,
+    pub to: u32,
+    /// Means over the window of the per-generation figures (each generation has the same
+    /// number of evaluations). `None` where the run's CSV predates the column.
+    pub mover_share: Option<f64>,
+    pub mean_delta_deg: f64,
+    pub mean_delta_deg_movers: Option<f64>,
+    /// The population's mean δ over as many generations from generation 0: the window's
+    /// mean δ over this one is the fall of the paper's Fig. 4.
+    pub first_mean_delta_deg: f64,
+    /// At generation `to`: the best individual's fitness, δ and distProjection.
+    pub best_fitness: f64,
+    pub best_delta_deg: f64,
+    pub best_dist_projection: f64,
+    /// The stored best controller's oscillating hinges, of all its hinges.
+    pub champion_oscillating: (usize, usize),
+}
+
+/// Reads the run in `dir` over generations `from..=to` (`to` = None: its last generation).
+pub fn window(dir: &Path, from: u32, to: Option<u32>) -> anyhow::Result<RunWindow> {
+    let path = dir.join("generations.csv");
+    let text = std::fs::read_to_string(&path).with_context(|| format!("reading {} (is {} a run folder?)", path.display(), dir.display()))?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+    let rows: Vec<Vec<&str>> = lines.filter(|l| !l.is_empty()).map(|l| l.split(',').collect()).collect();
+    let Some(last) = rows.last() else { bail!("{} has no generation yet", path.display()) };
+    let column = |names: &[&str]| names.iter().find_map(|n| header.iter().position(|h| h == n));
+    let number = |row: &[&str], c: usize, line: usize| -> anyhow::Result<f64> {
+        let v = row.get(c).with_context(|| format!("{} line {}: too few fields", path.display(), line + 2))?;
+        v.parse::<f64>().with_context(|| format!("{} line {}: {v:?} is not a number", path.display(), line + 2))
+    };
+    let generation = column(&["generation"]).with_context(|| format!("{} has no generation column", path.display()))?;
+    let to = match to {
+        Some(t) => t,
+        None => number(last, generation, rows.len() - 1)? as u32,
+    };
+    if from > to {
+        bail!("--from {from} is after --to {to}");
+    }
+    let pick = |from: u32, to: u32| -> anyhow::Result<Vec<(usize, &Vec<&str>)>> {
+        let mut picked = Vec::new();
+        for (i, r) in rows.iter().enumerate() {
+            if (from..=to).contains(&(number(r, generation, i)? as u32)) {
+                picked.push((i, r));
+            }
+        }
+        if picked.len() != (to - from + 1) as usize {
+            bail!("{} holds {} of generations {from}-{to}: the run is not that far yet", path.display(), picked.len());
+        }
+        Ok(picked)
+    };
+    let picked = pick(from, to)?;
+    let first = pick(0, to - from)?;
+    let mean_over = |picked: &[(usize, &Vec<&str>)], names: &[&str]| -> anyhow::Result<Option<f64>> {
+        let Some(c) = column(names) else { return Ok(None) };
+        let mut sum = 0.0;
+        for (i, r) in picked {
+            sum += number(r, c, *i)?;
+        }
+        Ok(Some(sum / picked.len() as f64))
+    };
+    let mean_of = |names: &[&str]| mean_over(&picked, names);
+    let at_to = |names: &[&str]| -> anyhow::Result<f64> {
+        let c = column(names).with_context(|| format!("{} has no {} column", path.display(), names[0]))?;
+        let (i, r) = picked.last().expect("the window is not empty");
+        number(r, c, *i)
+    };
+    let config: RunConfig = toml::from_str(&read(dir, "config.toml")?).with_context(|| format!("{}/config.toml", dir.display()))?;
+    let body = protocol::robot_file::parse(&read(dir, "body.json")?, "body.json")?;
+    let layout = Layout::new(&body, &config.profile.geometry)?;
+    let controller: CpgParams = serde_json::from_str(&read(dir, "best/controller.json")?).with_context(|| format!("{}/best/controller.json", dir.display()))?;
+    controller.validate(&body, &layout)?;
+    let report = worker::oscillation::analyse(&body, &layout, &controller, &config.profile);
+    Ok(RunWindow {
+        dir: dir.to_path_buf(),
+        from,
+        to,
+        mover_share: mean_of(&["mover_share"])?,
+        mean_delta_deg: mean_of(&["mean_delta_deg"])?.with_context(|| format!("{} has no mean_delta_deg column", path.display()))?,
+        mean_delta_deg_movers: mean_of(&["mean_delta_deg_movers"])?,
+        first_mean_delta_deg: mean_over(&first, &["mean_delta_deg"])?.expect("checked above"),
+        best_fitness: at_to(&["best_fitness"])?,
+        best_delta_deg: at_to(&["best_delta_deg"])?,
+        best_dist_projection: at_to(&["best_dist_projection_m", "best_dist_projection"])?,
+        champion_oscillating: (report.oscillating(), report.hinges.len()),
+    })
+}
+
+fn read(dir: &Path, name: &str) -> anyhow::Result<String> {
+    let p = dir.join(name);
+    std::fs::read_to_string(&p).with_context(|| format!("reading {}", p.display()))
+}
+
+/// The windows as a Markdown table, one row per run, named by the last `depth` components of
+/// its folder.
+pub fn markdown(windows: &[RunWindow], depth: usize) -> String {
+    let optional = |v: Option<f64>, scale: f64| v.map_or("n/a".to_string(), |v| format!("{:.1}", v * scale));
+    let mut t = String::from(
+        "| run | generations | movers (%) | mean δ, all (°) | mean δ, movers (°) | mean δ / first generations' | best fitness (last gen) | best δ (°) | best distProjection (m) | champion's oscillating hinges |\n|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for w in windows {
+        let parts: Vec<String> = w.dir.components().map(|c| c.as_os_str().to_string_lossy().into_owned()).collect();
+        let name = parts[parts.len().saturating_sub(depth.max(1))..].join("/");
+        t += &format!(
+            "| {name} | {}-{} | {} | {:.1} | {} | {:.2} | {:.3} | {:.1} | {:.3} | {} of {} |\n",
+            w.from,
+            w.to,
+            optional(w.mover_share, 100.0),
+            w.mean_delta_deg,
+            optional(w.mean_delta_deg_movers, 1.0),
+            w.mean_delta_deg / w.first_mean_delta_deg,
+            w.best_fitness,
+            w.best_delta_deg,
+            w.best_dist_projection,
+            w.champion_oscillating.0,
+            w.champion_oscillating.1
+        );
+    }
+    t
+}
