@@ -12,14 +12,15 @@ root="$(cd "$here/../.." && pwd)"
 coordinator="${COORDINATOR:-coordinator}"
 generations="${GENERATIONS:-100}"
 jobs=()
-for variant in "$@"; do
-    config="$here/$variant.toml"
-    [[ -f "$config" ]] || { echo "run.sh: no variant $variant ($config)" >&2; exit 2; }
-    profile=()
-    [[ -f "$here/$variant-profile.toml" ]] && profile=(--profile "$here/$variant-profile.toml")
-    for run in "spider9 0" "gecko7 -20"; do
-        read -r robot target <<< "$run"
-        for seed in 1 2; do
+# Seed 1 of every variant first, so a partial ablation still compares all of them.
+for seed in 1 2; do
+    for variant in "$@"; do
+        config="$here/$variant.toml"
+        [[ -f "$config" ]] || { echo "run.sh: no variant $variant ($config)" >&2; exit 2; }
+        profile=()
+        [[ -f "$here/$variant-profile.toml" ]] && profile=(--profile "$here/$variant-profile.toml")
+        for run in "spider9 0" "gecko7 -20"; do
+            read -r robot target <<< "$run"
             out="$root/docs/results/ablation/$variant/${robot}_t${target}_s$seed"
             jobs+=("$coordinator run $robot --target $target --seed $seed --generations $generations --config $config ${profile[*]} --local-workers 1 --out $out --resume")
         done
