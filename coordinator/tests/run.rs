@@ -77,6 +77,20 @@ fn a_run_writes_its_folder_and_replays_exactly() {
     assert!(outcome.summaries.windows(2).all(|w| w[1].best_fitness >= w[0].best_fitness));
     let r = replay(&dir).unwrap();
     assert!(r.exact(), "{r:?}");
+
+    // compare: the window's means are those of the CSV's rows; the champion is analysed.
+    let w = coordinator::compare::window(&dir, 1, None).unwrap();
+    assert_eq!((w.from, w.to), (1, 2));
+    let s = &outcome.summaries;
+    assert_eq!(w.mean_delta_deg, (s[1].mean_delta_deg + s[2].mean_delta_deg) / 2.0);
+    assert_eq!(w.first_mean_delta_deg, (s[0].mean_delta_deg + s[1].mean_delta_deg) / 2.0);
+    assert_eq!(w.mover_share, Some((s[1].mover_share + s[2].mover_share) / 2.0));
+    assert_eq!(w.best_fitness, s[2].best_fitness);
+    assert_eq!(w.champion_oscillating.1, body().hinges().len());
+    let table = coordinator::compare::markdown(&[w], 1);
+    assert!(table.lines().nth(2).unwrap().starts_with(&format!("| {} | 1-2 |", dir.file_name().unwrap().to_string_lossy())), "{table}");
+    let err = coordinator::compare::window(&dir, 2, Some(7)).unwrap_err().to_string();
+    assert!(err.contains("not that far yet"), "{err}");
     std::fs::remove_dir_all(dir).unwrap();
 }
 

@@ -210,3 +210,53 @@ fn the_profile_prints_and_reads_back() {
     assert!(text(&bad.stderr).contains("p.toml"), "{}", text(&bad.stderr));
     std::fs::remove_dir_all(dir).unwrap();
 }
+
+#[test]
+fn cpg_explains_a_controller_hinge_by_hinge() {
+    // gecko7's hinges: the first oscillates at 0.5 Hz, the second is pinned by a diverging
+    // oscillator (same-sign weights), the third by a large output bias, the fourth barely
+    // moves, and the rest are copies of the first.
+    let body = text(&worker(&["body", "gecko7", "--json"]).stdout);
+    let body: serde_json::Value = serde_json::from_str(&body).unwrap();
+    let hinges: Vec<String> = body["modules"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|m| !m["joint"].is_null())
+        .map(|m| m["id"].as_str().unwrap().to_string())
+        .collect();
+    assert!(hinges.len() >= 5, "{hinges:?}");
+    let pi = std::f64::consts::PI;
+    let shapes = [(pi, -pi, 1.0, 0.0), (1.0, 2.0, 1.0, 0.0), (1.0, -1.0, 1.0, 5.0), (1.0, -1.0, 0.05, 0.0)];
+    let oscillators: Vec<serde_json::Value> = hinges
+        .iter()
+        .enumerate()
+        .map(|(i, h)| {
+            let (w_xy, w_yx, gain, bias_o) = if i < shapes.len() { shapes[i] } else { shapes[0] };
+            serde_json::json!({"hinge": h, "w_xy": w_xy, "w_yx": w_yx, "w_xo": 1.0, "bias_x": 0.0, "bias_y": 0.0, "bias_o": bias_o, "gain": gain})
+        })
+        .collect();
+    let dir = scratch("cpg");
+    let file = dir.join("controller.json");
+    std::fs::write(&file, serde_json::json!({"oscillators": oscillators, "couplings": []}).to_string()).unwrap();
+
+    let out = worker(&["cpg", "gecko7", "--controller", file.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let table = text(&out.stdout);
+    let oscillating = 1 + hinges.len() - shapes.len();
+    assert!(table.contains(&format!("{oscillating} of {} hinges oscillate", hinges.len())), "{table}");
+    assert!(table.contains("pinned") && table.contains("still") && table.contains("positive real part"), "{table}");
+
+    let out = worker(&["cpg", "gecko7", "--controller", file.to_str().unwrap(), "--json"]);
+    let report: serde_json::Value = serde_json::from_str(&text(&out.stdout)).unwrap();
+    let motions: Vec<&str> = report["hinges"].as_array().unwrap().iter().map(|h| h["motion"].as_str().unwrap()).collect();
+    assert_eq!(&motions[..4], ["oscillating", "pinned", "pinned", "still"]);
+    assert!((report["hinges"][0]["frequency_hz"].as_f64().unwrap() - 0.5).abs() < 0.05);
+    assert_eq!(report["eigenvalues"].as_array().unwrap().len(), 2 * hinges.len());
+
+    // A controller for another body is refused, naming what is wrong.
+    let out = worker(&["cpg", "spider9", "--controller", file.to_str().unwrap()]);
+    assert!(!out.status.success());
+    assert!(text(&out.stderr).contains("hinge") || text(&out.stderr).contains("oscillator"), "{}", text(&out.stderr));
+    std::fs::remove_dir_all(dir).unwrap();
+}
