@@ -46,17 +46,20 @@ pub fn trajectories_figure(dir: &Path, name: &str, champions: &[Champion], targe
     Ok(())
 }
 
-/// One line of a [`delta_by_target`] figure: a target and its mean δ per generation.
+/// One line of a [`delta_by_target`] figure: a label (a target, a variant) with its mean δ
+/// and its share of movers per generation.
 pub struct DeltaLine {
-    pub target_deg: f64,
+    pub label: String,
     pub points: Vec<(u32, f64)>,
+    /// The share of movers (0-1) per generation; empty for runs that predate the column.
+    pub movers: Vec<(u32, f64)>,
 }
 
 /// Writes `<name>.png` and `<name>.svg`: the population's mean δ against generation, one line
-/// per target (the paper's Fig. 4).
+/// per label (the paper's Fig. 4), and below it the share of movers.
 pub fn delta_by_target(dir: &Path, name: &str, lines: &[DeltaLine], title: &str) -> anyhow::Result<()> {
     register_font();
-    let size = (900, 600);
+    let size = (900, 800);
     let err = |what: String, e: Box<dyn std::error::Error>| anyhow::anyhow!("drawing {what}: {e}");
     let png = dir.join(format!("{name}.png"));
     let svg = dir.join(format!("{name}.svg"));
@@ -70,23 +73,30 @@ where
     DB::ErrorType: 'static,
 {
     area.fill(&WHITE)?;
+    let (top, bottom) = area.split_vertically(540);
     let last = lines.iter().flat_map(|l| l.points.iter().map(|p| p.0)).max().unwrap_or(1).max(1);
-    let mut chart = ChartBuilder::on(area)
+    let colours = [RGBColor(31, 119, 180), RGBColor(255, 127, 14), RGBColor(44, 160, 44), RGBColor(214, 39, 40), RGBColor(148, 103, 189), RGBColor(140, 86, 75)];
+    let mut chart = ChartBuilder::on(&top)
         .caption(title, ("sans-serif", 22))
         .margin(15)
-        .x_label_area_size(40)
+        .x_label_area_size(30)
         .y_label_area_size(60)
         .build_cartesian_2d(0u32..last, 0.0..180.0)?;
-    chart.configure_mesh().x_desc("generation").y_desc("mean δ of the population (degrees)").label_style(("sans-serif", 14)).draw()?;
-    let colours = [RGBColor(31, 119, 180), RGBColor(255, 127, 14), RGBColor(44, 160, 44), RGBColor(214, 39, 40), RGBColor(148, 103, 189), RGBColor(140, 86, 75)];
+    chart.configure_mesh().y_desc("mean δ of the population (degrees)").label_style(("sans-serif", 14)).draw()?;
     for (k, line) in lines.iter().enumerate() {
         let colour = colours[k % colours.len()];
         chart
             .draw_series(LineSeries::new(line.points.iter().copied().filter(|p| p.1.is_finite()), colour.stroke_width(2)))?
-            .label(format!("{:+}°", line.target_deg))
+            .label(line.label.clone())
             .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour));
     }
     chart.configure_series_labels().background_style(WHITE).border_style(BLACK).label_font(("sans-serif", 14)).draw()?;
+    let mut share = ChartBuilder::on(&bottom).margin(15).x_label_area_size(40).y_label_area_size(60).build_cartesian_2d(0u32..last, 0.0..100.0)?;
+    share.configure_mesh().x_desc("generation").y_desc("movers (%)").label_style(("sans-serif", 14)).draw()?;
+    for (k, line) in lines.iter().enumerate() {
+        let colour = colours[k % colours.len()];
+        share.draw_series(LineSeries::new(line.movers.iter().filter(|p| p.1.is_finite()).map(|&(g, m)| (g, 100.0 * m)), colour))?;
+    }
     area.present()?;
     Ok(())
 }

@@ -3,7 +3,7 @@
 //! checkpoints hold and says what is missing.
 //!
 //! * Fig. 4: per robot, the population's mean δ against generation, one line per target,
-//!   averaged over the repeats that reached that generation.
+//!   averaged over the repeats that reached that generation, with the share of movers below.
 //! * Fig. 5: per robot and target, the best three trajectories over all repeats.
 //! * A table per robot × target: the best individual's fitness, δ, distProjection, speed
 //!   (distProjection over the evaluation's duration) and lengthTra, mean ± sd over repeats.
@@ -116,17 +116,17 @@ pub fn write(dir: &Path) -> anyhow::Result<ReportSummary> {
             .values()
             .map(|group| {
                 let longest = group.iter().filter_map(|r| r.checkpoint.as_ref()).map(|c| c.summaries.len()).max().unwrap_or(0);
-                let points = (0..longest)
-                    .filter_map(|g| {
-                        let values: Vec<f64> = group
-                            .iter()
-                            .filter_map(|r| r.checkpoint.as_ref()?.summaries.get(g).map(|s| s.mean_delta_deg))
-                            .filter(|v| v.is_finite())
-                            .collect();
-                        (!values.is_empty()).then(|| (g as u32, values.iter().sum::<f64>() / values.len() as f64))
-                    })
-                    .collect();
-                DeltaLine { target_deg: group[0].target_deg, points }
+                // The mean over the repeats that have generation g.
+                let mean_at = |g: usize, figure: fn(&crate::run::GenerationSummary) -> f64| {
+                    let values: Vec<f64> =
+                        group.iter().filter_map(|r| r.checkpoint.as_ref()?.summaries.get(g).map(figure)).filter(|v| v.is_finite()).collect();
+                    (!values.is_empty()).then(|| (g as u32, values.iter().sum::<f64>() / values.len() as f64))
+                };
+                DeltaLine {
+                    label: format!("{:+}°", group[0].target_deg),
+                    points: (0..longest).filter_map(|g| mean_at(g, |s| s.mean_delta_deg)).collect(),
+                    movers: (0..longest).filter_map(|g| mean_at(g, |s| s.mover_share)).collect(),
+                }
             })
             .collect();
         let fig4 = format!("fig4_{robot}");
