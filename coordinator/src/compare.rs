@@ -29,6 +29,56 @@ pub struct RunWindow {
     pub best_dist_projection: f64,
     /// The stored best controller's oscillating hinges, of all its hinges.
     pub champion_oscillating: (usize, usize),
+    /// From `evaluations.csv`, when it is there (not the committed `.gz`): over the bred
+    /// (non-elite) children of the window, the share whose first parent was a mover, and
+    /// the share of those that are movers themselves: whether selection breeds from walkers,
+    /// and whether their children keep walking.
+    pub descent: Option<Descent>,
+}
+
+/// Who breeds, and what their children do, over a window.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Descent {
+    pub children: usize,
+    pub of_movers: f64,
+    pub movers_among_children_of_movers: f64,
+}
+
+/// Reads the descent of generations `from..=to` from a run's `evaluations.csv`.
+fn descent(dir: &Path, from: u32, to: u32, threshold: f64) -> anyhow::Result<Option<Descent>> {
+    let path = dir.join("evaluations.csv");
+    let Ok(text) = std::fs::read_to_string(&path) else { return Ok(None) };
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).with_context(|| format!("{} has no {name} column", path.display()));
+    let (generation, individual, origin, parent, displacement) = (col("generation")?, col("individual")?, col("origin")?, col("parent1")?, col("displacement_m")?);
+    // (generation, individual) -> (mover, origin, first parent)
+    let mut rows = std::collections::BTreeMap::new();
+    for (k, line) in lines.enumerate() {
+        let f: Vec<&str> = line.split(',').collect();
+        let field = |c: usize| f.get(c).copied().with_context(|| format!("{} line {}: too few fields", path.display(), k + 2));
+        let at = |c: usize| -> anyhow::Result<u32> { field(c)?.parse().with_context(|| format!("{} line {}: not a number", path.display(), k + 2)) };
+        let moved = field(displacement)?.parse::<f64>().is_ok_and(|d| d >= threshold);
+        let first_parent = field(parent)?.parse::<u32>().ok();
+        rows.insert((at(generation)?, at(individual)?), (moved, field(origin)?.to_string(), first_parent));
+    }
+    let (mut children, mut of_movers, mut kept) = (0usize, 0usize, 0usize);
+    for (&(g, _), (moved, origin, first_parent)) in rows.range((from.max(1), 0)..=(to, u32::MAX)) {
+        let Some(p) = first_parent.filter(|_| origin != "elite") else { continue };
+        children += 1;
+        if rows.get(&(g - 1, p)).is_some_and(|r| r.0) {
+            of_movers += 1;
+            kept += usize::from(*moved);
+        }
+    }
+    if children == 0 {
+        return Ok(None);
+    }
+    Ok(Some(Descent {
+        children,
+        of_movers: of_movers as f64 / children as f64,
+        movers_among_children_of_movers: if of_movers == 0 { f64::NAN } else { kept as f64 / of_movers as f64 },
+    }))
 }
 
 /// Reads the run in `dir` over generations `from..=to` (`to` = None: its last generation).
@@ -98,6 +148,7 @@ pub fn window(dir: &Path, from: u32, to: Option<u32>) -> anyhow::Result<RunWindo
         best_delta_deg: at_to(&["best_delta_deg"])?,
         best_dist_projection: at_to(&["best_dist_projection_m", "best_dist_projection"])?,
         champion_oscillating: (report.oscillating(), report.hinges.len()),
+        descent: descent(dir, from, to, config.experiment.diagnostics.mover_displacement_m)?,
     })
 }
 
@@ -111,13 +162,13 @@ fn read(dir: &Path, name: &str) -> anyhow::Result<String> {
 pub fn markdown(windows: &[RunWindow], depth: usize) -> String {
     let optional = |v: Option<f64>, scale: f64| v.map_or("n/a".to_string(), |v| format!("{:.1}", v * scale));
     let mut t = String::from(
-        "| run | generations | movers (%) | mean δ, all (°) | mean δ, movers (°) | mean δ / first generations' | best fitness (last gen) | best δ (°) | best distProjection (m) | champion's oscillating hinges |\n|---|---|---|---|---|---|---|---|---|---|\n",
+        "| run | generations | movers (%) | mean δ, all (°) | mean δ, movers (°) | mean δ / first generations' | best fitness (last gen) | best δ (°) | best distProjection (m) | champion's oscillating hinges | children of movers (%) | movers among them (%) |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for w in windows {
         let parts: Vec<String> = w.dir.components().map(|c| c.as_os_str().to_string_lossy().into_owned()).collect();
         let name = parts[parts.len().saturating_sub(depth.max(1))..].join("/");
         t += &format!(
-            "| {name} | {}-{} | {} | {:.1} | {} | {:.2} | {:.3} | {:.1} | {:.3} | {} of {} |\n",
+            "| {name} | {}-{} | {} | {:.1} | {} | {:.2} | {:.3} | {:.1} | {:.3} | {} of {} | {} | {} |\n",
             w.from,
             w.to,
             optional(w.mover_share, 100.0),
@@ -128,7 +179,9 @@ pub fn markdown(windows: &[RunWindow], depth: usize) -> String {
             w.best_delta_deg,
             w.best_dist_projection,
             w.champion_oscillating.0,
-            w.champion_oscillating.1
+            w.champion_oscillating.1,
+            optional(w.descent.map(|d| d.of_movers), 100.0),
+            optional(w.descent.map(|d| d.movers_among_children_of_movers), 100.0),
         );
     }
     t

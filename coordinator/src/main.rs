@@ -235,8 +235,9 @@ enum Command {
     /// (evaluations whose core ends at least the config's mover_displacement_m, 0.1 m, from
     /// its start), the population's mean δ and the movers' (means of the per-generation means),
     /// that mean δ over the same number of generations from generation 0, the best individual
-    /// at the window's last generation, and how many of the stored champion's hinges
-    /// oscillate (see `worker cpg`).
+    /// at the window's last generation, how many of the stored champion's hinges oscillate
+    /// (see `worker cpg`), and, from evaluations.csv when it is there, the share of bred
+    /// children whose first parent was a mover and the share of those that move.
     Compare {
         /// Run folders written by `coordinator run` (or suites' run folders).
         #[arg(required = true)]

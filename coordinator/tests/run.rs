@@ -87,6 +87,9 @@ fn a_run_writes_its_folder_and_replays_exactly() {
     assert_eq!(w.mover_share, Some((s[1].mover_share + s[2].mover_share) / 2.0));
     assert_eq!(w.best_fitness, s[2].best_fitness);
     assert_eq!(w.champion_oscillating.1, body().hinges().len());
+    let d = w.descent.expect("evaluations.csv is there");
+    assert_eq!(d.children, 2 * 7, "generations 1 and 2, 8 individuals of which 1 elite");
+    assert!((0.0..=1.0).contains(&d.of_movers));
     let table = coordinator::compare::markdown(&[w], 1);
     assert!(table.lines().nth(2).unwrap().starts_with(&format!("| {} | 1-2 |", dir.file_name().unwrap().to_string_lossy())), "{table}");
     let err = coordinator::compare::window(&dir, 2, Some(7)).unwrap_err().to_string();
