@@ -133,7 +133,14 @@ pub fn window(dir: &Path, from: u32, to: Option<u32>) -> anyhow::Result<RunWindo
     let config: RunConfig = toml::from_str(&read(dir, "config.toml")?).with_context(|| format!("{}/config.toml", dir.display()))?;
     let body = protocol::robot_file::parse(&read(dir, "body.json")?, "body.json")?;
     let layout = Layout::new(&body, &config.profile.geometry)?;
-    let controller: CpgParams = serde_json::from_str(&read(dir, "best/controller.json")?).with_context(|| format!("{}/best/controller.json", dir.display()))?;
+    // A run still going has no best/ yet: its checkpoint holds the champion so far.
+    let controller: CpgParams = match read(dir, "best/controller.json") {
+        Ok(text) => serde_json::from_str(&text).with_context(|| format!("{}/best/controller.json", dir.display()))?,
+        Err(e) => match crate::run::Checkpoint::read(&dir.join(crate::run::CHECKPOINT))? {
+            Some(c) if !c.champions.is_empty() => c.champions[0].controller.clone(),
+            _ => return Err(e),
+        },
+    };
     controller.validate(&body, &layout)?;
     let report = worker::oscillation::analyse(&body, &layout, &controller, &config.profile);
     Ok(RunWindow {
