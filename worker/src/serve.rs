@@ -179,10 +179,12 @@ pub async fn serve(session: zenoh::Session, options: ServeOptions, shutdown: imp
     }
 
     // Stop taking work: the token goes first, so the coordinator stops sending once it has
-    // seen it go (or has had a job handed back).
+    // seen it go (or has had a job handed back). The count is read before the stop releases
+    // any held job.
+    let in_progress = context.counters.in_progress.load(Ordering::SeqCst);
     let _ = stop_tx.send(true);
     let _ = token.undeclare().await;
-    tracing::info!(worker = %options.name, in_progress = context.counters.in_progress.load(Ordering::SeqCst), "stopping: finishing the jobs in progress");
+    tracing::info!(worker = %options.name, in_progress, "stopping: finishing the jobs in progress");
     let mut quiet_until = tokio::time::Instant::now() + options.linger;
     loop {
         tokio::select! {
