@@ -164,6 +164,12 @@ fn read(dir: &Path, name: &str) -> anyhow::Result<String> {
     std::fs::read_to_string(&p).with_context(|| format!("reading {}", p.display()))
 }
 
+/// A run's name in a table or legend: the last `depth` components of its folder.
+pub fn row_name(dir: &Path, depth: usize) -> String {
+    let parts: Vec<String> = dir.components().map(|c| c.as_os_str().to_string_lossy().into_owned()).collect();
+    parts[parts.len().saturating_sub(depth.max(1))..].join("/")
+}
+
 /// The windows as a Markdown table, one row per run, named by the last `depth` components of
 /// its folder.
 pub fn markdown(windows: &[RunWindow], depth: usize) -> String {
@@ -172,8 +178,7 @@ pub fn markdown(windows: &[RunWindow], depth: usize) -> String {
         "| run | generations | movers (%) | mean δ, all (°) | mean δ, movers (°) | mean δ / first generations' | best fitness (last gen) | best δ (°) | best distProjection (m) | champion's oscillating hinges | children of movers (%) | movers among them (%) |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for w in windows {
-        let parts: Vec<String> = w.dir.components().map(|c| c.as_os_str().to_string_lossy().into_owned()).collect();
-        let name = parts[parts.len().saturating_sub(depth.max(1))..].join("/");
+        let name = row_name(&w.dir, depth);
         t += &format!(
             "| {name} | {}-{} | {} | {:.1} | {} | {:.2} | {:.3} | {:.1} | {:.3} | {} of {} | {} | {} |\n",
             w.from,
@@ -192,4 +197,32 @@ pub fn markdown(windows: &[RunWindow], depth: usize) -> String {
         );
     }
     t
+}
+
+/// The population's mean δ and share of movers per generation of the run in `dir`, from its
+/// `generations.csv` (no movers for a CSV that predates the column): one line of a figure.
+pub fn delta_line(dir: &Path, label: String) -> anyhow::Result<crate::plots::DeltaLine> {
+    let path = dir.join("generations.csv");
+    let text = std::fs::read_to_string(&path).with_context(|| format!("reading {} (is {} a run folder?)", path.display(), dir.display()))?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name);
+    let (Some(generation), Some(delta)) = (col("generation"), col("mean_delta_deg")) else {
+        bail!("{} has no generation or mean_delta_deg column", path.display());
+    };
+    let movers = col("mover_share");
+    let mut line = crate::plots::DeltaLine { label, points: Vec::new(), movers: Vec::new() };
+    for (k, row) in lines.enumerate() {
+        let f: Vec<&str> = row.split(',').collect();
+        let value = |c: usize| -> anyhow::Result<f64> {
+            let v = f.get(c).with_context(|| format!("{} line {}: too few fields", path.display(), k + 2))?;
+            v.parse().with_context(|| format!("{} line {}: {v:?} is not a number", path.display(), k + 2))
+        };
+        let g = value(generation)? as u32;
+        line.points.push((g, value(delta)?));
+        if let Some(m) = movers {
+            line.movers.push((g, value(m)?));
+        }
+    }
+    Ok(line)
 }

@@ -251,6 +251,10 @@ enum Command {
         /// How many trailing components of a folder name its row.
         #[arg(long, default_value_t = 2)]
         name_depth: usize,
+        /// Also draw FIGURE.png and FIGURE.svg: every run's mean δ per generation (the
+        /// paper's Fig. 4) in one chart, with the share of movers below.
+        #[arg(long, value_name = "FIGURE")]
+        figure: Option<PathBuf>,
     },
     /// Re-evaluate a run's stored best controller and check it reproduces the stored fitness
     /// and trajectory exactly.
@@ -494,9 +498,20 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             println!("payloads per evaluation: job {} bytes, result {} bytes (postcard, before Zenoh's framing)", report.job_bytes, report.result_bytes);
             Ok(ExitCode::SUCCESS)
         }
-        Command::Compare { dirs, from, to, name_depth } => {
+        Command::Compare { dirs, from, to, name_depth, figure } => {
             let windows = dirs.iter().map(|d| coordinator::compare::window(d, from, to)).collect::<anyhow::Result<Vec<_>>>()?;
             print!("{}", coordinator::compare::markdown(&windows, name_depth));
+            if let Some(figure) = figure {
+                let lines = windows
+                    .iter()
+                    .map(|w| coordinator::compare::delta_line(&w.dir, coordinator::compare::row_name(&w.dir, name_depth)))
+                    .collect::<anyhow::Result<Vec<_>>>()?;
+                let dir = figure.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+                let name = figure.file_name().context("--figure needs a file name")?.to_string_lossy();
+                std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+                coordinator::plots::delta_by_target(dir, &name, &lines, "Mean δ of the population")?;
+                println!("wrote {}.png and .svg", figure.display());
+            }
             Ok(ExitCode::SUCCESS)
         }
         Command::Replay { dir } => {

@@ -92,6 +92,9 @@ fn a_run_writes_its_folder_and_replays_exactly() {
     assert!((0.0..=1.0).contains(&d.of_movers));
     let table = coordinator::compare::markdown(&[w], 1);
     assert!(table.lines().nth(2).unwrap().starts_with(&format!("| {} | 1-2 |", dir.file_name().unwrap().to_string_lossy())), "{table}");
+    let line = coordinator::compare::delta_line(&dir, "run".into()).unwrap();
+    assert_eq!(line.points, s.iter().map(|g| (g.generation, g.mean_delta_deg)).collect::<Vec<_>>());
+    assert_eq!(line.movers, s.iter().map(|g| (g.generation, g.mover_share)).collect::<Vec<_>>());
     let err = coordinator::compare::window(&dir, 2, Some(7)).unwrap_err().to_string();
     assert!(err.contains("not that far yet"), "{err}");
     std::fs::remove_dir_all(dir).unwrap();
