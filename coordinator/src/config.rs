@@ -157,6 +157,10 @@ pub enum OscillatorWeights {
     Independent,
     /// w_xy queried, w_yx = −w_xy: every oscillator on its own is a harmonic oscillator.
     Antisymmetric,
+    /// One w_xy for the whole body, queried at the core's cell (0, 0), and w_yx = −w_xy:
+    /// every oscillator on its own oscillates, all at one frequency, so the gait is periodic
+    /// rather than a beat of incommensurate frequencies.
+    Shared,
 }
 
 /// How the CPPN is queried on the CPG's substrate (MODEL.md §5).

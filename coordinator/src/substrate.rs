@@ -50,11 +50,12 @@ impl Substrate {
 
     /// CPG connections queried: 3 per hinge (2 with antisymmetric weights), 2 per coupled pair.
     pub fn connection_count(&self) -> usize {
-        let per_hinge = match self.oscillator_weights {
-            OscillatorWeights::Independent => 3,
-            OscillatorWeights::Antisymmetric => 2,
-        };
-        per_hinge * self.hinges.len() + 2 * self.couplings.len()
+        match self.oscillator_weights {
+            OscillatorWeights::Independent => 3 * self.hinges.len() + 2 * self.couplings.len(),
+            OscillatorWeights::Antisymmetric => 2 * self.hinges.len() + 2 * self.couplings.len(),
+            // x→o per hinge, and the body's one x→y.
+            OscillatorWeights::Shared => self.hinges.len() + 1 + 2 * self.couplings.len(),
+        }
     }
 
     /// CPG nodes: x, y and output per hinge.
@@ -72,16 +73,17 @@ impl Substrate {
         let x_of = |g: [f64; 2]| [g[0], g[1], 1.0];
         let y_of = |g: [f64; 2]| [g[0], g[1], -1.0];
         let o_of = |g: [f64; 2]| [g[0], g[1], 0.0];
+        let shared = (self.oscillator_weights == OscillatorWeights::Shared).then(|| weight(x_of([0.0, 0.0]), y_of([0.0, 0.0])));
         let oscillators = self
             .hinges
             .iter()
             .map(|(id, g)| {
                 let (x, y, o) = (x_of(*g), y_of(*g), o_of(*g));
                 let output = node(o);
-                let w_xy = weight(x, y);
+                let w_xy = shared.unwrap_or_else(|| weight(x, y));
                 let w_yx = match self.oscillator_weights {
                     OscillatorWeights::Independent => weight(y, x),
-                    OscillatorWeights::Antisymmetric => -w_xy,
+                    OscillatorWeights::Antisymmetric | OscillatorWeights::Shared => -w_xy,
                 };
                 Oscillator {
                     hinge: id.clone(),
@@ -196,5 +198,13 @@ mod tests {
         // wherever x > 1, a diverging oscillator.
         let independent = Substrate::new(&body, &layout, &SubstrateConfig::default()).cpg_params(&Cppn::new(&x_plus_z(), 1));
         assert!(independent.oscillators.iter().any(|o| o.w_xy * o.w_yx > 0.0));
+
+        // Shared: one frequency, the CPPN's at the core: x + z = 0 + 1.
+        let config = SubstrateConfig { oscillator_weights: OscillatorWeights::Shared, ..Default::default() };
+        let substrate = Substrate::new(&body, &layout, &config);
+        let cppn = Cppn::new(&x_plus_z(), 1);
+        let params = substrate.cpg_params(&cppn);
+        assert!(params.oscillators.iter().all(|o| (o.w_xy, o.w_yx) == (1.0, -1.0)), "{:?}", params.oscillators);
+        assert_eq!(cppn.queries(), substrate.query_count());
     }
 }
