@@ -42,6 +42,29 @@ pub fn random(body: &Body, layout: &Layout, seed: u64) -> CpgParams {
     CpgParams { oscillators, couplings }
 }
 
+/// `params` with every weight, bias and gain multiplied by (1 + `relative`·N(0, 1)), drawn
+/// from `seed`: a neighbour of a controller, to see how sharp its fitness peak is. Values stay
+/// within the range a controller may hold.
+pub fn perturbed(params: &CpgParams, relative: f64, seed: u64) -> CpgParams {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut scale = |v: f64| {
+        // Box-Muller: one standard normal from two uniforms in (0, 1].
+        let (u, w): (f64, f64) = (1.0 - rng.random::<f64>(), rng.random());
+        let n = (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * w).cos();
+        (v * (1.0 + relative * n)).clamp(-protocol::controller::MAX_PARAMETER, protocol::controller::MAX_PARAMETER)
+    };
+    let mut p = params.clone();
+    for o in &mut p.oscillators {
+        for v in [&mut o.w_xy, &mut o.w_yx, &mut o.w_xo, &mut o.bias_x, &mut o.bias_y, &mut o.bias_o, &mut o.gain] {
+            *v = scale(*v);
+        }
+    }
+    for c in &mut p.couplings {
+        c.weight = scale(c.weight);
+    }
+    p
+}
+
 /// Reads a controller file (the JSON form documented in `protocol::controller`) and checks it
 /// fits the body.
 pub fn load(path: &std::path::Path, body: &Body, layout: &Layout) -> anyhow::Result<CpgParams> {

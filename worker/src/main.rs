@@ -92,6 +92,30 @@ enum Command {
         #[command(flatten)]
         profile: ProfileArgs,
     },
+    /// How sharp a controller's fitness peak is: evaluate it, then PROBES neighbours whose
+    /// every parameter is multiplied by (1 + RELATIVE·N(0, 1)), and print each one's fitness,
+    /// δ and distProjection.
+    Perturb {
+        /// A built-in robot name or the path of a robot file.
+        robot: String,
+        /// A controller JSON file, e.g. a run's best/controller.json.
+        #[arg(long)]
+        controller: PathBuf,
+        /// Target direction in degrees relative to the robot's heading at T0; + is to its left.
+        #[arg(long, allow_hyphen_values = true)]
+        target: f64,
+        /// The relative size of the perturbations (0.01 = 1%).
+        #[arg(long, default_value_t = 0.01)]
+        relative: f64,
+        /// Neighbours to evaluate.
+        #[arg(long, default_value_t = 10)]
+        probes: u64,
+        /// The first neighbour's seed (the others follow).
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        #[command(flatten)]
+        profile: ProfileArgs,
+    },
     /// Print the sim profile (the default, or the one the flags make) as TOML.
     Profile {
         #[command(flatten)]
@@ -381,6 +405,42 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 println!("{}", serde_json::to_string_pretty(&report)?);
             } else {
                 print!("{}", oscillation_table(&body.name, &report, &profile));
+            }
+        }
+        Command::Perturb { robot, controller: file, target, relative, probes, seed, profile } => {
+            if !(relative.is_finite() && relative >= 0.0) {
+                bail!("--relative {relative}: expected a number >= 0");
+            }
+            let profile = profile.build()?;
+            let body = protocol::robot_file::load(&robot)?;
+            let layout = Layout::new(&body, &profile.geometry)?;
+            let original = controller::load(&file, &body, &layout)?;
+            let mut deltas = Vec::new();
+            println!("probe,seed,fitness,delta_deg,dist_projection_m");
+            for k in 0..=probes {
+                let params = if k == 0 { original.clone() } else { controller::perturbed(&original, relative, seed + k - 1) };
+                let request = EvaluationRequest { body: body.clone(), controller: params, target_deg: target, profile: profile.clone() };
+                let result = evaluate::evaluate(&request)?;
+                let name = if k == 0 { "original".to_string() } else { (seed + k - 1).to_string() };
+                match result.fitness {
+                    Some(f) => {
+                        println!("{k},{name},{},{},{}", f.fitness, f.delta.to_degrees(), f.dist_projection);
+                        if k > 0 {
+                            deltas.push(f.delta.to_degrees());
+                        }
+                    }
+                    None => println!("{k},{name},,,"),
+                }
+            }
+            if !deltas.is_empty() {
+                deltas.sort_by(f64::total_cmp);
+                eprintln!(
+                    "{probes} neighbours at {:.1}%: delta median {:.1}°, range {:.1}-{:.1}°",
+                    100.0 * relative,
+                    bench::median(deltas.clone()),
+                    deltas[0],
+                    deltas[deltas.len() - 1]
+                );
             }
         }
         Command::Profile { profile } => {

@@ -260,3 +260,27 @@ fn cpg_explains_a_controller_hinge_by_hinge() {
     assert!(text(&out.stderr).contains("hinge") || text(&out.stderr).contains("oscillator"), "{}", text(&out.stderr));
     std::fs::remove_dir_all(dir).unwrap();
 }
+
+#[test]
+fn perturb_probes_the_neighbours_of_a_controller() {
+    let dir = scratch("perturb");
+    let body = protocol::robot_file::builtin("spider9").unwrap();
+    let layout = protocol::Layout::new(&body, &Default::default()).unwrap();
+    let file = dir.join("controller.json");
+    std::fs::write(&file, serde_json::to_string(&worker::controller::random(&body, &layout, 9)).unwrap()).unwrap();
+    let run = |relative: &str| {
+        let out = worker(&["perturb", "spider9", "--target", "-20", "--controller", file.to_str().unwrap(), "--relative", relative, "--probes", "3", "--duration", "5"]);
+        assert!(out.status.success(), "{}", text(&out.stderr));
+        text(&out.stdout).lines().skip(1).map(|l| l.split(',').nth(2).unwrap().to_string()).collect::<Vec<_>>()
+    };
+    let same = run("0");
+    assert_eq!(same.len(), 4, "the original and 3 neighbours");
+    assert!(same.iter().all(|f| *f == same[0]), "no perturbation, no change: {same:?}");
+    let moved = run("0.1");
+    assert_eq!(moved[0], same[0], "the original first");
+    assert!(moved[1..].iter().all(|f| *f != same[0]), "{moved:?}");
+    assert_eq!(moved, run("0.1"), "seeded");
+    let bad = worker(&["perturb", "spider9", "--target", "0", "--controller", file.to_str().unwrap(), "--relative=-1"]);
+    assert!(!bad.status.success() && text(&bad.stderr).contains("--relative -1: expected a number >= 0"), "{}", text(&bad.stderr));
+    std::fs::remove_dir_all(dir).unwrap();
+}
