@@ -31,8 +31,8 @@ impl Default for EvolutionConfig {
             generations: 300,
             tournament_size: 4,
             mutation_probability: 0.8,
-            crossover_probability: 0.5,
-            elitism: 1,
+            crossover_probability: 0.2,
+            elitism: 2,
         }
     }
 }
@@ -41,7 +41,7 @@ impl Default for EvolutionConfig {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct MutationConfig {
-    /// σ of the Gaussian added to a weight when it is perturbed. The original learner's 0.8.
+    /// σ of the Gaussian added to a weight when it is perturbed. The original learner's was 0.8.
     pub weight_sigma: f64,
     /// The probability that each weight is perturbed in a mutation.
     pub weight_perturb_probability: f64,
@@ -62,13 +62,13 @@ pub struct MutationConfig {
 impl Default for MutationConfig {
     fn default() -> Self {
         MutationConfig {
-            weight_sigma: 0.8,
+            weight_sigma: 0.05,
             weight_perturb_probability: 0.8,
-            weight_replace_probability: 0.1,
+            weight_replace_probability: 0.0,
             initial_weight_sigma: 1.0,
             weight_limit: 8.0,
-            add_connection_probability: 0.2,
-            add_node_probability: 0.2,
+            add_connection_probability: 0.05,
+            add_node_probability: 0.03,
             activation_probability: 0.1,
         }
     }
@@ -97,7 +97,7 @@ pub struct SpeciesConfig {
 impl Default for SpeciesConfig {
     fn default() -> Self {
         SpeciesConfig {
-            target_species: 4,
+            target_species: 1,
             initial_threshold: 1.0,
             threshold_step: 0.1,
             min_threshold: 0.2,
@@ -171,9 +171,14 @@ pub struct SubstrateConfig {
     pub oscillator_weights: OscillatorWeights,
 }
 
+impl SubstrateConfig {
+    /// The paper's substrate (MODEL.md §5): raw grid cells, independent weights.
+    pub const PAPER: SubstrateConfig = SubstrateConfig { coordinates: Coordinates::Grid, oscillator_weights: OscillatorWeights::Independent };
+}
+
 impl Default for SubstrateConfig {
     fn default() -> Self {
-        SubstrateConfig { coordinates: Coordinates::Grid, oscillator_weights: OscillatorWeights::Independent }
+        SubstrateConfig { coordinates: Coordinates::Normalised, oscillator_weights: OscillatorWeights::Antisymmetric }
     }
 }
 
@@ -279,6 +284,34 @@ mod tests {
         let file: ExperimentConfig = toml::from_str(&text).unwrap();
         assert_eq!(file, ExperimentConfig::default());
         file.validate().unwrap();
+    }
+
+    #[test]
+    fn the_paper_learner_and_the_ablation_variants_state_every_key() {
+        // They must not follow the defaults when those change: every key of every learner
+        // section is in the file.
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../experiments");
+        let defaults = toml::Value::try_from(ExperimentConfig::default()).unwrap();
+        let mut files = vec![format!("{dir}/paper-learner.toml")];
+        for entry in std::fs::read_dir(format!("{dir}/ablation")).unwrap() {
+            let path = entry.unwrap().path().display().to_string();
+            if path.ends_with(".toml") && !path.ends_with("-profile.toml") {
+                files.push(path);
+            }
+        }
+        assert!(files.len() > 5, "{files:?}");
+        for file in files {
+            let text = std::fs::read_to_string(&file).unwrap();
+            let parsed: ExperimentConfig = toml::from_str(&text).unwrap_or_else(|e| panic!("{file}: {e}"));
+            parsed.validate().unwrap();
+            let value: toml::Value = toml::from_str(&text).unwrap();
+            for section in ["evolution", "mutation", "species", "cppn", "substrate"] {
+                let keys = |v: &toml::Value| v[section].as_table().unwrap().keys().cloned().collect::<Vec<_>>();
+                assert_eq!(keys(&value), keys(&defaults), "{file} [{section}]");
+            }
+        }
+        let paper: ExperimentConfig = toml::from_str(&std::fs::read_to_string(format!("{dir}/paper-learner.toml")).unwrap()).unwrap();
+        assert_eq!((paper.mutation.weight_sigma, paper.substrate.oscillator_weights), (0.8, OscillatorWeights::Independent));
     }
 
     #[test]

@@ -71,7 +71,9 @@ mod tests {
     fn the_threshold_adapts_towards_the_target_species_count() {
         // A structurally diverse population: genome k has undergone k mutations.
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2);
-        let (m, c) = (MutationConfig { add_node_probability: 0.5, add_connection_probability: 0.5, ..Default::default() }, Default::default());
+        // The paper learner's weight mutation (σ 0.8, redraws), so weights differ too.
+        let m = MutationConfig { add_node_probability: 0.5, add_connection_probability: 0.5, weight_sigma: 0.8, weight_replace_probability: 0.1, ..Default::default() };
+        let c = Default::default();
         let mut innovations = crate::innovation::Innovations::new(crate::genome::INITIAL_CONNECTIONS, crate::genome::FIRST_HIDDEN);
         let genomes: Vec<Genome> = (0..20)
             .map(|k| {

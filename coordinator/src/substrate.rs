@@ -124,7 +124,7 @@ mod tests {
         for name in protocol::robot_file::builtin_names() {
             let body = protocol::robot_file::builtin(name).unwrap();
             let layout = Layout::new(&body, &Default::default()).unwrap();
-            let substrate = Substrate::new(&body, &layout, &SubstrateConfig::default());
+            let substrate = Substrate::new(&body, &layout, &SubstrateConfig::PAPER);
             let cppn = Cppn::new(&genome, 1);
             let params = substrate.cpg_params(&cppn);
             let hinges = body.hinges().len();
@@ -151,7 +151,7 @@ mod tests {
         }
         let body = protocol::robot_file::builtin("spider9").unwrap();
         let layout = Layout::new(&body, &Default::default()).unwrap();
-        let params = Substrate::new(&body, &layout, &SubstrateConfig::default()).cpg_params(&Cppn::new(&genome, 1));
+        let params = Substrate::new(&body, &layout, &SubstrateConfig::PAPER).cpg_params(&Cppn::new(&genome, 1));
         let o = &params.oscillators[0];
         assert_eq!((o.w_xy, o.w_yx, o.w_xo), (2.0, -2.0, 1.0)); // x at z=1, y at z=−1, o at z=0
         assert_eq!((o.bias_x, o.bias_y, o.bias_o, o.gain), (0.25, 0.25, 0.25, 2.0));
@@ -173,9 +173,9 @@ mod tests {
         let layout = Layout::new(&body, &Default::default()).unwrap();
         let largest = layout.modules.iter().flat_map(|m| m.grid).map(i32::abs).max().unwrap();
         assert!(largest > 1, "spider9's legs reach beyond cell 1");
-        let config = SubstrateConfig { coordinates: Coordinates::Normalised, ..Default::default() };
+        let config = SubstrateConfig { coordinates: Coordinates::Normalised, ..SubstrateConfig::PAPER };
         let cppn = Cppn::new(&x_plus_z(), 1);
-        let grid = Substrate::new(&body, &layout, &SubstrateConfig::default()).cpg_params(&cppn);
+        let grid = Substrate::new(&body, &layout, &SubstrateConfig::PAPER).cpg_params(&cppn);
         let normalised = Substrate::new(&body, &layout, &config).cpg_params(&cppn);
         for (g, n) in grid.oscillators.iter().zip(&normalised.oscillators) {
             // w_xy = x(src) + z(src) = x + 1; the grid's x is the normalised one × largest.
@@ -188,7 +188,7 @@ mod tests {
     fn antisymmetric_weights_make_every_oscillator_oscillate() {
         let body = protocol::robot_file::builtin("spider9").unwrap();
         let layout = Layout::new(&body, &Default::default()).unwrap();
-        let config = SubstrateConfig { oscillator_weights: OscillatorWeights::Antisymmetric, ..Default::default() };
+        let config = SubstrateConfig { oscillator_weights: OscillatorWeights::Antisymmetric, ..SubstrateConfig::PAPER };
         let substrate = Substrate::new(&body, &layout, &config);
         let cppn = Cppn::new(&x_plus_z(), 1);
         let params = substrate.cpg_params(&cppn);
@@ -196,11 +196,11 @@ mod tests {
         assert_eq!(cppn.queries(), substrate.query_count(), "one query fewer per hinge");
         // The independent query of y → x would have given x + (−1): the same sign as w_xy
         // wherever x > 1, a diverging oscillator.
-        let independent = Substrate::new(&body, &layout, &SubstrateConfig::default()).cpg_params(&Cppn::new(&x_plus_z(), 1));
+        let independent = Substrate::new(&body, &layout, &SubstrateConfig::PAPER).cpg_params(&Cppn::new(&x_plus_z(), 1));
         assert!(independent.oscillators.iter().any(|o| o.w_xy * o.w_yx > 0.0));
 
         // Shared: one frequency, the CPPN's at the core: x + z = 0 + 1.
-        let config = SubstrateConfig { oscillator_weights: OscillatorWeights::Shared, ..Default::default() };
+        let config = SubstrateConfig { oscillator_weights: OscillatorWeights::Shared, ..SubstrateConfig::PAPER };
         let substrate = Substrate::new(&body, &layout, &config);
         let cppn = Cppn::new(&x_plus_z(), 1);
         let params = substrate.cpg_params(&cppn);
