@@ -180,6 +180,14 @@ mod tests {
         let runs = paper.plan(Path::new("/x"), Path::new(".")).unwrap();
         assert_eq!(runs.len(), 225);
         assert_eq!(runs[0].out, Path::new("/x/spider9_t-40_s1"));
+
+        // Issue 9's acceptance suite: the same robots at +20°, 100 generations, the default learner.
+        let directed = SuiteConfig::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../experiments/directed-suite.toml")).unwrap();
+        directed.validate().unwrap();
+        assert_eq!((directed.suite.robots.clone(), directed.suite.targets.clone(), directed.suite.repeats), (paper.suite.robots.clone(), vec![20.0], 1));
+        assert_eq!(directed.experiment.evolution.generations, 100);
+        assert_eq!(directed.experiment.substrate, ExperimentConfig::default().substrate);
+        assert_eq!(directed.plan(Path::new("/x"), Path::new(".")).unwrap().len(), 9);
     }
 
     #[test]
