@@ -69,7 +69,7 @@ fn a_run_writes_its_folder_and_replays_exactly() {
         "generation,individual,origin,parent1,parent2,fitness,delta_deg,dist_projection_m,penalty,length_tra_m,displacement_m,oscillating_hinges,valid,reason"
     );
     assert_eq!(evaluations.lines().count(), 1 + 3 * 8);
-    check_descent_and_facts(&evaluations, &generations, 8);
+    check_descent_and_facts(&evaluations, &generations, 8, small(1).experiment.evolution.elitism);
     // The best controller is the JSON `worker simulate --controller` reads, for this body.
     let params: protocol::CpgParams = serde_json::from_str(&std::fs::read_to_string(dir.join("best/controller.json")).unwrap()).unwrap();
     params.validate(&body(), &protocol::Layout::new(&body(), &Default::default()).unwrap()).unwrap();
@@ -88,7 +88,8 @@ fn a_run_writes_its_folder_and_replays_exactly() {
     assert_eq!(w.best_fitness, s[2].best_fitness);
     assert_eq!(w.champion_oscillating.1, body().hinges().len());
     let d = w.descent.expect("evaluations.csv is there");
-    assert_eq!(d.children, 2 * 7, "generations 1 and 2, 8 individuals of which 1 elite");
+    let elitism = small(1).experiment.evolution.elitism;
+    assert_eq!(d.children, 2 * (8 - elitism), "generations 1 and 2, 8 individuals but the elites");
     assert!((0.0..=1.0).contains(&d.of_movers));
     let table = coordinator::compare::markdown(&[w], 1);
     assert!(table.lines().nth(2).unwrap().starts_with(&format!("| {} | 1-2 |", dir.file_name().unwrap().to_string_lossy())), "{table}");
@@ -102,10 +103,10 @@ fn a_run_writes_its_folder_and_replays_exactly() {
 
 /// The descent and the per-evaluation facts of a run's CSVs agree with each other and with
 /// the fitness components: generation 0 is all `initial`; every later generation starts with
-/// its elite, the previous generation's fittest; every child names parents that exist; the
+/// its elites, the previous generation's fittest in order; every child names parents that exist; the
 /// displacement is the length of the vector whose projection and penalty the fitness has; the
 /// share of movers is that of displacements ≥ 0.1 m.
-fn check_descent_and_facts(evaluations: &str, generations: &str, population: usize) {
+fn check_descent_and_facts(evaluations: &str, generations: &str, population: usize, elitism: usize) {
     let rows: Vec<Vec<&str>> = evaluations.lines().skip(1).map(|l| l.split(',').collect()).collect();
     let number = |s: &str| s.parse::<f64>().unwrap();
     for (k, r) in rows.iter().enumerate() {
@@ -113,9 +114,12 @@ fn check_descent_and_facts(evaluations: &str, generations: &str, population: usi
         assert_eq!((number(r[0]) as usize, number(r[1]) as usize), (generation, individual));
         if generation == 0 {
             assert_eq!(&r[2..5], ["initial", "", ""], "{r:?}");
-        } else if individual == 0 {
+        } else if individual < elitism {
+            // Elite k is the previous generation's k-th best (the earlier of equals first).
             let previous = &rows[(generation - 1) * population..generation * population];
-            let best = (0..population).max_by(|&a, &b| number(previous[a][5]).total_cmp(&number(previous[b][5])).then(b.cmp(&a))).unwrap();
+            let mut order: Vec<usize> = (0..population).collect();
+            order.sort_by(|&a, &b| number(previous[b][5]).total_cmp(&number(previous[a][5])).then(a.cmp(&b)));
+            let best = order[individual];
             assert_eq!(&r[2..5], ["elite", &best.to_string(), ""], "{r:?}");
             assert_eq!(r[5], previous[best][5], "an elite keeps its fitness");
         } else {
@@ -231,7 +235,8 @@ fn a_resumed_run_equals_an_uninterrupted_one() {
     let mut other = config.clone();
     other.experiment.mutation.weight_sigma = 0.5;
     let err = resume(&other, &body(), &cut, &mut LocalEvaluator::new(1), &mut (), &AtomicBool::new(false)).unwrap_err();
-    assert!(format!("{err:#}").contains("experiment.mutation.weight_sigma: stored 0.8, now 0.5"), "{err:#}");
+    let stored = format!("experiment.mutation.weight_sigma: stored {:?}, now 0.5", config.experiment.mutation.weight_sigma);
+    assert!(format!("{err:#}").contains(&stored), "{err:#}");
     for dir in [whole, cut] {
         std::fs::remove_dir_all(dir).unwrap();
     }
