@@ -261,6 +261,12 @@ fn robots_or_all(robots: Vec<String>) -> Vec<String> {
     if robots.is_empty() { protocol::robot_file::builtin_names().into_iter().map(String::from).collect() } else { robots }
 }
 
+/// The controller a `--controller` flag names: `random` (drawn from `seed`, which is returned)
+/// or a controller file.
+fn controller_from(source: &str, seed: u64, body: &protocol::Body, layout: &Layout) -> anyhow::Result<(protocol::CpgParams, Option<u64>)> {
+    if source == "random" { Ok((controller::random(body, layout, seed), Some(seed))) } else { Ok((controller::load(source.as_ref(), body, layout)?, None)) }
+}
+
 /// `worker cpg`'s table.
 fn oscillation_table(robot: &str, report: &oscillation::CpgReport, profile: &SimProfile) -> String {
     let seconds = profile.timing.duration_seconds;
@@ -315,11 +321,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let profile = profile.build()?;
             let body = protocol::robot_file::load(&robot)?;
             let layout = Layout::new(&body, &profile.geometry)?;
-            let (controller, seed) = if source == "random" {
-                (controller::random(&body, &layout, seed), Some(seed))
-            } else {
-                (controller::load(source.as_ref(), &body, &layout)?, None)
-            };
+            let (controller, seed) = controller_from(&source, seed, &body, &layout)?;
             let request = EvaluationRequest { body, controller, target_deg: target, profile };
             let started = Instant::now();
             let result = evaluate::evaluate(&request)?;
@@ -399,7 +401,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let profile = profile.build()?;
             let body = protocol::robot_file::load(&robot)?;
             let layout = Layout::new(&body, &profile.geometry)?;
-            let params = if source == "random" { controller::random(&body, &layout, seed) } else { controller::load(source.as_ref(), &body, &layout)? };
+            let (params, _) = controller_from(&source, seed, &body, &layout)?;
             let report = oscillation::analyse(&body, &layout, &params, &profile);
             if json {
                 println!("{}", serde_json::to_string_pretty(&report)?);

@@ -75,14 +75,20 @@ fn two_processes_give_bit_identical_results() {
     std::fs::remove_dir_all(b).unwrap();
 }
 
-#[test]
-fn a_controller_file_drives_the_robot() {
-    let dir = scratch("controller");
+/// spider9's random controller of seed 9, written as a controller file in `dir`.
+fn spider9_controller_file(dir: &Path) -> PathBuf {
     let body = protocol::robot_file::builtin("spider9").unwrap();
     let layout = protocol::Layout::new(&body, &Default::default()).unwrap();
     let params = worker::controller::random(&body, &layout, 9);
     let file = dir.join("cpg.json");
     std::fs::write(&file, serde_json::to_string_pretty(&params).unwrap()).unwrap();
+    file
+}
+
+#[test]
+fn a_controller_file_drives_the_robot() {
+    let dir = scratch("controller");
+    let file = spider9_controller_file(&dir);
     let from_file = dir.join("from-file");
     let out = simulate(&from_file, &["--controller", file.to_str().unwrap()]);
     assert!(out.status.success(), "{}", text(&out.stderr));
@@ -264,10 +270,7 @@ fn cpg_explains_a_controller_hinge_by_hinge() {
 #[test]
 fn perturb_probes_the_neighbours_of_a_controller() {
     let dir = scratch("perturb");
-    let body = protocol::robot_file::builtin("spider9").unwrap();
-    let layout = protocol::Layout::new(&body, &Default::default()).unwrap();
-    let file = dir.join("controller.json");
-    std::fs::write(&file, serde_json::to_string(&worker::controller::random(&body, &layout, 9)).unwrap()).unwrap();
+    let file = spider9_controller_file(&dir);
     let run = |relative: &str| {
         let out = worker(&["perturb", "spider9", "--target", "-20", "--controller", file.to_str().unwrap(), "--relative", relative, "--probes", "3", "--duration", "5"]);
         assert!(out.status.success(), "{}", text(&out.stderr));
