@@ -78,7 +78,7 @@ impl EvaluationFacts {
                     (Some(_), Some(a), Some(b)) => (b.x - a.x).hypot(b.y - a.y),
                     _ => f64::NAN,
                 };
-                let oscillating_hinges = worker::oscillation::analyse(body, layout, params, &config.profile).oscillating();
+                let oscillating_hinges = worker::oscillation::oscillating_hinges(body, layout, params, &config.profile);
                 EvaluationFacts { displacement, mover: displacement >= threshold, oscillating_hinges }
             })
             .collect()

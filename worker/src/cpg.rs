@@ -13,6 +13,38 @@ use protocol::profile::CpgSettings;
 use protocol::{Body, CpgParams};
 use rapier3d::na::DMatrix;
 
+/// The augmented system matrix [[A, b], [0, 0]] of ds/dt = A·s + b, s = (x_1..x_n, y_1..y_n):
+/// (2n + 1) × (2n + 1), the biases in the last column.
+pub fn system_matrix(body: &Body, params: &CpgParams) -> DMatrix<f64> {
+    let hinges = body.hinges();
+    let n = params.oscillators.len();
+    let index_of = |id: &str| hinges.iter().position(|&h| body.modules[h].id == id);
+    let mut a = DMatrix::<f64>::zeros(2 * n + 1, 2 * n + 1);
+    for (i, o) in params.oscillators.iter().enumerate() {
+        a[(i, n + i)] = o.w_yx; // dx_i/dt ∋ w_yx·y_i
+        a[(n + i, i)] = o.w_xy; // dy_i/dt ∋ w_xy·x_i
+        a[(i, 2 * n)] = o.bias_x;
+        a[(n + i, 2 * n)] = o.bias_y;
+    }
+    for c in &params.couplings {
+        if let (Some(from), Some(to)) = (index_of(&c.from), index_of(&c.to)) {
+            a[(to, from)] += c.weight; // dx_to/dt ∋ w·x_from
+        }
+    }
+    a
+}
+
+/// The eigenvalues of A (the system matrix without the biases), as (re, im), sorted by real
+/// part, largest first. A positive real part is a growing mode: the states run into the
+/// saturation.
+pub fn eigenvalues(body: &Body, params: &CpgParams) -> Vec<(f64, f64)> {
+    let n = params.oscillators.len();
+    let a = system_matrix(body, params).view((0, 0), (2 * n, 2 * n)).into_owned();
+    let mut values: Vec<(f64, f64)> = a.complex_eigenvalues().iter().map(|z| (z.re, z.im)).collect();
+    values.sort_by(|p, q| q.0.total_cmp(&p.0).then(q.1.total_cmp(&p.1)));
+    values
+}
+
 /// A CPG network ready to run.
 #[derive(Clone, Debug)]
 pub struct Cpg {
@@ -32,21 +64,8 @@ impl Cpg {
     /// Builds the network of `params` (already validated against `body`) for a controller
     /// step of `dt` seconds.
     pub fn new(body: &Body, layout: &Layout, params: &CpgParams, settings: &CpgSettings, dt: f64) -> Cpg {
-        let hinges = body.hinges();
-        let n = hinges.len();
-        let index_of = |id: &str| hinges.iter().position(|&h| body.modules[h].id == id);
-        let mut a = DMatrix::<f64>::zeros(2 * n + 1, 2 * n + 1);
-        for (i, o) in params.oscillators.iter().enumerate() {
-            a[(i, n + i)] = o.w_yx; // dx_i/dt ∋ w_yx·y_i
-            a[(n + i, i)] = o.w_xy; // dy_i/dt ∋ w_xy·x_i
-            a[(i, 2 * n)] = o.bias_x;
-            a[(n + i, 2 * n)] = o.bias_y;
-        }
-        for c in &params.couplings {
-            if let (Some(from), Some(to)) = (index_of(&c.from), index_of(&c.to)) {
-                a[(to, from)] += c.weight; // dx_to/dt ∋ w·x_from
-            }
-        }
+        let n = params.oscillators.len();
+        let a = system_matrix(body, params);
         debug_assert!(params.validate(body, layout).is_ok());
         // ‖A‖₁·h ≤ 8 per substep keeps e^{A·h} finite for any valid parameters.
         let norm = (0..2 * n + 1).map(|j| a.column(j).iter().map(|v| v.abs()).sum::<f64>()).fold(0.0, f64::max);

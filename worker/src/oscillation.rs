@@ -11,11 +11,10 @@
 //!
 //! The second half is used because the first holds the transient from the initial state.
 
-use crate::cpg::Cpg;
+use crate::cpg::{self, Cpg};
 use crate::servo;
 use protocol::layout::Layout;
 use protocol::{Body, CpgParams, SimProfile};
-use rapier3d::na::DMatrix;
 use serde::Serialize;
 
 /// The smallest commanded amplitude that counts as an oscillation (degrees).
@@ -68,9 +67,7 @@ pub struct HingeCommand {
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct CpgReport {
     pub hinges: Vec<HingeCommand>,
-    /// Eigenvalues of the CPG's linear system matrix (biases left out), as (re, im), sorted by
-    /// real part, largest first. A positive real part is a growing mode: the states run into
-    /// the saturation.
+    /// [`cpg::eigenvalues`]: of the CPG's linear system matrix, largest real part first.
     pub eigenvalues: Vec<(f64, f64)>,
     /// The neuron states' largest magnitude at the end, and the saturation bound.
     pub final_max_state: f64,
@@ -87,6 +84,18 @@ impl CpgReport {
 /// Runs the CPG of `params` (validated against `body`) for the profile's evaluation time and
 /// classifies every hinge's commanded motion.
 pub fn analyse(body: &Body, layout: &Layout, params: &CpgParams, profile: &SimProfile) -> CpgReport {
+    let (hinges, final_max_state) = hinge_commands(body, layout, params, profile);
+    CpgReport { hinges, eigenvalues: cpg::eigenvalues(body, params), final_max_state, saturation: profile.cpg.saturation }
+}
+
+/// How many hinges of `params` oscillate: [`analyse`]'s count, without the eigenvalues (the run
+/// loop asks this of every evaluation).
+pub fn oscillating_hinges(body: &Body, layout: &Layout, params: &CpgParams, profile: &SimProfile) -> usize {
+    hinge_commands(body, layout, params, profile).0.iter().filter(|h| h.motion == HingeMotion::Oscillating).count()
+}
+
+/// Every hinge's commanded motion, and the states' largest magnitude at the end.
+fn hinge_commands(body: &Body, layout: &Layout, params: &CpgParams, profile: &SimProfile) -> (Vec<HingeCommand>, f64) {
     let dt = 1.0 / profile.cpg.controller_hz as f64;
     let mut cpg = Cpg::new(body, layout, params, &profile.cpg, dt);
     let updates = (profile.timing.duration_seconds * profile.cpg.controller_hz as f64).round() as usize;
@@ -105,7 +114,7 @@ pub fn analyse(body: &Body, layout: &Layout, params: &CpgParams, profile: &SimPr
     let seconds = commands.first().map_or(0.0, |c| c.len() as f64 * dt);
     let hinges = params.oscillators.iter().zip(&commands).map(|(o, c)| classify(&o.hinge, c, range, seconds)).collect();
     let final_max_state = (0..n).map(|i| cpg.oscillator(i)).fold(0.0_f64, |m, (x, y)| m.max(x.abs()).max(y.abs()));
-    CpgReport { hinges, eigenvalues: eigenvalues(body, params), final_max_state, saturation: profile.cpg.saturation }
+    (hinges, final_max_state)
 }
 
 /// Classifies one hinge's commanded angles (degrees), sampled over `seconds`.
@@ -146,26 +155,6 @@ fn classify(hinge: &str, angles: &[f64], range: f64, seconds: f64) -> HingeComma
         frequency_hz: if seconds > 0.0 { crossings as f64 / 2.0 / seconds } else { 0.0 },
         at_limit_share,
     }
-}
-
-/// The eigenvalues of the CPG's system matrix A (ds/dt = A·s + b, s = (x, y)).
-fn eigenvalues(body: &Body, params: &CpgParams) -> Vec<(f64, f64)> {
-    let hinges = body.hinges();
-    let n = params.oscillators.len();
-    let index_of = |id: &str| hinges.iter().position(|&h| body.modules[h].id == id);
-    let mut a = DMatrix::<f64>::zeros(2 * n, 2 * n);
-    for (i, o) in params.oscillators.iter().enumerate() {
-        a[(i, n + i)] = o.w_yx;
-        a[(n + i, i)] = o.w_xy;
-    }
-    for c in &params.couplings {
-        if let (Some(from), Some(to)) = (index_of(&c.from), index_of(&c.to)) {
-            a[(to, from)] += c.weight;
-        }
-    }
-    let mut values: Vec<(f64, f64)> = a.complex_eigenvalues().iter().map(|z| (z.re, z.im)).collect();
-    values.sort_by(|p, q| q.0.total_cmp(&p.0).then(q.1.total_cmp(&p.1)));
-    values
 }
 
 #[cfg(test)]
