@@ -101,6 +101,12 @@ where
     Ok(())
 }
 
+/// One column of the summaries per generation, its non-finite values left out (a generation
+/// without movers has no movers' δ).
+fn series(s: &[GenerationSummary], f: fn(&GenerationSummary) -> f64) -> impl Iterator<Item = (u32, f64)> + '_ {
+    s.iter().filter(move |g| f(g).is_finite()).map(move |g| (g.generation, f(g)))
+}
+
 fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     let (lo, hi) = values.filter(|v| v.is_finite()).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
     if !lo.is_finite() {
@@ -124,9 +130,8 @@ where
         .y_label_area_size(70)
         .build_cartesian_2d(0u32..last, lo..hi)?;
     chart.configure_mesh().x_desc("generation").y_desc("fitness (Eq. 5)").label_style(("sans-serif", 14)).draw()?;
-    let series = |f: fn(&GenerationSummary) -> f64| s.iter().filter(move |g| f(g).is_finite()).map(move |g| (g.generation, f(g)));
-    chart.draw_series(LineSeries::new(series(|g| g.best_fitness), BLUE.stroke_width(2)))?.label("best").legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLUE));
-    chart.draw_series(LineSeries::new(series(|g| g.mean_fitness), RED))?.label("mean").legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], RED));
+    chart.draw_series(LineSeries::new(series(s, |g| g.best_fitness), BLUE.stroke_width(2)))?.label("best").legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLUE));
+    chart.draw_series(LineSeries::new(series(s, |g| g.mean_fitness), RED))?.label("mean").legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], RED));
     chart.configure_series_labels().background_style(WHITE).border_style(BLACK).label_font(("sans-serif", 14)).draw()?;
     area.present()?;
     Ok(())
@@ -150,19 +155,18 @@ where
         .set_secondary_coord(0u32..last, 0.0..100.0);
     chart.configure_mesh().x_desc("generation").y_desc("mean δ (degrees)").label_style(("sans-serif", 14)).draw()?;
     chart.configure_secondary_axes().y_desc("movers (% of the population)").label_style(("sans-serif", 14)).draw()?;
-    let series = |f: fn(&GenerationSummary) -> f64| s.iter().filter(move |g| f(g).is_finite()).map(move |g| (g.generation, f(g)));
     chart
-        .draw_series(LineSeries::new(series(|g| g.mean_delta_deg), BLUE.stroke_width(2)))?
+        .draw_series(LineSeries::new(series(s, |g| g.mean_delta_deg), BLUE.stroke_width(2)))?
         .label("mean δ, all")
         .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLUE));
     let movers = RGBColor(230, 120, 0);
     chart
-        .draw_series(LineSeries::new(series(|g| g.mean_delta_deg_movers), movers))?
+        .draw_series(LineSeries::new(series(s, |g| g.mean_delta_deg_movers), movers))?
         .label("mean δ, movers")
         .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], movers));
     let share = RGBColor(120, 120, 120);
     chart
-        .draw_secondary_series(LineSeries::new(series(|g| 100.0 * g.mover_share), share))?
+        .draw_secondary_series(LineSeries::new(series(s, |g| 100.0 * g.mover_share), share))?
         .label("movers (%, right axis)")
         .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], share));
     chart.configure_series_labels().position(SeriesLabelPosition::UpperRight).background_style(WHITE).border_style(BLACK).label_font(("sans-serif", 14)).draw()?;

@@ -172,9 +172,12 @@ impl Population {
             rank[i] = (r + 1) as f64;
         }
 
-        let mut next: Vec<Genome> = order.iter().rev().take(e.elitism).map(|&i| self.genomes[i].clone()).collect();
-        let mut origins: Vec<Origin> =
-            order.iter().rev().take(e.elitism).map(|&i| Origin { making: Making::Elite, parents: [Some(i as u32), None], parent_fitness: fitness[i] }).collect();
+        let (mut next, mut origins): (Vec<Genome>, Vec<Origin>) = order
+            .iter()
+            .rev()
+            .take(e.elitism)
+            .map(|&i| (self.genomes[i].clone(), Origin { making: Making::Elite, parents: [Some(i as u32), None], parent_fitness: fitness[i] }))
+            .unzip();
 
         // Offspring per species in proportion to mean rank, by largest remainder.
         let species = &self.speciation.species;

@@ -190,8 +190,7 @@ pub async fn serve(session: zenoh::Session, options: ServeOptions, shutdown: imp
         tokio::select! {
             q = queryable.recv_async(), if !closed => match q {
                 Ok(query) => {
-                    context.counters.handed_back.fetch_add(1, Ordering::Relaxed);
-                    let _ = query.reply_err(SHUTTING_DOWN).await;
+                    hand_back(query, &context.counters).await;
                     quiet_until = tokio::time::Instant::now() + options.linger;
                 }
                 Err(_) => closed = true,
@@ -242,9 +241,7 @@ struct Counters {
 async fn answer(query: zenoh::query::Query, context: Arc<JobContext>) {
     let Ok(_permit) = context.slots.clone().acquire_owned().await else { return };
     if *context.stopping.borrow() {
-        context.counters.handed_back.fetch_add(1, Ordering::Relaxed);
-        let _ = query.reply_err(SHUTTING_DOWN).await;
-        return;
+        return hand_back(query, &context.counters).await;
     }
     context.counters.in_progress.fetch_add(1, Ordering::SeqCst);
     let bytes = query.payload().map(|p| p.to_bytes().into_owned()).unwrap_or_default();
@@ -283,6 +280,12 @@ async fn answer(query: zenoh::query::Query, context: Arc<JobContext>) {
         }
     }
     context.counters.in_progress.fetch_sub(1, Ordering::SeqCst);
+}
+
+/// Gives a job back unanswered ([`SHUTTING_DOWN`]): the coordinator sends it elsewhere.
+async fn hand_back(query: zenoh::query::Query, counters: &Counters) {
+    counters.handed_back.fetch_add(1, Ordering::Relaxed);
+    let _ = query.reply_err(SHUTTING_DOWN).await;
 }
 
 /// Why a job got an error reply instead of a result.
