@@ -4,6 +4,7 @@
 //! and what its champion's controller does (oscillating hinges).
 
 use crate::run::RunConfig;
+use crate::table::Table;
 use anyhow::{Context, bail};
 use protocol::{CpgParams, Layout};
 use std::path::{Path, PathBuf};
@@ -39,96 +40,130 @@ pub struct RunWindow {
 /// Who breeds, and what their children do, over a window.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Descent {
+    /// The bred (non-elite) children of the window.
     pub children: usize,
+    /// The share of them whose first parent was a mover.
     pub of_movers: f64,
+    /// Of those, the share that are movers themselves (NaN without any).
     pub movers_among_children_of_movers: f64,
+    /// Of the children of a well-directed mover (δ < [`DIRECTED_PARENT_DEG`]), the share that
+    /// are movers within [`DIRECTED_CHILD_DEG`] of the target: whether the direction is
+    /// inherited (NaN without any).
+    pub directed_kept: f64,
+    /// The median |δ child − δ first parent| over children that move, of parents that moved
+    /// (degrees; NaN without any).
+    pub median_delta_change_deg: f64,
 }
+
+/// A mover with a δ below this (degrees) is a well-directed parent.
+pub const DIRECTED_PARENT_DEG: f64 = 20.0;
+/// A child of a well-directed parent keeps the direction if it moves within this δ (degrees).
+pub const DIRECTED_CHILD_DEG: f64 = 30.0;
 
 /// Reads the descent of generations `from..=to` from a run's `evaluations.csv`.
 fn descent(dir: &Path, from: u32, to: u32, threshold: f64) -> anyhow::Result<Option<Descent>> {
     let path = dir.join("evaluations.csv");
-    let Ok(text) = std::fs::read_to_string(&path) else { return Ok(None) };
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
-    let col = |name: &str| header.iter().position(|h| *h == name).with_context(|| format!("{} has no {name} column", path.display()));
-    let (generation, individual, origin, parent, displacement) = (col("generation")?, col("individual")?, col("origin")?, col("parent1")?, col("displacement_m")?);
-    // (generation, individual) -> (mover, origin, first parent)
-    let mut rows = std::collections::BTreeMap::new();
-    for (k, line) in lines.enumerate() {
-        let f: Vec<&str> = line.split(',').collect();
-        let field = |c: usize| f.get(c).copied().with_context(|| format!("{} line {}: too few fields", path.display(), k + 2));
-        let at = |c: usize| -> anyhow::Result<u32> { field(c)?.parse().with_context(|| format!("{} line {}: not a number", path.display(), k + 2)) };
-        let moved = field(displacement)?.parse::<f64>().is_ok_and(|d| d >= threshold);
-        let first_parent = field(parent)?.parse::<u32>().ok();
-        rows.insert((at(generation)?, at(individual)?), (moved, field(origin)?.to_string(), first_parent));
+    if !path.is_file() {
+        return Ok(None);
     }
-    let (mut children, mut of_movers, mut kept) = (0usize, 0usize, 0usize);
-    for (&(g, _), (moved, origin, first_parent)) in rows.range((from.max(1), 0)..=(to, u32::MAX)) {
-        let Some(p) = first_parent.filter(|_| origin != "elite") else { continue };
+    descent_of(&Table::read(&path)?, from, to, threshold)
+}
+
+fn descent_of(t: &Table, from: u32, to: u32, threshold: f64) -> anyhow::Result<Option<Descent>> {
+    let (generation, individual, origin, parent, displacement, delta) =
+        (t.require("generation")?, t.require("individual")?, t.require("origin")?, t.require("parent1")?, t.require("displacement_m")?, t.require("delta_deg")?);
+    struct Row<'a> {
+        /// δ if it moved.
+        mover_delta: Option<f64>,
+        origin: &'a str,
+        first_parent: Option<u32>,
+    }
+    if from.max(1) > to {
+        return Ok(None); // generation 0 has no parents
+    }
+    let mut rows = std::collections::BTreeMap::new();
+    for k in 0..t.len() {
+        let moved = t.optional_number(k, displacement)?.is_some_and(|d| d >= threshold);
+        let mover_delta = if moved { t.optional_number(k, delta)? } else { None };
+        let first_parent = t.optional_number(k, parent)?.map(|p| p as u32);
+        rows.insert((t.number(k, generation)? as u32, t.number(k, individual)? as u32), Row { mover_delta, origin: t.text(k, origin), first_parent });
+    }
+    let (mut children, mut of_movers, mut kept, mut of_directed, mut directed_kept) = (0usize, 0usize, 0usize, 0usize, 0usize);
+    let mut changes = Vec::new();
+    for (&(g, _), child) in rows.range((from.max(1), 0)..=(to, u32::MAX)) {
+        let Some(p) = child.first_parent.filter(|_| child.origin != "elite") else { continue };
         children += 1;
-        if rows.get(&(g - 1, p)).is_some_and(|r| r.0) {
-            of_movers += 1;
-            kept += usize::from(*moved);
+        let Some(parent_delta) = rows.get(&(g - 1, p)).and_then(|r| r.mover_delta) else { continue };
+        of_movers += 1;
+        if let Some(d) = child.mover_delta {
+            kept += 1;
+            changes.push((d - parent_delta).abs());
+        }
+        if parent_delta < DIRECTED_PARENT_DEG {
+            of_directed += 1;
+            directed_kept += usize::from(child.mover_delta.is_some_and(|d| d < DIRECTED_CHILD_DEG));
         }
     }
     if children == 0 {
         return Ok(None);
     }
+    let share = |part: usize, whole: usize| if whole == 0 { f64::NAN } else { part as f64 / whole as f64 };
+    changes.sort_by(f64::total_cmp);
+    let median = match changes.len() {
+        0 => f64::NAN,
+        m if m % 2 == 1 => changes[m / 2],
+        m => (changes[m / 2 - 1] + changes[m / 2]) / 2.0,
+    };
     Ok(Some(Descent {
         children,
-        of_movers: of_movers as f64 / children as f64,
-        movers_among_children_of_movers: if of_movers == 0 { f64::NAN } else { kept as f64 / of_movers as f64 },
+        of_movers: share(of_movers, children),
+        movers_among_children_of_movers: share(kept, of_movers),
+        directed_kept: share(directed_kept, of_directed),
+        median_delta_change_deg: median,
     }))
 }
 
 /// Reads the run in `dir` over generations `from..=to` (`to` = None: its last generation).
 pub fn window(dir: &Path, from: u32, to: Option<u32>) -> anyhow::Result<RunWindow> {
-    let path = dir.join("generations.csv");
-    let text = std::fs::read_to_string(&path).with_context(|| format!("reading {} (is {} a run folder?)", path.display(), dir.display()))?;
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
-    let rows: Vec<Vec<&str>> = lines.filter(|l| !l.is_empty()).map(|l| l.split(',').collect()).collect();
-    let Some(last) = rows.last() else { bail!("{} has no generation yet", path.display()) };
-    let column = |names: &[&str]| names.iter().find_map(|n| header.iter().position(|h| h == n));
-    let number = |row: &[&str], c: usize, line: usize| -> anyhow::Result<f64> {
-        let v = row.get(c).with_context(|| format!("{} line {}: too few fields", path.display(), line + 2))?;
-        v.parse::<f64>().with_context(|| format!("{} line {}: {v:?} is not a number", path.display(), line + 2))
-    };
-    let generation = column(&["generation"]).with_context(|| format!("{} has no generation column", path.display()))?;
+    let t = generations(dir)?;
+    if t.is_empty() {
+        bail!("{} has no generation yet", t.path().display());
+    }
+    let generation = t.require("generation")?;
     let to = match to {
         Some(t) => t,
-        None => number(last, generation, rows.len() - 1)? as u32,
+        None => t.number(t.len() - 1, generation)? as u32,
     };
     if from > to {
         bail!("--from {from} is after --to {to}");
     }
-    let pick = |from: u32, to: u32| -> anyhow::Result<Vec<(usize, &Vec<&str>)>> {
+    // The rows of generations from..=to, all of them.
+    let pick = |from: u32, to: u32| -> anyhow::Result<Vec<usize>> {
         let mut picked = Vec::new();
-        for (i, r) in rows.iter().enumerate() {
-            if (from..=to).contains(&(number(r, generation, i)? as u32)) {
-                picked.push((i, r));
+        for k in 0..t.len() {
+            if (from..=to).contains(&(t.number(k, generation)? as u32)) {
+                picked.push(k);
             }
         }
         if picked.len() != (to - from + 1) as usize {
-            bail!("{} holds {} of generations {from}-{to}: the run is not that far yet", path.display(), picked.len());
+            bail!("{} holds {} of generations {from}-{to}: the run is not that far yet", t.path().display(), picked.len());
         }
         Ok(picked)
     };
     let picked = pick(from, to)?;
     let first = pick(0, to - from)?;
-    let mean_over = |picked: &[(usize, &Vec<&str>)], names: &[&str]| -> anyhow::Result<Option<f64>> {
-        let Some(c) = column(names) else { return Ok(None) };
+    let mean_over = |rows: &[usize], names: &[&str]| -> anyhow::Result<Option<f64>> {
+        let Some(c) = t.column(names) else { return Ok(None) };
         let mut sum = 0.0;
-        for (i, r) in picked {
-            sum += number(r, c, *i)?;
+        for &k in rows {
+            sum += t.number(k, c)?;
         }
-        Ok(Some(sum / picked.len() as f64))
+        Ok(Some(sum / rows.len() as f64))
     };
     let mean_of = |names: &[&str]| mean_over(&picked, names);
     let at_to = |names: &[&str]| -> anyhow::Result<f64> {
-        let c = column(names).with_context(|| format!("{} has no {} column", path.display(), names[0]))?;
-        let (i, r) = picked.last().expect("the window is not empty");
-        number(r, c, *i)
+        let c = t.column(names).with_context(|| format!("{} has no {} column", t.path().display(), names[0]))?;
+        t.number(*picked.last().expect("the window is not empty"), c)
     };
     let config: RunConfig = toml::from_str(&read(dir, "config.toml")?).with_context(|| format!("{}/config.toml", dir.display()))?;
     let body = protocol::robot_file::parse(&read(dir, "body.json")?, "body.json")?;
@@ -142,21 +177,30 @@ pub fn window(dir: &Path, from: u32, to: Option<u32>) -> anyhow::Result<RunWindo
         },
     };
     controller.validate(&body, &layout)?;
-    let report = worker::oscillation::analyse(&body, &layout, &controller, &config.profile);
+    let oscillating = worker::oscillation::oscillating_hinges(&body, &layout, &controller, &config.profile);
     Ok(RunWindow {
         dir: dir.to_path_buf(),
         from,
         to,
         mover_share: mean_of(&["mover_share"])?,
-        mean_delta_deg: mean_of(&["mean_delta_deg"])?.with_context(|| format!("{} has no mean_delta_deg column", path.display()))?,
+        mean_delta_deg: mean_of(&["mean_delta_deg"])?.with_context(|| format!("{} has no mean_delta_deg column", t.path().display()))?,
         mean_delta_deg_movers: mean_of(&["mean_delta_deg_movers"])?,
         first_mean_delta_deg: mean_over(&first, &["mean_delta_deg"])?.expect("checked above"),
         best_fitness: at_to(&["best_fitness"])?,
         best_delta_deg: at_to(&["best_delta_deg"])?,
         best_dist_projection: at_to(&["best_dist_projection_m", "best_dist_projection"])?,
-        champion_oscillating: (report.oscillating(), report.hinges.len()),
+        champion_oscillating: (oscillating, controller.oscillators.len()),
         descent: descent(dir, from, to, config.experiment.diagnostics.mover_displacement_m)?,
     })
+}
+
+/// A run folder's `generations.csv`.
+fn generations(dir: &Path) -> anyhow::Result<Table> {
+    let path = dir.join("generations.csv");
+    if !path.is_file() {
+        bail!("{} is missing: is {} a run folder?", path.display(), dir.display());
+    }
+    Table::read(&path)
 }
 
 fn read(dir: &Path, name: &str) -> anyhow::Result<String> {
@@ -173,14 +217,15 @@ pub fn row_name(dir: &Path, depth: usize) -> String {
 /// The windows as a Markdown table, one row per run, named by the last `depth` components of
 /// its folder.
 pub fn markdown(windows: &[RunWindow], depth: usize) -> String {
-    let optional = |v: Option<f64>, scale: f64| v.map_or("n/a".to_string(), |v| format!("{:.1}", v * scale));
+    // n/a: the CSV predates the column, or nothing to count (no child of a mover).
+    let optional = |v: Option<f64>, scale: f64| v.filter(|v| !v.is_nan()).map_or("n/a".to_string(), |v| format!("{:.1}", v * scale));
     let mut t = String::from(
-        "| run | generations | movers (%) | mean δ, all (°) | mean δ, movers (°) | mean δ / first generations' | best fitness (last gen) | best δ (°) | best distProjection (m) | champion's oscillating hinges | children of movers (%) | movers among them (%) |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| run | generations | movers (%) | mean δ, all (°) | mean δ, movers (°) | mean δ / first generations' | best fitness (last gen) | best δ (°) | best distProjection (m) | champion's oscillating hinges | children of movers (%) | movers among them (%) | direction kept (%) | median δ change (°) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for w in windows {
         let name = row_name(&w.dir, depth);
         t += &format!(
-            "| {name} | {}-{} | {} | {:.1} | {} | {:.2} | {:.3} | {:.1} | {:.3} | {} of {} | {} | {} |\n",
+            "| {name} | {}-{} | {} | {:.1} | {} | {:.2} | {:.3} | {:.1} | {:.3} | {} of {} | {} | {} | {} | {} |\n",
             w.from,
             w.to,
             optional(w.mover_share, 100.0),
@@ -194,6 +239,8 @@ pub fn markdown(windows: &[RunWindow], depth: usize) -> String {
             w.champion_oscillating.1,
             optional(w.descent.map(|d| d.of_movers), 100.0),
             optional(w.descent.map(|d| d.movers_among_children_of_movers), 100.0),
+            optional(w.descent.map(|d| d.directed_kept), 100.0),
+            optional(w.descent.map(|d| d.median_delta_change_deg), 1.0),
         );
     }
     t
@@ -202,27 +249,40 @@ pub fn markdown(windows: &[RunWindow], depth: usize) -> String {
 /// The population's mean δ and share of movers per generation of the run in `dir`, from its
 /// `generations.csv` (no movers for a CSV that predates the column): one line of a figure.
 pub fn delta_line(dir: &Path, label: String) -> anyhow::Result<crate::plots::DeltaLine> {
-    let path = dir.join("generations.csv");
-    let text = std::fs::read_to_string(&path).with_context(|| format!("reading {} (is {} a run folder?)", path.display(), dir.display()))?;
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
-    let col = |name: &str| header.iter().position(|h| *h == name);
-    let (Some(generation), Some(delta)) = (col("generation"), col("mean_delta_deg")) else {
-        bail!("{} has no generation or mean_delta_deg column", path.display());
-    };
-    let movers = col("mover_share");
+    let t = generations(dir)?;
+    let (generation, delta) = (t.require("generation")?, t.require("mean_delta_deg")?);
+    let movers = t.column(&["mover_share"]);
     let mut line = crate::plots::DeltaLine { label, points: Vec::new(), movers: Vec::new() };
-    for (k, row) in lines.enumerate() {
-        let f: Vec<&str> = row.split(',').collect();
-        let value = |c: usize| -> anyhow::Result<f64> {
-            let v = f.get(c).with_context(|| format!("{} line {}: too few fields", path.display(), k + 2))?;
-            v.parse().with_context(|| format!("{} line {}: {v:?} is not a number", path.display(), k + 2))
-        };
-        let g = value(generation)? as u32;
-        line.points.push((g, value(delta)?));
+    for k in 0..t.len() {
+        let g = t.number(k, generation)? as u32;
+        line.points.push((g, t.number(k, delta)?));
         if let Some(m) = movers {
-            line.movers.push((g, value(m)?));
+            line.movers.push((g, t.number(k, m)?));
         }
     }
     Ok(line)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn descent_follows_first_parents_into_the_previous_generation() {
+        // Generation 0: 0 a well-directed mover (δ 10°), 1 a mover at δ 50°, 2 does not move.
+        // Generation 1: an elite (not counted), children of 0 (kept: δ 25°; lost: δ 40°),
+        // of 1 (a mover at δ 44°) and of 2 (a mover, but its parent was not).
+        let csv = "generation,individual,origin,parent1,parent2,delta_deg,displacement_m\n\
+                   0,0,random,,,10,0.5\n0,1,random,,,50,0.5\n0,2,random,,,5,0.01\n\
+                   1,0,elite,0,,10,0.5\n1,1,mutant,0,,25,0.4\n1,2,crossover,0,1,40,0.3\n1,3,mutant,1,,44,0.2\n1,4,mutant,2,,80,0.2\n";
+        let t = Table::parse(csv.as_bytes(), Path::new("e.csv")).unwrap();
+        let d = descent_of(&t, 1, 1, 0.1).unwrap().unwrap();
+        assert_eq!(d.children, 4);
+        assert_eq!(d.of_movers, 0.75);
+        assert_eq!(d.movers_among_children_of_movers, 1.0);
+        assert_eq!(d.directed_kept, 0.5, "of 0's two children, one within 30°");
+        // |25 − 10|, |40 − 10|, |44 − 50| → 6, 15, 30.
+        assert_eq!(d.median_delta_change_deg, 15.0);
+        assert_eq!(descent_of(&t, 0, 0, 0.1).unwrap(), None, "generation 0 has no parents");
+    }
 }

@@ -11,6 +11,7 @@
 //!   runs at once over one pool; [`suite`]: the grid of robots × targets × seeds; [`report`]:
 //!   the paper's figures and table from a suite; [`viewer`]: an HTML replay of a run's best.
 //! * [`compare`]: runs side by side over a window of generations (`coordinator compare`).
+//! * [`table`]: a run folder's CSV read back by its header.
 //! * [`config`]: every learner parameter.
 //!
 //! **Invariant:** the algorithm modules do no IO.
@@ -30,5 +31,6 @@ pub mod report;
 pub mod run;
 pub mod species;
 pub mod substrate;
+pub mod table;
 pub mod viewer;
 pub mod suite;

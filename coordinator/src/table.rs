@@ -1,0 +1,107 @@
+//! A run folder's CSV (`generations.csv`, `evaluations.csv`) read back by its header: columns
+//! by name, and errors that name the file and line. What reads runs back (`compare`) goes
+//! through here, so a column renamed or a row cut short by a crash is one clear error.
+
+use anyhow::Context;
+use std::path::{Path, PathBuf};
+
+/// A CSV file with a header row.
+#[derive(Clone, Debug)]
+pub struct Table {
+    path: PathBuf,
+    header: csv::StringRecord,
+    rows: Vec<csv::StringRecord>,
+}
+
+impl Table {
+    /// Reads and parses `path`.
+    pub fn read(path: &Path) -> anyhow::Result<Table> {
+        let text = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+        Table::parse(&text, path)
+    }
+
+    /// Parses `text`, naming `path` in errors. Every row must have the header's number of
+    /// fields (a row cut short by a crash is an error, not a silent gap).
+    pub fn parse(text: &[u8], path: &Path) -> anyhow::Result<Table> {
+        let mut reader = csv::ReaderBuilder::new().from_reader(text);
+        let header = reader.headers().with_context(|| format!("{}: no header row", path.display()))?.clone();
+        let rows = reader.records().collect::<Result<Vec<_>, _>>().with_context(|| format!("reading {}", path.display()))?;
+        Ok(Table { path: path.to_path_buf(), header, rows })
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// The number of data rows.
+    pub fn len(&self) -> usize {
+        self.rows.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.rows.is_empty()
+    }
+
+    /// The first of `names` that is a column (older runs spell some columns differently).
+    pub fn column(&self, names: &[&str]) -> Option<usize> {
+        names.iter().find_map(|n| self.header.iter().position(|h| h == *n))
+    }
+
+    /// The column `name`, or an error saying the file lacks it.
+    pub fn require(&self, name: &str) -> anyhow::Result<usize> {
+        self.column(&[name]).with_context(|| format!("{} has no {name} column", self.path.display()))
+    }
+
+    /// Row `row`'s field in column `column`, as written.
+    pub fn text(&self, row: usize, column: usize) -> &str {
+        self.rows[row].get(column).expect("every row has the header's fields (checked by parse)")
+    }
+
+    /// Row `row`'s field in column `column` as a number; an empty or malformed field is an
+    /// error naming the file and line.
+    pub fn number(&self, row: usize, column: usize) -> anyhow::Result<f64> {
+        let v = self.text(row, column);
+        v.parse().with_context(|| format!("{} line {}, column {}: {v:?} is not a number", self.path.display(), self.line(row), &self.header[column]))
+    }
+
+    /// Like [`Table::number`], but an empty field is `None` (a missing value, e.g. the
+    /// parents of a generation-0 individual).
+    pub fn optional_number(&self, row: usize, column: usize) -> anyhow::Result<Option<f64>> {
+        if self.text(row, column).is_empty() { Ok(None) } else { self.number(row, column).map(Some) }
+    }
+
+    /// The file's line number of data row `row` (the header is line 1).
+    fn line(&self, row: usize) -> u64 {
+        self.rows[row].position().map_or(row as u64 + 2, |p| p.line())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn table(text: &str) -> anyhow::Result<Table> {
+        Table::parse(text.as_bytes(), Path::new("g.csv"))
+    }
+
+    #[test]
+    fn columns_by_name_and_quoted_fields() {
+        let t = table("generation,fitness,reason\n0,0.5,\n1,,\"fell, then flipped\"\n").unwrap();
+        assert_eq!(t.len(), 2);
+        assert_eq!(t.column(&["best", "fitness"]), Some(1));
+        assert_eq!(t.number(0, 1).unwrap(), 0.5);
+        assert_eq!(t.optional_number(1, 1).unwrap(), None);
+        assert_eq!(t.text(1, 2), "fell, then flipped");
+    }
+
+    #[test]
+    fn errors_name_the_file_line_and_column() {
+        let t = table("generation,fitness\n0,0.5\n1,abc\n").unwrap();
+        let e = format!("{:#}", t.number(1, 1).unwrap_err());
+        assert!(e.contains("g.csv line 3, column fitness") && e.contains("\"abc\""), "{e}");
+        let e = format!("{:#}", t.require("delta_deg").unwrap_err());
+        assert!(e.contains("g.csv has no delta_deg column"), "{e}");
+        let e = format!("{:#}", table("generation,fitness\n0,0.5\n1\n").unwrap_err());
+        assert!(e.contains("g.csv") && e.contains("line: 3"), "a row cut short: {e}");
+    }
+}
