@@ -50,6 +50,9 @@ pub struct Descent {
     /// are movers within [`DIRECTED_CHILD_DEG`] of the target: whether the direction is
     /// inherited (NaN without any).
     pub directed_kept: f64,
+    /// Of the same children, the share that are movers walking away from the target
+    /// (δ > 90°): a turned-around gait, which a symmetric body makes one mutation away.
+    pub directed_reversed: f64,
     /// The median |δ child − δ first parent| over children that move, of parents that moved
     /// (degrees; NaN without any).
     pub median_delta_change_deg: f64,
@@ -88,7 +91,7 @@ fn descent_of(t: &Table, from: u32, to: u32, threshold: f64) -> anyhow::Result<O
         let first_parent = t.optional_number(k, parent)?.map(|p| p as u32);
         rows.insert((t.number(k, generation)? as u32, t.number(k, individual)? as u32), Row { mover_delta, origin: t.text(k, origin), first_parent });
     }
-    let (mut children, mut of_movers, mut kept, mut of_directed, mut directed_kept) = (0usize, 0usize, 0usize, 0usize, 0usize);
+    let (mut children, mut of_movers, mut kept, mut of_directed, mut directed_kept, mut reversed) = (0usize, 0usize, 0usize, 0usize, 0usize, 0usize);
     let mut changes = Vec::new();
     for (&(g, _), child) in rows.range((from.max(1), 0)..=(to, u32::MAX)) {
         let Some(p) = child.first_parent.filter(|_| child.origin != "elite") else { continue };
@@ -102,6 +105,7 @@ fn descent_of(t: &Table, from: u32, to: u32, threshold: f64) -> anyhow::Result<O
         if parent_delta < DIRECTED_PARENT_DEG {
             of_directed += 1;
             directed_kept += usize::from(child.mover_delta.is_some_and(|d| d < DIRECTED_CHILD_DEG));
+            reversed += usize::from(child.mover_delta.is_some_and(|d| d > 90.0));
         }
     }
     if children == 0 {
@@ -119,6 +123,7 @@ fn descent_of(t: &Table, from: u32, to: u32, threshold: f64) -> anyhow::Result<O
         of_movers: share(of_movers, children),
         movers_among_children_of_movers: share(kept, of_movers),
         directed_kept: share(directed_kept, of_directed),
+        directed_reversed: share(reversed, of_directed),
         median_delta_change_deg: median,
     }))
 }
@@ -220,12 +225,12 @@ pub fn markdown(windows: &[RunWindow], depth: usize) -> String {
     // n/a: the CSV predates the column, or nothing to count (no child of a mover).
     let optional = |v: Option<f64>, scale: f64| v.filter(|v| !v.is_nan()).map_or("n/a".to_string(), |v| format!("{:.1}", v * scale));
     let mut t = String::from(
-        "| run | generations | movers (%) | mean δ, all (°) | mean δ, movers (°) | mean δ / first generations' | best fitness (last gen) | best δ (°) | best distProjection (m) | champion's oscillating hinges | children of movers (%) | movers among them (%) | direction kept (%) | median δ change (°) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| run | generations | movers (%) | mean δ, all (°) | mean δ, movers (°) | mean δ / first generations' | best fitness (last gen) | best δ (°) | best distProjection (m) | champion's oscillating hinges | children of movers (%) | movers among them (%) | direction kept (%) | reversed (%) | median δ change (°) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for w in windows {
         let name = row_name(&w.dir, depth);
         t += &format!(
-            "| {name} | {}-{} | {} | {:.1} | {} | {:.2} | {:.3} | {:.1} | {:.3} | {} of {} | {} | {} | {} | {} |\n",
+            "| {name} | {}-{} | {} | {:.1} | {} | {:.2} | {:.3} | {:.1} | {:.3} | {} of {} | {} | {} | {} | {} | {} |\n",
             w.from,
             w.to,
             optional(w.mover_share, 100.0),
@@ -240,6 +245,7 @@ pub fn markdown(windows: &[RunWindow], depth: usize) -> String {
             optional(w.descent.map(|d| d.of_movers), 100.0),
             optional(w.descent.map(|d| d.movers_among_children_of_movers), 100.0),
             optional(w.descent.map(|d| d.directed_kept), 100.0),
+            optional(w.descent.map(|d| d.directed_reversed), 100.0),
             optional(w.descent.map(|d| d.median_delta_change_deg), 1.0),
         );
     }
@@ -270,19 +276,21 @@ mod tests {
     #[test]
     fn descent_follows_first_parents_into_the_previous_generation() {
         // Generation 0: 0 a well-directed mover (δ 10°), 1 a mover at δ 50°, 2 does not move.
-        // Generation 1: an elite (not counted), children of 0 (kept: δ 25°; lost: δ 40°),
+        // Generation 1: an elite (not counted), children of 0 (kept: δ 25°; lost: δ 40°;
+        // reversed: δ 120°),
         // of 1 (a mover at δ 44°) and of 2 (a mover, but its parent was not).
         let csv = "generation,individual,origin,parent1,parent2,delta_deg,displacement_m\n\
                    0,0,random,,,10,0.5\n0,1,random,,,50,0.5\n0,2,random,,,5,0.01\n\
-                   1,0,elite,0,,10,0.5\n1,1,mutant,0,,25,0.4\n1,2,crossover,0,1,40,0.3\n1,3,mutant,1,,44,0.2\n1,4,mutant,2,,80,0.2\n";
+                   1,0,elite,0,,10,0.5\n1,1,mutant,0,,25,0.4\n1,2,crossover,0,1,40,0.3\n1,3,mutant,1,,44,0.2\n1,4,mutant,2,,80,0.2\n1,5,mutant,0,,120,0.2\n";
         let t = Table::parse(csv.as_bytes(), Path::new("e.csv")).unwrap();
         let d = descent_of(&t, 1, 1, 0.1).unwrap().unwrap();
-        assert_eq!(d.children, 4);
-        assert_eq!(d.of_movers, 0.75);
+        assert_eq!(d.children, 5);
+        assert_eq!(d.of_movers, 0.8);
         assert_eq!(d.movers_among_children_of_movers, 1.0);
-        assert_eq!(d.directed_kept, 0.5, "of 0's two children, one within 30°");
-        // |25 − 10|, |40 − 10|, |44 − 50| → 6, 15, 30.
-        assert_eq!(d.median_delta_change_deg, 15.0);
+        assert_eq!(d.directed_kept, 1.0 / 3.0, "of 0's three children, one within 30°");
+        assert_eq!(d.directed_reversed, 1.0 / 3.0, "and one walks away");
+        // |25 − 10|, |40 − 10|, |44 − 50|, |120 − 10| → 6, 15, 30, 110.
+        assert_eq!(d.median_delta_change_deg, 22.5);
         assert_eq!(descent_of(&t, 0, 0, 0.1).unwrap(), None, "generation 0 has no parents");
     }
 }
