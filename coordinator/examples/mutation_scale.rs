@@ -10,7 +10,7 @@ use coordinator::substrate::Substrate;
 use rand::SeedableRng;
 fn main() {
     let body = protocol::robot_file::builtin("spider9").unwrap();
-    let layout = protocol::Layout::new(&body, &Default::default()).unwrap();
+    let layout = protocol::Layout::new(&body, &Default::default(), Default::default()).unwrap();
     let sub = SubstrateConfig { coordinates: Coordinates::Normalised, oscillator_weights: OscillatorWeights::Antisymmetric };
     let s = Substrate::new(&body, &layout, &sub);
     for sigma in [0.8, 0.2, 0.05] {

@@ -404,7 +404,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 bail!("--target {target:?}: expected degrees in [-360, 360]");
             }
             let body = protocol::robot_file::load(&robot)?;
-            protocol::Layout::new(&body, &sim.geometry)?;
+            protocol::Layout::new(&body, &sim.geometry, sim.cpg.coupling_rule())?;
             let runs: Vec<PlannedRun> = target
                 .iter()
                 .map(|&t| {

@@ -270,7 +270,7 @@ mod tests {
 
     fn run(seed: u64, generations: u32) -> Vec<(Vec<Genome>, Vec<f64>)> {
         let body = protocol::robot_file::builtin("spider9").unwrap();
-        let layout = Layout::new(&body, &Default::default()).unwrap();
+        let layout = Layout::new(&body, &Default::default(), Default::default()).unwrap();
         let substrate = Substrate::new(&body, &layout, &Default::default());
         let mut p = Population::new(ExperimentConfig::default(), seed);
         let mut history = Vec::new();

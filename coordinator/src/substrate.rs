@@ -123,7 +123,7 @@ mod tests {
         let genome = Genome::initial(&mut rand_chacha::ChaCha8Rng::seed_from_u64(1), &MutationConfig::default());
         for name in protocol::robot_file::builtin_names() {
             let body = protocol::robot_file::builtin(name).unwrap();
-            let layout = Layout::new(&body, &Default::default()).unwrap();
+            let layout = Layout::new(&body, &Default::default(), Default::default()).unwrap();
             let substrate = Substrate::new(&body, &layout, &SubstrateConfig::PAPER);
             let cppn = Cppn::new(&genome, 1);
             let params = substrate.cpg_params(&cppn);
@@ -150,7 +150,7 @@ mod tests {
             };
         }
         let body = protocol::robot_file::builtin("spider9").unwrap();
-        let layout = Layout::new(&body, &Default::default()).unwrap();
+        let layout = Layout::new(&body, &Default::default(), Default::default()).unwrap();
         let params = Substrate::new(&body, &layout, &SubstrateConfig::PAPER).cpg_params(&Cppn::new(&genome, 1));
         let o = &params.oscillators[0];
         assert_eq!((o.w_xy, o.w_yx, o.w_xo), (2.0, -2.0, 1.0)); // x at z=1, y at z=−1, o at z=0
@@ -170,7 +170,7 @@ mod tests {
     #[test]
     fn normalised_coordinates_span_minus_one_to_one() {
         let body = protocol::robot_file::builtin("spider9").unwrap();
-        let layout = Layout::new(&body, &Default::default()).unwrap();
+        let layout = Layout::new(&body, &Default::default(), Default::default()).unwrap();
         let largest = layout.modules.iter().flat_map(|m| m.grid).map(i32::abs).max().unwrap();
         assert!(largest > 1, "spider9's legs reach beyond cell 1");
         let config = SubstrateConfig { coordinates: Coordinates::Normalised, ..SubstrateConfig::PAPER };
@@ -187,7 +187,7 @@ mod tests {
     #[test]
     fn antisymmetric_weights_make_every_oscillator_oscillate() {
         let body = protocol::robot_file::builtin("spider9").unwrap();
-        let layout = Layout::new(&body, &Default::default()).unwrap();
+        let layout = Layout::new(&body, &Default::default(), Default::default()).unwrap();
         let config = SubstrateConfig { oscillator_weights: OscillatorWeights::Antisymmetric, ..SubstrateConfig::PAPER };
         let substrate = Substrate::new(&body, &layout, &config);
         let cppn = Cppn::new(&x_plus_z(), 1);

@@ -51,6 +51,8 @@ fn a_run_writes_its_folder_and_replays_exactly() {
     for f in ["config.toml", "body.json", "generations.csv", "evaluations.csv", "best/genome.json", "best/controller.json", "best/trajectory.csv", "best/result.json"] {
         assert!(dir.join(f).is_file(), "{f} missing");
     }
+    let config = std::fs::read_to_string(dir.join("config.toml")).unwrap();
+    assert!(config.contains("couplings = \"common-module\""), "the coupling rule is stored: {config}");
     for f in ["fitness", "delta", "trajectories"] {
         for ext in ["png", "svg"] {
             let p = dir.join(format!("{f}.{ext}"));
@@ -72,7 +74,7 @@ fn a_run_writes_its_folder_and_replays_exactly() {
     check_descent_and_facts(&evaluations, &generations, 8, small(1).experiment.evolution.elitism);
     // The best controller is the JSON `worker simulate --controller` reads, for this body.
     let params: protocol::CpgParams = serde_json::from_str(&std::fs::read_to_string(dir.join("best/controller.json")).unwrap()).unwrap();
-    params.validate(&body(), &protocol::Layout::new(&body(), &Default::default()).unwrap()).unwrap();
+    params.validate(&body(), &protocol::Layout::new(&body(), &Default::default(), Default::default()).unwrap()).unwrap();
     // Elitism: the best fitness never falls.
     assert!(outcome.summaries.windows(2).all(|w| w[1].best_fitness >= w[0].best_fitness));
     let r = replay(&dir).unwrap();

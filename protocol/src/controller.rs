@@ -123,7 +123,7 @@ impl CpgParams {
                 return Err(bad("both ends must be hinges of the robot"));
             };
             if !layout.couplings.contains(&(a.min(b), a.max(b))) {
-                return Err(bad("these hinges are not neighbours (grid distance 2), so they are not coupled"));
+                return Err(bad("these hinges are not coupled by the profile's coupling rule (docs/couplings.md)"));
             }
             if !seen.insert((a, b)) {
                 return Err(bad("listed twice"));

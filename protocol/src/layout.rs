@@ -116,20 +116,54 @@ pub struct ModuleLayout {
     pub joint: Option<Joint>,
 }
 
+/// Which hinge pairs of a body have coupled oscillators (docs/couplings.md).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CouplingRule {
+    /// The paper's: both hinges are tree neighbours (parent or child) of one common module.
+    #[default]
+    CommonModule,
+    /// Both hinges' cells on the top-down module grid are at Manhattan distance exactly 2
+    /// (what sim profiles of version 1 used; equal to the paper's rule on the nine test robots,
+    /// not on bodies that fold back or whose branches come close).
+    GridDistance2,
+}
+
+impl CouplingRule {
+    pub const ALL: [CouplingRule; 2] = [CouplingRule::CommonModule, CouplingRule::GridDistance2];
+
+    /// The name in config files and output.
+    pub fn name(self) -> &'static str {
+        match self {
+            CouplingRule::CommonModule => "common-module",
+            CouplingRule::GridDistance2 => "grid-distance-2",
+        }
+    }
+}
+
+impl std::str::FromStr for CouplingRule {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        CouplingRule::ALL.into_iter().find(|r| r.name() == s).ok_or_else(|| format!("{s:?} is not a coupling rule (common-module or grid-distance-2)"))
+    }
+}
+
 /// A body's rest layout.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Layout {
     /// One entry per module, in [`Body::modules`] order.
     pub modules: Vec<ModuleLayout>,
-    /// Coupled hinge pairs as module indices `(a, b)` with `a < b`, sorted: hinges whose grid
-    /// cells are at Manhattan distance exactly 2 (MODEL.md §4).
+    /// Coupled hinge pairs as module indices `(a, b)` with `a < b`, sorted, by `rule`.
     pub couplings: Vec<(usize, usize)>,
+    /// The rule that made `couplings`.
+    pub rule: CouplingRule,
 }
 
 impl Layout {
-    /// Lays out a validated body. Fails on bodies that leave the plane or put two modules in
-    /// one grid cell.
-    pub fn new(body: &Body, geometry: &Geometry) -> Result<Layout, BodyError> {
+    /// Lays out a validated body and couples its hinges by `rule`. Fails on bodies that leave
+    /// the plane or put two modules in one grid cell.
+    pub fn new(body: &Body, geometry: &Geometry, rule: CouplingRule) -> Result<Layout, BodyError> {
         let mut modules: Vec<ModuleLayout> = Vec::with_capacity(body.modules.len());
         let mut cells = std::collections::HashMap::new();
         for (i, m) in body.modules.iter().enumerate() {
@@ -178,17 +212,8 @@ impl Layout {
             };
             modules.push(ModuleLayout { position, rotation, origin, grid, joint });
         }
-        let hinges = body.hinges();
-        let mut couplings = Vec::new();
-        for (k, &a) in hinges.iter().enumerate() {
-            for &b in &hinges[k + 1..] {
-                let (ga, gb) = (modules[a].grid, modules[b].grid);
-                if (ga[0] - gb[0]).abs() + (ga[1] - gb[1]).abs() == 2 {
-                    couplings.push((a, b));
-                }
-            }
-        }
-        Ok(Layout { modules, couplings })
+        let couplings = couplings(body, &modules, rule);
+        Ok(Layout { modules, couplings, rule })
     }
 
     /// A point on hinge `index`, `distance` metres from its slot-0 face along the hinge.
@@ -196,6 +221,47 @@ impl Layout {
         let m = &self.modules[index];
         add(m.origin, mul_mv(&m.rotation, [distance, 0.0, 0.0]))
     }
+}
+
+/// The hinge pairs `rule` couples, as sorted module index pairs `(a, b)`, `a < b`.
+fn couplings(body: &Body, modules: &[ModuleLayout], rule: CouplingRule) -> Vec<(usize, usize)> {
+    let is_hinge = |i: usize| body.modules[i].kind == ModuleKind::ActiveHinge;
+    let mut pairs = Vec::new();
+    match rule {
+        CouplingRule::CommonModule => {
+            // Every module's tree neighbours: its parent and its children.
+            let mut neighbours: Vec<Vec<usize>> = vec![Vec::new(); body.modules.len()];
+            for (i, m) in body.modules.iter().enumerate() {
+                if let Some(p) = m.parent {
+                    neighbours[i].push(p);
+                    neighbours[p].push(i);
+                }
+            }
+            for around in &neighbours {
+                let hinges: Vec<usize> = around.iter().copied().filter(|&i| is_hinge(i)).collect();
+                for (k, &a) in hinges.iter().enumerate() {
+                    for &b in &hinges[k + 1..] {
+                        pairs.push((a.min(b), a.max(b)));
+                    }
+                }
+            }
+        }
+        CouplingRule::GridDistance2 => {
+            let hinges = body.hinges();
+            for (k, &a) in hinges.iter().enumerate() {
+                for &b in &hinges[k + 1..] {
+                    let (ga, gb) = (modules[a].grid, modules[b].grid);
+                    if (ga[0] - gb[0]).abs() + (ga[1] - gb[1]).abs() == 2 {
+                        pairs.push((a.min(b), a.max(b)));
+                    }
+                }
+            }
+        }
+    }
+    // Two hinges have at most one common neighbour in a tree, but sort and dedup regardless.
+    pairs.sort_unstable();
+    pairs.dedup();
+    pairs
 }
 
 /// The identity rotation.

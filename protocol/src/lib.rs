@@ -31,5 +31,5 @@ pub use body::{Body, BodyError, BodyErrorKind, Module, ModuleKind};
 pub use controller::{ControllerError, Coupling, CpgParams, Oscillator};
 pub use evaluation::{EvaluationRequest, EvaluationResult, Sample, Validity};
 pub use fitness::{Fitness, FitnessSettings};
-pub use layout::{Geometry, Layout};
+pub use layout::{CouplingRule, Geometry, Layout};
 pub use profile::{JointModel, SimProfile};

@@ -5,12 +5,17 @@
 //! with every evaluation request and is written into every run folder.
 
 use crate::fitness::FitnessSettings;
-use crate::layout::Geometry;
+use crate::layout::{CouplingRule, Geometry};
 use serde::{Deserialize, Serialize};
 
 /// The version of the profile's meaning. Bump it whenever a field is added or its meaning or
 /// default changes, so that results made under different physics are never mixed silently.
-pub const PROFILE_VERSION: u32 = 1;
+///
+/// - 1: the first. Hinges were coupled by grid distance ([`CouplingRule::GridDistance2`]).
+/// - 2: `cpg.couplings` names the coupling rule; the default is the paper's,
+///   [`CouplingRule::CommonModule`]. A version-1 profile is still read and run as it was:
+///   without the setting, and with the grid rule.
+pub const PROFILE_VERSION: u32 = 2;
 
 /// How hinges are simulated.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -78,6 +83,18 @@ pub struct CpgSettings {
     pub initial_y: f64,
     /// Neuron states are clipped to ± this. Default 1e4, the original's.
     pub saturation: f64,
+    /// Which hinge pairs have coupled oscillators (docs/couplings.md). Default
+    /// `common-module`, the paper's. Absent in version-1 profiles, which used
+    /// `grid-distance-2`; required from version 2.
+    #[serde(default)]
+    pub couplings: Option<CouplingRule>,
+}
+
+impl CpgSettings {
+    /// The coupling rule in force: the stated one, or a version-1 profile's grid rule.
+    pub fn coupling_rule(&self) -> CouplingRule {
+        self.couplings.unwrap_or(CouplingRule::GridDistance2)
+    }
 }
 
 /// When things happen in an evaluation.
@@ -148,6 +165,7 @@ impl Default for SimProfile {
                 initial_x: std::f64::consts::FRAC_1_SQRT_2,
                 initial_y: -std::f64::consts::FRAC_1_SQRT_2,
                 saturation: 1e4,
+                couplings: Some(CouplingRule::CommonModule),
             },
             timing: TimingSettings {
                 settle_seconds: 1.0,
@@ -205,8 +223,13 @@ impl SimProfile {
     /// Checks every setting is usable, with a message naming the first one that is not.
     pub fn validate(&self) -> Result<(), ProfileError> {
         let fail = |s: String| Err(ProfileError(s));
-        if self.version != PROFILE_VERSION {
-            return fail(format!("version {} is not the supported version {PROFILE_VERSION}", self.version));
+        match (self.version, self.cpg.couplings) {
+            (PROFILE_VERSION, Some(_)) | (1, None) => {}
+            (PROFILE_VERSION, None) => {
+                return fail(format!("cpg.couplings is missing: version {PROFILE_VERSION} names the coupling rule (\"common-module\" or \"grid-distance-2\")"));
+            }
+            (1, Some(_)) => return fail(format!("cpg.couplings is a setting of version {PROFILE_VERSION}, not of version 1 (which couples by grid distance)")),
+            (v, _) => return fail(format!("version {v} is not a supported version (1 or {PROFILE_VERSION})")),
         }
         let p = &self.physics;
         if p.step_hz == 0 || p.substeps == 0 || p.substeps > 64 || p.solver_iterations == 0 || p.solver_iterations > 64 {
@@ -310,5 +333,24 @@ mod tests {
         let mut p = SimProfile::default();
         p.version = 99;
         assert!(p.validate().is_err());
+        let mut p = SimProfile::default();
+        p.cpg.couplings = None;
+        assert!(p.validate().unwrap_err().to_string().contains("cpg.couplings is missing"));
+    }
+
+    #[test]
+    fn a_version_1_profile_runs_as_it_did_with_the_grid_rule() {
+        let mut v1 = SimProfile { version: 1, ..SimProfile::default() };
+        v1.cpg.couplings = None;
+        v1.validate().unwrap();
+        assert_eq!(v1.cpg.coupling_rule(), CouplingRule::GridDistance2);
+        assert_eq!(SimProfile::default().cpg.coupling_rule(), CouplingRule::CommonModule);
+        v1.cpg.couplings = Some(CouplingRule::CommonModule);
+        assert!(v1.validate().unwrap_err().to_string().contains("not of version 1"));
+        // Through the wire format and back: the absent rule stays absent.
+        let mut v1 = SimProfile { version: 1, ..SimProfile::default() };
+        v1.cpg.couplings = None;
+        let bytes = postcard::to_stdvec(&v1).unwrap();
+        assert_eq!(postcard::from_bytes::<SimProfile>(&bytes).unwrap(), v1);
     }
 }

@@ -2,7 +2,7 @@
 //! layout's check values, and the errors of malformed robot files.
 
 use protocol::layout::Layout;
-use protocol::{Body, BodyErrorKind, Geometry, ModuleKind, revolve, robot_file};
+use protocol::{Body, BodyErrorKind, CouplingRule, Geometry, ModuleKind, revolve, robot_file};
 use std::path::PathBuf;
 
 /// `../shared/robots/revolve/` beside the repository, where the original files live.
@@ -13,7 +13,7 @@ fn revolve_dir() -> PathBuf {
 }
 
 fn layout(body: &Body) -> Layout {
-    Layout::new(body, &Geometry::default()).unwrap()
+    Layout::new(body, &Geometry::default(), CouplingRule::CommonModule).unwrap()
 }
 
 #[test]
@@ -196,7 +196,7 @@ fn bodies_that_overlap_or_leave_the_plane_are_refused() {
         "fold",
     )
     .unwrap();
-    let e = Layout::new(&body, &Geometry::default()).unwrap_err();
+    let e = Layout::new(&body, &Geometry::default(), CouplingRule::CommonModule).unwrap_err();
     assert!(matches!(e.kind, BodyErrorKind::Overlap { ref other, .. } if other == "Core"), "{e}");
     assert_eq!(e.module.as_deref(), Some("D"));
 
@@ -207,7 +207,7 @@ fn bodies_that_overlap_or_leave_the_plane_are_refused() {
         "up",
     )
     .unwrap();
-    let e = Layout::new(&body, &Geometry::default()).unwrap_err();
+    let e = Layout::new(&body, &Geometry::default(), CouplingRule::CommonModule).unwrap_err();
     assert!(matches!(e.kind, BodyErrorKind::NotPlanar), "{e}");
     assert_eq!(e.module.as_deref(), Some("B"));
 }

@@ -27,6 +27,7 @@ struct ModuleJson<'a> {
 struct BodyJson<'a> {
     robot: &'a str,
     modules: Vec<ModuleJson<'a>>,
+    coupling_rule: &'static str,
     couplings: Vec<[&'a str; 2]>,
 }
 
@@ -37,7 +38,7 @@ fn tidy(v: f64) -> f64 {
 }
 
 /// The layout as JSON: `{"robot", "modules": [{"id", "type", "parent", "slot", "position",
-/// "rotation", "grid", "joint"}], "couplings": [[hinge_id, hinge_id], ...]}`. `slot` is the
+/// "rotation", "grid", "joint"}], "coupling_rule", "couplings": [[hinge_id, hinge_id], ...]}`. `slot` is the
 /// slot on the parent; positions are metres in the robot frame.
 pub fn to_json(body: &Body, layout: &Layout) -> String {
     let id = |i: usize| body.modules[i].id.as_str();
@@ -57,7 +58,7 @@ pub fn to_json(body: &Body, layout: &Layout) -> String {
         })
         .collect();
     let couplings = layout.couplings.iter().map(|&(a, b)| [id(a), id(b)]).collect();
-    serde_json::to_string_pretty(&BodyJson { robot: &body.name, modules, couplings }).expect("serialisable") + "\n"
+    serde_json::to_string_pretty(&BodyJson { robot: &body.name, modules, coupling_rule: layout.rule.name(), couplings }).expect("serialisable") + "\n"
 }
 
 /// A readable top view: the module grid (C core, B brick, hinges as `-` or `|` by the
@@ -67,11 +68,12 @@ pub fn top_view(body: &Body, layout: &Layout) -> String {
     let (xmin, xmax) = (cells.iter().map(|c| c[0]).min().unwrap_or(0), cells.iter().map(|c| c[0]).max().unwrap_or(0));
     let (ymin, ymax) = (cells.iter().map(|c| c[1]).min().unwrap_or(0), cells.iter().map(|c| c[1]).max().unwrap_or(0));
     let mut out = format!(
-        "{}: {} modules, {} hinges, {} couplings. Top view, +x right, +y up; the robot faces -y (core slot 0).\n\n",
+        "{}: {} modules, {} hinges, {} couplings ({} rule). Top view, +x right, +y up; the robot faces -y (core slot 0).\n\n",
         body.name,
         body.modules.len(),
         body.hinges().len(),
-        layout.couplings.len()
+        layout.couplings.len(),
+        layout.rule.name()
     );
     for y in (ymin..=ymax).rev() {
         let row: String = (xmin..=xmax)
@@ -108,6 +110,10 @@ pub fn top_view(body: &Body, layout: &Layout) -> String {
             tidy(l.position[1]),
             tidy(l.position[2])
         ));
+    }
+    out.push_str(&format!("\nCouplings ({} rule):\n", layout.rule.name()));
+    for &(a, b) in &layout.couplings {
+        out.push_str(&format!("  {} <-> {}\n", body.modules[a].id, body.modules[b].id));
     }
     out
 }

@@ -86,7 +86,7 @@ mod tests {
     fn random_controllers_are_valid_and_reproducible() {
         for name in protocol::robot_file::builtin_names() {
             let body = protocol::robot_file::builtin(name).unwrap();
-            let layout = Layout::new(&body, &Default::default()).unwrap();
+            let layout = Layout::new(&body, &Default::default(), Default::default()).unwrap();
             let a = random(&body, &layout, 7);
             a.validate(&body, &layout).unwrap();
             assert_eq!(a, random(&body, &layout, 7));

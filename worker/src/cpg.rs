@@ -137,7 +137,7 @@ mod tests {
             "t",
         )
         .unwrap();
-        let layout = Layout::new(&body, &Default::default()).unwrap();
+        let layout = Layout::new(&body, &Default::default(), Default::default()).unwrap();
         let params = CpgParams {
             oscillators: vec![Oscillator {
                 hinge: "H".into(),
@@ -216,7 +216,7 @@ mod tests {
     #[test]
     fn couplings_enter_the_destination_only() {
         let body = protocol::robot_file::builtin("spider9").unwrap();
-        let layout = Layout::new(&body, &Default::default()).unwrap();
+        let layout = Layout::new(&body, &Default::default(), Default::default()).unwrap();
         let hinges = body.hinges();
         let id = |k: usize| body.modules[hinges[k]].id.clone();
         let (a, b) = layout.couplings[0];

@@ -27,9 +27,15 @@ enum Command {
         /// A built-in robot name or the path of a robot file.
         robot: String,
         /// Print JSON: {"robot", "modules": [{"id", "type", "parent", "slot", "position",
-        /// "rotation", "grid", "joint"}], "couplings"}, positions in metres, robot frame.
+        /// "rotation", "grid", "joint"}], "coupling_rule", "couplings"}, positions in metres,
+        /// robot frame.
         #[arg(long)]
         json: bool,
+        /// Which hinges to couple: common-module (the paper's: both are tree neighbours of one
+        /// module) or grid-distance-2 (cells two apart on the top-down grid; sim profiles of
+        /// version 1). docs/couplings.md.
+        #[arg(long, default_value = "common-module")]
+        couplings: protocol::CouplingRule,
     },
     /// Simulate one evaluation and write DIR/trajectory.csv and DIR/result.json.
     Simulate {
@@ -311,16 +317,16 @@ fn profile_summary(p: &SimProfile) -> String {
 
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
-        Command::Body { robot, json } => {
+        Command::Body { robot, json, couplings } => {
             let body = protocol::robot_file::load(&robot)?;
-            let layout = Layout::new(&body, &protocol::Geometry::default())?;
+            let layout = Layout::new(&body, &protocol::Geometry::default(), couplings)?;
             let text = if json { body_view::to_json(&body, &layout) } else { body_view::top_view(&body, &layout) };
             print!("{text}");
         }
         Command::Simulate { robot, target, controller: source, seed, out, profile } => {
             let profile = profile.build()?;
             let body = protocol::robot_file::load(&robot)?;
-            let layout = Layout::new(&body, &profile.geometry)?;
+            let layout = Layout::new(&body, &profile.geometry, profile.cpg.coupling_rule())?;
             let (controller, seed) = controller_from(&source, seed, &body, &layout)?;
             let request = EvaluationRequest { body, controller, target_deg: target, profile };
             let started = Instant::now();
@@ -400,7 +406,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Cpg { robot, controller: source, seed, json, profile } => {
             let profile = profile.build()?;
             let body = protocol::robot_file::load(&robot)?;
-            let layout = Layout::new(&body, &profile.geometry)?;
+            let layout = Layout::new(&body, &profile.geometry, profile.cpg.coupling_rule())?;
             let (params, _) = controller_from(&source, seed, &body, &layout)?;
             let report = oscillation::analyse(&body, &layout, &params, &profile);
             if json {
@@ -415,7 +421,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
             let profile = profile.build()?;
             let body = protocol::robot_file::load(&robot)?;
-            let layout = Layout::new(&body, &profile.geometry)?;
+            let layout = Layout::new(&body, &profile.geometry, profile.cpg.coupling_rule())?;
             let original = controller::load(&file, &body, &layout)?;
             let mut deltas = Vec::new();
             println!("probe,seed,fitness,delta_deg,dist_projection_m");

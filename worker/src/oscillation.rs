@@ -164,7 +164,7 @@ mod tests {
 
     fn one_hinge(w_xy: f64, w_yx: f64, gain: f64, bias_o: f64) -> (Body, Layout, CpgParams) {
         let body = protocol::revolve::parse("body: {id: Core, type: Core, children: {0: {id: H, type: ActiveHinge}}}", "t.yaml", "t").unwrap();
-        let layout = Layout::new(&body, &Default::default()).unwrap();
+        let layout = Layout::new(&body, &Default::default(), Default::default()).unwrap();
         let params = CpgParams {
             oscillators: vec![Oscillator { hinge: "H".into(), w_xy, w_yx, w_xo: 1.0, bias_x: 0.0, bias_y: 0.0, bias_o, gain }],
             couplings: vec![],

@@ -65,7 +65,7 @@ fn two_processes_give_bit_identical_results() {
     assert_eq!(fitness(&a), fitness(&b));
     // And equal to the same evaluation in this process.
     let body = protocol::robot_file::builtin("spider9").unwrap();
-    let layout = protocol::Layout::new(&body, &Default::default()).unwrap();
+    let layout = protocol::Layout::new(&body, &Default::default(), Default::default()).unwrap();
     let mut profile = protocol::SimProfile::default();
     profile.timing.duration_seconds = 5.0;
     let request = protocol::EvaluationRequest { controller: worker::controller::random(&body, &layout, 9), body, target_deg: -20.0, profile };
@@ -78,7 +78,7 @@ fn two_processes_give_bit_identical_results() {
 /// spider9's random controller of seed 9, written as a controller file in `dir`.
 fn spider9_controller_file(dir: &Path) -> PathBuf {
     let body = protocol::robot_file::builtin("spider9").unwrap();
-    let layout = protocol::Layout::new(&body, &Default::default()).unwrap();
+    let layout = protocol::Layout::new(&body, &Default::default(), Default::default()).unwrap();
     let params = worker::controller::random(&body, &layout, 9);
     let file = dir.join("cpg.json");
     std::fs::write(&file, serde_json::to_string_pretty(&params).unwrap()).unwrap();
@@ -102,7 +102,7 @@ fn a_controller_file_drives_the_robot() {
 
     // A controller for another robot is refused, naming the mismatch.
     let gecko = protocol::robot_file::builtin("gecko7").unwrap();
-    let other = worker::controller::random(&gecko, &protocol::Layout::new(&gecko, &Default::default()).unwrap(), 1);
+    let other = worker::controller::random(&gecko, &protocol::Layout::new(&gecko, &Default::default(), Default::default()).unwrap(), 1);
     std::fs::write(&file, serde_json::to_string(&other).unwrap()).unwrap();
     let out = simulate(&dir.join("x"), &["--controller", file.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(2));
@@ -194,9 +194,17 @@ fn body_json_has_the_documented_shape() {
     pairs.dedup();
     assert_eq!(pairs.len(), 10, "each coupled pair once");
 
+    assert_eq!(v["coupling_rule"], "common-module");
+
     let top = worker(&["body", "gecko7"]);
     assert!(top.status.success());
-    assert!(text(&top.stdout).contains("gecko7: 13 modules, 6 hinges, 7 couplings"), "{}", text(&top.stdout));
+    let listing = text(&top.stdout);
+    assert!(listing.contains("gecko7: 13 modules, 6 hinges, 7 couplings (common-module rule)"), "{listing}");
+    assert_eq!(listing.lines().skip_while(|l| !l.starts_with("Couplings (common-module rule):")).skip(1).filter(|l| l.contains(" <-> ")).count(), 7, "{listing}");
+    let grid = worker(&["body", "gecko7", "--couplings", "grid-distance-2"]);
+    assert!(text(&grid.stdout).contains("7 couplings (grid-distance-2 rule)"), "{}", text(&grid.stdout));
+    let bad = worker(&["body", "gecko7", "--couplings", "grid"]);
+    assert!(!bad.status.success() && text(&bad.stderr).contains("common-module"), "{}", text(&bad.stderr));
 }
 
 #[test]

@@ -6,7 +6,7 @@ use worker::{controller, servo};
 
 fn request(name: &str, seed: u64) -> EvaluationRequest {
     let body = robot_file::builtin(name).unwrap();
-    let layout = Layout::new(&body, &Default::default()).unwrap();
+    let layout = Layout::new(&body, &Default::default(), Default::default()).unwrap();
     EvaluationRequest { controller: controller::random(&body, &layout, seed), body, target_deg: 0.0, profile: SimProfile::default() }
 }
 
@@ -74,7 +74,7 @@ fn a_hinge_stepped_to_a_target_follows_the_servo_law() {
     for name in robot_file::builtin_names() {
         let mut req = request(name, 1);
         req.profile.timing.duration_seconds = 4.0;
-        let layout = Layout::new(&req.body, &req.profile.geometry).unwrap();
+        let layout = Layout::new(&req.body, &req.profile.geometry, req.profile.cpg.coupling_rule()).unwrap();
         let hinges = req.body.hinges();
         let dt = 1.0 / req.profile.cpg.controller_hz as f64;
         for (i, &h) in hinges.iter().enumerate() {
@@ -225,7 +225,7 @@ fn legs_swung_into_each_other_collide() {
         2: {id: HipB, type: ActiveHinge, orientation: 90, children: {1: {id: FootB, type: FixedBrick, orientation: -90}}}
 ";
     let body = protocol::revolve::parse(yaml, "pair.yaml", "pair").unwrap();
-    let layout = Layout::new(&body, &Default::default()).unwrap();
+    let layout = Layout::new(&body, &Default::default(), Default::default()).unwrap();
     let mut profile = SimProfile::default();
     profile.timing.duration_seconds = 12.0;
     profile.servo.range_deg = 80.0;
