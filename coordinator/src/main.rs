@@ -236,8 +236,11 @@ enum Command {
     /// its start), the population's mean δ and the movers' (means of the per-generation means),
     /// that mean δ over the same number of generations from generation 0, the best individual
     /// at the window's last generation, how many of the stored champion's hinges oscillate
-    /// (see `worker cpg`), and, from evaluations.csv when it is there, the share of bred
-    /// children whose first parent was a mover and the share of those that move.
+    /// (see `worker cpg`), and, from evaluations.csv when it is there (gunzip a committed
+    /// evaluations.csv.gz beside it): the share of bred children whose first parent was a
+    /// mover, the share of those that move, of the children of a mover within 20° of the
+    /// target the share that move within 30° ("direction kept") and the share that walk away
+    /// from it, δ > 90° ("reversed"), and the median |δ child − δ parent| between movers.
     Compare {
         /// Run folders written by `coordinator run` (or suites' run folders).
         #[arg(required = true)]
