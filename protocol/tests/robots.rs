@@ -5,11 +5,9 @@ use protocol::layout::Layout;
 use protocol::{Body, BodyErrorKind, CouplingRule, Geometry, ModuleKind, revolve, robot_file};
 use std::path::PathBuf;
 
-/// `../shared/robots/revolve/` beside the repository, where the original files live.
+/// The original robot files, shipped as test data (`tests/data/revolve/README.md`).
 fn revolve_dir() -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/robots/revolve");
-    assert!(dir.is_dir(), "the original robot files are missing: expected them in {}", dir.display());
-    dir
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/revolve")
 }
 
 fn layout(body: &Body) -> Layout {
