@@ -1,6 +1,7 @@
-//! `coordinator view` in headless Chromium (Debian's `chromium`): the page loads without
-//! errors, its frames advance, and its screenshot is not blank. Skipped, saying so, where no
-//! Chromium is installed.
+//! `coordinator view`: the page is self-contained, and in headless Chromium (Debian's
+//! `chromium`) it loads without errors, its frames advance, and its screenshot is not blank.
+//! The Chromium test is ignored by default; `.ci/run` installs Chromium and runs it with
+//! `-- --ignored`, and there it fails without one.
 
 use harness::*;
 use std::path::{Path, PathBuf};
@@ -23,9 +24,9 @@ fn headless(chromium: &Path, args: &[&str], url: &str) -> std::process::Output {
         .expect("running chromium")
 }
 
-#[test]
-fn the_viewer_plays_in_headless_chromium() {
-    let dir = scratch("viewer");
+/// A short run's best individual and its viewer page, in a fresh scratch folder.
+fn viewer_page(name: &str) -> (PathBuf, PathBuf) {
+    let dir = scratch(name);
     let out = dir.join("run");
     let args: Vec<String> = ["run", "spider9", "--target", "20", "--seed", "2", "--generations", "2", "--population", "6", "--duration", "6", "--in-process", "--out"]
         .iter()
@@ -35,14 +36,21 @@ fn the_viewer_plays_in_headless_chromium() {
     Proc::start("run", &bin("coordinator"), &args, &dir.join("run.log")).wait_success(Duration::from_secs(120));
     let view = Command::new(bin("coordinator")).arg("view").arg(out.join("best")).output().unwrap();
     assert!(view.status.success(), "{}", String::from_utf8_lossy(&view.stderr));
-    let page = out.join("best/viewer.html");
+    (dir, out.join("best/viewer.html"))
+}
+
+#[test]
+fn the_viewer_needs_no_network() {
+    let (_, page) = viewer_page("viewer-offline");
     let html = std::fs::read_to_string(&page).unwrap();
     assert!(!html.contains("http://") && !html.contains("https://"), "the viewer must not need the network");
+}
 
-    let Some(chromium) = chromium() else {
-        eprintln!("skipped: no chromium on PATH (apt install chromium); the viewer was written but not opened");
-        return;
-    };
+#[test]
+#[ignore = "needs Chromium (apt install chromium); .ci/run runs it with -- --ignored"]
+fn the_viewer_plays_in_headless_chromium() {
+    let (dir, page) = viewer_page("viewer");
+    let chromium = chromium().expect("no chromium on PATH (apt install chromium): the viewer test cannot open the page");
     let url = format!("file://{}", page.display());
     // Let the page play for 3 s of virtual time, then read its state from the DOM.
     let dom = headless(&chromium, &["--virtual-time-budget=3000", "--dump-dom"], &url);
