@@ -202,12 +202,18 @@ fn stats(row: &TableRow) -> Vec<Option<(f64, f64)>> {
     COLUMNS.iter().map(|(_, f, _)| (!row.bests.is_empty()).then(|| mean_sd(&row.bests.iter().map(f).collect::<Vec<_>>()))).collect()
 }
 
-/// The row's columns as "mean ± sd" at each column's precision, or "–" without data.
+/// The row's columns as "mean ± sd" at each column's precision, "value (n = 1)" for a single
+/// run, or "–" without data.
 fn formatted(row: &TableRow) -> Vec<String> {
     stats(row)
         .into_iter()
         .zip(COLUMNS)
-        .map(|(st, (_, _, digits))| st.map_or_else(|| "–".to_string(), |(m, sd)| format!("{m:.digits$} ± {sd:.digits$}")))
+        .map(|(st, (_, _, digits))| match st {
+            None => "–".to_string(),
+            // One repeat has no spread: say so rather than print a standard deviation of 0.
+            Some((m, _)) if row.bests.len() == 1 => format!("{m:.digits$} (n = 1)"),
+            Some((m, sd)) => format!("{m:.digits$} ± {sd:.digits$}"),
+        })
         .collect()
 }
 
@@ -259,6 +265,13 @@ fn status_markdown(s: &ReportSummary) -> String {
     text + "\n"
 }
 
+/// The suite's name: its folder's, not the path of the machine that made the report (a
+/// committed report names no one's home directory).
+fn suite_name(dir: &Path) -> String {
+    let dir = dir.canonicalize().unwrap_or_else(|_| dir.to_path_buf());
+    dir.file_name().map_or_else(|| "suite".to_string(), |n| n.to_string_lossy().into_owned())
+}
+
 fn html_escape(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
 }
@@ -279,7 +292,7 @@ fn index_html(dir: &Path, summary: &ReportSummary, rows: &[TableRow], sections: 
     table.push_str("</table>\n");
     format!(
         "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>dirloco report: {title}</title>\n<style>\nbody {{ font-family: sans-serif; margin: 2em; }}\ntable {{ border-collapse: collapse; }}\ntd, th {{ border: 1px solid #999; padding: 0.2em 0.6em; text-align: right; }}\n.row img {{ margin: 0.2em; border: 1px solid #ddd; }}\n</style>\n</head>\n<body>\n<h1>Directed locomotion: {title}</h1>\n<p>{status}</p>\n<h2>Summary</h2>\n{table}<p>Mean ± sample standard deviation over repeats, of each run's best individual; speed is distProjection over the evaluation's duration. Also as <a href=\"summary.csv\">CSV</a> and <a href=\"summary.md\">Markdown</a>.</p>\n{sections}</body>\n</html>\n",
-        title = html_escape(&dir.display().to_string()),
+        title = html_escape(&suite_name(dir)),
         status = html_escape(&status_markdown(summary)),
     )
 }

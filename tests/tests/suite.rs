@@ -67,6 +67,10 @@ fn a_killed_suite_resumes_to_the_same_results() {
     assert!(csv.lines().skip(1).all(|l| l.split(',').nth(2) == Some("1")), "one run with data per cell: {csv}");
     let html = std::fs::read_to_string(report_dir.join("index.html")).unwrap();
     assert!(html.contains("fig5_gecko7_t-20.png") && html.contains("<table>"));
+    // Titled by the suite's folder, not the machine's path; one repeat has no "± 0".
+    assert!(html.contains("<title>dirloco report: cut</title>") && !html.contains(&dir.display().to_string()), "{html}");
+    let md = std::fs::read_to_string(report_dir.join("summary.md")).unwrap();
+    assert!(md.contains("(n = 1)") && !md.contains("± 0.0000"), "{md}");
 }
 
 fn report(dir: &Path) -> String {

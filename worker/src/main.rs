@@ -58,6 +58,7 @@ enum Command {
     },
     /// Time 60 s evaluations of random controllers on one core, per robot (default: all nine).
     Bench {
+        /// Built-in robot names or robot files (default: the nine test robots).
         robots: Vec<String>,
         /// Evaluations per robot.
         #[arg(long, default_value_t = 5)]
@@ -67,6 +68,7 @@ enum Command {
     },
     /// Compare the distance random controllers walk at the profile's step and at half of it.
     Converge {
+        /// Built-in robot names or robot files (default: the nine test robots).
         robots: Vec<String>,
         /// Random controllers per robot.
         #[arg(long, default_value_t = 20)]
