@@ -23,7 +23,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 #[command(name = "coordinator", version, about, long_about)]
 struct Cli {
     /// Log lines as text or as JSON objects (one per line), on stderr. RUST_LOG sets the
-    /// level (default: errors only; `info` shows workers joining and leaving).
+    /// level (default `warn,coordinator=info`: warnings, and the coordinator's workers
+    /// joining and leaving, slots retired, jobs re-queued and invalid evaluations).
     #[arg(long, global = true, value_enum, default_value_t = LogFormat::Text)]
     log_format: LogFormat,
     #[command(subcommand)]
@@ -269,7 +270,9 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let filter = tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "error".into());
+    // By default the coordinator's own decisions (workers joining and leaving, slots retired,
+    // jobs re-queued, invalid evaluations) and everyone's warnings.
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "warn,coordinator=info".into());
     // Colours only on a terminal: a log file or journal gets plain text.
     let ansi = std::io::IsTerminal::is_terminal(&std::io::stderr());
     let logs = tracing_subscriber::fmt().with_writer(std::io::stderr).with_ansi(ansi).with_env_filter(filter);

@@ -331,6 +331,9 @@ fn drive(
         let facts = EvaluationFacts::of(&g, body, &layout, config);
         for i in 0..g.results.len() {
             evaluations_csv.write_all(evaluation_row(&g, i, &facts[i]).as_bytes())?;
+            if let Validity::Invalid(why) = &g.results[i].validity {
+                tracing::info!(run = %out.display(), generation = g.number, individual = i, "invalid evaluation: {why}");
+            }
         }
         let wall_seconds = wall_before + started.elapsed().as_secs_f64();
         let summary = GenerationSummary::of(&g, &facts, evaluations, wall_seconds);
