@@ -137,8 +137,9 @@ enum Command {
         /// Several, comma-separated, run at once, each in OUT/<robot>_t<target>_s<seed>/.
         #[arg(long, allow_hyphen_values = true, value_delimiter = ',', required = true)]
         target: Vec<f64>,
-        /// The run's one seed: the same seed and config give the same run.
-        #[arg(long)]
+        /// The run's one seed: the same seed and config give the same run. It is printed at
+        /// the start and stored in config.toml.
+        #[arg(long, default_value_t = 1)]
         seed: u64,
         #[command(flatten)]
         shorter: Shorter,
@@ -564,8 +565,12 @@ fn launch_runs(runs: &[PlannedRun], backend: &Backend, experiment: &ExperimentCo
             o.cluster
         ),
     };
+    let mut seeds: Vec<u64> = runs.iter().map(|r| r.config.seed).collect();
+    seeds.sort_unstable();
+    seeds.dedup();
+    let seeds = seeds.iter().map(u64::to_string).collect::<Vec<_>>().join(",");
     eprintln!(
-        "coordinator: {} run(s) of {} generations × {} on {how} -> {}",
+        "coordinator: {} run(s) of {} generations × {}, seed {seeds}, on {how} -> {}",
         runs.len(),
         generations,
         experiment.evolution.population,

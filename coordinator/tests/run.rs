@@ -251,7 +251,6 @@ fn the_cli_refuses_bad_input_clearly() {
     let out = dir.to_str().unwrap();
     let cases: Vec<(Vec<&str>, &str)> = vec![
         (vec!["run", "spider9", "--seed", "1", "--out", out], "--target"),
-        (vec!["run", "spider9", "--target", "0", "--out", out], "--seed"),
         (vec!["run", "nosuch", "--target", "0", "--seed", "1", "--out", out], "built-in robots"),
         (vec!["run", "spider9", "--target", "0", "--seed", "1", "--population", "1", "--out", out], "population"),
         (vec!["run", "spider9", "--target", "0", "--seed", "1", "--config", "/nonexistent.toml", "--out", out], "/nonexistent.toml"),
@@ -275,10 +274,20 @@ fn the_cli_refuses_bad_input_clearly() {
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("seed 3"), "the seed is printed");
     assert!(String::from_utf8_lossy(&o.stdout).contains("generation 1 best"));
     let again = Command::new(bin).args(["run", "gecko7", "--target", "10", "--seed", "3", "--out", out]).output().unwrap();
     assert!(String::from_utf8_lossy(&again.stderr).contains("already holds a run"));
     let r = Command::new(bin).args(["replay", out]).output().unwrap();
     assert!(r.status.success() && String::from_utf8_lossy(&r.stdout).contains("exactly"));
+    // Without --seed: seed 1, printed and stored.
+    let unseeded = dir.join("unseeded");
+    let o = Command::new(bin)
+        .args(["run", "gecko7", "--target", "10", "--generations", "1", "--population", "4", "--duration", "2", "--out"])
+        .arg(&unseeded)
+        .output()
+        .unwrap();
+    assert!(o.status.success() && String::from_utf8_lossy(&o.stderr).contains("seed 1,"), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(std::fs::read_to_string(unseeded.join("config.toml")).unwrap().contains("seed = 1\n"));
     std::fs::remove_dir_all(dir).unwrap();
 }
