@@ -17,7 +17,9 @@ for seed in 1 2; do
     for variant in "$@"; do
         config="$here/$variant.toml"
         [[ -f "$config" ]] || { echo "run.sh: no variant $variant ($config)" >&2; exit 2; }
-        profile=()
+        # The ablation ran under sim profile version 1 (v1-profile.toml); a variant may bring
+        # its own (clip-profile.toml, also version 1).
+        profile=(--profile "$here/v1-profile.toml")
         [[ -f "$here/$variant-profile.toml" ]] && profile=(--profile "$here/$variant-profile.toml")
         for run in "spider9 0" "gecko7 -20"; do
             read -r robot target <<< "$run"
