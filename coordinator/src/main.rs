@@ -149,6 +149,11 @@ enum Command {
         /// A sim profile TOML file (`worker profile` prints the default).
         #[arg(long, value_name = "FILE.toml")]
         profile: Option<PathBuf>,
+        /// Change one setting, after --config and --profile: `experiment.SECTION.KEY=VALUE`
+        /// (e.g. experiment.mutation.weight_sigma=0.2) or `profile.SECTION.KEY=VALUE` (e.g.
+        /// profile.servo.p_gain=2). Repeatable; stored in config.toml like every setting.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
         /// The run folder (one target), or the folder of the run folders (several). An
         /// existing run is refused unless --resume.
         #[arg(long)]
@@ -392,7 +397,7 @@ impl Observer for Bars {
 
 fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
-        Command::Run { robot, target, seed, shorter, config, profile, out, resume, cluster } => {
+        Command::Run { robot, target, seed, shorter, config, profile, set, out, resume, cluster } => {
             let mut experiment = match &config {
                 None => ExperimentConfig::default(),
                 Some(p) => {
@@ -405,6 +410,13 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 Some(p) => worker::profile_edit::load(p)?,
             };
             shorter.apply(&mut experiment, &mut sim);
+            for assignment in &set {
+                match assignment.split_once('.') {
+                    Some(("experiment", rest)) => experiment = protocol::settings::set(&experiment, rest).map_err(anyhow::Error::msg)?,
+                    Some(("profile", rest)) => sim = protocol::settings::set(&sim, rest).map_err(anyhow::Error::msg)?,
+                    _ => bail!("`--set {assignment}`: the key starts with experiment. or profile. (e.g. experiment.mutation.weight_sigma=0.2)"),
+                }
+            }
             experiment.validate().map_err(anyhow::Error::msg).context("the experiment config")?;
             sim.validate()?;
             if target.iter().any(|t| !(t.is_finite() && t.abs() <= 360.0)) {

@@ -262,6 +262,10 @@ fn the_cli_refuses_bad_input_clearly() {
         (vec!["report", "/nonexistent-suite"], "/nonexistent-suite"),
         (vec!["view", "/nonexistent-run/best"], "neither a run's best/ folder nor a run folder"),
         (vec!["bench", "--jobs", "0"], "--jobs"),
+        (vec!["run", "spider9", "--target", "0", "--set", "mutation.weight_sigma=0.2", "--out", out], "starts with experiment."),
+        (vec!["run", "spider9", "--target", "0", "--set", "experiment.mutation.sigma=0.2", "--out", out], "weight_sigma"),
+        (vec!["run", "spider9", "--target", "0", "--set", "experiment.evolution.mutation_probability=2", "--out", out], "mutation_probability"),
+        (vec!["run", "spider9", "--target", "0", "--set", "profile.servo.p_gain=fast", "--out", out], "p_gain"),
     ];
     for (args, needle) in cases {
         let o = Command::new(bin).args(&args).output().unwrap();
@@ -280,14 +284,16 @@ fn the_cli_refuses_bad_input_clearly() {
     assert!(String::from_utf8_lossy(&again.stderr).contains("already holds a run"));
     let r = Command::new(bin).args(["replay", out]).output().unwrap();
     assert!(r.status.success() && String::from_utf8_lossy(&r.stdout).contains("exactly"));
-    // Without --seed: seed 1, printed and stored.
+    // Without --seed: seed 1, printed and stored; --set values are stored too.
     let unseeded = dir.join("unseeded");
     let o = Command::new(bin)
-        .args(["run", "gecko7", "--target", "10", "--generations", "1", "--population", "4", "--duration", "2", "--out"])
+        .args(["run", "gecko7", "--target", "10", "--generations", "1", "--population", "4", "--duration", "2"])
+        .args(["--set", "experiment.mutation.weight_sigma=0.25", "--set", "profile.servo.p_gain=3", "--out"])
         .arg(&unseeded)
         .output()
         .unwrap();
     assert!(o.status.success() && String::from_utf8_lossy(&o.stderr).contains("seed 1,"), "{}", String::from_utf8_lossy(&o.stderr));
-    assert!(std::fs::read_to_string(unseeded.join("config.toml")).unwrap().contains("seed = 1\n"));
+    let stored = std::fs::read_to_string(unseeded.join("config.toml")).unwrap();
+    assert!(stored.contains("seed = 1\n") && stored.contains("weight_sigma = 0.25\n") && stored.contains("p_gain = 3.0\n"), "{stored}");
     std::fs::remove_dir_all(dir).unwrap();
 }

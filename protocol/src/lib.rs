@@ -7,7 +7,8 @@
 //! * [`layout`]: where each module sits at rest, each hinge's joint, the module grid and the
 //!   coupled hinge pairs.
 //! * [`controller`]: the CPG's parameters ([`CpgParams`]), also the controller file format.
-//! * [`profile`]: every simulation setting ([`SimProfile`]), versioned.
+//! * [`profile`]: every simulation setting ([`SimProfile`]), versioned; [`settings`]: `--set
+//!   key=value` on it or any settings struct.
 //! * [`fitness`]: the directed-locomotion fitness, Eq. 1-5 of the paper.
 //! * [`evaluation`]: what a worker is asked ([`EvaluationRequest`]) and answers
 //!   ([`EvaluationResult`]).
@@ -23,6 +24,7 @@ pub mod fitness;
 pub mod keys;
 pub mod layout;
 pub mod profile;
+pub mod settings;
 pub mod revolve;
 pub mod robot_file;
 pub mod wire;

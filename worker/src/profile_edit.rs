@@ -1,6 +1,6 @@
 //! Sim profiles from the command line: `--profile FILE.toml` and `--set section.key=value`.
 
-use anyhow::{Context, bail};
+use anyhow::Context;
 use protocol::SimProfile;
 
 /// Reads a sim profile TOML file (the form `worker profile` prints).
@@ -9,35 +9,10 @@ pub fn load(path: &std::path::Path) -> anyhow::Result<SimProfile> {
     toml::from_str(&text).with_context(|| format!("{}: not a valid sim profile", path.display()))
 }
 
-/// Returns `profile` with the setting at the dotted `key` replaced by `value`, read as a TOML
-/// value (`2`, `1e-3`, `true`, `"impulse"` or a bare word, `[0.1, 0.1, 0.05]`).
+/// Returns `profile` with the setting at the dotted `key` replaced by `value`
+/// ([`protocol::settings::set`]).
 pub fn set(profile: &SimProfile, assignment: &str) -> anyhow::Result<SimProfile> {
-    let (key, raw) = assignment.split_once('=').with_context(|| format!("`--set {assignment}`: expected KEY=VALUE"))?;
-    let key = key.trim();
-    let mut doc = toml::Value::try_from(profile).context("serialising the profile")?;
-    let mut at = &mut doc;
-    let parts: Vec<&str> = key.split('.').collect();
-    for (depth, part) in parts.iter().enumerate() {
-        let table = at.as_table_mut().with_context(|| format!("`{key}`: `{}` is not a section", parts[..depth].join(".")))?;
-        if !table.contains_key(*part) {
-            bail!("`{key}`: no setting `{part}` here (there are: {})", table.keys().cloned().collect::<Vec<_>>().join(", "));
-        }
-        at = table.get_mut(*part).expect("checked above");
-    }
-    if at.is_table() {
-        bail!("`{key}` is a section, not a setting");
-    }
-    let raw = raw.trim();
-    let value: toml::Value = toml::from_str::<toml::Table>(&format!("v = {raw}"))
-        .ok()
-        .and_then(|mut t| t.remove("v"))
-        .unwrap_or_else(|| toml::Value::String(raw.to_string()));
-    // Integers are accepted where a float is expected.
-    *at = match (&*at, value) {
-        (toml::Value::Float(_), toml::Value::Integer(i)) => toml::Value::Float(i as f64),
-        (_, v) => v,
-    };
-    doc.try_into::<SimProfile>().with_context(|| format!("`--set {assignment}`: not a valid value for `{key}`"))
+    protocol::settings::set(profile, assignment).map_err(anyhow::Error::msg)
 }
 
 #[cfg(test)]
