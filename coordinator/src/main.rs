@@ -226,9 +226,13 @@ enum Command {
         /// Rounds; the median round's rate is reported.
         #[arg(long, default_value_t = 3)]
         rounds: usize,
-        /// Seconds per evaluation after settling (default 60).
+        /// Seconds per evaluation after settling (default: the sim profile's, 60).
         #[arg(long)]
         duration: Option<f64>,
+        /// A sim profile TOML file (`worker profile` prints the default); --duration
+        /// overrides its duration.
+        #[arg(long, value_name = "FILE.toml")]
+        profile: Option<PathBuf>,
         /// Local workers answer at once without simulating.
         #[arg(long)]
         noop: bool,
@@ -482,7 +486,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             println!("{} frames of {} boxes -> {}", v.frames, v.parts, v.file.display());
             Ok(ExitCode::SUCCESS)
         }
-        Command::Bench { robot, jobs, rounds, duration, noop, min_slots, cluster } => {
+        Command::Bench { robot, jobs, rounds, duration, profile, noop, min_slots, cluster } => {
             let Backend::Cluster(options) = cluster.backend("bench")? else {
                 bail!("--in-process does not use the cluster: bench measures the cluster");
             };
@@ -490,7 +494,10 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 bail!("--jobs and --rounds must be at least 1");
             }
             let body = protocol::robot_file::load(&robot)?;
-            let mut profile = protocol::SimProfile::default();
+            let mut profile = match &profile {
+                None => protocol::SimProfile::default(),
+                Some(p) => worker::profile_edit::load(p)?,
+            };
             if let Some(d) = duration {
                 profile.timing.duration_seconds = d;
             }

@@ -262,6 +262,7 @@ fn the_cli_refuses_bad_input_clearly() {
         (vec!["report", "/nonexistent-suite"], "/nonexistent-suite"),
         (vec!["view", "/nonexistent-run/best"], "neither a run's best/ folder nor a run folder"),
         (vec!["bench", "--jobs", "0"], "--jobs"),
+        (vec!["bench", "--profile", "/nonexistent-profile.toml"], "/nonexistent-profile.toml"),
         (vec!["run", "spider9", "--target", "0", "--set", "mutation.weight_sigma=0.2", "--out", out], "starts with experiment."),
         (vec!["run", "spider9", "--target", "0", "--set", "experiment.mutation.sigma=0.2", "--out", out], "weight_sigma"),
         (vec!["run", "spider9", "--target", "0", "--set", "experiment.evolution.mutation_probability=2", "--out", out], "mutation_probability"),
@@ -284,6 +285,13 @@ fn the_cli_refuses_bad_input_clearly() {
     assert!(String::from_utf8_lossy(&again.stderr).contains("already holds a run"));
     let r = Command::new(bin).args(["replay", out]).output().unwrap();
     assert!(r.status.success() && String::from_utf8_lossy(&r.stdout).contains("exactly"));
+    // bench takes the sim profile of --profile.
+    let mut short = protocol::SimProfile::default();
+    short.timing.duration_seconds = 7.0;
+    let profile_file = dir.join("short-profile.toml");
+    std::fs::write(&profile_file, toml::to_string(&short).unwrap()).unwrap();
+    let b = Command::new(bin).args(["bench", "--noop", "--jobs", "4", "--rounds", "1", "--local-workers", "1", "--profile"]).arg(&profile_file).output().unwrap();
+    assert!(b.status.success() && String::from_utf8_lossy(&b.stdout).contains("7 s evaluations"), "{}{}", String::from_utf8_lossy(&b.stdout), String::from_utf8_lossy(&b.stderr));
     // Without --seed: seed 1, printed and stored; --set values are stored too.
     let unseeded = dir.join("unseeded");
     let o = Command::new(bin)
