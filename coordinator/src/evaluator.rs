@@ -4,7 +4,7 @@
 //! Zenoh workers.
 
 use protocol::{EvaluationRequest, EvaluationResult};
-use std::sync::Mutex;
+use std::sync::{Arc, Condvar, Mutex};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Evaluates batches of requests.
@@ -14,20 +14,70 @@ pub trait Evaluator {
     fn evaluate(&mut self, generation: u32, batch: &[EvaluationRequest]) -> anyhow::Result<Vec<EvaluationResult>>;
 }
 
-/// Runs evaluations on this machine, one simulation per thread.
+/// Runs evaluations on this machine, one simulation per thread, at most as many at once as
+/// its [`Slots`] allow (shared by the evaluators of runs that go at once).
 pub struct LocalEvaluator {
     threads: usize,
+    slots: Slots,
+    simulate: fn(&EvaluationRequest) -> EvaluationResult,
 }
 
 impl LocalEvaluator {
     /// `threads` simulations at once; 0 means one per core.
     pub fn new(threads: usize) -> Self {
-        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-        LocalEvaluator { threads: if threads == 0 { cores } else { threads } }
+        let threads = Self::resolve(threads);
+        LocalEvaluator { threads, slots: Slots::new(threads), simulate: evaluate_one }
+    }
+
+    /// An evaluator whose simulations take their turn in `slots`, with the others that share
+    /// them: several runs on one pool of `slots.count()` simulations at once.
+    pub fn sharing(slots: &Slots) -> Self {
+        LocalEvaluator { threads: slots.count(), slots: slots.clone(), simulate: evaluate_one }
+    }
+
+    /// The same, simulating with `simulate` (tests count with it).
+    pub fn with_simulator(mut self, simulate: fn(&EvaluationRequest) -> EvaluationResult) -> Self {
+        self.simulate = simulate;
+        self
+    }
+
+    /// 0 threads: one per core.
+    pub fn resolve(threads: usize) -> usize {
+        if threads == 0 { std::thread::available_parallelism().map_or(1, |n| n.get()) } else { threads }
     }
 
     pub fn threads(&self) -> usize {
         self.threads
+    }
+}
+
+/// A count of simulations that may run at once, shared by clones.
+#[derive(Clone, Debug)]
+pub struct Slots {
+    count: usize,
+    free: Arc<(Mutex<usize>, Condvar)>,
+}
+
+impl Slots {
+    pub fn new(count: usize) -> Slots {
+        let count = count.max(1);
+        Slots { count, free: Arc::new((Mutex::new(count), Condvar::new())) }
+    }
+
+    pub fn count(&self) -> usize {
+        self.count
+    }
+
+    /// Runs `f` once a slot is free, and frees it after.
+    fn run<T>(&self, f: impl FnOnce() -> T) -> T {
+        let (free, changed) = &*self.free;
+        let mut n = changed.wait_while(free.lock().expect("slots"), |n| *n == 0).expect("slots");
+        *n -= 1;
+        drop(n);
+        let out = f();
+        *free.lock().expect("slots") += 1;
+        changed.notify_one();
+        out
     }
 }
 
@@ -47,11 +97,47 @@ impl Evaluator for LocalEvaluator {
                     loop {
                         let i = next.fetch_add(1, Ordering::Relaxed);
                         let Some(request) = batch.get(i) else { break };
-                        *results[i].lock().expect("no panics while holding") = Some(evaluate_one(request));
+                        let result = self.slots.run(|| (self.simulate)(request));
+                        *results[i].lock().expect("no panics while holding") = Some(result);
                     }
                 });
             }
         });
         Ok(results.into_iter().map(|m| m.into_inner().expect("unpoisoned").expect("every job ran")).collect())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::atomic::AtomicUsize;
+
+    static RUNNING: AtomicUsize = AtomicUsize::new(0);
+    static MOST: AtomicUsize = AtomicUsize::new(0);
+
+    fn counting(request: &EvaluationRequest) -> EvaluationResult {
+        let now = RUNNING.fetch_add(1, Ordering::SeqCst) + 1;
+        MOST.fetch_max(now, Ordering::SeqCst);
+        std::thread::sleep(std::time::Duration::from_millis(5));
+        RUNNING.fetch_sub(1, Ordering::SeqCst);
+        worker::serve::noop(request)
+    }
+
+    #[test]
+    fn runs_that_share_slots_never_simulate_more_at_once() {
+        let body = protocol::robot_file::builtin("spider9").unwrap();
+        let layout = protocol::Layout::new(&body, &Default::default(), Default::default()).unwrap();
+        let request = EvaluationRequest { body: body.clone(), controller: worker::controller::random(&body, &layout, 1), target_deg: 0.0, profile: Default::default() };
+        let batch = vec![request; 12];
+        let slots = Slots::new(2);
+        // Five runs at once, as five targets of one `run --in-process`.
+        std::thread::scope(|s| {
+            for _ in 0..5 {
+                let mut evaluator = LocalEvaluator::sharing(&slots).with_simulator(counting);
+                let batch = &batch;
+                s.spawn(move || assert_eq!(evaluator.evaluate(0, batch).unwrap().len(), 12));
+            }
+        });
+        assert_eq!(MOST.load(Ordering::SeqCst), 2, "at most the slots' count at once, and all of them used");
     }
 }

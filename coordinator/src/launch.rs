@@ -41,7 +41,7 @@ pub fn key_safe(name: &str) -> String {
 /// Where the evaluations are computed.
 #[derive(Clone, Debug)]
 pub enum Backend {
-    /// A thread pool in this process per run, no Zenoh: `threads` simulations at once each.
+    /// Threads in this process, no Zenoh: `threads` simulations at once over all runs.
     InProcess { threads: usize },
     /// The Zenoh cluster: local and remote workers.
     Cluster(ClusterOptions),
@@ -87,16 +87,22 @@ pub fn run_all(runs: &[PlannedRun], backend: &Backend, observer: &dyn Observer, 
         Backend::InProcess { .. } => None,
         Backend::Cluster(options) => Some(Cluster::start(options.clone()).context("starting the evaluation cluster")?),
     };
+    // In process, every run's simulations take turns in one pool of `threads` slots, however
+    // many runs there are.
+    let slots = match backend {
+        Backend::InProcess { threads } => Some(crate::evaluator::Slots::new(LocalEvaluator::resolve(*threads))),
+        Backend::Cluster(_) => None,
+    };
     let mut evaluators: Vec<Box<dyn Evaluator + Send>> = Vec::new();
     for run in runs {
         std::fs::create_dir_all(&run.out).with_context(|| format!("creating {}", run.out.display()))?;
         if run.resume {
             prune_dispatch_log(&run.out)?;
         }
-        evaluators.push(match (&cluster, backend) {
+        evaluators.push(match (&cluster, &slots) {
             (Some(c), _) => Box::new(c.evaluator(&run.name, Some(&run.out.join("dispatch.csv")), run.resume)?),
-            (None, Backend::InProcess { threads }) => Box::new(LocalEvaluator::new(*threads)),
-            (None, Backend::Cluster(_)) => unreachable!("the cluster was started above"),
+            (None, Some(slots)) => Box::new(LocalEvaluator::sharing(slots)),
+            (None, None) => unreachable!("the cluster was started above"),
         });
     }
     let done = AtomicBool::new(false);
