@@ -409,10 +409,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                     toml::from_str(&text).with_context(|| format!("{}: not a valid experiment config", p.display()))?
                 }
             };
-            let mut sim = match &profile {
-                None => protocol::SimProfile::default(),
-                Some(p) => worker::profile_edit::load(p)?,
-            };
+            let mut sim = sim_profile(profile.as_deref())?;
             shorter.apply(&mut experiment, &mut sim);
             for assignment in &set {
                 match assignment.split_once('.') {
@@ -494,10 +491,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 bail!("--jobs and --rounds must be at least 1");
             }
             let body = protocol::robot_file::load(&robot)?;
-            let mut profile = match &profile {
-                None => protocol::SimProfile::default(),
-                Some(p) => worker::profile_edit::load(p)?,
-            };
+            let mut profile = sim_profile(profile.as_deref())?;
             if let Some(d) = duration {
                 profile.timing.duration_seconds = d;
             }
@@ -559,6 +553,11 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             }
         }
     }
+}
+
+/// The sim profile of `--profile FILE`, or the default.
+fn sim_profile(file: Option<&std::path::Path>) -> anyhow::Result<protocol::SimProfile> {
+    file.map_or_else(|| Ok(protocol::SimProfile::default()), worker::profile_edit::load)
 }
 
 /// Runs every planned run at once with progress bars, prints a line per run, and says how it
