@@ -38,7 +38,7 @@ pub struct RunWindow {
 }
 
 /// Who breeds, and what their children do, over a window.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Descent {
     /// The bred (non-elite) children of the window.
     pub children: usize,
@@ -56,6 +56,20 @@ pub struct Descent {
     /// The median |δ child − δ first parent| over children that move, of parents that moved
     /// (degrees; NaN without any).
     pub median_delta_change_deg: f64,
+    /// The children of well-directed movers by what made them, in name order.
+    pub by_making: Vec<MadeBy>,
+}
+
+/// The children of well-directed movers that one operator made: its name is the `origin`,
+/// with the `mutation` in brackets where `evaluations.csv` records it ("mutant (weights+node)").
+#[derive(Clone, Debug, PartialEq)]
+pub struct MadeBy {
+    pub name: String,
+    pub children: usize,
+    /// Movers within [`DIRECTED_CHILD_DEG`] of the target.
+    pub kept: usize,
+    /// Movers with δ > 90°.
+    pub reversed: usize,
 }
 
 /// A mover with a δ below this (degrees) is a well-directed parent.
@@ -75,10 +89,12 @@ fn descent(dir: &Path, from: u32, to: u32, threshold: f64) -> anyhow::Result<Opt
 fn descent_of(t: &Table, from: u32, to: u32, threshold: f64) -> anyhow::Result<Option<Descent>> {
     let (generation, individual, origin, parent, displacement, delta) =
         (t.require("generation")?, t.require("individual")?, t.require("origin")?, t.require("parent1")?, t.require("displacement_m")?, t.require("delta_deg")?);
+    let mutation = t.column(&["mutation"]);
     struct Row<'a> {
         /// δ if it moved.
         mover_delta: Option<f64>,
         origin: &'a str,
+        mutation: &'a str,
         first_parent: Option<u32>,
     }
     if from.max(1) > to {
@@ -89,10 +105,12 @@ fn descent_of(t: &Table, from: u32, to: u32, threshold: f64) -> anyhow::Result<O
         let moved = t.optional_number(k, displacement)?.is_some_and(|d| d >= threshold);
         let mover_delta = if moved { t.optional_number(k, delta)? } else { None };
         let first_parent = t.optional_number(k, parent)?.map(|p| p as u32);
-        rows.insert((t.number(k, generation)? as u32, t.number(k, individual)? as u32), Row { mover_delta, origin: t.text(k, origin), first_parent });
+        let row = Row { mover_delta, origin: t.text(k, origin), mutation: mutation.map_or("", |c| t.text(k, c)), first_parent };
+        rows.insert((t.number(k, generation)? as u32, t.number(k, individual)? as u32), row);
     }
     let (mut children, mut of_movers, mut kept, mut of_directed, mut directed_kept, mut reversed) = (0usize, 0usize, 0usize, 0usize, 0usize, 0usize);
     let mut changes = Vec::new();
+    let mut by_making = std::collections::BTreeMap::<String, MadeBy>::new();
     for (&(g, _), child) in rows.range((from.max(1), 0)..=(to, u32::MAX)) {
         let Some(p) = child.first_parent.filter(|_| child.origin != "elite") else { continue };
         children += 1;
@@ -103,9 +121,15 @@ fn descent_of(t: &Table, from: u32, to: u32, threshold: f64) -> anyhow::Result<O
             changes.push((d - parent_delta).abs());
         }
         if parent_delta < DIRECTED_PARENT_DEG {
+            let (is_kept, is_reversed) = (child.mover_delta.is_some_and(|d| d < DIRECTED_CHILD_DEG), child.mover_delta.is_some_and(|d| d > 90.0));
             of_directed += 1;
-            directed_kept += usize::from(child.mover_delta.is_some_and(|d| d < DIRECTED_CHILD_DEG));
-            reversed += usize::from(child.mover_delta.is_some_and(|d| d > 90.0));
+            directed_kept += usize::from(is_kept);
+            reversed += usize::from(is_reversed);
+            let name = if child.mutation.is_empty() { child.origin.to_string() } else { format!("{} ({})", child.origin, child.mutation) };
+            let made = by_making.entry(name.clone()).or_insert(MadeBy { name, children: 0, kept: 0, reversed: 0 });
+            made.children += 1;
+            made.kept += usize::from(is_kept);
+            made.reversed += usize::from(is_reversed);
         }
     }
     if children == 0 {
@@ -125,6 +149,7 @@ fn descent_of(t: &Table, from: u32, to: u32, threshold: f64) -> anyhow::Result<O
         directed_kept: share(directed_kept, of_directed),
         directed_reversed: share(reversed, of_directed),
         median_delta_change_deg: median,
+        by_making: by_making.into_values().collect(),
     }))
 }
 
@@ -242,14 +267,42 @@ pub fn markdown(windows: &[RunWindow], depth: usize) -> String {
             w.best_dist_projection,
             w.champion_oscillating.0,
             w.champion_oscillating.1,
-            optional(w.descent.map(|d| d.of_movers), 100.0),
-            optional(w.descent.map(|d| d.movers_among_children_of_movers), 100.0),
-            optional(w.descent.map(|d| d.directed_kept), 100.0),
-            optional(w.descent.map(|d| d.directed_reversed), 100.0),
-            optional(w.descent.map(|d| d.median_delta_change_deg), 1.0),
+            optional(w.descent.as_ref().map(|d| d.of_movers), 100.0),
+            optional(w.descent.as_ref().map(|d| d.movers_among_children_of_movers), 100.0),
+            optional(w.descent.as_ref().map(|d| d.directed_kept), 100.0),
+            optional(w.descent.as_ref().map(|d| d.directed_reversed), 100.0),
+            optional(w.descent.as_ref().map(|d| d.median_delta_change_deg), 1.0),
         );
     }
     t
+}
+
+/// Of the children of well-directed movers, per run and by what made them, the share that
+/// keep the direction and the share that turn around, as a Markdown table; None if no run has
+/// `evaluations.csv` for its window.
+pub fn made_by_markdown(windows: &[RunWindow], depth: usize) -> Option<String> {
+    let mut t = format!(
+        "| run | generations | made by | children of movers with δ < {DIRECTED_PARENT_DEG}° | direction kept (%) | reversed (%) |\n|---|---|---|---|---|---|\n"
+    );
+    let mut any = false;
+    for w in windows {
+        let Some(d) = &w.descent else { continue };
+        for m in &d.by_making {
+            any = true;
+            let pct = |part: usize| 100.0 * part as f64 / m.children as f64;
+            t += &format!(
+                "| {} | {}-{} | {} | {} | {:.1} | {:.1} |\n",
+                row_name(&w.dir, depth),
+                w.from,
+                w.to,
+                m.name,
+                m.children,
+                pct(m.kept),
+                pct(m.reversed)
+            );
+        }
+    }
+    any.then_some(t)
 }
 
 /// The population's mean δ and share of movers per generation of the run in `dir`, from its
@@ -292,5 +345,18 @@ mod tests {
         // |25 − 10|, |40 − 10|, |44 − 50|, |120 − 10| → 6, 15, 30, 110.
         assert_eq!(d.median_delta_change_deg, 22.5);
         assert_eq!(descent_of(&t, 0, 0, 0.1).unwrap(), None, "generation 0 has no parents");
+        let made: Vec<(&str, usize, usize, usize)> = d.by_making.iter().map(|m| (m.name.as_str(), m.children, m.kept, m.reversed)).collect();
+        assert_eq!(made, [("crossover", 1, 0, 0), ("mutant", 2, 1, 1)]);
+    }
+
+    #[test]
+    fn descent_names_the_mutation_where_it_is_recorded() {
+        let csv = "generation,individual,origin,parent1,parent2,delta_deg,displacement_m,mutation\n\
+                   0,0,initial,,,10,0.5,\n0,1,initial,,,12,0.5,\n\
+                   1,0,mutant,0,,11,0.4,weights\n1,1,mutant,0,,170,0.4,weights+node\n1,2,mutant,1,,15,0.4,weights\n1,3,clone,1,,12,0.5,\n";
+        let t = Table::parse(csv.as_bytes(), Path::new("e.csv")).unwrap();
+        let d = descent_of(&t, 1, 1, 0.1).unwrap().unwrap();
+        let made: Vec<(&str, usize, usize, usize)> = d.by_making.iter().map(|m| (m.name.as_str(), m.children, m.kept, m.reversed)).collect();
+        assert_eq!(made, [("clone", 1, 1, 0), ("mutant (weights)", 2, 2, 0), ("mutant (weights+node)", 1, 0, 1)]);
     }
 }

@@ -60,6 +60,36 @@ pub struct Genome {
     pub connections: Vec<ConnectionGene>,
 }
 
+/// What one mutation changed: recorded per child (`evaluations.csv`'s `mutation` column), so
+/// that a child's change of gait can be traced to the operator that made it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Mutation {
+    /// Weights moved by a Gaussian step.
+    pub perturbed: u32,
+    /// Weights redrawn from the initial distribution.
+    pub redrawn: u32,
+    pub connection_added: bool,
+    pub node_added: bool,
+    /// A hidden node's activation function was replaced by another one.
+    pub activation_changed: bool,
+}
+
+impl Mutation {
+    /// Its parts joined by `+`, in this order: `weights` (any perturbed), `redraw`,
+    /// `connection`, `node`, `activation`; `none` if it changed nothing.
+    pub fn name(&self) -> String {
+        let parts = [
+            (self.perturbed > 0, "weights"),
+            (self.redrawn > 0, "redraw"),
+            (self.connection_added, "connection"),
+            (self.node_added, "node"),
+            (self.activation_changed, "activation"),
+        ];
+        let named: Vec<&str> = parts.iter().filter(|(on, _)| *on).map(|(_, name)| *name).collect();
+        if named.is_empty() { "none".to_string() } else { named.join("+") }
+    }
+}
+
 /// A fresh weight: N(0, initial σ), within the weight limit.
 fn fresh_weight(rng: &mut ChaCha8Rng, mutation: &MutationConfig) -> f64 {
     gaussian(rng, mutation.initial_weight_sigma).clamp(-mutation.weight_limit, mutation.weight_limit)
@@ -129,29 +159,35 @@ impl Genome {
     }
 
     /// Mutates in place: weights always, and each structural or activation mutation with its
-    /// probability.
-    pub fn mutate(&mut self, rng: &mut ChaCha8Rng, innovations: &mut Innovations, mutation: &MutationConfig, cppn: &CppnConfig) {
+    /// probability. Returns what changed.
+    pub fn mutate(&mut self, rng: &mut ChaCha8Rng, innovations: &mut Innovations, mutation: &MutationConfig, cppn: &CppnConfig) -> Mutation {
+        let mut done = Mutation::default();
         for c in &mut self.connections {
             let r: f64 = rng.random();
             if r < mutation.weight_replace_probability {
                 c.weight = gaussian(rng, mutation.initial_weight_sigma);
+                done.redrawn += 1;
             } else if r < mutation.weight_replace_probability + mutation.weight_perturb_probability {
                 c.weight += gaussian(rng, mutation.weight_sigma);
+                done.perturbed += 1;
             }
             c.weight = c.weight.clamp(-mutation.weight_limit, mutation.weight_limit);
         }
         if rng.random_bool(mutation.add_connection_probability) {
-            self.add_connection(rng, innovations, mutation, cppn);
+            done.connection_added = self.add_connection(rng, innovations, mutation, cppn);
         }
         if rng.random_bool(mutation.add_node_probability) {
-            self.add_node(rng, innovations, cppn);
+            done.node_added = self.add_node(rng, innovations, cppn);
         }
         if rng.random_bool(mutation.activation_probability) {
             let hidden: Vec<usize> = (0..self.nodes.len()).filter(|&i| self.nodes[i].kind == NodeKind::Hidden).collect();
             if let Some(&i) = hidden.choose(rng) {
-                self.nodes[i].activation = *cppn.hidden_activations.choose(rng).expect("validated non-empty");
+                let activation = *cppn.hidden_activations.choose(rng).expect("validated non-empty");
+                done.activation_changed = activation != self.nodes[i].activation;
+                self.nodes[i].activation = activation;
             }
         }
+        done
     }
 
     /// Adds a connection between two unconnected nodes, never into an input or the bias, and

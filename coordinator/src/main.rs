@@ -251,7 +251,9 @@ enum Command {
     /// evaluations.csv.gz beside it): the share of bred children whose first parent was a
     /// mover, the share of those that move, of the children of a mover within 20° of the
     /// target the share that move within 30° ("direction kept") and the share that walk away
-    /// from it, δ > 90° ("reversed"), and the median |δ child − δ parent| between movers.
+    /// from it, δ > 90° ("reversed"), and the median |δ child − δ parent| between movers. A
+    /// second table splits those children by what made them (origin, and the mutation where
+    /// evaluations.csv records it).
     Compare {
         /// Run folders written by `coordinator run` (or suites' run folders).
         #[arg(required = true)]
@@ -521,6 +523,9 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Compare { dirs, from, to, name_depth, figure } => {
             let windows = dirs.iter().map(|d| coordinator::compare::window(d, from, to)).collect::<anyhow::Result<Vec<_>>>()?;
             print!("{}", coordinator::compare::markdown(&windows, name_depth));
+            if let Some(made_by) = coordinator::compare::made_by_markdown(&windows, name_depth) {
+                print!("\n{made_by}");
+            }
             if let Some(figure) = figure {
                 let lines = windows
                     .iter()

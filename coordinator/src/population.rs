@@ -12,7 +12,7 @@
 use crate::config::ExperimentConfig;
 use crate::cppn::Cppn;
 use crate::evaluator::Evaluator;
-use crate::genome::{FIRST_HIDDEN, Genome, INITIAL_CONNECTIONS};
+use crate::genome::{FIRST_HIDDEN, Genome, INITIAL_CONNECTIONS, Mutation};
 use crate::innovation::Innovations;
 use crate::species::Speciation;
 use crate::substrate::Substrate;
@@ -52,17 +52,20 @@ impl Making {
 }
 
 /// An individual's descent: how it was made, from which individuals of the previous
-/// generation (the fitter parent first), and that parent's fitness.
+/// generation (the fitter parent first), that parent's fitness, and what its mutation changed.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Origin {
     pub making: Making,
     pub parents: [Option<u32>; 2],
     /// The first parent's fitness (−∞ if its evaluation was invalid; NaN for `Initial`).
     pub parent_fitness: f64,
+    /// What the mutation changed, for `Mutant` and `CrossoverMutant`; None for the others, and
+    /// for mutants bred before it was recorded (a run resumed from a version-2 checkpoint).
+    pub mutation: Option<Mutation>,
 }
 
 impl Origin {
-    const INITIAL: Origin = Origin { making: Making::Initial, parents: [None, None], parent_fitness: f64::NAN };
+    const INITIAL: Origin = Origin { making: Making::Initial, parents: [None, None], parent_fitness: f64::NAN, mutation: None };
 }
 
 /// One evaluated generation.
@@ -176,7 +179,7 @@ impl Population {
             .iter()
             .rev()
             .take(e.elitism)
-            .map(|&i| (self.genomes[i].clone(), Origin { making: Making::Elite, parents: [Some(i as u32), None], parent_fitness: fitness[i] }))
+            .map(|&i| (self.genomes[i].clone(), Origin { making: Making::Elite, parents: [Some(i as u32), None], parent_fitness: fitness[i], mutation: None }))
             .unzip();
 
         // Offspring per species in proportion to mean rank, by largest remainder.
@@ -207,19 +210,18 @@ impl Population {
                 } else {
                     (self.genomes[first].clone(), [first, first])
                 };
-                let mutated = self.rng.random_bool(e.mutation_probability);
-                if mutated {
-                    child.mutate(&mut self.rng, &mut self.innovations, &self.config.mutation, &self.config.cppn);
-                }
+                let mutation = self.rng.random_bool(e.mutation_probability).then(|| {
+                    child.mutate(&mut self.rng, &mut self.innovations, &self.config.mutation, &self.config.cppn)
+                });
                 let crossed = parents[0] != parents[1];
-                let making = match (crossed, mutated) {
+                let making = match (crossed, mutation.is_some()) {
                     (false, false) => Making::Clone,
                     (false, true) => Making::Mutant,
                     (true, false) => Making::Crossover,
                     (true, true) => Making::CrossoverMutant,
                 };
                 let second = if crossed { Some(parents[1] as u32) } else { None };
-                origins.push(Origin { making, parents: [Some(parents[0] as u32), second], parent_fitness: fitness[parents[0]] });
+                origins.push(Origin { making, parents: [Some(parents[0] as u32), second], parent_fitness: fitness[parents[0]], mutation });
                 next.push(child);
             }
         }
@@ -227,6 +229,49 @@ impl Population {
         self.genomes = next;
         self.origins = origins;
         self.generation += 1;
+    }
+}
+
+/// The population as version 2 of the checkpoint stored it, before `Origin::mutation`: read
+/// so that runs stopped then still resume, exactly (the field only records).
+pub mod legacy {
+    use super::*;
+
+    #[derive(Deserialize)]
+    pub struct OriginV2 {
+        making: Making,
+        parents: [Option<u32>; 2],
+        parent_fitness: f64,
+    }
+
+    #[derive(Deserialize)]
+    pub struct PopulationV2 {
+        config: ExperimentConfig,
+        generation: u32,
+        genomes: Vec<Genome>,
+        origins: Vec<OriginV2>,
+        rng: ChaCha8Rng,
+        innovations: Innovations,
+        speciation: Speciation,
+    }
+
+    impl From<PopulationV2> for Population {
+        fn from(p: PopulationV2) -> Population {
+            let origins = p
+                .origins
+                .into_iter()
+                .map(|o| Origin { making: o.making, parents: o.parents, parent_fitness: o.parent_fitness, mutation: None })
+                .collect();
+            Population {
+                config: p.config,
+                generation: p.generation,
+                genomes: p.genomes,
+                origins,
+                rng: p.rng,
+                innovations: p.innovations,
+                speciation: p.speciation,
+            }
+        }
     }
 }
 

@@ -181,8 +181,10 @@ impl Progress for () {}
 
 /// The file a run resumes from.
 pub const CHECKPOINT: &str = "checkpoint.bin";
-// /2: descent (origins) in the population and the new summary columns.
-const CHECKPOINT_MAGIC: &[u8] = b"dirloco-checkpoint/2\n";
+// /2: descent (origins) in the population and the new summary columns. /3: what each
+// mutant's mutation changed (`Origin::mutation`); /2 is still read.
+const CHECKPOINT_MAGIC: &[u8] = b"dirloco-checkpoint/3\n";
+const CHECKPOINT_MAGIC_V2: &[u8] = b"dirloco-checkpoint/2\n";
 
 /// Everything a run needs to continue exactly where it stopped: written after every
 /// generation (atomically: a temporary file, then a rename), postcard after a magic line, so
@@ -214,12 +216,34 @@ impl Checkpoint {
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
             Err(e) => return Err(e).with_context(|| format!("reading {}", path.display())),
         };
-        let Some(body) = bytes.strip_prefix(CHECKPOINT_MAGIC) else {
-            bail!("{} is not a dirloco checkpoint of this version", path.display());
-        };
-        let checkpoint = postcard::from_bytes(body).with_context(|| format!("{} is damaged", path.display()))?;
-        Ok(Some(checkpoint))
+        let damaged = || format!("{} is damaged", path.display());
+        if let Some(body) = bytes.strip_prefix(CHECKPOINT_MAGIC) {
+            return Ok(Some(postcard::from_bytes(body).with_context(damaged)?));
+        }
+        if let Some(body) = bytes.strip_prefix(CHECKPOINT_MAGIC_V2) {
+            let old: CheckpointV2 = postcard::from_bytes(body).with_context(damaged)?;
+            return Ok(Some(Checkpoint {
+                done: old.done,
+                population: old.population.into(),
+                summaries: old.summaries,
+                champions: old.champions,
+                evaluations: old.evaluations,
+                wall_seconds: old.wall_seconds,
+            }));
+        }
+        bail!("{} is not a dirloco checkpoint of a version this coordinator reads (2 or 3)", path.display())
     }
+}
+
+/// Version 2 of the checkpoint: the same but for the population's origins.
+#[derive(Deserialize)]
+struct CheckpointV2 {
+    done: u32,
+    population: crate::population::legacy::PopulationV2,
+    summaries: Vec<GenerationSummary>,
+    champions: Vec<Champion>,
+    evaluations: usize,
+    wall_seconds: f64,
 }
 
 /// Runs the experiment of `config` on `body`, writing into `out` as it goes. `stop` is checked
@@ -300,8 +324,10 @@ fn drive(
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     write(&out.join("config.toml"), &toml::to_string(config)?)?;
     write(&out.join("body.json"), &protocol::robot_file::to_json(body))?;
+    // Columns are only ever added at the end, so that a run resumed from an older version
+    // keeps its rows (padded with empty fields).
     const EVALUATION_HEADER: &str =
-        "generation,individual,origin,parent1,parent2,fitness,delta_deg,dist_projection_m,penalty,length_tra_m,displacement_m,oscillating_hinges,valid,reason";
+        "generation,individual,origin,parent1,parent2,fitness,delta_deg,dist_projection_m,penalty,length_tra_m,displacement_m,oscillating_hinges,valid,reason,mutation";
     let population_size = config.experiment.evolution.population;
     let (mut population, mut summaries, mut champions, mut evaluations, first, wall_before) = match checkpoint {
         None => (Population::new(config.experiment.clone(), config.seed), Vec::new(), Vec::new(), 0, 0, 0.0),
@@ -367,6 +393,11 @@ fn evaluation_row(g: &Generation, i: usize, facts: &EvaluationFacts) -> String {
     let (r, origin) = (&g.results[i], &g.origins[i]);
     let parent = |p: Option<u32>| p.map_or(String::new(), |p| p.to_string());
     let descent = format!("{},{},{}", origin.making.name(), parent(origin.parents[0]), parent(origin.parents[1]));
+    let mutation = match (origin.mutation, origin.making) {
+        (Some(m), _) => m.name(),
+        (None, Making::Mutant | Making::CrossoverMutant) => "unrecorded".to_string(),
+        (None, _) => String::new(),
+    };
     let reason = match &r.validity {
         Validity::Valid => String::new(),
         Validity::Invalid(why) => format!("\"{}\"", why.replace('"', "'")),
@@ -374,7 +405,7 @@ fn evaluation_row(g: &Generation, i: usize, facts: &EvaluationFacts) -> String {
     let generation = g.number;
     match r.fitness {
         Some(f) => format!(
-            "{generation},{i},{descent},{},{},{},{},{},{},{},true,{reason}\n",
+            "{generation},{i},{descent},{},{},{},{},{},{},{},true,{reason},{mutation}\n",
             f.fitness,
             f.delta.to_degrees(),
             f.dist_projection,
@@ -383,7 +414,7 @@ fn evaluation_row(g: &Generation, i: usize, facts: &EvaluationFacts) -> String {
             facts.displacement,
             facts.oscillating_hinges
         ),
-        None => format!("{generation},{i},{descent},,,,,,,{},false,{reason}\n", facts.oscillating_hinges),
+        None => format!("{generation},{i},{descent},,,,,,,{},false,{reason},{mutation}\n", facts.oscillating_hinges),
     }
 }
 
@@ -432,16 +463,23 @@ fn write(path: &Path, text: &str) -> anyhow::Result<()> {
 }
 
 /// Opens a CSV for appending after its header and its first `keep` rows (a fresh file when
-/// `keep` is 0); a file with fewer rows than that is damaged.
+/// `keep` is 0); a file with fewer rows than that is damaged. Rows under an older header,
+/// one that `header` extends by columns at the end, get those columns empty.
 fn csv(path: &Path, header: &str, keep: usize) -> anyhow::Result<std::io::BufWriter<std::fs::File>> {
     let mut text = format!("{header}\n");
     if keep > 0 {
         let old = std::fs::read_to_string(path).with_context(|| format!("reading {} to resume", path.display()))?;
+        let old_header = old.lines().next().unwrap_or_default();
+        let padding = match header.strip_prefix(old_header) {
+            Some("") => String::new(),
+            Some(added) if added.starts_with(',') => ",".repeat(added.matches(',').count()),
+            _ => bail!("{} has the columns `{old_header}`, which this coordinator does not continue: the run folder is damaged or from another version", path.display()),
+        };
         let rows: Vec<&str> = old.lines().skip(1).take(keep).collect();
         if rows.len() < keep {
             bail!("{} has {} rows, the checkpoint expects {keep}: the run folder is damaged", path.display(), rows.len());
         }
-        text.extend(rows.iter().flat_map(|r| [*r, "\n"]));
+        text.extend(rows.iter().flat_map(|r| [*r, padding.as_str(), "\n"]));
     }
     write(path, &text)?;
     let f = std::fs::OpenOptions::new().append(true).open(path).with_context(|| format!("opening {}", path.display()))?;

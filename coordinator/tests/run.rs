@@ -68,7 +68,7 @@ fn a_run_writes_its_folder_and_replays_exactly() {
     let evaluations = std::fs::read_to_string(dir.join("evaluations.csv")).unwrap();
     assert_eq!(
         evaluations.lines().next().unwrap(),
-        "generation,individual,origin,parent1,parent2,fitness,delta_deg,dist_projection_m,penalty,length_tra_m,displacement_m,oscillating_hinges,valid,reason"
+        "generation,individual,origin,parent1,parent2,fitness,delta_deg,dist_projection_m,penalty,length_tra_m,displacement_m,oscillating_hinges,valid,reason,mutation"
     );
     assert_eq!(evaluations.lines().count(), 1 + 3 * 8);
     check_descent_and_facts(&evaluations, &generations, 8, small(1).experiment.evolution.elitism);
@@ -89,7 +89,7 @@ fn a_run_writes_its_folder_and_replays_exactly() {
     assert_eq!(w.mover_share, Some((s[1].mover_share + s[2].mover_share) / 2.0));
     assert_eq!(w.best_fitness, s[2].best_fitness);
     assert_eq!(w.champion_oscillating.1, body().hinges().len());
-    let d = w.descent.expect("evaluations.csv is there");
+    let d = w.descent.clone().expect("evaluations.csv is there");
     let elitism = small(1).experiment.evolution.elitism;
     assert_eq!(d.children, 2 * (8 - elitism), "generations 1 and 2, 8 individuals but the elites");
     assert!((0.0..=1.0).contains(&d.of_movers));
@@ -128,6 +128,15 @@ fn check_descent_and_facts(evaluations: &str, generations: &str, population: usi
             assert!(["clone", "mutant", "crossover", "crossover_mutant"].contains(&r[2]), "{r:?}");
             assert!(number(r[3]) < population as f64);
             assert_eq!(r[4].is_empty(), !r[2].starts_with("crossover"), "{r:?}");
+        }
+        // What the mutation changed: named for mutants only, from the known parts, in order.
+        let mutation = r.last().unwrap();
+        assert_eq!(!mutation.is_empty(), r[2].ends_with("mutant"), "{r:?}");
+        if !mutation.is_empty() && *mutation != "none" {
+            let parts: Vec<&str> = mutation.split('+').collect();
+            let known = ["weights", "redraw", "connection", "node", "activation"];
+            let at: Vec<usize> = parts.iter().map(|p| known.iter().position(|k| k == p).unwrap_or_else(|| panic!("{r:?}"))).collect();
+            assert!(at.windows(2).all(|w| w[0] < w[1]), "{r:?}");
         }
         assert_eq!(r[12], "true", "{r:?}");
         let (projection, penalty, displacement) = (number(r[7]), number(r[8]), number(r[10]));
@@ -239,6 +248,53 @@ fn a_resumed_run_equals_an_uninterrupted_one() {
     let err = resume(&other, &body(), &cut, &mut LocalEvaluator::new(1), &mut (), &AtomicBool::new(false)).unwrap_err();
     let stored = format!("experiment.mutation.weight_sigma: stored {:?}, now 0.5", config.experiment.mutation.weight_sigma);
     assert!(format!("{err:#}").contains(&stored), "{err:#}");
+    for dir in [whole, cut] {
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+}
+
+#[test]
+fn a_run_stopped_under_checkpoint_version_2_resumes_exactly() {
+    // The fixture's README says how it was made: 3 of 6 generations, by the code before the
+    // `mutation` column.
+    let fixture = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/checkpoint-v2");
+    let config: RunConfig = toml::from_str(&read(&fixture, "config.toml")).unwrap();
+    let cut = scratch("v2");
+    std::fs::create_dir_all(&cut).unwrap();
+    for f in ["body.json", "checkpoint.bin", "config.toml", "evaluations.csv", "generations.csv"] {
+        std::fs::copy(fixture.join(f), cut.join(f)).unwrap();
+    }
+    let outcome = resume(&config, &body(), &cut, &mut LocalEvaluator::new(2), &mut (), &AtomicBool::new(false)).unwrap();
+    assert_eq!(outcome.summaries.len(), 6);
+    let whole = scratch("v2-whole");
+    run(&config, &body(), &whole, &mut LocalEvaluator::new(2), &mut (), &AtomicBool::new(false)).unwrap();
+    assert_eq!(generations_without_time(&whole), generations_without_time(&cut));
+    for f in ["best/genome.json", "best/trajectory.csv", "best/result.json"] {
+        assert_eq!(read(&whole, f), read(&cut, f), "{f}");
+    }
+    // Every column but `mutation` is the same; it is empty for the rows written before the
+    // stop, `unrecorded` for the mutants of generation 3 (bred before the stop), and recorded after.
+    let (whole_rows, cut_rows) = (read(&whole, "evaluations.csv"), read(&cut, "evaluations.csv"));
+    assert_eq!(whole_rows.lines().next(), cut_rows.lines().next(), "the current header");
+    let population = config.experiment.evolution.population;
+    let mut unrecorded = 0;
+    for (k, (w, c)) in whole_rows.lines().zip(cut_rows.lines()).enumerate().skip(1) {
+        let ((w_rest, w_mutation), (c_rest, c_mutation)) = (w.rsplit_once(',').unwrap(), c.rsplit_once(',').unwrap());
+        assert_eq!(w_rest, c_rest, "row {k}");
+        match (k - 1) / population {
+            0..=2 => assert_eq!(c_mutation, "", "row {k}"),
+            3 if !w_mutation.is_empty() => {
+                assert_eq!(c_mutation, "unrecorded", "row {k}");
+                unrecorded += 1;
+            }
+            _ => assert_eq!(c_mutation, w_mutation, "row {k}"),
+        }
+    }
+    assert!(unrecorded > 0, "generation 3 has mutants");
+    assert_eq!(whole_rows.lines().count(), cut_rows.lines().count());
+    // The resumed run now has a version-3 checkpoint.
+    let checkpoint = std::fs::read(cut.join("checkpoint.bin")).unwrap();
+    assert!(checkpoint.starts_with(b"dirloco-checkpoint/3\n"));
     for dir in [whole, cut] {
         std::fs::remove_dir_all(dir).unwrap();
     }
