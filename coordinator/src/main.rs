@@ -123,7 +123,8 @@ impl ClusterArgs {
 #[derive(Subcommand)]
 enum Command {
     /// Run learning runs and write their folders: config.toml, body.json, generations.csv,
-    /// evaluations.csv, dispatch.csv, best/ and figures (PNG and SVG).
+    /// evaluations.csv, dispatch.csv, best/ (with viewer.html, the replay page of the best
+    /// individual) and figures (PNG and SVG), and print where the figures and the page are.
     ///
     /// The evaluations go to Zenoh workers: the coordinator's own (--local-workers, one per
     /// core by default, so one machine needs no setup) and any `worker serve` that connects to
@@ -154,8 +155,9 @@ enum Command {
         /// profile.servo.p_gain=2). Repeatable; stored in config.toml like every setting.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
-        /// The run folder (one target), or the folder of the run folders (several). An
-        /// existing run is refused unless --resume.
+        /// The folder of the run folders: each run, one per target, goes into
+        /// OUT/<robot>_t<target>_s<seed>/ (as a suite's do). An existing run is refused unless
+        /// --resume.
         #[arg(long)]
         out: PathBuf,
         /// Continue the run(s) in OUT from their last checkpoint, with the same flags; the
@@ -431,11 +433,19 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 .iter()
                 .map(|&t| {
                     let name = launch::run_name(&body.name, t, seed);
-                    let folder = if target.len() == 1 { out.clone() } else { out.join(&name) };
+                    let folder = out.join(&name);
                     let config = RunConfig { robot: body.name.clone(), target_deg: t, seed, experiment: experiment.clone(), profile: sim.clone() };
                     PlannedRun { name, config, body: body.clone(), out: folder, resume }
                 })
                 .collect();
+            if out.join("config.toml").exists() {
+                let parent = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+                bail!(
+                    "{} is itself a run folder: --out names the folder that holds the run folders (<robot>_t<target>_s<seed>/); for this run, pass --out {}",
+                    out.display(),
+                    parent.display()
+                );
+            }
             for r in &runs {
                 if r.out.join("config.toml").exists() && !resume {
                     bail!("{} already holds a run; add --resume to continue it, or choose another --out", r.out.display());
@@ -444,7 +454,15 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             let experiment_name = out.file_name().map_or("experiment".into(), |n| n.to_string_lossy().into_owned());
             let backend = cluster.backend(&experiment_name)?;
 
-            launch_runs(&runs, &backend, &experiment, &out)
+            let code = launch_runs(&runs, &backend, &experiment, &out)?;
+            // The replay page of each run's best individual, and where to look.
+            for r in runs.iter().filter(|r| r.out.join("best/controller.json").is_file()) {
+                let v = coordinator::viewer::write(&r.out.join("best"), None).with_context(|| format!("the replay page of {}", r.out.display()))?;
+                let d = r.out.display();
+                println!("  figures: {d}/fitness.png, {d}/delta.png (Fig. 4), {d}/trajectories.png (Fig. 5)");
+                println!("  replay page (open it in a browser): {}", v.file.display());
+            }
+            Ok(code)
         }
         Command::Suite { file, out, resume, robots, targets, repeats, shorter, cluster } => {
             let mut suite = SuiteConfig::load(&file)?;

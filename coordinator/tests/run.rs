@@ -337,9 +337,21 @@ fn the_cli_refuses_bad_input_clearly() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(String::from_utf8_lossy(&o.stderr).contains("seed 3"), "the seed is printed");
     assert!(String::from_utf8_lossy(&o.stdout).contains("generation 1 best"));
+    // One target or several, a run goes into OUT/<robot>_t<target>_s<seed>/.
+    let run_dir = dir.join("gecko7_t10_s3");
+    let run_folder = run_dir.to_str().unwrap();
+    assert!(run_dir.join("config.toml").is_file());
+    // It writes the replay page and says where it and the figures are.
+    assert!(run_dir.join("best/viewer.html").is_file());
+    let said = String::from_utf8_lossy(&o.stdout);
+    assert!(said.contains(&format!("{run_folder}/best/viewer.html")) && said.contains(&format!("{run_folder}/delta.png")), "{said}");
     let again = Command::new(bin).args(["run", "gecko7", "--target", "10", "--seed", "3", "--out", out]).output().unwrap();
     assert!(String::from_utf8_lossy(&again.stderr).contains("already holds a run"));
-    let r = Command::new(bin).args(["replay", out]).output().unwrap();
+    // A run folder given as OUT is named, with the --out that continues it.
+    let inside = Command::new(bin).args(["run", "gecko7", "--target", "10", "--seed", "3", "--resume", "--out", run_folder]).output().unwrap();
+    let err = String::from_utf8_lossy(&inside.stderr);
+    assert!(!inside.status.success() && err.contains("is itself a run folder") && err.contains(&format!("--out {out}")), "{err}");
+    let r = Command::new(bin).args(["replay", run_folder]).output().unwrap();
     assert!(r.status.success() && String::from_utf8_lossy(&r.stdout).contains("exactly"));
     // bench takes the sim profile of --profile.
     let mut short = protocol::SimProfile::default();
@@ -357,7 +369,7 @@ fn the_cli_refuses_bad_input_clearly() {
         .output()
         .unwrap();
     assert!(o.status.success() && String::from_utf8_lossy(&o.stderr).contains("seed 1,"), "{}", String::from_utf8_lossy(&o.stderr));
-    let stored = std::fs::read_to_string(unseeded.join("config.toml")).unwrap();
+    let stored = std::fs::read_to_string(unseeded.join("gecko7_t10_s1/config.toml")).unwrap();
     assert!(stored.contains("seed = 1\n") && stored.contains("weight_sigma = 0.25\n") && stored.contains("p_gain = 3.0\n"), "{stored}");
     std::fs::remove_dir_all(dir).unwrap();
 }

@@ -23,7 +23,8 @@ for seed in 1 2; do
         [[ -f "$here/$variant-profile.toml" ]] && profile=(--profile "$here/$variant-profile.toml")
         for run in "spider9 0" "gecko7 -20"; do
             read -r robot target <<< "$run"
-            out="$root/docs/results/ablation/$variant/${robot}_t${target}_s$seed"
+            # The run folder is $out/${robot}_t${target}_s$seed.
+            out="$root/docs/results/ablation/$variant"
             jobs+=("$coordinator run $robot --target $target --seed $seed --generations $generations --config $config ${profile[*]} --local-workers 1 --out $out --resume")
         done
     done

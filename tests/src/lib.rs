@@ -119,24 +119,27 @@ pub fn experiment_args(generations: u32, out: &Path) -> Vec<String> {
     a
 }
 
+/// The run folder that [`experiment_args`] makes inside its OUT.
+pub const RUN: &str = "spider9_t20_s3";
+
 /// The same experiment evaluated in the coordinator's own threads, without Zenoh: the
-/// reference every distributed run must equal.
+/// reference every distributed run must equal. Returns the run folder.
 pub fn reference_run(generations: u32, dir: &Path) -> PathBuf {
     let out = dir.join(format!("reference-{generations}"));
     let mut args = experiment_args(generations, &out);
     args.extend(["--in-process".into(), "--local-workers".into(), "2".into()]);
     let mut p = Proc::start("reference coordinator", &bin("coordinator"), &args, &dir.join(format!("reference-{generations}.log")));
     p.wait_success(Duration::from_secs(300));
-    out
+    out.join(RUN)
 }
 
-/// A coordinator that only serves remote workers, listening on `port`.
+/// A coordinator that only serves remote workers, listening on `port`, and its run folder.
 pub fn coordinator(dir: &Path, name: &str, generations: u32, port: u16, extra: &[&str]) -> (Proc, PathBuf) {
     let out = dir.join(name);
     let mut args = experiment_args(generations, &out);
     args.extend(["--local-workers".into(), "0".into(), "--listen".into(), format!("tcp/127.0.0.1:{port}"), "--cluster".into(), "test".into()]);
     args.extend(extra.iter().map(|s| s.to_string()));
-    (Proc::start(name, &bin("coordinator"), &args, &dir.join(format!("{name}.log"))), out)
+    (Proc::start(name, &bin("coordinator"), &args, &dir.join(format!("{name}.log"))), out.join(RUN))
 }
 
 /// A worker process serving the test cluster on `port`.

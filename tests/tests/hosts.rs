@@ -16,7 +16,7 @@ fn a_coordinator_and_two_worker_hosts_over_tcp() {
     // Asked for by name or by --ignored: a machine that cannot make namespaces fails it.
     assert_ne!(output.status.code(), Some(77), "cannot run here: {}", text.trim());
     assert!(output.status.success(), "tests/netns.sh failed:\n{text}");
-    let run = dir.join("run");
+    let run = dir.join("run").join(RUN);
     assert_same_run(&run, &reference_run(3, &dir));
     let rows = assert_counted_once(&run, 3, 20);
     for host in ["host0/", "host1/"] {

@@ -88,8 +88,8 @@ fn secured_cluster(coordinator_file: &str, cluster: &str, acl: bool) {
     });
     let _worker = serve("trusted", &good);
     coordinator.wait_success(Duration::from_secs(240));
-    assert_same_run(&out, &reference);
-    let rows = assert_counted_once(&out, GENERATIONS, 20);
+    assert_same_run(&out.join(RUN), &reference);
+    let rows = assert_counted_once(&out.join(RUN), GENERATIONS, 20);
     assert!(rows.iter().all(|r| r.worker.starts_with("trusted/")), "only the trusted worker evaluated");
     assert!(intruder.running(), "the intruder keeps retrying, refused");
     assert_eq!(coordinator.log_text().matches("worker joined").count(), 1, "only the trusted worker joined:\n{}", coordinator.log_text());

@@ -27,11 +27,11 @@ fn headless(chromium: &Path, args: &[&str], url: &str) -> std::process::Output {
 /// A short run's best individual and its viewer page, in a fresh scratch folder.
 fn viewer_page(name: &str) -> (PathBuf, PathBuf) {
     let dir = scratch(name);
-    let out = dir.join("run");
+    let out = dir.join("runs").join("spider9_t20_s2");
     let args: Vec<String> = ["run", "spider9", "--target", "20", "--seed", "2", "--generations", "2", "--population", "6", "--duration", "6", "--in-process", "--out"]
         .iter()
         .map(|s| s.to_string())
-        .chain([out.display().to_string()])
+        .chain([dir.join("runs").display().to_string()])
         .collect();
     Proc::start("run", &bin("coordinator"), &args, &dir.join("run.log")).wait_success(Duration::from_secs(120));
     let view = Command::new(bin("coordinator")).arg("view").arg(out.join("best")).output().unwrap();
