@@ -11,7 +11,7 @@ use rand::SeedableRng;
 fn main() {
     let body = protocol::robot_file::builtin("spider9").unwrap();
     let layout = protocol::Layout::new(&body, &Default::default(), Default::default()).unwrap();
-    let sub = SubstrateConfig { coordinates: Coordinates::Normalised, oscillator_weights: OscillatorWeights::Antisymmetric };
+    let sub = SubstrateConfig { coordinates: Coordinates::Normalised, oscillator_weights: OscillatorWeights::Antisymmetric, ..SubstrateConfig::default() };
     let s = Substrate::new(&body, &layout, &sub);
     for sigma in [0.8, 0.2, 0.05] {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);

@@ -163,22 +163,52 @@ pub enum OscillatorWeights {
     Shared,
 }
 
+/// How the CPPN sets the two weights of a coupled pair, x_a → x_b and x_b → x_a.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CouplingWeights {
+    /// Each direction queried (the paper's).
+    Independent,
+    /// x_a → x_b queried (a before b in hinge order), x_b → x_a its negative. With
+    /// antisymmetric oscillator weights the CPG's matrix is then skew-symmetric: every
+    /// eigenvalue is on the imaginary axis, so no mode grows into the state clamp and none
+    /// decays away.
+    Antisymmetric,
+}
+
+impl CouplingWeights {
+    /// What a config written before the key existed meant.
+    fn absent() -> CouplingWeights {
+        CouplingWeights::Independent
+    }
+}
+
 /// How the CPPN is queried on the CPG's substrate (MODEL.md §5).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SubstrateConfig {
     pub coordinates: Coordinates,
     pub oscillator_weights: OscillatorWeights,
+    #[serde(default = "CouplingWeights::absent")]
+    pub coupling_weights: CouplingWeights,
 }
 
 impl SubstrateConfig {
     /// The paper's substrate (MODEL.md §5): raw grid cells, independent weights.
-    pub const PAPER: SubstrateConfig = SubstrateConfig { coordinates: Coordinates::Grid, oscillator_weights: OscillatorWeights::Independent };
+    pub const PAPER: SubstrateConfig = SubstrateConfig {
+        coordinates: Coordinates::Grid,
+        oscillator_weights: OscillatorWeights::Independent,
+        coupling_weights: CouplingWeights::Independent,
+    };
 }
 
 impl Default for SubstrateConfig {
     fn default() -> Self {
-        SubstrateConfig { coordinates: Coordinates::Normalised, oscillator_weights: OscillatorWeights::Antisymmetric }
+        SubstrateConfig {
+            coordinates: Coordinates::Normalised,
+            oscillator_weights: OscillatorWeights::Antisymmetric,
+            coupling_weights: CouplingWeights::Independent,
+        }
     }
 }
 

@@ -232,10 +232,45 @@ impl Population {
     }
 }
 
-/// The population as version 2 of the checkpoint stored it, before `Origin::mutation`: read
-/// so that runs stopped then still resume, exactly (the field only records).
+/// The population as version 2 of the checkpoint stored it, before `Origin::mutation` and
+/// `SubstrateConfig::coupling_weights`: read so that runs stopped then still resume, exactly
+/// (the first only records; the second did not exist, so it was `Independent`).
 pub mod legacy {
     use super::*;
+    use crate::config::{CouplingWeights, Coordinates, CppnConfig, DiagnosticsConfig, EvolutionConfig, MutationConfig, OscillatorWeights, SpeciesConfig, SubstrateConfig};
+
+    #[derive(Deserialize)]
+    pub struct SubstrateConfigV2 {
+        coordinates: Coordinates,
+        oscillator_weights: OscillatorWeights,
+    }
+
+    #[derive(Deserialize)]
+    pub struct ExperimentConfigV2 {
+        evolution: EvolutionConfig,
+        mutation: MutationConfig,
+        species: SpeciesConfig,
+        cppn: CppnConfig,
+        substrate: SubstrateConfigV2,
+        diagnostics: DiagnosticsConfig,
+    }
+
+    impl From<ExperimentConfigV2> for ExperimentConfig {
+        fn from(c: ExperimentConfigV2) -> ExperimentConfig {
+            ExperimentConfig {
+                evolution: c.evolution,
+                mutation: c.mutation,
+                species: c.species,
+                cppn: c.cppn,
+                substrate: SubstrateConfig {
+                    coordinates: c.substrate.coordinates,
+                    oscillator_weights: c.substrate.oscillator_weights,
+                    coupling_weights: CouplingWeights::Independent,
+                },
+                diagnostics: c.diagnostics,
+            }
+        }
+    }
 
     #[derive(Deserialize)]
     pub struct OriginV2 {
@@ -246,7 +281,7 @@ pub mod legacy {
 
     #[derive(Deserialize)]
     pub struct PopulationV2 {
-        config: ExperimentConfig,
+        config: ExperimentConfigV2,
         generation: u32,
         genomes: Vec<Genome>,
         origins: Vec<OriginV2>,
@@ -263,7 +298,7 @@ pub mod legacy {
                 .map(|o| Origin { making: o.making, parents: o.parents, parent_fitness: o.parent_fitness, mutation: None })
                 .collect();
             Population {
-                config: p.config,
+                config: p.config.into(),
                 generation: p.generation,
                 genomes: p.genomes,
                 origins,

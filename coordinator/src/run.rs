@@ -275,7 +275,10 @@ pub fn resume(
     let Ok(stored_text) = std::fs::read_to_string(&stored_path) else {
         return drive(config, body, out, evaluator, progress, stop, None);
     };
-    let stored: toml::Value = toml::from_str(&stored_text).with_context(|| format!("{} is not valid TOML", stored_path.display()))?;
+    // Read as a config first, so that a key added since (whose absence means what the code did
+    // then, CouplingWeights::absent) is filled in rather than counted as a difference.
+    let stored: RunConfig = toml::from_str(&stored_text).with_context(|| format!("{} is not a run config this coordinator reads", stored_path.display()))?;
+    let stored = toml::Value::try_from(&stored)?;
     let given = toml::Value::try_from(config)?;
     if let Some(difference) = first_difference(&stored, &given, "") {
         bail!("cannot resume {}: the config differs from the stored one: {difference}", out.display());

@@ -6,10 +6,11 @@
 //! output 0 as its weight; a node with (pos(node), 0, 0, 0), taking output 1 as its bias and
 //! output 2 as its gain (only the output neuron has a gain).
 //!
-//! Two settings ([`SubstrateConfig`]) depart from that on request: cells scaled into [−1, 1],
-//! and w_yx = −w_xy (one query fewer per hinge).
+//! Three settings ([`SubstrateConfig`]) depart from that on request: cells scaled into [−1, 1],
+//! w_yx = −w_xy (one query fewer per hinge), and x_b → x_a = −(x_a → x_b) (one query fewer
+//! per coupled pair).
 
-use crate::config::{Coordinates, OscillatorWeights, SubstrateConfig};
+use crate::config::{Coordinates, CouplingWeights, OscillatorWeights, SubstrateConfig};
 use crate::cppn::Cppn;
 use protocol::controller::MAX_PARAMETER;
 use protocol::layout::Layout;
@@ -23,6 +24,7 @@ pub struct Substrate {
     /// Coupled hinge pairs as hinge indices (a < b).
     couplings: Vec<(usize, usize)>,
     oscillator_weights: OscillatorWeights,
+    coupling_weights: CouplingWeights,
 }
 
 impl Substrate {
@@ -39,6 +41,7 @@ impl Substrate {
             hinges: hinges.iter().map(|&h| (body.modules[h].id.clone(), layout.modules[h].grid.map(|c| f64::from(c) / scale))).collect(),
             couplings: layout.couplings.iter().map(|&(a, b)| (index(a), index(b))).collect(),
             oscillator_weights: config.oscillator_weights,
+            coupling_weights: config.coupling_weights,
         }
     }
 
@@ -48,14 +51,20 @@ impl Substrate {
         self.connection_count() + self.node_count()
     }
 
-    /// CPG connections queried: 3 per hinge (2 with antisymmetric weights), 2 per coupled pair.
+    /// CPG connections queried: 3 per hinge (2 with antisymmetric weights), 2 per coupled pair
+    /// (1 with antisymmetric coupling weights).
     pub fn connection_count(&self) -> usize {
-        match self.oscillator_weights {
-            OscillatorWeights::Independent => 3 * self.hinges.len() + 2 * self.couplings.len(),
-            OscillatorWeights::Antisymmetric => 2 * self.hinges.len() + 2 * self.couplings.len(),
-            // x→o per hinge, and the body's one x→y.
-            OscillatorWeights::Shared => self.hinges.len() + 1 + 2 * self.couplings.len(),
-        }
+        let couplings = match self.coupling_weights {
+            CouplingWeights::Independent => 2 * self.couplings.len(),
+            CouplingWeights::Antisymmetric => self.couplings.len(),
+        };
+        couplings
+            + match self.oscillator_weights {
+                OscillatorWeights::Independent => 3 * self.hinges.len(),
+                OscillatorWeights::Antisymmetric => 2 * self.hinges.len(),
+                // x→o per hinge, and the body's one x→y.
+                OscillatorWeights::Shared => self.hinges.len() + 1,
+            }
     }
 
     /// CPG nodes: x, y and output per hinge.
@@ -98,13 +107,15 @@ impl Substrate {
             })
             .collect();
         let mut couplings = Vec::with_capacity(2 * self.couplings.len());
+        let coupling = |from: usize, to: usize| weight(x_of(self.hinges[from].1), x_of(self.hinges[to].1));
         for &(a, b) in &self.couplings {
-            for (from, to) in [(a, b), (b, a)] {
-                couplings.push(Coupling {
-                    from: self.hinges[from].0.clone(),
-                    to: self.hinges[to].0.clone(),
-                    weight: weight(x_of(self.hinges[from].1), x_of(self.hinges[to].1)),
-                });
+            let forward = coupling(a, b);
+            let backward = match self.coupling_weights {
+                CouplingWeights::Independent => coupling(b, a),
+                CouplingWeights::Antisymmetric => -forward,
+            };
+            for (from, to, weight) in [(a, b, forward), (b, a, backward)] {
+                couplings.push(Coupling { from: self.hinges[from].0.clone(), to: self.hinges[to].0.clone(), weight });
             }
         }
         CpgParams { oscillators, couplings }
@@ -206,5 +217,38 @@ mod tests {
         let params = substrate.cpg_params(&cppn);
         assert!(params.oscillators.iter().all(|o| (o.w_xy, o.w_yx) == (1.0, -1.0)), "{:?}", params.oscillators);
         assert_eq!(cppn.queries(), substrate.query_count());
+    }
+
+    #[test]
+    fn antisymmetric_couplings_make_no_mode_grow_or_decay() {
+        let config = SubstrateConfig { coupling_weights: CouplingWeights::Antisymmetric, ..SubstrateConfig::default() };
+        let (mutation, cppn_config) = (MutationConfig { add_node_probability: 0.5, add_connection_probability: 0.5, ..MutationConfig::default() }, Default::default());
+        for (seed, name) in protocol::robot_file::builtin_names().iter().enumerate() {
+            let body = protocol::robot_file::builtin(name).unwrap();
+            let layout = Layout::new(&body, &Default::default(), Default::default()).unwrap();
+            // A CPPN with some structure, so that the couplings differ from pair to pair.
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed as u64);
+            let mut genome = Genome::initial(&mut rng, &mutation);
+            let mut innovations = crate::innovation::Innovations::new(crate::genome::INITIAL_CONNECTIONS, crate::genome::FIRST_HIDDEN);
+            for _ in 0..10 {
+                genome.mutate(&mut rng, &mut innovations, &mutation, &cppn_config);
+            }
+            let substrate = Substrate::new(&body, &layout, &config);
+            let cppn = Cppn::new(&genome, 1);
+            let params = substrate.cpg_params(&cppn);
+            assert_eq!(cppn.queries(), substrate.query_count(), "{name}: one query per coupled pair");
+            for pair in params.couplings.chunks(2) {
+                assert_eq!((pair[0].from.as_str(), pair[0].to.as_str()), (pair[1].to.as_str(), pair[1].from.as_str()));
+                assert_eq!(pair[1].weight, -pair[0].weight, "{name}");
+            }
+            assert!(params.couplings.iter().any(|c| c.weight.abs() > 1e-3), "{name}: couplings are not all zero");
+            let largest = worker::cpg::eigenvalues(&body, &params).iter().map(|(re, _)| re.abs()).fold(0.0, f64::max);
+            assert!(largest < 1e-9, "{name}: an eigenvalue with real part {largest}");
+            // The paper's independent couplings on the same CPPN let modes grow.
+            let independent = Substrate::new(&body, &layout, &SubstrateConfig::default()).cpg_params(&cppn);
+            if !independent.couplings.is_empty() {
+                assert!(worker::cpg::eigenvalues(&body, &independent)[0].0 > 1e-3, "{name}");
+            }
+        }
     }
 }
