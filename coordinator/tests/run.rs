@@ -151,32 +151,59 @@ fn check_descent_and_facts(evaluations: &str, generations: &str, population: usi
     }
 }
 
-/// Evaluates like the local pool but hands results back in reverse order of completion work.
-struct Reversed;
-impl Evaluator for Reversed {
-    fn evaluate(&mut self, _generation: u32, batch: &[EvaluationRequest]) -> anyhow::Result<Vec<EvaluationResult>> {
-        let mut out: Vec<(usize, EvaluationResult)> =
-            batch.iter().enumerate().rev().map(|(i, r)| (i, coordinator::evaluator::evaluate_one(r))).collect();
-        out.sort_by_key(|(i, _)| *i);
-        Ok(out.into_iter().map(|(_, r)| r).collect())
-    }
+/// The cluster's own path (Zenoh, four local worker slots) with a simulator that holds back
+/// about half of the evaluations, chosen by their controller, so that results arrive in an
+/// order other than the batch's. Returns the evaluator and the cluster it needs alive.
+fn out_of_order(dispatch_log: &Path) -> (coordinator::cluster::Cluster, coordinator::cluster::ClusterEvaluator) {
+    let simulator: worker::serve::Simulator = std::sync::Arc::new(|request: &EvaluationRequest| {
+        if request.controller.oscillators[0].w_xy.to_bits().count_ones() % 2 == 0 {
+            std::thread::sleep(std::time::Duration::from_millis(150));
+        }
+        worker::serve::simulate(request)
+    });
+    let options = coordinator::cluster::ClusterOptions {
+        cluster: format!("run-order-{}", std::process::id()),
+        local_workers: 4,
+        ..Default::default()
+    };
+    let cluster = coordinator::cluster::Cluster::start_with(options, simulator).unwrap();
+    let evaluator = cluster.evaluator("order", Some(dispatch_log), false).unwrap();
+    (cluster, evaluator)
 }
 
 #[test]
-fn the_same_seed_gives_the_same_run_whatever_the_threads() {
+fn the_same_seed_gives_the_same_run_whatever_the_threads_and_the_arrival_order() {
     let (a, b, c, d) = (scratch("det-a"), scratch("det-b"), scratch("det-c"), scratch("det-d"));
     run(&small(4), &body(), &a, &mut LocalEvaluator::new(1), &mut (), &AtomicBool::new(false)).unwrap();
     run(&small(4), &body(), &b, &mut LocalEvaluator::new(2), &mut (), &AtomicBool::new(false)).unwrap();
-    run(&small(4), &body(), &c, &mut Reversed, &mut (), &AtomicBool::new(false)).unwrap();
+    let dispatch_log = scratch("det-c-dispatch.csv");
+    let (cluster, mut evaluator) = out_of_order(&dispatch_log);
+    run(&small(4), &body(), &c, &mut evaluator, &mut (), &AtomicBool::new(false)).unwrap();
+    drop(evaluator);
+    cluster.shutdown();
+    // The accepted results, in the order they arrived: not the batch's in some generation.
+    let arrived: Vec<(u32, u32)> = std::fs::read_to_string(&dispatch_log)
+        .unwrap()
+        .lines()
+        .filter(|l| l.contains("accepted"))
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            (f[0].parse().unwrap(), f[1].parse().unwrap())
+        })
+        .collect();
+    assert_eq!(arrived.len(), 3 * 8, "every evaluation arrived once");
+    assert!(arrived.windows(2).any(|w| w[1] < w[0]), "results arrived out of order: {arrived:?}");
     run(&small(5), &body(), &d, &mut LocalEvaluator::new(2), &mut (), &AtomicBool::new(false)).unwrap();
     assert_eq!(generations_without_time(&a), generations_without_time(&b));
     assert_eq!(generations_without_time(&a), generations_without_time(&c));
     assert_eq!(read(&a, "evaluations.csv"), read(&b, "evaluations.csv"));
+    assert_eq!(read(&a, "evaluations.csv"), read(&c, "evaluations.csv"));
     assert_eq!(read(&a, "best/genome.json"), read(&c, "best/genome.json"));
     assert_ne!(read(&a, "evaluations.csv"), read(&d, "evaluations.csv"), "another seed, another run");
     for dir in [a, b, c, d] {
         std::fs::remove_dir_all(dir).unwrap();
     }
+    std::fs::remove_file(dispatch_log).unwrap();
 }
 
 #[test]
