@@ -1,4 +1,5 @@
-//! Controllers for `worker simulate`: random CPG parameters from a seed, or a JSON file.
+//! Controllers for `worker simulate`: random CPG parameters from a seed, or a JSON file; and
+//! saturated bang-bang ones, like the learner's champions, for the physics tests.
 
 use protocol::layout::Layout;
 use protocol::{Body, Coupling, CpgParams, Oscillator};
@@ -37,6 +38,37 @@ pub fn random(body: &Body, layout: &Layout, seed: u64) -> CpgParams {
                 to: body.modules[to].id.clone(),
                 weight: rng.random_range(-0.5..0.5),
             });
+        }
+    }
+    CpgParams { oscillators, couplings }
+}
+
+/// A saturated controller like those the learner finds: strong couplings, so that modes grow
+/// until the states sit at the CPG's clamp, and gains of order 100, so that every command is a
+/// square wave between the hinge's limits, switching several times per second (bang-bang).
+pub fn bang_bang(body: &Body, layout: &Layout, seed: u64) -> CpgParams {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let oscillators = body
+        .hinges()
+        .into_iter()
+        .map(|h| {
+            let w = rng.random_range(3.0..12.0) * if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+            Oscillator {
+                hinge: body.modules[h].id.clone(),
+                w_xy: w,
+                w_yx: -w,
+                w_xo: rng.random_range(-2.0..2.0),
+                bias_x: rng.random_range(-1.0..1.0),
+                bias_y: rng.random_range(-1.0..1.0),
+                bias_o: rng.random_range(-1.0..1.0),
+                gain: rng.random_range(50.0..300.0),
+            }
+        })
+        .collect();
+    let mut couplings = Vec::new();
+    for &(a, b) in &layout.couplings {
+        for (from, to) in [(a, b), (b, a)] {
+            couplings.push(Coupling { from: body.modules[from].id.clone(), to: body.modules[to].id.clone(), weight: rng.random_range(-3.0..3.0) });
         }
     }
     CpgParams { oscillators, couplings }
