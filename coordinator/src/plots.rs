@@ -1,6 +1,8 @@
 //! The run's figures, as PNG and SVG: fitness and the population's mean δ against
 //! generation (the paper's Fig. 4), and the best three trajectories seen from above with the
-//! target direction (Fig. 5).
+//! target direction (Fig. 5, in the world frame). For a suite's report: Fig. 4 of every robot
+//! in one grid, and a robot's best path per target in the robot's own frame (Fig. 5 as the
+//! paper draws it).
 
 use crate::run::{Champion, GenerationSummary, RunConfig, planar};
 use plotters::coord::Shift;
@@ -75,7 +77,7 @@ where
     area.fill(&WHITE)?;
     let (top, bottom) = area.split_vertically(540);
     let last = lines.iter().flat_map(|l| l.points.iter().map(|p| p.0)).max().unwrap_or(1).max(1);
-    let colours = [RGBColor(31, 119, 180), RGBColor(255, 127, 14), RGBColor(44, 160, 44), RGBColor(214, 39, 40), RGBColor(148, 103, 189), RGBColor(140, 86, 75)];
+    let colours = LINE_COLOURS;
     let mut chart = ChartBuilder::on(&top)
         .caption(title, ("sans-serif", 22))
         .margin(15)
@@ -97,6 +99,130 @@ where
         let colour = colours[k % colours.len()];
         share.draw_series(LineSeries::new(line.movers.iter().filter(|p| p.1.is_finite()).map(|&(g, m)| (g, 100.0 * m)), colour))?;
     }
+    area.present()?;
+    Ok(())
+}
+
+/// Writes `<name>.png` and `<name>.svg`: one small Fig. 4 per robot (its mean δ per target
+/// against generation), three to a row, as the paper's Fig. 4 shows its nine robots.
+pub fn delta_grid(dir: &Path, name: &str, panels: &[(String, Vec<DeltaLine>)], title: &str) -> anyhow::Result<()> {
+    register_font();
+    let rows = panels.len().div_ceil(3).max(1);
+    let size = (1200, 60 + 330 * rows as u32);
+    let err = |what: String, e: Box<dyn std::error::Error>| anyhow::anyhow!("drawing {what}: {e}");
+    let png = dir.join(format!("{name}.png"));
+    let svg = dir.join(format!("{name}.svg"));
+    delta_panels(&BitMapBackend::new(&png, size).into_drawing_area(), panels, rows, title).map_err(|e| err(png.display().to_string(), e))?;
+    delta_panels(&SVGBackend::new(&svg, size).into_drawing_area(), panels, rows, title).map_err(|e| err(svg.display().to_string(), e))?;
+    Ok(())
+}
+
+const LINE_COLOURS: [RGBColor; 6] =
+    [RGBColor(31, 119, 180), RGBColor(255, 127, 14), RGBColor(44, 160, 44), RGBColor(214, 39, 40), RGBColor(148, 103, 189), RGBColor(140, 86, 75)];
+
+fn delta_panels<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, panels: &[(String, Vec<DeltaLine>)], rows: usize, title: &str) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    area.fill(&WHITE)?;
+    let area = area.titled(title, ("sans-serif", 24))?;
+    for ((robot, lines), cell) in panels.iter().zip(area.split_evenly((rows, 3))) {
+        let last = lines.iter().flat_map(|l| l.points.iter().map(|p| p.0)).max().unwrap_or(1).max(1);
+        let mut chart = ChartBuilder::on(&cell)
+            .caption(robot, ("sans-serif", 18))
+            .margin(8)
+            .x_label_area_size(30)
+            .y_label_area_size(45)
+            .build_cartesian_2d(0u32..last, 0.0..180.0)?;
+        chart.configure_mesh().x_desc("generation").y_desc("mean δ (°)").label_style(("sans-serif", 12)).draw()?;
+        for (k, line) in lines.iter().enumerate() {
+            let colour = LINE_COLOURS[k % LINE_COLOURS.len()];
+            chart
+                .draw_series(LineSeries::new(line.points.iter().copied().filter(|p| p.1.is_finite()), colour.stroke_width(2)))?
+                .label(line.label.clone())
+                .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], colour));
+        }
+        chart.configure_series_labels().position(SeriesLabelPosition::UpperRight).background_style(WHITE).border_style(BLACK).label_font(("sans-serif", 11)).draw()?;
+    }
+    area.present()?;
+    Ok(())
+}
+
+/// A robot's best trajectory per target, in the robot's frame (the paper's Fig. 5): every
+/// path from the robot's start, turned so that the robot's initial heading points up, and
+/// each target's arrow at its angle from that heading (+ to the left).
+pub struct FramedPath {
+    pub target_deg: f64,
+    pub champion: Champion,
+}
+
+/// Writes `<name>.png` and `<name>.svg`: the paths of `paths`, in the robot's frame, with the
+/// target arrows fanned out from one start.
+pub fn robot_frame_figure(dir: &Path, name: &str, paths: &[FramedPath], title: &str) -> anyhow::Result<()> {
+    register_font();
+    let square = (800, 800);
+    let err = |what: String, e: Box<dyn std::error::Error>| anyhow::anyhow!("drawing {what}: {e}");
+    let png = dir.join(format!("{name}.png"));
+    let svg = dir.join(format!("{name}.svg"));
+    robot_frame(&BitMapBackend::new(&png, square).into_drawing_area(), paths, title).map_err(|e| err(png.display().to_string(), e))?;
+    robot_frame(&SVGBackend::new(&svg, square).into_drawing_area(), paths, title).map_err(|e| err(svg.display().to_string(), e))?;
+    Ok(())
+}
+
+/// A world path from its start in the robot's frame, as (right, forward) in metres, for a
+/// robot whose initial heading is `heading` (radians, world frame).
+pub fn in_robot_frame(path: &[(f64, f64)], heading: f64) -> Vec<(f64, f64)> {
+    let (x0, y0) = path.first().copied().unwrap_or((0.0, 0.0));
+    let (c, s) = (libm::cos(heading), libm::sin(heading));
+    path.iter()
+        .map(|&(x, y)| {
+            let (dx, dy) = (x - x0, y - y0);
+            let (forward, left) = (dx * c + dy * s, -dx * s + dy * c);
+            (-left, forward)
+        })
+        .collect()
+}
+
+fn robot_frame<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, paths: &[FramedPath], title: &str) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    area.fill(&WHITE)?;
+    let framed: Vec<Vec<(f64, f64)>> = paths
+        .iter()
+        .map(|p| {
+            let t = &p.champion.result.trajectory;
+            in_robot_frame(&planar(t), t.first().map_or(0.0, |s| s.heading))
+        })
+        .collect();
+    let extent = framed.iter().flatten().map(|(x, y)| x.abs().max(y.abs())).fold(0.1, f64::max) * 1.15;
+    let mut chart = ChartBuilder::on(area)
+        .caption(format!("{title} (robot frame: heading up, + to the left)"), ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(-extent..extent, -extent..extent)?;
+    chart.configure_mesh().x_desc("to the robot's right (m)").y_desc("forward (m)").label_style(("sans-serif", 14)).draw()?;
+    for (k, (p, path)) in paths.iter().zip(&framed).enumerate() {
+        let colour = LINE_COLOURS[k % LINE_COLOURS.len()];
+        let t = p.target_deg.to_radians();
+        let arrow = (-extent * 0.9 * libm::sin(t), extent * 0.9 * libm::cos(t));
+        let direction = (arrow.0 / (extent * 0.9), arrow.1 / (extent * 0.9));
+        let back = |turn: f64| {
+            let (c, s) = (libm::cos(turn), libm::sin(turn));
+            let d = (direction.0 * c - direction.1 * s, direction.0 * s + direction.1 * c);
+            (arrow.0 - extent * 0.05 * d.0, arrow.1 - extent * 0.05 * d.1)
+        };
+        chart.draw_series(LineSeries::new([(0.0, 0.0), arrow], colour.mix(0.5).stroke_width(1)))?;
+        chart.draw_series(LineSeries::new([back(0.4), arrow, back(-0.4)], colour.mix(0.5).stroke_width(1)))?;
+        let f = p.champion.result.fitness.expect("champions are valid");
+        chart
+            .draw_series(LineSeries::new(path.iter().copied(), colour.stroke_width(2)))?
+            .label(format!("target {:+}°: fitness {:.3}, δ {:.1}°", p.target_deg, f.fitness, f.delta.to_degrees()))
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour));
+    }
+    chart.draw_series(std::iter::once(Circle::new((0.0, 0.0), 4, BLACK.filled())))?;
+    chart.configure_series_labels().position(SeriesLabelPosition::LowerRight).background_style(WHITE).border_style(BLACK).label_font(("sans-serif", 14)).draw()?;
     area.present()?;
     Ok(())
 }
@@ -191,7 +317,7 @@ where
     let heading = champions.first().and_then(|c| c.result.trajectory.first()).map_or(-std::f64::consts::FRAC_PI_2, |s| s.heading);
     let extent = paths.iter().flatten().map(|(x, y)| x.abs().max(y.abs())).fold(0.1, f64::max) * 1.15;
     let mut chart = ChartBuilder::on(area)
-        .caption(format!("Best trajectories: {title}"), ("sans-serif", 22))
+        .caption(format!("Best trajectories (world frame, from above): {title}"), ("sans-serif", 20))
         .margin(15)
         .x_label_area_size(40)
         .y_label_area_size(60)
@@ -219,4 +345,20 @@ where
     chart.configure_series_labels().background_style(WHITE).border_style(BLACK).label_font(("sans-serif", 14)).draw()?;
     area.present()?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_robot_frame_has_the_heading_up_and_the_left_on_the_left() {
+        // Facing −y (the robots' start): walking along −y is forward, along +x is to the left.
+        let heading = -std::f64::consts::FRAC_PI_2;
+        let framed = in_robot_frame(&[(1.0, 2.0), (1.0, 1.0), (2.0, 1.0)], heading);
+        let close = |a: (f64, f64), b: (f64, f64)| (a.0 - b.0).abs() < 1e-12 && (a.1 - b.1).abs() < 1e-12;
+        assert!(close(framed[0], (0.0, 0.0)), "from the start");
+        assert!(close(framed[1], (0.0, 1.0)), "1 m forward: {:?}", framed[1]);
+        assert!(close(framed[2], (-1.0, 1.0)), "then 1 m to its left, drawn left: {:?}", framed[2]);
+    }
 }

@@ -105,6 +105,7 @@ pub fn write(dir: &Path) -> anyhow::Result<ReportSummary> {
     }
     let mut rows = Vec::new();
     let mut html_sections = String::new();
+    let mut grid: Vec<(String, Vec<DeltaLine>)> = Vec::new();
     for robot in &robots {
         let mine: Vec<&RunState> = runs.iter().filter(|r| &r.robot == robot).collect();
         let mut by_target: BTreeMap<i64, Vec<&RunState>> = BTreeMap::new();
@@ -132,7 +133,21 @@ pub fn write(dir: &Path) -> anyhow::Result<ReportSummary> {
         let fig4 = format!("fig4_{robot}");
         let repeats = by_target.values().map(|g| g.len()).max().unwrap_or(0);
         plots::delta_by_target(&out, &fig4, &lines, &format!("{robot}: mean δ of the population, averaged over up to {repeats} repeats"))?;
-        let _ = writeln!(html_sections, "<h2>{robot}</h2>\n<p><img src=\"{fig4}.png\" alt=\"Fig. 4, {robot}\" width=\"720\"></p>\n<div class=\"row\">");
+        // Fig. 5 as the paper draws it: the best path per target, in the robot's frame.
+        let framed: Vec<plots::FramedPath> = by_target
+            .values()
+            .filter_map(|group| {
+                let best = group.iter().filter_map(|r| r.checkpoint.as_ref()?.champions.first()).max_by(|a, b| a.fitness().total_cmp(&b.fitness()))?;
+                Some(plots::FramedPath { target_deg: group[0].target_deg, champion: best.clone() })
+            })
+            .collect();
+        let fig5 = format!("fig5_{robot}");
+        plots::robot_frame_figure(&out, &fig5, &framed, &format!("{robot}: the best path per target"))?;
+        let _ = writeln!(
+            html_sections,
+            "<h2>{robot}</h2>\n<p><img src=\"{fig4}.png\" alt=\"Fig. 4, {robot}\" width=\"540\"> <img src=\"{fig5}.png\" alt=\"Fig. 5, {robot}, robot frame\" width=\"480\"></p>\n<p>Per target, the best three paths in the world frame (the robot starts facing −y):</p>\n<div class=\"row\">"
+        );
+        grid.push((robot.clone(), lines));
         // Fig. 5 and the table rows.
         for group in by_target.values() {
             let target = group[0].target_deg;
@@ -151,6 +166,7 @@ pub fn write(dir: &Path) -> anyhow::Result<ReportSummary> {
         }
         html_sections.push_str("</div>\n");
     }
+    plots::delta_grid(&out, "fig4", &grid, "Fig. 4: the population's mean δ per target, averaged over the repeats")?;
     let complete = runs.iter().filter(|r| r.progress.is_some_and(|(d, g)| d >= g)).count();
     let partial: Vec<(String, u32, u32)> = runs.iter().filter_map(|r| r.progress.filter(|(d, g)| d < g).map(|(d, g)| (r.name.clone(), d, g))).collect();
     let missing: Vec<String> = runs.iter().filter(|r| r.progress.is_none()).map(|r| r.name.clone()).collect();
@@ -291,7 +307,7 @@ fn index_html(dir: &Path, summary: &ReportSummary, rows: &[TableRow], sections: 
     }
     table.push_str("</table>\n");
     format!(
-        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>dirloco report: {title}</title>\n<style>\nbody {{ font-family: sans-serif; margin: 2em; }}\ntable {{ border-collapse: collapse; }}\ntd, th {{ border: 1px solid #999; padding: 0.2em 0.6em; text-align: right; }}\n.row img {{ margin: 0.2em; border: 1px solid #ddd; }}\n</style>\n</head>\n<body>\n<h1>Directed locomotion: {title}</h1>\n<p>{status}</p>\n<h2>Summary</h2>\n{table}<p>Mean ± sample standard deviation over repeats, of each run's best individual; speed is distProjection over the evaluation's duration. Also as <a href=\"summary.csv\">CSV</a> and <a href=\"summary.md\">Markdown</a>.</p>\n{sections}</body>\n</html>\n",
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>dirloco report: {title}</title>\n<style>\nbody {{ font-family: sans-serif; margin: 2em; }}\ntable {{ border-collapse: collapse; }}\ntd, th {{ border: 1px solid #999; padding: 0.2em 0.6em; text-align: right; }}\n.row img {{ margin: 0.2em; border: 1px solid #ddd; }}\n</style>\n</head>\n<body>\n<h1>Directed locomotion: {title}</h1>\n<p>{status}</p>\n<h2>Summary</h2>\n{table}<p>Mean ± sample standard deviation over repeats, of each run's best individual; speed is distProjection over the evaluation's duration. Also as <a href=\"summary.csv\">CSV</a> and <a href=\"summary.md\">Markdown</a>.</p>\n<h2>Fig. 4, every robot</h2>\n<p><img src=\"fig4.png\" alt=\"Fig. 4, every robot\" width=\"1080\"></p>\n{sections}</body>\n</html>\n",
         title = html_escape(&suite_name(dir)),
         status = html_escape(&status_markdown(summary)),
     )

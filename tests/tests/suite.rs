@@ -59,7 +59,7 @@ fn a_killed_suite_resumes_to_the_same_results() {
     let text = report(&dir.join("cut"));
     assert!(text.starts_with("4 of 4 runs complete"), "{text}");
     let report_dir = dir.join("cut/report");
-    for file in ["index.html", "summary.md", "summary.csv", "fig4_spider9.png", "fig4_gecko7.svg", "fig5_spider9_t-20.png", "fig5_gecko7_t20.svg"] {
+    for file in ["index.html", "summary.md", "summary.csv", "fig4.png", "fig4_spider9.png", "fig4_gecko7.svg", "fig5_spider9.png", "fig5_gecko7.svg", "fig5_spider9_t-20.png", "fig5_gecko7_t20.svg"] {
         assert!(report_dir.join(file).is_file(), "report/{file}");
     }
     let csv = std::fs::read_to_string(report_dir.join("summary.csv")).unwrap();
