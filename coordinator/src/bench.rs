@@ -39,7 +39,7 @@ pub struct BenchReport {
 
 /// Runs the benchmark: `rounds` batches of `jobs` random controllers.
 pub fn run(setup: BenchSetup, waiting: &dyn Fn(usize)) -> anyhow::Result<BenchReport> {
-    let layout = Layout::new(&setup.body, &setup.profile.geometry, setup.profile.cpg.coupling_rule())?;
+    let layout = Layout::for_profile(&setup.body, &setup.profile)?;
     let requests: Vec<EvaluationRequest> = (0..setup.jobs)
         .map(|i| EvaluationRequest {
             body: setup.body.clone(),

@@ -197,7 +197,7 @@ pub fn window(dir: &Path, from: u32, to: Option<u32>) -> anyhow::Result<RunWindo
     };
     let config: RunConfig = toml::from_str(&read(dir, "config.toml")?).with_context(|| format!("{}/config.toml", dir.display()))?;
     let body = protocol::robot_file::parse(&read(dir, "body.json")?, "body.json")?;
-    let layout = Layout::new(&body, &config.profile.geometry, config.profile.cpg.coupling_rule())?;
+    let layout = Layout::for_profile(&body, &config.profile)?;
     // A run still going has no best/ yet: its checkpoint holds the champion so far.
     let controller: CpgParams = match read(dir, "best/controller.json") {
         Ok(text) => serde_json::from_str(&text).with_context(|| format!("{}/best/controller.json", dir.display()))?,

@@ -428,7 +428,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 bail!("--target {target:?}: expected degrees in [-360, 360]");
             }
             let body = protocol::robot_file::load(&robot)?;
-            protocol::Layout::new(&body, &sim.geometry, sim.cpg.coupling_rule())?;
+            protocol::Layout::for_profile(&body, &sim)?;
             let runs: Vec<PlannedRun> = target
                 .iter()
                 .map(|&t| {

@@ -322,7 +322,7 @@ fn drive(
 ) -> anyhow::Result<RunOutcome> {
     config.experiment.validate().map_err(anyhow::Error::msg).context("the experiment config")?;
     config.profile.validate()?;
-    let layout = Layout::new(body, &config.profile.geometry, config.profile.cpg.coupling_rule())?;
+    let layout = Layout::for_profile(body, &config.profile)?;
     let substrate = Substrate::new(body, &layout, &config.experiment.substrate);
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     write(&out.join("config.toml"), &toml::to_string(config)?)?;

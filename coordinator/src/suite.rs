@@ -89,7 +89,7 @@ impl SuiteConfig {
         let mut bodies: Vec<(&str, protocol::Body)> = Vec::new();
         for robot in &self.suite.robots {
             let body = load_robot(robot, base)?;
-            protocol::Layout::new(&body, &self.profile.geometry, self.profile.cpg.coupling_rule()).with_context(|| format!("robot {robot}"))?;
+            protocol::Layout::for_profile(&body, &self.profile).with_context(|| format!("robot {robot}"))?;
             bodies.push((robot, body));
         }
         let mut runs = Vec::new();

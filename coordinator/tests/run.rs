@@ -2,9 +2,9 @@
 //! stopping.
 
 use coordinator::config::ExperimentConfig;
-use coordinator::evaluator::{Evaluator, LocalEvaluator};
+use coordinator::evaluator::LocalEvaluator;
 use coordinator::run::{RunConfig, replay, resume, run};
-use protocol::{EvaluationRequest, EvaluationResult, SimProfile};
+use protocol::{EvaluationRequest, SimProfile};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::atomic::AtomicBool;

@@ -164,6 +164,16 @@ impl Layout {
     /// Lays out a validated body and couples its hinges by `rule`. Fails on bodies that leave
     /// the plane or put two modules in one grid cell.
     pub fn new(body: &Body, geometry: &Geometry, rule: CouplingRule) -> Result<Layout, BodyError> {
+        Layout::build(body, geometry, rule)
+    }
+
+    /// Lays out `body` as `profile` says: its geometry and its coupling rule (the grid rule for
+    /// a version-1 profile, which names none).
+    pub fn for_profile(body: &Body, profile: &crate::profile::SimProfile) -> Result<Layout, BodyError> {
+        Layout::build(body, &profile.geometry, profile.cpg.coupling_rule())
+    }
+
+    fn build(body: &Body, geometry: &Geometry, rule: CouplingRule) -> Result<Layout, BodyError> {
         let mut modules: Vec<ModuleLayout> = Vec::with_capacity(body.modules.len());
         let mut cells = std::collections::HashMap::new();
         for (i, m) in body.modules.iter().enumerate() {

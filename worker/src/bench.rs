@@ -44,7 +44,7 @@ pub fn median(mut v: Vec<f64>) -> f64 {
 
 /// A request for `body` under the random controller of `seed`, walking straight ahead.
 pub fn random_request(body: &Body, profile: &SimProfile, seed: u64) -> Result<EvaluationRequest, EvaluationError> {
-    let layout = Layout::new(body, &profile.geometry, profile.cpg.coupling_rule())?;
+    let layout = Layout::for_profile(body, profile)?;
     Ok(EvaluationRequest {
         body: body.clone(),
         controller: controller::random(body, &layout, seed),

@@ -89,7 +89,7 @@ fn run(request: &EvaluationRequest, fixed: Option<&[f64]>, record_angles: bool, 
     let profile = &request.profile;
     profile.validate()?;
     request.body.validate()?;
-    let layout = Layout::new(&request.body, &profile.geometry, profile.cpg.coupling_rule())?;
+    let layout = Layout::for_profile(&request.body, profile)?;
     request.controller.validate(&request.body, &layout)?;
     if !(request.target_deg.is_finite() && request.target_deg.abs() <= 360.0) {
         return Err(EvaluationError::Target(request.target_deg));

@@ -328,7 +328,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Simulate { robot, target, controller: source, seed, out, profile } => {
             let profile = profile.build()?;
             let body = protocol::robot_file::load(&robot)?;
-            let layout = Layout::new(&body, &profile.geometry, profile.cpg.coupling_rule())?;
+            let layout = Layout::for_profile(&body, &profile)?;
             let (controller, seed) = controller_from(&source, seed, &body, &layout)?;
             let request = EvaluationRequest { body, controller, target_deg: target, profile };
             let started = Instant::now();
@@ -408,7 +408,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Cpg { robot, controller: source, seed, json, profile } => {
             let profile = profile.build()?;
             let body = protocol::robot_file::load(&robot)?;
-            let layout = Layout::new(&body, &profile.geometry, profile.cpg.coupling_rule())?;
+            let layout = Layout::for_profile(&body, &profile)?;
             let (params, _) = controller_from(&source, seed, &body, &layout)?;
             let report = oscillation::analyse(&body, &layout, &params, &profile);
             if json {
@@ -423,7 +423,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
             let profile = profile.build()?;
             let body = protocol::robot_file::load(&robot)?;
-            let layout = Layout::new(&body, &profile.geometry, profile.cpg.coupling_rule())?;
+            let layout = Layout::for_profile(&body, &profile)?;
             let original = controller::load(&file, &body, &layout)?;
             let mut deltas = Vec::new();
             println!("probe,seed,fitness,delta_deg,dist_projection_m");

@@ -74,7 +74,7 @@ fn a_hinge_stepped_to_a_target_follows_the_servo_law() {
     for name in robot_file::builtin_names() {
         let mut req = request(name, 1);
         req.profile.timing.duration_seconds = 4.0;
-        let layout = Layout::new(&req.body, &req.profile.geometry, req.profile.cpg.coupling_rule()).unwrap();
+        let layout = Layout::for_profile(&req.body, &req.profile).unwrap();
         let hinges = req.body.hinges();
         let dt = 1.0 / req.profile.cpg.controller_hz as f64;
         for (i, &h) in hinges.iter().enumerate() {
