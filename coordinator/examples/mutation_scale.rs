@@ -13,7 +13,7 @@ fn main() {
     let layout = protocol::Layout::new(&body, &Default::default(), Default::default()).unwrap();
     let sub = SubstrateConfig { coordinates: Coordinates::Normalised, oscillator_weights: OscillatorWeights::Antisymmetric, ..SubstrateConfig::default() };
     let s = Substrate::new(&body, &layout, &sub);
-    for sigma in [0.8, 0.2, 0.05] {
+    for sigma in [0.8, 0.2, 0.05, 0.02] {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
         let mut m = MutationConfig::default();
         m.weight_sigma = sigma; m.weight_replace_probability = 0.0; m.add_connection_probability = 0.0; m.add_node_probability = 0.0; m.activation_probability = 0.0;
