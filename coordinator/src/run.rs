@@ -453,6 +453,7 @@ fn write_best(dir: &Path, best: &Champion) -> anyhow::Result<()> {
         "individual": best.individual,
         "fitness": f.fitness,
         "delta": f.delta,
+        "delta_deg": f.delta.to_degrees(),
         "dist_projection": f.dist_projection,
         "penalty": f.penalty,
         "length_tra": f.length_tra,

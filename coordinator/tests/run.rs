@@ -53,6 +53,10 @@ fn a_run_writes_its_folder_and_replays_exactly() {
     }
     let config = std::fs::read_to_string(dir.join("config.toml")).unwrap();
     assert!(config.contains("couplings = \"common-module\""), "the coupling rule is stored: {config}");
+    // δ in radians (the fitness's unit) and in degrees (the CSVs' and figures').
+    let result: serde_json::Value = serde_json::from_str(&read(&dir, "best/result.json")).unwrap();
+    let (rad, deg) = (result["delta"].as_f64().unwrap(), result["delta_deg"].as_f64().unwrap());
+    assert_eq!(deg, rad.to_degrees(), "{result}");
     for f in ["fitness", "delta", "trajectories"] {
         for ext in ["png", "svg"] {
             let p = dir.join(format!("{f}.{ext}"));

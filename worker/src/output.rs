@@ -19,8 +19,10 @@ pub fn trajectory_csv(samples: &[Sample]) -> String {
 pub struct ResultJson<'a> {
     pub robot: &'a str,
     pub fitness: Option<f64>,
-    /// Radians.
+    /// Radians (the fitness's own unit, Eq. 3).
     pub delta: Option<f64>,
+    /// The same in degrees, the unit of every CSV and figure.
+    pub delta_deg: Option<f64>,
     pub dist_projection: Option<f64>,
     pub penalty: Option<f64>,
     pub length_tra: Option<f64>,
@@ -40,6 +42,7 @@ impl<'a> ResultJson<'a> {
             robot,
             fitness: f.map(|f| f.fitness),
             delta: f.map(|f| f.delta),
+            delta_deg: f.map(|f| f.delta.to_degrees()),
             dist_projection: f.map(|f| f.dist_projection),
             penalty: f.map(|f| f.penalty),
             length_tra: f.map(|f| f.length_tra),

@@ -43,7 +43,7 @@ fn simulate_writes_a_trajectory_and_a_result() {
     assert!((rows[0][4] + std::f64::consts::FRAC_PI_2).abs() < 0.05, "the robot starts facing -y");
 
     let result: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("result.json")).unwrap()).unwrap();
-    for key in ["fitness", "delta", "dist_projection", "penalty", "length_tra", "target_deg", "valid", "reason", "sim_seconds", "wall_seconds"] {
+    for key in ["fitness", "delta", "delta_deg", "dist_projection", "penalty", "length_tra", "target_deg", "valid", "reason", "sim_seconds", "wall_seconds"] {
         assert!(result.get(key).is_some(), "result.json lacks {key}: {result}");
     }
     assert_eq!(result["valid"], true);
