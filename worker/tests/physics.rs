@@ -116,35 +116,43 @@ fn a_hinge_stepped_to_a_target_follows_the_servo_law() {
     assert!(stepped > 100);
 }
 
+/// Runs `each` on every built-in robot, in two threads: the machine's two cores.
+fn on_every_robot(each: impl Fn(&str) + Sync) {
+    let names = &robot_file::builtin_names();
+    let each = &each;
+    std::thread::scope(|s| {
+        for first in 0..2 {
+            s.spawn(move || names.iter().skip(first).step_by(2).for_each(|name| each(name)));
+        }
+    });
+}
+
+/// Evaluates `req`, checking what every evaluation must be: valid, with finite fitness, no
+/// explosion (the core below 2 m/s and 0.15 m), and the whole 60 s simulated.
+fn evaluate_sanely(name: &str, seed: u64, req: &EvaluationRequest) -> worker::evaluate::Evaluation {
+    let e = evaluate_with_diagnostics(req, false).unwrap();
+    let f = e.result.fitness.unwrap_or_else(|| panic!("{name} seed {seed}: {:?}", e.result.validity));
+    for v in [f.fitness, f.delta, f.dist_projection, f.penalty, f.length_tra] {
+        assert!(v.is_finite(), "{name} seed {seed}: {f:?}");
+    }
+    assert!(e.diagnostics.max_speed < 2.0, "{name} seed {seed}: {} m/s", e.diagnostics.max_speed);
+    assert!(e.result.trajectory.iter().all(|s| s.z > 0.0 && s.z < 0.15), "{name} seed {seed}");
+    assert_eq!(e.result.sim_seconds, 60.0);
+    e
+}
+
 /// 50 random controllers per robot: every evaluation completes, valid, with finite fitness,
 /// no explosion, and every hinge within its range (up to a small solver tolerance).
 #[test]
 fn fifty_random_controllers_per_robot_stay_sane() {
-    let names = robot_file::builtin_names();
-    // Two threads: the machine's two cores.
-    let chunks: Vec<Vec<&str>> = vec![names.iter().step_by(2).copied().collect(), names.iter().skip(1).step_by(2).copied().collect()];
-    std::thread::scope(|s| {
-        for chunk in chunks {
-            s.spawn(move || {
-                for name in chunk {
-                    let mut worst_angle: f64 = 0.0;
-                    for seed in 1..=50 {
-                        let req = request(name, seed);
-                        let e = evaluate_with_diagnostics(&req, false).unwrap();
-                        let f = e.result.fitness.unwrap_or_else(|| panic!("{name} seed {seed}: {:?}", e.result.validity));
-                        for v in [f.fitness, f.delta, f.dist_projection, f.penalty, f.length_tra] {
-                            assert!(v.is_finite(), "{name} seed {seed}: {f:?}");
-                        }
-                        assert!(e.diagnostics.max_speed < 2.0, "{name} seed {seed}: {} m/s", e.diagnostics.max_speed);
-                        assert!(e.result.trajectory.iter().all(|s| s.z > 0.0 && s.z < 0.15), "{name} seed {seed}");
-                        assert_eq!(e.result.sim_seconds, 60.0);
-                        worst_angle = worst_angle.max(e.diagnostics.max_hinge_angle);
-                    }
-                    eprintln!("{name}: largest hinge angle {:.4} rad", worst_angle);
-                    assert!(worst_angle < 45f64.to_radians() + 0.02, "{name}: a hinge reached {worst_angle} rad");
-                }
-            });
+    on_every_robot(|name| {
+        let mut worst_angle: f64 = 0.0;
+        for seed in 1..=50 {
+            let e = evaluate_sanely(name, seed, &request(name, seed));
+            worst_angle = worst_angle.max(e.diagnostics.max_hinge_angle);
         }
+        eprintln!("{name}: largest hinge angle {:.4} rad", worst_angle);
+        assert!(worst_angle < 45f64.to_radians() + 0.02, "{name}: a hinge reached {worst_angle} rad");
     });
 }
 
@@ -153,44 +161,29 @@ fn fifty_random_controllers_per_robot_stay_sane() {
 /// same sanity as for gentle controllers, and the commands are checked to be bang-bang.
 #[test]
 fn twenty_bang_bang_controllers_per_robot_stay_sane() {
-    let names = robot_file::builtin_names();
-    let chunks: Vec<Vec<&str>> = vec![names.iter().step_by(2).copied().collect(), names.iter().skip(1).step_by(2).copied().collect()];
-    std::thread::scope(|s| {
-        for chunk in chunks {
-            s.spawn(move || {
-                for name in chunk {
-                    let body = robot_file::builtin(name).unwrap();
-                    let layout = Layout::new(&body, &Default::default(), Default::default()).unwrap();
-                    let (mut worst_angle, mut fastest, mut at_limit, mut amplitude): (f64, f64, Vec<f64>, Vec<f64>) = (0.0, 0.0, Vec::new(), Vec::new());
-                    for seed in 1..=20 {
-                        let req = EvaluationRequest { controller: controller::bang_bang(&body, &layout, seed), body: body.clone(), target_deg: 0.0, profile: SimProfile::default() };
-                        let report = worker::oscillation::analyse(&body, &layout, &req.controller, &req.profile);
-                        at_limit.extend(report.hinges.iter().map(|h| h.at_limit_share));
-                        amplitude.extend(report.hinges.iter().map(|h| h.amplitude_deg));
-                        let e = evaluate_with_diagnostics(&req, false).unwrap();
-                        let f = e.result.fitness.unwrap_or_else(|| panic!("{name} seed {seed}: {:?}", e.result.validity));
-                        for v in [f.fitness, f.delta, f.dist_projection, f.penalty, f.length_tra] {
-                            assert!(v.is_finite(), "{name} seed {seed}: {f:?}");
-                        }
-                        assert!(e.diagnostics.max_speed < 2.0, "{name} seed {seed}: {} m/s", e.diagnostics.max_speed);
-                        assert!(e.result.trajectory.iter().all(|s| s.z > 0.0 && s.z < 0.15), "{name} seed {seed}");
-                        assert_eq!(e.result.sim_seconds, 60.0);
-                        worst_angle = worst_angle.max(e.diagnostics.max_hinge_angle);
-                        fastest = fastest.max(e.diagnostics.max_speed);
-                    }
-                    let median = |mut v: Vec<f64>| {
-                        v.sort_by(f64::total_cmp);
-                        v[v.len() / 2]
-                    };
-                    let (at_limit, amplitude) = (median(at_limit), median(amplitude));
-                    eprintln!("{name}: largest hinge angle {worst_angle:.4} rad, fastest core {fastest:.3} m/s, median command amplitude {amplitude:.1}°, median share of the time at the nearer-held limit {at_limit:.2}");
-                    // Bang-bang: a full swing, and most of the time at one limit or the other
-                    // (the larger of the two shares is then about a half).
-                    assert!(amplitude >= 44.9 && at_limit >= 0.35, "{name}: the controllers are not bang-bang (median amplitude {amplitude}°, at a limit {at_limit})");
-                    assert!(worst_angle < 45f64.to_radians() + 0.02, "{name}: a hinge reached {worst_angle} rad");
-                }
-            });
+    on_every_robot(|name| {
+        let body = robot_file::builtin(name).unwrap();
+        let layout = Layout::new(&body, &Default::default(), Default::default()).unwrap();
+        let (mut worst_angle, mut fastest, mut at_limit, mut amplitude): (f64, f64, Vec<f64>, Vec<f64>) = (0.0, 0.0, Vec::new(), Vec::new());
+        for seed in 1..=20 {
+            let req = EvaluationRequest { controller: controller::bang_bang(&body, &layout, seed), body: body.clone(), target_deg: 0.0, profile: SimProfile::default() };
+            let report = worker::oscillation::analyse(&body, &layout, &req.controller, &req.profile);
+            at_limit.extend(report.hinges.iter().map(|h| h.at_limit_share));
+            amplitude.extend(report.hinges.iter().map(|h| h.amplitude_deg));
+            let e = evaluate_sanely(name, seed, &req);
+            worst_angle = worst_angle.max(e.diagnostics.max_hinge_angle);
+            fastest = fastest.max(e.diagnostics.max_speed);
         }
+        let median = |mut v: Vec<f64>| {
+            v.sort_by(f64::total_cmp);
+            v[v.len() / 2]
+        };
+        let (at_limit, amplitude) = (median(at_limit), median(amplitude));
+        eprintln!("{name}: largest hinge angle {worst_angle:.4} rad, fastest core {fastest:.3} m/s, median command amplitude {amplitude:.1}°, median share of the time at the nearer-held limit {at_limit:.2}");
+        // Bang-bang: a full swing, and most of the time at one limit or the other
+        // (the larger of the two shares is then about a half).
+        assert!(amplitude >= 44.9 && at_limit >= 0.35, "{name}: the controllers are not bang-bang (median amplitude {amplitude}°, at a limit {at_limit})");
+        assert!(worst_angle < 45f64.to_radians() + 0.02, "{name}: a hinge reached {worst_angle} rad");
     });
 }
 
