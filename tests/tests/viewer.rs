@@ -72,12 +72,15 @@ fn the_viewer_plays_in_headless_chromium() {
     };
     assert!(attr("drawn") > 2 && attr("frame") > 0, "frames advanced: drawn {} frame {}", attr("drawn"), attr("frame"));
 
-    // A screenshot of the viewer holds much more than one of an empty page.
-    let shot = dir.join("viewer.png");
+    assert_not_blank(&chromium, &dir, &url, "--window-size=900,1100");
+}
+
+/// A screenshot of the page at `url` holds much more than one of an empty page.
+fn assert_not_blank(chromium: &Path, dir: &Path, url: &str, size: &str) {
+    let shot = dir.join("page.png");
     let blank = dir.join("blank.png");
-    let size = "--window-size=900,1100";
-    headless(&chromium, &[size, "--virtual-time-budget=1000", &format!("--screenshot={}", shot.display())], &url);
-    headless(&chromium, &[size, &format!("--screenshot={}", blank.display())], "about:blank");
+    headless(chromium, &[size, "--virtual-time-budget=1000", &format!("--screenshot={}", shot.display())], url);
+    headless(chromium, &[size, &format!("--screenshot={}", blank.display())], "about:blank");
     let (ours, empty) = (std::fs::metadata(&shot).map_or(0, |m| m.len()), std::fs::metadata(&blank).map_or(0, |m| m.len()));
     assert!(empty > 0 && ours > 3 * empty, "the screenshot looks blank: {ours} bytes against {empty} for an empty page");
 }
@@ -120,11 +123,5 @@ fn the_report_loads_in_headless_chromium() {
     assert!(dom.status.success(), "chromium failed: {log}");
     assert!(dom_text.contains("<table>") && dom_text.contains("fig4.png"), "{dom_text}");
     assert!(!log.contains("ERR_FILE_NOT_FOUND") && !log.contains("Uncaught"), "the page failed to load a resource: {log}");
-    let shot = dir.join("report.png");
-    let blank = dir.join("blank.png");
-    let size = "--window-size=1200,1600";
-    headless(&chromium, &[size, "--virtual-time-budget=1000", &format!("--screenshot={}", shot.display())], &url);
-    headless(&chromium, &[size, &format!("--screenshot={}", blank.display())], "about:blank");
-    let (ours, empty) = (std::fs::metadata(&shot).map_or(0, |m| m.len()), std::fs::metadata(&blank).map_or(0, |m| m.len()));
-    assert!(empty > 0 && ours > 3 * empty, "the screenshot looks blank: {ours} bytes against {empty} for an empty page");
+    assert_not_blank(&chromium, &dir, &url, "--window-size=1200,1600");
 }
