@@ -1,0 +1,204 @@
+//! One learning run and its folder: `config.toml`, `body.json`, `generations.csv`,
+//! `evaluations.csv`, `best/` and the figures.
+//!
+//! - `summary`: the rows of `generations.csv` and the facts measured beside each result;
+//! - `files`: the CSV files (opened to append after what a checkpoint covers), an evaluation's row, and atomic writes;
+//! - `checkpoint`: the state a run resumes from;
+//! - `best`: the champions, `best/`, and `replay`.
+
+mod best;
+mod checkpoint;
+mod files;
+mod summary;
+
+pub use best::{Champion, Replay, StoredBest, planar, replay};
+pub use checkpoint::{CHECKPOINT, Checkpoint};
+pub use summary::{EvaluationFacts, GenerationSummary};
+
+use crate::config::ExperimentConfig;
+use crate::evaluator::Evaluator;
+use crate::population::Population;
+use crate::substrate::Substrate;
+use anyhow::{Context, bail};
+use protocol::{Body, EvaluationRequest, Layout, SimProfile, Validity};
+use serde::{Deserialize, Serialize};
+use std::io::Write;
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Everything a run used: written as `config.toml`, read back by `replay`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunConfig {
+    /// The robot's name; the body itself is in `body.json` beside this file.
+    pub robot: String,
+    /// Target angle (degrees, + to the robot's left).
+    pub target_deg: f64,
+    /// The one seed of the run.
+    pub seed: u64,
+    pub experiment: ExperimentConfig,
+    pub profile: SimProfile,
+}
+
+/// What a finished (or stopped) run reports.
+#[derive(Clone, Debug)]
+pub struct RunOutcome {
+    pub summaries: Vec<GenerationSummary>,
+    /// The best three individuals seen, best first.
+    pub champions: Vec<Champion>,
+    /// Whether the run was stopped before its last generation.
+    pub interrupted: bool,
+}
+
+/// Hooks for showing progress; the library itself prints nothing.
+pub trait Progress {
+    fn generation(&mut self, _summary: &GenerationSummary, _best_ever: f64) {}
+}
+
+impl Progress for () {}
+
+/// Runs the experiment of `config` on `body`, writing into `out` as it goes. `stop` is checked
+/// between generations: when set, the run ends after the generation in flight and keeps what
+/// is done.
+pub fn run(
+    config: &RunConfig,
+    body: &Body,
+    out: &Path,
+    evaluator: &mut dyn Evaluator,
+    progress: &mut dyn Progress,
+    stop: &AtomicBool,
+) -> anyhow::Result<RunOutcome> {
+    drive(config, body, out, evaluator, progress, stop, None)
+}
+
+/// Continues the run in `out` from its last checkpoint (or starts it, if it never finished a
+/// generation). The result is the same, bit for bit, as a run never interrupted. A `config`
+/// that differs from the one stored in `out` is refused, naming the first difference.
+pub fn resume(
+    config: &RunConfig,
+    body: &Body,
+    out: &Path,
+    evaluator: &mut dyn Evaluator,
+    progress: &mut dyn Progress,
+    stop: &AtomicBool,
+) -> anyhow::Result<RunOutcome> {
+    let stored_path = out.join("config.toml");
+    let Ok(stored_text) = std::fs::read_to_string(&stored_path) else {
+        return drive(config, body, out, evaluator, progress, stop, None);
+    };
+    // Read as a config first, so that a key added since (whose absence means what the code did
+    // then, CouplingWeights::absent) is filled in rather than counted as a difference.
+    let stored: RunConfig = toml::from_str(&stored_text).with_context(|| format!("{} is not a run config this coordinator reads", stored_path.display()))?;
+    let stored = toml::Value::try_from(&stored)?;
+    let given = toml::Value::try_from(config)?;
+    if let Some(difference) = first_difference(&stored, &given, "") {
+        bail!("cannot resume {}: the config differs from the stored one: {difference}", out.display());
+    }
+    let checkpoint = Checkpoint::read(&out.join(CHECKPOINT))?;
+    drive(config, body, out, evaluator, progress, stop, checkpoint)
+}
+
+/// The first key where two configs differ, as `key: stored X, now Y`.
+pub fn first_difference(stored: &toml::Value, given: &toml::Value, path: &str) -> Option<String> {
+    use toml::Value::Table;
+    match (stored, given) {
+        (Table(a), Table(b)) => {
+            let mut keys: Vec<&String> = a.keys().chain(b.keys()).collect();
+            keys.sort();
+            keys.dedup();
+            keys.into_iter().find_map(|k| {
+                let key = if path.is_empty() { k.clone() } else { format!("{path}.{k}") };
+                match (a.get(k), b.get(k)) {
+                    (Some(x), Some(y)) => first_difference(x, y, &key),
+                    (Some(x), None) => Some(format!("{key}: stored {x}, now absent")),
+                    (None, Some(y)) => Some(format!("{key}: absent from the stored config, now {y}")),
+                    (None, None) => None,
+                }
+            })
+        }
+        (a, b) if a == b => None,
+        (a, b) => Some(format!("{path}: stored {a}, now {b}")),
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn drive(
+    config: &RunConfig,
+    body: &Body,
+    out: &Path,
+    evaluator: &mut dyn Evaluator,
+    progress: &mut dyn Progress,
+    stop: &AtomicBool,
+    checkpoint: Option<Checkpoint>,
+) -> anyhow::Result<RunOutcome> {
+    config.experiment.validate().map_err(anyhow::Error::msg).context("the experiment config")?;
+    config.profile.validate()?;
+    let layout = Layout::for_profile(body, &config.profile)?;
+    let substrate = Substrate::new(body, &layout, &config.experiment.substrate);
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    files::write(&out.join("config.toml"), &toml::to_string(config)?)?;
+    files::write(&out.join("body.json"), &protocol::robot_file::to_json(body))?;
+    // Columns are only ever added at the end, so that a run resumed from an older version
+    // keeps its rows (padded with empty fields).
+    const EVALUATION_HEADER: &str =
+        "generation,individual,origin,parent1,parent2,fitness,delta_deg,dist_projection_m,penalty,length_tra_m,displacement_m,oscillating_hinges,valid,reason,mutation";
+    let population_size = config.experiment.evolution.population;
+    let (mut population, mut summaries, mut champions, mut evaluations, first, wall_before) = match checkpoint {
+        None => (Population::new(config.experiment.clone(), config.seed), Vec::new(), Vec::new(), 0, 0, 0.0),
+        Some(c) => (c.population, c.summaries, c.champions, c.evaluations, c.done, c.wall_seconds),
+    };
+    // Rows written after the checkpoint (a crash between the CSVs and the checkpoint) go: the
+    // generation is evaluated again, with the same result.
+    let mut generations_csv = files::open(&out.join("generations.csv"), summary::GENERATION_HEADER, first as usize)?;
+    let mut evaluations_csv = files::open(&out.join("evaluations.csv"), EVALUATION_HEADER, first as usize * population_size)?;
+
+    let started = std::time::Instant::now();
+    let generations = config.experiment.evolution.generations;
+    let mut interrupted = false;
+    for number in first..generations {
+        if stop.load(Ordering::SeqCst) {
+            interrupted = true;
+            break;
+        }
+        let request = |controller| EvaluationRequest {
+            body: body.clone(),
+            controller,
+            target_deg: config.target_deg,
+            profile: config.profile.clone(),
+        };
+        let g = population.evaluate(&substrate, request, evaluator)?;
+        evaluations += g.results.len();
+        let facts = EvaluationFacts::of(&g, body, &layout, config);
+        for i in 0..g.results.len() {
+            evaluations_csv.write_all(files::evaluation_row(&g, i, &facts[i]).as_bytes())?;
+            if let Validity::Invalid(why) = &g.results[i].validity {
+                tracing::info!(run = %out.display(), generation = g.number, individual = i, "invalid evaluation: {why}");
+            }
+        }
+        let wall_seconds = wall_before + started.elapsed().as_secs_f64();
+        let summary = GenerationSummary::of(&g, &facts, evaluations, wall_seconds);
+        generations_csv.write_all(summary.csv_row().as_bytes())?;
+        generations_csv.flush()?;
+        evaluations_csv.flush()?;
+        best::keep_champions(&mut champions, &g);
+        progress.generation(&summary, champions.first().map_or(f64::NEG_INFINITY, Champion::fitness));
+        summaries.push(summary);
+        if number + 1 < generations {
+            population.advance(&g.fitness);
+        }
+        Checkpoint {
+            done: number + 1,
+            population: population.clone(),
+            summaries: summaries.clone(),
+            champions: champions.clone(),
+            evaluations,
+            wall_seconds,
+        }
+        .write(&out.join(CHECKPOINT))?;
+    }
+    if let Some(best) = champions.first() {
+        best::write_best(&out.join("best"), best)?;
+    }
+    crate::plots::draw_all(out, &summaries, &champions, config)?;
+    Ok(RunOutcome { summaries, champions, interrupted })
+}

@@ -1,0 +1,126 @@
+//! What a run records of each generation and each evaluation: `generations.csv`'s rows and
+//! the facts beside each result.
+
+use crate::population::{Generation, Making};
+use crate::run::RunConfig;
+use protocol::{Body, Layout};
+use serde::{Deserialize, Serialize};
+
+/// The summary of one generation: a `generations.csv` row.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GenerationSummary {
+    pub generation: u32,
+    pub best_fitness: f64,
+    pub mean_fitness: f64,
+    pub median_fitness: f64,
+    pub best_delta_deg: f64,
+    /// The population's mean δ: the paper's Fig. 4 quantity.
+    pub mean_delta_deg: f64,
+    pub best_dist_projection: f64,
+    pub best_length_tra: f64,
+    /// The share of evaluations that are movers (see [`EvaluationFacts`]).
+    pub mover_share: f64,
+    /// The mean δ over movers only.
+    pub mean_delta_deg_movers: f64,
+    /// The mean of (child's fitness − its first parent's), over the children that are not
+    /// elites and whose parent and own evaluations were valid: what breeding does to fitness.
+    pub mean_child_minus_parent: f64,
+    /// The mean number of oscillating hinges per individual.
+    pub mean_oscillating_hinges: f64,
+    pub species: usize,
+    pub evaluations: usize,
+    pub wall_seconds: f64,
+}
+
+pub(super) const GENERATION_HEADER: &str = "generation,best_fitness,mean_fitness,median_fitness,best_delta_deg,mean_delta_deg,best_dist_projection_m,best_length_tra_m,mover_share,mean_delta_deg_movers,mean_child_minus_parent,mean_oscillating_hinges,species,evaluations,wall_seconds";
+
+/// What is measured of one evaluation beyond its fitness, for the CSVs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EvaluationFacts {
+    /// |T1 − T0| of the core on the ground plane (m); NaN for an invalid evaluation.
+    pub displacement: f64,
+    /// Whether the displacement reaches `diagnostics.mover_displacement_m`.
+    pub mover: bool,
+    /// Hinges whose commanded angle oscillates over the second half (`worker::oscillation`).
+    pub oscillating_hinges: usize,
+}
+
+impl EvaluationFacts {
+    /// The facts of every individual of a generation.
+    pub fn of(g: &Generation, body: &Body, layout: &Layout, config: &RunConfig) -> Vec<EvaluationFacts> {
+        let threshold = config.experiment.diagnostics.mover_displacement_m;
+        g.results
+            .iter()
+            .zip(&g.params)
+            .map(|(r, params)| {
+                let displacement = match (r.fitness, r.trajectory.first(), r.trajectory.last()) {
+                    (Some(_), Some(a), Some(b)) => (b.x - a.x).hypot(b.y - a.y),
+                    _ => f64::NAN,
+                };
+                let oscillating_hinges = worker::oscillation::oscillating_hinges(body, layout, params, &config.profile);
+                EvaluationFacts { displacement, mover: displacement >= threshold, oscillating_hinges }
+            })
+            .collect()
+    }
+}
+
+impl GenerationSummary {
+    /// Summarises a generation. Means and the median are over valid evaluations; the best is
+    /// the fittest individual (NaN figures if none was valid).
+    pub fn of(g: &Generation, facts: &[EvaluationFacts], evaluations: usize, wall_seconds: f64) -> Self {
+        let valid: Vec<&protocol::Fitness> = g.results.iter().filter_map(|r| r.fitness.as_ref()).collect();
+        let mut fit: Vec<f64> = valid.iter().map(|f| f.fitness).collect();
+        fit.sort_by(f64::total_cmp);
+        let median = worker::bench::median(fit.clone());
+        let best = g.results[g.best()].fitness;
+        let movers: Vec<&protocol::Fitness> = g.results.iter().zip(facts).filter(|(_, f)| f.mover).filter_map(|(r, _)| r.fitness.as_ref()).collect();
+        let gains = g.results.iter().zip(&g.origins).filter(|(_, o)| !matches!(o.making, Making::Initial | Making::Elite)).filter_map(|(r, o)| {
+            let child = r.fitness?.fitness;
+            o.parent_fitness.is_finite().then(|| child - o.parent_fitness)
+        });
+        GenerationSummary {
+            generation: g.number,
+            best_fitness: best.map_or(f64::NAN, |f| f.fitness),
+            mean_fitness: mean(fit.iter().copied()),
+            median_fitness: median,
+            best_delta_deg: best.map_or(f64::NAN, |f| f.delta.to_degrees()),
+            mean_delta_deg: mean(valid.iter().map(|f| f.delta.to_degrees())),
+            best_dist_projection: best.map_or(f64::NAN, |f| f.dist_projection),
+            best_length_tra: best.map_or(f64::NAN, |f| f.length_tra),
+            mover_share: facts.iter().filter(|f| f.mover).count() as f64 / facts.len().max(1) as f64,
+            mean_delta_deg_movers: mean(movers.iter().map(|f| f.delta.to_degrees())),
+            mean_child_minus_parent: mean(gains),
+            mean_oscillating_hinges: mean(facts.iter().map(|f| f.oscillating_hinges as f64)),
+            species: g.species,
+            evaluations,
+            wall_seconds,
+        }
+    }
+
+    pub(super) fn csv_row(&self) -> String {
+        format!(
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3}\n",
+            self.generation,
+            self.best_fitness,
+            self.mean_fitness,
+            self.median_fitness,
+            self.best_delta_deg,
+            self.mean_delta_deg,
+            self.best_dist_projection,
+            self.best_length_tra,
+            self.mover_share,
+            self.mean_delta_deg_movers,
+            self.mean_child_minus_parent,
+            self.mean_oscillating_hinges,
+            self.species,
+            self.evaluations,
+            self.wall_seconds
+        )
+    }
+}
+
+/// The mean of some numbers; NaN for none.
+fn mean(values: impl Iterator<Item = f64>) -> f64 {
+    let (sum, n) = values.fold((0.0, 0usize), |(s, n), v| (s + v, n + 1));
+    if n == 0 { f64::NAN } else { sum / n as f64 }
+}
