@@ -227,19 +227,80 @@ impl Default for DiagnosticsConfig {
     }
 }
 
+/// Which learner a run uses (`coordinator run --learner`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum LearnerName {
+    /// HyperNEAT: NEAT evolves CPPNs that are queried on the body's substrate (the paper's).
+    #[default]
+    Hyperneat,
+    /// Uniform draws from the direct encoding's box: the baseline every learner must beat.
+    Random,
+}
+
+impl LearnerName {
+    pub fn name(self) -> &'static str {
+        match self {
+            LearnerName::Hyperneat => "hyperneat",
+            LearnerName::Random => "random",
+        }
+    }
+}
+
+/// The direct encoding of a CPG, the search space of the learners other than HyperNEAT
+/// (`learner::direct`): which parameters are free, and the box they are drawn from.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DirectConfig {
+    /// Whether w_yx is free or −w_xy, as for the substrate.
+    pub oscillator_weights: OscillatorWeights,
+    /// Whether x_b → x_a is free or −(x_a → x_b), as for the substrate.
+    pub coupling_weights: CouplingWeights,
+    /// |w_xy| (and |w_yx|) at most this: an oscillator's angular frequency, in rad/s.
+    pub oscillator_weight_limit: f64,
+    /// |w_xo| at most this: with the state of order 1, the output's amplitude.
+    pub output_weight_limit: f64,
+    /// |bias_x|, |bias_y| and |bias_o| at most this.
+    pub bias_limit: f64,
+    /// |x_a → x_b| at most this.
+    pub coupling_limit: f64,
+}
+
+impl Default for DirectConfig {
+    fn default() -> Self {
+        DirectConfig {
+            oscillator_weights: OscillatorWeights::Antisymmetric,
+            coupling_weights: CouplingWeights::Independent,
+            oscillator_weight_limit: 4.0,
+            output_weight_limit: 2.0,
+            bias_limit: 1.0,
+            coupling_limit: 1.0,
+        }
+    }
+}
+
 /// Every learner parameter.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct ExperimentConfig {
+    /// The learner. Every learner has the budget of `evolution`: population × generations
+    /// evaluations, asked for in batches of the population's size.
+    pub learner: LearnerName,
     pub evolution: EvolutionConfig,
     pub mutation: MutationConfig,
     pub species: SpeciesConfig,
     pub cppn: CppnConfig,
     pub substrate: SubstrateConfig,
+    pub direct: DirectConfig,
     pub diagnostics: DiagnosticsConfig,
 }
 
 impl ExperimentConfig {
+    /// The evaluations of a run, for every learner: population × generations.
+    pub fn budget(&self) -> usize {
+        self.evolution.population * self.evolution.generations as usize
+    }
+
     /// Checks every value is usable, naming the first that is not.
     pub fn validate(&self) -> Result<(), String> {
         let e = &self.evolution;
@@ -296,6 +357,20 @@ impl ExperimentConfig {
         let d = self.diagnostics.mover_displacement_m;
         if !(d.is_finite() && d >= 0.0) {
             return Err(format!("diagnostics.mover_displacement_m must be a distance ≥ 0 in metres, not {d}"));
+        }
+        let x = &self.direct;
+        for (name, v) in [
+            ("direct.oscillator_weight_limit", x.oscillator_weight_limit),
+            ("direct.output_weight_limit", x.output_weight_limit),
+            ("direct.bias_limit", x.bias_limit),
+            ("direct.coupling_limit", x.coupling_limit),
+        ] {
+            if !(0.0..=protocol::controller::MAX_PARAMETER).contains(&v) {
+                return Err(format!("{name} must be a number from 0 to {:e}, not {v}", protocol::controller::MAX_PARAMETER));
+            }
+        }
+        if x.oscillator_weights == OscillatorWeights::Shared {
+            return Err("direct.oscillator_weights must be independent or antisymmetric (shared is a substrate setting)".into());
         }
         if self.cppn.hidden_activations.is_empty() {
             return Err("cppn.hidden_activations must list at least one activation".into());

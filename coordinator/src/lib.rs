@@ -1,8 +1,11 @@
-//! The dirloco learner: HyperNEAT over CPPNs that set a robot's CPG (paper §3.2-3.3).
+//! The dirloco coordinator: learners of a robot's CPG, HyperNEAT over CPPNs (paper §3.2-3.3)
+//! first, and the runs, suites, cluster and reports around them.
 //!
 //! # Layout
 //!
-//! * [`population`]: the evolution loop; start reading here.
+//! * [`learner`]: the ask/tell seam every learner sits behind, HyperNEAT and random search
+//!   behind it, and the direct encoding of a CPG.
+//! * [`population`]: HyperNEAT's evolution loop; start reading here.
 //! * [`genome`], [`innovation`], [`species`], [`activation`]: NEAT for CPPNs.
 //! * [`cppn`]: a genome as a network; [`substrate`]: querying it for a body's CPG.
 //! * [`evaluator`]: the seam where evaluations are computed: a local thread pool, or
@@ -25,6 +28,7 @@ pub mod evaluator;
 pub mod genome;
 pub mod innovation;
 pub mod launch;
+pub mod learner;
 pub mod plots;
 pub mod population;
 pub mod report;

@@ -144,13 +144,17 @@ enum Command {
         seed: u64,
         #[command(flatten)]
         shorter: Shorter,
+        /// The learner (default: the config's `learner`, hyperneat). Every learner gets the
+        /// same budget, population × generations evaluations, in batches of the population.
+        #[arg(long, value_enum)]
+        learner: Option<coordinator::config::LearnerName>,
         /// An experiment config TOML file (see experiments/default.toml).
         #[arg(long, value_name = "FILE.toml")]
         config: Option<PathBuf>,
         /// A sim profile TOML file (`worker profile` prints the default).
         #[arg(long, value_name = "FILE.toml")]
         profile: Option<PathBuf>,
-        /// Change one setting, after --config and --profile: `experiment.SECTION.KEY=VALUE`
+        /// Change one setting, after --config, --learner and --profile: `experiment.SECTION.KEY=VALUE`
         /// (e.g. experiment.mutation.weight_sigma=0.2) or `profile.SECTION.KEY=VALUE` (e.g.
         /// profile.servo.p_gain=2). Repeatable; stored in config.toml like every setting.
         #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -405,7 +409,7 @@ impl Observer for Bars {
 
 fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
-        Command::Run { robot, target, seed, shorter, config, profile, set, out, resume, cluster } => {
+        Command::Run { robot, target, seed, shorter, learner, config, profile, set, out, resume, cluster } => {
             let mut experiment = match &config {
                 None => ExperimentConfig::default(),
                 Some(p) => {
@@ -415,6 +419,9 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             };
             let mut sim = sim_profile(profile.as_deref())?;
             shorter.apply(&mut experiment, &mut sim);
+            if let Some(l) = learner {
+                experiment.learner = l;
+            }
             for assignment in &set {
                 match assignment.split_once('.') {
                     Some(("experiment", rest)) => experiment = protocol::settings::set(&experiment, rest).map_err(anyhow::Error::msg)?,

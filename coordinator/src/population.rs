@@ -1,7 +1,7 @@
 //! The evolution loop (neat-python's `Population`, paper §3.3):
 //!
 //! 1. Build each genome's CPPN and query the substrate for its CPG parameters.
-//! 2. Evaluate the batch (through any [`Evaluator`]).
+//! 2. Have them evaluated (the run loop does, through the ask/tell seam of [`crate::learner`]).
 //! 3. Sort the genomes into species; the threshold adapts.
 //! 4. Breed the next generation: elites copied, then per species, in proportion to its mean
 //!    fitness rank, children of tournament-selected parents, crossed over and mutated.
@@ -11,88 +11,15 @@
 
 use crate::config::ExperimentConfig;
 use crate::cppn::Cppn;
-use crate::evaluator::Evaluator;
-use crate::genome::{FIRST_HIDDEN, Genome, INITIAL_CONNECTIONS, Mutation};
+use crate::genome::{FIRST_HIDDEN, Genome, INITIAL_CONNECTIONS};
 use crate::innovation::Innovations;
+use crate::learner::{Making, Origin};
 use crate::species::Speciation;
 use crate::substrate::Substrate;
-use protocol::{CpgParams, EvaluationRequest, EvaluationResult};
+use protocol::CpgParams;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
-
-/// How an individual was made.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub enum Making {
-    /// A genome of the first generation.
-    Initial,
-    /// One of the previous generation's best, copied unchanged.
-    Elite,
-    /// A tournament winner copied without mutation.
-    Clone,
-    /// A tournament winner, mutated.
-    Mutant,
-    /// The crossover of two tournament winners, not mutated.
-    Crossover,
-    /// The crossover of two tournament winners, mutated.
-    CrossoverMutant,
-}
-
-impl Making {
-    pub fn name(self) -> &'static str {
-        match self {
-            Making::Initial => "initial",
-            Making::Elite => "elite",
-            Making::Clone => "clone",
-            Making::Mutant => "mutant",
-            Making::Crossover => "crossover",
-            Making::CrossoverMutant => "crossover_mutant",
-        }
-    }
-}
-
-/// An individual's descent: how it was made, from which individuals of the previous
-/// generation (the fitter parent first), that parent's fitness, and what its mutation changed.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Origin {
-    pub making: Making,
-    pub parents: [Option<u32>; 2],
-    /// The first parent's fitness (−∞ if its evaluation was invalid; NaN for `Initial`).
-    pub parent_fitness: f64,
-    /// What the mutation changed, for `Mutant` and `CrossoverMutant`; None for the others, and
-    /// for mutants bred before it was recorded (a run resumed from a version-2 checkpoint).
-    pub mutation: Option<Mutation>,
-}
-
-impl Origin {
-    const INITIAL: Origin = Origin { making: Making::Initial, parents: [None, None], parent_fitness: f64::NAN, mutation: None };
-}
-
-/// One evaluated generation.
-#[derive(Clone, Debug)]
-pub struct Generation {
-    pub number: u32,
-    pub genomes: Vec<Genome>,
-    /// How each genome was made.
-    pub origins: Vec<Origin>,
-    pub params: Vec<CpgParams>,
-    pub results: Vec<EvaluationResult>,
-    /// Eq. 5 per individual, −∞ for an invalid evaluation.
-    pub fitness: Vec<f64>,
-    pub species: usize,
-    pub threshold: f64,
-}
-
-impl Generation {
-    /// The index of the fittest individual (the first of equals).
-    pub fn best(&self) -> usize {
-        best_index(&self.fitness)
-    }
-}
-
-fn best_index(fitness: &[f64]) -> usize {
-    (0..fitness.len()).max_by(|&a, &b| by_fitness(fitness, a, b)).expect("a non-empty population")
-}
 
 /// Orders individuals by fitness; of equals, the earlier (lower index) counts as fitter.
 pub fn by_fitness(fitness: &[f64], a: usize, b: usize) -> std::cmp::Ordering {
@@ -135,34 +62,18 @@ impl Population {
         self.genomes.iter().map(|g| substrate.cpg_params(&Cppn::new(g, self.config.cppn.recurrent_passes))).collect()
     }
 
-    /// Evaluates the current generation: `request` turns CPG parameters into a request.
-    pub fn evaluate(
-        &mut self,
-        substrate: &Substrate,
-        request: impl Fn(CpgParams) -> EvaluationRequest,
-        evaluator: &mut dyn Evaluator,
-    ) -> anyhow::Result<Generation> {
-        let params = self.cpg_params(substrate);
-        let batch: Vec<EvaluationRequest> = params.iter().cloned().map(request).collect();
-        let results = evaluator.evaluate(self.generation, &batch)?;
-        anyhow::ensure!(results.len() == batch.len(), "the evaluator returned {} results for {} requests", results.len(), batch.len());
-        let fitness: Vec<f64> = results.iter().map(EvaluationResult::score).collect();
+    /// Sorts the evaluated generation into species and breeds the next one from its fitness
+    /// (Eq. 5 per individual, −∞ for an invalid evaluation); returns the number of species.
+    pub fn select_and_breed(&mut self, fitness: &[f64]) -> usize {
         self.speciation.speciate(&self.genomes, &self.config.species);
-        self.speciation.choose_representatives(&self.genomes, &fitness);
-        Ok(Generation {
-            number: self.generation,
-            genomes: self.genomes.clone(),
-            origins: self.origins.clone(),
-            params,
-            results,
-            fitness,
-            species: self.speciation.species.len(),
-            threshold: self.speciation.threshold,
-        })
+        self.speciation.choose_representatives(&self.genomes, fitness);
+        let species = self.speciation.species.len();
+        self.advance(fitness);
+        species
     }
 
     /// Breeds the next generation from the evaluated one's fitness.
-    pub fn advance(&mut self, fitness: &[f64]) {
+    fn advance(&mut self, fitness: &[f64]) {
         let e = self.config.evolution.clone();
         let n = self.genomes.len();
         self.innovations.new_generation();
@@ -232,12 +143,13 @@ impl Population {
     }
 }
 
-/// The population as version 2 of the checkpoint stored it, before `Origin::mutation` and
-/// `SubstrateConfig::coupling_weights`: read so that runs stopped then still resume, exactly
-/// (the first only records; the second did not exist, so it was `Independent`).
+/// The population as versions 2 and 3 of the checkpoint stored it, so that runs stopped then
+/// still resume, exactly. Version 2 predates `Origin::mutation` (it only records) and
+/// `SubstrateConfig::coupling_weights` (it did not exist, so it was `Independent`); version 3
+/// predates `ExperimentConfig::learner` and `direct` (every run was HyperNEAT's).
 pub mod legacy {
     use super::*;
-    use crate::config::{CouplingWeights, Coordinates, CppnConfig, DiagnosticsConfig, EvolutionConfig, MutationConfig, OscillatorWeights, SpeciesConfig, SubstrateConfig};
+    use crate::config::{CouplingWeights, Coordinates, CppnConfig, DiagnosticsConfig, EvolutionConfig, LearnerName, MutationConfig, OscillatorWeights, SpeciesConfig, SubstrateConfig};
 
     #[derive(Deserialize)]
     pub struct SubstrateConfigV2 {
@@ -255,18 +167,37 @@ pub mod legacy {
         diagnostics: DiagnosticsConfig,
     }
 
-    impl From<ExperimentConfigV2> for ExperimentConfig {
-        fn from(c: ExperimentConfigV2) -> ExperimentConfig {
+    #[derive(Deserialize)]
+    pub struct ExperimentConfigV3 {
+        evolution: EvolutionConfig,
+        mutation: MutationConfig,
+        species: SpeciesConfig,
+        cppn: CppnConfig,
+        substrate: SubstrateConfig,
+        diagnostics: DiagnosticsConfig,
+    }
+
+    impl From<ExperimentConfigV2> for ExperimentConfigV3 {
+        fn from(c: ExperimentConfigV2) -> ExperimentConfigV3 {
+            let substrate = SubstrateConfig {
+                coordinates: c.substrate.coordinates,
+                oscillator_weights: c.substrate.oscillator_weights,
+                coupling_weights: CouplingWeights::Independent,
+            };
+            ExperimentConfigV3 { evolution: c.evolution, mutation: c.mutation, species: c.species, cppn: c.cppn, substrate, diagnostics: c.diagnostics }
+        }
+    }
+
+    impl From<ExperimentConfigV3> for ExperimentConfig {
+        fn from(c: ExperimentConfigV3) -> ExperimentConfig {
             ExperimentConfig {
+                learner: LearnerName::Hyperneat,
                 evolution: c.evolution,
                 mutation: c.mutation,
                 species: c.species,
                 cppn: c.cppn,
-                substrate: SubstrateConfig {
-                    coordinates: c.substrate.coordinates,
-                    oscillator_weights: c.substrate.oscillator_weights,
-                    coupling_weights: CouplingWeights::Independent,
-                },
+                substrate: c.substrate,
+                direct: Default::default(),
                 diagnostics: c.diagnostics,
             }
         }
@@ -290,18 +221,43 @@ pub mod legacy {
         speciation: Speciation,
     }
 
-    impl From<PopulationV2> for Population {
-        fn from(p: PopulationV2) -> Population {
+    #[derive(Deserialize)]
+    pub struct PopulationV3 {
+        config: ExperimentConfigV3,
+        generation: u32,
+        genomes: Vec<Genome>,
+        origins: Vec<Origin>,
+        rng: ChaCha8Rng,
+        innovations: Innovations,
+        speciation: Speciation,
+    }
+
+    impl From<PopulationV2> for PopulationV3 {
+        fn from(p: PopulationV2) -> PopulationV3 {
             let origins = p
                 .origins
                 .into_iter()
                 .map(|o| Origin { making: o.making, parents: o.parents, parent_fitness: o.parent_fitness, mutation: None })
                 .collect();
-            Population {
+            PopulationV3 {
                 config: p.config.into(),
                 generation: p.generation,
                 genomes: p.genomes,
                 origins,
+                rng: p.rng,
+                innovations: p.innovations,
+                speciation: p.speciation,
+            }
+        }
+    }
+
+    impl From<PopulationV3> for Population {
+        fn from(p: PopulationV3) -> Population {
+            Population {
+                config: p.config.into(),
+                generation: p.generation,
+                genomes: p.genomes,
+                origins: p.origins,
                 rng: p.rng,
                 innovations: p.innovations,
                 speciation: p.speciation,
@@ -325,27 +281,12 @@ fn tournament(rng: &mut ChaCha8Rng, members: &[usize], fitness: &[f64], size: us
 #[cfg(test)]
 mod tests {
     use super::*;
-    use protocol::{Fitness, Layout, Validity};
+    use protocol::Layout;
 
     /// Scores a controller by how close its first oscillator's w_xy is to 3: a landscape the
     /// CPPN must learn, with negative fitness everywhere.
-    struct Toy;
-    impl Evaluator for Toy {
-        fn evaluate(&mut self, _generation: u32, batch: &[EvaluationRequest]) -> anyhow::Result<Vec<EvaluationResult>> {
-            Ok(batch
-                .iter()
-                .map(|r| {
-                    let w = r.controller.oscillators[0].w_xy;
-                    let f = -(w - 3.0).abs();
-                    EvaluationResult {
-                        trajectory: vec![],
-                        fitness: Some(Fitness { delta: 0.0, dist_projection: f, penalty: 0.0, length_tra: 1.0, fitness: f }),
-                        validity: Validity::Valid,
-                        sim_seconds: 0.0,
-                    }
-                })
-                .collect())
-        }
+    fn toy(params: &CpgParams) -> f64 {
+        -(params.oscillators[0].w_xy - 3.0).abs()
     }
 
     fn run(seed: u64, generations: u32) -> Vec<(Vec<Genome>, Vec<f64>)> {
@@ -355,14 +296,10 @@ mod tests {
         let mut p = Population::new(ExperimentConfig::default(), seed);
         let mut history = Vec::new();
         for _ in 0..generations {
-            let g = p.evaluate(
-                &substrate,
-                |controller| EvaluationRequest { body: body.clone(), controller, target_deg: 0.0, profile: Default::default() },
-                &mut Toy,
-            )
-            .unwrap();
-            p.advance(&g.fitness);
-            history.push((g.genomes, g.fitness));
+            let fitness: Vec<f64> = p.cpg_params(&substrate).iter().map(toy).collect();
+            let genomes = p.genomes.clone();
+            p.select_and_breed(&fitness);
+            history.push((genomes, fitness));
         }
         history
     }

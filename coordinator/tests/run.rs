@@ -323,9 +323,82 @@ fn a_run_stopped_under_checkpoint_version_2_resumes_exactly() {
     }
     assert!(unrecorded > 0, "generation 3 has mutants");
     assert_eq!(whole_rows.lines().count(), cut_rows.lines().count());
-    // The resumed run now has a version-3 checkpoint.
+    // The resumed run now has a checkpoint of today's version.
     let checkpoint = std::fs::read(cut.join("checkpoint.bin")).unwrap();
-    assert!(checkpoint.starts_with(b"dirloco-checkpoint/3\n"));
+    assert!(checkpoint.starts_with(b"dirloco-checkpoint/4\n"));
+    for dir in [whole, cut] {
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+}
+
+#[test]
+fn a_run_stopped_under_checkpoint_version_3_resumes_exactly() {
+    // Made by the code before the learner seam (the fixture's README): its config.toml has no
+    // `learner` or [direct], and its checkpoint holds a population and genome champions.
+    let fixture = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/checkpoint-v3");
+    let config: RunConfig = toml::from_str(&read(&fixture, "config.toml")).unwrap();
+    assert!(!read(&fixture, "config.toml").contains("learner"));
+    let cut = scratch("v3");
+    std::fs::create_dir_all(&cut).unwrap();
+    for f in ["body.json", "checkpoint.bin", "config.toml", "evaluations.csv", "generations.csv"] {
+        std::fs::copy(fixture.join(f), cut.join(f)).unwrap();
+    }
+    let outcome = resume(&config, &body(), &cut, &mut LocalEvaluator::new(2), &mut (), &AtomicBool::new(false)).unwrap();
+    assert_eq!(outcome.summaries.len(), 6);
+    let whole = scratch("v3-whole");
+    run(&config, &body(), &whole, &mut LocalEvaluator::new(2), &mut (), &AtomicBool::new(false)).unwrap();
+    assert_eq!(generations_without_time(&whole), generations_without_time(&cut));
+    for f in ["evaluations.csv", "best/genome.json", "best/controller.json", "best/trajectory.csv", "best/result.json"] {
+        assert_eq!(read(&whole, f), read(&cut, f), "{f}");
+    }
+    assert!(std::fs::read(cut.join("checkpoint.bin")).unwrap().starts_with(b"dirloco-checkpoint/4\n"));
+    for dir in [whole, cut] {
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+}
+
+#[test]
+fn random_search_runs_through_the_same_loop_resumes_exactly_and_stays_in_its_box() {
+    let mut config = small(7);
+    config.experiment.learner = coordinator::config::LearnerName::Random;
+    config.experiment.evolution.generations = 4;
+    let whole = scratch("random-whole");
+    let outcome = run(&config, &body(), &whole, &mut LocalEvaluator::new(1), &mut (), &AtomicBool::new(false)).unwrap();
+    assert_eq!(outcome.summaries.len(), 4);
+    assert!(read(&whole, "config.toml").contains("learner = \"random\""));
+    // Cut after 2 batches, resumed on more threads: the same run.
+    let cut = scratch("random-cut");
+    let stop = AtomicBool::new(false);
+    run(&config, &body(), &cut, &mut LocalEvaluator::new(2), &mut StopAfter(&stop, 2), &stop).unwrap();
+    resume(&config, &body(), &cut, &mut LocalEvaluator::new(3), &mut (), &AtomicBool::new(false)).unwrap();
+    for file in ["evaluations.csv", "best/genome.json", "best/controller.json", "best/trajectory.csv", "best/result.json"] {
+        assert_eq!(read(&whole, file), read(&cut, file), "{file}");
+    }
+    assert_eq!(generations_without_time(&whole), generations_without_time(&cut));
+    // Every candidate is a draw: no parents, no mutation, no species.
+    let evaluations = read(&whole, "evaluations.csv");
+    assert_eq!(evaluations.lines().count(), 1 + 4 * 8);
+    for row in evaluations.lines().skip(1) {
+        let f: Vec<&str> = row.split(',').collect();
+        assert_eq!((f[2], f[3], f[4], *f.last().unwrap()), ("sampled", "", "", ""), "{row}");
+    }
+    assert!(generations_without_time(&whole).lines().skip(1).all(|l| l.split(',').nth(12) == Some("0")));
+    // best/: the point in the direct encoding, and a controller inside the box.
+    let genotype: serde_json::Value = serde_json::from_str(&read(&whole, "best/genome.json")).unwrap();
+    assert_eq!(genotype["encoding"], "direct");
+    let params: protocol::CpgParams = serde_json::from_str(&read(&whole, "best/controller.json")).unwrap();
+    let limits = &config.experiment.direct;
+    for o in &params.oscillators {
+        assert!(o.w_xy.abs() <= limits.oscillator_weight_limit && o.w_yx == -o.w_xy && o.w_xo.abs() <= limits.output_weight_limit, "{o:?}");
+        assert!([o.bias_x, o.bias_y, o.bias_o].iter().all(|b| b.abs() <= limits.bias_limit) && o.gain == 1.0, "{o:?}");
+    }
+    assert!(params.couplings.iter().all(|c| c.weight.abs() <= limits.coupling_limit));
+    assert!(replay(&whole).unwrap().exact());
+    // A checkpoint of one learner does not resume as another.
+    let mut other = config.clone();
+    other.experiment.learner = coordinator::config::LearnerName::Hyperneat;
+    let err = resume(&other, &body(), &cut, &mut LocalEvaluator::new(1), &mut (), &AtomicBool::new(false)).unwrap_err();
+    assert!(format!("{err:#}").contains("experiment.learner: stored \"random\", now \"hyperneat\""), "{err:#}");
     for dir in [whole, cut] {
         std::fs::remove_dir_all(dir).unwrap();
     }
@@ -354,6 +427,8 @@ fn the_cli_refuses_bad_input_clearly() {
         (vec!["run", "spider9", "--target", "0", "--set", "experiment.mutation.sigma=0.2", "--out", out], "weight_sigma"),
         (vec!["run", "spider9", "--target", "0", "--set", "experiment.evolution.mutation_probability=2", "--out", out], "mutation_probability"),
         (vec!["run", "spider9", "--target", "0", "--set", "profile.servo.p_gain=fast", "--out", out], "p_gain"),
+        (vec!["run", "spider9", "--target", "0", "--learner", "annealing", "--out", out], "possible values: hyperneat, random"),
+        (vec!["run", "spider9", "--target", "0", "--set", "experiment.direct.bias_limit=-1", "--out", out], "direct.bias_limit"),
     ];
     for (args, needle) in cases {
         let o = Command::new(bin).args(&args).output().unwrap();

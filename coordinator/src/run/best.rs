@@ -1,9 +1,8 @@
 //! A run's best individuals: the champions kept while it learns, `best/` written from them,
 //! and read back for `replay` and the viewer.
 
-use crate::genome::Genome;
-use crate::population::Generation;
-use crate::run::RunConfig;
+use crate::learner::Genotype;
+use crate::run::{Batch, RunConfig};
 use anyhow::{Context, bail};
 use protocol::{CpgParams, EvaluationRequest, EvaluationResult, Sample};
 use serde::{Deserialize, Serialize};
@@ -15,7 +14,7 @@ use std::path::{Path, PathBuf};
 pub struct Champion {
     pub generation: u32,
     pub individual: usize,
-    pub genome: Genome,
+    pub genotype: Genotype,
     pub controller: CpgParams,
     pub result: EvaluationResult,
 }
@@ -26,18 +25,18 @@ impl Champion {
     }
 }
 
-/// Keeps the three fittest distinct genomes seen so far (earlier ones win ties). Elites come
-/// back every generation with the same result, so a genome already kept is skipped.
-pub(super) fn keep_champions(champions: &mut Vec<Champion>, g: &Generation) {
-    for i in 0..g.genomes.len() {
-        if g.results[i].fitness.is_none() || champions.iter().any(|c| c.genome == g.genomes[i]) {
+/// Keeps the three fittest distinct genotypes seen so far (earlier ones win ties). Elites
+/// come back every generation with the same result, so a genotype already kept is skipped.
+pub(super) fn keep_champions(champions: &mut Vec<Champion>, g: &Batch) {
+    for (i, candidate) in g.candidates.iter().enumerate() {
+        if g.results[i].fitness.is_none() || champions.iter().any(|c| c.genotype == candidate.genotype) {
             continue;
         }
         champions.push(Champion {
             generation: g.number,
             individual: i,
-            genome: g.genomes[i].clone(),
-            controller: g.params[i].clone(),
+            genotype: candidate.genotype.clone(),
+            controller: candidate.controller.clone(),
             result: g.results[i].clone(),
         });
     }
@@ -45,11 +44,16 @@ pub(super) fn keep_champions(champions: &mut Vec<Champion>, g: &Generation) {
     champions.truncate(3);
 }
 
-/// `best/`: the genome, its controller (the JSON `worker simulate --controller` reads), its
-/// trajectory and its result.
+/// `best/`: the genotype (`genome.json`: a CPPN's genome, or `{"encoding": "direct", "values":
+/// [...]}` in `learner::direct`'s order), its controller (the JSON `worker simulate
+/// --controller` reads), its trajectory and its result.
 pub(super) fn write_best(dir: &Path, best: &Champion) -> anyhow::Result<()> {
     std::fs::create_dir_all(dir)?;
-    write(&dir.join("genome.json"), &(serde_json::to_string_pretty(&best.genome)? + "\n"))?;
+    let genotype = match &best.genotype {
+        Genotype::Cppn(genome) => serde_json::to_string_pretty(genome)?,
+        Genotype::Direct(values) => serde_json::to_string_pretty(&serde_json::json!({"encoding": "direct", "values": values}))?,
+    };
+    write(&dir.join("genome.json"), &(genotype + "\n"))?;
     write(&dir.join("controller.json"), &(serde_json::to_string_pretty(&best.controller)? + "\n"))?;
     write(&dir.join("trajectory.csv"), &worker::output::trajectory_csv(&best.result.trajectory))?;
     let f = best.result.fitness.expect("champions are valid");

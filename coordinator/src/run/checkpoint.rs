@@ -1,29 +1,36 @@
 //! The checkpoint: everything a run needs to continue exactly where it stopped.
 
-use crate::population::Population;
+use crate::genome::Genome;
+use crate::learner::{Genotype, LearnerState};
+use crate::population::legacy::{PopulationV2, PopulationV3};
 use crate::run::{Champion, GenerationSummary};
 use anyhow::{Context, bail};
+use protocol::{CpgParams, EvaluationResult};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// The file a run resumes from.
 pub const CHECKPOINT: &str = "checkpoint.bin";
 // /2: descent (origins) in the population and the new summary columns. /3: what each
-// mutant's mutation changed (`Origin::mutation`); /2 is still read.
-const CHECKPOINT_MAGIC: &[u8] = b"dirloco-checkpoint/3\n";
+// mutant's mutation changed (`Origin::mutation`). /4: any learner's state, and champions of
+// any genotype. /2 and /3 are still read.
+const CHECKPOINT_MAGIC: &[u8] = b"dirloco-checkpoint/4\n";
+const CHECKPOINT_MAGIC_V3: &[u8] = b"dirloco-checkpoint/3\n";
 const CHECKPOINT_MAGIC_V2: &[u8] = b"dirloco-checkpoint/2\n";
 
-/// Everything a run needs to continue exactly where it stopped: written after every
-/// generation (atomically: a temporary file, then a rename), postcard after a magic line, so
-/// every float and the generator's state come back bit for bit.
+/// Everything a run needs to continue exactly where it stopped: written after every batch
+/// (atomically: a temporary file, then a rename), postcard after a magic line, so every float
+/// and the generator's state come back bit for bit.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Checkpoint {
-    /// Generations evaluated and written to the CSVs.
+    /// Batches (generations) evaluated and written to the CSVs.
     pub done: u32,
-    /// The learner's state for generation `done`: genomes, RNG, innovations, species.
-    pub population: Population,
+    /// The learner's state for batch `done`: for HyperNEAT its genomes, RNG, innovations and
+    /// species.
+    pub learner: LearnerState,
     pub summaries: Vec<GenerationSummary>,
     pub champions: Vec<Champion>,
+    /// Evaluations done: the rows of `evaluations.csv`.
     pub evaluations: usize,
     /// Wall seconds the run had taken when the checkpoint was written.
     pub wall_seconds: f64,
@@ -47,28 +54,60 @@ impl Checkpoint {
         if let Some(body) = bytes.strip_prefix(CHECKPOINT_MAGIC) {
             return Ok(Some(postcard::from_bytes(body).with_context(damaged)?));
         }
-        if let Some(body) = bytes.strip_prefix(CHECKPOINT_MAGIC_V2) {
-            let old: CheckpointV2 = postcard::from_bytes(body).with_context(damaged)?;
-            return Ok(Some(Checkpoint {
-                done: old.done,
-                population: old.population.into(),
-                summaries: old.summaries,
-                champions: old.champions,
-                evaluations: old.evaluations,
-                wall_seconds: old.wall_seconds,
-            }));
+        if let Some(body) = bytes.strip_prefix(CHECKPOINT_MAGIC_V3) {
+            let old: HyperNeatCheckpoint<PopulationV3> = postcard::from_bytes(body).with_context(damaged)?;
+            return Ok(Some(old.into()));
         }
-        bail!("{} is not a dirloco checkpoint of a version this coordinator reads (2 or 3)", path.display())
+        if let Some(body) = bytes.strip_prefix(CHECKPOINT_MAGIC_V2) {
+            let old: HyperNeatCheckpoint<PopulationV2> = postcard::from_bytes(body).with_context(damaged)?;
+            return Ok(Some(old.map_population(PopulationV3::from).into()));
+        }
+        bail!("{} is not a dirloco checkpoint of a version this coordinator reads (2 to 4)", path.display())
     }
 }
 
-/// Version 2 of the checkpoint: the same but for the population's origins.
+/// Versions 2 and 3 of the checkpoint, when every run was HyperNEAT's: the population in its
+/// form of then, and champions with a genome.
 #[derive(Deserialize)]
-struct CheckpointV2 {
+struct HyperNeatCheckpoint<P> {
     done: u32,
-    population: crate::population::legacy::PopulationV2,
+    population: P,
     summaries: Vec<GenerationSummary>,
-    champions: Vec<Champion>,
+    champions: Vec<GenomeChampion>,
     evaluations: usize,
     wall_seconds: f64,
+}
+
+impl<P> HyperNeatCheckpoint<P> {
+    fn map_population<Q>(self, f: impl FnOnce(P) -> Q) -> HyperNeatCheckpoint<Q> {
+        let population = f(self.population);
+        HyperNeatCheckpoint { done: self.done, population, summaries: self.summaries, champions: self.champions, evaluations: self.evaluations, wall_seconds: self.wall_seconds }
+    }
+}
+
+impl From<HyperNeatCheckpoint<PopulationV3>> for Checkpoint {
+    fn from(c: HyperNeatCheckpoint<PopulationV3>) -> Checkpoint {
+        Checkpoint {
+            done: c.done,
+            learner: LearnerState::HyperNeat(c.population.into()),
+            summaries: c.summaries,
+            champions: c
+                .champions
+                .into_iter()
+                .map(|g| Champion { generation: g.generation, individual: g.individual, genotype: Genotype::Cppn(g.genome), controller: g.controller, result: g.result })
+                .collect(),
+            evaluations: c.evaluations,
+            wall_seconds: c.wall_seconds,
+        }
+    }
+}
+
+/// A champion of versions 2 and 3: always a genome.
+#[derive(Deserialize)]
+struct GenomeChampion {
+    generation: u32,
+    individual: usize,
+    genome: Genome,
+    controller: CpgParams,
+    result: EvaluationResult,
 }

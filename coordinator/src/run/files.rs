@@ -1,14 +1,14 @@
 //! The run's CSV files: opened for appending after the rows a checkpoint covers, and the
 //! `evaluations.csv` row of one evaluation.
 
-use crate::population::{Generation, Making};
-use crate::run::EvaluationFacts;
+use crate::learner::Making;
+use crate::run::{Batch, EvaluationFacts};
 use anyhow::{Context, bail};
 use protocol::Validity;
 use std::path::Path;
 
-pub(super) fn evaluation_row(g: &Generation, i: usize, facts: &EvaluationFacts) -> String {
-    let (r, origin) = (&g.results[i], &g.origins[i]);
+pub(super) fn evaluation_row(g: &Batch, i: usize, facts: &EvaluationFacts) -> String {
+    let (r, origin) = (&g.results[i], &g.candidates[i].origin);
     let parent = |p: Option<u32>| p.map_or(String::new(), |p| p.to_string());
     let descent = format!("{},{},{}", origin.making.name(), parent(origin.parents[0]), parent(origin.parents[1]));
     let mutation = match (origin.mutation, origin.making) {

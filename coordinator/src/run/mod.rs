@@ -17,10 +17,9 @@ pub use summary::{EvaluationFacts, GenerationSummary};
 
 use crate::config::ExperimentConfig;
 use crate::evaluator::Evaluator;
-use crate::population::Population;
-use crate::substrate::Substrate;
+use crate::learner::{self, Candidate};
 use anyhow::{Context, bail};
-use protocol::{Body, EvaluationRequest, Layout, SimProfile, Validity};
+use protocol::{Body, EvaluationRequest, EvaluationResult, Layout, SimProfile, Validity};
 use serde::{Deserialize, Serialize};
 use std::io::Write;
 use std::path::Path;
@@ -38,6 +37,25 @@ pub struct RunConfig {
     pub seed: u64,
     pub experiment: ExperimentConfig,
     pub profile: SimProfile,
+}
+
+/// One evaluated batch: a generation, for HyperNEAT.
+#[derive(Clone, Debug)]
+pub struct Batch {
+    pub number: u32,
+    pub candidates: Vec<Candidate>,
+    pub results: Vec<EvaluationResult>,
+    /// Eq. 5 per individual, −∞ for an invalid evaluation.
+    pub fitness: Vec<f64>,
+    /// The species the learner sorted the batch into; 0 for learners without species.
+    pub species: usize,
+}
+
+impl Batch {
+    /// The index of the fittest individual (the first of equals).
+    pub fn best(&self) -> usize {
+        (0..self.fitness.len()).max_by(|&a, &b| crate::population::by_fitness(&self.fitness, a, b)).expect("a non-empty batch")
+    }
 }
 
 /// What a finished (or stopped) run reports.
@@ -134,7 +152,6 @@ fn drive(
     config.experiment.validate().map_err(anyhow::Error::msg).context("the experiment config")?;
     config.profile.validate()?;
     let layout = Layout::for_profile(body, &config.profile)?;
-    let substrate = Substrate::new(body, &layout, &config.experiment.substrate);
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     files::write(&out.join("config.toml"), &toml::to_string(config)?)?;
     files::write(&out.join("body.json"), &protocol::robot_file::to_json(body))?;
@@ -142,59 +159,53 @@ fn drive(
     // keeps its rows (padded with empty fields).
     const EVALUATION_HEADER: &str =
         "generation,individual,origin,parent1,parent2,fitness,delta_deg,dist_projection_m,penalty,length_tra_m,displacement_m,oscillating_hinges,valid,reason,mutation";
-    let population_size = config.experiment.evolution.population;
-    let (mut population, mut summaries, mut champions, mut evaluations, first, wall_before) = match checkpoint {
-        None => (Population::new(config.experiment.clone(), config.seed), Vec::new(), Vec::new(), 0, 0, 0.0),
-        Some(c) => (c.population, c.summaries, c.champions, c.evaluations, c.done, c.wall_seconds),
+    let (mut learner, mut summaries, mut champions, mut evaluations, first, wall_before) = match checkpoint {
+        None => (learner::start(&config.experiment, body, &layout, config.seed), Vec::new(), Vec::new(), 0, 0, 0.0),
+        Some(c) => (learner::restore(c.learner, &config.experiment, body, &layout)?, c.summaries, c.champions, c.evaluations, c.done, c.wall_seconds),
     };
     // Rows written after the checkpoint (a crash between the CSVs and the checkpoint) go: the
-    // generation is evaluated again, with the same result.
+    // batch is evaluated again, with the same result.
     let mut generations_csv = files::open(&out.join("generations.csv"), summary::GENERATION_HEADER, first as usize)?;
-    let mut evaluations_csv = files::open(&out.join("evaluations.csv"), EVALUATION_HEADER, first as usize * population_size)?;
+    let mut evaluations_csv = files::open(&out.join("evaluations.csv"), EVALUATION_HEADER, evaluations)?;
 
     let started = std::time::Instant::now();
-    let generations = config.experiment.evolution.generations;
+    let budget = config.experiment.budget();
     let mut interrupted = false;
-    for number in first..generations {
+    let mut number = first;
+    while evaluations < budget {
         if stop.load(Ordering::SeqCst) {
             interrupted = true;
             break;
         }
-        let request = |controller| EvaluationRequest {
-            body: body.clone(),
-            controller,
-            target_deg: config.target_deg,
-            profile: config.profile.clone(),
-        };
-        let g = population.evaluate(&substrate, request, evaluator)?;
-        evaluations += g.results.len();
-        let facts = EvaluationFacts::of(&g, body, &layout, config);
-        for i in 0..g.results.len() {
-            evaluations_csv.write_all(files::evaluation_row(&g, i, &facts[i]).as_bytes())?;
-            if let Validity::Invalid(why) = &g.results[i].validity {
-                tracing::info!(run = %out.display(), generation = g.number, individual = i, "invalid evaluation: {why}");
+        let candidates = learner.ask(budget - evaluations);
+        anyhow::ensure!(!candidates.is_empty(), "the learner proposed an empty batch with {} evaluations left", budget - evaluations);
+        let requests: Vec<EvaluationRequest> = candidates
+            .iter()
+            .map(|c| EvaluationRequest { body: body.clone(), controller: c.controller.clone(), target_deg: config.target_deg, profile: config.profile.clone() })
+            .collect();
+        let results = evaluator.evaluate(number, &requests)?;
+        anyhow::ensure!(results.len() == requests.len(), "the evaluator returned {} results for {} requests", results.len(), requests.len());
+        let told = learner.tell(&results)?;
+        let batch = Batch { number, fitness: results.iter().map(EvaluationResult::score).collect(), candidates, results, species: told.species };
+        evaluations += batch.results.len();
+        let facts = EvaluationFacts::of(&batch, body, &layout, config);
+        for i in 0..batch.results.len() {
+            evaluations_csv.write_all(files::evaluation_row(&batch, i, &facts[i]).as_bytes())?;
+            if let Validity::Invalid(why) = &batch.results[i].validity {
+                tracing::info!(run = %out.display(), generation = number, individual = i, "invalid evaluation: {why}");
             }
         }
         let wall_seconds = wall_before + started.elapsed().as_secs_f64();
-        let summary = GenerationSummary::of(&g, &facts, evaluations, wall_seconds);
+        let summary = GenerationSummary::of(&batch, &facts, evaluations, wall_seconds);
         generations_csv.write_all(summary.csv_row().as_bytes())?;
         generations_csv.flush()?;
         evaluations_csv.flush()?;
-        best::keep_champions(&mut champions, &g);
+        best::keep_champions(&mut champions, &batch);
         progress.generation(&summary, champions.first().map_or(f64::NEG_INFINITY, Champion::fitness));
         summaries.push(summary);
-        if number + 1 < generations {
-            population.advance(&g.fitness);
-        }
-        Checkpoint {
-            done: number + 1,
-            population: population.clone(),
-            summaries: summaries.clone(),
-            champions: champions.clone(),
-            evaluations,
-            wall_seconds,
-        }
-        .write(&out.join(CHECKPOINT))?;
+        number += 1;
+        Checkpoint { done: number, learner: learner.state(), summaries: summaries.clone(), champions: champions.clone(), evaluations, wall_seconds }
+            .write(&out.join(CHECKPOINT))?;
     }
     if let Some(best) = champions.first() {
         best::write_best(&out.join("best"), best)?;

@@ -1,8 +1,8 @@
 //! What a run records of each generation and each evaluation: `generations.csv`'s rows and
 //! the facts beside each result.
 
-use crate::population::{Generation, Making};
-use crate::run::RunConfig;
+use crate::learner::Making;
+use crate::run::{Batch, RunConfig};
 use protocol::{Body, Layout};
 use serde::{Deserialize, Serialize};
 
@@ -47,11 +47,11 @@ pub struct EvaluationFacts {
 
 impl EvaluationFacts {
     /// The facts of every individual of a generation.
-    pub fn of(g: &Generation, body: &Body, layout: &Layout, config: &RunConfig) -> Vec<EvaluationFacts> {
+    pub fn of(g: &Batch, body: &Body, layout: &Layout, config: &RunConfig) -> Vec<EvaluationFacts> {
         let threshold = config.experiment.diagnostics.mover_displacement_m;
         g.results
             .iter()
-            .zip(&g.params)
+            .zip(g.candidates.iter().map(|c| &c.controller))
             .map(|(r, params)| {
                 let displacement = match (r.fitness, r.trajectory.first(), r.trajectory.last()) {
                     (Some(_), Some(a), Some(b)) => (b.x - a.x).hypot(b.y - a.y),
@@ -67,14 +67,14 @@ impl EvaluationFacts {
 impl GenerationSummary {
     /// Summarises a generation. Means and the median are over valid evaluations; the best is
     /// the fittest individual (NaN figures if none was valid).
-    pub fn of(g: &Generation, facts: &[EvaluationFacts], evaluations: usize, wall_seconds: f64) -> Self {
+    pub fn of(g: &Batch, facts: &[EvaluationFacts], evaluations: usize, wall_seconds: f64) -> Self {
         let valid: Vec<&protocol::Fitness> = g.results.iter().filter_map(|r| r.fitness.as_ref()).collect();
         let mut fit: Vec<f64> = valid.iter().map(|f| f.fitness).collect();
         fit.sort_by(f64::total_cmp);
         let median = worker::bench::median(fit.clone());
         let best = g.results[g.best()].fitness;
         let movers: Vec<&protocol::Fitness> = g.results.iter().zip(facts).filter(|(_, f)| f.mover).filter_map(|(r, _)| r.fitness.as_ref()).collect();
-        let gains = g.results.iter().zip(&g.origins).filter(|(_, o)| !matches!(o.making, Making::Initial | Making::Elite)).filter_map(|(r, o)| {
+        let gains = g.results.iter().zip(g.candidates.iter().map(|c| &c.origin)).filter(|(_, o)| !matches!(o.making, Making::Initial | Making::Elite)).filter_map(|(r, o)| {
             let child = r.fitness?.fitness;
             o.parent_fitness.is_finite().then(|| child - o.parent_fitness)
         });

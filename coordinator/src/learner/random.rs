@@ -1,0 +1,56 @@
+//! Random search: every candidate a uniform draw from the direct encoding's box, independent
+//! of every result. The baseline a learner must beat to have learned anything.
+
+use super::direct::Encoding;
+use super::{Candidate, Genotype, Learner, LearnerState, Origin, Told};
+use crate::config::ExperimentConfig;
+use protocol::{Body, EvaluationResult, Layout};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+/// What random search keeps between batches: its generator.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RandomState {
+    rng: ChaCha8Rng,
+    /// The size of the batch last asked for, to check what it is told.
+    asked: usize,
+}
+
+pub struct RandomSearch {
+    state: RandomState,
+    encoding: Encoding,
+    batch: usize,
+}
+
+impl RandomSearch {
+    pub fn new(config: &ExperimentConfig, body: &Body, layout: &Layout, seed: u64) -> RandomSearch {
+        RandomSearch::restore(RandomState { rng: ChaCha8Rng::seed_from_u64(seed), asked: 0 }, config, body, layout)
+    }
+
+    pub fn restore(state: RandomState, config: &ExperimentConfig, body: &Body, layout: &Layout) -> RandomSearch {
+        RandomSearch { state, encoding: Encoding::new(body, layout, &config.direct), batch: config.evolution.population }
+    }
+}
+
+impl Learner for RandomSearch {
+    fn ask(&mut self, limit: usize) -> Vec<Candidate> {
+        let n = self.batch.min(limit);
+        self.state.asked = n;
+        (0..n)
+            .map(|_| {
+                let point = self.encoding.sample(&mut self.state.rng);
+                Candidate { controller: self.encoding.decode(&point), genotype: Genotype::Direct(point), origin: Origin::SAMPLED }
+            })
+            .collect()
+    }
+
+    fn tell(&mut self, results: &[EvaluationResult]) -> anyhow::Result<Told> {
+        anyhow::ensure!(results.len() == self.state.asked, "random search was told {} results for a batch of {}", results.len(), self.state.asked);
+        Ok(Told { species: 0 })
+    }
+
+    fn state(&self) -> LearnerState {
+        LearnerState::Random(self.state.clone())
+    }
+}
