@@ -236,6 +236,8 @@ pub enum LearnerName {
     Hyperneat,
     /// Uniform draws from the direct encoding's box: the baseline every learner must beat.
     Random,
+    /// CMA-ES on the direct encoding: a Gaussian search distribution adapted to the best half.
+    Cmaes,
 }
 
 impl LearnerName {
@@ -243,6 +245,7 @@ impl LearnerName {
         match self {
             LearnerName::Hyperneat => "hyperneat",
             LearnerName::Random => "random",
+            LearnerName::Cmaes => "cmaes",
         }
     }
 }
@@ -279,6 +282,23 @@ impl Default for DirectConfig {
     }
 }
 
+/// CMA-ES on the direct encoding (`learner::cmaes`); λ is `evolution.population`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CmaesConfig {
+    /// The initial step σ0, in units of each parameter's limit (the box is [−1, 1]).
+    pub initial_sigma: f64,
+    /// A sample outside the box is ranked by its fitness less this × its squared distance
+    /// from the box (in the same units).
+    pub boundary_penalty: f64,
+}
+
+impl Default for CmaesConfig {
+    fn default() -> Self {
+        CmaesConfig { initial_sigma: 0.3, boundary_penalty: 1.0 }
+    }
+}
+
 /// Every learner parameter.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
@@ -292,6 +312,7 @@ pub struct ExperimentConfig {
     pub cppn: CppnConfig,
     pub substrate: SubstrateConfig,
     pub direct: DirectConfig,
+    pub cmaes: CmaesConfig,
     pub diagnostics: DiagnosticsConfig,
 }
 
@@ -368,6 +389,13 @@ impl ExperimentConfig {
             if !(0.0..=protocol::controller::MAX_PARAMETER).contains(&v) {
                 return Err(format!("{name} must be a number from 0 to {:e}, not {v}", protocol::controller::MAX_PARAMETER));
             }
+        }
+        let c = &self.cmaes;
+        if !(c.initial_sigma.is_finite() && c.initial_sigma > 0.0) {
+            return Err(format!("cmaes.initial_sigma must be a positive number, not {}", c.initial_sigma));
+        }
+        if !(c.boundary_penalty.is_finite() && c.boundary_penalty >= 0.0) {
+            return Err(format!("cmaes.boundary_penalty must be a number ≥ 0, not {}", c.boundary_penalty));
         }
         if x.oscillator_weights == OscillatorWeights::Shared {
             return Err("direct.oscillator_weights must be independent or antisymmetric (shared is a substrate setting)".into());

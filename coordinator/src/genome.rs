@@ -6,6 +6,7 @@
 use crate::activation::Activation;
 use crate::config::{CppnConfig, MutationConfig, SpeciesConfig};
 use crate::innovation::Innovations;
+use crate::learner::gaussian;
 use rand::Rng;
 use rand::seq::IndexedRandom;
 use rand_chacha::ChaCha8Rng;
@@ -93,13 +94,6 @@ impl Mutation {
 /// A fresh weight: N(0, initial σ), within the weight limit.
 fn fresh_weight(rng: &mut ChaCha8Rng, mutation: &MutationConfig) -> f64 {
     gaussian(rng, mutation.initial_weight_sigma).clamp(-mutation.weight_limit, mutation.weight_limit)
-}
-
-/// A Gaussian draw (Box-Muller on the seeded generator, with pinned transcendentals).
-pub fn gaussian(rng: &mut ChaCha8Rng, sigma: f64) -> f64 {
-    let u1: f64 = 1.0 - rng.random::<f64>(); // (0, 1]
-    let u2: f64 = rng.random();
-    sigma * libm::sqrt(-2.0 * libm::log(u1)) * libm::cos(2.0 * std::f64::consts::PI * u2)
 }
 
 impl Genome {

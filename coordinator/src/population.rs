@@ -198,6 +198,7 @@ pub mod legacy {
                 cppn: c.cppn,
                 substrate: c.substrate,
                 direct: Default::default(),
+                cmaes: Default::default(),
                 diagnostics: c.diagnostics,
             }
         }

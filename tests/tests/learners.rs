@@ -54,3 +54,8 @@ fn hyperneat_gives_the_same_run_in_process_on_three_workers_and_after_kill_9() {
 fn random_search_gives_the_same_run_in_process_on_three_workers_and_after_kill_9() {
     same_everywhere("random");
 }
+
+#[test]
+fn cmaes_gives_the_same_run_in_process_on_three_workers_and_after_kill_9() {
+    same_everywhere("cmaes");
+}

@@ -4,12 +4,14 @@
 //! `view` see only this seam, so they work for every learner alike.
 //!
 //! - [`hyperneat`]: the paper's learner, NEAT over CPPNs queried on the body's substrate;
-//! - [`random`]: uniform draws from the [`direct`] encoding's box, the baseline.
+//! - [`random`]: uniform draws from the [`direct`] encoding's box, the baseline;
+//! - [`cmaes`]: CMA-ES on the direct encoding.
 //!
 //! **Invariant:** a learner does no IO and draws randomness only from its own seeded generator,
 //! which is part of its state; so the same seed and results give the same batches, and a
 //! restored state continues exactly.
 
+pub mod cmaes;
 pub mod direct;
 pub mod hyperneat;
 pub mod random;
@@ -18,6 +20,8 @@ use crate::config::{ExperimentConfig, LearnerName};
 use crate::genome::{Genome, Mutation};
 use crate::population::Population;
 use protocol::{Body, CpgParams, EvaluationResult, Layout};
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 /// How an individual was made.
@@ -114,6 +118,7 @@ pub trait Learner: Send {
 pub enum LearnerState {
     HyperNeat(Population),
     Random(random::RandomState),
+    Cmaes(cmaes::CmaState),
 }
 
 impl LearnerState {
@@ -121,8 +126,17 @@ impl LearnerState {
         match self {
             LearnerState::HyperNeat(_) => LearnerName::Hyperneat,
             LearnerState::Random(_) => LearnerName::Random,
+            LearnerState::Cmaes(_) => LearnerName::Cmaes,
         }
     }
+}
+
+/// A Gaussian draw (Box-Muller on the seeded generator, with pinned transcendentals, so that
+/// a learner's draws are the same on every machine).
+pub fn gaussian(rng: &mut ChaCha8Rng, sigma: f64) -> f64 {
+    let u1: f64 = 1.0 - rng.random::<f64>(); // (0, 1]
+    let u2: f64 = rng.random();
+    sigma * libm::sqrt(-2.0 * libm::log(u1)) * libm::cos(2.0 * std::f64::consts::PI * u2)
 }
 
 /// The learner `config` names, for `body`, from `seed`.
@@ -130,6 +144,7 @@ pub fn start(config: &ExperimentConfig, body: &Body, layout: &Layout, seed: u64)
     match config.learner {
         LearnerName::Hyperneat => Box::new(hyperneat::HyperNeat::new(config, body, layout, seed)),
         LearnerName::Random => Box::new(random::RandomSearch::new(config, body, layout, seed)),
+        LearnerName::Cmaes => Box::new(cmaes::Cmaes::new(config, body, layout, seed)),
     }
 }
 
@@ -145,5 +160,6 @@ pub fn restore(state: LearnerState, config: &ExperimentConfig, body: &Body, layo
     Ok(match state {
         LearnerState::HyperNeat(population) => Box::new(hyperneat::HyperNeat::restore(population, config, body, layout)),
         LearnerState::Random(state) => Box::new(random::RandomSearch::restore(state, config, body, layout)),
+        LearnerState::Cmaes(state) => Box::new(cmaes::Cmaes::restore(state, config, body, layout)),
     })
 }
