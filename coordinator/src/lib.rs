@@ -13,7 +13,8 @@
 //! * [`run`]: one learning run and its folder; [`plots`]: its figures; [`launch`]: several
 //!   runs at once over one pool; [`suite`]: the grid of robots × targets × seeds; [`report`]:
 //!   the paper's figures and table from a suite; [`viewer`]: an HTML replay of a run's best.
-//! * [`compare`]: runs side by side over a window of generations (`coordinator compare`).
+//! * [`compare`]: runs side by side over a window of generations (`coordinator compare`);
+//!   [`curves`]: best-so-far fitness against evaluations, to compare learners.
 //! * [`table`]: a run folder's CSV read back by its header.
 //! * [`config`]: every learner parameter.
 //!
@@ -24,6 +25,7 @@ pub mod cluster;
 pub mod compare;
 pub mod config;
 pub mod cppn;
+pub mod curves;
 pub mod evaluator;
 pub mod genome;
 pub mod innovation;

@@ -103,6 +103,60 @@ where
     Ok(())
 }
 
+/// One learner's line on a best-so-far figure: (evaluations, fitness), the mean over its
+/// repeats and their lowest and highest.
+#[derive(Clone, Debug)]
+pub struct CurveLine {
+    pub label: String,
+    pub mean: Vec<(f64, f64)>,
+    pub low: Vec<(f64, f64)>,
+    pub high: Vec<(f64, f64)>,
+}
+
+/// Writes `<name>.png` and `<name>.svg`: best-so-far fitness against evaluations, one line per
+/// learner (the mean over repeats, thin lines their range).
+pub fn best_so_far_figure(dir: &Path, name: &str, lines: &[CurveLine], title: &str) -> anyhow::Result<()> {
+    register_font();
+    let size = (900, 560);
+    let err = |what: String, e: Box<dyn std::error::Error>| anyhow::anyhow!("drawing {what}: {e}");
+    let png = dir.join(format!("{name}.png"));
+    let svg = dir.join(format!("{name}.svg"));
+    curve_lines(&BitMapBackend::new(&png, size).into_drawing_area(), lines, title).map_err(|e| err(png.display().to_string(), e))?;
+    curve_lines(&SVGBackend::new(&svg, size).into_drawing_area(), lines, title).map_err(|e| err(svg.display().to_string(), e))?;
+    Ok(())
+}
+
+fn curve_lines<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, lines: &[CurveLine], title: &str) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    area.fill(&WHITE)?;
+    let all = || lines.iter().flat_map(|l| l.low.iter().chain(&l.high).chain(&l.mean));
+    let last = all().map(|p| p.0).fold(1.0, f64::max);
+    let (lo, hi) = all().map(|p| p.1).filter(|v| v.is_finite()).fold((0.0f64, 0.1f64), |(a, b), v| (a.min(v), b.max(v)));
+    let pad = 0.05 * (hi - lo);
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, ("sans-serif", 22))
+        .margin(15)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..last, (lo - pad)..(hi + pad))?;
+    chart.configure_mesh().x_desc("evaluations").y_desc("best fitness so far").label_style(("sans-serif", 14)).draw()?;
+    for (k, line) in lines.iter().enumerate() {
+        let colour = LINE_COLOURS[k % LINE_COLOURS.len()];
+        for range in [&line.low, &line.high] {
+            chart.draw_series(LineSeries::new(range.iter().copied(), colour.mix(0.4).stroke_width(1)))?;
+        }
+        chart
+            .draw_series(LineSeries::new(line.mean.iter().copied(), colour.stroke_width(3)))?
+            .label(line.label.clone())
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(3)));
+    }
+    chart.configure_series_labels().position(SeriesLabelPosition::LowerRight).background_style(WHITE).border_style(BLACK).label_font(("sans-serif", 14)).draw()?;
+    area.present()?;
+    Ok(())
+}
+
 /// Writes `<name>.png` and `<name>.svg`: one small Fig. 4 per robot (its mean δ per target
 /// against generation), three to a row, as the paper's Fig. 4 shows its nine robots.
 pub fn delta_grid(dir: &Path, name: &str, panels: &[(String, Vec<DeltaLine>)], title: &str) -> anyhow::Result<()> {

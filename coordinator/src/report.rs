@@ -8,8 +8,10 @@
 //! * A table per robot × target: the best individual's fitness, δ, distProjection, speed
 //!   (distProjection over the evaluation's duration) and lengthTra, mean ± sd over repeats.
 
+use crate::config::LearnerName;
 use crate::plots::{self, DeltaLine};
 use crate::run::{Champion, Checkpoint, RunConfig};
+use crate::curves;
 use crate::suite::{SUITE_FILE, SuiteConfig};
 use anyhow::{Context, bail};
 use std::collections::BTreeMap;
@@ -23,8 +25,11 @@ pub struct RunState {
     pub robot: String,
     pub target_deg: f64,
     pub seed: u64,
+    pub learner: LearnerName,
     /// Generations done, of how many; None when the run has no checkpoint yet.
     pub progress: Option<(u32, u32)>,
+    /// The run's budget of evaluations.
+    budget: usize,
     checkpoint: Option<Checkpoint>,
     duration_seconds: f64,
 }
@@ -54,9 +59,9 @@ fn find_runs(dir: &Path) -> anyhow::Result<Vec<RunState>> {
     let mut expected: Vec<(String, Option<RunConfig>)> = Vec::new();
     if dir.join(SUITE_FILE).is_file() {
         let suite = SuiteConfig::load(&dir.join(SUITE_FILE))?;
-        for (robot, target, seed) in suite.cells() {
-            let robot_name = protocol::robot_file::builtin(robot).map_or_else(|| robot_stem(robot), |b| b.name.clone());
-            expected.push((crate::launch::run_name(&robot_name, target, seed), Some(suite.run_config(&robot_name, target, seed))));
+        for cell in suite.cells() {
+            let robot_name = protocol::robot_file::builtin(cell.robot).map_or_else(|| robot_stem(cell.robot), |b| b.name.clone());
+            expected.push((cell.name(&robot_name), Some(suite.run_config(&robot_name, &cell))));
         }
     } else {
         let entries = std::fs::read_dir(dir).with_context(|| format!("reading {}", dir.display()))?;
@@ -79,7 +84,9 @@ fn find_runs(dir: &Path) -> anyhow::Result<Vec<RunState>> {
             robot: config.robot.clone(),
             target_deg: config.target_deg,
             seed: config.seed,
+            learner: config.experiment.learner,
             progress: checkpoint.as_ref().map(|c| (c.done, generations)),
+            budget: config.experiment.budget(),
             checkpoint,
             duration_seconds: config.profile.timing.duration_seconds,
         });
@@ -103,17 +110,35 @@ pub fn write(dir: &Path) -> anyhow::Result<ReportSummary> {
             robots.push(r.robot.clone());
         }
     }
+    // Learners in the order they first appear; with more than one, each robot × target is
+    // split by learner, and the learners are compared per evaluation.
+    let mut learners: Vec<LearnerName> = Vec::new();
+    for r in &runs {
+        if !learners.contains(&r.learner) {
+            learners.push(r.learner);
+        }
+    }
+    let several = learners.len() > 1;
+    let learner_index = |l: LearnerName| learners.iter().position(|&m| m == l).expect("listed above");
     let mut rows = Vec::new();
+    let mut comparison = Vec::new();
     let mut html_sections = String::new();
+    let mut html_learners = String::new();
     let mut grid: Vec<(String, Vec<DeltaLine>)> = Vec::new();
     for robot in &robots {
         let mine: Vec<&RunState> = runs.iter().filter(|r| &r.robot == robot).collect();
         let mut by_target: BTreeMap<i64, Vec<&RunState>> = BTreeMap::new();
+        let mut by_cell: BTreeMap<(i64, usize), Vec<&RunState>> = BTreeMap::new();
         for r in &mine {
-            by_target.entry((r.target_deg * 1000.0).round() as i64).or_default().push(r);
+            let key = (r.target_deg * 1000.0).round() as i64;
+            by_target.entry(key).or_default().push(r);
+            by_cell.entry((key, learner_index(r.learner))).or_default().push(r);
         }
+        let label = |group: &[&RunState]| {
+            if several { format!("{:+}° {}", group[0].target_deg, group[0].learner.name()) } else { format!("{:+}°", group[0].target_deg) }
+        };
         // Fig. 4.
-        let lines: Vec<DeltaLine> = by_target
+        let lines: Vec<DeltaLine> = by_cell
             .values()
             .map(|group| {
                 let longest = group.iter().filter_map(|r| r.checkpoint.as_ref()).map(|c| c.summaries.len()).max().unwrap_or(0);
@@ -124,14 +149,14 @@ pub fn write(dir: &Path) -> anyhow::Result<ReportSummary> {
                     (!values.is_empty()).then(|| (g as u32, values.iter().sum::<f64>() / values.len() as f64))
                 };
                 DeltaLine {
-                    label: format!("{:+}°", group[0].target_deg),
+                    label: label(group),
                     points: (0..longest).filter_map(|g| mean_at(g, |s| s.mean_delta_deg)).collect(),
                     movers: (0..longest).filter_map(|g| mean_at(g, |s| s.mover_share)).collect(),
                 }
             })
             .collect();
         let fig4 = format!("fig4_{robot}");
-        let repeats = by_target.values().map(|g| g.len()).max().unwrap_or(0);
+        let repeats = by_cell.values().map(|g| g.len()).max().unwrap_or(0);
         plots::delta_by_target(&out, &fig4, &lines, &format!("{robot}: mean δ of the population, averaged over up to {repeats} repeats"))?;
         // Fig. 5 as the paper draws it: the best path per target, in the robot's frame.
         let framed: Vec<plots::FramedPath> = by_target
@@ -158,13 +183,29 @@ pub fn write(dir: &Path) -> anyhow::Result<ReportSummary> {
             let with_data = group.iter().filter(|r| r.checkpoint.is_some()).count();
             plots::trajectories_figure(&out, &fig5, &best3, target, &format!("{robot}, target {target:+}°: best 3 of {with_data} run(s)"))?;
             let _ = writeln!(html_sections, "<img src=\"{fig5}.png\" alt=\"Fig. 5, {robot} {target:+}\" width=\"360\">");
+        }
+        html_sections.push_str("</div>\n");
+        // The table, per target (and learner).
+        for group in by_cell.values() {
             let bests: Vec<(&Champion, f64)> = group
                 .iter()
                 .filter_map(|r| r.checkpoint.as_ref().and_then(|c| c.champions.first()).map(|c| (c, r.duration_seconds)))
                 .collect();
-            rows.push(TableRow { robot: robot.clone(), target, bests: bests.iter().map(|(c, d)| Best::of(c, *d)).collect(), of: group.len() });
+            let name = if several { format!("{robot} · {}", group[0].learner.name()) } else { robot.clone() };
+            rows.push(TableRow { robot: name, target: group[0].target_deg, bests: bests.iter().map(|(c, d)| Best::of(c, *d)).collect(), of: group.len() });
         }
-        html_sections.push_str("</div>\n");
+        // The learners per evaluation.
+        if several {
+            for (&key, group) in &by_target {
+                let target = group[0].target_deg;
+                let cells: Vec<&Vec<&RunState>> = by_cell.iter().filter(|((k, _), _)| *k == key).map(|(_, g)| g).collect();
+                let name = format!("learners_{}", crate::launch::key_safe(&format!("{robot}_t{target}")));
+                let lines: Vec<plots::CurveLine> = cells.iter().map(|g| curve_line(g)).collect();
+                plots::best_so_far_figure(&out, &name, &lines, &format!("{robot}, target {target:+}°: best fitness so far, mean and range over repeats"))?;
+                let _ = writeln!(html_learners, "<img src=\"{name}.png\" alt=\"learners, {robot} {target:+}\" width=\"540\">");
+                comparison.extend(compare_learners(robot, target, &cells));
+            }
+        }
     }
     plots::delta_grid(&out, "fig4", &grid, "Fig. 4: the population's mean δ per target, averaged over the repeats")?;
     let complete = runs.iter().filter(|r| r.progress.is_some_and(|(d, g)| d >= g)).count();
@@ -172,10 +213,139 @@ pub fn write(dir: &Path) -> anyhow::Result<ReportSummary> {
     let missing: Vec<String> = runs.iter().filter(|r| r.progress.is_none()).map(|r| r.name.clone()).collect();
     let summary = ReportSummary { dir: out.clone(), runs: runs.len(), complete, partial, missing };
 
+    if several {
+        write_file(&out.join("learners.csv"), &learners_csv(&comparison))?;
+        write_file(&out.join("learners.md"), &learners_markdown(&comparison))?;
+        let _ = write!(
+            html_sections,
+            "<h2>Learners per evaluation</h2>\n<p>Best fitness so far against evaluations (<a href=\"learners.md\">table</a>, <a href=\"learners.csv\">CSV</a>):</p>\n<div class=\"row\">\n{html_learners}</div>\n"
+        );
+    }
     write_file(&out.join("summary.csv"), &table_csv(&rows))?;
     write_file(&out.join("summary.md"), &(status_markdown(&summary) + "\n" + &table_markdown(&rows)))?;
     write_file(&out.join("index.html"), &index_html(dir, &summary, &rows, &html_sections))?;
     Ok(summary)
+}
+
+/// The runs' best-so-far curves as one line: the mean and range over the runs that reached
+/// each batch's evaluation count.
+fn curve_line(group: &[&RunState]) -> plots::CurveLine {
+    let curves: Vec<Vec<curves::Point>> = group.iter().filter_map(|r| r.checkpoint.as_ref()).map(|c| curves::best_so_far(&c.summaries)).collect();
+    let mut marks: Vec<usize> = curves.iter().flatten().map(|p| p.evaluations).collect();
+    marks.sort_unstable();
+    marks.dedup();
+    let mut line = plots::CurveLine { label: group[0].learner.name().to_string(), mean: vec![], low: vec![], high: vec![] };
+    for e in marks {
+        let values: Vec<f64> = curves.iter().filter_map(|c| curves::at(c, e)).map(|p| p.fitness).collect();
+        if values.is_empty() {
+            continue;
+        }
+        let x = e as f64;
+        line.mean.push((x, values.iter().sum::<f64>() / values.len() as f64));
+        line.low.push((x, values.iter().copied().fold(f64::INFINITY, f64::min)));
+        line.high.push((x, values.iter().copied().fold(f64::NEG_INFINITY, f64::max)));
+    }
+    line
+}
+
+/// One learner on one robot and target, per evaluation.
+struct LearnerRow {
+    robot: String,
+    target: f64,
+    learner: String,
+    runs: usize,
+    /// At a quarter, half and all of the budget: (evaluations, mean fitness, δ, distProjection
+    /// of the best so far), None where no run has got that far.
+    marks: Vec<(usize, Option<(f64, f64, f64)>)>,
+    /// Evaluations to reach 50% and 90% of HyperNEAT's final best (mean over its runs): per
+    /// run, None for a run that never does; the whole None without HyperNEAT runs.
+    to_reach: Option<[Vec<Option<usize>>; 2]>,
+}
+
+fn compare_learners(robot: &str, target: f64, cells: &[&Vec<&RunState>]) -> Vec<LearnerRow> {
+    let curves_of = |g: &[&RunState]| -> Vec<Vec<curves::Point>> { g.iter().filter_map(|r| r.checkpoint.as_ref()).map(|c| curves::best_so_far(&c.summaries)).collect() };
+    let reference: Option<f64> = cells.iter().find(|g| g[0].learner == LearnerName::Hyperneat).and_then(|g| {
+        let finals: Vec<f64> = curves_of(g).iter().filter_map(|c| c.last().map(|p| p.fitness)).collect();
+        (!finals.is_empty()).then(|| finals.iter().sum::<f64>() / finals.len() as f64)
+    });
+    cells
+        .iter()
+        .map(|g| {
+            let curves = curves_of(g);
+            let budget = g.iter().map(|r| r.budget).max().unwrap_or(0);
+            let marks = [budget / 4, budget / 2, budget]
+                .into_iter()
+                .map(|e| {
+                    let at: Vec<curves::Point> = curves.iter().filter_map(|c| curves::at(c, e)).collect();
+                    let mean = |f: fn(&curves::Point) -> f64| at.iter().map(f).sum::<f64>() / at.len() as f64;
+                    (e, (!at.is_empty()).then(|| (mean(|p| p.fitness), mean(|p| p.delta_deg), mean(|p| p.dist_projection))))
+                })
+                .collect();
+            let to_reach = reference.map(|best| [0.5, 0.9].map(|share| curves.iter().map(|c| curves::to_reach(c, share * best)).collect()));
+            LearnerRow { robot: robot.to_string(), target, learner: g[0].learner.name().to_string(), runs: curves.len(), marks, to_reach }
+        })
+        .collect()
+}
+
+/// Evaluations to reach a fitness over the runs: their mean if every run got there, else ∞
+/// and how many did.
+fn reach_cell(runs: &[Option<usize>]) -> String {
+    let reached: Vec<usize> = runs.iter().flatten().copied().collect();
+    match (reached.len(), runs.len()) {
+        (_, 0) => "–".into(),
+        (k, n) if k == n => format!("{:.0}", reached.iter().sum::<usize>() as f64 / n as f64),
+        (k, n) => format!("∞ ({k} of {n} runs reached it)"),
+    }
+}
+
+fn learners_markdown(rows: &[LearnerRow]) -> String {
+    let mut s = String::from("| robot | target | learner | runs |");
+    let marks: Vec<usize> = rows.first().map_or(vec![], |r| r.marks.iter().map(|m| m.0).collect());
+    for e in &marks {
+        let _ = write!(s, " best at {e}: fitness, δ (°), distProjection (m) |");
+    }
+    s.push_str(" evaluations to 50% of HyperNEAT's final best | to 90% |\n|---|---|---|---|");
+    s.push_str(&"---|".repeat(marks.len() + 2));
+    s.push('\n');
+    for r in rows {
+        let _ = write!(s, "| {} | {:+}° | {} | {} |", r.robot, r.target, r.learner, r.runs);
+        for (_, m) in &r.marks {
+            match m {
+                Some((f, d, p)) => {
+                    let _ = write!(s, " {f:.4}, {d:.1}, {p:.3} |");
+                }
+                None => s.push_str(" – |"),
+            }
+        }
+        match &r.to_reach {
+            Some([half, most]) => {
+                let _ = write!(s, " {} | {} |", reach_cell(half), reach_cell(most));
+            }
+            None => s.push_str(" – | – |"),
+        }
+        s.push('\n');
+    }
+    s.push_str("\nThe best individual so far after that many evaluations (of the batch that ended by then), the mean over runs; HyperNEAT's final best is the mean of its runs' last best so far.\n");
+    s
+}
+
+fn learners_csv(rows: &[LearnerRow]) -> String {
+    let mut s = String::from("robot,target_deg,learner,runs,evaluations,best_fitness,best_delta_deg,best_dist_projection_m,evaluations_to_50pct_of_hyperneat,evaluations_to_90pct_of_hyperneat\n");
+    for r in rows {
+        let mean_or_empty = |runs: &[Option<usize>]| {
+            let reached: Vec<usize> = runs.iter().flatten().copied().collect();
+            if reached.len() == runs.len() && !runs.is_empty() { format!("{}", reached.iter().sum::<usize>() as f64 / runs.len() as f64) } else { "inf".into() }
+        };
+        let reach = match &r.to_reach {
+            Some([half, most]) => format!("{},{}", mean_or_empty(half), mean_or_empty(most)),
+            None => ",".into(),
+        };
+        for (e, m) in &r.marks {
+            let values = m.map_or(",,".to_string(), |(f, d, p)| format!("{f},{d},{p}"));
+            let _ = writeln!(s, "{},{},{},{},{e},{values},{reach}", r.robot, r.target, r.learner, r.runs);
+        }
+    }
+    s
 }
 
 fn write_file(path: &Path, text: &str) -> anyhow::Result<()> {

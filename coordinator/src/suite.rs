@@ -1,7 +1,7 @@
 //! A suite: the grid of robots × targets × repeats (seeds) of the paper's experiment, every
 //! run in its own folder under the suite's, all learning at once over one worker pool.
 
-use crate::config::ExperimentConfig;
+use crate::config::{ExperimentConfig, LearnerName};
 use crate::launch::{self, PlannedRun};
 use crate::run::RunConfig;
 use anyhow::{Context, bail};
@@ -21,6 +21,31 @@ pub struct Grid {
     pub repeats: u32,
     #[serde(default = "one")]
     pub first_seed: u64,
+    /// Learners to compare: every cell is run by each, in `<robot>_t<target>_s<seed>_<learner>`.
+    /// Empty: the experiment's one learner, in `<robot>_t<target>_s<seed>`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub learners: Vec<LearnerName>,
+}
+
+/// One run of the grid: a robot as the suite file gives it, a target, a seed, and the learner
+/// when the suite compares learners.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Cell<'a> {
+    pub robot: &'a str,
+    pub target: f64,
+    pub seed: u64,
+    pub learner: Option<LearnerName>,
+}
+
+impl Cell<'_> {
+    /// The run's name (and folder), for the robot's name.
+    pub fn name(&self, robot_name: &str) -> String {
+        let name = launch::run_name(robot_name, self.target, self.seed);
+        match self.learner {
+            Some(l) => format!("{name}_{}", l.name()),
+            None => name,
+        }
+    }
 }
 
 fn one() -> u64 {
@@ -69,18 +94,31 @@ impl SuiteConfig {
         Ok(())
     }
 
-    /// The grid's cells in order, robot by robot, target by target, seed by seed: the robot as
-    /// the file gives it, the target and the seed.
-    pub fn cells(&self) -> impl Iterator<Item = (&str, f64, u64)> + '_ {
+    /// The grid's cells in order, robot by robot, target by target, seed by seed, learner by
+    /// learner.
+    pub fn cells(&self) -> Vec<Cell<'_>> {
         let g = &self.suite;
-        g.robots.iter().flat_map(move |robot| {
-            g.targets.iter().flat_map(move |&target| (0..g.repeats).map(move |k| (robot.as_str(), target, g.first_seed + k as u64)))
-        })
+        let learners: Vec<Option<LearnerName>> = if g.learners.is_empty() { vec![None] } else { g.learners.iter().copied().map(Some).collect() };
+        let mut cells = Vec::new();
+        for robot in &g.robots {
+            for &target in &g.targets {
+                for k in 0..g.repeats {
+                    for &learner in &learners {
+                        cells.push(Cell { robot, target, seed: g.first_seed + k as u64, learner });
+                    }
+                }
+            }
+        }
+        cells
     }
 
     /// The config of one run of the suite.
-    pub fn run_config(&self, robot_name: &str, target_deg: f64, seed: u64) -> RunConfig {
-        RunConfig { robot: robot_name.to_string(), target_deg, seed, experiment: self.experiment.clone(), profile: self.profile.clone() }
+    pub fn run_config(&self, robot_name: &str, cell: &Cell) -> RunConfig {
+        let mut experiment = self.experiment.clone();
+        if let Some(l) = cell.learner {
+            experiment.learner = l;
+        }
+        RunConfig { robot: robot_name.to_string(), target_deg: cell.target, seed: cell.seed, experiment, profile: self.profile.clone() }
     }
 
     /// Every run of the grid, in [`SuiteConfig::cells`] order, each in
@@ -93,10 +131,10 @@ impl SuiteConfig {
             bodies.push((robot, body));
         }
         let mut runs = Vec::new();
-        for (robot, target, seed) in self.cells() {
-            let body = &bodies.iter().find(|(r, _)| *r == robot).expect("loaded above").1;
-            let name = launch::run_name(&body.name, target, seed);
-            let config = self.run_config(&body.name, target, seed);
+        for cell in self.cells() {
+            let body = &bodies.iter().find(|(r, _)| *r == cell.robot).expect("loaded above").1;
+            let name = cell.name(&body.name);
+            let config = self.run_config(&body.name, &cell);
             runs.push(PlannedRun { out: out.join(&name), name, config, body: body.clone(), resume: false });
         }
         let mut names: Vec<&str> = runs.iter().map(|r| r.name.as_str()).collect();
@@ -191,6 +229,21 @@ mod tests {
     }
 
     #[test]
+    fn a_learners_axis_runs_every_cell_by_each_learner_in_its_own_folder() {
+        let s = load("[suite]\nrobots = [\"gecko7\"]\ntargets = [0.0, 20.0]\nrepeats = 2\nlearners = [\"hyperneat\", \"cmaes\"]\n").unwrap();
+        let runs = s.plan(Path::new("/x"), Path::new(".")).unwrap();
+        let names: Vec<&str> = runs.iter().map(|r| r.name.as_str()).collect();
+        assert_eq!(names[..4], ["gecko7_t0_s1_hyperneat", "gecko7_t0_s1_cmaes", "gecko7_t0_s2_hyperneat", "gecko7_t0_s2_cmaes"]);
+        assert_eq!(runs.len(), 8);
+        assert_eq!(runs[1].config.experiment.learner, LearnerName::Cmaes);
+        assert_eq!(runs[0].config.experiment.learner, LearnerName::Hyperneat);
+        // Without the axis: the experiment's learner and the plain names; suite.toml as before.
+        let plain = load("[suite]\nrobots = [\"gecko7\"]\ntargets = [0.0]\nrepeats = 1\n").unwrap();
+        assert_eq!(plain.plan(Path::new("/x"), Path::new(".")).unwrap()[0].name, "gecko7_t0_s1");
+        assert!(!toml::to_string(&plain).unwrap().contains("learners"));
+    }
+
+    #[test]
     fn a_partial_profile_keeps_the_other_defaults() {
         let s = load("[suite]\nrobots = [\"gecko7\"]\ntargets = [0.0]\nrepeats = 2\n[profile.timing]\nduration_seconds = 5.0\n").unwrap();
         let mut expected = SimProfile::default();
@@ -206,6 +259,7 @@ mod tests {
         assert!(err("[suite]\nrobots = [\"spider9\"]\ntargets = [400.0]\nrepeats = 1\n").contains("400"));
         assert!(err("[suite]\nrobots = [\"spider9\"]\ntargets = [0.0]\nrepeats = 1\ncolour = 3\n").contains("colour"));
         assert!(err("[suite]\nrobots = [\"spider9\"]\ntargets = [0.0]\nrepeats = 1\n[profile.timing]\nduration_secs = 5\n").contains("duration_secs"));
+        assert!(err("[suite]\nrobots = [\"spider9\"]\ntargets = [0.0]\nrepeats = 1\nlearners = [\"bo2\"]\n").contains("bo2"));
         let twice = load("[suite]\nrobots = [\"spider9\", \"spider9\"]\ntargets = [0.0]\nrepeats = 1\n").unwrap();
         assert!(format!("{:#}", twice.plan(Path::new("/x"), Path::new(".")).unwrap_err()).contains("listed twice"));
     }

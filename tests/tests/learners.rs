@@ -59,3 +59,55 @@ fn random_search_gives_the_same_run_in_process_on_three_workers_and_after_kill_9
 fn cmaes_gives_the_same_run_in_process_on_three_workers_and_after_kill_9() {
     same_everywhere("cmaes");
 }
+
+const COMPARISON: &str = r#"
+[suite]
+robots = ["spider9"]
+targets = [20.0]
+repeats = 2
+learners = ["hyperneat", "random", "cmaes"]
+
+[experiment.evolution]
+population = 10
+generations = 4
+
+[profile.timing]
+duration_seconds = 4.0
+"#;
+
+#[test]
+fn a_suite_with_a_learners_axis_runs_each_and_the_report_compares_them_per_evaluation() {
+    let dir = scratch("learner-suite");
+    std::fs::write(dir.join("compare.toml"), COMPARISON).unwrap();
+    let out = dir.join("suite");
+    let args: Vec<String> = vec!["suite".into(), dir.join("compare.toml").display().to_string(), "--out".into(), out.display().to_string(), "--local-workers".into(), "2".into()];
+    Proc::start("suite", &bin("coordinator"), &args, &dir.join("suite.log")).wait_success(TIMEOUT);
+    for seed in [1, 2] {
+        for learner in ["hyperneat", "random", "cmaes"] {
+            let run = out.join(format!("spider9_t20_s{seed}_{learner}"));
+            let config = std::fs::read_to_string(run.join("config.toml")).unwrap();
+            assert!(config.contains(&format!("learner = \"{learner}\"")), "{}", run.display());
+            assert_counted_once(&run, 4, 10);
+        }
+    }
+    let report = std::process::Command::new(bin("coordinator")).arg("report").arg(&out).output().unwrap();
+    assert!(report.status.success(), "{}", String::from_utf8_lossy(&report.stderr));
+    let report_dir = out.join("report");
+    assert!(std::fs::metadata(report_dir.join("learners_spider9_t20.png")).unwrap().len() > 1000);
+    let md = std::fs::read_to_string(report_dir.join("learners.md")).unwrap();
+    let rows: Vec<&str> = md.lines().filter(|l| l.starts_with("| spider9 |")).collect();
+    assert_eq!(rows.len(), 3, "{md}");
+    assert!(rows[0].contains("| hyperneat | 2 |") && rows[2].contains("| cmaes | 2 |"), "{md}");
+    assert!(md.contains("best at 10:") && md.contains("best at 40:"), "a quarter and all of the budget: {md}");
+    let csv = std::fs::read_to_string(report_dir.join("learners.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 3 * 3, "{csv}");
+    // HyperNEAT reaches half of its own final best, by construction.
+    let hyperneat = csv.lines().find(|l| l.contains(",hyperneat,")).unwrap();
+    assert!(!hyperneat.ends_with(",inf,inf"), "{hyperneat}");
+    let html = std::fs::read_to_string(report_dir.join("index.html")).unwrap();
+    assert!(html.contains("learners_spider9_t20.png") && html.contains("learners.md"));
+    // Fig. 4 and the table split by learner.
+    let summary = std::fs::read_to_string(report_dir.join("summary.md")).unwrap();
+    assert!(summary.contains("| spider9 · cmaes | +20° | 2/2 |"), "{summary}");
+    let _ = std::fs::remove_dir_all(dir);
+}
