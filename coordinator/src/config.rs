@@ -238,6 +238,8 @@ pub enum LearnerName {
     Random,
     /// CMA-ES on the direct encoding: a Gaussian search distribution adapted to the best half.
     Cmaes,
+    /// NSGA-II on the direct encoding, with two objectives: distProjection and δ.
+    Nsga2,
 }
 
 impl LearnerName {
@@ -246,6 +248,7 @@ impl LearnerName {
             LearnerName::Hyperneat => "hyperneat",
             LearnerName::Random => "random",
             LearnerName::Cmaes => "cmaes",
+            LearnerName::Nsga2 => "nsga2",
         }
     }
 }
@@ -299,6 +302,24 @@ impl Default for CmaesConfig {
     }
 }
 
+/// NSGA-II on the direct encoding (`learner::nsga2`); its population is `evolution.population`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Nsga2Config {
+    /// The probability that two parents are crossed (simulated binary crossover).
+    pub crossover_probability: f64,
+    /// The crossover's distribution index η_c: larger keeps children nearer their parents.
+    pub crossover_eta: f64,
+    /// The polynomial mutation's distribution index η_m.
+    pub mutation_eta: f64,
+}
+
+impl Default for Nsga2Config {
+    fn default() -> Self {
+        Nsga2Config { crossover_probability: 0.9, crossover_eta: 15.0, mutation_eta: 20.0 }
+    }
+}
+
 /// Every learner parameter.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
@@ -313,6 +334,7 @@ pub struct ExperimentConfig {
     pub substrate: SubstrateConfig,
     pub direct: DirectConfig,
     pub cmaes: CmaesConfig,
+    pub nsga2: Nsga2Config,
     pub diagnostics: DiagnosticsConfig,
 }
 
@@ -396,6 +418,15 @@ impl ExperimentConfig {
         }
         if !(c.boundary_penalty.is_finite() && c.boundary_penalty >= 0.0) {
             return Err(format!("cmaes.boundary_penalty must be a number ≥ 0, not {}", c.boundary_penalty));
+        }
+        let g = &self.nsga2;
+        if !(0.0..=1.0).contains(&g.crossover_probability) {
+            return Err(format!("nsga2.crossover_probability must be a probability in [0, 1], not {}", g.crossover_probability));
+        }
+        for (name, v) in [("nsga2.crossover_eta", g.crossover_eta), ("nsga2.mutation_eta", g.mutation_eta)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(format!("{name} must be a number ≥ 0, not {v}"));
+            }
         }
         if x.oscillator_weights == OscillatorWeights::Shared {
             return Err("direct.oscillator_weights must be independent or antisymmetric (shared is a substrate setting)".into());

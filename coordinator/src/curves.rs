@@ -1,6 +1,7 @@
 //! Learners compared per evaluation: a run's best-so-far individual against the evaluations
 //! it took, read from its generation summaries, and the evaluations a run needs to reach a
-//! given fitness.
+//! given fitness; and, for distance and direction as two objectives, the Pareto front of a
+//! run's evaluations and its hypervolume.
 
 use crate::run::GenerationSummary;
 
@@ -43,6 +44,40 @@ pub fn to_reach(curve: &[Point], fitness: f64) -> Option<usize> {
     curve.iter().find(|p| p.fitness >= fitness).map(|p| p.evaluations)
 }
 
+/// The hypervolume's reference point: distProjection 0 m and δ 180°, the worst of each, so
+/// that every evaluation that walks any distance towards the target counts.
+pub const REFERENCE: (f64, f64) = (0.0, 180.0);
+
+/// The non-dominated (distProjection, δ°) pairs of `points`, distProjection maximised and δ
+/// minimised, sorted by distProjection, largest first; only those better than [`REFERENCE`]
+/// in both.
+pub fn front(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    let mut inside: Vec<(f64, f64)> = points.iter().copied().filter(|&(d, a)| d > REFERENCE.0 && a < REFERENCE.1).collect();
+    inside.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.total_cmp(&b.1)));
+    let mut front: Vec<(f64, f64)> = Vec::new();
+    for p in inside {
+        // Sorted by distance, largest first: a point is on the front if it deviates less than
+        // every point that walked further.
+        if front.last().is_none_or(|q| p.1 < q.1) {
+            front.push(p);
+        }
+    }
+    front
+}
+
+/// The area (m·°) that the front dominates, up to [`REFERENCE`].
+pub fn hypervolume(front: &[(f64, f64)]) -> f64 {
+    // Largest distance first, δ falling: each point adds the strip between its δ and the
+    // previous (larger) δ, as wide as its distance.
+    let mut area = 0.0;
+    let mut previous = REFERENCE.1;
+    for &(d, a) in front {
+        area += (d - REFERENCE.0) * (previous - a);
+        previous = a;
+    }
+    area
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -65,6 +100,16 @@ mod tests {
             evaluations,
             wall_seconds: 0.0,
         }
+    }
+
+    #[test]
+    fn the_front_and_its_hypervolume_by_hand() {
+        let points = [(1.0, 90.0), (2.0, 100.0), (0.5, 10.0), (1.5, 95.0), (0.4, 20.0), (-1.0, 5.0), (3.0, 180.0)];
+        let f = front(&points);
+        assert_eq!(f, [(2.0, 100.0), (1.5, 95.0), (1.0, 90.0), (0.5, 10.0)]);
+        // Strips: 2·(180−100) + 1.5·(100−95) + 1·(95−90) + 0.5·(90−10).
+        assert_eq!(hypervolume(&f), 160.0 + 7.5 + 5.0 + 40.0);
+        assert_eq!(hypervolume(&front(&[(-1.0, 0.0)])), 0.0);
     }
 
     #[test]

@@ -199,6 +199,7 @@ pub mod legacy {
                 substrate: c.substrate,
                 direct: Default::default(),
                 cmaes: Default::default(),
+                nsga2: Default::default(),
                 diagnostics: c.diagnostics,
             }
         }

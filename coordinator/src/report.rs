@@ -203,7 +203,7 @@ pub fn write(dir: &Path) -> anyhow::Result<ReportSummary> {
                 let lines: Vec<plots::CurveLine> = cells.iter().map(|g| curve_line(g)).collect();
                 plots::best_so_far_figure(&out, &name, &lines, &format!("{robot}, target {target:+}°: best fitness so far, mean and range over repeats"))?;
                 let _ = writeln!(html_learners, "<img src=\"{name}.png\" alt=\"learners, {robot} {target:+}\" width=\"540\">");
-                comparison.extend(compare_learners(robot, target, &cells));
+                comparison.extend(compare_learners(dir, &out, robot, target, &cells)?);
             }
         }
     }
@@ -260,9 +260,30 @@ struct LearnerRow {
     /// Evaluations to reach 50% and 90% of HyperNEAT's final best (mean over its runs): per
     /// run, None for a run that never does; the whole None without HyperNEAT runs.
     to_reach: Option<[Vec<Option<usize>>; 2]>,
+    /// The hypervolume of each run's evaluations (distProjection and δ as two objectives),
+    /// for the runs whose evaluations.csv is there.
+    hypervolumes: Vec<f64>,
 }
 
-fn compare_learners(robot: &str, target: f64, cells: &[&Vec<&RunState>]) -> Vec<LearnerRow> {
+/// The (distProjection, δ°) of every valid evaluation of a run, from its `evaluations.csv`;
+/// None if it is not there (a committed run may hold it only compressed).
+fn objectives_of(run: &Path) -> anyhow::Result<Option<Vec<(f64, f64)>>> {
+    let path = run.join("evaluations.csv");
+    if !path.is_file() {
+        return Ok(None);
+    }
+    let table = crate::table::Table::read(&path)?;
+    let (d, a) = (table.require("dist_projection_m")?, table.require("delta_deg")?);
+    let mut points = Vec::with_capacity(table.len());
+    for row in 0..table.len() {
+        if let (Some(d), Some(a)) = (table.optional_number(row, d)?, table.optional_number(row, a)?) {
+            points.push((d, a));
+        }
+    }
+    Ok(Some(points))
+}
+
+fn compare_learners(dir: &Path, out: &Path, robot: &str, target: f64, cells: &[&Vec<&RunState>]) -> anyhow::Result<Vec<LearnerRow>> {
     let curves_of = |g: &[&RunState]| -> Vec<Vec<curves::Point>> { g.iter().filter_map(|r| r.checkpoint.as_ref()).map(|c| curves::best_so_far(&c.summaries)).collect() };
     let reference: Option<f64> = cells.iter().find(|g| g[0].learner == LearnerName::Hyperneat).and_then(|g| {
         let finals: Vec<f64> = curves_of(g).iter().filter_map(|c| c.last().map(|p| p.fitness)).collect();
@@ -282,7 +303,19 @@ fn compare_learners(robot: &str, target: f64, cells: &[&Vec<&RunState>]) -> Vec<
                 })
                 .collect();
             let to_reach = reference.map(|best| [0.5, 0.9].map(|share| curves.iter().map(|c| curves::to_reach(c, share * best)).collect()));
-            LearnerRow { robot: robot.to_string(), target, learner: g[0].learner.name().to_string(), runs: curves.len(), marks, to_reach }
+            // Each run's front of its evaluations, as a CSV beside the report's figures.
+            let mut hypervolumes = Vec::new();
+            for r in g.iter() {
+                let Some(points) = objectives_of(&dir.join(&r.name)).with_context(|| format!("run {}", r.name))? else { continue };
+                let front = curves::front(&points);
+                let mut csv = String::from("dist_projection_m,delta_deg\n");
+                for (d, a) in &front {
+                    let _ = writeln!(csv, "{d},{a}");
+                }
+                write_file(&out.join(format!("front_{}.csv", r.name)), &csv)?;
+                hypervolumes.push(curves::hypervolume(&front));
+            }
+            Ok(LearnerRow { robot: robot.to_string(), target, learner: g[0].learner.name().to_string(), runs: curves.len(), marks, to_reach, hypervolumes })
         })
         .collect()
 }
@@ -304,8 +337,8 @@ fn learners_markdown(rows: &[LearnerRow]) -> String {
     for e in &marks {
         let _ = write!(s, " best at {e}: fitness, δ (°), distProjection (m) |");
     }
-    s.push_str(" evaluations to 50% of HyperNEAT's final best | to 90% |\n|---|---|---|---|");
-    s.push_str(&"---|".repeat(marks.len() + 2));
+    s.push_str(" evaluations to 50% of HyperNEAT's final best | to 90% | hypervolume (m·°) |\n|---|---|---|---|");
+    s.push_str(&"---|".repeat(marks.len() + 3));
     s.push('\n');
     for r in rows {
         let _ = write!(s, "| {} | {:+}° | {} | {} |", r.robot, r.target, r.learner, r.runs);
@@ -323,14 +356,19 @@ fn learners_markdown(rows: &[LearnerRow]) -> String {
             }
             None => s.push_str(" – | – |"),
         }
+        if r.hypervolumes.is_empty() {
+            s.push_str(" – |");
+        } else {
+            let _ = write!(s, " {:.1} |", r.hypervolumes.iter().sum::<f64>() / r.hypervolumes.len() as f64);
+        }
         s.push('\n');
     }
-    s.push_str("\nThe best individual so far after that many evaluations (of the batch that ended by then), the mean over runs; HyperNEAT's final best is the mean of its runs' last best so far.\n");
+    s.push_str("\nThe best individual so far after that many evaluations (of the batch that ended by then), the mean over runs; HyperNEAT's final best is the mean of its runs' last best so far. Hypervolume: of the Pareto front of all of a run's evaluations, with distProjection maximised and δ minimised, up to the reference point distProjection 0 m, δ 180° (the mean over the runs whose evaluations.csv is there; each front is in front_<run>.csv).\n");
     s
 }
 
 fn learners_csv(rows: &[LearnerRow]) -> String {
-    let mut s = String::from("robot,target_deg,learner,runs,evaluations,best_fitness,best_delta_deg,best_dist_projection_m,evaluations_to_50pct_of_hyperneat,evaluations_to_90pct_of_hyperneat\n");
+    let mut s = String::from("robot,target_deg,learner,runs,evaluations,best_fitness,best_delta_deg,best_dist_projection_m,evaluations_to_50pct_of_hyperneat,evaluations_to_90pct_of_hyperneat,hypervolume_m_deg\n");
     for r in rows {
         let mean_or_empty = |runs: &[Option<usize>]| {
             let reached: Vec<usize> = runs.iter().flatten().copied().collect();
@@ -340,9 +378,10 @@ fn learners_csv(rows: &[LearnerRow]) -> String {
             Some([half, most]) => format!("{},{}", mean_or_empty(half), mean_or_empty(most)),
             None => ",".into(),
         };
+        let hypervolume = if r.hypervolumes.is_empty() { String::new() } else { format!("{}", r.hypervolumes.iter().sum::<f64>() / r.hypervolumes.len() as f64) };
         for (e, m) in &r.marks {
             let values = m.map_or(",,".to_string(), |(f, d, p)| format!("{f},{d},{p}"));
-            let _ = writeln!(s, "{},{},{},{},{e},{values},{reach}", r.robot, r.target, r.learner, r.runs);
+            let _ = writeln!(s, "{},{},{},{},{e},{values},{reach},{hypervolume}", r.robot, r.target, r.learner, r.runs);
         }
     }
     s

@@ -5,7 +5,8 @@
 //!
 //! - [`hyperneat`]: the paper's learner, NEAT over CPPNs queried on the body's substrate;
 //! - [`random`]: uniform draws from the [`direct`] encoding's box, the baseline;
-//! - [`cmaes`]: CMA-ES on the direct encoding.
+//! - [`cmaes`]: CMA-ES on the direct encoding;
+//! - [`nsga2`]: NSGA-II on the direct encoding, distProjection and δ as two objectives.
 //!
 //! **Invariant:** a learner does no IO and draws randomness only from its own seeded generator,
 //! which is part of its state; so the same seed and results give the same batches, and a
@@ -13,6 +14,7 @@
 
 pub mod cmaes;
 pub mod direct;
+pub mod nsga2;
 pub mod hyperneat;
 pub mod random;
 
@@ -39,8 +41,11 @@ pub enum Making {
     Crossover,
     /// The crossover of two tournament winners, mutated.
     CrossoverMutant,
-    /// A draw of a learner without parents (random search).
+    /// A draw of a learner without parents (random search, CMA-ES).
     Sampled,
+    /// Made by a learner's own operators from earlier candidates that are not all in the
+    /// previous batch (NSGA-II's offspring of its parent population).
+    Bred,
 }
 
 impl Making {
@@ -53,6 +58,7 @@ impl Making {
             Making::Crossover => "crossover",
             Making::CrossoverMutant => "crossover_mutant",
             Making::Sampled => "sampled",
+            Making::Bred => "bred",
         }
     }
 }
@@ -119,6 +125,7 @@ pub enum LearnerState {
     HyperNeat(Population),
     Random(random::RandomState),
     Cmaes(cmaes::CmaState),
+    Nsga2(nsga2::Nsga2State),
 }
 
 impl LearnerState {
@@ -127,6 +134,7 @@ impl LearnerState {
             LearnerState::HyperNeat(_) => LearnerName::Hyperneat,
             LearnerState::Random(_) => LearnerName::Random,
             LearnerState::Cmaes(_) => LearnerName::Cmaes,
+            LearnerState::Nsga2(_) => LearnerName::Nsga2,
         }
     }
 }
@@ -145,6 +153,7 @@ pub fn start(config: &ExperimentConfig, body: &Body, layout: &Layout, seed: u64)
         LearnerName::Hyperneat => Box::new(hyperneat::HyperNeat::new(config, body, layout, seed)),
         LearnerName::Random => Box::new(random::RandomSearch::new(config, body, layout, seed)),
         LearnerName::Cmaes => Box::new(cmaes::Cmaes::new(config, body, layout, seed)),
+        LearnerName::Nsga2 => Box::new(nsga2::Nsga2::new(config, body, layout, seed)),
     }
 }
 
@@ -161,5 +170,6 @@ pub fn restore(state: LearnerState, config: &ExperimentConfig, body: &Body, layo
         LearnerState::HyperNeat(population) => Box::new(hyperneat::HyperNeat::restore(population, config, body, layout)),
         LearnerState::Random(state) => Box::new(random::RandomSearch::restore(state, config, body, layout)),
         LearnerState::Cmaes(state) => Box::new(cmaes::Cmaes::restore(state, config, body, layout)),
+        LearnerState::Nsga2(state) => Box::new(nsga2::Nsga2::restore(state, config, body, layout)),
     })
 }
