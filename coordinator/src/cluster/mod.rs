@@ -1,0 +1,244 @@
+//! The evaluation cluster, coordinator side: Zenoh workers discovered by their liveliness
+//! tokens, fed one job per free slot (ZENOH.md §2a).
+//!
+//! Why it is built this way:
+//! * Zenoh has no load balancing, so the coordinator chooses: every worker slot is a task that
+//!   takes the next job and sends it with a `get` to that worker's own key. A fast worker
+//!   frees its slots sooner and so gets more jobs.
+//! * The reply to a job's get is its result. A get that ends without one (the worker died:
+//!   its link closed and Zenoh ended the query; the deadline passed; it answered garbage)
+//!   puts the job back at the front of its run's queue for another worker. An ended get never
+//!   delivers, and a result for a job already answered is dropped and counted, so every
+//!   evaluation is counted exactly once.
+//! * Several runs share the pool: their queues are served round-robin, so five runs of 20 keep
+//!   100 slots busy.
+//! * Results go back to the run in its batch order, so a run does not depend on which worker
+//!   answered or when.
+//!
+//! The learner's threads are plain threads that block in [`ClusterEvaluator::evaluate`]; the
+//! dispatch tasks run on this module's own multi-thread tokio runtime.
+//!
+//! - `queue`: the shared state, the runs' queues and the round robin over them;
+//! - `workers`: worker discovery by liveliness, one task per slot, one attempt per job;
+//! - `evaluator`: a run's [`ClusterEvaluator`] and its `dispatch.csv`.
+
+mod evaluator;
+mod queue;
+mod workers;
+
+pub use evaluator::ClusterEvaluator;
+
+use anyhow::{Context, anyhow, bail};
+use protocol::keys;
+use queue::{RunQueue, Shared, State, WorkerState};
+use std::collections::VecDeque;
+use workers::watch_workers;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+use tokio::sync::Notify;
+use worker::serve;
+use zenoh::Wait;
+
+/// How the coordinator's side of the cluster is set up.
+#[derive(Clone, Debug)]
+pub struct ClusterOptions {
+    /// Keys live under `dirloco/<cluster>/`.
+    pub cluster: String,
+    /// Names the evaluations of this coordinator (the output folder's name).
+    pub experiment: String,
+    /// Endpoints remote workers connect to, e.g. `tcp/0.0.0.0:7447`. None: local workers only.
+    pub listen: Vec<String>,
+    /// A Zenoh config file (JSON5) for TLS, passwords or an ACL; `listen` overrides its endpoints.
+    pub zenoh_config: Option<PathBuf>,
+    /// Slots of the worker this process runs itself, over the same Zenoh keys. 0: none.
+    pub local_workers: usize,
+    /// A job that has not come back after this long is given to another worker.
+    pub job_timeout: Duration,
+    /// A job that fails this many times stops its run with an error.
+    pub max_attempts: u32,
+}
+
+impl Default for ClusterOptions {
+    fn default() -> Self {
+        ClusterOptions {
+            cluster: keys::DEFAULT_CLUSTER.to_string(),
+            experiment: "experiment".to_string(),
+            listen: Vec::new(),
+            zenoh_config: None,
+            local_workers: std::thread::available_parallelism().map_or(1, |n| n.get()),
+            job_timeout: Duration::from_secs(120),
+            max_attempts: 5,
+        }
+    }
+}
+
+/// The Zenoh config of the coordinator: a router (workers connect to it directly, no zenohd
+/// needed) listening on `listen`, and never multicast scouting (ZENOH.md §3.2).
+pub fn router_config(listen: &[String], file: Option<&Path>) -> anyhow::Result<zenoh::Config> {
+    let mut config = match file {
+        Some(path) => zenoh::Config::from_file(path).map_err(|e| anyhow!("{e}")).with_context(|| format!("reading the Zenoh config {}", path.display()))?,
+        None => {
+            let mut c = zenoh::Config::default();
+            serve::set(&mut c, "mode", r#""router""#)?;
+            serve::set(&mut c, "scouting/gossip/enabled", "false")?;
+            // Without --listen nothing listens: the local workers share this session.
+            serve::set(&mut c, "listen/endpoints", "[]")?;
+            c
+        }
+    };
+    serve::set(&mut config, "scouting/multicast/enabled", "false")?;
+    if !listen.is_empty() {
+        serve::set(&mut config, "listen/endpoints", &serde_json::to_string(listen)?)?;
+    }
+    Ok(config)
+}
+
+/// What the cluster looks like now, for progress displays.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ClusterStatus {
+    /// Connected workers and their slots.
+    pub workers: usize,
+    pub slots: usize,
+    /// Jobs being computed now, and waiting in the queues.
+    pub busy: usize,
+    pub queued: usize,
+    /// Results accepted since the start.
+    pub completed: u64,
+    /// Results accepted per second over the last 30 s.
+    pub per_second: f64,
+    /// Jobs handed to another worker after a failure.
+    pub requeued: u64,
+    /// Results dropped because their job was already answered.
+    pub duplicates: u64,
+    /// Replies or tokens refused as malformed or from another protocol version.
+    pub rejected: u64,
+}
+
+/// The Zenoh side of a coordinator. Dropping it closes the session.
+pub struct Cluster {
+    runtime: tokio::runtime::Runtime,
+    session: zenoh::Session,
+    shared: Arc<Shared>,
+    local_stop: Option<tokio::sync::oneshot::Sender<()>>,
+    local_done: Option<tokio::task::JoinHandle<anyhow::Result<serve::ServeStats>>>,
+}
+
+impl Cluster {
+    /// Opens the coordinator's Zenoh session, starts watching for workers and, if asked,
+    /// starts the local worker.
+    pub fn start(options: ClusterOptions) -> anyhow::Result<Cluster> {
+        Cluster::start_with(options, Arc::new(serve::simulate))
+    }
+
+    /// As [`Cluster::start`], with the local worker running `simulator` (benchmarks of the
+    /// dispatch path use one that does nothing).
+    pub fn start_with(options: ClusterOptions, simulator: serve::Simulator) -> anyhow::Result<Cluster> {
+        keys::check_chunk("cluster", &options.cluster).map_err(anyhow::Error::msg)?;
+        if options.listen.is_empty() && options.local_workers == 0 && options.zenoh_config.is_none() {
+            bail!("with --local-workers 0 the coordinator needs --listen ENDPOINT, or no worker could ever reach it");
+        }
+        if options.max_attempts == 0 {
+            bail!("max_attempts must be at least 1");
+        }
+        let config = router_config(&options.listen, options.zenoh_config.as_deref())?;
+        let runtime = tokio::runtime::Builder::new_multi_thread().worker_threads(2).thread_name("dirloco-cluster").enable_all().build()?;
+        let session = runtime
+            .block_on(async { zenoh::open(config).await })
+            .map_err(|e| anyhow!("opening the Zenoh session (listening on {:?}): {e}", options.listen))?;
+        let shared = Arc::new(Shared { options: options.clone(), state: Mutex::new(State::default()), wake: Notify::new() });
+        let subscriber = runtime
+            .block_on(async { session.liveliness().declare_subscriber(keys::workers(&options.cluster)).history(true).await })
+            .map_err(|e| anyhow!("watching for workers: {e}"))?;
+        runtime.spawn(watch_workers(session.clone(), shared.clone(), subscriber));
+
+        let (mut local_stop, mut local_done) = (None, None);
+        if options.local_workers > 0 {
+            let (tx, rx) = tokio::sync::oneshot::channel::<()>();
+            let serve_options = serve::ServeOptions {
+                cluster: options.cluster.clone(),
+                slots: options.local_workers,
+                name: format!("local-{}", std::process::id()),
+                simulator,
+                // It stops after this coordinator's dispatch has (see shutdown): nothing
+                // can be on its way to it.
+                linger: Duration::ZERO,
+                hold_until_stop: false,
+            };
+            // The local worker shares this session: the same keys and messages as a remote
+            // one, without a port to pick.
+            local_done = Some(runtime.spawn(serve::serve(session.clone(), serve_options, async move {
+                let _ = rx.await;
+            })));
+            local_stop = Some(tx);
+        }
+        Ok(Cluster { runtime, session, shared, local_stop, local_done })
+    }
+
+    fn stop_local(&mut self) {
+        if let Some(stop) = self.local_stop.take() {
+            let _ = stop.send(());
+        }
+        if let Some(done) = self.local_done.take() {
+            let _ = self.runtime.block_on(done);
+        }
+    }
+
+    /// An evaluator for one run; its jobs are named `run` and it writes every attempt to
+    /// `dispatch_log` (CSV) if given, after what the file holds if `append`.
+    pub fn evaluator(&self, run: &str, dispatch_log: Option<&Path>, append: bool) -> anyhow::Result<ClusterEvaluator> {
+        keys::check_chunk("run", run).map_err(anyhow::Error::msg)?;
+        let log = match dispatch_log {
+            None => None,
+            Some(path) if append && path.exists() => {
+                Some(std::io::BufWriter::new(std::fs::OpenOptions::new().append(true).open(path).with_context(|| format!("opening {}", path.display()))?))
+            }
+            Some(path) => {
+                let mut f = std::io::BufWriter::new(std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?);
+                writeln!(f, "generation,individual,attempt,worker,outcome,wall_seconds,cpu_seconds")?;
+                Some(f)
+            }
+        };
+        let mut state = self.shared.state.lock().expect("cluster state");
+        state.runs.push(RunQueue { name: run.to_string(), queue: VecDeque::new() });
+        Ok(ClusterEvaluator { shared: self.shared.clone(), run: state.runs.len() - 1, log })
+    }
+
+    /// The cluster now.
+    pub fn status(&self) -> ClusterStatus {
+        let mut state = self.shared.state.lock().expect("cluster state");
+        let cutoff = Instant::now() - Duration::from_secs(30);
+        while state.recent.front().is_some_and(|t| *t < cutoff) {
+            state.recent.pop_front();
+        }
+        let mut s = state.stats.clone();
+        let alive: Vec<&WorkerState> = state.workers.values().filter(|w| w.alive).collect();
+        s.workers = alive.len();
+        s.slots = alive.iter().map(|w| w.slots).sum();
+        s.busy = state.workers.values().map(|w| w.busy).sum();
+        s.queued = state.runs.iter().map(|r| r.queue.len()).sum();
+        s.per_second = match (state.recent.front(), state.recent.back()) {
+            (Some(first), Some(last)) if state.recent.len() > 1 => (state.recent.len() - 1) as f64 / (*last - *first).as_secs_f64().max(1e-9),
+            _ => 0.0,
+        };
+        s
+    }
+
+    /// Publishes a finished generation's summary (JSON) on `dirloco/<cluster>/runs/<run>/generation`.
+    pub fn publish_generation(&self, run: &str, json: String) {
+        let key = keys::run_generation(&self.shared.options.cluster, run);
+        if let Err(e) = self.session.put(&key, json).wait() {
+            tracing::warn!("publishing on {key}: {e}");
+        }
+    }
+
+    /// Stops the local worker and closes the session (bounded: Zenoh's close can take 10 s).
+    pub fn shutdown(mut self) {
+        self.shared.state.lock().expect("cluster state").closing = true;
+        self.shared.wake.notify_waiters();
+        self.stop_local();
+        let session = self.session.clone();
+        let _ = self.runtime.block_on(async { tokio::time::timeout(Duration::from_secs(10), session.close()).await });
+    }
+}

@@ -1,0 +1,198 @@
+//! The workers: followed by their liveliness tokens, one dispatch task per slot, and one
+//! attempt of one job.
+
+use super::queue::{Failure, PendingJob, Shared, WorkerState, next_job, requeue};
+use super::queue::Delivery;
+use protocol::keys;
+use protocol::wire::{self, Job, JobId, JobResult, PROTOCOL_VERSION};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use worker::serve;
+use zenoh::query::{ConsolidationMode, QueryTarget};
+use zenoh::sample::SampleKind;
+
+/// Follows the workers' liveliness tokens: a Put opens slots, a Delete closes them.
+pub(super) async fn watch_workers(
+    session: zenoh::Session,
+    shared: Arc<Shared>,
+    subscriber: zenoh::pubsub::Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>,
+) {
+    let cluster = shared.options.cluster.clone();
+    while let Ok(sample) = subscriber.recv_async().await {
+        let key = sample.key_expr().as_str().to_string();
+        let token = match keys::parse_worker_token(&cluster, &key) {
+            Ok(t) if t.version == PROTOCOL_VERSION => t,
+            Ok(t) => {
+                reject_once(&shared, &key, &format!("worker {} speaks protocol version {}, this coordinator {PROTOCOL_VERSION}: ignored", t.zid, t.version));
+                continue;
+            }
+            Err(e) => {
+                reject_once(&shared, &key, &format!("ignoring a malformed worker token: {e}"));
+                continue;
+            }
+        };
+        let mut state = shared.state.lock().expect("cluster state");
+        let worker = state.workers.entry(token.zid.clone()).or_insert(WorkerState { slots: token.slots, alive: false, epoch: 0, busy: 0 });
+        worker.epoch += 1;
+        let epoch = worker.epoch;
+        match sample.kind() {
+            SampleKind::Put => {
+                worker.alive = true;
+                worker.slots = token.slots;
+                drop(state);
+                tracing::info!(zid = %token.zid, slots = token.slots, "worker joined");
+                tokio::spawn(open_slots(session.clone(), shared.clone(), token, epoch));
+            }
+            SampleKind::Delete => {
+                worker.alive = false;
+                drop(state);
+                tracing::info!(zid = %token.zid, "worker left");
+                shared.wake.notify_waiters();
+            }
+        }
+    }
+}
+
+pub(super) fn reject_once(shared: &Shared, key: &str, message: &str) {
+    let mut state = shared.state.lock().expect("cluster state");
+    if state.reported.insert(key.to_string()) {
+        state.stats.rejected += 1;
+        tracing::error!("{message}");
+    }
+}
+
+/// Declares the querier for a worker's key and starts one task per slot.
+pub(super) async fn open_slots(session: zenoh::Session, shared: Arc<Shared>, token: keys::WorkerToken, epoch: u64) {
+    let key = keys::worker_jobs(&shared.options.cluster, &token.zid);
+    let querier = match session
+        .declare_querier(key.clone())
+        .target(QueryTarget::BestMatching)
+        .consolidation(ConsolidationMode::None)
+        .timeout(shared.options.job_timeout)
+        .await
+    {
+        Ok(q) => Arc::new(q),
+        Err(e) => {
+            tracing::error!("cannot query {key}: {e}");
+            return;
+        }
+    };
+    // The token is declared after the queryable, so it should be routable already; wait for
+    // the matching status anyway rather than lose the first jobs (ZENOH.md §1.5).
+    if !querier.matching_status().await.is_ok_and(|m| m.matching()) {
+        if let Ok(listener) = querier.matching_listener().await {
+            let _ = tokio::time::timeout(Duration::from_secs(5), async {
+                while let Ok(status) = listener.recv_async().await {
+                    if status.matching() {
+                        break;
+                    }
+                }
+            })
+            .await;
+        }
+    }
+    for _ in 0..token.slots {
+        tokio::spawn(slot(shared.clone(), querier.clone(), token.zid.clone(), epoch));
+    }
+}
+
+/// One worker slot: takes jobs and sends them to the worker until it leaves or fails.
+pub(super) async fn slot(shared: Arc<Shared>, querier: Arc<zenoh::query::Querier<'static>>, zid: String, epoch: u64) {
+    let mut empties = 0u32;
+    while let Some(job) = next_job(&shared, &zid, epoch).await {
+        let outcome = attempt(&shared, &querier, &job).await;
+        // The lock is taken and released in this block: it must not be held across an await.
+        let (failure, worker_alive) = {
+            let mut state = shared.state.lock().expect("cluster state");
+            if let Some(w) = state.workers.get_mut(&zid) {
+                w.busy -= 1;
+            }
+            let worker_alive = state.workers.get(&zid).is_some_and(|w| w.alive && w.epoch == epoch);
+            match outcome {
+                Ok(result) => {
+                    state.stats.completed += 1;
+                    state.recent.push_back(Instant::now());
+                    let _ = job.deliver.send(Delivery::Result { individual: job.individual, attempt: job.attempt, result: Box::new(result) });
+                    (None, worker_alive)
+                }
+                Err(failure) => {
+                    state.stats.requeued += 1;
+                    requeue(&mut state, job, &zid, &failure, shared.options.max_attempts);
+                    (Some(failure), worker_alive)
+                }
+            }
+        };
+        let Some(failure) = failure else {
+            empties = 0;
+            continue;
+        };
+        shared.wake.notify_waiters();
+        match failure {
+            // The worker is stopping: send it nothing more, on any of its slots, without
+            // waiting for its token's Delete (it hands back whatever arrives meanwhile).
+            Failure::HandedBack => {
+                if let Some(w) = shared.state.lock().expect("cluster state").workers.get_mut(&zid).filter(|w| w.epoch == epoch) {
+                    w.alive = false;
+                }
+                return;
+            }
+            // The worker left (its Delete follows) or is not routable yet (#2767): back off,
+            // and give up the slot if it keeps happening.
+            Failure::Empty if worker_alive && empties < 5 => {
+                empties += 1;
+                tokio::time::sleep(Duration::from_millis(100 << empties)).await;
+            }
+            Failure::Empty => return,
+            // A worker that hangs or answers garbage gets no more work on this slot.
+            Failure::Timeout | Failure::Bad(_) => {
+                tracing::warn!(%zid, "retiring a worker slot: {}", failure.reason());
+                return;
+            }
+        }
+    }
+}
+
+/// Sends one job and reads what comes back.
+async fn attempt(shared: &Shared, querier: &zenoh::query::Querier<'static>, job: &PendingJob) -> Result<JobResult, Failure> {
+    let id = {
+        let state = shared.state.lock().expect("cluster state");
+        JobId {
+            experiment: shared.options.experiment.clone(),
+            run: state.runs[job.run].name.clone(),
+            generation: job.generation,
+            individual: job.individual,
+            attempt: job.attempt,
+        }
+    };
+    let bytes = wire::encode(&Job { id: id.clone(), request: (*job.request).clone() }).map_err(|e| Failure::Bad(e.to_string()))?;
+    let replies = querier.get().payload(bytes).await.map_err(|e| Failure::Bad(format!("the get failed: {e}")))?;
+    let mut outcome = Err(Failure::Empty);
+    while let Ok(reply) = replies.recv_async().await {
+        match reply.result() {
+            Ok(sample) => {
+                let decoded = wire::decode::<JobResult>(&sample.payload().to_bytes());
+                match decoded {
+                    Ok(result) if result.id == id && outcome.is_err() => outcome = Ok(result),
+                    Ok(result) if result.id == id => shared.state.lock().expect("cluster state").stats.duplicates += 1,
+                    Ok(result) => outcome = Err(Failure::Bad(format!("asked for {id}, the worker answered {}", result.id))),
+                    Err(e) => {
+                        shared.state.lock().expect("cluster state").stats.rejected += 1;
+                        tracing::error!(job = %id, "refused a reply: {e}");
+                        outcome = Err(Failure::Bad(format!("an unreadable reply: {e}")));
+                    }
+                }
+            }
+            Err(error) => {
+                let text = error.payload().try_to_string().map(|s| s.into_owned()).unwrap_or_else(|_| "a binary error".into());
+                if outcome.is_err() {
+                    outcome = Err(match text.as_str() {
+                        serve::SHUTTING_DOWN => Failure::HandedBack,
+                        "Timeout" => Failure::Timeout,
+                        _ => Failure::Bad(format!("the worker answered an error: {text}")),
+                    });
+                }
+            }
+        }
+    }
+    outcome
+}
