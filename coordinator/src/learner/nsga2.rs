@@ -280,6 +280,10 @@ mod tests {
             assert_eq!(batch.len(), 20);
             assert!(batch.iter().all(|c| c.origin.making == if g == 0 { Making::Sampled } else { Making::Bred }));
             let limits = a.limits.clone();
+            for c in &batch {
+                let Genotype::Direct(p) = &c.genotype else { unreachable!() };
+                assert!(p.iter().zip(&limits).all(|(v, l)| v.abs() <= *l), "a candidate outside the box");
+            }
             a.tell(&batch.iter().map(|c| result(c, &limits)).collect::<Vec<_>>()).unwrap();
             if g == 30 {
                 let bytes = postcard::to_stdvec(&a.state()).unwrap();
