@@ -240,6 +240,8 @@ pub enum LearnerName {
     Cmaes,
     /// NSGA-II on the direct encoding, with two objectives: distProjection and δ.
     Nsga2,
+    /// Bayesian optimisation on the direct encoding: a GP surrogate, q points per batch.
+    Bo,
 }
 
 impl LearnerName {
@@ -249,6 +251,7 @@ impl LearnerName {
             LearnerName::Random => "random",
             LearnerName::Cmaes => "cmaes",
             LearnerName::Nsga2 => "nsga2",
+            LearnerName::Bo => "bo",
         }
     }
 }
@@ -320,6 +323,32 @@ impl Default for Nsga2Config {
     }
 }
 
+/// Bayesian optimisation on the direct encoding (`learner::bo`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BoConfig {
+    /// Points proposed per batch (q), by constant liar: the cluster evaluates them at once.
+    pub batch: usize,
+    /// The GP's length scales are reduced to this many by KPLS (Bouhlel et al. 2016).
+    pub kpls_dim: usize,
+    /// Points over which the expected improvement is maximised, per proposed point.
+    pub candidates: usize,
+    /// The GP is fitted to at most this many evaluations, the fittest: its cost grows with
+    /// the cube of the points, and the best region is where the next points are sought.
+    pub max_points: usize,
+    /// Extra starts of the GP's likelihood maximisation beyond egobox-gp's default guess: 0,
+    /// or 2 and more (egobox-gp spreads them by a seeded Latin hypercube). Not 1: egobox-gp
+    /// draws a single extra start from the operating system's entropy, so runs would not
+    /// repeat.
+    pub gp_starts: usize,
+}
+
+impl Default for BoConfig {
+    fn default() -> Self {
+        BoConfig { batch: 5, kpls_dim: 3, candidates: 1000, max_points: 250, gp_starts: 0 }
+    }
+}
+
 /// Every learner parameter.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
@@ -335,6 +364,7 @@ pub struct ExperimentConfig {
     pub direct: DirectConfig,
     pub cmaes: CmaesConfig,
     pub nsga2: Nsga2Config,
+    pub bo: BoConfig,
     pub diagnostics: DiagnosticsConfig,
 }
 
@@ -427,6 +457,16 @@ impl ExperimentConfig {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(format!("{name} must be a number ≥ 0, not {v}"));
             }
+        }
+        let b = &self.bo;
+        if b.batch == 0 || b.kpls_dim == 0 || b.candidates == 0 || b.max_points < 2 {
+            return Err(format!(
+                "bo.batch, bo.kpls_dim and bo.candidates must be at least 1 and bo.max_points at least 2, not {}, {}, {} and {}",
+                b.batch, b.kpls_dim, b.candidates, b.max_points
+            ));
+        }
+        if b.gp_starts == 1 {
+            return Err("bo.gp_starts must be 0 or at least 2: egobox-gp draws a single extra start from the system's entropy, which would make runs irreproducible".into());
         }
         if x.oscillator_weights == OscillatorWeights::Shared {
             return Err("direct.oscillator_weights must be independent or antisymmetric (shared is a substrate setting)".into());

@@ -200,6 +200,7 @@ pub mod legacy {
                 direct: Default::default(),
                 cmaes: Default::default(),
                 nsga2: Default::default(),
+                bo: Default::default(),
                 diagnostics: c.diagnostics,
             }
         }

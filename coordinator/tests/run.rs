@@ -427,9 +427,10 @@ fn the_cli_refuses_bad_input_clearly() {
         (vec!["run", "spider9", "--target", "0", "--set", "experiment.mutation.sigma=0.2", "--out", out], "weight_sigma"),
         (vec!["run", "spider9", "--target", "0", "--set", "experiment.evolution.mutation_probability=2", "--out", out], "mutation_probability"),
         (vec!["run", "spider9", "--target", "0", "--set", "profile.servo.p_gain=fast", "--out", out], "p_gain"),
-        (vec!["run", "spider9", "--target", "0", "--learner", "annealing", "--out", out], "possible values: hyperneat, random, cmaes, nsga2"),
+        (vec!["run", "spider9", "--target", "0", "--learner", "annealing", "--out", out], "possible values: hyperneat, random, cmaes, nsga2, bo"),
         (vec!["run", "spider9", "--target", "0", "--set", "experiment.direct.bias_limit=-1", "--out", out], "direct.bias_limit"),
         (vec!["run", "spider9", "--target", "0", "--set", "experiment.cmaes.initial_sigma=0", "--out", out], "cmaes.initial_sigma"),
+        (vec!["run", "spider9", "--target", "0", "--set", "experiment.bo.gp_starts=1", "--out", out], "bo.gp_starts"),
     ];
     for (args, needle) in cases {
         let o = Command::new(bin).args(&args).output().unwrap();

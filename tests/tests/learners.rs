@@ -15,7 +15,8 @@ const TIMEOUT: Duration = Duration::from_secs(300);
 fn start(dir: &Path, name: &str, learner: &str, extra: &[&str]) -> (Proc, std::path::PathBuf) {
     let out = dir.join(name);
     let mut args = experiment_args(GENERATIONS, &out);
-    args.extend(["--learner", learner].iter().chain(extra).map(|s| s.to_string()));
+    // Batches of the population for every learner, so that dispatch.csv has the same shape.
+    args.extend(["--learner", learner, "--set", "experiment.bo.batch=20"].iter().chain(extra).map(|s| s.to_string()));
     (Proc::start(name, &bin("coordinator"), &args, &dir.join(format!("{name}-{}.log", extra.len()))), out.join(RUN))
 }
 
@@ -65,11 +66,14 @@ const COMPARISON: &str = r#"
 robots = ["spider9"]
 targets = [20.0]
 repeats = 2
-learners = ["hyperneat", "random", "cmaes", "nsga2"]
+learners = ["hyperneat", "random", "cmaes", "nsga2", "bo"]
 
 [experiment.evolution]
 population = 10
 generations = 4
+
+[experiment.bo]
+batch = 10
 
 [profile.timing]
 duration_seconds = 4.0
@@ -83,7 +87,7 @@ fn a_suite_with_a_learners_axis_runs_each_and_the_report_compares_them_per_evalu
     let args: Vec<String> = vec!["suite".into(), dir.join("compare.toml").display().to_string(), "--out".into(), out.display().to_string(), "--local-workers".into(), "2".into()];
     Proc::start("suite", &bin("coordinator"), &args, &dir.join("suite.log")).wait_success(TIMEOUT);
     for seed in [1, 2] {
-        for learner in ["hyperneat", "random", "cmaes", "nsga2"] {
+        for learner in ["hyperneat", "random", "cmaes", "nsga2", "bo"] {
             let run = out.join(format!("spider9_t20_s{seed}_{learner}"));
             let config = std::fs::read_to_string(run.join("config.toml")).unwrap();
             assert!(config.contains(&format!("learner = \"{learner}\"")), "{}", run.display());
@@ -96,11 +100,11 @@ fn a_suite_with_a_learners_axis_runs_each_and_the_report_compares_them_per_evalu
     assert!(std::fs::metadata(report_dir.join("learners_spider9_t20.png")).unwrap().len() > 1000);
     let md = std::fs::read_to_string(report_dir.join("learners.md")).unwrap();
     let rows: Vec<&str> = md.lines().filter(|l| l.starts_with("| spider9 |")).collect();
-    assert_eq!(rows.len(), 4, "{md}");
+    assert_eq!(rows.len(), 5, "{md}");
     assert!(rows[0].contains("| hyperneat | 2 |") && rows[2].contains("| cmaes | 2 |") && rows[3].contains("| nsga2 | 2 |"), "{md}");
     assert!(md.contains("best at 10:") && md.contains("best at 40:"), "a quarter and all of the budget: {md}");
     let csv = std::fs::read_to_string(report_dir.join("learners.csv")).unwrap();
-    assert_eq!(csv.lines().count(), 1 + 4 * 3, "{csv}");
+    assert_eq!(csv.lines().count(), 1 + 5 * 3, "{csv}");
     // Every run's front of its evaluations, and a hypervolume for each learner.
     let front = std::fs::read_to_string(report_dir.join("front_spider9_t20_s1_nsga2.csv")).unwrap();
     assert!(front.starts_with("dist_projection_m,delta_deg\n") && front.lines().count() > 1, "{front}");
@@ -119,4 +123,9 @@ fn a_suite_with_a_learners_axis_runs_each_and_the_report_compares_them_per_evalu
 #[test]
 fn nsga2_gives_the_same_run_in_process_on_three_workers_and_after_kill_9() {
     same_everywhere("nsga2");
+}
+
+#[test]
+fn bayesian_optimisation_gives_the_same_run_in_process_on_three_workers_and_after_kill_9() {
+    same_everywhere("bo");
 }

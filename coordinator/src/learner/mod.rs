@@ -6,12 +6,14 @@
 //! - [`hyperneat`]: the paper's learner, NEAT over CPPNs queried on the body's substrate;
 //! - [`random`]: uniform draws from the [`direct`] encoding's box, the baseline;
 //! - [`cmaes`]: CMA-ES on the direct encoding;
-//! - [`nsga2`]: NSGA-II on the direct encoding, distProjection and δ as two objectives.
+//! - [`nsga2`]: NSGA-II on the direct encoding, distProjection and δ as two objectives;
+//! - [`bo`]: Bayesian optimisation on the direct encoding, a GP surrogate.
 //!
 //! **Invariant:** a learner does no IO and draws randomness only from its own seeded generator,
 //! which is part of its state; so the same seed and results give the same batches, and a
 //! restored state continues exactly.
 
+pub mod bo;
 pub mod cmaes;
 pub mod direct;
 pub mod nsga2;
@@ -126,6 +128,7 @@ pub enum LearnerState {
     Random(random::RandomState),
     Cmaes(cmaes::CmaState),
     Nsga2(nsga2::Nsga2State),
+    Bo(bo::BoState),
 }
 
 impl LearnerState {
@@ -135,6 +138,7 @@ impl LearnerState {
             LearnerState::Random(_) => LearnerName::Random,
             LearnerState::Cmaes(_) => LearnerName::Cmaes,
             LearnerState::Nsga2(_) => LearnerName::Nsga2,
+            LearnerState::Bo(_) => LearnerName::Bo,
         }
     }
 }
@@ -154,6 +158,7 @@ pub fn start(config: &ExperimentConfig, body: &Body, layout: &Layout, seed: u64)
         LearnerName::Random => Box::new(random::RandomSearch::new(config, body, layout, seed)),
         LearnerName::Cmaes => Box::new(cmaes::Cmaes::new(config, body, layout, seed)),
         LearnerName::Nsga2 => Box::new(nsga2::Nsga2::new(config, body, layout, seed)),
+        LearnerName::Bo => Box::new(bo::Bo::new(config, body, layout, seed)),
     }
 }
 
@@ -171,5 +176,6 @@ pub fn restore(state: LearnerState, config: &ExperimentConfig, body: &Body, layo
         LearnerState::Random(state) => Box::new(random::RandomSearch::restore(state, config, body, layout)),
         LearnerState::Cmaes(state) => Box::new(cmaes::Cmaes::restore(state, config, body, layout)),
         LearnerState::Nsga2(state) => Box::new(nsga2::Nsga2::restore(state, config, body, layout)),
+        LearnerState::Bo(state) => Box::new(bo::Bo::restore(state, config, body, layout)),
     })
 }
