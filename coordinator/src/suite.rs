@@ -227,11 +227,11 @@ mod tests {
         assert_eq!(directed.experiment.substrate, ExperimentConfig::default().substrate);
         assert_eq!(directed.plan(Path::new("/x"), Path::new(".")).unwrap().len(), 9);
 
-        // Issue 10's comparison: 3 robots × 2 seeds × 4 learners, 1000 evaluations each.
+        // Issue 10's comparison: 3 robots × 2 seeds × 5 learners, 1000 evaluations each.
         let learners = SuiteConfig::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../experiments/learners.toml")).unwrap();
         learners.validate().unwrap();
         let runs = learners.plan(Path::new("/x"), Path::new(".")).unwrap();
-        assert_eq!(runs.len(), 24);
+        assert_eq!(runs.len(), 30);
         assert!(runs.iter().all(|r| r.config.experiment.budget() == 1000));
         assert_eq!(runs[3].name, "spider9_t20_s1_nsga2");
     }
