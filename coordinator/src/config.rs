@@ -62,7 +62,7 @@ pub struct MutationConfig {
 impl Default for MutationConfig {
     fn default() -> Self {
         MutationConfig {
-            weight_sigma: 0.05,
+            weight_sigma: 0.02,
             weight_perturb_probability: 0.8,
             weight_replace_probability: 0.0,
             initial_weight_sigma: 1.0,
