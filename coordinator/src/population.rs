@@ -29,6 +29,9 @@ pub fn by_fitness(fitness: &[f64], a: usize, b: usize) -> std::cmp::Ordering {
 /// The learner's whole state between generations.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Population {
+    /// Not in the checkpoint: the run's `config.toml` is, and a resume checks it is unchanged
+    /// (so a key added to the config does not change the checkpoint's layout).
+    #[serde(skip)]
     pub config: ExperimentConfig,
     /// The generation the current genomes belong to (0 for the initial one).
     pub generation: u32,

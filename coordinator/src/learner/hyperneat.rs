@@ -18,7 +18,9 @@ impl HyperNeat {
         HyperNeat::restore(Population::new(config.clone(), seed), config, body, layout)
     }
 
-    pub fn restore(population: Population, config: &ExperimentConfig, body: &Body, layout: &Layout) -> HyperNeat {
+    /// The learner of a stored population, which holds no config: it is the run's.
+    pub fn restore(mut population: Population, config: &ExperimentConfig, body: &Body, layout: &Layout) -> HyperNeat {
+        population.config = config.clone();
         HyperNeat { population, substrate: Substrate::new(body, layout, &config.substrate) }
     }
 }
@@ -45,5 +47,26 @@ impl Learner for HyperNeat {
 
     fn state(&self) -> LearnerState {
         LearnerState::HyperNeat(self.population.clone())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The checkpoint holds no config, so that a key added to the config later does not change
+    /// its layout; restoring takes the run's config.
+    #[test]
+    fn the_state_holds_no_config_and_restoring_takes_the_runs() {
+        let body = protocol::robot_file::builtin("gecko7").unwrap();
+        let layout = Layout::new(&body, &Default::default(), Default::default()).unwrap();
+        let config = ExperimentConfig::default();
+        let mut other = config.clone();
+        other.cmaes.initial_sigma = 0.7;
+        other.diagnostics.mover_displacement_m = 0.3;
+        let bytes = |c: &ExperimentConfig| postcard::to_stdvec(&HyperNeat::new(c, &body, &layout, 4).state()).unwrap();
+        assert_eq!(bytes(&config), bytes(&other));
+        let LearnerState::HyperNeat(population) = postcard::from_bytes(&bytes(&other)).unwrap() else { panic!("a population") };
+        assert_eq!(HyperNeat::restore(population, &other, &body, &layout).population.config, other);
     }
 }
