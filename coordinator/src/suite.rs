@@ -179,7 +179,10 @@ pub fn prepare(config: &SuiteConfig, out: &Path, resume: bool) -> anyhow::Result
     let text = toml::to_string(config)?;
     match std::fs::read_to_string(&path) {
         Ok(stored) if resume => {
-            let stored: toml::Value = toml::from_str(&stored).with_context(|| format!("{} is not valid TOML", path.display()))?;
+            // Read as a suite first, so that a key added since (whose absence means what the
+            // code did then) is filled in rather than counted as a difference.
+            let stored: SuiteConfig = toml::from_str(&stored).with_context(|| format!("{} is not a suite file this coordinator reads", path.display()))?;
+            let stored = toml::Value::try_from(&stored)?;
             let given = toml::Value::try_from(config)?;
             if let Some(d) = crate::run::first_difference(&stored, &given, "") {
                 bail!("cannot resume {}: the suite config differs from the stored one: {d}", out.display());
@@ -249,6 +252,27 @@ mod tests {
         let plain = load("[suite]\nrobots = [\"gecko7\"]\ntargets = [0.0]\nrepeats = 1\n").unwrap();
         assert_eq!(plain.plan(Path::new("/x"), Path::new(".")).unwrap()[0].name, "gecko7_t0_s1");
         assert!(!toml::to_string(&plain).unwrap().contains("learners"));
+    }
+
+    #[test]
+    fn a_suite_stored_before_a_key_was_added_resumes() {
+        let dir = std::env::temp_dir().join(format!("dirloco-suite-old-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let config = load("[suite]\nrobots = [\"gecko7\"]\ntargets = [0.0]\nrepeats = 1\n").unwrap();
+        prepare(&config, &dir, false).unwrap();
+        // The stored file of an older coordinator: without the learner's keys.
+        let path = dir.join(SUITE_FILE);
+        let mut old: toml::Table = toml::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        let experiment = old["experiment"].as_table_mut().unwrap();
+        for key in ["learner", "direct", "cmaes", "nsga2", "bo"] {
+            experiment.remove(key).unwrap();
+        }
+        std::fs::write(&path, toml::to_string(&old).unwrap()).unwrap();
+        prepare(&config, &dir, true).unwrap();
+        let mut other = config.clone();
+        other.experiment.evolution.generations = 7;
+        assert!(format!("{:#}", prepare(&other, &dir, true).unwrap_err()).contains("experiment.evolution.generations"));
+        std::fs::remove_dir_all(dir).unwrap();
     }
 
     #[test]
