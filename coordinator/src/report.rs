@@ -227,10 +227,15 @@ pub fn write(dir: &Path) -> anyhow::Result<ReportSummary> {
     Ok(summary)
 }
 
+/// The best-so-far curve of each run of `group` that has a checkpoint.
+fn curves_of(group: &[&RunState]) -> Vec<Vec<curves::Point>> {
+    group.iter().filter_map(|r| r.checkpoint.as_ref()).map(|c| curves::best_so_far(&c.summaries)).collect()
+}
+
 /// The runs' best-so-far curves as one line: the mean and range over the runs that reached
 /// each batch's evaluation count.
 fn curve_line(group: &[&RunState]) -> plots::CurveLine {
-    let curves: Vec<Vec<curves::Point>> = group.iter().filter_map(|r| r.checkpoint.as_ref()).map(|c| curves::best_so_far(&c.summaries)).collect();
+    let curves = curves_of(group);
     let mut marks: Vec<usize> = curves.iter().flatten().map(|p| p.evaluations).collect();
     marks.sort_unstable();
     marks.dedup();
@@ -265,6 +270,13 @@ struct LearnerRow {
     hypervolumes: Vec<f64>,
 }
 
+impl LearnerRow {
+    /// The mean hypervolume over the runs whose evaluations were read; None without any.
+    fn mean_hypervolume(&self) -> Option<f64> {
+        (!self.hypervolumes.is_empty()).then(|| self.hypervolumes.iter().sum::<f64>() / self.hypervolumes.len() as f64)
+    }
+}
+
 /// The (distProjection, δ°) of every valid evaluation of a run, from its `evaluations.csv`;
 /// None if it is not there (a committed run may hold it only compressed).
 fn objectives_of(run: &Path) -> anyhow::Result<Option<Vec<(f64, f64)>>> {
@@ -284,7 +296,6 @@ fn objectives_of(run: &Path) -> anyhow::Result<Option<Vec<(f64, f64)>>> {
 }
 
 fn compare_learners(dir: &Path, out: &Path, robot: &str, target: f64, cells: &[&Vec<&RunState>]) -> anyhow::Result<Vec<LearnerRow>> {
-    let curves_of = |g: &[&RunState]| -> Vec<Vec<curves::Point>> { g.iter().filter_map(|r| r.checkpoint.as_ref()).map(|c| curves::best_so_far(&c.summaries)).collect() };
     let reference: Option<f64> = cells.iter().find(|g| g[0].learner == LearnerName::Hyperneat).and_then(|g| {
         let finals: Vec<f64> = curves_of(g).iter().filter_map(|c| c.last().map(|p| p.fitness)).collect();
         (!finals.is_empty()).then(|| finals.iter().sum::<f64>() / finals.len() as f64)
@@ -356,10 +367,11 @@ fn learners_markdown(rows: &[LearnerRow]) -> String {
             }
             None => s.push_str(" – | – |"),
         }
-        if r.hypervolumes.is_empty() {
-            s.push_str(" – |");
-        } else {
-            let _ = write!(s, " {:.1} |", r.hypervolumes.iter().sum::<f64>() / r.hypervolumes.len() as f64);
+        match r.mean_hypervolume() {
+            Some(h) => {
+                let _ = write!(s, " {h:.1} |");
+            }
+            None => s.push_str(" – |"),
         }
         s.push('\n');
     }
@@ -378,7 +390,7 @@ fn learners_csv(rows: &[LearnerRow]) -> String {
             Some([half, most]) => format!("{},{}", mean_or_empty(half), mean_or_empty(most)),
             None => ",".into(),
         };
-        let hypervolume = if r.hypervolumes.is_empty() { String::new() } else { format!("{}", r.hypervolumes.iter().sum::<f64>() / r.hypervolumes.len() as f64) };
+        let hypervolume = r.mean_hypervolume().map_or(String::new(), |h| h.to_string());
         for (e, m) in &r.marks {
             let values = m.map_or(",,".to_string(), |(f, d, p)| format!("{f},{d},{p}"));
             let _ = writeln!(s, "{},{},{},{},{e},{values},{reach},{hypervolume}", r.robot, r.target, r.learner, r.runs);

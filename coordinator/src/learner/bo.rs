@@ -18,7 +18,7 @@
 //! same however long the run. `coordinator/examples/bo_cost.rs` measures a step.
 
 use super::direct::Encoding;
-use super::{Candidate, Genotype, Learner, LearnerState, Origin, Told, gaussian};
+use super::{Candidate, Learner, LearnerState, Origin, Told, gaussian};
 use crate::config::ExperimentConfig;
 use egobox_gp::correlation_models::SquaredExponentialCorr;
 use egobox_gp::mean_models::ConstantMean;
@@ -26,7 +26,7 @@ use egobox_gp::{GaussianProcess, ThetaTuning};
 use linfa::prelude::{Dataset, Fit};
 use ndarray::{Array1, Array2};
 use protocol::{Body, EvaluationResult, Layout};
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
@@ -53,7 +53,6 @@ impl BoState {
 pub struct Bo {
     state: BoState,
     encoding: Encoding,
-    limits: Vec<f64>,
     batch: usize,
     kpls_dim: usize,
     candidates: usize,
@@ -89,7 +88,6 @@ impl Bo {
         let encoding = Encoding::new(body, layout, &config.direct);
         Bo {
             state,
-            limits: encoding.limits(),
             encoding,
             batch: config.bo.batch,
             kpls_dim: config.bo.kpls_dim,
@@ -100,7 +98,7 @@ impl Bo {
     }
 
     fn uniform(&mut self) -> Vec<f64> {
-        (0..self.limits.len()).map(|_| self.state.rng.random_range(-1.0..=1.0)).collect()
+        self.encoding.sample_unit(&mut self.state.rng)
     }
 
     /// The data as the GP sees it: the `max_points` fittest evaluations (the earlier of
@@ -112,13 +110,13 @@ impl Bo {
         kept.sort_by(|&a, &b| self.state.fitness[b].total_cmp(&self.state.fitness[a]).then(a.cmp(&b)));
         kept.truncate(self.max_points);
         kept.sort_unstable();
-        let x = Array2::from_shape_fn((kept.len(), self.limits.len()), |(i, j)| self.state.points[kept[i]][j]);
+        let x = Array2::from_shape_fn((kept.len(), self.encoding.dimension()), |(i, j)| self.state.points[kept[i]][j]);
         let y = Array1::from_iter(kept.iter().map(|&i| self.state.fitness[i]).map(|f| if f.is_finite() { f } else { worst }));
         (x, y)
     }
 
     fn fit(&self, x: &Array2<f64>, y: &Array1<f64>, theta: Option<&Array1<f64>>) -> anyhow::Result<Kriging> {
-        let kpls = self.kpls_dim.min(self.limits.len());
+        let kpls = self.kpls_dim.min(self.encoding.dimension());
         let mut params = Kriging::params(ConstantMean::default(), SquaredExponentialCorr::default()).kpls_dim(Some(kpls)).n_start(self.gp_starts);
         if let Some(theta) = theta {
             params = params.theta_tuning(ThetaTuning::Fixed(theta.clone()));
@@ -128,7 +126,7 @@ impl Bo {
 
     /// The point of highest expected improvement under `gp` among fresh candidates.
     fn best_candidate(&mut self, gp: &Kriging, x: &Array2<f64>, y: &Array1<f64>) -> anyhow::Result<Vec<f64>> {
-        let d = self.limits.len();
+        let d = self.encoding.dimension();
         let best = y.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         // Local steps from the five best points seen, then uniform draws.
         let mut order: Vec<usize> = (0..y.len()).collect();
@@ -192,13 +190,7 @@ impl Learner for Bo {
                 (0..q).map(|_| self.uniform()).collect()
             }
         };
-        let candidates = points
-            .iter()
-            .map(|y| {
-                let point: Vec<f64> = y.iter().zip(&self.limits).map(|(v, l)| v.clamp(-1.0, 1.0) * l).collect();
-                Candidate { controller: self.encoding.decode(&point), genotype: Genotype::Direct(point), origin: Origin::SAMPLED }
-            })
-            .collect();
+        let candidates = points.iter().map(|y| self.encoding.candidate(self.encoding.from_unit(y), Origin::SAMPLED)).collect();
         self.state.asked = points;
         candidates
     }
@@ -221,6 +213,7 @@ impl Learner for Bo {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::learner::Genotype;
     use protocol::{Fitness, Validity};
 
     #[test]
@@ -256,7 +249,7 @@ mod tests {
         for step in 0..8 {
             let batch = a.ask(usize::MAX);
             assert_eq!(batch.len(), 5);
-            let limits = a.limits.clone();
+            let limits = a.encoding.limits();
             let scores: Vec<f64> = batch.iter().map(|c| score(c, &limits)).collect();
             if step == 0 {
                 first = scores.iter().copied().fold(f64::NEG_INFINITY, f64::max);

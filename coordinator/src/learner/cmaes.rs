@@ -14,7 +14,7 @@
 //! only: negative fitness needs no shift and an invalid evaluation (−∞) ranks last.
 
 use super::direct::Encoding;
-use super::{Candidate, Genotype, Learner, LearnerState, Origin, Told, gaussian};
+use super::{Candidate, Learner, LearnerState, Origin, Told, gaussian};
 use crate::config::ExperimentConfig;
 use nalgebra::{DMatrix, DVector};
 use protocol::{Body, EvaluationResult, Layout};
@@ -77,7 +77,6 @@ impl Constants {
 pub struct Cmaes {
     state: CmaState,
     encoding: Encoding,
-    limits: Vec<f64>,
     constants: Constants,
     boundary_penalty: f64,
 }
@@ -104,19 +103,13 @@ impl Cmaes {
 
     pub fn restore(state: CmaState, config: &ExperimentConfig, body: &Body, layout: &Layout) -> Cmaes {
         let encoding = Encoding::new(body, layout, &config.direct);
-        let limits = encoding.limits();
         let constants = Constants::new(encoding.dimension(), config.evolution.population);
-        Cmaes { state, encoding, limits, constants, boundary_penalty: config.cmaes.boundary_penalty }
+        Cmaes { state, encoding, constants, boundary_penalty: config.cmaes.boundary_penalty }
     }
 
     fn covariance(&self) -> DMatrix<f64> {
         let n = self.constants.n;
         DMatrix::from_row_slice(n, n, &self.state.covariance)
-    }
-
-    /// The point in parameter units that a sample in [−1, 1] units stands for, clamped.
-    fn point(&self, y: &[f64]) -> Vec<f64> {
-        y.iter().zip(&self.limits).map(|(v, l)| v.clamp(-1.0, 1.0) * l).collect()
     }
 }
 
@@ -138,13 +131,7 @@ impl Learner for Cmaes {
             let y = &mean + &b * d.component_mul(&z) * self.state.sigma;
             asked.push(y.as_slice().to_vec());
         }
-        let candidates = asked
-            .iter()
-            .map(|y| {
-                let point = self.point(y);
-                Candidate { controller: self.encoding.decode(&point), genotype: Genotype::Direct(point), origin: Origin::SAMPLED }
-            })
-            .collect();
+        let candidates = asked.iter().map(|y| self.encoding.candidate(self.encoding.from_unit(y), Origin::SAMPLED)).collect();
         self.state.asked = asked;
         candidates
     }
@@ -203,6 +190,7 @@ impl Learner for Cmaes {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::learner::Genotype;
     use protocol::{Fitness, Validity};
 
     fn result(fitness: f64) -> EvaluationResult {
@@ -228,7 +216,7 @@ mod tests {
         for _ in 0..400 {
             let batch = cmaes.ask(usize::MAX);
             assert_eq!(batch.len(), 20);
-            let limits = cmaes.limits.clone();
+            let limits = cmaes.encoding.limits();
             let scores: Vec<f64> = batch.iter().map(|c| score(c, &limits)).collect();
             best = scores.iter().copied().fold(best, f64::max);
             cmaes.tell(&scores.iter().map(|&s| result(s)).collect::<Vec<_>>()).unwrap();
@@ -258,7 +246,7 @@ mod tests {
             assert!(x.iter().map(|c| &c.genotype).eq(y.iter().map(|c| &c.genotype)), "the restored learner asks for other samples");
             for c in &x {
                 let Genotype::Direct(p) = &c.genotype else { unreachable!() };
-                assert!(p.iter().zip(&a.limits).all(|(v, l)| v.abs() <= *l));
+                assert!(p.iter().zip(a.encoding.limits()).all(|(v, l)| v.abs() <= l));
             }
             a.tell(&told(&x)).unwrap();
             b.tell(&told(&y)).unwrap();

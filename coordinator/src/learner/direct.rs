@@ -9,6 +9,7 @@
 //! along which nothing changes. Each parameter lies in [−limit, limit] with the limits of
 //! [`DirectConfig`].
 
+use super::{Candidate, Genotype, Origin};
 use crate::config::{CouplingWeights, DirectConfig, OscillatorWeights};
 use protocol::layout::Layout;
 use protocol::{Body, Coupling, CpgParams, Oscillator};
@@ -85,6 +86,23 @@ impl Encoding {
         let mut limits: Vec<f64> = self.hinges.iter().flat_map(|_| hinge.iter().copied()).collect();
         limits.resize(self.dimension(), c.coupling_limit);
         limits
+    }
+
+    /// A point drawn uniformly from [−1, 1] per parameter: the box in the units CMA-ES,
+    /// NSGA-II and BO search it in.
+    pub fn sample_unit(&self, rng: &mut ChaCha8Rng) -> Vec<f64> {
+        (0..self.dimension()).map(|_| rng.random_range(-1.0..=1.0)).collect()
+    }
+
+    /// The point in parameter units that `unit` (in [−1, 1] per parameter, clamped into it)
+    /// stands for.
+    pub fn from_unit(&self, unit: &[f64]) -> Vec<f64> {
+        unit.iter().zip(self.limits()).map(|(v, l)| v.clamp(-1.0, 1.0) * l).collect()
+    }
+
+    /// The candidate of a point in parameter units: its genotype and its CPG.
+    pub fn candidate(&self, point: Vec<f64>, origin: Origin) -> Candidate {
+        Candidate { controller: self.decode(&point), genotype: Genotype::Direct(point), origin }
     }
 
     /// A point drawn uniformly from the box.

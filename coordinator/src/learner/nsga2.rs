@@ -10,7 +10,7 @@
 //! draws. An invalid evaluation is dominated by every valid one.
 
 use super::direct::Encoding;
-use super::{Candidate, Genotype, Learner, LearnerState, Making, Origin, Told};
+use super::{Candidate, Learner, LearnerState, Making, Origin, Told};
 use crate::config::ExperimentConfig;
 use protocol::{Body, EvaluationResult, Layout};
 use rand::{Rng, SeedableRng};
@@ -37,7 +37,6 @@ pub struct Nsga2State {
 pub struct Nsga2 {
     state: Nsga2State,
     encoding: Encoding,
-    limits: Vec<f64>,
     population: usize,
     crossover_probability: f64,
     crossover_eta: f64,
@@ -120,7 +119,6 @@ impl Nsga2 {
         let c = &config.nsga2;
         Nsga2 {
             state,
-            limits: encoding.limits(),
             encoding,
             population: config.evolution.population,
             crossover_probability: c.crossover_probability,
@@ -188,7 +186,7 @@ impl Learner for Nsga2 {
     fn ask(&mut self, _limit: usize) -> Vec<Candidate> {
         let n = self.population;
         let (points, origin) = if self.state.parents.is_empty() {
-            let points = (0..n).map(|_| (0..self.limits.len()).map(|_| self.state.rng.random_range(-1.0..=1.0)).collect()).collect();
+            let points = (0..n).map(|_| self.encoding.sample_unit(&mut self.state.rng)).collect();
             (points, Origin::SAMPLED)
         } else {
             let ranks = self.ranks();
@@ -205,13 +203,7 @@ impl Learner for Nsga2 {
             points.truncate(n);
             (points, Origin { making: Making::Bred, ..Origin::SAMPLED })
         };
-        let candidates = points
-            .iter()
-            .map(|y| {
-                let point: Vec<f64> = y.iter().zip(&self.limits).map(|(v, l)| v * l).collect();
-                Candidate { controller: self.encoding.decode(&point), genotype: Genotype::Direct(point), origin }
-            })
-            .collect();
+        let candidates = points.iter().map(|y| self.encoding.candidate(self.encoding.from_unit(y), origin)).collect();
         self.state.asked = points;
         candidates
     }
@@ -249,6 +241,7 @@ impl Learner for Nsga2 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::learner::Genotype;
     use protocol::{Fitness, Validity};
 
     #[test]
@@ -279,7 +272,7 @@ mod tests {
             let batch = a.ask(usize::MAX);
             assert_eq!(batch.len(), 20);
             assert!(batch.iter().all(|c| c.origin.making == if g == 0 { Making::Sampled } else { Making::Bred }));
-            let limits = a.limits.clone();
+            let limits = a.encoding.limits();
             for c in &batch {
                 let Genotype::Direct(p) = &c.genotype else { unreachable!() };
                 assert!(p.iter().zip(&limits).all(|(v, l)| v.abs() <= *l), "a candidate outside the box");

@@ -2,7 +2,7 @@
 //! of every result. The baseline a learner must beat to have learned anything.
 
 use super::direct::Encoding;
-use super::{Candidate, Genotype, Learner, LearnerState, Origin, Told};
+use super::{Candidate, Learner, LearnerState, Origin, Told};
 use crate::config::ExperimentConfig;
 use protocol::{Body, EvaluationResult, Layout};
 use rand::SeedableRng;
@@ -40,7 +40,7 @@ impl Learner for RandomSearch {
         (0..n)
             .map(|_| {
                 let point = self.encoding.sample(&mut self.state.rng);
-                Candidate { controller: self.encoding.decode(&point), genotype: Genotype::Direct(point), origin: Origin::SAMPLED }
+                self.encoding.candidate(point, Origin::SAMPLED)
             })
             .collect()
     }
