@@ -58,6 +58,8 @@ pub struct Bo {
     candidates: usize,
     max_points: usize,
     gp_starts: usize,
+    /// What `ask` had to fall back on, for the run loop to log.
+    warnings: Vec<String>,
 }
 
 /// The standard normal density and distribution function.
@@ -94,6 +96,7 @@ impl Bo {
             candidates: config.bo.candidates,
             max_points: config.bo.max_points,
             gp_starts: config.bo.gp_starts,
+            warnings: Vec::new(),
         }
     }
 
@@ -186,7 +189,7 @@ impl Learner for Bo {
         let points = match self.propose(q) {
             Ok(p) => p,
             Err(e) => {
-                tracing::warn!("Bayesian optimisation proposes uniform draws this batch: {e:#}");
+                self.warnings.push(format!("Bayesian optimisation proposes uniform draws this batch: {e:#}"));
                 (0..q).map(|_| self.uniform()).collect()
             }
         };
@@ -208,6 +211,10 @@ impl Learner for Bo {
     fn state(&self) -> LearnerState {
         LearnerState::Bo(self.state.clone())
     }
+
+    fn take_warnings(&mut self) -> Vec<String> {
+        std::mem::take(&mut self.warnings)
+    }
 }
 
 #[cfg(test)]
@@ -223,6 +230,26 @@ mod tests {
         // At the incumbent with unit variance: σ·φ(0) = 0.3989...
         assert!((expected_improvement(0.5, 1.0, 0.5) - 0.398_942_280_401_432_7).abs() < 1e-12);
         assert!(expected_improvement(2.0, 1.0, 0.0) > expected_improvement(1.0, 1.0, 0.0));
+    }
+
+    /// A surrogate that cannot be fitted (here: to one point) gives uniform draws, and says
+    /// so for the run loop to log.
+    #[test]
+    fn an_unfittable_surrogate_falls_back_to_uniform_draws_and_says_so() {
+        let body = protocol::robot_file::builtin("gecko7").unwrap();
+        let layout = Layout::new(&body, &Default::default(), Default::default()).unwrap();
+        let mut config = ExperimentConfig::default();
+        config.bo.batch = 1;
+        let mut bo = Bo::new(&config, &body, &layout, 3);
+        let first = bo.ask(usize::MAX);
+        assert!(bo.take_warnings().is_empty(), "the first batch is uniform by design");
+        let invalid = EvaluationResult { trajectory: vec![], fitness: None, validity: Validity::Invalid("test".into()), sim_seconds: 0.0 };
+        bo.tell(&vec![invalid; first.len()]).unwrap();
+        let second = bo.ask(usize::MAX);
+        assert_eq!(second.len(), first.len());
+        let warnings = bo.take_warnings();
+        assert!(warnings.len() == 1 && warnings[0].contains("uniform draws"), "{warnings:?}");
+        assert!(bo.take_warnings().is_empty(), "taken once");
     }
 
     /// On a smooth landscape BO must beat its own first (uniform) batch by far, and a restored

@@ -117,6 +117,11 @@ pub trait Learner: Send {
     fn tell(&mut self, results: &[EvaluationResult]) -> anyhow::Result<Told>;
     /// Everything needed to continue exactly, for the checkpoint.
     fn state(&self) -> LearnerState;
+    /// What the learner has to say about its last batch (e.g. a fallback it took), for the run
+    /// loop to log: learners do no IO.
+    fn take_warnings(&mut self) -> Vec<String> {
+        Vec::new()
+    }
 }
 
 /// A learner's whole state between batches: what the checkpoint stores. One per run, moved

@@ -178,6 +178,9 @@ fn drive(
             break;
         }
         let candidates = learner.ask(budget - evaluations);
+        for warning in learner.take_warnings() {
+            tracing::warn!(run = %out.display(), generation = number, "{warning}");
+        }
         anyhow::ensure!(!candidates.is_empty(), "the learner proposed an empty batch with {} evaluations left", budget - evaluations);
         let requests: Vec<EvaluationRequest> = candidates
             .iter()
