@@ -14,6 +14,8 @@ pub struct BenchSetup {
     pub options: ClusterOptions,
     /// The local worker's simulation (the real one, or [`worker::serve::noop`]).
     pub simulator: Simulator,
+    /// What decides `simulator`'s results: remote workers must announce the same.
+    pub fingerprint: protocol::Fingerprint,
     pub body: Body,
     pub profile: SimProfile,
     /// Jobs per round; the round is one batch, as a generation is.
@@ -48,7 +50,7 @@ pub fn run(setup: BenchSetup, waiting: &dyn Fn(usize)) -> anyhow::Result<BenchRe
             profile: setup.profile.clone(),
         })
         .collect();
-    let cluster = Cluster::start_with(setup.options.clone(), setup.simulator.clone())?;
+    let cluster = Cluster::start_with(setup.options.clone(), setup.simulator.clone(), setup.fingerprint.clone())?;
     let started = Instant::now();
     while cluster.status().slots < setup.min_slots {
         if started.elapsed() > Duration::from_secs(300) {

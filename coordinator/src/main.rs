@@ -89,6 +89,17 @@ struct ClusterArgs {
     /// Evaluate in this process's threads, without Zenoh (for comparison and debugging).
     #[arg(long, conflicts_with_all = ["listen", "zenoh_config"])]
     in_process: bool,
+    /// The share of remote workers' results that this process evaluates again and compares
+    /// bit for bit, chosen by a hash of run, generation and individual; every result that
+    /// would be a run's new best is checked too. A worker with a wrong result gets no more
+    /// work, and its other results of the generation are redone here. 0: new bests only.
+    #[arg(long, default_value_t = coordinator::cluster::DEFAULT_VERIFY_SHARE, value_name = "SHARE")]
+    verify_share: f64,
+    /// Give work to workers of another build (their fingerprint: worker and rapier versions,
+    /// profile version, architecture, source digest), which are refused by default because
+    /// their results may differ. The checks above still apply.
+    #[arg(long)]
+    allow_mixed_builds: bool,
 }
 
 impl ClusterArgs {
@@ -108,6 +119,9 @@ impl ClusterArgs {
         if local_workers == 0 && self.listen.is_empty() && self.zenoh_config.is_none() {
             bail!("--local-workers 0 needs --listen ENDPOINT (or a --zenoh-config that listens): no worker could reach this coordinator");
         }
+        if !(0.0..=1.0).contains(&self.verify_share) {
+            bail!("--verify-share {}: expected a share from 0 to 1 (0.02 checks one result in 50)", self.verify_share);
+        }
         Ok(Backend::Cluster(ClusterOptions {
             cluster: self.cluster.clone(),
             experiment: launch::key_safe(experiment),
@@ -115,6 +129,8 @@ impl ClusterArgs {
             zenoh_config: self.zenoh_config.clone(),
             local_workers,
             job_timeout: Duration::from_secs_f64(self.eval_timeout),
+            verify_share: self.verify_share,
+            allow_mixed_builds: self.allow_mixed_builds,
             ..ClusterOptions::default()
         }))
     }
@@ -393,8 +409,13 @@ impl Observer for Bars {
 
     fn cluster(&self, s: &ClusterStatus) {
         let waiting = if s.workers == 0 { "  (waiting for workers)" } else { "" };
+        let checked = match (s.verified, s.mismatches) {
+            (0, _) => String::new(),
+            (v, 0) => format!("  checked {v}"),
+            (v, m) => format!("  checked {v}, WRONG {m} (workers quarantined {}, results redone {})", s.quarantined, s.redone),
+        };
         self.cluster.set_message(format!(
-            "workers {} ({} slots)  busy {}  queued {}  {:.1} evaluations/s  done {}  re-queued {}  dropped {}{waiting}",
+            "workers {} ({} slots)  busy {}  queued {}  {:.1} evaluations/s  done {}  re-queued {}  dropped {}{checked}{waiting}",
             s.workers,
             s.slots,
             s.busy,
@@ -525,7 +546,8 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             profile.validate()?;
             let min_slots = min_slots.unwrap_or(options.local_workers.max(1));
             let simulator: worker::serve::Simulator = if noop { Arc::new(worker::serve::noop) } else { Arc::new(worker::serve::simulate) };
-            let setup = coordinator::bench::BenchSetup { options, simulator, body, profile: profile.clone(), jobs, rounds, min_slots };
+            let fingerprint = if noop { worker::fingerprint::of_noop() } else { worker::fingerprint::of_build() };
+            let setup = coordinator::bench::BenchSetup { options, simulator, fingerprint, body, profile: profile.clone(), jobs, rounds, min_slots };
             let told = std::cell::Cell::new(false);
             let report = coordinator::bench::run(setup, &|slots| {
                 if !told.replace(true) {

@@ -170,7 +170,7 @@ fn out_of_order(dispatch_log: &Path) -> (coordinator::cluster::Cluster, coordina
         local_workers: 4,
         ..Default::default()
     };
-    let cluster = coordinator::cluster::Cluster::start_with(options, simulator).unwrap();
+    let cluster = coordinator::cluster::Cluster::start_with(options, simulator, worker::fingerprint::of_build()).unwrap();
     let evaluator = cluster.evaluator("order", Some(dispatch_log), false).unwrap();
     (cluster, evaluator)
 }
@@ -418,6 +418,7 @@ fn the_cli_refuses_bad_input_clearly() {
         (vec!["run", "spider9", "--target", "0", "--seed", "1", "--local-workers", "0", "--out", out], "--listen"),
         (vec!["run", "spider9", "--target", "0", "--seed", "1", "--cluster", "a/b", "--out", out], "cluster name"),
         (vec!["run", "spider9", "--target", "0", "--seed", "1", "--eval-timeout", "0", "--out", out], "--eval-timeout"),
+        (vec!["run", "spider9", "--target", "0", "--seed", "1", "--verify-share", "1.5", "--out", out], "--verify-share 1.5"),
         (vec!["suite", "/nonexistent.toml", "--out", out], "/nonexistent.toml"),
         (vec!["report", "/nonexistent-suite"], "/nonexistent-suite"),
         (vec!["view", "/nonexistent-run/best"], "neither a run's best/ folder nor a run folder"),

@@ -63,4 +63,28 @@ impl EvaluationResult {
     pub fn score(&self) -> f64 {
         self.fitness.map_or(f64::NEG_INFINITY, |f| f.fitness)
     }
+
+    /// Whether two results are the same bit for bit (a NaN equals the same NaN; `==` on the
+    /// floats would say neither), as two honest evaluations of one request are.
+    pub fn same_bits(&self, other: &EvaluationResult) -> bool {
+        match (postcard::to_stdvec(self), postcard::to_stdvec(other)) {
+            (Ok(a), Ok(b)) => a == b,
+            _ => false,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn same_bits_tells_one_ulp_apart_and_a_nan_from_itself_not() {
+        let sample = Sample { t: 0.0, x: 1.0, y: f64::NAN, z: 0.1, heading: 0.0 };
+        let a = EvaluationResult { trajectory: vec![sample; 3], fitness: None, validity: Validity::Invalid("NaN".into()), sim_seconds: 2.0 };
+        assert!(a.same_bits(&a.clone()) && a != a.clone());
+        let mut b = a.clone();
+        b.trajectory[2].x = b.trajectory[2].x.next_up();
+        assert!(!a.same_bits(&b));
+    }
 }

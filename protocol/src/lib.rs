@@ -13,14 +13,17 @@
 //! * [`evaluation`]: what a worker is asked ([`EvaluationRequest`]) and answers
 //!   ([`EvaluationResult`]).
 //! * [`wire`]: those as postcard messages with a protocol version ([`wire::Job`],
-//!   [`wire::JobResult`]); [`keys`]: the Zenoh key space they travel on.
+//!   [`wire::JobResult`]); [`keys`]: the Zenoh key space they travel on; [`fingerprint`]:
+//!   what a build announces of itself, so that mixed builds are refused.
 //!
 //! This crate knows nothing of rapier or zenoh: it is data and pure functions.
 
 pub mod body;
 pub mod controller;
 pub mod evaluation;
+pub mod fingerprint;
 pub mod fitness;
+pub mod fnv;
 pub mod keys;
 pub mod layout;
 pub mod profile;
@@ -32,6 +35,7 @@ pub mod wire;
 pub use body::{Body, BodyError, BodyErrorKind, Module, ModuleKind};
 pub use controller::{ControllerError, Coupling, CpgParams, Oscillator};
 pub use evaluation::{EvaluationRequest, EvaluationResult, Sample, Validity};
+pub use fingerprint::Fingerprint;
 pub use fitness::{Fitness, FitnessSettings};
 pub use layout::{CouplingRule, Geometry, Layout};
 pub use profile::{JointModel, SimProfile};

@@ -12,7 +12,8 @@ use serde::{Deserialize, Serialize};
 /// The version of the messages below. Bump it whenever any type inside them changes
 /// (`EvaluationRequest` and everything it holds included).
 /// 2: the sim profile gained `cpg.couplings`, the coupling rule.
-pub const PROTOCOL_VERSION: u16 = 2;
+/// 3: the worker token carries the build's fingerprint (`keys::worker_token`).
+pub const PROTOCOL_VERSION: u16 = 3;
 
 /// Which message a payload holds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]

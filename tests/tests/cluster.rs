@@ -89,6 +89,32 @@ fn a_hung_worker_loses_its_jobs_at_the_deadline() {
 }
 
 #[test]
+fn a_worker_with_wrong_results_is_caught_and_the_run_stays_honest() {
+    let port = free_port();
+    // Every result checked, so that the liar's first wrong one is certainly caught.
+    let (mut c, out) = coordinator(dir(), "liar", LONG, port, &["--verify-share", "1"]);
+    let _honest = worker(dir(), "honest", port, 1, &[]);
+    // Every second result of the liar is one ulp off: a build whose physics differs by a bit.
+    let _liar = worker(dir(), "liar", port, 1, &["--lie-every", "2"]);
+    c.wait_success(RUN_TIMEOUT);
+    assert_same_run(&out, &reference(LONG));
+    let rows = assert_counted_once(&out, LONG, POPULATION);
+    let wrong: Vec<&Attempt> = rows.iter().filter(|r| r.outcome.starts_with("wrong")).collect();
+    assert_eq!(wrong.len(), 1, "one wrong result, then the liar had no more work: {wrong:?}");
+    assert!(wrong[0].worker.starts_with("liar/"), "{wrong:?}");
+    // After the catch, the liar's results (at most the one in flight) were redone, not kept.
+    let caught = rows.iter().position(|r| r.outcome.starts_with("wrong")).unwrap();
+    let later: Vec<&Attempt> = rows[caught + 1..].iter().filter(|r| r.worker.starts_with("liar/") && r.outcome == "accepted").collect();
+    assert!(later.len() <= 1, "the quarantined liar kept getting work: {later:?}");
+    for r in later {
+        assert!(rows.iter().any(|x| (x.generation, x.individual) == (r.generation, r.individual) && x.outcome.starts_with("redone")), "{r:?} was kept");
+    }
+    assert!(rows.iter().any(|r| r.worker.starts_with("honest/") && r.outcome == "verified"), "the honest worker's results were checked and passed");
+    let log = c.log_text();
+    assert!(log.contains("a wrong result") && log.contains("quarantined"), "the coordinator said what happened:\n{log}");
+}
+
+#[test]
 fn a_worker_that_starts_late_joins() {
     let port = free_port();
     let (mut c, out) = coordinator(dir(), "late", LONG, port, &[]);
@@ -132,10 +158,13 @@ fn garbage_and_alien_messages_crash_neither_side() {
         // Tokens the coordinator must ignore: malformed, another version.
         let _t1 = s.liveliness().declare_token("dirloco/test/workers/junk").await.unwrap();
         let _t2 = s.liveliness().declare_token("dirloco/test/workers/ffff/99/4").await.unwrap();
+        // Our protocol, another build: refused before it gets any job.
+        let other = protocol::Fingerprint { rapier: "0.35.0+enhanced-determinism".into(), ..worker::fingerprint::of_build() };
+        let _t4 = s.liveliness().declare_token(protocol::keys::worker_token("test", "eeee", protocol::wire::PROTOCOL_VERSION, 4, &other)).await.unwrap();
         // A worker of our version that answers garbage, then one that answers another version.
         let me = s.zid().to_string();
         let q = s.declare_queryable(protocol::keys::worker_jobs("test", &me)).complete(true).await.unwrap();
-        let _t3 = s.liveliness().declare_token(protocol::keys::worker_token("test", &me, protocol::wire::PROTOCOL_VERSION, 2)).await.unwrap();
+        let _t3 = s.liveliness().declare_token(protocol::keys::worker_token("test", &me, protocol::wire::PROTOCOL_VERSION, 2, &worker::fingerprint::of_build())).await.unwrap();
         let liar = tokio::spawn(async move {
             let mut n = 0u32;
             while let Ok(query) = q.recv_async().await {
@@ -157,7 +186,7 @@ fn garbage_and_alien_messages_crash_neither_side() {
         }
         // Garbage where generation summaries are published.
         s.put("dirloco/test/runs/x/generation", vec![0xffu8; 16]).await.unwrap();
-        (refusals, liar, s, [_t1, _t2, _t3])
+        (refusals, liar, s, [_t1, _t2, _t3, _t4])
     });
     let (refusals, liar, session, tokens) = refusals;
     assert_eq!(refusals.len(), 4);
@@ -169,6 +198,8 @@ fn garbage_and_alien_messages_crash_neither_side() {
     assert_counted_once(&out, LONG, POPULATION);
     let log = c.log_text();
     assert!(log.contains("malformed worker token") && log.contains("protocol version 99"), "the coordinator named the bad tokens:\n{log}");
+    assert!(log.contains("worker eeee is another build (rapier 0.35.0+enhanced-determinism (here 0.36.1"), "the coordinator named what differs in the other build:\n{log}");
+    assert!(!dispatch(&out).iter().any(|r| r.worker.contains("eeee")), "the other build got no job");
     assert!(log.contains("retiring a worker slot"), "the coordinator stopped using the worker that answers garbage:\n{log}");
     rt.block_on(async {
         drop(tokens);

@@ -8,7 +8,8 @@
 //! * [`servo`]: the velocity-servo law of a hinge.
 //! * [`controller`]: random controllers and controller files.
 //! * [`oscillation`]: what a controller's CPG commands each hinge to do (`worker cpg`).
-//! * [`serve`]: `worker serve`, the Zenoh evaluation server.
+//! * [`serve`]: `worker serve`, the Zenoh evaluation server; [`fingerprint`]: what this build
+//!   announces of itself.
 //! * [`bench`]: the `worker bench` and `worker converge` measurements.
 //! * [`body_view`], [`output`]: what the CLI prints and writes.
 pub mod bench;
@@ -16,6 +17,7 @@ pub mod body_view;
 pub mod controller;
 pub mod cpg;
 pub mod evaluate;
+pub mod fingerprint;
 pub mod oscillation;
 pub mod output;
 pub mod physics;

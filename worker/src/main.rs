@@ -164,6 +164,10 @@ enum Command {
         /// certainly has jobs in progress.
         #[arg(long, hide = true)]
         hold_until_stop: bool,
+        /// For tests only: alter every N-th result by one ulp, to test that a coordinator
+        /// catches a worker whose results are wrong.
+        #[arg(long, hide = true, value_name = "N")]
+        lie_every: Option<u64>,
     },
 }
 
@@ -456,7 +460,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Profile { profile } => {
             print!("{}", toml::to_string(&profile.build()?)?);
         }
-        Command::Serve { connect, slots, cluster, zenoh_config, name, noop, hold_until_stop } => {
+        Command::Serve { connect, slots, cluster, zenoh_config, name, noop, hold_until_stop, lie_every } => {
             protocol::keys::check_chunk("cluster", &cluster).map_err(anyhow::Error::msg)?;
             let slots = slots.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
             if slots == 0 {
@@ -467,7 +471,13 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 cluster,
                 slots,
                 name: name.unwrap_or_else(serve::default_name),
-                simulator: if noop { std::sync::Arc::new(serve::noop) } else { std::sync::Arc::new(serve::simulate) },
+                simulator: match (noop, lie_every) {
+                    (true, _) => std::sync::Arc::new(serve::noop),
+                    (false, None) => std::sync::Arc::new(serve::simulate),
+                    (false, Some(0)) => bail!("--lie-every must be at least 1"),
+                    (false, Some(n)) => serve::lying(std::sync::Arc::new(serve::simulate), n),
+                },
+                fingerprint: if noop { worker::fingerprint::of_noop() } else { worker::fingerprint::of_build() },
                 linger: serve::LINGER,
                 hold_until_stop,
             };

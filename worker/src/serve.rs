@@ -57,6 +57,24 @@ pub fn noop(request: &EvaluationRequest) -> EvaluationResult {
     }
 }
 
+/// For tests of result verification only (`worker serve --lie-every N`, hidden): the
+/// simulator, but every `every`-th result it gives is altered by the smallest amount (the
+/// fitness, or for an invalid result the simulated time, moved by one ulp), as a build with
+/// slightly different physics or bad memory would.
+pub fn lying(simulator: Simulator, every: u64) -> Simulator {
+    let count = AtomicU64::new(0);
+    Arc::new(move |request: &EvaluationRequest| {
+        let mut result = simulator(request);
+        if (count.fetch_add(1, Ordering::Relaxed) + 1) % every.max(1) == 0 {
+            match &mut result.fitness {
+                Some(f) => f.fitness = f.fitness.next_up(),
+                None => result.sim_seconds = result.sim_seconds.next_up(),
+            }
+        }
+        result
+    })
+}
+
 /// How a worker serves.
 #[derive(Clone)]
 pub struct ServeOptions {
@@ -67,6 +85,8 @@ pub struct ServeOptions {
     /// A human name for logs and results (`host-pid` by default).
     pub name: String,
     pub simulator: Simulator,
+    /// What decides the simulator's results ([`crate::fingerprint`]), announced in the token.
+    pub fingerprint: protocol::Fingerprint,
     /// After the stop, how long the worker goes on handing back jobs that arrive, once its
     /// running jobs have answered: a coordinator may send one more job per slot before it
     /// has seen the token go. [`LINGER`] for a worker process; zero for the coordinator's
@@ -143,7 +163,7 @@ pub async fn serve(session: zenoh::Session, options: ServeOptions, shutdown: imp
     let zid = session.zid().to_string();
     let jobs_key = keys::worker_jobs(&options.cluster, &zid);
     let queryable = session.declare_queryable(&jobs_key).complete(true).await.map_err(|e| anyhow!("declaring {jobs_key}: {e}"))?;
-    let token_key = keys::worker_token(&options.cluster, &zid, PROTOCOL_VERSION, options.slots);
+    let token_key = keys::worker_token(&options.cluster, &zid, PROTOCOL_VERSION, options.slots, &options.fingerprint);
     let token = session.liveliness().declare_token(&token_key).await.map_err(|e| anyhow!("declaring {token_key}: {e}"))?;
     tracing::info!(worker = %options.name, %zid, slots = options.slots, cluster = %options.cluster, "serving");
 

@@ -1,18 +1,40 @@
 //! One run's evaluator on the cluster: its batch queued, the results gathered in batch
-//! order, and every attempt logged to `dispatch.csv`.
+//! order, checked, and every attempt logged to `dispatch.csv`.
+//!
+//! Checking: evaluations are deterministic, so a remote worker's result can be checked
+//! exactly by evaluating the same request here, with this build (the reference: its own
+//! local worker's results are never checked). Checked are every result that would be the
+//! run's new best, and a share of the others chosen by a hash of (run, generation,
+//! individual), so the same ones whichever worker answered. A result that differs in any bit
+//! is replaced by this build's, its worker is quarantined, and that worker's other unchecked
+//! results of the batch are redone here: the run keeps only what an honest cluster gives.
 
 use super::queue::{Delivery, PendingJob, Shared};
 use crate::evaluator::Evaluator;
 use anyhow::{anyhow, bail};
+use protocol::fnv::{FNV_OFFSET, fnv1a};
 use protocol::{EvaluationRequest, EvaluationResult};
 use std::io::Write;
 use std::sync::{Arc, mpsc};
+use std::time::Instant;
 
 /// The evaluator of one run on the cluster.
 pub struct ClusterEvaluator {
     pub(super) shared: Arc<Shared>,
     pub(super) run: usize,
     pub(super) log: Option<std::io::BufWriter<std::fs::File>>,
+    /// The best score among the run's results so far: a result above it is checked before
+    /// the run may keep it.
+    pub(super) best: f64,
+}
+
+/// A result as it arrived, and from where.
+struct Arrival {
+    result: EvaluationResult,
+    /// The worker the job was sent to, and its name as it gave it.
+    zid: String,
+    worker: String,
+    attempt: u32,
 }
 
 impl Evaluator for ClusterEvaluator {
@@ -33,19 +55,19 @@ impl Evaluator for ClusterEvaluator {
         }
         drop(tx);
         self.shared.wake.notify_waiters();
-        let mut results: Vec<Option<EvaluationResult>> = vec![None; batch.len()];
+        let mut results: Vec<Option<Arrival>> = (0..batch.len()).map(|_| None).collect();
         let mut missing = batch.len();
         while missing > 0 {
             let delivery = rx.recv().map_err(|_| anyhow!("the cluster closed with {missing} evaluations of generation {generation} outstanding"))?;
             match delivery {
-                Delivery::Result { individual, attempt, result } => {
+                Delivery::Result { individual, attempt, zid, result } => {
                     let slot = &mut results[individual as usize];
                     if slot.is_some() {
                         self.shared.state.lock().expect("cluster state").stats.duplicates += 1;
                         continue;
                     }
                     self.log_row(generation, individual, attempt, &result.worker, "accepted", result.wall_seconds, result.cpu_seconds)?;
-                    *slot = Some(result.result);
+                    *slot = Some(Arrival { result: result.result, zid, worker: result.worker, attempt });
                     missing -= 1;
                 }
                 Delivery::Retry { individual, attempt, worker, reason } => {
@@ -57,14 +79,112 @@ impl Evaluator for ClusterEvaluator {
                 }
             }
         }
+        let arrivals = results.into_iter().map(|r| r.expect("every result arrived")).collect();
+        let results = self.check(generation, batch, arrivals)?;
         if let Some(log) = &mut self.log {
             log.flush()?;
         }
-        Ok(results.into_iter().map(|r| r.expect("every result arrived")).collect())
+        Ok(results)
     }
 }
 
+/// Whether result `individual` of `generation` of `run` is in the checked `share`: a hash of
+/// the three, so that the choice is reproducible and the same whichever worker answered.
+pub(super) fn sampled(run: &str, generation: u32, individual: usize, share: f64) -> bool {
+    let mut h = fnv1a(run.as_bytes(), FNV_OFFSET);
+    h = fnv1a(&generation.to_le_bytes(), h);
+    h = fnv1a(&(individual as u64).to_le_bytes(), h);
+    // splitmix64's finaliser: FNV's low bits alone are poorly mixed.
+    h = (h ^ (h >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    h = (h ^ (h >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    h ^= h >> 31;
+    ((h >> 11) as f64) / ((1u64 << 53) as f64) < share
+}
+
 impl ClusterEvaluator {
+    /// Checks the remote results of a batch (see the module's doc) and returns the batch's
+    /// results as an honest cluster gives them.
+    fn check(&mut self, generation: u32, batch: &[EvaluationRequest], arrivals: Vec<Arrival>) -> anyhow::Result<Vec<EvaluationResult>> {
+        let (run, share) = {
+            let state = self.shared.state.lock().expect("cluster state");
+            (state.runs[self.run].name.clone(), self.shared.options.verify_share)
+        };
+        let n = arrivals.len();
+        let mut trusted: Vec<bool> = arrivals.iter().map(|a| a.zid == self.shared.local_zid).collect();
+        let mut results: Vec<EvaluationResult> = Vec::with_capacity(n);
+        let mut from = Vec::with_capacity(n);
+        for a in arrivals {
+            results.push(a.result);
+            from.push((a.zid, a.worker, a.attempt));
+        }
+        // Results of a worker quarantined meanwhile (by this run or another) are redone.
+        for i in 0..n {
+            if !trusted[i] && self.shared.state.lock().expect("cluster state").quarantined.contains(&from[i].0) {
+                self.redo(generation, i, &from[i], &batch[i], &mut results[i])?;
+                trusted[i] = true;
+            }
+        }
+        let mut todo: Vec<usize> = (0..n).filter(|&i| !trusted[i] && sampled(&run, generation, i, share)).collect();
+        loop {
+            let best = (0..n).max_by(|&a, &b| results[a].score().total_cmp(&results[b].score()));
+            if let Some(b) = best.filter(|&b| !trusted[b] && results[b].score() > self.best && !todo.contains(&b)) {
+                todo.push(b);
+            }
+            if todo.is_empty() {
+                break;
+            }
+            for i in std::mem::take(&mut todo) {
+                if trusted[i] {
+                    continue; // redone meanwhile
+                }
+                let t = Instant::now();
+                let own = (self.shared.simulator)(&batch[i]);
+                let seconds = t.elapsed().as_secs_f64();
+                trusted[i] = true;
+                let same = own.same_bits(&results[i]);
+                {
+                    let mut state = self.shared.state.lock().expect("cluster state");
+                    state.stats.verified += 1;
+                    if !same {
+                        state.stats.mismatches += 1;
+                        state.quarantined.insert(from[i].0.clone());
+                    }
+                }
+                let (zid, worker, attempt) = &from[i];
+                if same {
+                    self.log_row(generation, i as u32, *attempt, worker, "verified", seconds, seconds)?;
+                    continue;
+                }
+                tracing::error!(
+                    run = %run, generation, individual = i, %worker,
+                    "a wrong result: fitness {} where this build gives {}; the worker is quarantined and its other results of the batch are redone here",
+                    results[i].score(), own.score()
+                );
+                self.log_row(generation, i as u32, *attempt, worker, "wrong: replaced by this build's result, worker quarantined", seconds, seconds)?;
+                results[i] = own;
+                self.shared.wake.notify_waiters();
+                for j in 0..n {
+                    if !trusted[j] && from[j].0 == *zid {
+                        self.redo(generation, j, &from[j], &batch[j], &mut results[j])?;
+                        trusted[j] = true;
+                    }
+                }
+            }
+        }
+        let batch_best = results.iter().map(EvaluationResult::score).fold(f64::NEG_INFINITY, f64::max);
+        self.best = self.best.max(batch_best);
+        Ok(results)
+    }
+
+    /// Replaces an unchecked result of a quarantined worker by this build's.
+    fn redo(&mut self, generation: u32, i: usize, from: &(String, String, u32), request: &EvaluationRequest, result: &mut EvaluationResult) -> anyhow::Result<()> {
+        let t = Instant::now();
+        *result = (self.shared.simulator)(request);
+        let seconds = t.elapsed().as_secs_f64();
+        self.shared.state.lock().expect("cluster state").stats.redone += 1;
+        self.log_row(generation, i as u32, from.2, &from.1, "redone here: its worker is quarantined", seconds, seconds)
+    }
+
     #[allow(clippy::too_many_arguments)]
     fn log_row(&mut self, generation: u32, individual: u32, attempt: u32, worker: &str, outcome: &str, wall: f64, cpu: f64) -> anyhow::Result<()> {
         if let Some(log) = &mut self.log {

@@ -41,6 +41,9 @@ use tokio::sync::Notify;
 use worker::serve;
 use zenoh::Wait;
 
+/// The default share of remote results re-evaluated: about one per generation of 50.
+pub const DEFAULT_VERIFY_SHARE: f64 = 0.02;
+
 /// How the coordinator's side of the cluster is set up.
 #[derive(Clone, Debug)]
 pub struct ClusterOptions {
@@ -58,6 +61,12 @@ pub struct ClusterOptions {
     pub job_timeout: Duration,
     /// A job that fails this many times stops its run with an error.
     pub max_attempts: u32,
+    /// Give work to workers whose build fingerprint differs from this coordinator's (they
+    /// are refused by default: their results may differ).
+    pub allow_mixed_builds: bool,
+    /// The share of remote workers' results re-evaluated here and compared bit for bit, on
+    /// top of every new best (`verify`). 0 checks only the new bests.
+    pub verify_share: f64,
 }
 
 impl Default for ClusterOptions {
@@ -70,6 +79,8 @@ impl Default for ClusterOptions {
             local_workers: std::thread::available_parallelism().map_or(1, |n| n.get()),
             job_timeout: Duration::from_secs(120),
             max_attempts: 5,
+            allow_mixed_builds: false,
+            verify_share: DEFAULT_VERIFY_SHARE,
         }
     }
 }
@@ -95,6 +106,16 @@ pub fn router_config(listen: &[String], file: Option<&Path>) -> anyhow::Result<z
     Ok(config)
 }
 
+/// Whether a Zenoh endpoint is plain TCP on an address other than loopback.
+pub fn plain_and_exposed(endpoint: &str) -> bool {
+    let Some(address) = endpoint.strip_prefix("tcp/") else { return false };
+    // Drop the port and any #metadata: tcp/127.0.0.1:7447, tcp/[::1]:7447, tcp/localhost:7447.
+    let address = address.split('#').next().unwrap_or(address);
+    let host = address.rsplit_once(':').map_or(address, |(h, _)| h).trim_matches(['[', ']']);
+    let loopback = host == "localhost" || host.parse::<std::net::IpAddr>().is_ok_and(|ip| ip.is_loopback());
+    !loopback
+}
+
 /// What the cluster looks like now, for progress displays.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct ClusterStatus {
@@ -112,8 +133,15 @@ pub struct ClusterStatus {
     pub requeued: u64,
     /// Results dropped because their job was already answered.
     pub duplicates: u64,
-    /// Replies or tokens refused as malformed or from another protocol version.
+    /// Replies or tokens refused as malformed, from another protocol version or another build.
     pub rejected: u64,
+    /// Remote results re-evaluated here, and those that came out different.
+    pub verified: u64,
+    pub mismatches: u64,
+    /// Unchecked results of a quarantined worker evaluated again here.
+    pub redone: u64,
+    /// Workers given no more work because a result of theirs was wrong.
+    pub quarantined: usize,
 }
 
 /// The Zenoh side of a coordinator. Dropping it closes the session.
@@ -129,12 +157,13 @@ impl Cluster {
     /// Opens the coordinator's Zenoh session, starts watching for workers and, if asked,
     /// starts the local worker.
     pub fn start(options: ClusterOptions) -> anyhow::Result<Cluster> {
-        Cluster::start_with(options, Arc::new(serve::simulate))
+        Cluster::start_with(options, Arc::new(serve::simulate), worker::fingerprint::of_build())
     }
 
-    /// As [`Cluster::start`], with the local worker running `simulator` (benchmarks of the
-    /// dispatch path use one that does nothing).
-    pub fn start_with(options: ClusterOptions, simulator: serve::Simulator) -> anyhow::Result<Cluster> {
+    /// As [`Cluster::start`], with the local worker and the verification running `simulator`,
+    /// whose results `fingerprint` describes (benchmarks of the dispatch path use one that
+    /// does nothing, and `fingerprint::of_noop`).
+    pub fn start_with(options: ClusterOptions, simulator: serve::Simulator, fingerprint: protocol::Fingerprint) -> anyhow::Result<Cluster> {
         keys::check_chunk("cluster", &options.cluster).map_err(anyhow::Error::msg)?;
         if options.listen.is_empty() && options.local_workers == 0 && options.zenoh_config.is_none() {
             bail!("with --local-workers 0 the coordinator needs --listen ENDPOINT, or no worker could ever reach it");
@@ -142,12 +171,28 @@ impl Cluster {
         if options.max_attempts == 0 {
             bail!("max_attempts must be at least 1");
         }
+        if !(0.0..=1.0).contains(&options.verify_share) {
+            bail!("the share of results to verify is {}: expected a number from 0 to 1", options.verify_share);
+        }
         let config = router_config(&options.listen, options.zenoh_config.as_deref())?;
+        let listening: Vec<String> = serde_json::from_str(&config.get_json("listen/endpoints").unwrap_or_default()).unwrap_or_default();
+        for endpoint in listening.iter().filter(|e| plain_and_exposed(e)) {
+            tracing::warn!(
+                "listening on {endpoint}: plain TCP on an address other hosts can reach, so anyone who can reach the port can join as a worker or read the jobs; deploy/coordinator-tls.json5 (with --zenoh-config, and deploy/worker-tls.json5 on the workers) adds TLS and a password"
+            );
+        }
         let runtime = tokio::runtime::Builder::new_multi_thread().worker_threads(2).thread_name("dirloco-cluster").enable_all().build()?;
         let session = runtime
             .block_on(async { zenoh::open(config).await })
             .map_err(|e| anyhow!("opening the Zenoh session (listening on {:?}): {e}", options.listen))?;
-        let shared = Arc::new(Shared { options: options.clone(), state: Mutex::new(State::default()), wake: Notify::new() });
+        let shared = Arc::new(Shared {
+            options: options.clone(),
+            state: Mutex::new(State::default()),
+            wake: Notify::new(),
+            local_zid: session.zid().to_string(),
+            simulator: simulator.clone(),
+            fingerprint: fingerprint.clone(),
+        });
         let subscriber = runtime
             .block_on(async { session.liveliness().declare_subscriber(keys::workers(&options.cluster)).history(true).await })
             .map_err(|e| anyhow!("watching for workers: {e}"))?;
@@ -161,6 +206,7 @@ impl Cluster {
                 slots: options.local_workers,
                 name: format!("local-{}", std::process::id()),
                 simulator,
+                fingerprint,
                 // It stops after this coordinator's dispatch has (see shutdown): nothing
                 // can be on its way to it.
                 linger: Duration::ZERO,
@@ -202,7 +248,7 @@ impl Cluster {
         };
         let mut state = self.shared.state.lock().expect("cluster state");
         state.runs.push(RunQueue { name: run.to_string(), queue: VecDeque::new() });
-        Ok(ClusterEvaluator { shared: self.shared.clone(), run: state.runs.len() - 1, log })
+        Ok(ClusterEvaluator { shared: self.shared.clone(), run: state.runs.len() - 1, log, best: f64::NEG_INFINITY })
     }
 
     /// The cluster now.
@@ -217,6 +263,7 @@ impl Cluster {
         s.workers = alive.len();
         s.slots = alive.iter().map(|w| w.slots).sum();
         s.busy = state.workers.values().map(|w| w.busy).sum();
+        s.quarantined = state.quarantined.len();
         s.queued = state.runs.iter().map(|r| r.queue.len()).sum();
         s.per_second = match (state.recent.front(), state.recent.back()) {
             (Some(first), Some(last)) if state.recent.len() > 1 => (state.recent.len() - 1) as f64 / (*last - *first).as_secs_f64().max(1e-9),
@@ -240,5 +287,31 @@ impl Cluster {
         self.stop_local();
         let session = self.session.clone();
         let _ = self.runtime.block_on(async { tokio::time::timeout(Duration::from_secs(10), session.close()).await });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn plain_tcp_beyond_loopback_is_named() {
+        for exposed in ["tcp/0.0.0.0:7447", "tcp/10.0.0.5:7447", "tcp/[::]:7447", "tcp/lab-head:7447"] {
+            assert!(plain_and_exposed(exposed), "{exposed}");
+        }
+        for safe in ["tcp/127.0.0.1:7447", "tcp/[::1]:7447", "tcp/localhost:7447", "tls/0.0.0.0:7447", "quic/10.0.0.5:7447"] {
+            assert!(!plain_and_exposed(safe), "{safe}");
+        }
+    }
+
+    #[test]
+    fn the_checked_share_is_reproducible_and_about_its_size() {
+        let picks = |run: &str, share: f64| (0..50u32).flat_map(|g| (0..20).map(move |i| (g, i))).filter(|&(g, i)| evaluator::sampled(run, g, i, share)).collect::<Vec<_>>();
+        let a = picks("spider9_t20_s1", 0.02);
+        assert_eq!(a, picks("spider9_t20_s1", 0.02));
+        assert_ne!(a, picks("spider9_t20_s2", 0.02));
+        assert!((10..=30).contains(&a.len()), "{} of 1000 at 2%", a.len());
+        assert_eq!(picks("x", 1.0).len(), 1000);
+        assert!(picks("x", 0.0).is_empty());
     }
 }

@@ -16,6 +16,13 @@ pub(super) struct Shared {
     pub(super) state: Mutex<State>,
     /// Woken when a job is queued or a worker leaves.
     pub(super) wake: Notify,
+    /// The Zenoh id of this process's session, which its local worker shares: its results
+    /// are this build's own and need no check.
+    pub(super) local_zid: String,
+    /// What the local worker runs, and what verification re-runs.
+    pub(super) simulator: worker::serve::Simulator,
+    /// This build's fingerprint, which a worker's must equal.
+    pub(super) fingerprint: protocol::Fingerprint,
 }
 
 #[derive(Default)]
@@ -28,6 +35,9 @@ pub(super) struct State {
     pub(super) recent: VecDeque<Instant>,
     /// Token keys already reported as bad (one error each, not one per sample).
     pub(super) reported: HashSet<String>,
+    /// Workers that gave a wrong result: they get no work for as long as this process runs,
+    /// whatever their tokens say.
+    pub(super) quarantined: HashSet<String>,
     pub(super) closing: bool,
 }
 
@@ -55,7 +65,8 @@ pub(super) struct PendingJob {
 
 /// What a batch hears from the dispatch tasks.
 pub(super) enum Delivery {
-    Result { individual: u32, attempt: u32, result: Box<JobResult> },
+    /// `zid`: the worker the job was sent to (not what the reply says of itself).
+    Result { individual: u32, attempt: u32, zid: String, result: Box<JobResult> },
     Retry { individual: u32, attempt: u32, worker: String, reason: String },
     Failed { individual: u32, reason: String },
 }
@@ -105,7 +116,7 @@ pub(super) async fn next_job(shared: &Shared, zid: &str, epoch: u64) -> Option<P
         notified.as_mut().enable();
         {
             let mut state = shared.state.lock().expect("cluster state");
-            let current = state.workers.get(zid).is_some_and(|w| w.alive && w.epoch == epoch);
+            let current = state.workers.get(zid).is_some_and(|w| w.alive && w.epoch == epoch) && !state.quarantined.contains(zid);
             if state.closing || !current {
                 return None;
             }

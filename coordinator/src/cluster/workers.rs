@@ -21,7 +21,10 @@ pub(super) async fn watch_workers(
     while let Ok(sample) = subscriber.recv_async().await {
         let key = sample.key_expr().as_str().to_string();
         let token = match keys::parse_worker_token(&cluster, &key) {
-            Ok(t) if t.version == PROTOCOL_VERSION => t,
+            Ok(t) if t.version == PROTOCOL_VERSION => match admit(&shared, &key, &t) {
+                true => t,
+                false => continue,
+            },
             Ok(t) => {
                 reject_once(&shared, &key, &format!("worker {} speaks protocol version {}, this coordinator {PROTOCOL_VERSION}: ignored", t.zid, t.version));
                 continue;
@@ -51,6 +54,32 @@ pub(super) async fn watch_workers(
             }
         }
     }
+}
+
+/// Whether a worker of this protocol may have work: its build's fingerprint must equal this
+/// coordinator's (or mixed builds be allowed), and it must not be quarantined.
+fn admit(shared: &Shared, key: &str, token: &keys::WorkerToken) -> bool {
+    let Some(theirs) = &token.fingerprint else {
+        reject_once(shared, key, &format!("worker {}: its token has no build fingerprint: ignored", token.zid));
+        return false;
+    };
+    let differences = shared.fingerprint.differences(theirs);
+    if !differences.is_empty() {
+        let what = differences.join(", ");
+        if !shared.options.allow_mixed_builds {
+            reject_once(shared, key, &format!("worker {} is another build ({what}): ignored, as its results may differ from this build's; --allow-mixed-builds gives it work anyway", token.zid));
+            return false;
+        }
+        let mut state = shared.state.lock().expect("cluster state");
+        if state.reported.insert(key.to_string()) {
+            tracing::warn!("worker {} is another build ({what}): given work, as --allow-mixed-builds says; results checked against this build's are its only guard", token.zid);
+        }
+    }
+    if shared.state.lock().expect("cluster state").quarantined.contains(&token.zid) {
+        tracing::warn!(zid = %token.zid, "a quarantined worker announced itself again: it gets no work");
+        return false;
+    }
+    true
 }
 
 pub(super) fn reject_once(shared: &Shared, key: &str, message: &str) {
@@ -112,7 +141,7 @@ pub(super) async fn slot(shared: Arc<Shared>, querier: Arc<zenoh::query::Querier
                 Ok(result) => {
                     state.stats.completed += 1;
                     state.recent.push_back(Instant::now());
-                    let _ = job.deliver.send(Delivery::Result { individual: job.individual, attempt: job.attempt, result: Box::new(result) });
+                    let _ = job.deliver.send(Delivery::Result { individual: job.individual, attempt: job.attempt, zid: zid.clone(), result: Box::new(result) });
                     (None, worker_alive)
                 }
                 Err(failure) => {
