@@ -12,7 +12,8 @@ use serde::{Deserialize, Serialize};
 /// The version of the messages below. Bump it whenever any type inside them changes
 /// (`EvaluationRequest` and everything it holds included).
 /// 2: the sim profile gained `cpg.couplings`, the coupling rule.
-/// 3: the worker token carries the build's fingerprint (`keys::worker_token`).
+/// 3: the worker token carries the build's fingerprint (`keys::worker_token`); the
+///    [`Probe`] message.
 pub const PROTOCOL_VERSION: u16 = 3;
 
 /// Which message a payload holds.
@@ -20,6 +21,7 @@ pub const PROTOCOL_VERSION: u16 = 3;
 pub enum MessageKind {
     Job,
     JobResult,
+    Probe,
 }
 
 /// Which evaluation a job is: the ids let a result be told from any other, and the attempt
@@ -63,6 +65,13 @@ pub struct JobResult {
     pub cpu_seconds: f64,
 }
 
+/// Asks a worker whether it takes work: it answers with a probe of its own once it has a
+/// free slot. A coordinator probes a worker whose job passed its deadline, to give it work
+/// again once it answers (a process paused for a while, say) rather than only after it
+/// reconnects.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Probe;
+
 /// Why a payload was refused.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum WireError {
@@ -89,6 +98,25 @@ impl Message for JobResult {
     const KIND: MessageKind = MessageKind::JobResult;
 }
 
+impl Message for Probe {
+    const KIND: MessageKind = MessageKind::Probe;
+}
+
+/// The kind of a message, after checking its version; the message itself is not decoded.
+pub fn kind(bytes: &[u8]) -> Result<MessageKind, WireError> {
+    header(bytes).map(|(kind, _)| kind)
+}
+
+/// The kind of a message and the bytes after its header, once the version is checked.
+fn header(bytes: &[u8]) -> Result<(MessageKind, &[u8]), WireError> {
+    let malformed = |e: postcard::Error| WireError::Malformed { len: bytes.len(), reason: e.to_string() };
+    let (version, rest) = postcard::take_from_bytes::<u16>(bytes).map_err(malformed)?;
+    if version != PROTOCOL_VERSION {
+        return Err(WireError::Version { found: version, expected: PROTOCOL_VERSION });
+    }
+    postcard::take_from_bytes::<MessageKind>(rest).map_err(malformed)
+}
+
 /// Encodes a message with its header.
 pub fn encode<M: Message>(message: &M) -> Result<Vec<u8>, WireError> {
     postcard::to_stdvec(&(PROTOCOL_VERSION, M::KIND, message)).map_err(|e| WireError::Encode(e.to_string()))
@@ -97,11 +125,7 @@ pub fn encode<M: Message>(message: &M) -> Result<Vec<u8>, WireError> {
 /// Decodes a message, checking the version and the kind first.
 pub fn decode<M: Message>(bytes: &[u8]) -> Result<M, WireError> {
     let malformed = |e: postcard::Error| WireError::Malformed { len: bytes.len(), reason: e.to_string() };
-    let (version, rest) = postcard::take_from_bytes::<u16>(bytes).map_err(malformed)?;
-    if version != PROTOCOL_VERSION {
-        return Err(WireError::Version { found: version, expected: PROTOCOL_VERSION });
-    }
-    let (kind, rest) = postcard::take_from_bytes::<MessageKind>(rest).map_err(malformed)?;
+    let (kind, rest) = header(bytes)?;
     if kind != M::KIND {
         return Err(WireError::Kind { found: kind, expected: M::KIND });
     }
@@ -154,6 +178,15 @@ mod tests {
         assert_eq!(decode::<Job>(&encode(&j).unwrap()).unwrap(), j);
         let r = result();
         assert_eq!(decode::<JobResult>(&encode(&r).unwrap()).unwrap(), r);
+    }
+
+    #[test]
+    fn a_probe_is_its_own_kind() {
+        let bytes = encode(&Probe).unwrap();
+        assert_eq!(kind(&bytes), Ok(MessageKind::Probe));
+        assert_eq!(decode::<Probe>(&bytes), Ok(Probe));
+        assert!(matches!(decode::<Job>(&bytes), Err(WireError::Kind { .. })));
+        assert_eq!(kind(&encode(&job()).unwrap()), Ok(MessageKind::Job));
     }
 
     #[test]

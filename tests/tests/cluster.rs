@@ -89,6 +89,33 @@ fn a_hung_worker_loses_its_jobs_at_the_deadline() {
 }
 
 #[test]
+fn a_paused_worker_gets_work_again_once_it_answers() {
+    let port = free_port();
+    let (mut c, out) = coordinator(dir(), "pause", LONG, port, &["--eval-timeout", "2"]);
+    let paused = worker(dir(), "paused", port, 1, &[]);
+    let _steady = worker(dir(), "steady", port, 1, &[]);
+    wait_for("the first generation", RUN_TIMEOUT, || lines(&out.join("evaluations.csv")) > 1 + POPULATION as usize);
+    // Paused for less than Zenoh's 10 s lease: the worker stays connected, misses the
+    // deadline, and then answers again.
+    paused.signal(libc::SIGSTOP);
+    // The log, not dispatch.csv, which is written out at the end of each generation.
+    wait_for("the paused worker's deadline", RUN_TIMEOUT, || c.log_text().contains("pausing a worker slot"));
+    paused.signal(libc::SIGCONT);
+    c.wait_success(RUN_TIMEOUT);
+    assert_same_run(&out, &reference(LONG));
+    let rows = assert_counted_once(&out, LONG, POPULATION);
+    let missed = rows.iter().position(|r| r.outcome.contains("deadline")).unwrap();
+    // A re-queue row names the worker by its Zenoh id only.
+    let zid = rows.iter().find_map(|r| r.worker.strip_prefix("paused/")).expect("the paused worker had work").to_string();
+    assert_eq!(rows[missed].worker, zid, "{:?}", rows[missed]);
+    assert!(
+        rows[missed + 1..].iter().any(|r| r.worker.starts_with("paused/") && r.outcome == "accepted"),
+        "the paused worker got work again after its deadline"
+    );
+    assert!(c.log_text().contains("the worker answers again"), "{}", c.log_text());
+}
+
+#[test]
 fn a_worker_with_wrong_results_is_caught_and_the_run_stays_honest() {
     let port = free_port();
     // Every result checked, so that the liar's first wrong one is certainly caught.

@@ -257,14 +257,22 @@ struct Counters {
 }
 
 /// Answers one query: waits for a slot, simulates on a blocking thread, replies. A query
-/// that gets its slot after the stop began is handed back.
+/// that gets its slot after the stop began is handed back; a [`wire::Probe`] is answered
+/// with a probe once a slot is free.
 async fn answer(query: zenoh::query::Query, context: Arc<JobContext>) {
     let Ok(_permit) = context.slots.clone().acquire_owned().await else { return };
     if *context.stopping.borrow() {
         return hand_back(query, &context.counters).await;
     }
-    context.counters.in_progress.fetch_add(1, Ordering::SeqCst);
     let bytes = query.payload().map(|p| p.to_bytes().into_owned()).unwrap_or_default();
+    // A probe asks whether this worker takes work: holding a free slot, it does.
+    if wire::kind(&bytes) == Ok(wire::MessageKind::Probe) {
+        if let Ok(answer) = wire::encode(&wire::Probe) {
+            let _ = query.reply(&context.reply_key, answer).await;
+        }
+        return;
+    }
+    context.counters.in_progress.fetch_add(1, Ordering::SeqCst);
     // The simulation blocks a thread for up to a second: keep it off the runtime's and
     // Zenoh's threads.
     let job_context = context.clone();

@@ -131,6 +131,8 @@ pub struct ClusterStatus {
     pub per_second: f64,
     /// Jobs handed to another worker after a failure.
     pub requeued: u64,
+    /// Worker slots that took work again after a missed deadline, once the worker answered.
+    pub resumed: u64,
     /// Results dropped because their job was already answered.
     pub duplicates: u64,
     /// Replies or tokens refused as malformed, from another protocol version or another build.

@@ -172,12 +172,47 @@ pub(super) async fn slot(shared: Arc<Shared>, querier: Arc<zenoh::query::Querier
                 tokio::time::sleep(Duration::from_millis(100 << empties)).await;
             }
             Failure::Empty => return,
-            // A worker that hangs or answers garbage gets no more work on this slot.
-            Failure::Timeout | Failure::Bad(_) => {
+            // A worker that answers garbage gets no more work on this slot.
+            Failure::Bad(_) => {
                 tracing::warn!(%zid, "retiring a worker slot: {}", failure.reason());
                 return;
             }
+            // A worker that missed a deadline may only be paused (swapping, stopped for a
+            // while): the slot takes work again once the worker answers a probe.
+            Failure::Timeout => {
+                tracing::warn!(%zid, "pausing a worker slot: {}; probing the worker until it answers", failure.reason());
+                if !wait_until_it_answers(&shared, &querier, &zid, epoch).await {
+                    return;
+                }
+                tracing::info!(%zid, "the worker answers again: its slot takes work again");
+                shared.state.lock().expect("cluster state").stats.resumed += 1;
+            }
         }
+    }
+}
+
+/// Probes a worker, with a growing pause between probes, until it answers (true) or leaves,
+/// is quarantined or the cluster closes (false).
+async fn wait_until_it_answers(shared: &Shared, querier: &zenoh::query::Querier<'static>, zid: &str, epoch: u64) -> bool {
+    let mut pause = Duration::from_millis(500);
+    loop {
+        tokio::time::sleep(pause).await;
+        {
+            let state = shared.state.lock().expect("cluster state");
+            let current = state.workers.get(zid).is_some_and(|w| w.alive && w.epoch == epoch);
+            if state.closing || !current || state.quarantined.contains(zid) {
+                return false;
+            }
+        }
+        let Ok(bytes) = wire::encode(&wire::Probe) else { return false };
+        if let Ok(replies) = querier.get().payload(bytes).await {
+            while let Ok(reply) = replies.recv_async().await {
+                if reply.result().is_ok_and(|s| wire::decode::<wire::Probe>(&s.payload().to_bytes()).is_ok()) {
+                    return true;
+                }
+            }
+        }
+        pause = (pause * 2).min(Duration::from_secs(30));
     }
 }
 
