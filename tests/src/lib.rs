@@ -5,6 +5,8 @@
 //! (`target/<profile>/`). Run the tests through the workspace (the README's test command) so
 //! they are fresh.
 
+pub mod chaos;
+
 use anyhow::{Context, anyhow, bail};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -13,8 +15,10 @@ use std::time::{Duration, Instant};
 /// A built binary of the workspace.
 pub fn bin(name: &str) -> PathBuf {
     let exe = std::env::current_exe().expect("the test executable's path");
-    // target/<profile>/deps/<test> -> target/<profile>/<name>
-    let dir = exe.parent().and_then(Path::parent).expect("target/<profile>/deps");
+    // target/<profile>/deps/<test> -> target/<profile>/<name>; a binary of this crate (the
+    // chaos soak) sits in target/<profile>/ itself.
+    let parent = exe.parent().expect("target/<profile>/deps");
+    let dir = if parent.ends_with("deps") { parent.parent().expect("target/<profile>") } else { parent };
     let path = dir.join(name);
     assert!(
         path.exists(),
@@ -166,15 +170,31 @@ pub fn lines(path: &Path) -> usize {
     std::fs::read_to_string(path).map_or(0, |t| t.lines().count())
 }
 
-/// Asserts two run folders hold the same run: every result file equal byte for byte, and
-/// `generations.csv` equal but for its wall-clock column.
+/// Asserts two run folders hold the same run (see [`run_differences`]).
 pub fn assert_same_run(a: &Path, b: &Path) {
+    let d = run_differences(a, b);
+    assert!(d.is_empty(), "{}", d.join("\n"));
+}
+
+/// How two run folders differ: every result file must be equal byte for byte, and
+/// `generations.csv` equal but for its wall-clock column. Empty when they hold the same run.
+pub fn run_differences(a: &Path, b: &Path) -> Vec<String> {
+    let read = |p: &Path| std::fs::read_to_string(p).map_err(|e| format!("reading {}: {e}", p.display()));
+    let mut d = Vec::new();
     for file in ["config.toml", "body.json", "evaluations.csv", "best/genome.json", "best/controller.json", "best/trajectory.csv", "best/result.json"] {
-        let (x, y) = (read(&a.join(file)), read(&b.join(file)));
-        assert!(x == y, "{file} differs between {} and {}", a.display(), b.display());
+        match (read(&a.join(file)), read(&b.join(file))) {
+            (Ok(x), Ok(y)) if x == y => {}
+            (Ok(_), Ok(_)) => d.push(format!("{file} differs between {} and {}", a.display(), b.display())),
+            (Err(e), _) | (_, Err(e)) => d.push(e),
+        }
     }
     let strip = |t: String| t.lines().map(|l| l.rsplit_once(',').map_or(l, |(head, _)| head).to_string()).collect::<Vec<_>>();
-    assert_eq!(strip(read(&a.join("generations.csv"))), strip(read(&b.join("generations.csv"))), "generations.csv differs");
+    match (read(&a.join("generations.csv")), read(&b.join("generations.csv"))) {
+        (Ok(x), Ok(y)) if strip(x.clone()) == strip(y.clone()) => {}
+        (Ok(_), Ok(_)) => d.push(format!("generations.csv differs between {} and {}", a.display(), b.display())),
+        (Err(e), _) | (_, Err(e)) => d.push(e),
+    }
+    d
 }
 
 fn read(path: &Path) -> String {
