@@ -70,14 +70,19 @@ impl SuiteConfig {
     /// Reads a suite file; errors name the file.
     pub fn load(path: &Path) -> anyhow::Result<SuiteConfig> {
         let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-        let mut table: toml::Table = toml::from_str(&text).with_context(|| format!("{}: not valid TOML", path.display()))?;
+        SuiteConfig::parse(&text, &path.display().to_string())
+    }
+
+    /// Reads a suite file's text; errors name `source`.
+    pub fn parse(text: &str, source: &str) -> anyhow::Result<SuiteConfig> {
+        let mut table: toml::Table = toml::from_str(text).with_context(|| format!("{source}: not valid TOML"))?;
         // A [profile] table may give only the settings it changes: lay it over the default.
         if let Some(given) = table.remove("profile") {
             let mut profile = toml::Value::try_from(SimProfile::default())?;
             overlay(&mut profile, given);
             table.insert("profile".into(), profile);
         }
-        toml::Value::Table(table).try_into().with_context(|| format!("{}: not a valid suite file", path.display()))
+        toml::Value::Table(table).try_into().with_context(|| format!("{source}: not a valid suite file"))
     }
 
     /// Checks the grid, the learner config and the profile.

@@ -102,11 +102,14 @@ pub fn perturbed(params: &CpgParams, relative: f64, seed: u64) -> CpgParams {
 pub fn load(path: &std::path::Path, body: &Body, layout: &Layout) -> anyhow::Result<CpgParams> {
     use anyhow::Context;
     let text = std::fs::read_to_string(path).with_context(|| format!("reading controller file {}", path.display()))?;
-    let params: CpgParams =
-        serde_json::from_str(&text).with_context(|| format!("{}: not a valid controller file", path.display()))?;
-    params
-        .validate(body, layout)
-        .with_context(|| format!("{}: the controller does not fit robot `{}`", path.display(), body.name))?;
+    parse(&text, &path.display().to_string(), body, layout)
+}
+
+/// Reads a controller file's text; errors name `source`.
+pub fn parse(text: &str, source: &str, body: &Body, layout: &Layout) -> anyhow::Result<CpgParams> {
+    use anyhow::Context;
+    let params: CpgParams = serde_json::from_str(text).with_context(|| format!("{source}: not a valid controller file"))?;
+    params.validate(body, layout).with_context(|| format!("{source}: the controller does not fit robot `{}`", body.name))?;
     Ok(params)
 }
 
