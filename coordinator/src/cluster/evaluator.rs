@@ -23,6 +23,8 @@ pub struct ClusterEvaluator {
     pub(super) shared: Arc<Shared>,
     pub(super) run: usize,
     pub(super) log: Option<std::io::BufWriter<std::fs::File>>,
+    /// Where `log` writes, for errors.
+    pub(super) log_path: Option<std::path::PathBuf>,
     /// The best score among the run's results so far: a result above it is checked before
     /// the run may keep it.
     pub(super) best: f64,
@@ -82,7 +84,7 @@ impl Evaluator for ClusterEvaluator {
         let arrivals = results.into_iter().map(|r| r.expect("every result arrived")).collect();
         let results = self.check(generation, batch, arrivals)?;
         if let Some(log) = &mut self.log {
-            log.flush()?;
+            log.flush().map_err(|e| self.log_error(e))?;
         }
         Ok(results)
     }
@@ -190,8 +192,13 @@ impl ClusterEvaluator {
         if let Some(log) = &mut self.log {
             let outcome = outcome.replace('"', "'");
             let (wall, cpu) = if wall.is_nan() { (String::new(), String::new()) } else { (format!("{wall:.4}"), format!("{cpu:.4}")) };
-            writeln!(log, "{generation},{individual},{attempt},{worker},\"{outcome}\",{wall},{cpu}")?;
+            writeln!(log, "{generation},{individual},{attempt},{worker},\"{outcome}\",{wall},{cpu}").map_err(|e| self.log_error(e))?;
         }
         Ok(())
+    }
+
+    fn log_error(&self, e: std::io::Error) -> anyhow::Error {
+        let path = self.log_path.as_ref().map_or("dispatch.csv".to_string(), |p| p.display().to_string());
+        anyhow::Error::new(e).context(format!("writing {path}"))
     }
 }

@@ -250,7 +250,7 @@ impl Cluster {
         };
         let mut state = self.shared.state.lock().expect("cluster state");
         state.runs.push(RunQueue { name: run.to_string(), queue: VecDeque::new() });
-        Ok(ClusterEvaluator { shared: self.shared.clone(), run: state.runs.len() - 1, log, best: f64::NEG_INFINITY })
+        Ok(ClusterEvaluator { shared: self.shared.clone(), run: state.runs.len() - 1, log, log_path: dispatch_log.map(Path::to_path_buf), best: f64::NEG_INFINITY })
     }
 
     /// The cluster now.

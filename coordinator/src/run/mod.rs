@@ -186,29 +186,42 @@ fn drive(
             .iter()
             .map(|c| EvaluationRequest { body: body.clone(), controller: c.controller.clone(), target_deg: config.target_deg, profile: config.profile.clone() })
             .collect();
-        let results = evaluator.evaluate(number, &requests)?;
+        // A full disk or a folder gone read-only (here or in the evaluator's dispatch.csv)
+        // stops the run, with the checkpoint of the generation before intact (it is replaced
+        // atomically), so --resume can go on.
+        let stopped = |e: anyhow::Error| {
+            e.context(format!(
+                "{}: generation {number} stopped; the checkpoint after {} is intact, and --resume continues from it (make room first if the disk is full)",
+                out.display(),
+                if number == 0 { "no generation".to_string() } else { format!("generation {}", number - 1) }
+            ))
+        };
+        let results = evaluator.evaluate(number, &requests).map_err(stopped)?;
         anyhow::ensure!(results.len() == requests.len(), "the evaluator returned {} results for {} requests", results.len(), requests.len());
         let told = learner.tell(&results)?;
         let batch = Batch { number, fitness: results.iter().map(EvaluationResult::score).collect(), candidates, results, species: told.species };
         evaluations += batch.results.len();
         let facts = EvaluationFacts::of(&batch, body, &layout, config);
+        let evaluations_path = out.join("evaluations.csv");
+        let generations_path = out.join("generations.csv");
+        let writing = |path: &Path| format!("writing {}", path.display());
         for i in 0..batch.results.len() {
-            evaluations_csv.write_all(files::evaluation_row(&batch, i, &facts[i]).as_bytes())?;
+            evaluations_csv.write_all(files::evaluation_row(&batch, i, &facts[i]).as_bytes()).with_context(|| writing(&evaluations_path)).map_err(stopped)?;
             if let Validity::Invalid(why) = &batch.results[i].validity {
                 tracing::info!(run = %out.display(), generation = number, individual = i, "invalid evaluation: {why}");
             }
         }
         let wall_seconds = wall_before + started.elapsed().as_secs_f64();
         let summary = GenerationSummary::of(&batch, &facts, evaluations, wall_seconds);
-        generations_csv.write_all(summary.csv_row().as_bytes())?;
-        generations_csv.flush()?;
-        evaluations_csv.flush()?;
+        generations_csv.write_all(summary.csv_row().as_bytes()).and_then(|()| generations_csv.flush()).with_context(|| writing(&generations_path)).map_err(stopped)?;
+        evaluations_csv.flush().with_context(|| writing(&evaluations_path)).map_err(stopped)?;
         best::keep_champions(&mut champions, &batch);
+        Checkpoint { done: number + 1, learner: learner.state(), summaries: [&summaries[..], std::slice::from_ref(&summary)].concat(), champions: champions.clone(), evaluations, wall_seconds }
+            .write(&out.join(CHECKPOINT))
+            .map_err(stopped)?;
         progress.generation(&summary, champions.first().map_or(f64::NEG_INFINITY, Champion::fitness));
         summaries.push(summary);
         number += 1;
-        Checkpoint { done: number, learner: learner.state(), summaries: summaries.clone(), champions: champions.clone(), evaluations, wall_seconds }
-            .write(&out.join(CHECKPOINT))?;
     }
     if let Some(best) = champions.first() {
         best::write_best(&out.join("best"), best)?;
