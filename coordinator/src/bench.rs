@@ -37,6 +37,13 @@ pub struct BenchReport {
     /// Encoded sizes of one job and its result (payloads; Zenoh adds its framing).
     pub job_bytes: usize,
     pub result_bytes: usize,
+    /// Results accepted, of the rounds × jobs sent; results dropped as duplicates; jobs
+    /// re-queued; replies and tokens refused.
+    pub accepted: u64,
+    pub sent: u64,
+    pub duplicates: u64,
+    pub requeued: u64,
+    pub rejected: u64,
 }
 
 /// Runs the benchmark: `rounds` batches of `jobs` random controllers.
@@ -75,5 +82,17 @@ pub fn run(setup: BenchSetup, waiting: &dyn Fn(usize)) -> anyhow::Result<BenchRe
     let result = JobResult { id, result: first.expect("at least one round"), worker: "host-12345/0123456789abcdef0123456789abcdef".into(), wall_seconds: 0.0, cpu_seconds: 0.0 };
     let result_bytes = wire::encode(&result)?.len();
     let median = worker::bench::median(rates.clone());
-    Ok(BenchReport { slots: status.slots, workers: status.workers, rates, seconds_per_evaluation: 1.0 / median, job_bytes, result_bytes })
+    Ok(BenchReport {
+        slots: status.slots,
+        workers: status.workers,
+        rates,
+        seconds_per_evaluation: 1.0 / median,
+        job_bytes,
+        result_bytes,
+        accepted: status.completed,
+        sent: (setup.rounds * setup.jobs) as u64,
+        duplicates: status.duplicates,
+        requeued: status.requeued,
+        rejected: status.rejected,
+    })
 }

@@ -565,6 +565,15 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 report.seconds_per_evaluation * 1e6
             );
             println!("payloads per evaluation: job {} bytes, result {} bytes (postcard, before Zenoh's framing)", report.job_bytes, report.result_bytes);
+            println!(
+                "results delivered {} for {} jobs sent ({}); duplicates dropped {}, jobs re-queued {}, replies or tokens refused {}",
+                report.accepted,
+                report.sent,
+                if report.accepted == report.sent && report.duplicates == 0 { "each exactly once" } else { "NOT each exactly once" },
+                report.duplicates,
+                report.requeued,
+                report.rejected
+            );
             Ok(ExitCode::SUCCESS)
         }
         Command::Compare { dirs, from, to, name_depth, figure } => {
