@@ -14,41 +14,14 @@ n=$2
 h=$3
 jobs=${4:-20000}
 rounds=${5:-5}
-skip() { echo "SKIP: $*"; exit 77; }
-[ "$(id -u)" = 0 ] || skip "creating network namespaces needs root"
-command -v ip >/dev/null || skip "the ip command (iproute2) is missing"
+. "$(dirname "$0")/namespaces.sh"
 [ -x /usr/bin/time ] || skip "GNU time (/usr/bin/time) is missing"
-
-tag=ds$$
-c=${tag}c
-pids=()
-hosts=()
-cleanup() {
-    for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done
-    wait 2>/dev/null || true
-    for ns in "$c" "${hosts[@]}"; do ip netns del "$ns" 2>/dev/null || true; done
-}
-trap cleanup EXIT
-
-ip netns add "$c" 2>/dev/null || skip "cannot create network namespaces here"
-ip -n "$c" link set lo up
-for i in $(seq 0 $((h - 1))); do
-    ns=${tag}h$i
-    hosts+=("$ns")
-    net=10.203.$((i + 1))
-    ip netns add "$ns"
-    ip -n "$ns" link set lo up
-    ip link add "${tag}c$i" netns "$c" type veth peer name "${tag}w$i" netns "$ns"
-    ip -n "$c" addr add "$net.1/24" dev "${tag}c$i"
-    ip -n "$ns" addr add "$net.2/24" dev "${tag}w$i"
-    ip -n "$c" link set "${tag}c$i" up
-    ip -n "$ns" link set "${tag}w$i" up
-done
+make_hosts "ds$$" 10.203 "$h"
 
 logs=$(mktemp -d)
 for k in $(seq 0 $((n - 1))); do
     i=$((k % h))
-    ip netns exec "${tag}h$i" "$bin/worker" serve --noop --slots 1 --name "w$k" --cluster scale \
+    ip netns exec "${hosts[$i]}" "$bin/worker" serve --noop --slots 1 --name "w$k" --cluster scale \
         --connect "tcp/10.203.$((i + 1)).1:7447" >"$logs/w$k.log" 2>&1 &
     pids+=($!)
 done
