@@ -20,31 +20,34 @@ fn register_font() {
 
 type DrawResult = Result<(), Box<dyn std::error::Error>>;
 
+/// Draws one figure twice, as `DIR/NAME.png` and `DIR/NAME.svg`: `draw(area, args...)`.
+/// plotters' backends are distinct types, so the drawing function is instantiated for each
+/// (a closure cannot be generic); this writes the pair once for every figure.
+macro_rules! png_and_svg {
+    ($dir:expr, $name:expr, $size:expr, $draw:ident($($arg:expr),* $(,)?)) => {{
+        register_font();
+        let err = |what: &Path, e: Box<dyn std::error::Error>| anyhow::anyhow!("drawing {}: {e}", what.display());
+        let png = $dir.join(format!("{}.png", $name));
+        let svg = $dir.join(format!("{}.svg", $name));
+        $draw(&BitMapBackend::new(&png, $size).into_drawing_area(), $($arg),*).map_err(|e| err(&png, e))?;
+        $draw(&SVGBackend::new(&svg, $size).into_drawing_area(), $($arg),*).map_err(|e| err(&svg, e))?;
+    }};
+}
+
 /// Writes `fitness`, `delta` and `trajectories`, each as `.png` and `.svg`, into `dir`.
 pub fn draw_all(dir: &Path, summaries: &[GenerationSummary], champions: &[Champion], config: &RunConfig) -> anyhow::Result<()> {
-    register_font();
     let size = (900, 600);
     let title = format!("{}, target {:+}°, seed {}", config.robot, config.target_deg, config.seed);
-    let err = |what: &str, e: Box<dyn std::error::Error>| anyhow::anyhow!("drawing {what}: {e}");
-    let png = |name: &str| dir.join(format!("{name}.png"));
-    let svg = |name: &str| dir.join(format!("{name}.svg"));
-    fitness(&BitMapBackend::new(&png("fitness"), size).into_drawing_area(), summaries, &title).map_err(|e| err("fitness.png", e))?;
-    fitness(&SVGBackend::new(&svg("fitness"), size).into_drawing_area(), summaries, &title).map_err(|e| err("fitness.svg", e))?;
-    delta(&BitMapBackend::new(&png("delta"), size).into_drawing_area(), summaries, &title).map_err(|e| err("delta.png", e))?;
-    delta(&SVGBackend::new(&svg("delta"), size).into_drawing_area(), summaries, &title).map_err(|e| err("delta.svg", e))?;
+    png_and_svg!(dir, "fitness", size, fitness(summaries, &title));
+    png_and_svg!(dir, "delta", size, delta(summaries, &title));
     trajectories_figure(dir, "trajectories", champions, config.target_deg, &title)
 }
 
 /// Writes `<name>.png` and `<name>.svg` into `dir`: the champions' trajectories from their
 /// starts, seen from above, with the target direction (the paper's Fig. 5).
 pub fn trajectories_figure(dir: &Path, name: &str, champions: &[Champion], target_deg: f64, title: &str) -> anyhow::Result<()> {
-    register_font();
     let square = (800, 800);
-    let err = |what: String, e: Box<dyn std::error::Error>| anyhow::anyhow!("drawing {what}: {e}");
-    let png = dir.join(format!("{name}.png"));
-    let svg = dir.join(format!("{name}.svg"));
-    trajectories(&BitMapBackend::new(&png, square).into_drawing_area(), champions, target_deg, title).map_err(|e| err(png.display().to_string(), e))?;
-    trajectories(&SVGBackend::new(&svg, square).into_drawing_area(), champions, target_deg, title).map_err(|e| err(svg.display().to_string(), e))?;
+    png_and_svg!(dir, name, square, trajectories(champions, target_deg, title));
     Ok(())
 }
 
@@ -60,13 +63,8 @@ pub struct DeltaLine {
 /// Writes `<name>.png` and `<name>.svg`: the population's mean δ against generation, one line
 /// per label (the paper's Fig. 4), and below it the share of movers.
 pub fn delta_by_target(dir: &Path, name: &str, lines: &[DeltaLine], title: &str) -> anyhow::Result<()> {
-    register_font();
     let size = (900, 800);
-    let err = |what: String, e: Box<dyn std::error::Error>| anyhow::anyhow!("drawing {what}: {e}");
-    let png = dir.join(format!("{name}.png"));
-    let svg = dir.join(format!("{name}.svg"));
-    delta_lines(&BitMapBackend::new(&png, size).into_drawing_area(), lines, title).map_err(|e| err(png.display().to_string(), e))?;
-    delta_lines(&SVGBackend::new(&svg, size).into_drawing_area(), lines, title).map_err(|e| err(svg.display().to_string(), e))?;
+    png_and_svg!(dir, name, size, delta_lines(lines, title));
     Ok(())
 }
 
@@ -116,13 +114,8 @@ pub struct CurveLine {
 /// Writes `<name>.png` and `<name>.svg`: best-so-far fitness against evaluations, one line per
 /// learner (the mean over repeats, thin lines their range).
 pub fn best_so_far_figure(dir: &Path, name: &str, lines: &[CurveLine], title: &str) -> anyhow::Result<()> {
-    register_font();
     let size = (900, 560);
-    let err = |what: String, e: Box<dyn std::error::Error>| anyhow::anyhow!("drawing {what}: {e}");
-    let png = dir.join(format!("{name}.png"));
-    let svg = dir.join(format!("{name}.svg"));
-    curve_lines(&BitMapBackend::new(&png, size).into_drawing_area(), lines, title).map_err(|e| err(png.display().to_string(), e))?;
-    curve_lines(&SVGBackend::new(&svg, size).into_drawing_area(), lines, title).map_err(|e| err(svg.display().to_string(), e))?;
+    png_and_svg!(dir, name, size, curve_lines(lines, title));
     Ok(())
 }
 
@@ -157,17 +150,50 @@ where
     Ok(())
 }
 
+/// Writes `<name>.png` and `<name>.svg`: a run's evaluations in the plane of the two
+/// objectives (distProjection, to be maximised; δ, to be minimised), and their Pareto front.
+pub fn front_figure(dir: &Path, name: &str, points: &[(f64, f64)], front: &[(f64, f64)], title: &str) -> anyhow::Result<()> {
+    let size = (760, 560);
+    png_and_svg!(dir, name, size, front_plane(points, front, title));
+    Ok(())
+}
+
+fn front_plane<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, points: &[(f64, f64)], front: &[(f64, f64)], title: &str) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    area.fill(&WHITE)?;
+    let finite = || points.iter().chain(front).filter(|p| p.0.is_finite() && p.1.is_finite());
+    let (lo, hi) = finite().map(|p| p.0).fold((0.0f64, 0.1f64), |(a, b), v| (a.min(v), b.max(v)));
+    let pad = 0.05 * (hi - lo);
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(40)
+        .y_label_area_size(55)
+        .build_cartesian_2d((lo - pad)..(hi + pad), 0.0..180.0)?;
+    chart.configure_mesh().x_desc("distProjection (m), more is better").y_desc("δ (degrees), less is better").label_style(("sans-serif", 14)).draw()?;
+    chart
+        .draw_series(points.iter().filter(|p| p.0.is_finite() && p.1.is_finite()).map(|&(d, a)| Circle::new((d, a), 2, RGBColor(150, 150, 150).mix(0.5).filled())))?
+        .label(format!("evaluations ({})", points.len()))
+        .legend(|(x, y)| Circle::new((x + 10, y), 3, RGBColor(150, 150, 150).filled()));
+    let colour = LINE_COLOURS[0];
+    chart
+        .draw_series(LineSeries::new(front.iter().copied(), colour.stroke_width(2)))?
+        .label(format!("Pareto front ({} points)", front.len()))
+        .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(2)));
+    chart.draw_series(front.iter().map(|&(d, a)| Circle::new((d, a), 4, colour.filled())))?;
+    chart.configure_series_labels().position(SeriesLabelPosition::UpperRight).background_style(WHITE).border_style(BLACK).label_font(("sans-serif", 14)).draw()?;
+    area.present()?;
+    Ok(())
+}
+
 /// Writes `<name>.png` and `<name>.svg`: one small Fig. 4 per robot (its mean δ per target
 /// against generation), three to a row, as the paper's Fig. 4 shows its nine robots.
 pub fn delta_grid(dir: &Path, name: &str, panels: &[(String, Vec<DeltaLine>)], title: &str) -> anyhow::Result<()> {
-    register_font();
     let rows = panels.len().div_ceil(3).max(1);
     let size = (1200, 60 + 330 * rows as u32);
-    let err = |what: String, e: Box<dyn std::error::Error>| anyhow::anyhow!("drawing {what}: {e}");
-    let png = dir.join(format!("{name}.png"));
-    let svg = dir.join(format!("{name}.svg"));
-    delta_panels(&BitMapBackend::new(&png, size).into_drawing_area(), panels, rows, title).map_err(|e| err(png.display().to_string(), e))?;
-    delta_panels(&SVGBackend::new(&svg, size).into_drawing_area(), panels, rows, title).map_err(|e| err(svg.display().to_string(), e))?;
+    png_and_svg!(dir, name, size, delta_panels(panels, rows, title));
     Ok(())
 }
 
@@ -213,13 +239,8 @@ pub struct FramedPath {
 /// Writes `<name>.png` and `<name>.svg`: the paths of `paths`, in the robot's frame, with the
 /// target arrows fanned out from one start.
 pub fn robot_frame_figure(dir: &Path, name: &str, paths: &[FramedPath], title: &str) -> anyhow::Result<()> {
-    register_font();
     let square = (800, 800);
-    let err = |what: String, e: Box<dyn std::error::Error>| anyhow::anyhow!("drawing {what}: {e}");
-    let png = dir.join(format!("{name}.png"));
-    let svg = dir.join(format!("{name}.svg"));
-    robot_frame(&BitMapBackend::new(&png, square).into_drawing_area(), paths, title).map_err(|e| err(png.display().to_string(), e))?;
-    robot_frame(&SVGBackend::new(&svg, square).into_drawing_area(), paths, title).map_err(|e| err(svg.display().to_string(), e))?;
+    png_and_svg!(dir, name, square, robot_frame(paths, title));
     Ok(())
 }
 

@@ -324,6 +324,8 @@ fn compare_learners(dir: &Path, out: &Path, robot: &str, target: f64, cells: &[&
                     let _ = writeln!(csv, "{d},{a}");
                 }
                 write_file(&out.join(format!("front_{}.csv", r.name)), &csv)?;
+                let title = format!("{}: {} evaluations and their Pareto front", r.name, points.len());
+                plots::front_figure(out, &format!("front_{}", r.name), &points, &front, &title)?;
                 hypervolumes.push(curves::hypervolume(&front));
             }
             Ok(LearnerRow { robot: robot.to_string(), target, learner: g[0].learner.name().to_string(), runs: curves.len(), marks, to_reach, hypervolumes })
@@ -375,7 +377,7 @@ fn learners_markdown(rows: &[LearnerRow]) -> String {
         }
         s.push('\n');
     }
-    s.push_str("\nThe best individual so far after that many evaluations (of the batch that ended by then), the mean over runs; HyperNEAT's final best is the mean of its runs' last best so far. Hypervolume: of the Pareto front of all of a run's evaluations, with distProjection maximised and δ minimised, up to the reference point distProjection 0 m, δ 180° (the mean over the runs whose evaluations.csv is there; each front is in front_<run>.csv).\n");
+    s.push_str("\nThe best individual so far after that many evaluations (of the batch that ended by then), the mean over runs; HyperNEAT's final best is the mean of its runs' last best so far. Hypervolume: of the Pareto front of all of a run's evaluations, with distProjection maximised and δ minimised, up to the reference point distProjection 0 m, δ 180° (the mean over the runs whose evaluations.csv is there; each front is in front_<run>.csv, and drawn with all of the run's evaluations in front_<run>.png).\n");
     s
 }
 

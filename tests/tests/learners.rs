@@ -108,6 +108,7 @@ fn a_suite_with_a_learners_axis_runs_each_and_the_report_compares_them_per_evalu
     // Every run's front of its evaluations, and a hypervolume for each learner.
     let front = std::fs::read_to_string(report_dir.join("front_spider9_t20_s1_nsga2.csv")).unwrap();
     assert!(front.starts_with("dist_projection_m,delta_deg\n") && front.lines().count() > 1, "{front}");
+    assert!(report_dir.join("front_spider9_t20_s1_nsga2.png").is_file() && report_dir.join("front_spider9_t20_s1_nsga2.svg").is_file(), "the front's figure");
     assert!(csv.lines().skip(1).all(|l| l.rsplit(',').next().is_some_and(|h| h.parse::<f64>().is_ok_and(|h| h > 0.0))), "{csv}");
     // HyperNEAT reaches half of its own final best, by construction.
     let hyperneat = csv.lines().find(|l| l.contains(",hyperneat,")).unwrap();
