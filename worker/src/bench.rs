@@ -14,6 +14,57 @@ pub fn thread_cpu_seconds() -> Option<f64> {
     Some(ns * 1e-9)
 }
 
+/// The MuJoCo baseline (`bench/mujoco/`): where its script is and which Python runs it.
+#[derive(Clone, Debug)]
+pub struct Mujoco {
+    pub python: std::path::PathBuf,
+    pub dir: std::path::PathBuf,
+}
+
+impl Mujoco {
+    /// Checks that the script is there and that the Python can import mujoco; the error says
+    /// what to do.
+    pub fn check(&self) -> Result<(), String> {
+        let script = self.dir.join("mujoco_time.py");
+        if !script.is_file() {
+            return Err(format!("{} is not there: give --mujoco-dir, the folder of mujoco_time.py and mjcf/ (bench/mujoco in the repository)", script.display()));
+        }
+        let out = std::process::Command::new(&self.python).args(["-c", "import mujoco, numpy; print(mujoco.__version__)"]).output();
+        match out {
+            Ok(o) if o.status.success() => Ok(()),
+            Ok(o) => Err(format!(
+                "{} cannot import mujoco and numpy ({}): python3 -m venv .venv && .venv/bin/pip install mujoco==4.0.1 numpy, then --mujoco-python .venv/bin/python",
+                self.python.display(),
+                String::from_utf8_lossy(&o.stderr).lines().last().unwrap_or("").trim()
+            )),
+            Err(e) => Err(format!("cannot run {}: {e}", self.python.display())),
+        }
+    }
+
+    /// MuJoCo's median wall seconds (of `reps`) for 60 s of `robot`.
+    pub fn seconds(&self, robot: &str, reps: usize) -> Result<f64, String> {
+        let script = self.dir.join("mujoco_time.py");
+        let o = std::process::Command::new(&self.python)
+            .arg(&script)
+            .args([robot, "--reps", &reps.to_string()])
+            .output()
+            .map_err(|e| format!("cannot run {}: {e}", self.python.display()))?;
+        let text = String::from_utf8_lossy(&o.stdout);
+        if !o.status.success() {
+            return Err(format!("{} {robot} failed: {}", script.display(), String::from_utf8_lossy(&o.stderr).trim()));
+        }
+        text.trim().parse().map_err(|_| format!("{} {robot} printed {:?}, not seconds", script.display(), text.trim()))
+    }
+}
+
+/// The geometric mean of `v` (NaN when empty).
+pub fn geometric_mean(v: &[f64]) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    (v.iter().map(|x| x.ln()).sum::<f64>() / v.len() as f64).exp()
+}
+
 /// One robot's cost figures.
 #[derive(Clone, Debug)]
 pub struct BenchRow {

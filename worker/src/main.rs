@@ -63,6 +63,15 @@ enum Command {
         /// Evaluations per robot.
         #[arg(long, default_value_t = 5)]
         evaluations: usize,
+        /// A Python that can import mujoco (4.0.1) and numpy: each robot is then also timed in
+        /// MuJoCo (bench/mujoco/mujoco_time.py, median of --evaluations rollouts of 60 s), right
+        /// after its own timing, and the ratio MuJoCo / dirloco is printed with its geometric mean.
+        #[arg(long, value_name = "PYTHON")]
+        mujoco_python: Option<PathBuf>,
+        /// The folder of mujoco_time.py and the MJCF models (default: bench/mujoco here, or
+        /// in the repository this worker was built from).
+        #[arg(long, value_name = "DIR")]
+        mujoco_dir: Option<PathBuf>,
         #[command(flatten)]
         profile: ProfileArgs,
     },
@@ -364,22 +373,48 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 (Validity::Valid, None) => bail!("a valid result without a fitness"),
             }
         }
-        Command::Bench { robots, evaluations, profile } => {
+        Command::Bench { robots, evaluations, mujoco_python, mujoco_dir, profile } => {
             let profile = profile.build()?;
+            let mujoco_dir = mujoco_dir.unwrap_or_else(|| {
+                let here = PathBuf::from("bench/mujoco");
+                if here.is_dir() { here } else { PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../bench/mujoco")) }
+            });
+            let mujoco = mujoco_python.map(|python| bench::Mujoco { python, dir: mujoco_dir });
+            if let Some(m) = &mujoco {
+                m.check().map_err(anyhow::Error::msg).context("--mujoco-python")?;
+            }
             println!("{}", profile_summary(&profile));
             println!("one core, {evaluations} random controllers per robot; CPU and wall are medians per evaluation");
+            let mujoco_head = if mujoco.is_some() { format!(" {:>10} {:>8}", "MuJoCo s", "ratio") } else { String::new() };
             println!(
-                "{:<9} {:>6} {:>8} {:>8} {:>9} {:>8} {:>10} {:>8} {:>9} {:>10}",
+                "{:<9} {:>6} {:>8} {:>8} {:>9} {:>8} {:>10} {:>8} {:>9} {:>10}{mujoco_head}",
                 "robot", "hinges", "cpu s", "wall s", "RT factor", "invalid", "joint gap", "min up", "max v m/s", "hold drift"
             );
+            let mut ratios = Vec::new();
             for name in robots_or_all(robots) {
                 let body = protocol::robot_file::load(&name)?;
                 let r = bench::bench(&body, &profile, evaluations)?;
+                let mujoco_cells = match &mujoco {
+                    Some(m) => {
+                        let seconds = m.seconds(&r.robot, evaluations).map_err(anyhow::Error::msg)?;
+                        ratios.push(seconds / r.wall_median);
+                        format!(" {:>10.3} {:>8.2}", seconds, seconds / r.wall_median)
+                    }
+                    None => String::new(),
+                };
                 println!(
-                    "{:<9} {:>6} {:>8.3} {:>8.3} {:>9.0} {:>8} {:>10.1e} {:>8.3} {:>9.3} {:>8.1e} m",
+                    "{:<9} {:>6} {:>8.3} {:>8.3} {:>9.0} {:>8} {:>10.1e} {:>8.3} {:>9.3} {:>8.1e} m{mujoco_cells}",
                     r.robot, r.hinges, r.cpu_median, r.wall_median, r.real_time_factor, r.invalid,
                     r.worst.max_joint_gap, r.worst.min_up_z, r.worst.max_speed, r.hold_drift
                 );
+            }
+            match mujoco {
+                Some(_) => println!(
+                    "ratio: MuJoCo's wall seconds for 60 s over dirloco's for one evaluation (settling included), one run after the other; geometric mean {:.2}, lowest {:.2}",
+                    bench::geometric_mean(&ratios),
+                    ratios.iter().copied().fold(f64::INFINITY, f64::min)
+                ),
+                None => println!("(--mujoco-python PYTHON adds MuJoCo's time for each robot and the ratio)"),
             }
         }
         Command::Converge { robots, controllers, profile } => {

@@ -124,6 +124,8 @@ fn bad_input_gets_a_clear_message_and_a_non_zero_exit() {
         (vec!["simulate", "spider9", "--target", "0", "--set", "servo.gain=3", "--out", o], "p_gain"),
         (vec!["simulate", "spider9", "--target", "1000", "--out", o], "target"),
         (vec!["bench", "spider9", "--joints", "springs"], "springs"),
+        (vec!["bench", "spider9", "--mujoco-python", "/nonexistent/python"], "cannot run /nonexistent/python"),
+        (vec!["bench", "spider9", "--mujoco-python", "python3", "--mujoco-dir", "/nonexistent"], "mujoco_time.py is not there"),
         (vec!["body"], "ROBOT"),
     ];
     for (args, needle) in cases {
