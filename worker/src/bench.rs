@@ -212,3 +212,92 @@ pub fn converge(body: &Body, profile: &SimProfile, controllers: usize) -> Result
         invalid,
     })
 }
+
+/// A learned controller from a run folder: its body, target and profile as the run had them.
+pub struct LearnedGait {
+    pub name: String,
+    pub body: Body,
+    pub request: EvaluationRequest,
+}
+
+/// Reads `RUN/body.json`, `RUN/config.toml` (its target and `[profile]`) and
+/// `RUN/best/controller.json`.
+pub fn learned_gait(run: &std::path::Path) -> anyhow::Result<LearnedGait> {
+    use anyhow::Context;
+    let read = |file: &str| std::fs::read_to_string(run.join(file)).with_context(|| format!("reading {}", run.join(file).display()));
+    let body = protocol::robot_file::parse(&read("body.json")?, &run.join("body.json").display().to_string())?;
+    let config: toml::Table = toml::from_str(&read("config.toml")?).with_context(|| format!("{}: not TOML", run.join("config.toml").display()))?;
+    let target_deg = config.get("target_deg").and_then(|t| t.as_float()).with_context(|| format!("{}: no target_deg", run.join("config.toml").display()))?;
+    let profile: SimProfile = config
+        .get("profile")
+        .cloned()
+        .with_context(|| format!("{}: no [profile]", run.join("config.toml").display()))?
+        .try_into()
+        .with_context(|| format!("{}: its [profile] is not one this worker reads", run.join("config.toml").display()))?;
+    let layout = Layout::for_profile(&body, &profile)?;
+    let controller = controller::load(&run.join("best/controller.json"), &body, &layout)?;
+    let name = run.iter().rev().take(2).collect::<Vec<_>>().into_iter().rev().map(|c| c.to_string_lossy()).collect::<Vec<_>>().join("/");
+    Ok(LearnedGait { name, request: EvaluationRequest { body: body.clone(), controller, target_deg, profile }, body })
+}
+
+/// A learned gait's fitness (Eq. 5) at a step rate and at a finer one.
+#[derive(Clone, Debug)]
+pub struct GaitStepRow {
+    pub name: String,
+    pub coarse: f64,
+    pub fine: f64,
+}
+
+/// Evaluates `gait` with the physics at `step_hz` and at `step_hz × factor`.
+pub fn gait_step(gait: &LearnedGait, step_hz: u32, factor: u32) -> Result<GaitStepRow, EvaluationError> {
+    let at = |hz: u32| -> Result<f64, EvaluationError> {
+        let mut request = gait.request.clone();
+        request.profile.physics.step_hz = hz;
+        Ok(evaluate(&request)?.score())
+    };
+    Ok(GaitStepRow { name: gait.name.clone(), coarse: at(step_hz)?, fine: at(step_hz * factor)? })
+}
+
+/// Spearman's rank correlation of two equally long samples (ties get their mean rank).
+pub fn spearman(a: &[f64], b: &[f64]) -> f64 {
+    fn ranks(v: &[f64]) -> Vec<f64> {
+        let mut order: Vec<usize> = (0..v.len()).collect();
+        order.sort_by(|&i, &j| v[i].total_cmp(&v[j]));
+        let mut r = vec![0.0; v.len()];
+        let mut k = 0;
+        while k < order.len() {
+            let mut end = k;
+            while end + 1 < order.len() && v[order[end + 1]] == v[order[k]] {
+                end += 1;
+            }
+            for &i in &order[k..=end] {
+                r[i] = (k + end) as f64 / 2.0 + 1.0;
+            }
+            k = end + 1;
+        }
+        r
+    }
+    let (ra, rb) = (ranks(a), ranks(b));
+    let n = a.len() as f64;
+    let mean = (n + 1.0) / 2.0;
+    let cov: f64 = ra.iter().zip(&rb).map(|(x, y)| (x - mean) * (y - mean)).sum();
+    let var = |r: &[f64]| r.iter().map(|x| (x - mean).powi(2)).sum::<f64>();
+    cov / (var(&ra) * var(&rb)).sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spearman_is_rank_correlation_with_ties_shared() {
+        let a = [1.0, 2.0, 3.0, 4.0];
+        assert!((spearman(&a, &[10.0, 20.0, 30.0, 40.0]) - 1.0).abs() < 1e-12);
+        assert!((spearman(&a, &[4.0, 3.0, 2.0, 1.0]) + 1.0).abs() < 1e-12);
+        // Only the order counts, not the values.
+        assert!((spearman(&a, &[0.1, 5.0, 6.0, 1e9]) - 1.0).abs() < 1e-12);
+        // Ties get their mean rank: ranks (1, 2.5, 2.5, 4) against (1, 2, 3, 4).
+        let rho = spearman(&[1.0, 2.0, 2.0, 3.0], &a);
+        assert!((rho - 0.948_683_298_050_513_8).abs() < 1e-12, "{rho}");
+    }
+}

@@ -85,6 +85,22 @@ enum Command {
         #[command(flatten)]
         profile: ProfileArgs,
     },
+    /// Check a physics step rate on learned gaits: each run's best controller (RUN/best/
+    /// controller.json, with the run's body, target and profile) evaluated at --step-hz and at
+    /// --factor times that, its fitness compared. Prints each gait, the Spearman rank
+    /// correlation of the fitness over all of them and the median relative error. Issue 13's
+    /// test: Spearman at least 0.95 and median error at most 5%, on at least 40 gaits.
+    StepCheck {
+        /// Run folders (each with body.json, config.toml and best/controller.json).
+        #[arg(required = true)]
+        runs: Vec<PathBuf>,
+        /// The step rate to check, in Hz.
+        #[arg(long)]
+        step_hz: u32,
+        /// The reference runs at this many times the rate.
+        #[arg(long, default_value_t = 4)]
+        factor: u32,
+    },
     /// Explain a controller: per hinge, whether its commanded angle oscillates, is pinned at
     /// a limit, drifts or stays still, with its amplitude and frequency; and the eigenvalues
     /// of the CPG's matrix.
@@ -416,6 +432,31 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 ),
                 None => println!("(--mujoco-python PYTHON adds MuJoCo's time for each robot and the ratio)"),
             }
+        }
+        Command::StepCheck { runs, step_hz, factor } => {
+            if factor < 2 {
+                bail!("--factor {factor}: the reference must be finer, at least 2");
+            }
+            println!("each run's best controller at {step_hz} Hz and at {} Hz (its own profile otherwise); fitness (Eq. 5)", step_hz * factor);
+            println!("{:<48} {:>10} {:>10} {:>9}", "run", "coarse", "fine", "error");
+            let (mut coarse, mut fine, mut errors) = (Vec::new(), Vec::new(), Vec::new());
+            for run in &runs {
+                let gait = bench::learned_gait(run)?;
+                let r = bench::gait_step(&gait, step_hz, factor).with_context(|| format!("{}", run.display()))?;
+                let error = (r.coarse - r.fine).abs() / r.fine.abs().max(0.05);
+                println!("{:<48} {:>10.4} {:>10.4} {:>8.1}%", r.name, r.coarse, r.fine, 100.0 * error);
+                coarse.push(r.coarse);
+                fine.push(r.fine);
+                errors.push(error);
+            }
+            let rho = bench::spearman(&coarse, &fine);
+            let median = bench::median(errors);
+            println!(
+                "{} gaits: Spearman {rho:.3} (at least 0.95 asked), median error {:.1}% (at most 5%; relative to the fine fitness, floor 0.05): {}",
+                runs.len(),
+                100.0 * median,
+                if rho >= 0.95 && median <= 0.05 && runs.len() >= 40 { "passes" } else { "does not pass" }
+            );
         }
         Command::Converge { robots, controllers, profile } => {
             let profile = profile.build()?;

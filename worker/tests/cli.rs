@@ -127,6 +127,7 @@ fn bad_input_gets_a_clear_message_and_a_non_zero_exit() {
         (vec!["bench", "spider9", "--mujoco-python", "/nonexistent/python"], "cannot run /nonexistent/python"),
         (vec!["bench", "spider9", "--mujoco-python", "python3", "--mujoco-dir", "/nonexistent"], "mujoco_time.py is not there"),
         (vec!["body"], "ROBOT"),
+        (vec!["step-check", "/nonexistent-run", "--step-hz", "80"], "/nonexistent-run/body.json"),
     ];
     for (args, needle) in cases {
         let out = worker(&args);
@@ -296,4 +297,19 @@ fn perturb_probes_the_neighbours_of_a_controller() {
     let bad = worker(&["perturb", "spider9", "--target", "0", "--controller", file.to_str().unwrap(), "--relative=-1"]);
     assert!(!bad.status.success() && text(&bad.stderr).contains("--relative -1: expected a number >= 0"), "{}", text(&bad.stderr));
     std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn step_check_compares_learned_gaits_at_two_steps() {
+    let runs = concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/results/directed_suite");
+    let (a, b) = (format!("{runs}/gecko7_t20_s1"), format!("{runs}/spider9_t20_s1"));
+    let out = worker(&["step-check", &a, &b, "--step-hz", "120", "--factor", "2"]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let printed = text(&out.stdout);
+    assert!(printed.contains("at 120 Hz and at 240 Hz") && printed.contains("directed_suite/gecko7_t20_s1"), "{printed}");
+    assert!(printed.contains("2 gaits: Spearman") && printed.contains("does not pass"), "two gaits are too few to pass: {printed}");
+    // The committed champion's fitness at its own step, to the last digit.
+    let result = std::fs::read_to_string(format!("{a}/best/result.json")).unwrap();
+    let fitness: f64 = result.split("\"fitness\": ").nth(1).unwrap().split(',').next().unwrap().trim().parse().unwrap();
+    assert!(printed.contains(&format!("{fitness:.4}")), "{fitness} in {printed}");
 }
