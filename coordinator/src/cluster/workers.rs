@@ -56,30 +56,59 @@ pub(super) async fn watch_workers(
     }
 }
 
-/// Whether a worker of this protocol may have work: its build's fingerprint must equal this
-/// coordinator's (or mixed builds be allowed), and it must not be quarantined.
-fn admit(shared: &Shared, key: &str, token: &keys::WorkerToken) -> bool {
+/// What becomes of a worker of this protocol that announces itself.
+#[derive(Debug, PartialEq)]
+pub(super) enum Admission {
+    Admit,
+    /// Admitted, with a warning to log once.
+    AdmitWarned(String),
+    /// Refused, with the error to log once.
+    Refuse(String),
+    /// Quarantined earlier: no work, whatever its token says.
+    Quarantined,
+}
+
+/// The rule: a worker's build fingerprint must equal this coordinator's (or mixed builds be
+/// allowed), and it must not be quarantined.
+pub(super) fn admission(own: &protocol::Fingerprint, token: &keys::WorkerToken, allow_mixed_builds: bool, quarantined: bool) -> Admission {
     let Some(theirs) = &token.fingerprint else {
-        reject_once(shared, key, &format!("worker {}: its token has no build fingerprint: ignored", token.zid));
-        return false;
+        return Admission::Refuse(format!("worker {}: its token has no build fingerprint: ignored", token.zid));
     };
-    let differences = shared.fingerprint.differences(theirs);
-    if !differences.is_empty() {
-        let what = differences.join(", ");
-        if !shared.options.allow_mixed_builds {
-            reject_once(shared, key, &format!("worker {} is another build ({what}): ignored, as its results may differ from this build's; --allow-mixed-builds gives it work anyway", token.zid));
-            return false;
+    if quarantined {
+        return Admission::Quarantined;
+    }
+    let differences = own.differences(theirs);
+    if differences.is_empty() {
+        return Admission::Admit;
+    }
+    let what = differences.join(", ");
+    if allow_mixed_builds {
+        Admission::AdmitWarned(format!("worker {} is another build ({what}): given work, as --allow-mixed-builds says; results checked against this build's are its only guard", token.zid))
+    } else {
+        Admission::Refuse(format!("worker {} is another build ({what}): ignored, as its results may differ from this build's; --allow-mixed-builds gives it work anyway", token.zid))
+    }
+}
+
+/// Applies [`admission`], logging what it says; true if the worker may have work.
+fn admit(shared: &Shared, key: &str, token: &keys::WorkerToken) -> bool {
+    let quarantined = shared.state.lock().expect("cluster state").quarantined.contains(&token.zid);
+    match admission(&shared.fingerprint, token, shared.options.allow_mixed_builds, quarantined) {
+        Admission::Admit => true,
+        Admission::AdmitWarned(warning) => {
+            if shared.state.lock().expect("cluster state").reported.insert(key.to_string()) {
+                tracing::warn!("{warning}");
+            }
+            true
         }
-        let mut state = shared.state.lock().expect("cluster state");
-        if state.reported.insert(key.to_string()) {
-            tracing::warn!("worker {} is another build ({what}): given work, as --allow-mixed-builds says; results checked against this build's are its only guard", token.zid);
+        Admission::Refuse(error) => {
+            reject_once(shared, key, &error);
+            false
+        }
+        Admission::Quarantined => {
+            tracing::warn!(zid = %token.zid, "a quarantined worker announced itself again: it gets no work");
+            false
         }
     }
-    if shared.state.lock().expect("cluster state").quarantined.contains(&token.zid) {
-        tracing::warn!(zid = %token.zid, "a quarantined worker announced itself again: it gets no work");
-        return false;
-    }
-    true
 }
 
 pub(super) fn reject_once(shared: &Shared, key: &str, message: &str) {
@@ -259,4 +288,24 @@ async fn attempt(shared: &Shared, querier: &zenoh::query::Querier<'static>, job:
         }
     }
     outcome
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_the_same_build_gets_work_unless_mixed_builds_are_allowed() {
+        let own = worker::fingerprint::of_build();
+        let token = |fingerprint: Option<protocol::Fingerprint>| keys::WorkerToken { zid: "ab12".into(), version: 3, slots: 2, fingerprint };
+        let other = protocol::Fingerprint { source: "0000000000000000".into(), ..own.clone() };
+        assert_eq!(admission(&own, &token(Some(own.clone())), false, false), Admission::Admit);
+        match admission(&own, &token(Some(other.clone())), false, false) {
+            Admission::Refuse(e) => assert!(e.contains("another build (source digest 0000000000000000") && e.contains("--allow-mixed-builds"), "{e}"),
+            a => panic!("{a:?}"),
+        }
+        assert!(matches!(admission(&own, &token(Some(other)), true, false), Admission::AdmitWarned(w) if w.contains("given work")));
+        assert!(matches!(admission(&own, &token(None), true, false), Admission::Refuse(e) if e.contains("no build fingerprint")));
+        assert_eq!(admission(&own, &token(Some(own.clone())), false, true), Admission::Quarantined);
+    }
 }
