@@ -6,8 +6,6 @@
 //! It travels as one key chunk, `w<worker>_r<rapier>_p<profile>_a<arch>_s<source>`, so a
 //! coordinator can say which part differs.
 
-use std::fmt;
-
 /// What decides a build's results. The protocol version is in the token's key already.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Fingerprint {
@@ -64,12 +62,6 @@ impl Fingerprint {
         compare("architecture", self.arch.clone(), other.arch.clone());
         compare("source digest", self.source.clone(), other.source.clone());
         d
-    }
-}
-
-impl fmt::Display for Fingerprint {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "worker {}, rapier {}, profile version {}, {}, source {}", self.worker, self.rapier, self.profile, self.arch, self.source)
     }
 }
 
