@@ -1,6 +1,7 @@
 //! Computes the parts of the build's fingerprint (`protocol::fingerprint`) that only the
 //! build knows: rapier's version, from the workspace's Cargo.lock, and a digest of the
-//! sources that decide a result (this crate's, the protocol's) and of the lock itself.
+//! sources that decide a result (this crate's, the protocol's, the patched rapier's under
+//! vendor/) and of the lock itself.
 
 use std::path::{Path, PathBuf};
 
@@ -13,7 +14,7 @@ fn main() {
     let rapier = rapier_version(&lock).unwrap_or_else(|| panic!("{} lists no rapier3d package", lock_path.display()));
 
     let mut files = Vec::new();
-    for dir in [manifest.join("src"), root.join("protocol/src")] {
+    for dir in [manifest.join("src"), root.join("protocol/src"), root.join("vendor")] {
         collect(&dir, &mut files);
         println!("cargo:rerun-if-changed={}", dir.display());
     }
