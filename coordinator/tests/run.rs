@@ -42,6 +42,19 @@ fn generations_without_time(dir: &Path) -> String {
         .join("\n")
 }
 
+/// Pins the physics to committed results: each of the nine robots' champions in
+/// docs/results/directed_suite (60 s, learned gaits) must replay bit for bit. A change to
+/// the simulator or to the patched rapier (vendor/) that moves any result fails here.
+#[test]
+fn the_committed_champions_of_the_nine_robots_replay_exactly() {
+    let suite = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/results/directed_suite");
+    for robot in ["spider9", "spider13", "spider17", "gecko7", "gecko12", "gecko17", "babyA", "babyB", "babyC"] {
+        let dir = suite.join(format!("{robot}_t20_s1"));
+        let r = replay(&dir).unwrap_or_else(|e| panic!("{}: {e:#}", dir.display()));
+        assert!(r.exact(), "{}: {r:?}", dir.display());
+    }
+}
+
 #[test]
 fn a_run_writes_its_folder_and_replays_exactly() {
     let dir = scratch("folder");
