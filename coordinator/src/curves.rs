@@ -65,6 +65,15 @@ pub fn front(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
     front
 }
 
+/// The best fitness (Eq. 5) among the evaluations on the front of `points` (distProjection,
+/// δ°, fitness); None if the front is empty. Eq. 5 also weighs the path's length and the
+/// penalty, so the run's best fitness need not be on the front.
+pub fn best_on_front(points: &[(f64, f64, f64)]) -> Option<f64> {
+    let pairs: Vec<(f64, f64)> = points.iter().map(|&(d, a, _)| (d, a)).collect();
+    let front = front(&pairs);
+    points.iter().filter(|&&(d, a, _)| front.contains(&(d, a))).map(|p| p.2).filter(|f| f.is_finite()).reduce(f64::max)
+}
+
 /// The area (m·°) that the front dominates, up to [`REFERENCE`].
 pub fn hypervolume(front: &[(f64, f64)]) -> f64 {
     // Largest distance first, δ falling: each point adds the strip between its δ and the
@@ -110,6 +119,14 @@ mod tests {
         // Strips: 2·(180−100) + 1.5·(100−95) + 1·(95−90) + 0.5·(90−10).
         assert_eq!(hypervolume(&f), 160.0 + 7.5 + 5.0 + 40.0);
         assert_eq!(hypervolume(&front(&[(-1.0, 0.0)])), 0.0);
+    }
+
+    #[test]
+    fn the_best_on_the_front_is_a_front_member_not_the_best_overall() {
+        // (1.0, 50°) is dominated by (1.2, 40°) yet has the best fitness: it is not counted.
+        let points = [(1.2, 40.0, 0.5), (1.0, 50.0, 0.9), (0.3, 5.0, 0.2), (0.2, 6.0, 0.1)];
+        assert_eq!(best_on_front(&points), Some(0.5));
+        assert_eq!(best_on_front(&[(-1.0, 10.0, 0.3)]), None, "behind the reference point");
     }
 
     #[test]

@@ -268,6 +268,8 @@ struct LearnerRow {
     /// The hypervolume of each run's evaluations (distProjection and δ as two objectives),
     /// for the runs whose evaluations.csv is there.
     hypervolumes: Vec<f64>,
+    /// Of the same runs, the best fitness (Eq. 5) of a member of the front.
+    front_best: Vec<f64>,
 }
 
 impl LearnerRow {
@@ -275,21 +277,26 @@ impl LearnerRow {
     fn mean_hypervolume(&self) -> Option<f64> {
         (!self.hypervolumes.is_empty()).then(|| self.hypervolumes.iter().sum::<f64>() / self.hypervolumes.len() as f64)
     }
+
+    /// The mean over runs of the front's best fitness; None without any run's evaluations.
+    fn mean_front_best(&self) -> Option<f64> {
+        (!self.front_best.is_empty()).then(|| self.front_best.iter().sum::<f64>() / self.front_best.len() as f64)
+    }
 }
 
-/// The (distProjection, δ°) of every valid evaluation of a run, from its `evaluations.csv`;
-/// None if it is not there (a committed run may hold it only compressed).
-fn objectives_of(run: &Path) -> anyhow::Result<Option<Vec<(f64, f64)>>> {
+/// The (distProjection, δ°, fitness) of every valid evaluation of a run, from its
+/// `evaluations.csv`; None if it is not there (a committed run may hold it only compressed).
+fn objectives_of(run: &Path) -> anyhow::Result<Option<Vec<(f64, f64, f64)>>> {
     let path = run.join("evaluations.csv");
     if !path.is_file() {
         return Ok(None);
     }
     let table = crate::table::Table::read(&path)?;
-    let (d, a) = (table.require("dist_projection_m")?, table.require("delta_deg")?);
+    let (d, a, f) = (table.require("dist_projection_m")?, table.require("delta_deg")?, table.require("fitness")?);
     let mut points = Vec::with_capacity(table.len());
     for row in 0..table.len() {
-        if let (Some(d), Some(a)) = (table.optional_number(row, d)?, table.optional_number(row, a)?) {
-            points.push((d, a));
+        if let (Some(d), Some(a), Some(f)) = (table.optional_number(row, d)?, table.optional_number(row, a)?, table.optional_number(row, f)?) {
+            points.push((d, a, f));
         }
     }
     Ok(Some(points))
@@ -315,20 +322,24 @@ fn compare_learners(dir: &Path, out: &Path, robot: &str, target: f64, cells: &[&
                 .collect();
             let to_reach = reference.map(|best| [0.5, 0.9].map(|share| curves.iter().map(|c| curves::to_reach(c, share * best)).collect()));
             // Each run's front of its evaluations, as a CSV beside the report's figures.
-            let mut hypervolumes = Vec::new();
+            let (mut hypervolumes, mut front_best) = (Vec::new(), Vec::new());
             for r in g.iter() {
-                let Some(points) = objectives_of(&dir.join(&r.name)).with_context(|| format!("run {}", r.name))? else { continue };
+                let Some(evaluations) = objectives_of(&dir.join(&r.name)).with_context(|| format!("run {}", r.name))? else { continue };
+                let points: Vec<(f64, f64)> = evaluations.iter().map(|&(d, a, _)| (d, a)).collect();
                 let front = curves::front(&points);
-                let mut csv = String::from("dist_projection_m,delta_deg\n");
+                let mut csv = String::from("dist_projection_m,delta_deg,fitness\n");
                 for (d, a) in &front {
-                    let _ = writeln!(csv, "{d},{a}");
+                    // The best fitness of the evaluations at this point (equal pairs are rare).
+                    let f = evaluations.iter().filter(|e| (e.0, e.1) == (*d, *a)).map(|e| e.2).fold(f64::NEG_INFINITY, f64::max);
+                    let _ = writeln!(csv, "{d},{a},{f}");
                 }
                 write_file(&out.join(format!("front_{}.csv", r.name)), &csv)?;
                 let title = format!("{}: {} evaluations and their Pareto front", r.name, points.len());
                 plots::front_figure(out, &format!("front_{}", r.name), &points, &front, &title)?;
                 hypervolumes.push(curves::hypervolume(&front));
+                front_best.extend(curves::best_on_front(&evaluations));
             }
-            Ok(LearnerRow { robot: robot.to_string(), target, learner: g[0].learner.name().to_string(), runs: curves.len(), marks, to_reach, hypervolumes })
+            Ok(LearnerRow { robot: robot.to_string(), target, learner: g[0].learner.name().to_string(), runs: curves.len(), marks, to_reach, hypervolumes, front_best })
         })
         .collect()
 }
@@ -350,8 +361,8 @@ fn learners_markdown(rows: &[LearnerRow]) -> String {
     for e in &marks {
         let _ = write!(s, " best at {e}: fitness, δ (°), distProjection (m) |");
     }
-    s.push_str(" evaluations to 50% of HyperNEAT's final best | to 90% | hypervolume (m·°) |\n|---|---|---|---|");
-    s.push_str(&"---|".repeat(marks.len() + 3));
+    s.push_str(" evaluations to 50% of HyperNEAT's final best | to 90% | hypervolume (m·°) | best fitness on the front |\n|---|---|---|---|");
+    s.push_str(&"---|".repeat(marks.len() + 4));
     s.push('\n');
     for r in rows {
         let _ = write!(s, "| {} | {:+}° | {} | {} |", r.robot, r.target, r.learner, r.runs);
@@ -369,20 +380,17 @@ fn learners_markdown(rows: &[LearnerRow]) -> String {
             }
             None => s.push_str(" – | – |"),
         }
-        match r.mean_hypervolume() {
-            Some(h) => {
-                let _ = write!(s, " {h:.1} |");
-            }
-            None => s.push_str(" – |"),
+        for value in [r.mean_hypervolume().map(|h| format!("{h:.1}")), r.mean_front_best().map(|f| format!("{f:.4}"))] {
+            let _ = write!(s, " {} |", value.as_deref().unwrap_or("–"));
         }
         s.push('\n');
     }
-    s.push_str("\nThe best individual so far after that many evaluations (of the batch that ended by then), the mean over runs; HyperNEAT's final best is the mean of its runs' last best so far. Hypervolume: of the Pareto front of all of a run's evaluations, with distProjection maximised and δ minimised, up to the reference point distProjection 0 m, δ 180° (the mean over the runs whose evaluations.csv is there; each front is in front_<run>.csv, and drawn with all of the run's evaluations in front_<run>.png).\n");
+    s.push_str("\nThe best individual so far after that many evaluations (of the batch that ended by then), the mean over runs; HyperNEAT's final best is the mean of its runs' last best so far. Hypervolume: of the Pareto front of all of a run's evaluations, with distProjection maximised and δ minimised, up to the reference point distProjection 0 m, δ 180° (the mean over the runs whose evaluations.csv is there; each front is in front_<run>.csv, and drawn with all of the run's evaluations in front_<run>.png). Best fitness on the front: the best Eq. 5 fitness of a front member, the mean over the same runs; for NSGA-II, the member to set against the other learners' best at the full budget (Eq. 5 also weighs the path's length and the penalty, so a run's best need not be on its front).\n");
     s
 }
 
 fn learners_csv(rows: &[LearnerRow]) -> String {
-    let mut s = String::from("robot,target_deg,learner,runs,evaluations,best_fitness,best_delta_deg,best_dist_projection_m,evaluations_to_50pct_of_hyperneat,evaluations_to_90pct_of_hyperneat,hypervolume_m_deg\n");
+    let mut s = String::from("robot,target_deg,learner,runs,evaluations,best_fitness,best_delta_deg,best_dist_projection_m,evaluations_to_50pct_of_hyperneat,evaluations_to_90pct_of_hyperneat,hypervolume_m_deg,front_best_fitness\n");
     for r in rows {
         let mean_or_empty = |runs: &[Option<usize>]| {
             let reached: Vec<usize> = runs.iter().flatten().copied().collect();
@@ -393,9 +401,10 @@ fn learners_csv(rows: &[LearnerRow]) -> String {
             None => ",".into(),
         };
         let hypervolume = r.mean_hypervolume().map_or(String::new(), |h| h.to_string());
+        let front_best = r.mean_front_best().map_or(String::new(), |f| f.to_string());
         for (e, m) in &r.marks {
             let values = m.map_or(",,".to_string(), |(f, d, p)| format!("{f},{d},{p}"));
-            let _ = writeln!(s, "{},{},{},{},{e},{values},{reach},{hypervolume}", r.robot, r.target, r.learner, r.runs);
+            let _ = writeln!(s, "{},{},{},{},{e},{values},{reach},{hypervolume},{front_best}", r.robot, r.target, r.learner, r.runs);
         }
     }
     s

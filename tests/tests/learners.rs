@@ -107,12 +107,20 @@ fn a_suite_with_a_learners_axis_runs_each_and_the_report_compares_them_per_evalu
     assert_eq!(csv.lines().count(), 1 + 5 * 3, "{csv}");
     // Every run's front of its evaluations, and a hypervolume for each learner.
     let front = std::fs::read_to_string(report_dir.join("front_spider9_t20_s1_nsga2.csv")).unwrap();
-    assert!(front.starts_with("dist_projection_m,delta_deg\n") && front.lines().count() > 1, "{front}");
+    assert!(front.starts_with("dist_projection_m,delta_deg,fitness\n") && front.lines().count() > 1, "{front}");
     assert!(report_dir.join("front_spider9_t20_s1_nsga2.png").is_file() && report_dir.join("front_spider9_t20_s1_nsga2.svg").is_file(), "the front's figure");
-    assert!(csv.lines().skip(1).all(|l| l.rsplit(',').next().is_some_and(|h| h.parse::<f64>().is_ok_and(|h| h > 0.0))), "{csv}");
+    // Per row: …, evaluations to 50% and 90%, hypervolume, the front's best fitness.
+    let fields = |l: &str| l.split(',').map(str::to_string).collect::<Vec<String>>();
+    assert!(csv.lines().next().unwrap().ends_with(",hypervolume_m_deg,front_best_fitness"), "{csv}");
+    for row in csv.lines().skip(1).map(fields) {
+        assert_eq!(row.len(), 12, "{row:?}");
+        assert!(row[10].parse::<f64>().is_ok_and(|h| h > 0.0), "hypervolume: {row:?}");
+        assert!(row[11].parse::<f64>().is_ok_and(f64::is_finite), "front's best: {row:?}");
+    }
     // HyperNEAT reaches half of its own final best, by construction.
-    let hyperneat = csv.lines().find(|l| l.contains(",hyperneat,")).unwrap();
-    assert!(!hyperneat.ends_with(",inf,inf"), "{hyperneat}");
+    let hyperneat = fields(csv.lines().find(|l| l.contains(",hyperneat,")).unwrap());
+    assert!(row_reaches(&hyperneat[8]), "{hyperneat:?}");
+    assert!(md.contains("| best fitness on the front |"), "{md}");
     let html = std::fs::read_to_string(report_dir.join("index.html")).unwrap();
     assert!(html.contains("learners_spider9_t20.png") && html.contains("learners.md"));
     // Fig. 4 and the table split by learner.
@@ -129,4 +137,9 @@ fn nsga2_gives_the_same_run_in_process_on_three_workers_and_after_kill_9() {
 #[test]
 fn bayesian_optimisation_gives_the_same_run_in_process_on_three_workers_and_after_kill_9() {
     same_everywhere("bo");
+}
+
+/// An evaluations-to-reach cell that says the runs got there (a number, not `inf`).
+fn row_reaches(cell: &str) -> bool {
+    cell.parse::<f64>().is_ok_and(f64::is_finite)
 }
