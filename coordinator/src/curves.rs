@@ -65,13 +65,20 @@ pub fn front(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
     front
 }
 
-/// The best fitness (Eq. 5) among the evaluations on the front of `points` (distProjection,
-/// δ°, fitness); None if the front is empty. Eq. 5 also weighs the path's length and the
-/// penalty, so the run's best fitness need not be on the front.
-pub fn best_on_front(points: &[(f64, f64, f64)]) -> Option<f64> {
+/// The front of `points` (distProjection, δ°, fitness), as [`front`], each pair with the best
+/// fitness (Eq. 5) of the evaluations at it (equal pairs are rare).
+pub fn front_with_fitness(points: &[(f64, f64, f64)]) -> Vec<(f64, f64, f64)> {
     let pairs: Vec<(f64, f64)> = points.iter().map(|&(d, a, _)| (d, a)).collect();
-    let front = front(&pairs);
-    points.iter().filter(|&&(d, a, _)| front.contains(&(d, a))).map(|p| p.2).filter(|f| f.is_finite()).reduce(f64::max)
+    front(&pairs)
+        .into_iter()
+        .map(|(d, a)| (d, a, points.iter().filter(|p| (p.0, p.1) == (d, a)).map(|p| p.2).fold(f64::NEG_INFINITY, f64::max)))
+        .collect()
+}
+
+/// The best fitness on a [`front_with_fitness`]; None if it is empty. Eq. 5 also weighs the
+/// path's length and the penalty, so the run's best fitness need not be on the front.
+pub fn best_on_front(front: &[(f64, f64, f64)]) -> Option<f64> {
+    front.iter().map(|p| p.2).filter(|f| f.is_finite()).reduce(f64::max)
 }
 
 /// The area (m·°) that the front dominates, up to [`REFERENCE`].
@@ -125,8 +132,10 @@ mod tests {
     fn the_best_on_the_front_is_a_front_member_not_the_best_overall() {
         // (1.0, 50°) is dominated by (1.2, 40°) yet has the best fitness: it is not counted.
         let points = [(1.2, 40.0, 0.5), (1.0, 50.0, 0.9), (0.3, 5.0, 0.2), (0.2, 6.0, 0.1)];
-        assert_eq!(best_on_front(&points), Some(0.5));
-        assert_eq!(best_on_front(&[(-1.0, 10.0, 0.3)]), None, "behind the reference point");
+        let front = front_with_fitness(&points);
+        assert_eq!(front, [(1.2, 40.0, 0.5), (0.3, 5.0, 0.2)]);
+        assert_eq!(best_on_front(&front), Some(0.5));
+        assert_eq!(best_on_front(&front_with_fitness(&[(-1.0, 10.0, 0.3)])), None, "behind the reference point");
     }
 
     #[test]

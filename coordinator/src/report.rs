@@ -326,18 +326,17 @@ fn compare_learners(dir: &Path, out: &Path, robot: &str, target: f64, cells: &[&
             for r in g.iter() {
                 let Some(evaluations) = objectives_of(&dir.join(&r.name)).with_context(|| format!("run {}", r.name))? else { continue };
                 let points: Vec<(f64, f64)> = evaluations.iter().map(|&(d, a, _)| (d, a)).collect();
-                let front = curves::front(&points);
+                let front_fitness = curves::front_with_fitness(&evaluations);
+                let front: Vec<(f64, f64)> = front_fitness.iter().map(|&(d, a, _)| (d, a)).collect();
                 let mut csv = String::from("dist_projection_m,delta_deg,fitness\n");
-                for (d, a) in &front {
-                    // The best fitness of the evaluations at this point (equal pairs are rare).
-                    let f = evaluations.iter().filter(|e| (e.0, e.1) == (*d, *a)).map(|e| e.2).fold(f64::NEG_INFINITY, f64::max);
+                for (d, a, f) in &front_fitness {
                     let _ = writeln!(csv, "{d},{a},{f}");
                 }
                 write_file(&out.join(format!("front_{}.csv", r.name)), &csv)?;
                 let title = format!("{}: {} evaluations and their Pareto front", r.name, points.len());
                 plots::front_figure(out, &format!("front_{}", r.name), &points, &front, &title)?;
                 hypervolumes.push(curves::hypervolume(&front));
-                front_best.extend(curves::best_on_front(&evaluations));
+                front_best.extend(curves::best_on_front(&front_fitness));
             }
             Ok(LearnerRow { robot: robot.to_string(), target, learner: g[0].learner.name().to_string(), runs: curves.len(), marks, to_reach, hypervolumes, front_best })
         })
