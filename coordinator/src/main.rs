@@ -414,8 +414,10 @@ impl Observer for Bars {
             (v, 0) => format!("  checked {v}"),
             (v, m) => format!("  checked {v}, WRONG {m} (workers quarantined {}, results redone {})", s.quarantined, s.redone),
         };
+        // A slot back after a missed deadline says a worker was paused (swapping, stopped).
+        let resumed = if s.resumed == 0 { String::new() } else { format!("  slots back after a pause {}", s.resumed) };
         self.cluster.set_message(format!(
-            "workers {} ({} slots)  busy {}  queued {}  {:.1} evaluations/s  done {}  re-queued {}  dropped {}{checked}{waiting}",
+            "workers {} ({} slots)  busy {}  queued {}  {:.1} evaluations/s  done {}  re-queued {}  dropped {}{resumed}{checked}{waiting}",
             s.workers,
             s.slots,
             s.busy,
@@ -545,8 +547,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             }
             profile.validate()?;
             let min_slots = min_slots.unwrap_or(options.local_workers.max(1));
-            let simulator: worker::serve::Simulator = if noop { Arc::new(worker::serve::noop) } else { Arc::new(worker::serve::simulate) };
-            let fingerprint = if noop { worker::fingerprint::of_noop() } else { worker::fingerprint::of_build() };
+            let (simulator, fingerprint) = worker::serve::simulation(noop);
             let setup = coordinator::bench::BenchSetup { options, simulator, fingerprint, body, profile: profile.clone(), jobs, rounds, min_slots };
             let told = std::cell::Cell::new(false);
             let report = coordinator::bench::run(setup, &|slots| {

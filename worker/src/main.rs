@@ -543,17 +543,17 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 bail!("--slots must be at least 1");
             }
             let config = serve::client_config(&connect, zenoh_config.as_deref())?;
+            let (simulator, fingerprint) = serve::simulation(noop);
             let options = serve::ServeOptions {
                 cluster,
                 slots,
                 name: name.unwrap_or_else(serve::default_name),
                 simulator: match (noop, lie_every) {
-                    (true, _) => std::sync::Arc::new(serve::noop),
-                    (false, None) => std::sync::Arc::new(serve::simulate),
                     (false, Some(0)) => bail!("--lie-every must be at least 1"),
-                    (false, Some(n)) => serve::lying(std::sync::Arc::new(serve::simulate), n),
+                    (false, Some(n)) => serve::lying(simulator, n),
+                    (true, _) | (false, None) => simulator,
                 },
-                fingerprint: if noop { worker::fingerprint::of_noop() } else { worker::fingerprint::of_build() },
+                fingerprint,
                 linger: serve::LINGER,
                 hold_until_stop,
             };

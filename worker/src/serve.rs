@@ -57,6 +57,17 @@ pub fn noop(request: &EvaluationRequest) -> EvaluationResult {
     }
 }
 
+/// The simulator and the fingerprint that goes with it: the real physics and this build's
+/// fingerprint, or with `no_op` [`noop`] and a fingerprint no real worker shows, so that its
+/// results can never be mixed with real ones.
+pub fn simulation(no_op: bool) -> (Simulator, protocol::Fingerprint) {
+    if no_op {
+        (Arc::new(noop), crate::fingerprint::of_noop())
+    } else {
+        (Arc::new(simulate), crate::fingerprint::of_build())
+    }
+}
+
 /// For tests of result verification only (`worker serve --lie-every N`, hidden): the
 /// simulator, but every `every`-th result it gives is altered by the smallest amount (the
 /// fitness, or for an invalid result the simulated time, moved by one ulp), as a build with
