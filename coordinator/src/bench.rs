@@ -2,7 +2,7 @@
 //! coordinator and the wire.
 
 use crate::cluster::{Cluster, ClusterOptions};
-use crate::evaluator::Evaluator;
+use crate::evaluator::{Evaluator, Indexed};
 use anyhow::bail;
 use protocol::wire::{self, Job, JobId, JobResult};
 use protocol::{Body, EvaluationRequest, Layout, SimProfile};
@@ -71,7 +71,7 @@ pub fn run(setup: BenchSetup, waiting: &dyn Fn(usize)) -> anyhow::Result<BenchRe
     let mut first = None;
     for round in 0..setup.rounds {
         let t = Instant::now();
-        let results = evaluator.evaluate(round as u32, &requests)?;
+        let results = evaluator.evaluate(round as u32, &Indexed::all(&requests))?;
         rates.push(requests.len() as f64 / t.elapsed().as_secs_f64());
         first.get_or_insert(results[0].clone());
     }

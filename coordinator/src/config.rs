@@ -227,6 +227,25 @@ impl Default for DiagnosticsConfig {
     }
 }
 
+/// How a run gets its evaluations; no effect on what it learns. Not part of
+/// [`ExperimentConfig`], which HyperNEAT's checkpointed population carries whole: a key added
+/// there would make every earlier checkpoint unreadable.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EvaluationConfig {
+    /// A candidate whose request (body, controller bits, target, profile) equals one the run
+    /// has already evaluated (an elite, an unmutated clone) gets that evaluation's result
+    /// without a simulation. Simulations are deterministic, so the run is the same with it off;
+    /// only the count of simulations differs.
+    pub cache: bool,
+}
+
+impl Default for EvaluationConfig {
+    fn default() -> Self {
+        EvaluationConfig { cache: true }
+    }
+}
+
 /// Which learner a run uses (`coordinator run --learner`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]

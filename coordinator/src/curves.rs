@@ -115,6 +115,7 @@ mod tests {
             species: 0,
             evaluations,
             wall_seconds: 0.0,
+            simulations: evaluations,
         }
     }
 

@@ -7,11 +7,34 @@ use protocol::{EvaluationRequest, EvaluationResult};
 use std::sync::{Arc, Condvar, Mutex};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+/// A request of a generation and its individual, its place in the generation: what
+/// `dispatch.csv` and the cluster's choice of results to check go by, so that a batch the run
+/// thinned (requests it served from its own results) keeps every individual's number.
+#[derive(Clone, Copy, Debug)]
+pub struct Indexed<'a> {
+    pub individual: u32,
+    pub request: &'a EvaluationRequest,
+}
+
+impl<'a> Indexed<'a> {
+    /// A whole generation: request `i` is individual `i`.
+    pub fn all(requests: &'a [EvaluationRequest]) -> Vec<Indexed<'a>> {
+        requests.iter().enumerate().map(|(i, request)| Indexed { individual: i as u32, request }).collect()
+    }
+}
+
 /// Evaluates batches of requests.
 pub trait Evaluator {
-    /// One result per request, in the order of `batch` (generation `generation`'s individuals).
-    /// An error means the batch could not be evaluated at all (no result is made up).
-    fn evaluate(&mut self, generation: u32, batch: &[EvaluationRequest]) -> anyhow::Result<Vec<EvaluationResult>>;
+    /// One result per request, in the order of `batch` (some of generation `generation`'s
+    /// individuals). An error means the batch could not be evaluated at all (no result is made
+    /// up).
+    fn evaluate(&mut self, generation: u32, batch: &[Indexed<'_>]) -> anyhow::Result<Vec<EvaluationResult>>;
+
+    /// Notes the individuals of `generation` whose results the run took from its own earlier
+    /// evaluations, without a simulation (`dispatch.csv`'s `cached` rows).
+    fn served_from_cache(&mut self, _generation: u32, _individuals: &[u32]) -> anyhow::Result<()> {
+        Ok(())
+    }
 }
 
 /// Runs evaluations on this machine, one simulation per thread, at most as many at once as
@@ -88,7 +111,7 @@ pub fn evaluate_one(request: &EvaluationRequest) -> EvaluationResult {
 }
 
 impl Evaluator for LocalEvaluator {
-    fn evaluate(&mut self, _generation: u32, batch: &[EvaluationRequest]) -> anyhow::Result<Vec<EvaluationResult>> {
+    fn evaluate(&mut self, _generation: u32, batch: &[Indexed<'_>]) -> anyhow::Result<Vec<EvaluationResult>> {
         let next = AtomicUsize::new(0);
         let results: Vec<Mutex<Option<EvaluationResult>>> = batch.iter().map(|_| Mutex::new(None)).collect();
         std::thread::scope(|s| {
@@ -96,8 +119,8 @@ impl Evaluator for LocalEvaluator {
                 s.spawn(|| {
                     loop {
                         let i = next.fetch_add(1, Ordering::Relaxed);
-                        let Some(request) = batch.get(i) else { break };
-                        let result = self.slots.run(|| (self.simulate)(request));
+                        let Some(job) = batch.get(i) else { break };
+                        let result = self.slots.run(|| (self.simulate)(job.request));
                         *results[i].lock().expect("no panics while holding") = Some(result);
                     }
                 });
@@ -135,7 +158,7 @@ mod tests {
             for _ in 0..5 {
                 let mut evaluator = LocalEvaluator::sharing(&slots).with_simulator(counting);
                 let batch = &batch;
-                s.spawn(move || assert_eq!(evaluator.evaluate(0, batch).unwrap().len(), 12));
+                s.spawn(move || assert_eq!(evaluator.evaluate(0, &Indexed::all(batch)).unwrap().len(), 12));
             }
         });
         assert_eq!(MOST.load(Ordering::SeqCst), 2, "at most the slots' count at once, and all of them used");

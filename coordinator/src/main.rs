@@ -3,7 +3,7 @@
 use anyhow::{Context, bail};
 use clap::{Args, Parser, Subcommand};
 use coordinator::cluster::{ClusterOptions, ClusterStatus};
-use coordinator::config::ExperimentConfig;
+use coordinator::config::{EvaluationConfig, ExperimentConfig};
 use coordinator::launch::{self, Backend, Observer, PlannedRun};
 use coordinator::run::{GenerationSummary, Progress, RunConfig};
 use coordinator::suite::SuiteConfig;
@@ -184,6 +184,11 @@ enum Command {
         /// result is the same as a run never interrupted.
         #[arg(long)]
         resume: bool,
+        /// Simulate every evaluation, even one whose request (body, controller bits, target,
+        /// profile) the run has already evaluated: an elite, an unmutated clone. The run is
+        /// the same either way; only the simulations counted in generations.csv differ.
+        #[arg(long)]
+        no_cache: bool,
         #[command(flatten)]
         cluster: ClusterArgs,
     },
@@ -212,6 +217,10 @@ enum Command {
         /// Repeats (seeds first_seed, first_seed + 1, ...).
         #[arg(long)]
         repeats: Option<u32>,
+        /// Simulate every evaluation, as `[evaluation] cache = false` in the suite file (see
+        /// `run --no-cache`).
+        #[arg(long)]
+        no_cache: bool,
         #[command(flatten)]
         shorter: Shorter,
         #[command(flatten)]
@@ -394,9 +403,11 @@ impl Progress for RunBar {
         self.total.inc(1);
         if let Some(bar) = &self.run {
             bar.set_position(s.generation as u64 + 1);
+            // Evaluations served from the run's own results need no simulation.
+            let cached = s.evaluations.saturating_sub(s.simulations);
             bar.set_message(format!(
-                "best {:.4} (ever {best_ever:.4})  δ {:.1}°  distProjection {:.3} m  species {}",
-                s.best_fitness, s.best_delta_deg, s.best_dist_projection, s.species
+                "best {:.4} (ever {best_ever:.4})  δ {:.1}°  distProjection {:.3} m  species {}  simulations {} (cached {cached})",
+                s.best_fitness, s.best_delta_deg, s.best_dist_projection, s.species, s.simulations
             ));
         }
     }
@@ -432,7 +443,7 @@ impl Observer for Bars {
 
 fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
-        Command::Run { robot, target, seed, shorter, learner, config, profile, set, out, resume, cluster } => {
+        Command::Run { robot, target, seed, shorter, learner, config, profile, set, out, resume, no_cache, cluster } => {
             let mut experiment = match &config {
                 None => ExperimentConfig::default(),
                 Some(p) => {
@@ -464,7 +475,14 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 .map(|&t| {
                     let name = launch::run_name(&body.name, t, seed);
                     let folder = out.join(&name);
-                    let config = RunConfig { robot: body.name.clone(), target_deg: t, seed, experiment: experiment.clone(), profile: sim.clone() };
+                    let config = RunConfig {
+                        robot: body.name.clone(),
+                        target_deg: t,
+                        seed,
+                        experiment: experiment.clone(),
+                        profile: sim.clone(),
+                        evaluation: EvaluationConfig { cache: !no_cache },
+                    };
                     PlannedRun { name, config, body: body.clone(), out: folder, resume }
                 })
                 .collect();
@@ -494,7 +512,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             }
             Ok(code)
         }
-        Command::Suite { file, out, resume, robots, targets, repeats, shorter, cluster } => {
+        Command::Suite { file, out, resume, robots, targets, repeats, no_cache, shorter, cluster } => {
             let mut suite = SuiteConfig::load(&file)?;
             if let Some(r) = robots {
                 suite.suite.robots = r;
@@ -504,6 +522,9 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             }
             if let Some(n) = repeats {
                 suite.suite.repeats = n;
+            }
+            if no_cache {
+                suite.evaluation.cache = false;
             }
             shorter.apply(&mut suite.experiment, &mut suite.profile);
             suite.validate().with_context(|| format!("{}", file.display()))?;
@@ -671,7 +692,7 @@ fn launch_runs(runs: &[PlannedRun], backend: &Backend, experiment: &ExperimentCo
                 interrupted |= outcome.interrupted;
                 if let (Some(a), Some(b)) = (outcome.summaries.first(), outcome.summaries.last()) {
                     println!(
-                        "{}: generation 0 best {:.4} (δ {:.1}°), generation {} best {:.4} (δ {:.1}°, distProjection {:.3} m); {} evaluations in {:.0} s{} -> {}",
+                        "{}: generation 0 best {:.4} (δ {:.1}°), generation {} best {:.4} (δ {:.1}°, distProjection {:.3} m); {} evaluations ({} simulated, the rest cached) in {:.0} s{} -> {}",
                         r.name,
                         a.best_fitness,
                         a.best_delta_deg,
@@ -680,6 +701,7 @@ fn launch_runs(runs: &[PlannedRun], backend: &Backend, experiment: &ExperimentCo
                         b.best_delta_deg,
                         b.best_dist_projection,
                         b.evaluations,
+                        b.simulations,
                         b.wall_seconds,
                         if outcome.interrupted { " (stopped early)" } else { "" },
                         r.out.display()

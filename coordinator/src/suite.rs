@@ -1,7 +1,7 @@
 //! A suite: the grid of robots × targets × repeats (seeds) of the paper's experiment, every
 //! run in its own folder under the suite's, all learning at once over one worker pool.
 
-use crate::config::{ExperimentConfig, LearnerName};
+use crate::config::{EvaluationConfig, ExperimentConfig, LearnerName};
 use crate::launch::{self, PlannedRun};
 use crate::run::RunConfig;
 use anyhow::{Context, bail};
@@ -61,6 +61,9 @@ pub struct SuiteConfig {
     pub experiment: ExperimentConfig,
     #[serde(default)]
     pub profile: SimProfile,
+    /// `[evaluation]`: the result cache (on by default).
+    #[serde(default)]
+    pub evaluation: EvaluationConfig,
 }
 
 /// The file the effective suite config is stored in, in the suite folder.
@@ -123,7 +126,7 @@ impl SuiteConfig {
         if let Some(l) = cell.learner {
             experiment.learner = l;
         }
-        RunConfig { robot: robot_name.to_string(), target_deg: cell.target, seed: cell.seed, experiment, profile: self.profile.clone() }
+        RunConfig { robot: robot_name.to_string(), target_deg: cell.target, seed: cell.seed, experiment, profile: self.profile.clone(), evaluation: self.evaluation.clone() }
     }
 
     /// Every run of the grid, in [`SuiteConfig::cells`] order, each in

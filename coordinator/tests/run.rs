@@ -21,7 +21,7 @@ fn small(seed: u64) -> RunConfig {
     experiment.evolution.population = 8;
     let mut profile = SimProfile::default();
     profile.timing.duration_seconds = 3.0;
-    RunConfig { robot: "gecko7".into(), target_deg: -20.0, seed, experiment, profile }
+    RunConfig { robot: "gecko7".into(), target_deg: -20.0, seed, experiment, profile, evaluation: Default::default() }
 }
 
 fn body() -> protocol::Body {
@@ -34,12 +34,15 @@ fn read(dir: &Path, file: &str) -> String {
 
 /// generations.csv without its wall-clock column.
 fn generations_without_time(dir: &Path) -> String {
-    std::fs::read_to_string(dir.join("generations.csv"))
-        .unwrap()
-        .lines()
-        .map(|l| l.rsplit_once(',').unwrap().0.to_string())
-        .collect::<Vec<_>>()
-        .join("\n")
+    generations_without(dir, &["wall_seconds"])
+}
+
+/// generations.csv without the columns named.
+fn generations_without(dir: &Path, names: &[&str]) -> String {
+    let text = read(dir, "generations.csv");
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let drop: Vec<usize> = names.iter().map(|n| header.iter().position(|h| h == n).unwrap_or_else(|| panic!("no column {n}"))).collect();
+    text.lines().map(|l| l.split(',').enumerate().filter(|(i, _)| !drop.contains(i)).map(|(_, f)| f).collect::<Vec<_>>().join(",")).collect::<Vec<_>>().join("\n")
 }
 
 /// Pins the physics to committed results: each of the nine robots' champions in
@@ -79,7 +82,7 @@ fn a_run_writes_its_folder_and_replays_exactly() {
     let generations = std::fs::read_to_string(dir.join("generations.csv")).unwrap();
     assert_eq!(
         generations.lines().next().unwrap(),
-        "generation,best_fitness,mean_fitness,median_fitness,best_delta_deg,mean_delta_deg,best_dist_projection_m,best_length_tra_m,mover_share,mean_delta_deg_movers,mean_child_minus_parent,mean_oscillating_hinges,species,evaluations,wall_seconds"
+        "generation,best_fitness,mean_fitness,median_fitness,best_delta_deg,mean_delta_deg,best_dist_projection_m,best_length_tra_m,mover_share,mean_delta_deg_movers,mean_child_minus_parent,mean_oscillating_hinges,species,evaluations,wall_seconds,simulations"
     );
     assert_eq!(generations.lines().count(), 4);
     let evaluations = std::fs::read_to_string(dir.join("evaluations.csv")).unwrap();
@@ -208,7 +211,10 @@ fn the_same_seed_gives_the_same_run_whatever_the_threads_and_the_arrival_order()
             (f[0].parse().unwrap(), f[1].parse().unwrap())
         })
         .collect();
-    assert_eq!(arrived.len(), 3 * 8, "every evaluation arrived once");
+    let log = std::fs::read_to_string(&dispatch_log).unwrap();
+    let cached = log.lines().filter(|l| l.contains("\"cached\"")).count();
+    assert!(cached >= 2 * 2, "the elites of generations 1 and 2 are served from the run's results: {log}");
+    assert_eq!(arrived.len() + cached, 3 * 8, "every evaluation arrived or was served once");
     assert!(arrived.windows(2).any(|w| w[1] < w[0]), "results arrived out of order: {arrived:?}");
     run(&small(5), &body(), &d, &mut LocalEvaluator::new(2), &mut (), &AtomicBool::new(false)).unwrap();
     assert_eq!(generations_without_time(&a), generations_without_time(&b));
@@ -312,7 +318,8 @@ fn a_run_stopped_under_checkpoint_version_2_resumes_exactly() {
     assert_eq!(outcome.summaries.len(), 6);
     let whole = scratch("v2-whole");
     run(&config, &body(), &whole, &mut LocalEvaluator::new(2), &mut (), &AtomicBool::new(false)).unwrap();
-    assert_eq!(generations_without_time(&whole), generations_without_time(&cut));
+    // The resumed run's cache starts empty (version 2 had none), so it simulates more.
+    assert_eq!(generations_without(&whole, &["wall_seconds", "simulations"]), generations_without(&cut, &["wall_seconds", "simulations"]));
     for f in ["best/genome.json", "best/trajectory.csv", "best/result.json"] {
         assert_eq!(read(&whole, f), read(&cut, f), "{f}");
     }
@@ -338,8 +345,48 @@ fn a_run_stopped_under_checkpoint_version_2_resumes_exactly() {
     assert_eq!(whole_rows.lines().count(), cut_rows.lines().count());
     // The resumed run now has a checkpoint of today's version.
     let checkpoint = std::fs::read(cut.join("checkpoint.bin")).unwrap();
-    assert!(checkpoint.starts_with(b"dirloco-checkpoint/4\n"));
+    assert!(checkpoint.starts_with(b"dirloco-checkpoint/5\n"));
     for dir in [whole, cut] {
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+}
+
+/// The grid's and the learner comparison's runs were checkpointed at version 4: they read
+/// back, every evaluation of them counted as simulated (there was no cache).
+#[test]
+fn committed_checkpoints_of_version_4_read_back() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/results/learners/spider9_t20_s1_hyperneat");
+    let bytes = std::fs::read(dir.join("checkpoint.bin")).unwrap();
+    assert!(bytes.starts_with(b"dirloco-checkpoint/4\n"));
+    let c = coordinator::run::Checkpoint::read(&dir.join("checkpoint.bin")).unwrap().unwrap();
+    assert_eq!(c.summaries.len(), c.done as usize);
+    assert!(c.summaries.iter().all(|s| s.simulations == s.evaluations) && c.cache.is_empty());
+    assert_eq!(c.summaries.last().unwrap().evaluations, c.evaluations);
+}
+
+/// The cache serves elites, clones and repeated requests from the run's own results: the run
+/// is the same in every column but the simulations, with fewer of them.
+#[test]
+fn the_cache_changes_nothing_but_the_simulations() {
+    let mut on = small(8);
+    on.experiment.evolution.generations = 4;
+    let mut off = on.clone();
+    off.evaluation.cache = false;
+    let (a, b) = (scratch("cache-on"), scratch("cache-off"));
+    let with = run(&on, &body(), &a, &mut LocalEvaluator::new(2), &mut (), &AtomicBool::new(false)).unwrap();
+    let without = run(&off, &body(), &b, &mut LocalEvaluator::new(2), &mut (), &AtomicBool::new(false)).unwrap();
+    for file in ["evaluations.csv", "best/genome.json", "best/controller.json", "best/trajectory.csv", "best/result.json"] {
+        assert_eq!(read(&a, file), read(&b, file), "{file}");
+    }
+    assert_eq!(generations_without(&a, &["wall_seconds", "simulations"]), generations_without(&b, &["wall_seconds", "simulations"]));
+    let (w, wo) = (with.summaries.last().unwrap(), without.summaries.last().unwrap());
+    assert_eq!((wo.evaluations, wo.simulations), (32, 32), "without the cache every evaluation is simulated");
+    // At least the two elites of each generation after the first are known.
+    assert!(w.evaluations == 32 && w.simulations <= 32 - 2 * 3, "{} simulations", w.simulations);
+    assert_eq!(with.champions, without.champions, "champions keep their trajectories");
+    let last = read(&a, "generations.csv").lines().last().unwrap().rsplit_once(',').unwrap().1.to_string();
+    assert_eq!(last, w.simulations.to_string(), "generations.csv counts the simulations");
+    for dir in [a, b] {
         std::fs::remove_dir_all(dir).unwrap();
     }
 }
@@ -360,11 +407,11 @@ fn a_run_stopped_under_checkpoint_version_3_resumes_exactly() {
     assert_eq!(outcome.summaries.len(), 6);
     let whole = scratch("v3-whole");
     run(&config, &body(), &whole, &mut LocalEvaluator::new(2), &mut (), &AtomicBool::new(false)).unwrap();
-    assert_eq!(generations_without_time(&whole), generations_without_time(&cut));
+    assert_eq!(generations_without(&whole, &["wall_seconds", "simulations"]), generations_without(&cut, &["wall_seconds", "simulations"]));
     for f in ["evaluations.csv", "best/genome.json", "best/controller.json", "best/trajectory.csv", "best/result.json"] {
         assert_eq!(read(&whole, f), read(&cut, f), "{f}");
     }
-    assert!(std::fs::read(cut.join("checkpoint.bin")).unwrap().starts_with(b"dirloco-checkpoint/4\n"));
+    assert!(std::fs::read(cut.join("checkpoint.bin")).unwrap().starts_with(b"dirloco-checkpoint/5\n"));
     for dir in [whole, cut] {
         std::fs::remove_dir_all(dir).unwrap();
     }

@@ -176,6 +176,13 @@ pub fn assert_same_run(a: &Path, b: &Path) {
     assert!(d.is_empty(), "{}", d.join("\n"));
 }
 
+/// The lines of a CSV without the columns named (by its header).
+pub fn without_columns(csv: &str, names: &[&str]) -> Vec<String> {
+    let header: Vec<&str> = csv.lines().next().unwrap_or_default().split(',').collect();
+    let drop: Vec<usize> = names.iter().filter_map(|n| header.iter().position(|h| h == n)).collect();
+    csv.lines().map(|l| l.split(',').enumerate().filter(|(i, _)| !drop.contains(i)).map(|(_, f)| f).collect::<Vec<_>>().join(",")).collect()
+}
+
 /// How two run folders differ: every result file must be equal byte for byte, and
 /// `generations.csv` equal but for its wall-clock column. Empty when they hold the same run.
 pub fn run_differences(a: &Path, b: &Path) -> Vec<String> {
@@ -188,9 +195,8 @@ pub fn run_differences(a: &Path, b: &Path) -> Vec<String> {
             (Err(e), _) | (_, Err(e)) => d.push(e),
         }
     }
-    let strip = |t: String| t.lines().map(|l| l.rsplit_once(',').map_or(l, |(head, _)| head).to_string()).collect::<Vec<_>>();
     match (read(&a.join("generations.csv")), read(&b.join("generations.csv"))) {
-        (Ok(x), Ok(y)) if strip(x.clone()) == strip(y.clone()) => {}
+        (Ok(x), Ok(y)) if without_columns(&x, &["wall_seconds"]) == without_columns(&y, &["wall_seconds"]) => {}
         (Ok(_), Ok(_)) => d.push(format!("generations.csv differs between {} and {}", a.display(), b.display())),
         (Err(e), _) | (_, Err(e)) => d.push(e),
     }
@@ -229,13 +235,14 @@ pub fn dispatch(run: &Path) -> Vec<Attempt> {
         .collect()
 }
 
-/// Asserts every evaluation of a `generations` × `population` run was accepted exactly once.
+/// Asserts every evaluation of a `generations` × `population` run was accepted exactly once,
+/// or served from the run's cache (`cached`) exactly once instead.
 pub fn assert_counted_once(run: &Path, generations: u32, population: u32) -> Vec<Attempt> {
     let rows = dispatch(run);
-    let mut accepted: Vec<(u32, u32)> = rows.iter().filter(|r| r.outcome == "accepted").map(|r| (r.generation, r.individual)).collect();
+    let mut accepted: Vec<(u32, u32)> = rows.iter().filter(|r| r.outcome == "accepted" || r.outcome == "cached").map(|r| (r.generation, r.individual)).collect();
     accepted.sort();
     let expected: Vec<(u32, u32)> = (0..generations).flat_map(|g| (0..population).map(move |i| (g, i))).collect();
-    assert_eq!(accepted, expected, "every evaluation accepted exactly once");
+    assert_eq!(accepted, expected, "every evaluation accepted or cached exactly once");
     rows
 }
 

@@ -10,10 +10,11 @@
 //! results of the batch are redone here: the run keeps only what an honest cluster gives.
 
 use super::queue::{Delivery, PendingJob, Shared};
-use crate::evaluator::Evaluator;
+use crate::evaluator::{Evaluator, Indexed};
 use anyhow::{anyhow, bail};
 use protocol::fnv::{FNV_OFFSET, fnv1a};
-use protocol::{EvaluationRequest, EvaluationResult};
+use protocol::EvaluationResult;
+use std::collections::HashMap;
 use std::io::Write;
 use std::sync::{Arc, mpsc};
 use std::time::Instant;
@@ -40,30 +41,33 @@ struct Arrival {
 }
 
 impl Evaluator for ClusterEvaluator {
-    fn evaluate(&mut self, generation: u32, batch: &[EvaluationRequest]) -> anyhow::Result<Vec<EvaluationResult>> {
+    fn evaluate(&mut self, generation: u32, batch: &[Indexed<'_>]) -> anyhow::Result<Vec<EvaluationResult>> {
         let (tx, rx) = mpsc::channel();
         {
             let mut state = self.shared.state.lock().expect("cluster state");
-            for (i, request) in batch.iter().enumerate() {
+            for job in batch {
                 state.runs[self.run].queue.push_back(PendingJob {
                     run: self.run,
                     generation,
-                    individual: i as u32,
+                    individual: job.individual,
                     attempt: 0,
-                    request: Arc::new(request.clone()),
+                    request: Arc::new(job.request.clone()),
                     deliver: tx.clone(),
                 });
             }
         }
         drop(tx);
         self.shared.wake.notify_waiters();
+        // Deliveries name the individual; its result goes to its place in `batch`.
+        let place: HashMap<u32, usize> = batch.iter().enumerate().map(|(i, job)| (job.individual, i)).collect();
         let mut results: Vec<Option<Arrival>> = (0..batch.len()).map(|_| None).collect();
         let mut missing = batch.len();
         while missing > 0 {
             let delivery = rx.recv().map_err(|_| anyhow!("the cluster closed with {missing} evaluations of generation {generation} outstanding"))?;
             match delivery {
                 Delivery::Result { individual, attempt, zid, result } => {
-                    let slot = &mut results[individual as usize];
+                    let Some(&i) = place.get(&individual) else { bail!("a result for individual {individual} of generation {generation}, which was not asked for") };
+                    let slot = &mut results[i];
                     if slot.is_some() {
                         self.shared.state.lock().expect("cluster state").stats.duplicates += 1;
                         continue;
@@ -88,6 +92,16 @@ impl Evaluator for ClusterEvaluator {
         }
         Ok(results)
     }
+
+    fn served_from_cache(&mut self, generation: u32, individuals: &[u32]) -> anyhow::Result<()> {
+        for &individual in individuals {
+            self.log_row(generation, individual, 0, "", "cached", f64::NAN, f64::NAN)?;
+        }
+        if let Some(log) = &mut self.log {
+            log.flush().map_err(|e| self.log_error(e))?;
+        }
+        Ok(())
+    }
 }
 
 /// Whether result `individual` of `generation` of `run` is in the checked `share`: a hash of
@@ -106,7 +120,7 @@ pub(super) fn sampled(run: &str, generation: u32, individual: usize, share: f64)
 impl ClusterEvaluator {
     /// Checks the remote results of a batch (see the module's doc) and returns the batch's
     /// results as an honest cluster gives them.
-    fn check(&mut self, generation: u32, batch: &[EvaluationRequest], arrivals: Vec<Arrival>) -> anyhow::Result<Vec<EvaluationResult>> {
+    fn check(&mut self, generation: u32, batch: &[Indexed<'_>], arrivals: Vec<Arrival>) -> anyhow::Result<Vec<EvaluationResult>> {
         let (run, share) = {
             let state = self.shared.state.lock().expect("cluster state");
             (state.runs[self.run].name.clone(), self.shared.options.verify_share)
@@ -122,11 +136,11 @@ impl ClusterEvaluator {
         // Results of a worker quarantined meanwhile (by this run or another) are redone.
         for i in 0..n {
             if !trusted[i] && self.shared.state.lock().expect("cluster state").quarantined.contains(&from[i].0) {
-                self.redo(generation, i, &from[i], &batch[i], &mut results[i])?;
+                self.redo(generation, &from[i], &batch[i], &mut results[i])?;
                 trusted[i] = true;
             }
         }
-        let mut todo: Vec<usize> = (0..n).filter(|&i| !trusted[i] && sampled(&run, generation, i, share)).collect();
+        let mut todo: Vec<usize> = (0..n).filter(|&i| !trusted[i] && sampled(&run, generation, batch[i].individual as usize, share)).collect();
         loop {
             let best = (0..n).max_by(|&a, &b| results[a].score().total_cmp(&results[b].score()));
             if let Some(b) = best.filter(|&b| !trusted[b] && results[b].score() > self.best && !todo.contains(&b)) {
@@ -140,7 +154,7 @@ impl ClusterEvaluator {
                     continue; // redone meanwhile
                 }
                 let t = Instant::now();
-                let own = (self.shared.simulator)(&batch[i]);
+                let own = (self.shared.simulator)(batch[i].request);
                 let seconds = t.elapsed().as_secs_f64();
                 trusted[i] = true;
                 let same = own.same_bits(&results[i]);
@@ -154,20 +168,20 @@ impl ClusterEvaluator {
                 }
                 let (zid, worker, attempt) = &from[i];
                 if same {
-                    self.log_row(generation, i as u32, *attempt, worker, "verified", seconds, seconds)?;
+                    self.log_row(generation, batch[i].individual, *attempt, worker, "verified", seconds, seconds)?;
                     continue;
                 }
                 tracing::error!(
-                    run = %run, generation, individual = i, %worker,
+                    run = %run, generation, individual = batch[i].individual, %worker,
                     "a wrong result: fitness {} where this build gives {}; the worker is quarantined and its other results of the batch are redone here",
                     results[i].score(), own.score()
                 );
-                self.log_row(generation, i as u32, *attempt, worker, "wrong: replaced by this build's result, worker quarantined", seconds, seconds)?;
+                self.log_row(generation, batch[i].individual, *attempt, worker, "wrong: replaced by this build's result, worker quarantined", seconds, seconds)?;
                 results[i] = own;
                 self.shared.wake.notify_waiters();
                 for j in 0..n {
                     if !trusted[j] && from[j].0 == *zid {
-                        self.redo(generation, j, &from[j], &batch[j], &mut results[j])?;
+                        self.redo(generation, &from[j], &batch[j], &mut results[j])?;
                         trusted[j] = true;
                     }
                 }
@@ -179,12 +193,12 @@ impl ClusterEvaluator {
     }
 
     /// Replaces an unchecked result of a quarantined worker by this build's.
-    fn redo(&mut self, generation: u32, i: usize, from: &(String, String, u32), request: &EvaluationRequest, result: &mut EvaluationResult) -> anyhow::Result<()> {
+    fn redo(&mut self, generation: u32, from: &(String, String, u32), job: &Indexed<'_>, result: &mut EvaluationResult) -> anyhow::Result<()> {
         let t = Instant::now();
-        *result = (self.shared.simulator)(request);
+        *result = (self.shared.simulator)(job.request);
         let seconds = t.elapsed().as_secs_f64();
         self.shared.state.lock().expect("cluster state").stats.redone += 1;
-        self.log_row(generation, i as u32, from.2, &from.1, "redone here: its worker is quarantined", seconds, seconds)
+        self.log_row(generation, job.individual, from.2, &from.1, "redone here: its worker is quarantined", seconds, seconds)
     }
 
     #[allow(clippy::too_many_arguments)]

@@ -3,6 +3,8 @@
 use crate::genome::Genome;
 use crate::learner::{Genotype, LearnerState};
 use crate::population::legacy::{PopulationV2, PopulationV3};
+use crate::run::cache::ResultCache;
+use crate::run::summary::GenerationSummaryV4;
 use crate::run::{Champion, GenerationSummary};
 use anyhow::{Context, bail};
 use protocol::{CpgParams, EvaluationResult};
@@ -13,8 +15,10 @@ use std::path::Path;
 pub const CHECKPOINT: &str = "checkpoint.bin";
 // /2: descent (origins) in the population and the new summary columns. /3: what each
 // mutant's mutation changed (`Origin::mutation`). /4: any learner's state, and champions of
-// any genotype. /2 and /3 are still read.
-const CHECKPOINT_MAGIC: &[u8] = b"dirloco-checkpoint/4\n";
+// any genotype. /5: the result cache, and the simulations in the summaries. /2 to /4 are
+// still read.
+const CHECKPOINT_MAGIC: &[u8] = b"dirloco-checkpoint/5\n";
+const CHECKPOINT_MAGIC_V4: &[u8] = b"dirloco-checkpoint/4\n";
 const CHECKPOINT_MAGIC_V3: &[u8] = b"dirloco-checkpoint/3\n";
 const CHECKPOINT_MAGIC_V2: &[u8] = b"dirloco-checkpoint/2\n";
 
@@ -34,6 +38,28 @@ pub struct Checkpoint {
     pub evaluations: usize,
     /// Wall seconds the run had taken when the checkpoint was written.
     pub wall_seconds: f64,
+    /// What the run knows of every request it has simulated (empty with the cache off).
+    pub cache: ResultCache,
+}
+
+/// Version 4: no cache, and summaries without simulations.
+#[derive(Deserialize)]
+struct CheckpointV4 {
+    done: u32,
+    learner: LearnerState,
+    summaries: Vec<GenerationSummaryV4>,
+    champions: Vec<Champion>,
+    evaluations: usize,
+    wall_seconds: f64,
+}
+
+impl From<CheckpointV4> for Checkpoint {
+    fn from(c: CheckpointV4) -> Checkpoint {
+        let summaries = c.summaries.into_iter().map(GenerationSummary::from).collect();
+        // The cache starts empty: it fills again from the next batch, and serves only what it
+        // holds, so the run goes on exactly as it would have.
+        Checkpoint { done: c.done, learner: c.learner, summaries, champions: c.champions, evaluations: c.evaluations, wall_seconds: c.wall_seconds, cache: ResultCache::default() }
+    }
 }
 
 impl Checkpoint {
@@ -54,6 +80,10 @@ impl Checkpoint {
         if let Some(body) = bytes.strip_prefix(CHECKPOINT_MAGIC) {
             return Ok(Some(postcard::from_bytes(body).with_context(damaged)?));
         }
+        if let Some(body) = bytes.strip_prefix(CHECKPOINT_MAGIC_V4) {
+            let old: CheckpointV4 = postcard::from_bytes(body).with_context(damaged)?;
+            return Ok(Some(old.into()));
+        }
         if let Some(body) = bytes.strip_prefix(CHECKPOINT_MAGIC_V3) {
             let old: HyperNeatCheckpoint<PopulationV3> = postcard::from_bytes(body).with_context(damaged)?;
             return Ok(Some(old.into()));
@@ -62,7 +92,7 @@ impl Checkpoint {
             let old: HyperNeatCheckpoint<PopulationV2> = postcard::from_bytes(body).with_context(damaged)?;
             return Ok(Some(old.map_population(PopulationV3::from).into()));
         }
-        bail!("{} is not a dirloco checkpoint of a version this coordinator reads (2 to 4)", path.display())
+        bail!("{} is not a dirloco checkpoint of a version this coordinator reads (2 to 5)", path.display())
     }
 }
 
@@ -72,7 +102,7 @@ impl Checkpoint {
 struct HyperNeatCheckpoint<P> {
     done: u32,
     population: P,
-    summaries: Vec<GenerationSummary>,
+    summaries: Vec<GenerationSummaryV4>,
     champions: Vec<GenomeChampion>,
     evaluations: usize,
     wall_seconds: f64,
@@ -90,7 +120,7 @@ impl From<HyperNeatCheckpoint<PopulationV3>> for Checkpoint {
         Checkpoint {
             done: c.done,
             learner: LearnerState::HyperNeat(c.population.into()),
-            summaries: c.summaries,
+            summaries: c.summaries.into_iter().map(GenerationSummary::from).collect(),
             champions: c
                 .champions
                 .into_iter()
@@ -98,6 +128,7 @@ impl From<HyperNeatCheckpoint<PopulationV3>> for Checkpoint {
                 .collect(),
             evaluations: c.evaluations,
             wall_seconds: c.wall_seconds,
+            cache: ResultCache::default(),
         }
     }
 }

@@ -4,22 +4,25 @@
 //! - `summary`: the rows of `generations.csv` and the facts measured beside each result;
 //! - `files`: the CSV files (opened to append after what a checkpoint covers), an evaluation's row, and atomic writes;
 //! - `checkpoint`: the state a run resumes from;
-//! - `best`: the champions, `best/`, and `replay`.
+//! - `best`: the champions, `best/`, and `replay`;
+//! - `cache`: the results of the run's own evaluations, served to requests equal to them.
 
 mod best;
+mod cache;
 mod checkpoint;
 mod files;
 mod summary;
 
 pub use best::{Champion, Replay, StoredBest, planar, replay};
+pub use cache::{Known, ResultCache};
 pub use checkpoint::{CHECKPOINT, Checkpoint};
 pub use summary::{EvaluationFacts, GenerationSummary};
 
-use crate::config::ExperimentConfig;
-use crate::evaluator::Evaluator;
+use crate::config::{EvaluationConfig, ExperimentConfig};
+use crate::evaluator::{Evaluator, Indexed};
 use crate::learner::{self, Candidate};
 use anyhow::{Context, bail};
-use protocol::{Body, EvaluationRequest, EvaluationResult, Layout, SimProfile, Validity};
+use protocol::{Body, CpgParams, EvaluationRequest, EvaluationResult, Layout, SimProfile, Validity};
 use serde::{Deserialize, Serialize};
 use std::io::Write;
 use std::path::Path;
@@ -37,6 +40,10 @@ pub struct RunConfig {
     pub seed: u64,
     pub experiment: ExperimentConfig,
     pub profile: SimProfile,
+    /// How the evaluations are got (the cache); absent from runs made before it, whose
+    /// resume takes the default.
+    #[serde(default)]
+    pub evaluation: EvaluationConfig,
 }
 
 /// One evaluated batch: a generation, for HyperNEAT.
@@ -56,6 +63,21 @@ impl Batch {
     pub fn best(&self) -> usize {
         (0..self.fitness.len()).max_by(|&a, &b| crate::population::by_fitness(&self.fitness, a, b)).expect("a non-empty batch")
     }
+}
+
+/// Where each result of a batch comes from.
+enum Source {
+    /// The simulation at this place of the thinned batch sent to the evaluator.
+    Simulated(usize),
+    /// An earlier individual of the same batch with an equal request.
+    SameAs(usize),
+    /// An evaluation of an earlier batch.
+    Cached(Known),
+}
+
+/// Whether two controllers are the same bit for bit (`==` would take 0.0 for −0.0).
+fn same_controller(a: &CpgParams, b: &CpgParams) -> bool {
+    postcard::to_stdvec(a).ok() == postcard::to_stdvec(b).ok()
 }
 
 /// What a finished (or stopped) run reports.
@@ -159,10 +181,12 @@ fn drive(
     // keeps its rows (padded with empty fields).
     const EVALUATION_HEADER: &str =
         "generation,individual,origin,parent1,parent2,fitness,delta_deg,dist_projection_m,penalty,length_tra_m,displacement_m,oscillating_hinges,valid,reason,mutation";
-    let (mut learner, mut summaries, mut champions, mut evaluations, first, wall_before) = match checkpoint {
-        None => (learner::start(&config.experiment, body, &layout, config.seed), Vec::new(), Vec::new(), 0, 0, 0.0),
-        Some(c) => (learner::restore(c.learner, &config.experiment, body, &layout)?, c.summaries, c.champions, c.evaluations, c.done, c.wall_seconds),
+    let (mut learner, mut summaries, mut champions, mut evaluations, first, wall_before, mut cache) = match checkpoint {
+        None => (learner::start(&config.experiment, body, &layout, config.seed), Vec::new(), Vec::new(), 0, 0, 0.0, ResultCache::default()),
+        Some(c) => (learner::restore(c.learner, &config.experiment, body, &layout)?, c.summaries, c.champions, c.evaluations, c.done, c.wall_seconds, c.cache),
     };
+    let mut simulations = summaries.last().map_or(0, |s: &GenerationSummary| s.simulations);
+    let caching = config.evaluation.cache;
     // Rows written after the checkpoint (a crash between the CSVs and the checkpoint) go: the
     // batch is evaluated again, with the same result.
     let mut generations_csv = files::open(&out.join("generations.csv"), summary::GENERATION_HEADER, first as usize)?;
@@ -196,12 +220,58 @@ fn drive(
                 if number == 0 { "no generation".to_string() } else { format!("generation {}", number - 1) }
             ))
         };
-        let results = evaluator.evaluate(number, &requests).map_err(stopped)?;
-        anyhow::ensure!(results.len() == requests.len(), "the evaluator returned {} results for {} requests", results.len(), requests.len());
+        // Only requests the run has not seen are simulated, the first of equal ones once.
+        let keys: Vec<cache::Key> = if caching { requests.iter().map(ResultCache::key).collect() } else { Vec::new() };
+        let mut sources = Vec::with_capacity(requests.len());
+        let mut to_simulate: Vec<Indexed> = Vec::new();
+        let mut served = Vec::new();
+        for (i, request) in requests.iter().enumerate() {
+            let earlier = if caching { keys[..i].iter().position(|k| *k == keys[i]) } else { None };
+            let source = match (caching.then(|| cache.get(&keys[i])).flatten(), earlier) {
+                (Some(known), _) => Source::Cached(known.clone()),
+                (None, Some(j)) => Source::SameAs(j),
+                (None, None) => {
+                    to_simulate.push(Indexed { individual: i as u32, request });
+                    Source::Simulated(to_simulate.len() - 1)
+                }
+            };
+            if !matches!(source, Source::Simulated(_)) {
+                served.push(i as u32);
+            }
+            sources.push(source);
+        }
+        let simulated = if to_simulate.is_empty() { Vec::new() } else { evaluator.evaluate(number, &to_simulate).map_err(stopped)? };
+        anyhow::ensure!(simulated.len() == to_simulate.len(), "the evaluator returned {} results for {} requests", simulated.len(), to_simulate.len());
+        if !served.is_empty() {
+            evaluator.served_from_cache(number, &served).map_err(stopped)?;
+        }
+        simulations += simulated.len();
+        let mut results: Vec<EvaluationResult> = Vec::with_capacity(requests.len());
+        let mut facts: Vec<EvaluationFacts> = Vec::with_capacity(requests.len());
+        for (i, source) in sources.into_iter().enumerate() {
+            let (result, fact) = match source {
+                Source::Simulated(p) => {
+                    let fact = EvaluationFacts::of(&simulated[p], &candidates[i].controller, body, &layout, config);
+                    if caching {
+                        cache.insert(keys[i], &simulated[p], fact);
+                    }
+                    (simulated[p].clone(), fact)
+                }
+                Source::SameAs(j) => (results[j].clone(), facts[j]),
+                // A cached result has no trajectory. It can become a champion only beside an
+                // earlier champion of the same controller (it ties it, and earlier ones win
+                // ties), whose result it then takes, trajectory and all.
+                Source::Cached(known) => {
+                    let champion = champions.iter().find(|c: &&Champion| same_controller(&c.controller, &candidates[i].controller));
+                    (champion.map_or_else(|| known.result(), |c| c.result.clone()), known.facts)
+                }
+            };
+            results.push(result);
+            facts.push(fact);
+        }
         let told = learner.tell(&results)?;
         let batch = Batch { number, fitness: results.iter().map(EvaluationResult::score).collect(), candidates, results, species: told.species };
         evaluations += batch.results.len();
-        let facts = EvaluationFacts::of(&batch, body, &layout, config);
         let evaluations_path = out.join("evaluations.csv");
         let generations_path = out.join("generations.csv");
         let writing = |path: &Path| format!("writing {}", path.display());
@@ -212,11 +282,20 @@ fn drive(
             }
         }
         let wall_seconds = wall_before + started.elapsed().as_secs_f64();
-        let summary = GenerationSummary::of(&batch, &facts, evaluations, wall_seconds);
+        let summary = GenerationSummary::of(&batch, &facts, evaluations, simulations, wall_seconds);
         generations_csv.write_all(summary.csv_row().as_bytes()).and_then(|()| generations_csv.flush()).with_context(|| writing(&generations_path)).map_err(stopped)?;
         evaluations_csv.flush().with_context(|| writing(&evaluations_path)).map_err(stopped)?;
         best::keep_champions(&mut champions, &batch);
-        Checkpoint { done: number + 1, learner: learner.state(), summaries: [&summaries[..], std::slice::from_ref(&summary)].concat(), champions: champions.clone(), evaluations, wall_seconds }
+        anyhow::ensure!(champions.iter().all(|c| !c.result.trajectory.is_empty()), "a champion of generation {number} has no trajectory: a cached result was kept without its simulation's");
+        Checkpoint {
+            done: number + 1,
+            learner: learner.state(),
+            summaries: [&summaries[..], std::slice::from_ref(&summary)].concat(),
+            champions: champions.clone(),
+            evaluations,
+            wall_seconds,
+            cache: cache.clone(),
+        }
             .write(&out.join(CHECKPOINT))
             .map_err(stopped)?;
         progress.generation(&summary, champions.first().map_or(f64::NEG_INFINITY, Champion::fitness));

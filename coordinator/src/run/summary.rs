@@ -3,7 +3,7 @@
 
 use crate::learner::Making;
 use crate::run::{Batch, RunConfig};
-use protocol::{Body, Layout};
+use protocol::{Body, CpgParams, EvaluationResult, Layout};
 use serde::{Deserialize, Serialize};
 
 /// The summary of one generation: a `generations.csv` row.
@@ -28,14 +28,61 @@ pub struct GenerationSummary {
     /// The mean number of oscillating hinges per individual.
     pub mean_oscillating_hinges: f64,
     pub species: usize,
+    /// Evaluations so far, as the learner counts them: the budget's unit.
     pub evaluations: usize,
     pub wall_seconds: f64,
+    /// Simulations run so far: the evaluations less those served from the run's own results
+    /// (`run::cache`).
+    pub simulations: usize,
 }
 
-pub(super) const GENERATION_HEADER: &str = "generation,best_fitness,mean_fitness,median_fitness,best_delta_deg,mean_delta_deg,best_dist_projection_m,best_length_tra_m,mover_share,mean_delta_deg_movers,mean_child_minus_parent,mean_oscillating_hinges,species,evaluations,wall_seconds";
+pub(super) const GENERATION_HEADER: &str = "generation,best_fitness,mean_fitness,median_fitness,best_delta_deg,mean_delta_deg,best_dist_projection_m,best_length_tra_m,mover_share,mean_delta_deg_movers,mean_child_minus_parent,mean_oscillating_hinges,species,evaluations,wall_seconds,simulations";
+
+/// A summary of checkpoint version 4, before the cache: every evaluation was simulated.
+#[derive(Deserialize)]
+pub(super) struct GenerationSummaryV4 {
+    generation: u32,
+    best_fitness: f64,
+    mean_fitness: f64,
+    median_fitness: f64,
+    best_delta_deg: f64,
+    mean_delta_deg: f64,
+    best_dist_projection: f64,
+    best_length_tra: f64,
+    mover_share: f64,
+    mean_delta_deg_movers: f64,
+    mean_child_minus_parent: f64,
+    mean_oscillating_hinges: f64,
+    species: usize,
+    evaluations: usize,
+    wall_seconds: f64,
+}
+
+impl From<GenerationSummaryV4> for GenerationSummary {
+    fn from(s: GenerationSummaryV4) -> GenerationSummary {
+        GenerationSummary {
+            generation: s.generation,
+            best_fitness: s.best_fitness,
+            mean_fitness: s.mean_fitness,
+            median_fitness: s.median_fitness,
+            best_delta_deg: s.best_delta_deg,
+            mean_delta_deg: s.mean_delta_deg,
+            best_dist_projection: s.best_dist_projection,
+            best_length_tra: s.best_length_tra,
+            mover_share: s.mover_share,
+            mean_delta_deg_movers: s.mean_delta_deg_movers,
+            mean_child_minus_parent: s.mean_child_minus_parent,
+            mean_oscillating_hinges: s.mean_oscillating_hinges,
+            species: s.species,
+            evaluations: s.evaluations,
+            wall_seconds: s.wall_seconds,
+            simulations: s.evaluations,
+        }
+    }
+}
 
 /// What is measured of one evaluation beyond its fitness, for the CSVs.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EvaluationFacts {
     /// |T1 − T0| of the core on the ground plane (m); NaN for an invalid evaluation.
     pub displacement: f64,
@@ -46,28 +93,23 @@ pub struct EvaluationFacts {
 }
 
 impl EvaluationFacts {
-    /// The facts of every individual of a generation.
-    pub fn of(g: &Batch, body: &Body, layout: &Layout, config: &RunConfig) -> Vec<EvaluationFacts> {
+    /// The facts of a simulated evaluation of `params` (from its trajectory, so not of a
+    /// result served from the cache, which has none).
+    pub fn of(r: &EvaluationResult, params: &CpgParams, body: &Body, layout: &Layout, config: &RunConfig) -> EvaluationFacts {
         let threshold = config.experiment.diagnostics.mover_displacement_m;
-        g.results
-            .iter()
-            .zip(g.candidates.iter().map(|c| &c.controller))
-            .map(|(r, params)| {
-                let displacement = match (r.fitness, r.trajectory.first(), r.trajectory.last()) {
-                    (Some(_), Some(a), Some(b)) => (b.x - a.x).hypot(b.y - a.y),
-                    _ => f64::NAN,
-                };
-                let oscillating_hinges = worker::oscillation::oscillating_hinges(body, layout, params, &config.profile);
-                EvaluationFacts { displacement, mover: displacement >= threshold, oscillating_hinges }
-            })
-            .collect()
+        let displacement = match (r.fitness, r.trajectory.first(), r.trajectory.last()) {
+            (Some(_), Some(a), Some(b)) => (b.x - a.x).hypot(b.y - a.y),
+            _ => f64::NAN,
+        };
+        let oscillating_hinges = worker::oscillation::oscillating_hinges(body, layout, params, &config.profile);
+        EvaluationFacts { displacement, mover: displacement >= threshold, oscillating_hinges }
     }
 }
 
 impl GenerationSummary {
     /// Summarises a generation. Means and the median are over valid evaluations; the best is
     /// the fittest individual (NaN figures if none was valid).
-    pub fn of(g: &Batch, facts: &[EvaluationFacts], evaluations: usize, wall_seconds: f64) -> Self {
+    pub fn of(g: &Batch, facts: &[EvaluationFacts], evaluations: usize, simulations: usize, wall_seconds: f64) -> Self {
         let valid: Vec<&protocol::Fitness> = g.results.iter().filter_map(|r| r.fitness.as_ref()).collect();
         let mut fit: Vec<f64> = valid.iter().map(|f| f.fitness).collect();
         fit.sort_by(f64::total_cmp);
@@ -94,12 +136,13 @@ impl GenerationSummary {
             species: g.species,
             evaluations,
             wall_seconds,
+            simulations,
         }
     }
 
     pub(super) fn csv_row(&self) -> String {
         format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3},{}\n",
             self.generation,
             self.best_fitness,
             self.mean_fitness,
@@ -114,7 +157,8 @@ impl GenerationSummary {
             self.mean_oscillating_hinges,
             self.species,
             self.evaluations,
-            self.wall_seconds
+            self.wall_seconds,
+            self.simulations
         )
     }
 }
