@@ -302,17 +302,33 @@ fn objectives_of(run: &Path) -> anyhow::Result<Option<Vec<(f64, f64, f64)>>> {
     Ok(Some(points))
 }
 
+/// The evaluation counts a learner comparison is read at: about a quarter, a half and all of
+/// the budget, each where every learner's batch has ended (BO asks 5 at a time, the others
+/// 20), so that every learner is read after the same number of evaluations.
+fn marks(budget: usize, batches: impl Iterator<Item = usize>) -> [usize; 3] {
+    let step = batches.fold(1, lcm);
+    [budget / 4, budget / 2, budget].map(|e| e / step * step)
+}
+
+fn lcm(a: usize, b: usize) -> usize {
+    fn gcd(a: usize, b: usize) -> usize {
+        if b == 0 { a } else { gcd(b, a % b) }
+    }
+    if a == 0 || b == 0 { a.max(b) } else { a / gcd(a, b) * b }
+}
+
 fn compare_learners(dir: &Path, out: &Path, robot: &str, target: f64, cells: &[&Vec<&RunState>]) -> anyhow::Result<Vec<LearnerRow>> {
     let reference: Option<f64> = cells.iter().find(|g| g[0].learner == LearnerName::Hyperneat).and_then(|g| {
         let finals: Vec<f64> = curves_of(g).iter().filter_map(|c| c.last().map(|p| p.fitness)).collect();
         (!finals.is_empty()).then(|| finals.iter().sum::<f64>() / finals.len() as f64)
     });
+    let batches = cells.iter().flat_map(|g| g.iter()).filter_map(|r| r.checkpoint.as_ref()?.summaries.first().map(|s| s.evaluations));
+    let marks = marks(cells.iter().flat_map(|g| g.iter()).map(|r| r.budget).max().unwrap_or(0), batches);
     cells
         .iter()
         .map(|g| {
             let curves = curves_of(g);
-            let budget = g.iter().map(|r| r.budget).max().unwrap_or(0);
-            let marks = [budget / 4, budget / 2, budget]
+            let marks = marks
                 .into_iter()
                 .map(|e| {
                     let at: Vec<curves::Point> = curves.iter().filter_map(|c| curves::at(c, e)).collect();
@@ -542,4 +558,15 @@ fn index_html(dir: &Path, summary: &ReportSummary, rows: &[TableRow], sections: 
         title = html_escape(&suite_name(dir)),
         status = html_escape(&status_markdown(summary)),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn learners_are_compared_where_every_batch_has_ended() {
+        assert_eq!(super::marks(1000, [20, 5, 20].into_iter()), [240, 500, 1000]);
+        assert_eq!(super::marks(1000, [5].into_iter()), [250, 500, 1000]);
+        assert_eq!(super::marks(40, [10, 5].into_iter()), [10, 20, 40]);
+        assert_eq!(super::marks(1000, [20, 6].into_iter()), [240, 480, 960], "lcm(20, 6) = 60");
+    }
 }
