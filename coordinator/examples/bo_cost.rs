@@ -6,7 +6,7 @@
 //! `cargo run --release -p dirloco-coordinator --example bo_cost [N ...]`
 use coordinator::config::ExperimentConfig;
 use coordinator::learner::Learner;
-use coordinator::learner::bo::{Bo, BoState};
+use coordinator::learner::direct::bo::{Bo, BoState};
 use protocol::Layout;
 use rand::{Rng, SeedableRng};
 use std::time::Instant;

@@ -3,10 +3,10 @@
 //! perturbations only, on the normalised, antisymmetric substrate of the ablation's combined
 //! variant). `cargo run --profile ci -p dirloco-coordinator --example mutation_scale`
 use coordinator::config::*;
-use coordinator::cppn::Cppn;
-use coordinator::genome::{Genome, FIRST_HIDDEN, INITIAL_CONNECTIONS};
-use coordinator::innovation::Innovations;
-use coordinator::substrate::Substrate;
+use coordinator::learner::hyperneat::cppn::Cppn;
+use coordinator::learner::hyperneat::genome::{Genome, FIRST_HIDDEN, INITIAL_CONNECTIONS};
+use coordinator::learner::hyperneat::innovation::Innovations;
+use coordinator::learner::hyperneat::substrate::Substrate;
 use rand::SeedableRng;
 fn main() {
     let body = protocol::robot_file::builtin("spider9").unwrap();

@@ -3,7 +3,7 @@
 //! The defaults are the paper's (Table 1) where it gives them and this project's documented
 //! choice elsewhere; `experiments/default.toml` repeats them with the reason for each value.
 
-use crate::activation::Activation;
+use crate::learner::hyperneat::activation::Activation;
 use serde::{Deserialize, Serialize};
 
 /// How a generation is selected and bred (paper Table 1).
@@ -227,9 +227,9 @@ impl Default for DiagnosticsConfig {
     }
 }
 
-/// How a run gets its evaluations; no effect on what it learns. Not part of
-/// [`ExperimentConfig`], which HyperNEAT's checkpointed population carries whole: a key added
-/// there would make every earlier checkpoint unreadable.
+/// How a run gets its evaluations; no effect on what it learns, whichever the learner, so it
+/// is the run's setting (`RunConfig::evaluation`, a suite's `[evaluation]`), not one of
+/// [`ExperimentConfig`]'s learner parameters.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct EvaluationConfig {
@@ -271,6 +271,17 @@ impl LearnerName {
             LearnerName::Cmaes => "cmaes",
             LearnerName::Nsga2 => "nsga2",
             LearnerName::Bo => "bo",
+        }
+    }
+
+    /// The learner's name in prose and tables.
+    pub fn title(self) -> &'static str {
+        match self {
+            LearnerName::Hyperneat => "HyperNEAT",
+            LearnerName::Random => "random search",
+            LearnerName::Cmaes => "CMA-ES",
+            LearnerName::Nsga2 => "NSGA-II",
+            LearnerName::Bo => "BO",
         }
     }
 }

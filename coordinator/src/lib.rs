@@ -3,40 +3,26 @@
 //!
 //! # Layout
 //!
-//! * [`learner`]: the ask/tell seam every learner sits behind, HyperNEAT and random search
-//!   behind it, and the direct encoding of a CPG.
-//! * [`population`]: HyperNEAT's evolution loop; start reading here.
-//! * [`genome`], [`innovation`], [`species`], [`activation`]: NEAT for CPPNs.
-//! * [`cppn`]: a genome as a network; [`substrate`]: querying it for a body's CPG.
+//! One folder per job:
+//!
+//! * [`learner`]: the ask/tell seam every learner sits behind; [`learner::hyperneat`], the
+//!   paper's learner (NEAT over CPPNs queried on the body's substrate: start reading at
+//!   `learner/hyperneat/population.rs`); [`learner::direct`], the direct encoding of a CPG and
+//!   the learners on it (random search, CMA-ES, NSGA-II, Bayesian optimisation).
 //! * [`evaluator`]: the seam where evaluations are computed: a local thread pool, or
-//!   [`cluster`], Zenoh workers on any number of hosts.
-//! * [`run`]: one learning run and its folder; [`plots`]: its figures; [`launch`]: several
-//!   runs at once over one pool; [`suite`]: the grid of robots × targets × seeds; [`report`]:
-//!   the paper's figures and table from a suite; [`viewer`]: an HTML replay of a run's best.
-//! * [`compare`]: runs side by side over a window of generations (`coordinator compare`);
-//!   [`curves`]: best-so-far fitness against evaluations, to compare learners.
-//! * [`table`]: a run folder's CSV read back by its header.
-//! * [`config`]: every learner parameter.
+//!   [`cluster`], Zenoh workers on any number of hosts (and `coordinator bench`).
+//! * [`run`]: one learning run and its folder, its checkpoint and its result cache.
+//! * [`suite`]: the grid of robots × targets × seeds (× learners), and [`suite::launch`],
+//!   several runs at once over one pool.
+//! * [`report`]: what is read back from run folders: the paper's figures and table, learners
+//!   compared per evaluation, `coordinator compare`, the figures and the replay viewer.
+//! * [`config`]: every learner parameter, and how a run gets its evaluations.
 //!
 //! **Invariant:** the algorithm modules do no IO.
-pub mod activation;
-pub mod bench;
 pub mod cluster;
-pub mod compare;
 pub mod config;
-pub mod cppn;
-pub mod curves;
 pub mod evaluator;
-pub mod genome;
-pub mod innovation;
-pub mod launch;
 pub mod learner;
-pub mod plots;
-pub mod population;
 pub mod report;
 pub mod run;
-pub mod species;
-pub mod substrate;
-pub mod table;
-pub mod viewer;
 pub mod suite;

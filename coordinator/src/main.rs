@@ -4,7 +4,7 @@ use anyhow::{Context, bail};
 use clap::{Args, Parser, Subcommand};
 use coordinator::cluster::{ClusterOptions, ClusterStatus};
 use coordinator::config::{EvaluationConfig, ExperimentConfig};
-use coordinator::launch::{self, Backend, Observer, PlannedRun};
+use coordinator::suite::launch::{self, Backend, Observer, PlannedRun};
 use coordinator::run::{GenerationSummary, Progress, RunConfig};
 use coordinator::suite::SuiteConfig;
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
@@ -233,6 +233,10 @@ enum Command {
     Report {
         /// A suite folder (or any folder of run folders).
         dir: PathBuf,
+        /// Where a suite compares learners: the learner whose final best the others are
+        /// measured against (the evaluations each needs to reach 50% and 90% of it).
+        #[arg(long, value_enum, default_value = "hyperneat")]
+        reference: coordinator::config::LearnerName,
     },
     /// Write a self-contained HTML viewer (no network) of a run's best individual: its robot
     /// from above, animated from the simulated poses, with a time slider, the core's path and
@@ -505,7 +509,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             let code = launch_runs(&runs, &backend, &experiment, &out)?;
             // The replay page of each run's best individual, and where to look.
             for r in runs.iter().filter(|r| r.out.join("best/controller.json").is_file()) {
-                let v = coordinator::viewer::write(&r.out.join("best"), None).with_context(|| format!("the replay page of {}", r.out.display()))?;
+                let v = coordinator::report::viewer::write(&r.out.join("best"), None).with_context(|| format!("the replay page of {}", r.out.display()))?;
                 let d = r.out.display();
                 println!("  figures: {d}/fitness.png, {d}/delta.png (Fig. 4), {d}/trajectories.png (Fig. 5)");
                 println!("  replay page (open it in a browser): {}", v.file.display());
@@ -538,8 +542,8 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             let backend = cluster.backend(&experiment_name)?;
             launch_runs(&runs, &backend, &suite.experiment, &out)
         }
-        Command::Report { dir } => {
-            let r = coordinator::report::write(&dir)?;
+        Command::Report { dir, reference } => {
+            let r = coordinator::report::write(&dir, &coordinator::report::ReportOptions { reference })?;
             println!("{} of {} runs complete -> {}", r.complete, r.runs, r.dir.join("index.html").display());
             for (name, done, of) in &r.partial {
                 println!("  in progress or interrupted: {name} ({done}/{of} generations)");
@@ -550,7 +554,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Command::View { best, out } => {
-            let v = coordinator::viewer::write(&best, out.as_deref())?;
+            let v = coordinator::report::viewer::write(&best, out.as_deref())?;
             println!("{} frames of {} boxes -> {}", v.frames, v.parts, v.file.display());
             Ok(ExitCode::SUCCESS)
         }
@@ -569,9 +573,9 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             profile.validate()?;
             let min_slots = min_slots.unwrap_or(options.local_workers.max(1));
             let (simulator, fingerprint) = worker::serve::simulation(noop);
-            let setup = coordinator::bench::BenchSetup { options, simulator, fingerprint, body, profile: profile.clone(), jobs, rounds, min_slots };
+            let setup = coordinator::cluster::bench::BenchSetup { options, simulator, fingerprint, body, profile: profile.clone(), jobs, rounds, min_slots };
             let told = std::cell::Cell::new(false);
-            let report = coordinator::bench::run(setup, &|slots| {
+            let report = coordinator::cluster::bench::run(setup, &|slots| {
                 if !told.replace(true) {
                     eprintln!("coordinator: waiting for {min_slots} worker slots ({slots} so far)");
                 }
@@ -599,20 +603,20 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Command::Compare { dirs, from, to, name_depth, figure } => {
-            let windows = dirs.iter().map(|d| coordinator::compare::window(d, from, to)).collect::<anyhow::Result<Vec<_>>>()?;
-            print!("{}", coordinator::compare::markdown(&windows, name_depth));
-            if let Some(made_by) = coordinator::compare::made_by_markdown(&windows, name_depth) {
+            let windows = dirs.iter().map(|d| coordinator::report::compare::window(d, from, to)).collect::<anyhow::Result<Vec<_>>>()?;
+            print!("{}", coordinator::report::compare::markdown(&windows, name_depth));
+            if let Some(made_by) = coordinator::report::compare::made_by_markdown(&windows, name_depth) {
                 print!("\n{made_by}");
             }
             if let Some(figure) = figure {
                 let lines = windows
                     .iter()
-                    .map(|w| coordinator::compare::delta_line(&w.dir, coordinator::compare::row_name(&w.dir, name_depth)))
+                    .map(|w| coordinator::report::compare::delta_line(&w.dir, coordinator::report::compare::row_name(&w.dir, name_depth)))
                     .collect::<anyhow::Result<Vec<_>>>()?;
                 let dir = figure.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
                 let name = figure.file_name().context("--figure needs a file name")?.to_string_lossy();
                 std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-                coordinator::plots::delta_by_target(dir, &name, &lines, "Mean δ of the population")?;
+                coordinator::report::plots::delta_by_target(dir, &name, &lines, "Mean δ of the population")?;
                 println!("wrote {}.png and .svg", figure.display());
             }
             Ok(ExitCode::SUCCESS)

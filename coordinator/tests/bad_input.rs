@@ -76,12 +76,15 @@ proptest! {
         input(wire::encode(&result()).unwrap()),
         input(wire::encode(&Probe).unwrap()),
     ]) {
-        for message in [wire::decode::<Job>(&bytes).err(), wire::decode::<JobResult>(&bytes).err(), wire::decode::<Probe>(&bytes).err()].into_iter().flatten() {
-            let text = message.to_string();
-            prop_assert!(
-                text.contains("protocol version") || text.contains("message") || text.contains("bytes"),
-                "an unclear refusal: {}", text
-            );
+        for error in [wire::decode::<Job>(&bytes).err(), wire::decode::<JobResult>(&bytes).err(), wire::decode::<Probe>(&bytes).err()].into_iter().flatten() {
+            // Each refusal says what it found: the versions, the kinds, or the bytes' count.
+            let text = error.to_string();
+            match &error {
+                wire::WireError::Version { found, expected } => prop_assert!(found != expected && text.contains(&format!("version {found}")) && text.contains(&format!("version {expected}")), "{}", text),
+                wire::WireError::Kind { found, expected } => prop_assert!(found != expected && text.contains(&format!("{expected:?}")) && text.contains(&format!("{found:?}")), "{}", text),
+                wire::WireError::Malformed { len, .. } => prop_assert!(*len == bytes.len() && text.contains(&format!("the {len} bytes")), "{}", text),
+                wire::WireError::Encode(_) => prop_assert!(false, "decoding refused with an encoding error: {}", text),
+            }
         }
     }
 }
@@ -137,8 +140,15 @@ proptest! {
             // What reads must still be checked without a panic, and a refusal say something.
             Ok(suite) => {
                 if let Err(e) = suite.validate() {
+                    // The refusal names the part of the suite it refuses: the grid, the
+                    // experiment config, or a section of the sim profile.
                     let message = format!("{e:#}");
-                    prop_assert!(!message.is_empty());
+                    let profile = toml::Value::try_from(SimProfile::default()).unwrap();
+                    let sections: Vec<&String> = profile.as_table().unwrap().keys().collect();
+                    prop_assert!(
+                        message.contains("suite") || message.contains("the experiment config") || sections.iter().any(|s| message.contains(s.as_str())),
+                        "the refusal names no part of the suite: {}", message
+                    );
                 }
             }
         }

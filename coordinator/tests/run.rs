@@ -64,6 +64,8 @@ fn a_run_writes_its_folder_and_replays_exactly() {
     let outcome = run(&small(1), &body(), &dir, &mut LocalEvaluator::new(2), &mut (), &AtomicBool::new(false)).unwrap();
     assert!(!outcome.interrupted);
     assert_eq!(outcome.summaries.len(), 3);
+    // The run writes data; the launcher draws its figures from it, as here.
+    coordinator::report::plots::draw_all(&dir, &outcome.summaries, &outcome.champions, &small(1)).unwrap();
     for f in ["config.toml", "body.json", "generations.csv", "evaluations.csv", "best/genome.json", "best/controller.json", "best/trajectory.csv", "best/result.json"] {
         assert!(dir.join(f).is_file(), "{f} missing");
     }
@@ -101,7 +103,7 @@ fn a_run_writes_its_folder_and_replays_exactly() {
     assert!(r.exact(), "{r:?}");
 
     // compare: the window's means are those of the CSV's rows; the champion is analysed.
-    let w = coordinator::compare::window(&dir, 1, None).unwrap();
+    let w = coordinator::report::compare::window(&dir, 1, None).unwrap();
     assert_eq!((w.from, w.to), (1, 2));
     let s = &outcome.summaries;
     assert_eq!(w.mean_delta_deg, (s[1].mean_delta_deg + s[2].mean_delta_deg) / 2.0);
@@ -113,12 +115,12 @@ fn a_run_writes_its_folder_and_replays_exactly() {
     let elitism = small(1).experiment.evolution.elitism;
     assert_eq!(d.children, 2 * (8 - elitism), "generations 1 and 2, 8 individuals but the elites");
     assert!((0.0..=1.0).contains(&d.of_movers));
-    let table = coordinator::compare::markdown(&[w], 1);
+    let table = coordinator::report::compare::markdown(&[w], 1);
     assert!(table.lines().nth(2).unwrap().starts_with(&format!("| {} | 1-2 |", dir.file_name().unwrap().to_string_lossy())), "{table}");
-    let line = coordinator::compare::delta_line(&dir, "run".into()).unwrap();
+    let line = coordinator::report::compare::delta_line(&dir, "run".into()).unwrap();
     assert_eq!(line.points, s.iter().map(|g| (g.generation, g.mean_delta_deg)).collect::<Vec<_>>());
     assert_eq!(line.movers, s.iter().map(|g| (g.generation, g.mover_share)).collect::<Vec<_>>());
-    let err = coordinator::compare::window(&dir, 2, Some(7)).unwrap_err().to_string();
+    let err = coordinator::report::compare::window(&dir, 2, Some(7)).unwrap_err().to_string();
     assert!(err.contains("not that far yet"), "{err}");
     std::fs::remove_dir_all(dir).unwrap();
 }

@@ -40,7 +40,7 @@ fn two_processes_equal_the_in_process_run() {
     c.wait_success(RUN_TIMEOUT);
     assert_same_run(&out, &reference(GENERATIONS));
     let rows = assert_counted_once(&out, GENERATIONS, POPULATION);
-    assert!(rows.iter().all(|r| r.worker.starts_with("solo/")), "all from the one worker");
+    assert!(rows.iter().filter(|r| r.outcome != "cached").all(|r| r.worker.starts_with("solo/")), "all simulated by the one worker");
 }
 
 #[test]
@@ -65,7 +65,10 @@ fn a_killed_worker_loses_nothing() {
     c.wait_success(RUN_TIMEOUT);
     assert_same_run(&out, &reference(LONG));
     let rows = assert_counted_once(&out, LONG, POPULATION);
-    let after_kill = rows.iter().filter(|r| r.worker.starts_with("survivor/") && r.outcome == "accepted").count();
+    // After the victim's last row, the survivor evaluates (counted from there, not over the
+    // whole run, where its earlier rows would pass this without any taking over).
+    let last_victim = rows.iter().rposition(|r| r.worker.starts_with("victim/")).expect("the victim had work");
+    let after_kill = rows[last_victim + 1..].iter().filter(|r| r.worker.starts_with("survivor/") && r.outcome == "accepted").count();
     assert!(after_kill > 0, "the survivor took over");
 }
 
@@ -104,10 +107,10 @@ fn a_paused_worker_gets_work_again_once_it_answers() {
     c.wait_success(RUN_TIMEOUT);
     assert_same_run(&out, &reference(LONG));
     let rows = assert_counted_once(&out, LONG, POPULATION);
-    let missed = rows.iter().position(|r| r.outcome.contains("deadline")).unwrap();
-    // A re-queue row names the worker by its Zenoh id only.
+    // A re-queue row names the worker by its Zenoh id only. Under load the steady worker may
+    // miss a 2 s deadline too, so the paused worker's own deadline row is looked for.
     let zid = rows.iter().find_map(|r| r.worker.strip_prefix("paused/")).expect("the paused worker had work").to_string();
-    assert_eq!(rows[missed].worker, zid, "{:?}", rows[missed]);
+    let missed = rows.iter().position(|r| r.outcome.contains("deadline") && r.worker == zid).unwrap_or_else(|| panic!("the paused worker {zid} missed no deadline: {rows:?}"));
     assert!(
         rows[missed + 1..].iter().any(|r| r.worker.starts_with("paused/") && r.outcome == "accepted"),
         "the paused worker got work again after its deadline"
@@ -167,7 +170,7 @@ fn workers_reconnect_to_a_restarted_coordinator() {
     second.wait_success(RUN_TIMEOUT);
     assert_same_run(&out2, &reference(GENERATIONS));
     let rows = assert_counted_once(&out2, GENERATIONS, POPULATION);
-    assert!(rows.iter().all(|r| r.worker.starts_with("faithful/")));
+    assert!(rows.iter().filter(|r| r.outcome != "cached").all(|r| r.worker.starts_with("faithful/")));
 }
 
 #[test]

@@ -40,7 +40,7 @@ fn start_workers_over_ssh_serves_a_run_and_stops_them() {
     assert!(text.contains("alpha: started pid") && text.contains("beta: started pid"), "{text}");
     c.wait_success(Duration::from_secs(240));
     let rows = assert_counted_once(&out, 3, 20);
-    let workers: std::collections::BTreeSet<&str> = rows.iter().map(|r| r.worker.as_str()).collect();
+    let workers: std::collections::BTreeSet<&str> = rows.iter().filter(|r| r.outcome != "cached").map(|r| r.worker.as_str()).collect();
     assert_eq!(workers.len(), 2, "both hosts' workers evaluated: {workers:?}");
 
     let stop = Command::new(&script).args(["--stop", hosts.to_str().unwrap()]).env("PATH", &path).output().unwrap();

@@ -117,9 +117,27 @@ fn a_suite_with_a_learners_axis_runs_each_and_the_report_compares_them_per_evalu
         assert!(row[10].parse::<f64>().is_ok_and(|h| h > 0.0), "hypervolume: {row:?}");
         assert!(row[11].parse::<f64>().is_ok_and(f64::is_finite), "front's best: {row:?}");
     }
-    // HyperNEAT reaches half of its own final best, by construction.
-    let hyperneat = fields(csv.lines().find(|l| l.contains(",hyperneat,")).unwrap());
-    assert!(row_reaches(&hyperneat[8]), "{hyperneat:?}");
+    // The evaluations to 50% and 90% of HyperNEAT's final best, worked out again from the runs'
+    // generations.csv: each run's best so far, the mean of their last, the first batch at
+    // or above the share (the mean over runs if every run got there, else inf).
+    let curve = |learner: &str, seed: u32| -> Vec<(f64, f64)> {
+        let text = std::fs::read_to_string(out.join(format!("spider9_t20_s{seed}_{learner}/generations.csv"))).unwrap();
+        let mut best = f64::NEG_INFINITY;
+        text.lines().skip(1).map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            best = best.max(f[1].parse().unwrap_or(f64::NEG_INFINITY));
+            (f[13].parse().unwrap(), best)
+        }).collect()
+    };
+    let reference = [1, 2].iter().map(|&s| curve("hyperneat", s).last().unwrap().1).sum::<f64>() / 2.0;
+    for learner in ["hyperneat", "random", "cmaes", "nsga2", "bo"] {
+        let row = fields(csv.lines().find(|l| l.contains(&format!(",{learner},"))).unwrap());
+        for (column, share) in [(8, 0.5), (9, 0.9)] {
+            let reached: Vec<f64> = [1, 2].iter().filter_map(|&s| curve(learner, s).into_iter().find(|p| p.1 >= share * reference).map(|p| p.0)).collect();
+            let expected = if reached.len() == 2 { format!("{}", reached.iter().sum::<f64>() / 2.0) } else { "inf".into() };
+            assert_eq!(row[column], expected, "{learner} to {share} of {reference}: {row:?}");
+        }
+    }
     assert!(md.contains("| best fitness on the front |"), "{md}");
     let html = std::fs::read_to_string(report_dir.join("index.html")).unwrap();
     assert!(html.contains("learners_spider9_t20.png") && html.contains("learners.md"));
@@ -137,9 +155,4 @@ fn nsga2_gives_the_same_run_in_process_on_three_workers_and_after_kill_9() {
 #[test]
 fn bayesian_optimisation_gives_the_same_run_in_process_on_three_workers_and_after_kill_9() {
     same_everywhere("bo");
-}
-
-/// An evaluations-to-reach cell that says the runs got there (a number, not `inf`).
-fn row_reaches(cell: &str) -> bool {
-    cell.parse::<f64>().is_ok_and(f64::is_finite)
 }

@@ -90,7 +90,7 @@ fn secured_cluster(coordinator_file: &str, cluster: &str, acl: bool) {
     coordinator.wait_success(Duration::from_secs(240));
     assert_same_run(&out.join(RUN), &reference);
     let rows = assert_counted_once(&out.join(RUN), GENERATIONS, 20);
-    assert!(rows.iter().all(|r| r.worker.starts_with("trusted/")), "only the trusted worker evaluated");
+    assert!(rows.iter().filter(|r| r.outcome != "cached").all(|r| r.worker.starts_with("trusted/")), "only the trusted worker evaluated");
     assert!(intruder.running(), "the intruder keeps retrying, refused");
     assert_eq!(coordinator.log_text().matches("worker joined").count(), 1, "only the trusted worker joined:\n{}", coordinator.log_text());
     let summaries: Vec<String> = std::iter::from_fn(|| subscriber.try_recv().ok().flatten()).map(|s| s.payload().try_to_string().unwrap().into_owned()).collect();

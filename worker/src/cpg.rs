@@ -11,7 +11,7 @@
 use protocol::layout::Layout;
 use protocol::profile::CpgSettings;
 use protocol::{Body, CpgParams};
-use rapier3d::na::DMatrix;
+use nalgebra::DMatrix;
 
 /// The augmented system matrix [[A, b], [0, 0]] of ds/dt = A·s + b, s = (x_1..x_n, y_1..y_n):
 /// (2n + 1) × (2n + 1), the biases in the last column.

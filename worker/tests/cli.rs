@@ -307,7 +307,28 @@ fn step_check_compares_learned_gaits_at_two_steps() {
     assert!(out.status.success(), "{}", text(&out.stderr));
     let printed = text(&out.stdout);
     assert!(printed.contains("at 120 Hz and at 240 Hz") && printed.contains("directed_suite/gecko7_t20_s1"), "{printed}");
-    assert!(printed.contains("2 gaits: Spearman") && printed.contains("does not pass"), "two gaits are too few to pass: {printed}");
+    // The summary follows from the two rows: each error is |coarse − fine| / max(|fine|, 0.05),
+    // the median of two is their mean, and two gaits rank alike (+1) or reversed (−1).
+    let rows: Vec<[f64; 3]> = printed
+        .lines()
+        .filter(|l| l.contains("directed_suite/"))
+        .map(|l| {
+            let f: Vec<&str> = l.split_whitespace().collect();
+            [f[1].parse().unwrap(), f[2].parse().unwrap(), f[3].trim_end_matches('%').parse().unwrap()]
+        })
+        .collect();
+    assert_eq!(rows.len(), 2, "{printed}");
+    for [coarse, fine, error] in &rows {
+        assert!((100.0 * (coarse - fine).abs() / fine.abs().max(0.05) - error).abs() < 0.2, "{printed}");
+    }
+    let alike = (rows[0][0] - rows[1][0]) * (rows[0][1] - rows[1][1]) > 0.0;
+    let median = (rows[0][2] + rows[1][2]) / 2.0;
+    let summary = printed.lines().find(|l| l.starts_with("2 gaits: Spearman")).unwrap_or_else(|| panic!("{printed}"));
+    assert!(summary.contains(if alike { "Spearman 1.000" } else { "Spearman -1.000" }), "{summary}");
+    let printed_median: f64 = summary.split("median error ").nth(1).unwrap().split('%').next().unwrap().parse().unwrap();
+    assert!((printed_median - median).abs() <= 0.15, "median {median} against {summary}");
+    // Fewer than the 40 gaits the test asks for never pass, whatever their figures.
+    assert!(summary.ends_with("does not pass"), "{summary}");
     // The committed champion's fitness at its own step, to the last digit.
     let result = std::fs::read_to_string(format!("{a}/best/result.json")).unwrap();
     let fitness: f64 = result.split("\"fitness\": ").nth(1).unwrap().split(',').next().unwrap().trim().parse().unwrap();

@@ -22,6 +22,8 @@
 //! - `workers`: worker discovery by liveliness, one task per slot, one attempt per job;
 //! - `evaluator`: a run's [`ClusterEvaluator`] and its `dispatch.csv`.
 
+pub mod bench;
+
 mod evaluator;
 mod queue;
 mod workers;

@@ -4,25 +4,21 @@
 //! `view` see only this seam, so they work for every learner alike.
 //!
 //! - [`hyperneat`]: the paper's learner, NEAT over CPPNs queried on the body's substrate;
-//! - [`random`]: uniform draws from the [`direct`] encoding's box, the baseline;
-//! - [`cmaes`]: CMA-ES on the direct encoding;
-//! - [`nsga2`]: NSGA-II on the direct encoding, distProjection and δ as two objectives;
-//! - [`bo`]: Bayesian optimisation on the direct encoding, a GP surrogate.
+//! - [`direct`]: the direct encoding of a CPG, and the learners on it: [`direct::random`]
+//!   (uniform draws from its box, the baseline), [`direct::cmaes`] (CMA-ES),
+//!   [`direct::nsga2`] (NSGA-II, distProjection and δ as two objectives) and [`direct::bo`]
+//!   (Bayesian optimisation, a GP surrogate).
 //!
 //! **Invariant:** a learner does no IO and draws randomness only from its own seeded generator,
 //! which is part of its state; so the same seed and results give the same batches, and a
 //! restored state continues exactly.
 
-pub mod bo;
-pub mod cmaes;
 pub mod direct;
-pub mod nsga2;
 pub mod hyperneat;
-pub mod random;
 
 use crate::config::{ExperimentConfig, LearnerName};
-use crate::genome::{Genome, Mutation};
-use crate::population::Population;
+use crate::learner::hyperneat::genome::{Genome, Mutation};
+use crate::learner::hyperneat::population::Population;
 use protocol::{Body, CpgParams, EvaluationResult, Layout};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -43,7 +39,7 @@ pub enum Making {
     Crossover,
     /// The crossover of two tournament winners, mutated.
     CrossoverMutant,
-    /// A draw of a learner without parents (random search, CMA-ES).
+    /// A draw of a learner without parents (random search, CMA-ES, Bayesian optimisation).
     Sampled,
     /// Made by a learner's own operators from earlier candidates that are not all in the
     /// previous batch (NSGA-II's offspring of its parent population).
@@ -130,10 +126,10 @@ pub trait Learner: Send {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum LearnerState {
     HyperNeat(Population),
-    Random(random::RandomState),
-    Cmaes(cmaes::CmaState),
-    Nsga2(nsga2::Nsga2State),
-    Bo(bo::BoState),
+    Random(direct::random::RandomState),
+    Cmaes(direct::cmaes::CmaState),
+    Nsga2(direct::nsga2::Nsga2State),
+    Bo(direct::bo::BoState),
 }
 
 impl LearnerState {
@@ -148,6 +144,11 @@ impl LearnerState {
     }
 }
 
+/// Orders individuals by fitness; of equals, the earlier (lower index) counts as fitter.
+pub fn by_fitness(fitness: &[f64], a: usize, b: usize) -> std::cmp::Ordering {
+    fitness[a].total_cmp(&fitness[b]).then(b.cmp(&a))
+}
+
 /// A Gaussian draw (Box-Muller on the seeded generator, with pinned transcendentals, so that
 /// a learner's draws are the same on every machine).
 pub fn gaussian(rng: &mut ChaCha8Rng, sigma: f64) -> f64 {
@@ -160,10 +161,10 @@ pub fn gaussian(rng: &mut ChaCha8Rng, sigma: f64) -> f64 {
 pub fn start(config: &ExperimentConfig, body: &Body, layout: &Layout, seed: u64) -> Box<dyn Learner> {
     match config.learner {
         LearnerName::Hyperneat => Box::new(hyperneat::HyperNeat::new(config, body, layout, seed)),
-        LearnerName::Random => Box::new(random::RandomSearch::new(config, body, layout, seed)),
-        LearnerName::Cmaes => Box::new(cmaes::Cmaes::new(config, body, layout, seed)),
-        LearnerName::Nsga2 => Box::new(nsga2::Nsga2::new(config, body, layout, seed)),
-        LearnerName::Bo => Box::new(bo::Bo::new(config, body, layout, seed)),
+        LearnerName::Random => Box::new(direct::random::RandomSearch::new(config, body, layout, seed)),
+        LearnerName::Cmaes => Box::new(direct::cmaes::Cmaes::new(config, body, layout, seed)),
+        LearnerName::Nsga2 => Box::new(direct::nsga2::Nsga2::new(config, body, layout, seed)),
+        LearnerName::Bo => Box::new(direct::bo::Bo::new(config, body, layout, seed)),
     }
 }
 
@@ -178,9 +179,9 @@ pub fn restore(state: LearnerState, config: &ExperimentConfig, body: &Body, layo
     );
     Ok(match state {
         LearnerState::HyperNeat(population) => Box::new(hyperneat::HyperNeat::restore(population, config, body, layout)),
-        LearnerState::Random(state) => Box::new(random::RandomSearch::restore(state, config, body, layout)),
-        LearnerState::Cmaes(state) => Box::new(cmaes::Cmaes::restore(state, config, body, layout)),
-        LearnerState::Nsga2(state) => Box::new(nsga2::Nsga2::restore(state, config, body, layout)),
-        LearnerState::Bo(state) => Box::new(bo::Bo::restore(state, config, body, layout)),
+        LearnerState::Random(state) => Box::new(direct::random::RandomSearch::restore(state, config, body, layout)),
+        LearnerState::Cmaes(state) => Box::new(direct::cmaes::Cmaes::restore(state, config, body, layout)),
+        LearnerState::Nsga2(state) => Box::new(direct::nsga2::Nsga2::restore(state, config, body, layout)),
+        LearnerState::Bo(state) => Box::new(direct::bo::Bo::restore(state, config, body, layout)),
     })
 }

@@ -1,8 +1,8 @@
 //! The checkpoint: everything a run needs to continue exactly where it stopped.
 
-use crate::genome::Genome;
+use crate::learner::hyperneat::genome::Genome;
 use crate::learner::{Genotype, LearnerState};
-use crate::population::legacy::{PopulationV2, PopulationV3};
+use crate::learner::hyperneat::population::legacy::{PopulationV2, PopulationV3};
 use crate::run::cache::ResultCache;
 use crate::run::summary::GenerationSummaryV4;
 use crate::run::{Champion, GenerationSummary};
@@ -29,8 +29,8 @@ const CHECKPOINT_MAGIC_V2: &[u8] = b"dirloco-checkpoint/2\n";
 pub struct Checkpoint {
     /// Batches (generations) evaluated and written to the CSVs.
     pub done: u32,
-    /// The learner's state for batch `done`: for HyperNEAT its genomes, RNG, innovations and
-    /// species.
+    /// The learner's state for batch `done`: its generator and whatever it learns from (for
+    /// HyperNEAT its genomes, innovations and species; for BO every point it was told).
     pub learner: LearnerState,
     pub summaries: Vec<GenerationSummary>,
     pub champions: Vec<Champion>,
@@ -119,7 +119,7 @@ impl From<HyperNeatCheckpoint<PopulationV3>> for Checkpoint {
     fn from(c: HyperNeatCheckpoint<PopulationV3>) -> Checkpoint {
         Checkpoint {
             done: c.done,
-            learner: LearnerState::HyperNeat(c.population.into()),
+            learner: c.population.into(),
             summaries: c.summaries.into_iter().map(GenerationSummary::from).collect(),
             champions: c
                 .champions

@@ -1,5 +1,5 @@
 //! One learning run and its folder: `config.toml`, `body.json`, `generations.csv`,
-//! `evaluations.csv`, `best/` and the figures.
+//! `evaluations.csv` and `best/` (its figures are drawn from these by `report::plots`).
 //!
 //! - `summary`: the rows of `generations.csv` and the facts measured beside each result;
 //! - `files`: the CSV files (opened to append after what a checkpoint covers), an evaluation's row, and atomic writes;
@@ -61,7 +61,7 @@ pub struct Batch {
 impl Batch {
     /// The index of the fittest individual (the first of equals).
     pub fn best(&self) -> usize {
-        (0..self.fitness.len()).max_by(|&a, &b| crate::population::by_fitness(&self.fitness, a, b)).expect("a non-empty batch")
+        (0..self.fitness.len()).max_by(|&a, &b| crate::learner::by_fitness(&self.fitness, a, b)).expect("a non-empty batch")
     }
 }
 
@@ -305,6 +305,5 @@ fn drive(
     if let Some(best) = champions.first() {
         best::write_best(&out.join("best"), best)?;
     }
-    crate::plots::draw_all(out, &summaries, &champions, config)?;
     Ok(RunOutcome { summaries, champions, interrupted })
 }

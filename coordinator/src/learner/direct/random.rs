@@ -1,8 +1,8 @@
 //! Random search: every candidate a uniform draw from the direct encoding's box, independent
 //! of every result. The baseline a learner must beat to have learned anything.
 
-use super::direct::Encoding;
-use super::{Candidate, Learner, LearnerState, Origin, Told};
+use super::Encoding;
+use crate::learner::{Candidate, Learner, LearnerState, Origin, Told};
 use crate::config::ExperimentConfig;
 use protocol::{Body, EvaluationResult, Layout};
 use rand::SeedableRng;

@@ -3,9 +3,9 @@
 //! Node ids: 0-5 are the six inputs (the source and destination substrate positions), 6 is the
 //! bias, 7-9 are the outputs (weight, bias, gain); hidden nodes are numbered from 10.
 
-use crate::activation::Activation;
+use super::activation::Activation;
 use crate::config::{CppnConfig, MutationConfig, SpeciesConfig};
-use crate::innovation::Innovations;
+use super::innovation::Innovations;
 use crate::learner::gaussian;
 use rand::Rng;
 use rand::seq::IndexedRandom;

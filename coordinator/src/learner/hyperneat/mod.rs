@@ -2,10 +2,18 @@
 //! ([`Population`]) queried on the body's [`Substrate`]; told the results, it speciates and
 //! breeds the next generation.
 
-use super::{Candidate, Genotype, Learner, LearnerState, Told};
+pub mod activation;
+pub mod cppn;
+pub mod genome;
+pub mod innovation;
+pub mod population;
+pub mod species;
+pub mod substrate;
+
+use crate::learner::{Candidate, Genotype, Learner, LearnerState, Told};
 use crate::config::ExperimentConfig;
-use crate::population::Population;
-use crate::substrate::Substrate;
+use self::population::Population;
+use self::substrate::Substrate;
 use protocol::{Body, EvaluationResult, Layout};
 
 pub struct HyperNeat {

@@ -1,8 +1,10 @@
 //! A suite: the grid of robots × targets × repeats (seeds) of the paper's experiment, every
 //! run in its own folder under the suite's, all learning at once over one worker pool.
 
+pub mod launch;
+
 use crate::config::{EvaluationConfig, ExperimentConfig, LearnerName};
-use crate::launch::{self, PlannedRun};
+use launch::PlannedRun;
 use crate::run::RunConfig;
 use anyhow::{Context, bail};
 use protocol::SimProfile;

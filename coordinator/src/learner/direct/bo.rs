@@ -17,8 +17,8 @@
 //! O(n²) (its variance); so n is capped at `bo.max_points`, and past that a step costs the
 //! same however long the run. `coordinator/examples/bo_cost.rs` measures a step.
 
-use super::direct::Encoding;
-use super::{Candidate, Learner, LearnerState, Origin, Told, gaussian};
+use super::Encoding;
+use crate::learner::{Candidate, Learner, LearnerState, Origin, Told, gaussian};
 use crate::config::ExperimentConfig;
 use egobox_gp::correlation_models::SquaredExponentialCorr;
 use egobox_gp::mean_models::ConstantMean;

@@ -4,7 +4,7 @@
 //! and what its champion's controller does (oscillating hinges).
 
 use crate::run::RunConfig;
-use crate::table::Table;
+use super::table::Table;
 use anyhow::{Context, bail};
 use protocol::{CpgParams, Layout};
 use std::path::{Path, PathBuf};
@@ -307,11 +307,11 @@ pub fn made_by_markdown(windows: &[RunWindow], depth: usize) -> Option<String> {
 
 /// The population's mean δ and share of movers per generation of the run in `dir`, from its
 /// `generations.csv` (no movers for a CSV that predates the column): one line of a figure.
-pub fn delta_line(dir: &Path, label: String) -> anyhow::Result<crate::plots::DeltaLine> {
+pub fn delta_line(dir: &Path, label: String) -> anyhow::Result<super::plots::DeltaLine> {
     let t = generations(dir)?;
     let (generation, delta) = (t.require("generation")?, t.require("mean_delta_deg")?);
     let movers = t.column(&["mover_share"]);
-    let mut line = crate::plots::DeltaLine { label, points: Vec::new(), movers: Vec::new() };
+    let mut line = super::plots::DeltaLine { label, points: Vec::new(), movers: Vec::new() };
     for k in 0..t.len() {
         let g = t.number(k, generation)? as u32;
         line.points.push((g, t.number(k, delta)?));

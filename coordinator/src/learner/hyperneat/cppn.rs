@@ -1,7 +1,7 @@
 //! A CPPN built from a genome, ready to query.
 
-use crate::activation::Activation;
-use crate::genome::{BIAS, FIRST_OUTPUT, Genome, INPUTS, NodeKind, OUTPUTS};
+use super::activation::Activation;
+use super::genome::{BIAS, FIRST_OUTPUT, Genome, INPUTS, NodeKind, OUTPUTS};
 
 /// A network: nodes in evaluation order, each with its incoming enabled connections.
 #[derive(Clone, Debug)]
@@ -88,7 +88,7 @@ impl Cppn {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::genome::{ConnectionGene, NodeGene};
+    use crate::learner::hyperneat::genome::{ConnectionGene, NodeGene};
 
     #[test]
     fn a_hand_built_cppn_computes_what_it_should() {

@@ -8,10 +8,15 @@
 //! * A table per robot × target: the best individual's fitness, δ, distProjection, speed
 //!   (distProjection over the evaluation's duration) and lengthTra, mean ± sd over repeats.
 
+pub mod compare;
+pub mod curves;
+pub mod plots;
+pub mod table;
+pub mod viewer;
+
 use crate::config::LearnerName;
-use crate::plots::{self, DeltaLine};
+use plots::DeltaLine;
 use crate::run::{Champion, Checkpoint, RunConfig};
-use crate::curves;
 use crate::suite::{SUITE_FILE, SuiteConfig};
 use anyhow::{Context, bail};
 use std::collections::BTreeMap;
@@ -98,8 +103,16 @@ fn robot_stem(robot: &str) -> String {
     Path::new(robot).file_stem().map_or(robot.to_string(), |s| s.to_string_lossy().into_owned())
 }
 
+/// How a report is drawn.
+#[derive(Clone, Copy, Debug)]
+pub struct ReportOptions {
+    /// The learner whose final best the others are measured against (evaluations to reach
+    /// 50% and 90% of it), when a suite compares learners.
+    pub reference: LearnerName,
+}
+
 /// Writes `dir/report/`: figures (PNG and SVG), `summary.md`, `summary.csv` and `index.html`.
-pub fn write(dir: &Path) -> anyhow::Result<ReportSummary> {
+pub fn write(dir: &Path, options: &ReportOptions) -> anyhow::Result<ReportSummary> {
     let runs = find_runs(dir)?;
     let out = dir.join("report");
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
@@ -179,7 +192,7 @@ pub fn write(dir: &Path) -> anyhow::Result<ReportSummary> {
             let mut champions: Vec<&Champion> = group.iter().filter_map(|r| r.checkpoint.as_ref()).flat_map(|c| c.champions.iter()).collect();
             champions.sort_by(|a, b| b.fitness().total_cmp(&a.fitness()));
             let best3: Vec<Champion> = champions.iter().take(3).map(|c| (*c).clone()).collect();
-            let fig5 = format!("fig5_{}", crate::launch::key_safe(&format!("{robot}_t{target}")));
+            let fig5 = format!("fig5_{}", crate::suite::launch::key_safe(&format!("{robot}_t{target}")));
             let with_data = group.iter().filter(|r| r.checkpoint.is_some()).count();
             plots::trajectories_figure(&out, &fig5, &best3, target, &format!("{robot}, target {target:+}°: best 3 of {with_data} run(s)"))?;
             let _ = writeln!(html_sections, "<img src=\"{fig5}.png\" alt=\"Fig. 5, {robot} {target:+}\" width=\"360\">");
@@ -199,11 +212,11 @@ pub fn write(dir: &Path) -> anyhow::Result<ReportSummary> {
             for (&key, group) in &by_target {
                 let target = group[0].target_deg;
                 let cells: Vec<&Vec<&RunState>> = by_cell.iter().filter(|((k, _), _)| *k == key).map(|(_, g)| g).collect();
-                let name = format!("learners_{}", crate::launch::key_safe(&format!("{robot}_t{target}")));
+                let name = format!("learners_{}", crate::suite::launch::key_safe(&format!("{robot}_t{target}")));
                 let lines: Vec<plots::CurveLine> = cells.iter().map(|g| curve_line(g)).collect();
                 plots::best_so_far_figure(&out, &name, &lines, &format!("{robot}, target {target:+}°: best fitness so far, mean and range over repeats"))?;
                 let _ = writeln!(html_learners, "<img src=\"{name}.png\" alt=\"learners, {robot} {target:+}\" width=\"540\">");
-                comparison.extend(compare_learners(dir, &out, robot, target, &cells)?);
+                comparison.extend(compare_learners(dir, &out, robot, target, &cells, options.reference)?);
             }
         }
     }
@@ -214,8 +227,8 @@ pub fn write(dir: &Path) -> anyhow::Result<ReportSummary> {
     let summary = ReportSummary { dir: out.clone(), runs: runs.len(), complete, partial, missing };
 
     if several {
-        write_file(&out.join("learners.csv"), &learners_csv(&comparison))?;
-        write_file(&out.join("learners.md"), &learners_markdown(&comparison))?;
+        write_file(&out.join("learners.csv"), &learners_csv(&comparison, options.reference))?;
+        write_file(&out.join("learners.md"), &learners_markdown(&comparison, options.reference))?;
         let _ = write!(
             html_sections,
             "<h2>Learners per evaluation</h2>\n<p>Best fitness so far against evaluations (<a href=\"learners.md\">table</a>, <a href=\"learners.csv\">CSV</a>):</p>\n<div class=\"row\">\n{html_learners}</div>\n"
@@ -262,8 +275,8 @@ struct LearnerRow {
     /// At a quarter, half and all of the budget: (evaluations, mean fitness, δ, distProjection
     /// of the best so far), None where no run has got that far.
     marks: Vec<(usize, Option<(f64, f64, f64)>)>,
-    /// Evaluations to reach 50% and 90% of HyperNEAT's final best (mean over its runs): per
-    /// run, None for a run that never does; the whole None without HyperNEAT runs.
+    /// Evaluations to reach 50% and 90% of the reference learner's final best (mean over its
+    /// runs): per run, None for a run that never does; the whole None without its runs.
     to_reach: Option<[Vec<Option<usize>>; 2]>,
     /// The hypervolume of each run's evaluations (distProjection and δ as two objectives),
     /// for the runs whose evaluations.csv is there.
@@ -291,7 +304,7 @@ fn objectives_of(run: &Path) -> anyhow::Result<Option<Vec<(f64, f64, f64)>>> {
     if !path.is_file() {
         return Ok(None);
     }
-    let table = crate::table::Table::read(&path)?;
+    let table = self::table::Table::read(&path)?;
     let (d, a, f) = (table.require("dist_projection_m")?, table.require("delta_deg")?, table.require("fitness")?);
     let mut points = Vec::with_capacity(table.len());
     for row in 0..table.len() {
@@ -317,8 +330,8 @@ fn lcm(a: usize, b: usize) -> usize {
     if a == 0 || b == 0 { a.max(b) } else { a / gcd(a, b) * b }
 }
 
-fn compare_learners(dir: &Path, out: &Path, robot: &str, target: f64, cells: &[&Vec<&RunState>]) -> anyhow::Result<Vec<LearnerRow>> {
-    let reference: Option<f64> = cells.iter().find(|g| g[0].learner == LearnerName::Hyperneat).and_then(|g| {
+fn compare_learners(dir: &Path, out: &Path, robot: &str, target: f64, cells: &[&Vec<&RunState>], reference: LearnerName) -> anyhow::Result<Vec<LearnerRow>> {
+    let reference: Option<f64> = cells.iter().find(|g| g[0].learner == reference).and_then(|g| {
         let finals: Vec<f64> = curves_of(g).iter().filter_map(|c| c.last().map(|p| p.fitness)).collect();
         (!finals.is_empty()).then(|| finals.iter().sum::<f64>() / finals.len() as f64)
     });
@@ -370,13 +383,14 @@ fn reach_cell(runs: &[Option<usize>]) -> String {
     }
 }
 
-fn learners_markdown(rows: &[LearnerRow]) -> String {
+fn learners_markdown(rows: &[LearnerRow], reference: LearnerName) -> String {
+    let reference = reference.title();
     let mut s = String::from("| robot | target | learner | runs |");
     let marks: Vec<usize> = rows.first().map_or(vec![], |r| r.marks.iter().map(|m| m.0).collect());
     for e in &marks {
         let _ = write!(s, " best at {e}: fitness, δ (°), distProjection (m) |");
     }
-    s.push_str(" evaluations to 50% of HyperNEAT's final best | to 90% | hypervolume (m·°) | best fitness on the front |\n|---|---|---|---|");
+    let _ = write!(s, " evaluations to 50% of {reference}'s final best | to 90% | hypervolume (m·°) | best fitness on the front |\n|---|---|---|---|");
     s.push_str(&"---|".repeat(marks.len() + 4));
     s.push('\n');
     for r in rows {
@@ -400,12 +414,13 @@ fn learners_markdown(rows: &[LearnerRow]) -> String {
         }
         s.push('\n');
     }
-    s.push_str("\nThe best individual so far after that many evaluations (of the batch that ended by then), the mean over runs; HyperNEAT's final best is the mean of its runs' last best so far. Hypervolume: of the Pareto front of all of a run's evaluations, with distProjection maximised and δ minimised, up to the reference point distProjection 0 m, δ 180° (the mean over the runs whose evaluations.csv is there; each front is in front_<run>.csv, and drawn with all of the run's evaluations in front_<run>.png). Best fitness on the front: the best Eq. 5 fitness of a front member, the mean over the same runs; for NSGA-II, the member to set against the other learners' best at the full budget (Eq. 5 also weighs the path's length and the penalty, so a run's best need not be on its front).\n");
+    let _ = write!(s, "\nThe best individual so far after that many evaluations (of the batch that ended by then), the mean over runs; {reference}'s final best is the mean of its runs' last best so far. Hypervolume: of the Pareto front of all of a run's evaluations, with distProjection maximised and δ minimised, up to the reference point distProjection 0 m, δ 180° (the mean over the runs whose evaluations.csv is there; each front is in front_<run>.csv, and drawn with all of the run's evaluations in front_<run>.png). Best fitness on the front: the best Eq. 5 fitness of a front member, the mean over the same runs; for NSGA-II, the member to set against the other learners' best at the full budget (Eq. 5 also weighs the path's length and the penalty, so a run's best need not be on its front).\n");
     s
 }
 
-fn learners_csv(rows: &[LearnerRow]) -> String {
-    let mut s = String::from("robot,target_deg,learner,runs,evaluations,best_fitness,best_delta_deg,best_dist_projection_m,evaluations_to_50pct_of_hyperneat,evaluations_to_90pct_of_hyperneat,hypervolume_m_deg,front_best_fitness\n");
+fn learners_csv(rows: &[LearnerRow], reference: LearnerName) -> String {
+    let r = reference.name();
+    let mut s = format!("robot,target_deg,learner,runs,evaluations,best_fitness,best_delta_deg,best_dist_projection_m,evaluations_to_50pct_of_{r},evaluations_to_90pct_of_{r},hypervolume_m_deg,front_best_fitness\n");
     for r in rows {
         let mean_or_empty = |runs: &[Option<usize>]| {
             let reached: Vec<usize> = runs.iter().flatten().copied().collect();

@@ -9,8 +9,8 @@
 //! front and then crowding distance, become the next parents. The first generation is uniform
 //! draws. An invalid evaluation is dominated by every valid one.
 
-use super::direct::Encoding;
-use super::{Candidate, Learner, LearnerState, Making, Origin, Told};
+use super::Encoding;
+use crate::learner::{Candidate, Learner, LearnerState, Making, Origin, Told};
 use crate::config::ExperimentConfig;
 use protocol::{Body, EvaluationResult, Layout};
 use rand::{Rng, SeedableRng};

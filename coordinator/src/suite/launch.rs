@@ -130,7 +130,10 @@ pub fn run_all(runs: &[PlannedRun], backend: &Backend, observer: &dyn Observer, 
                         None => inner,
                     };
                     let go = if run.resume { crate::run::resume } else { crate::run::run };
-                    go(&run.config, &run.body, &run.out, evaluator.as_mut(), progress.as_mut(), stop).with_context(|| format!("run {}", run.name))
+                    let outcome = go(&run.config, &run.body, &run.out, evaluator.as_mut(), progress.as_mut(), stop).with_context(|| format!("run {}", run.name))?;
+                    // The run writes data; its figures are drawn from that data, here.
+                    crate::report::plots::draw_all(&run.out, &outcome.summaries, &outcome.champions, &run.config).with_context(|| format!("the figures of run {}", run.name))?;
+                    Ok(outcome)
                 })
             })
             .collect();

@@ -9,7 +9,12 @@
 //! along which nothing changes. Each parameter lies in [−limit, limit] with the limits of
 //! [`DirectConfig`].
 
-use super::{Candidate, Genotype, Origin};
+pub mod bo;
+pub mod cmaes;
+pub mod nsga2;
+pub mod random;
+
+use crate::learner::{Candidate, Genotype, Origin};
 use crate::config::{CouplingWeights, DirectConfig, OscillatorWeights};
 use protocol::layout::Layout;
 use protocol::{Body, Coupling, CpgParams, Oscillator};

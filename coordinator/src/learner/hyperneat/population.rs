@@ -10,21 +10,16 @@
 //! locomotion) needs no shifting. Everything random comes from one seeded generator.
 
 use crate::config::ExperimentConfig;
-use crate::cppn::Cppn;
-use crate::genome::{FIRST_HIDDEN, Genome, INITIAL_CONNECTIONS};
-use crate::innovation::Innovations;
-use crate::learner::{Making, Origin};
-use crate::species::Speciation;
-use crate::substrate::Substrate;
+use super::cppn::Cppn;
+use super::genome::{FIRST_HIDDEN, Genome, INITIAL_CONNECTIONS};
+use super::innovation::Innovations;
+use crate::learner::{by_fitness, Making, Origin};
+use super::species::Speciation;
+use super::substrate::Substrate;
 use protocol::CpgParams;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
-
-/// Orders individuals by fitness; of equals, the earlier (lower index) counts as fitter.
-pub fn by_fitness(fitness: &[f64], a: usize, b: usize) -> std::cmp::Ordering {
-    fitness[a].total_cmp(&fitness[b]).then(b.cmp(&a))
-}
 
 /// The learner's whole state between generations.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -268,6 +263,13 @@ pub mod legacy {
                 innovations: p.innovations,
                 speciation: p.speciation,
             }
+        }
+    }
+
+    /// Every run of a version-2 or -3 checkpoint was HyperNEAT's.
+    impl From<PopulationV3> for crate::learner::LearnerState {
+        fn from(p: PopulationV3) -> crate::learner::LearnerState {
+            crate::learner::LearnerState::HyperNeat(p.into())
         }
     }
 }

@@ -13,8 +13,8 @@
 //! distribution is pulled back inside rather than piling up at a clamp. Selection uses ranks
 //! only: negative fitness needs no shift and an invalid evaluation (−∞) ranks last.
 
-use super::direct::Encoding;
-use super::{Candidate, Learner, LearnerState, Origin, Told, gaussian};
+use super::Encoding;
+use crate::learner::{Candidate, Learner, LearnerState, Origin, Told, gaussian};
 use crate::config::ExperimentConfig;
 use nalgebra::{DMatrix, DVector};
 use protocol::{Body, EvaluationResult, Layout};
