@@ -53,10 +53,6 @@ impl ResultCache {
         self.known.insert(key, known);
     }
 
-    pub fn len(&self) -> usize {
-        self.known.len()
-    }
-
     pub fn is_empty(&self) -> bool {
         self.known.is_empty()
     }

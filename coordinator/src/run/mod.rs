@@ -24,6 +24,8 @@ use crate::learner::{self, Candidate};
 use anyhow::{Context, bail};
 use protocol::{Body, CpgParams, EvaluationRequest, EvaluationResult, Layout, SimProfile, Validity};
 use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+use std::collections::hash_map::Entry;
 use std::io::Write;
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -225,8 +227,17 @@ fn drive(
         let mut sources = Vec::with_capacity(requests.len());
         let mut to_simulate: Vec<Indexed> = Vec::new();
         let mut served = Vec::new();
+        // The first individual of the batch with each key (a population may be large).
+        let mut first_with: HashMap<cache::Key, usize> = HashMap::new();
         for (i, request) in requests.iter().enumerate() {
-            let earlier = if caching { keys[..i].iter().position(|k| *k == keys[i]) } else { None };
+            let earlier = match caching.then(|| first_with.entry(keys[i])) {
+                Some(Entry::Occupied(first)) => Some(*first.get()),
+                Some(Entry::Vacant(slot)) => {
+                    slot.insert(i);
+                    None
+                }
+                None => None,
+            };
             let source = match (caching.then(|| cache.get(&keys[i])).flatten(), earlier) {
                 (Some(known), _) => Source::Cached(known.clone()),
                 (None, Some(j)) => Source::SameAs(j),
