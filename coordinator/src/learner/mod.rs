@@ -1,5 +1,5 @@
 //! The seam every learner sits behind (ask/tell): a learner proposes a batch of candidate
-//! controllers for one body, is told their results in batch order, and is checkpointed as a
+//! controllers for one body, is told their results with their candidates' ids, and is checkpointed as a
 //! [`LearnerState`]. The run loop, the CSVs, checkpoint and resume, the cluster, `report` and
 //! `view` see only this seam, so they work for every learner alike.
 //!
@@ -17,66 +17,39 @@ pub mod direct;
 pub mod hyperneat;
 
 use crate::config::{ExperimentConfig, LearnerName};
-use crate::learner::hyperneat::genome::{Genome, Mutation};
+use crate::learner::hyperneat::genome::Genome;
 use crate::learner::hyperneat::population::Population;
 use protocol::{Body, CpgParams, EvaluationResult, Layout};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-/// How an individual was made.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub enum Making {
-    /// A genome of the first generation.
-    Initial,
-    /// One of the previous generation's best, copied unchanged.
-    Elite,
-    /// A tournament winner copied without mutation.
-    Clone,
-    /// A tournament winner, mutated.
-    Mutant,
-    /// The crossover of two tournament winners, not mutated.
-    Crossover,
-    /// The crossover of two tournament winners, mutated.
-    CrossoverMutant,
-    /// A draw of a learner without parents (random search, CMA-ES, Bayesian optimisation).
-    Sampled,
-    /// Made by a learner's own operators from earlier candidates that are not all in the
-    /// previous batch (NSGA-II's offspring of its parent population).
-    Bred,
-}
-
-impl Making {
-    pub fn name(self) -> &'static str {
-        match self {
-            Making::Initial => "initial",
-            Making::Elite => "elite",
-            Making::Clone => "clone",
-            Making::Mutant => "mutant",
-            Making::Crossover => "crossover",
-            Making::CrossoverMutant => "crossover_mutant",
-            Making::Sampled => "sampled",
-            Making::Bred => "bred",
-        }
-    }
-}
-
-/// An individual's descent: how it was made, from which individuals of the previous batch
-/// (the fitter parent first), that parent's fitness, and what its mutation changed.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+/// An individual's descent, in its learner's words: how it was made, from which individuals of
+/// the previous batch (the fitter parent first), that parent's fitness, and what its mutation
+/// changed. The run loop writes it to `evaluations.csv` as it is.
+#[derive(Clone, Debug, PartialEq)]
 pub struct Origin {
-    pub making: Making,
+    /// How the learner made it, one word of its own (HyperNEAT's `elite`, `mutant` …; the
+    /// direct learners' `sampled`, NSGA-II's `bred`).
+    pub making: &'static str,
     pub parents: [Option<u32>; 2],
     /// The first parent's fitness (−∞ if its evaluation was invalid; NaN without a parent).
     pub parent_fitness: f64,
-    /// What the mutation changed, for `Mutant` and `CrossoverMutant`; None for the others, and
-    /// for mutants bred before it was recorded (a run resumed from a version-2 checkpoint).
-    pub mutation: Option<Mutation>,
+    /// Whether it is a parent carried over unchanged (an elite) rather than a child: it is left
+    /// out of the generation's mean child-minus-parent gain.
+    pub carried: bool,
+    /// What a mutation changed, in the learner's words; None if it was not mutated.
+    pub mutation: Option<String>,
 }
 
 impl Origin {
-    pub const INITIAL: Origin = Origin { making: Making::Initial, parents: [None, None], parent_fitness: f64::NAN, mutation: None };
-    pub const SAMPLED: Origin = Origin { making: Making::Sampled, parents: [None, None], parent_fitness: f64::NAN, mutation: None };
+    /// A draw of a learner without parents (random search, CMA-ES, Bayesian optimisation).
+    pub const SAMPLED: Origin = Origin::without_parents("sampled");
+
+    /// Made by the learner as `making`, from no individual of the previous batch.
+    pub const fn without_parents(making: &'static str) -> Origin {
+        Origin { making, parents: [None, None], parent_fitness: f64::NAN, carried: false, mutation: None }
+    }
 }
 
 /// What a learner searches over, for one individual.
@@ -97,11 +70,51 @@ pub struct Candidate {
     pub origin: Origin,
 }
 
-/// What a learner reports after being told a batch's results.
+/// The id of a candidate: its place in the batch it was asked in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct CandidateId(pub u32);
+
+/// A result told to a learner, with the id of the candidate it belongs to.
+#[derive(Clone, Copy, Debug)]
+pub struct Evaluated<'a> {
+    pub id: CandidateId,
+    pub result: &'a EvaluationResult,
+}
+
+impl<'a> Evaluated<'a> {
+    /// The results of a whole batch, in its order.
+    pub fn all(results: &'a [EvaluationResult]) -> Vec<Evaluated<'a>> {
+        results.iter().enumerate().map(|(i, result)| Evaluated { id: CandidateId(i as u32), result }).collect()
+    }
+}
+
+/// The results of a batch of `asked` candidates in the batch's order, whatever order they were
+/// told in; refused unless each candidate has exactly one (`who` names the learner).
+pub fn in_batch_order<'a>(told: &[Evaluated<'a>], asked: usize, who: &str) -> anyhow::Result<Vec<&'a EvaluationResult>> {
+    anyhow::ensure!(told.len() == asked, "{who} was told {} results for a batch of {asked}", told.len());
+    let mut ordered: Vec<Option<&EvaluationResult>> = vec![None; asked];
+    for e in told {
+        let slot = ordered.get_mut(e.id.0 as usize).ok_or_else(|| anyhow::anyhow!("{who} was told a result for candidate {}, of a batch of {asked}", e.id.0))?;
+        anyhow::ensure!(slot.is_none(), "{who} was told two results for candidate {}", e.id.0);
+        *slot = Some(e.result);
+    }
+    Ok(ordered.into_iter().flatten().collect())
+}
+
+/// Groups a learner sorts its candidates into, in its own word: HyperNEAT's species,
+/// NSGA-II's fronts.
 #[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Groups {
+    pub name: &'static str,
+    pub count: usize,
+}
+
+/// What a learner reports of itself after being told a batch's results.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct Told {
-    /// The species the batch was sorted into (HyperNEAT); 0 for learners without species.
-    pub species: usize,
+    /// Its groups after this batch, if it has any (`generations.csv`'s `species` column, named
+    /// for the paper's learner, holds their count; 0 without groups).
+    pub groups: Option<Groups>,
 }
 
 /// A learner, asked for batches and told their results.
@@ -109,14 +122,19 @@ pub trait Learner: Send {
     /// The next batch, of at most `limit` candidates (what is left of the run's budget; a
     /// learner whose batch is a whole generation gives the whole generation).
     fn ask(&mut self, limit: usize) -> Vec<Candidate>;
-    /// The results of the batch last asked for, in its order.
-    fn tell(&mut self, results: &[EvaluationResult]) -> anyhow::Result<Told>;
+    /// The results of the batch last asked for, each with its candidate's id, in any order.
+    fn tell(&mut self, results: &[Evaluated<'_>]) -> anyhow::Result<Told>;
     /// Everything needed to continue exactly, for the checkpoint.
     fn state(&self) -> LearnerState;
     /// What the learner has to say about its last batch (e.g. a fallback it took), for the run
     /// loop to log: learners do no IO.
     fn take_warnings(&mut self) -> Vec<String> {
         Vec::new()
+    }
+    /// Why the learner has nothing more to ask, if it has stopped (it has converged, or has
+    /// no candidate left): the run then ends before its budget. None while it goes on.
+    fn stopped(&self) -> Option<String> {
+        None
     }
 }
 
@@ -184,4 +202,52 @@ pub fn restore(state: LearnerState, config: &ExperimentConfig, body: &Body, layo
         LearnerState::Nsga2(state) => Box::new(direct::nsga2::Nsga2::restore(state, config, body, layout)),
         LearnerState::Bo(state) => Box::new(direct::bo::Bo::restore(state, config, body, layout)),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use protocol::{Fitness, Validity};
+
+    fn result(fitness: f64) -> EvaluationResult {
+        let f = Fitness { fitness, delta: 0.1, dist_projection: fitness, penalty: 0.0, length_tra: 1.0 };
+        EvaluationResult { trajectory: vec![], fitness: Some(f), validity: Validity::Valid, sim_seconds: 0.0 }
+    }
+
+    #[test]
+    fn results_told_in_any_order_are_put_back_in_the_batchs() {
+        let results: Vec<EvaluationResult> = (0..4).map(|i| result(i as f64)).collect();
+        let mut told = Evaluated::all(&results);
+        told.reverse();
+        let ordered = in_batch_order(&told, 4, "test").unwrap();
+        assert_eq!(ordered.iter().map(|r| r.score()).collect::<Vec<_>>(), vec![0.0, 1.0, 2.0, 3.0]);
+        let twice = [told[0], told[0], told[1], told[2]];
+        assert!(in_batch_order(&twice, 4, "test").unwrap_err().to_string().contains("two results for candidate 3"));
+        assert!(in_batch_order(&told[..3], 4, "test").unwrap_err().to_string().contains("3 results for a batch of 4"));
+        let stray = [Evaluated { id: CandidateId(9), result: &results[0] }];
+        assert!(in_batch_order(&stray, 1, "test").unwrap_err().to_string().contains("candidate 9"));
+    }
+
+    /// Every learner ends in the same state whether a batch's results come in its order or
+    /// reversed: `tell` goes by the ids, not the positions.
+    #[test]
+    fn every_learner_goes_by_the_ids_not_the_order() {
+        let body = protocol::robot_file::builtin("gecko7").unwrap();
+        let layout = Layout::new(&body, &Default::default(), Default::default()).unwrap();
+        for &name in <LearnerName as clap::ValueEnum>::value_variants() {
+            let config = ExperimentConfig { learner: name, ..ExperimentConfig::default() };
+            let (mut a, mut b) = (start(&config, &body, &layout, 3), start(&config, &body, &layout, 3));
+            for _ in 0..2 {
+                let batch = a.ask(10);
+                // Debug, not ==: a parentless origin's parent fitness is NaN.
+                assert_eq!(format!("{batch:?}"), format!("{:?}", b.ask(10)), "{}", name.name());
+                let results: Vec<EvaluationResult> = batch.iter().map(|c| result(c.controller.oscillators.iter().map(|o| o.w_xo).sum::<f64>().sin())).collect();
+                a.tell(&Evaluated::all(&results)).unwrap();
+                let mut reversed = Evaluated::all(&results);
+                reversed.reverse();
+                b.tell(&reversed).unwrap();
+                assert_eq!(a.state(), b.state(), "{}", name.name());
+            }
+        }
+    }
 }

@@ -1,7 +1,6 @@
 //! The run's CSV files: opened for appending after the rows a checkpoint covers, and the
 //! `evaluations.csv` row of one evaluation.
 
-use crate::learner::Making;
 use crate::run::{Batch, EvaluationFacts};
 use anyhow::{Context, bail};
 use protocol::Validity;
@@ -10,12 +9,8 @@ use std::path::Path;
 pub(super) fn evaluation_row(g: &Batch, i: usize, facts: &EvaluationFacts) -> String {
     let (r, origin) = (&g.results[i], &g.candidates[i].origin);
     let parent = |p: Option<u32>| p.map_or(String::new(), |p| p.to_string());
-    let descent = format!("{},{},{}", origin.making.name(), parent(origin.parents[0]), parent(origin.parents[1]));
-    let mutation = match (origin.mutation, origin.making) {
-        (Some(m), _) => m.name(),
-        (None, Making::Mutant | Making::CrossoverMutant) => "unrecorded".to_string(),
-        (None, _) => String::new(),
-    };
+    let descent = format!("{},{},{}", origin.making, parent(origin.parents[0]), parent(origin.parents[1]));
+    let mutation = origin.mutation.as_deref().unwrap_or_default();
     let reason = match &r.validity {
         Validity::Valid => String::new(),
         Validity::Invalid(why) => format!("\"{}\"", why.replace('"', "'")),

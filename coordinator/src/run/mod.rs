@@ -5,12 +5,15 @@
 //! - `files`: the CSV files (opened to append after what a checkpoint covers), an evaluation's row, and atomic writes;
 //! - `checkpoint`: the state a run resumes from;
 //! - `best`: the champions, `best/`, and `replay`;
-//! - `cache`: the results of the run's own evaluations, served to requests equal to them.
+//! - `cache`: the results of the run's own evaluations, served to requests equal to them;
+//! - `sources`: where each result of a batch comes from (a simulation, an equal request of the
+//!   batch, or the cache).
 
 mod best;
 mod cache;
 mod checkpoint;
 mod files;
+mod sources;
 mod summary;
 
 pub use best::{Champion, Replay, StoredBest, planar, replay};
@@ -19,13 +22,11 @@ pub use checkpoint::{CHECKPOINT, Checkpoint};
 pub use summary::{EvaluationFacts, GenerationSummary};
 
 use crate::config::{EvaluationConfig, ExperimentConfig};
-use crate::evaluator::{Evaluator, Indexed};
-use crate::learner::{self, Candidate};
+use crate::evaluator::Evaluator;
+use crate::learner::{self, Candidate, Evaluated, Learner, Told};
 use anyhow::{Context, bail};
 use protocol::{Body, CpgParams, EvaluationRequest, EvaluationResult, Layout, SimProfile, Validity};
 use serde::{Deserialize, Serialize};
-use std::collections::HashMap;
-use std::collections::hash_map::Entry;
 use std::io::Write;
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -56,8 +57,8 @@ pub struct Batch {
     pub results: Vec<EvaluationResult>,
     /// Eq. 5 per individual, −∞ for an invalid evaluation.
     pub fitness: Vec<f64>,
-    /// The species the learner sorted the batch into; 0 for learners without species.
-    pub species: usize,
+    /// What the learner reported of itself after this batch (its species, its fronts).
+    pub told: Told,
 }
 
 impl Batch {
@@ -65,21 +66,6 @@ impl Batch {
     pub fn best(&self) -> usize {
         (0..self.fitness.len()).max_by(|&a, &b| crate::learner::by_fitness(&self.fitness, a, b)).expect("a non-empty batch")
     }
-}
-
-/// Where each result of a batch comes from.
-enum Source {
-    /// The simulation at this place of the thinned batch sent to the evaluator.
-    Simulated(usize),
-    /// An earlier individual of the same batch with an equal request.
-    SameAs(usize),
-    /// An evaluation of an earlier batch.
-    Cached(Known),
-}
-
-/// Whether two controllers are the same bit for bit (`==` would take 0.0 for −0.0).
-fn same_controller(a: &CpgParams, b: &CpgParams) -> bool {
-    postcard::to_stdvec(a).ok() == postcard::to_stdvec(b).ok()
 }
 
 /// What a finished (or stopped) run reports.
@@ -90,6 +76,8 @@ pub struct RunOutcome {
     pub champions: Vec<Champion>,
     /// Whether the run was stopped before its last generation.
     pub interrupted: bool,
+    /// Why the learner stopped before the budget was spent, if it did.
+    pub learner_stopped: Option<String>,
 }
 
 /// Hooks for showing progress; the library itself prints nothing.
@@ -179,14 +167,46 @@ fn drive(
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     files::write(&out.join("config.toml"), &toml::to_string(config)?)?;
     files::write(&out.join("body.json"), &protocol::robot_file::to_json(body))?;
+    let (learner, summaries, champions, evaluations, first, wall_before, cache) = match checkpoint {
+        None => (learner::start(&config.experiment, body, &layout, config.seed), Vec::new(), Vec::new(), 0, 0, 0.0, ResultCache::default()),
+        Some(c) => (learner::restore(c.learner, &config.experiment, body, &layout)?, c.summaries, c.champions, c.evaluations, c.done, c.wall_seconds, c.cache),
+    };
+    let done = Done { learner, summaries, champions, evaluations, first, wall_before, cache };
+    learn(config, body, &layout, out, evaluator, progress, stop, done)
+}
+
+/// What a run has done so far: nothing, or what its checkpoint holds.
+struct Done {
+    learner: Box<dyn Learner>,
+    summaries: Vec<GenerationSummary>,
+    champions: Vec<Champion>,
+    evaluations: usize,
+    first: u32,
+    wall_before: f64,
+    cache: ResultCache,
+}
+
+/// The run loop: batches asked, evaluated (or served from the run's own results), told,
+/// written and checkpointed, until the budget is spent, `stop` is set or the learner stops.
+// One function, long, because it is the loop of the whole run in the order its files are
+// written in; the steps that stand alone (the CSV rows, the summary, the champions, the
+// checkpoint) live in the submodules.
+#[allow(clippy::too_many_arguments)]
+fn learn(
+    config: &RunConfig,
+    body: &Body,
+    layout: &Layout,
+    out: &Path,
+    evaluator: &mut dyn Evaluator,
+    progress: &mut dyn Progress,
+    stop: &AtomicBool,
+    done: Done,
+) -> anyhow::Result<RunOutcome> {
+    let Done { mut learner, mut summaries, mut champions, mut evaluations, first, wall_before, mut cache } = done;
     // Columns are only ever added at the end, so that a run resumed from an older version
     // keeps its rows (padded with empty fields).
     const EVALUATION_HEADER: &str =
         "generation,individual,origin,parent1,parent2,fitness,delta_deg,dist_projection_m,penalty,length_tra_m,displacement_m,oscillating_hinges,valid,reason,mutation";
-    let (mut learner, mut summaries, mut champions, mut evaluations, first, wall_before, mut cache) = match checkpoint {
-        None => (learner::start(&config.experiment, body, &layout, config.seed), Vec::new(), Vec::new(), 0, 0, 0.0, ResultCache::default()),
-        Some(c) => (learner::restore(c.learner, &config.experiment, body, &layout)?, c.summaries, c.champions, c.evaluations, c.done, c.wall_seconds, c.cache),
-    };
     let mut simulations = summaries.last().map_or(0, |s: &GenerationSummary| s.simulations);
     let caching = config.evaluation.cache;
     // Rows written after the checkpoint (a crash between the CSVs and the checkpoint) go: the
@@ -197,10 +217,16 @@ fn drive(
     let started = std::time::Instant::now();
     let budget = config.experiment.budget();
     let mut interrupted = false;
+    let mut learner_stopped = None;
     let mut number = first;
     while evaluations < budget {
         if stop.load(Ordering::SeqCst) {
             interrupted = true;
+            break;
+        }
+        if let Some(why) = learner.stopped() {
+            tracing::info!(run = %out.display(), generation = number, "the learner stopped with {} of {budget} evaluations spent: {why}", evaluations);
+            learner_stopped = Some(why);
             break;
         }
         let candidates = learner.ask(budget - evaluations);
@@ -222,66 +248,11 @@ fn drive(
                 if number == 0 { "no generation".to_string() } else { format!("generation {}", number - 1) }
             ))
         };
-        // Only requests the run has not seen are simulated, the first of equal ones once.
-        let keys: Vec<cache::Key> = if caching { requests.iter().map(ResultCache::key).collect() } else { Vec::new() };
-        let mut sources = Vec::with_capacity(requests.len());
-        let mut to_simulate: Vec<Indexed> = Vec::new();
-        let mut served = Vec::new();
-        // The first individual of the batch with each key (a population may be large).
-        let mut first_with: HashMap<cache::Key, usize> = HashMap::new();
-        for (i, request) in requests.iter().enumerate() {
-            let earlier = match caching.then(|| first_with.entry(keys[i])) {
-                Some(Entry::Occupied(first)) => Some(*first.get()),
-                Some(Entry::Vacant(slot)) => {
-                    slot.insert(i);
-                    None
-                }
-                None => None,
-            };
-            let source = match (caching.then(|| cache.get(&keys[i])).flatten(), earlier) {
-                (Some(known), _) => Source::Cached(known.clone()),
-                (None, Some(j)) => Source::SameAs(j),
-                (None, None) => {
-                    to_simulate.push(Indexed { individual: i as u32, request });
-                    Source::Simulated(to_simulate.len() - 1)
-                }
-            };
-            if !matches!(source, Source::Simulated(_)) {
-                served.push(i as u32);
-            }
-            sources.push(source);
-        }
-        let simulated = if to_simulate.is_empty() { Vec::new() } else { evaluator.evaluate(number, &to_simulate).map_err(stopped)? };
-        anyhow::ensure!(simulated.len() == to_simulate.len(), "the evaluator returned {} results for {} requests", simulated.len(), to_simulate.len());
-        if !served.is_empty() {
-            evaluator.served_from_cache(number, &served).map_err(stopped)?;
-        }
-        simulations += simulated.len();
-        let mut results: Vec<EvaluationResult> = Vec::with_capacity(requests.len());
-        let mut facts: Vec<EvaluationFacts> = Vec::with_capacity(requests.len());
-        for (i, source) in sources.into_iter().enumerate() {
-            let (result, fact) = match source {
-                Source::Simulated(p) => {
-                    let fact = EvaluationFacts::of(&simulated[p], &candidates[i].controller, body, &layout, config);
-                    if caching {
-                        cache.insert(keys[i], &simulated[p], fact);
-                    }
-                    (simulated[p].clone(), fact)
-                }
-                Source::SameAs(j) => (results[j].clone(), facts[j]),
-                // A cached result has no trajectory. It can become a champion only beside an
-                // earlier champion of the same controller (it ties it, and earlier ones win
-                // ties), whose result it then takes, trajectory and all.
-                Source::Cached(known) => {
-                    let champion = champions.iter().find(|c: &&Champion| same_controller(&c.controller, &candidates[i].controller));
-                    (champion.map_or_else(|| known.result(), |c| c.result.clone()), known.facts)
-                }
-            };
-            results.push(result);
-            facts.push(fact);
-        }
-        let told = learner.tell(&results)?;
-        let batch = Batch { number, fitness: results.iter().map(EvaluationResult::score).collect(), candidates, results, species: told.species };
+        let facts_of = |result: &EvaluationResult, controller: &CpgParams| EvaluationFacts::of(result, controller, body, layout, config);
+        let (results, facts, simulated) = sources::evaluate(number, &candidates, &requests, caching.then_some(&mut cache), &champions, evaluator, facts_of).map_err(stopped)?;
+        simulations += simulated;
+        let told = learner.tell(&Evaluated::all(&results))?;
+        let batch = Batch { number, fitness: results.iter().map(EvaluationResult::score).collect(), candidates, results, told };
         evaluations += batch.results.len();
         let evaluations_path = out.join("evaluations.csv");
         let generations_path = out.join("generations.csv");
@@ -316,5 +287,66 @@ fn drive(
     if let Some(best) = champions.first() {
         best::write_best(&out.join("best"), best)?;
     }
-    Ok(RunOutcome { summaries, champions, interrupted })
+    Ok(RunOutcome { summaries, champions, interrupted, learner_stopped })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::evaluator::LocalEvaluator;
+    use crate::learner::{Genotype, LearnerState, Origin};
+
+    /// Asks two random controllers a batch and stops after two batches.
+    struct Tiring {
+        body: Body,
+        layout: Layout,
+        told: u32,
+        /// What the checkpoint gets: a random search's state, as good as any.
+        state: LearnerState,
+    }
+
+    impl Learner for Tiring {
+        fn ask(&mut self, _limit: usize) -> Vec<Candidate> {
+            (0..2)
+                .map(|i| Candidate {
+                    genotype: Genotype::Direct(vec![]),
+                    controller: worker::controller::random(&self.body, &self.layout, u64::from(self.told * 2 + i)),
+                    origin: Origin::SAMPLED,
+                })
+                .collect()
+        }
+        fn tell(&mut self, results: &[Evaluated<'_>]) -> anyhow::Result<Told> {
+            learner::in_batch_order(results, 2, "tiring")?;
+            self.told += 1;
+            Ok(Told::default())
+        }
+        fn state(&self) -> LearnerState {
+            self.state.clone()
+        }
+        fn stopped(&self) -> Option<String> {
+            (self.told == 2).then(|| "tired after two batches".to_string())
+        }
+    }
+
+    #[test]
+    fn a_learner_that_stops_ends_the_run_before_its_budget() {
+        let body = protocol::robot_file::builtin("gecko7").unwrap();
+        let mut config = RunConfig { robot: "gecko7".into(), target_deg: 0.0, seed: 1, experiment: ExperimentConfig::default(), profile: SimProfile::default(), evaluation: Default::default() };
+        config.profile.timing.duration_seconds = 1.0;
+        let layout = Layout::for_profile(&body, &config.profile).unwrap();
+        let out = std::env::temp_dir().join(format!("dirloco-tiring-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&out);
+        std::fs::create_dir_all(&out).unwrap();
+        let random = ExperimentConfig { learner: crate::config::LearnerName::Random, ..ExperimentConfig::default() };
+        let state = learner::start(&random, &body, &layout, 1).state();
+        let learner = Box::new(Tiring { body: body.clone(), layout: layout.clone(), told: 0, state });
+        let done = Done { learner, summaries: Vec::new(), champions: Vec::new(), evaluations: 0, first: 0, wall_before: 0.0, cache: ResultCache::default() };
+        let outcome = learn(&config, &body, &layout, &out, &mut LocalEvaluator::new(1), &mut (), &AtomicBool::new(false), done).unwrap();
+        assert_eq!(outcome.summaries.len(), 2, "two batches, then the learner stopped");
+        assert_eq!(outcome.learner_stopped.as_deref(), Some("tired after two batches"));
+        assert!(!outcome.interrupted);
+        assert_eq!(std::fs::read_to_string(out.join("evaluations.csv")).unwrap().lines().count(), 1 + 4);
+        assert!(out.join("best").join("controller.json").exists(), "the champion is written");
+        std::fs::remove_dir_all(&out).unwrap();
+    }
 }

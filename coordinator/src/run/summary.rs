@@ -1,7 +1,6 @@
 //! What a run records of each generation and each evaluation: `generations.csv`'s rows and
 //! the facts beside each result.
 
-use crate::learner::Making;
 use crate::run::{Batch, RunConfig};
 use protocol::{Body, CpgParams, EvaluationResult, Layout};
 use serde::{Deserialize, Serialize};
@@ -27,6 +26,8 @@ pub struct GenerationSummary {
     pub mean_child_minus_parent: f64,
     /// The mean number of oscillating hinges per individual.
     pub mean_oscillating_hinges: f64,
+    /// The count of the groups the learner reports ([`crate::learner::Groups`]: HyperNEAT's
+    /// species, NSGA-II's fronts); 0 for a learner without groups. Named for the paper's learner.
     pub species: usize,
     /// Evaluations so far, as the learner counts them: the budget's unit.
     pub evaluations: usize,
@@ -116,7 +117,7 @@ impl GenerationSummary {
         let median = worker::bench::median(fit.clone());
         let best = g.results[g.best()].fitness;
         let movers: Vec<&protocol::Fitness> = g.results.iter().zip(facts).filter(|(_, f)| f.mover).filter_map(|(r, _)| r.fitness.as_ref()).collect();
-        let gains = g.results.iter().zip(g.candidates.iter().map(|c| &c.origin)).filter(|(_, o)| !matches!(o.making, Making::Initial | Making::Elite)).filter_map(|(r, o)| {
+        let gains = g.results.iter().zip(g.candidates.iter().map(|c| &c.origin)).filter(|(_, o)| !o.carried).filter_map(|(r, o)| {
             let child = r.fitness?.fitness;
             o.parent_fitness.is_finite().then(|| child - o.parent_fitness)
         });
@@ -133,7 +134,7 @@ impl GenerationSummary {
             mean_delta_deg_movers: mean(movers.iter().map(|f| f.delta.to_degrees())),
             mean_child_minus_parent: mean(gains),
             mean_oscillating_hinges: mean(facts.iter().map(|f| f.oscillating_hinges as f64)),
-            species: g.species,
+            species: g.told.groups.map_or(0, |groups| groups.count),
             evaluations,
             wall_seconds,
             simulations,

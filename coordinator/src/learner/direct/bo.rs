@@ -18,14 +18,14 @@
 //! same however long the run. `coordinator/examples/bo_cost.rs` measures a step.
 
 use super::Encoding;
-use crate::learner::{Candidate, Learner, LearnerState, Origin, Told, gaussian};
+use crate::learner::{Candidate, Evaluated, Learner, LearnerState, Origin, Told, gaussian, in_batch_order};
 use crate::config::ExperimentConfig;
 use egobox_gp::correlation_models::SquaredExponentialCorr;
 use egobox_gp::mean_models::ConstantMean;
 use egobox_gp::{GaussianProcess, ThetaTuning};
 use linfa::prelude::{Dataset, Fit};
 use ndarray::{Array1, Array2};
-use protocol::{Body, EvaluationResult, Layout};
+use protocol::{Body, Layout};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -198,14 +198,15 @@ impl Learner for Bo {
         candidates
     }
 
-    fn tell(&mut self, results: &[EvaluationResult]) -> anyhow::Result<Told> {
+    fn tell(&mut self, told: &[Evaluated<'_>]) -> anyhow::Result<Told> {
         let asked = std::mem::take(&mut self.state.asked);
-        anyhow::ensure!(results.len() == asked.len() && !asked.is_empty(), "Bayesian optimisation was told {} results for a batch of {}", results.len(), asked.len());
+        anyhow::ensure!(!asked.is_empty(), "Bayesian optimisation was told {} results without being asked", told.len());
+        let results = in_batch_order(told, asked.len(), "Bayesian optimisation")?;
         for (point, r) in asked.into_iter().zip(results) {
             self.state.points.push(point);
             self.state.fitness.push(r.score());
         }
-        Ok(Told { species: 0 })
+        Ok(Told::default())
     }
 
     fn state(&self) -> LearnerState {
@@ -221,7 +222,7 @@ impl Learner for Bo {
 mod tests {
     use super::*;
     use crate::learner::Genotype;
-    use protocol::{Fitness, Validity};
+    use protocol::{EvaluationResult, Fitness, Validity};
 
     #[test]
     fn expected_improvement_is_that_of_the_formula() {
@@ -244,7 +245,7 @@ mod tests {
         let first = bo.ask(usize::MAX);
         assert!(bo.take_warnings().is_empty(), "the first batch is uniform by design");
         let invalid = EvaluationResult { trajectory: vec![], fitness: None, validity: Validity::Invalid("test".into()), sim_seconds: 0.0 };
-        bo.tell(&vec![invalid; first.len()]).unwrap();
+        bo.tell(&Evaluated::all(&vec![invalid; first.len()])).unwrap();
         let second = bo.ask(usize::MAX);
         assert_eq!(second.len(), first.len());
         let warnings = bo.take_warnings();
@@ -282,7 +283,7 @@ mod tests {
                 first = scores.iter().copied().fold(f64::NEG_INFINITY, f64::max);
             }
             best = scores.iter().copied().fold(best, f64::max);
-            a.tell(&scores.iter().map(|&s| result(s)).collect::<Vec<_>>()).unwrap();
+            a.tell(&Evaluated::all(&scores.iter().map(|&s| result(s)).collect::<Vec<_>>())).unwrap();
             if step == 4 {
                 let bytes = postcard::to_stdvec(&a.state()).unwrap();
                 let LearnerState::Bo(state) = postcard::from_bytes(&bytes).unwrap() else { panic!("a BO state") };

@@ -14,10 +14,10 @@
 //! only: negative fitness needs no shift and an invalid evaluation (−∞) ranks last.
 
 use super::Encoding;
-use crate::learner::{Candidate, Learner, LearnerState, Origin, Told, gaussian};
+use crate::learner::{Candidate, Evaluated, Learner, LearnerState, Origin, Told, gaussian, in_batch_order};
 use crate::config::ExperimentConfig;
 use nalgebra::{DMatrix, DVector};
-use protocol::{Body, EvaluationResult, Layout};
+use protocol::{Body, Layout};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -136,11 +136,12 @@ impl Learner for Cmaes {
         candidates
     }
 
-    fn tell(&mut self, results: &[EvaluationResult]) -> anyhow::Result<Told> {
+    fn tell(&mut self, told: &[Evaluated<'_>]) -> anyhow::Result<Told> {
         let k = &self.constants;
         let n = k.n;
         let asked = std::mem::take(&mut self.state.asked);
-        anyhow::ensure!(results.len() == asked.len() && !asked.is_empty(), "CMA-ES was told {} results for a generation of {}", results.len(), asked.len());
+        anyhow::ensure!(!asked.is_empty(), "CMA-ES was told {} results without being asked", told.len());
+        let results = in_batch_order(told, asked.len(), "CMA-ES")?;
         // Rank by fitness less the distance outside the box; the earlier of equals first.
         let ranked: Vec<f64> = results
             .iter()
@@ -179,7 +180,7 @@ impl Learner for Cmaes {
         s.path_c = path_c.as_slice().to_vec();
         s.path_sigma = path_sigma.as_slice().to_vec();
         s.generation = generation;
-        Ok(Told { species: 0 })
+        Ok(Told::default())
     }
 
     fn state(&self) -> LearnerState {
@@ -191,7 +192,7 @@ impl Learner for Cmaes {
 mod tests {
     use super::*;
     use crate::learner::Genotype;
-    use protocol::{Fitness, Validity};
+    use protocol::{EvaluationResult, Fitness, Validity};
 
     fn result(fitness: f64) -> EvaluationResult {
         let f = Fitness { delta: 0.0, dist_projection: fitness, penalty: 0.0, length_tra: 1.0, fitness };
@@ -219,7 +220,7 @@ mod tests {
             let limits = cmaes.encoding.limits();
             let scores: Vec<f64> = batch.iter().map(|c| score(c, &limits)).collect();
             best = scores.iter().copied().fold(best, f64::max);
-            cmaes.tell(&scores.iter().map(|&s| result(s)).collect::<Vec<_>>()).unwrap();
+            cmaes.tell(&Evaluated::all(&scores.iter().map(|&s| result(s)).collect::<Vec<_>>())).unwrap();
         }
         assert!(best > -1e-6, "best {best} after 8000 evaluations in {n} dimensions");
         assert!(cmaes.state.sigma < 0.01, "σ {}", cmaes.state.sigma);
@@ -235,7 +236,7 @@ mod tests {
         let told = |c: &[Candidate]| c.iter().map(|c| result(c.controller.oscillators[0].w_xo)).collect::<Vec<_>>();
         for _ in 0..3 {
             let batch = a.ask(usize::MAX);
-            a.tell(&told(&batch)).unwrap();
+            a.tell(&Evaluated::all(&told(&batch))).unwrap();
         }
         let bytes = postcard::to_stdvec(&a.state()).unwrap();
         let LearnerState::Cmaes(state) = postcard::from_bytes(&bytes).unwrap() else { panic!("a CMA-ES state") };
@@ -248,8 +249,8 @@ mod tests {
                 let Genotype::Direct(p) = &c.genotype else { unreachable!() };
                 assert!(p.iter().zip(a.encoding.limits()).all(|(v, l)| v.abs() <= l));
             }
-            a.tell(&told(&x)).unwrap();
-            b.tell(&told(&y)).unwrap();
+            a.tell(&Evaluated::all(&told(&x))).unwrap();
+            b.tell(&Evaluated::all(&told(&y))).unwrap();
         }
         assert!(a.state() == b.state(), "the states differ");
         assert!(a.tell(&[]).is_err(), "told without being asked");

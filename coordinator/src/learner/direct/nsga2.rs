@@ -10,7 +10,7 @@
 //! draws. An invalid evaluation is dominated by every valid one.
 
 use super::Encoding;
-use crate::learner::{Candidate, Learner, LearnerState, Making, Origin, Told};
+use crate::learner::{Candidate, Evaluated, Groups, Learner, LearnerState, Origin, Told, in_batch_order};
 use crate::config::ExperimentConfig;
 use protocol::{Body, EvaluationResult, Layout};
 use rand::{Rng, SeedableRng};
@@ -201,16 +201,17 @@ impl Learner for Nsga2 {
                 points.push(y);
             }
             points.truncate(n);
-            (points, Origin { making: Making::Bred, ..Origin::SAMPLED })
+            (points, Origin::without_parents("bred"))
         };
-        let candidates = points.iter().map(|y| self.encoding.candidate(self.encoding.from_unit(y), origin)).collect();
+        let candidates = points.iter().map(|y| self.encoding.candidate(self.encoding.from_unit(y), origin.clone())).collect();
         self.state.asked = points;
         candidates
     }
 
-    fn tell(&mut self, results: &[EvaluationResult]) -> anyhow::Result<Told> {
+    fn tell(&mut self, told: &[Evaluated<'_>]) -> anyhow::Result<Told> {
         let asked = std::mem::take(&mut self.state.asked);
-        anyhow::ensure!(results.len() == asked.len() && !asked.is_empty(), "NSGA-II was told {} results for a generation of {}", results.len(), asked.len());
+        anyhow::ensure!(!asked.is_empty(), "NSGA-II was told {} results without being asked", told.len());
+        let results = in_batch_order(told, asked.len(), "NSGA-II")?;
         let mut all = std::mem::take(&mut self.state.parents);
         all.extend(asked.into_iter().zip(results).map(|(point, r)| Member { point, objectives: objectives(r) }));
         let points: Vec<[f64; 2]> = all.iter().map(|m| m.objectives).collect();
@@ -229,8 +230,8 @@ impl Learner for Nsga2 {
             break;
         }
         self.state.parents = keep.into_iter().map(|i| all[i].clone()).collect();
-        // The species column holds the number of fronts of parents and offspring together.
-        Ok(Told { species: count })
+        // The fronts of parents and offspring together.
+        Ok(Told { groups: Some(Groups { name: "fronts", count }) })
     }
 
     fn state(&self) -> LearnerState {
@@ -271,20 +272,20 @@ mod tests {
         for g in 0..100 {
             let batch = a.ask(usize::MAX);
             assert_eq!(batch.len(), 20);
-            assert!(batch.iter().all(|c| c.origin.making == if g == 0 { Making::Sampled } else { Making::Bred }));
+            assert!(batch.iter().all(|c| c.origin.making == if g == 0 { "sampled" } else { "bred" }));
             let limits = a.encoding.limits();
             for c in &batch {
                 let Genotype::Direct(p) = &c.genotype else { unreachable!() };
                 assert!(p.iter().zip(&limits).all(|(v, l)| v.abs() <= *l), "a candidate outside the box");
             }
-            a.tell(&batch.iter().map(|c| result(c, &limits)).collect::<Vec<_>>()).unwrap();
+            a.tell(&Evaluated::all(&batch.iter().map(|c| result(c, &limits)).collect::<Vec<_>>())).unwrap();
             if g == 30 {
                 let bytes = postcard::to_stdvec(&a.state()).unwrap();
                 let LearnerState::Nsga2(state) = postcard::from_bytes(&bytes).unwrap() else { panic!("an NSGA-II state") };
                 let mut b = Nsga2::restore(state, &config, &body, &layout);
                 let (x, y) = (a.ask(usize::MAX), b.ask(usize::MAX));
                 assert!(x.iter().map(|c| &c.genotype).eq(y.iter().map(|c| &c.genotype)));
-                a.tell(&x.iter().map(|c| result(c, &limits)).collect::<Vec<_>>()).unwrap();
+                a.tell(&Evaluated::all(&x.iter().map(|c| result(c, &limits)).collect::<Vec<_>>())).unwrap();
             }
         }
         let x0: Vec<f64> = a.state.parents.iter().map(|m| m.point[0]).collect();

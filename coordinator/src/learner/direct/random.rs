@@ -2,9 +2,9 @@
 //! of every result. The baseline a learner must beat to have learned anything.
 
 use super::Encoding;
-use crate::learner::{Candidate, Learner, LearnerState, Origin, Told};
+use crate::learner::{Candidate, Evaluated, Learner, LearnerState, Origin, Told, in_batch_order};
 use crate::config::ExperimentConfig;
-use protocol::{Body, EvaluationResult, Layout};
+use protocol::{Body, Layout};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -45,9 +45,9 @@ impl Learner for RandomSearch {
             .collect()
     }
 
-    fn tell(&mut self, results: &[EvaluationResult]) -> anyhow::Result<Told> {
-        anyhow::ensure!(results.len() == self.state.asked, "random search was told {} results for a batch of {}", results.len(), self.state.asked);
-        Ok(Told { species: 0 })
+    fn tell(&mut self, told: &[Evaluated<'_>]) -> anyhow::Result<Told> {
+        in_batch_order(told, self.state.asked, "random search")?;
+        Ok(Told::default())
     }
 
     fn state(&self) -> LearnerState {

@@ -4,17 +4,18 @@
 
 pub mod activation;
 pub mod cppn;
+pub mod descent;
 pub mod genome;
 pub mod innovation;
 pub mod population;
 pub mod species;
 pub mod substrate;
 
-use crate::learner::{Candidate, Genotype, Learner, LearnerState, Told};
+use crate::learner::{Candidate, Evaluated, Genotype, Groups, Learner, LearnerState, Told, in_batch_order};
 use crate::config::ExperimentConfig;
 use self::population::Population;
 use self::substrate::Substrate;
-use protocol::{Body, EvaluationResult, Layout};
+use protocol::{Body, Layout};
 
 pub struct HyperNeat {
     population: Population,
@@ -41,16 +42,15 @@ impl Learner for HyperNeat {
             .into_iter()
             .zip(&p.genomes)
             .zip(&p.origins)
-            .map(|((controller, genome), origin)| Candidate { genotype: Genotype::Cppn(genome.clone()), controller, origin: *origin })
+            .map(|((controller, genome), origin)| Candidate { genotype: Genotype::Cppn(genome.clone()), controller, origin: origin.origin() })
             .collect()
     }
 
-    fn tell(&mut self, results: &[EvaluationResult]) -> anyhow::Result<Told> {
-        let n = self.population.genomes.len();
-        anyhow::ensure!(results.len() == n, "HyperNEAT was told {} results for a generation of {n}", results.len());
-        let fitness: Vec<f64> = results.iter().map(EvaluationResult::score).collect();
+    fn tell(&mut self, told: &[Evaluated<'_>]) -> anyhow::Result<Told> {
+        let results = in_batch_order(told, self.population.genomes.len(), "HyperNEAT")?;
+        let fitness: Vec<f64> = results.iter().map(|r| r.score()).collect();
         let species = self.population.select_and_breed(&fitness);
-        Ok(Told { species })
+        Ok(Told { groups: Some(Groups { name: "species", count: species }) })
     }
 
     fn state(&self) -> LearnerState {

@@ -13,7 +13,8 @@ use crate::config::ExperimentConfig;
 use super::cppn::Cppn;
 use super::genome::{FIRST_HIDDEN, Genome, INITIAL_CONNECTIONS};
 use super::innovation::Innovations;
-use crate::learner::{by_fitness, Making, Origin};
+use super::descent::{Descent, Making};
+use crate::learner::by_fitness;
 use super::species::Speciation;
 use super::substrate::Substrate;
 use protocol::CpgParams;
@@ -32,7 +33,7 @@ pub struct Population {
     pub generation: u32,
     pub genomes: Vec<Genome>,
     /// How each genome was made.
-    pub origins: Vec<Origin>,
+    pub origins: Vec<Descent>,
     rng: ChaCha8Rng,
     innovations: Innovations,
     speciation: Speciation,
@@ -45,7 +46,7 @@ impl Population {
         let genomes: Vec<Genome> = (0..config.evolution.population).map(|_| Genome::initial(&mut rng, &config.mutation)).collect();
         let speciation = Speciation::new(&config.species);
         Population {
-            origins: vec![Origin::INITIAL; genomes.len()],
+            origins: vec![Descent::INITIAL; genomes.len()],
             config,
             generation: 0,
             genomes,
@@ -84,11 +85,11 @@ impl Population {
             rank[i] = (r + 1) as f64;
         }
 
-        let (mut next, mut origins): (Vec<Genome>, Vec<Origin>) = order
+        let (mut next, mut origins): (Vec<Genome>, Vec<Descent>) = order
             .iter()
             .rev()
             .take(e.elitism)
-            .map(|&i| (self.genomes[i].clone(), Origin { making: Making::Elite, parents: [Some(i as u32), None], parent_fitness: fitness[i], mutation: None }))
+            .map(|&i| (self.genomes[i].clone(), Descent { making: Making::Elite, parents: [Some(i as u32), None], parent_fitness: fitness[i], mutation: None }))
             .unzip();
 
         // Offspring per species in proportion to mean rank, by largest remainder.
@@ -130,7 +131,7 @@ impl Population {
                     (true, true) => Making::CrossoverMutant,
                 };
                 let second = if crossed { Some(parents[1] as u32) } else { None };
-                origins.push(Origin { making, parents: [Some(parents[0] as u32), second], parent_fitness: fitness[parents[0]], mutation });
+                origins.push(Descent { making, parents: [Some(parents[0] as u32), second], parent_fitness: fitness[parents[0]], mutation });
                 next.push(child);
             }
         }
@@ -227,7 +228,7 @@ pub mod legacy {
         config: ExperimentConfigV3,
         generation: u32,
         genomes: Vec<Genome>,
-        origins: Vec<Origin>,
+        origins: Vec<Descent>,
         rng: ChaCha8Rng,
         innovations: Innovations,
         speciation: Speciation,
@@ -238,7 +239,7 @@ pub mod legacy {
             let origins = p
                 .origins
                 .into_iter()
-                .map(|o| Origin { making: o.making, parents: o.parents, parent_fitness: o.parent_fitness, mutation: None })
+                .map(|o| Descent { making: o.making, parents: o.parents, parent_fitness: o.parent_fitness, mutation: None })
                 .collect();
             PopulationV3 {
                 config: p.config.into(),

@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# Do two coordinator builds learn alike? For each learner, both binaries make the same small
+# fixed-seed run on one local worker, and its config.toml,
+# evaluations.csv and generations.csv are compared, generations.csv without its wall_seconds
+# column. For a change to the coordinator that must not change results (issue 25's refactor).
+#
+#   bench/same-runs.sh OLD_COORDINATOR NEW_COORDINATOR [ROBOT] [GENERATIONS]
+#   e.g. bench/same-runs.sh /tmp/coordinator-before target/release/coordinator gecko7 3
+#
+# Prints one line per learner and exits 1 if any differs.
+set -euo pipefail
+old=$1
+new=$2
+robot=${3:-gecko7}
+generations=${4:-3}
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+# generations.csv with the wall_seconds column cut out, wherever it stands.
+without_wall() {
+    awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "wall_seconds") w = i }
+             { out = ""; for (i = 1; i <= NF; i++) if (i != w) out = out (out == "" ? "" : ",") $i; print out }' "$1"
+}
+differ=0
+for learner in hyperneat random cmaes nsga2 bo; do
+    for side in old new; do
+        bin=$old; [ $side = new ] && bin=$new
+        "$bin" run "$robot" --target 20 --seed 7 --learner "$learner" --generations "$generations" --population 10 \
+            --duration 10 --local-workers 1 --out "$work/$side-$learner" >/dev/null 2>"$work/$side-$learner.log" \
+            || { echo "$learner: the $side build's run failed:" >&2; cat "$work/$side-$learner.log" >&2; exit 2; }
+    done
+    a=$(ls -d "$work/old-$learner"/*/) b=$(ls -d "$work/new-$learner"/*/)
+    if cmp -s "$a/config.toml" "$b/config.toml" && cmp -s "$a/evaluations.csv" "$b/evaluations.csv" \
+        && cmp -s <(without_wall "$a/generations.csv") <(without_wall "$b/generations.csv"); then
+        echo "$learner: identical ($(( $(wc -l < "$a/evaluations.csv") - 1 )) evaluations)"
+    else
+        echo "$learner: DIFFERENT"
+        differ=1
+    fi
+done
+exit $differ
