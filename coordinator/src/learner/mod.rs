@@ -13,6 +13,7 @@
 //! which is part of its state; so the same seed and results give the same batches, and a
 //! restored state continues exactly.
 
+pub mod body;
 pub mod direct;
 pub mod hyperneat;
 
