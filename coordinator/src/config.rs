@@ -264,6 +264,11 @@ pub enum LearnerName {
 }
 
 impl LearnerName {
+    /// The learner of a newborn body's infancy unless told otherwise (`coordinator evolve`):
+    /// BO, which reached HyperNEAT's 1,000-evaluation quality in 42-85 evaluations
+    /// (docs/results/learners).
+    pub const INFANCY: LearnerName = LearnerName::Bo;
+
     pub fn name(self) -> &'static str {
         match self {
             LearnerName::Hyperneat => "hyperneat",

@@ -19,8 +19,10 @@
 //! * [`config`]: every learner parameter, and how a run gets its evaluations.
 //!
 //! **Invariant:** the algorithm modules do no IO.
+pub mod cli;
 pub mod cluster;
 pub mod config;
+pub mod evolve;
 pub mod evaluator;
 pub mod learner;
 pub mod report;

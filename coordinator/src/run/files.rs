@@ -31,14 +31,14 @@ pub(super) fn evaluation_row(g: &Batch, i: usize, facts: &EvaluationFacts) -> St
     }
 }
 
-pub(super) fn write(path: &Path, text: &str) -> anyhow::Result<()> {
+pub(crate) fn write(path: &Path, text: &str) -> anyhow::Result<()> {
     worker::output::write_atomic(path, text).with_context(|| format!("writing {}", path.display()))
 }
 
 /// Opens a CSV for appending after its header and its first `keep` rows (a fresh file when
 /// `keep` is 0); a file with fewer rows than that is damaged. Rows under an older header,
 /// one that `header` extends by columns at the end, get those columns empty.
-pub(super) fn open(path: &Path, header: &str, keep: usize) -> anyhow::Result<std::io::BufWriter<std::fs::File>> {
+pub(crate) fn open(path: &Path, header: &str, keep: usize) -> anyhow::Result<std::io::BufWriter<std::fs::File>> {
     let mut text = format!("{header}\n");
     if keep > 0 {
         let old = std::fs::read_to_string(path).with_context(|| format!("reading {} to resume", path.display()))?;

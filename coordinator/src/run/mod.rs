@@ -12,7 +12,7 @@
 mod best;
 mod cache;
 mod checkpoint;
-mod files;
+pub(crate) mod files;
 mod sources;
 mod summary;
 

@@ -83,70 +83,94 @@ impl Progress for Publishing<'_> {
 /// Runs every planned run to its end (or until `stop`), all at once. One result per run, in
 /// order; a run that fails does not stop the others.
 pub fn run_all(runs: &[PlannedRun], backend: &Backend, observer: &dyn Observer, stop: &AtomicBool) -> anyhow::Result<Vec<anyhow::Result<RunOutcome>>> {
-    let cluster = match backend {
-        Backend::InProcess { .. } => None,
-        Backend::Cluster(options) => Some(Cluster::start(options.clone()).context("starting the evaluation cluster")?),
-    };
-    // In process, every run's simulations take turns in one pool of `threads` slots, however
-    // many runs there are.
-    let slots = match backend {
-        Backend::InProcess { threads } => Some(crate::evaluator::Slots::new(LocalEvaluator::resolve(*threads))),
-        Backend::Cluster(_) => None,
-    };
-    let mut evaluators: Vec<Box<dyn Evaluator + Send>> = Vec::new();
-    for run in runs {
-        std::fs::create_dir_all(&run.out).with_context(|| format!("creating {}", run.out.display()))?;
-        if run.resume {
-            prune_dispatch_log(&run.out)?;
-        }
-        evaluators.push(match (&cluster, &slots) {
-            (Some(c), _) => Box::new(c.evaluator(&run.name, Some(&run.out.join("dispatch.csv")), run.resume)?),
-            (None, Some(slots)) => Box::new(LocalEvaluator::sharing(slots)),
-            (None, None) => unreachable!("the cluster was started above"),
-        });
+    let pool = Pool::start(backend)?;
+    let outcomes = pool.run_all(runs, observer, stop);
+    pool.shutdown();
+    outcomes
+}
+
+/// The evaluators that runs share: the cluster, or slots in this process. Started once, it
+/// serves batch after batch of runs (a body evolution's generations) with the same workers.
+pub struct Pool {
+    cluster: Option<Cluster>,
+    slots: Option<crate::evaluator::Slots>,
+}
+
+impl Pool {
+    pub fn start(backend: &Backend) -> anyhow::Result<Pool> {
+        Ok(match backend {
+            Backend::InProcess { threads } => Pool { cluster: None, slots: Some(crate::evaluator::Slots::new(LocalEvaluator::resolve(*threads))) },
+            Backend::Cluster(options) => Pool { cluster: Some(Cluster::start(options.clone()).context("starting the evaluation cluster")?), slots: None },
+        })
     }
-    let done = AtomicBool::new(false);
-    let outcomes = std::thread::scope(|s| {
-        if let Some(c) = &cluster {
-            let done = &done;
-            s.spawn(move || {
-                while !done.load(Ordering::SeqCst) {
-                    observer.cluster(&c.status());
-                    std::thread::sleep(Duration::from_millis(500));
-                }
-                observer.cluster(&c.status());
+
+    /// The cluster's state (None in process).
+    pub fn status(&self) -> Option<ClusterStatus> {
+        self.cluster.as_ref().map(Cluster::status)
+    }
+
+    /// Runs every planned run to its end (or until `stop`), all at once, on this pool. One
+    /// result per run, in order; a run that fails does not stop the others.
+    pub fn run_all(&self, runs: &[PlannedRun], observer: &dyn Observer, stop: &AtomicBool) -> anyhow::Result<Vec<anyhow::Result<RunOutcome>>> {
+        let mut evaluators: Vec<Box<dyn Evaluator + Send>> = Vec::new();
+        for run in runs {
+            std::fs::create_dir_all(&run.out).with_context(|| format!("creating {}", run.out.display()))?;
+            if run.resume {
+                prune_dispatch_log(&run.out)?;
+            }
+            evaluators.push(match (&self.cluster, &self.slots) {
+                (Some(c), _) => Box::new(c.evaluator(&run.name, Some(&run.out.join("dispatch.csv")), run.resume)?),
+                // In process, every run's simulations take turns in one pool of slots, however
+                // many runs there are.
+                (None, Some(slots)) => Box::new(LocalEvaluator::sharing(slots)),
+                (None, None) => unreachable!("a pool has a cluster or slots"),
             });
         }
-        let handles: Vec<_> = runs
-            .iter()
-            .zip(evaluators.iter_mut())
-            .enumerate()
-            .map(|(i, (run, evaluator))| {
-                let cluster = cluster.as_ref();
+        let done = AtomicBool::new(false);
+        let cluster = self.cluster.as_ref();
+        let outcomes = std::thread::scope(|s| {
+            if let Some(c) = cluster {
+                let done = &done;
                 s.spawn(move || {
-                    let inner = observer.run(i);
-                    let mut progress: Box<dyn Progress> = match cluster {
-                        Some(c) => Box::new(Publishing { inner, cluster: c, run: &run.name }),
-                        None => inner,
-                    };
-                    let go = if run.resume { crate::run::resume } else { crate::run::run };
-                    let outcome = go(&run.config, &run.body, &run.out, evaluator.as_mut(), progress.as_mut(), stop).with_context(|| format!("run {}", run.name))?;
-                    // The run writes data; its figures are drawn from that data, here.
-                    crate::report::plots::draw_all(&run.out, &outcome.summaries, &outcome.champions, &run.config).with_context(|| format!("the figures of run {}", run.name))?;
-                    Ok(outcome)
+                    while !done.load(Ordering::SeqCst) {
+                        observer.cluster(&c.status());
+                        std::thread::sleep(Duration::from_millis(500));
+                    }
+                    observer.cluster(&c.status());
+                });
+            }
+            let handles: Vec<_> = runs
+                .iter()
+                .zip(evaluators.iter_mut())
+                .enumerate()
+                .map(|(i, (run, evaluator))| {
+                    s.spawn(move || {
+                        let inner = observer.run(i);
+                        let mut progress: Box<dyn Progress> = match cluster {
+                            Some(c) => Box::new(Publishing { inner, cluster: c, run: &run.name }),
+                            None => inner,
+                        };
+                        let go = if run.resume { crate::run::resume } else { crate::run::run };
+                        let outcome = go(&run.config, &run.body, &run.out, evaluator.as_mut(), progress.as_mut(), stop).with_context(|| format!("run {}", run.name))?;
+                        // The run writes data; its figures are drawn from that data, here.
+                        crate::report::plots::draw_all(&run.out, &outcome.summaries, &outcome.champions, &run.config).with_context(|| format!("the figures of run {}", run.name))?;
+                        Ok(outcome)
+                    })
                 })
-            })
-            .collect();
-        let outcomes: Vec<anyhow::Result<RunOutcome>> =
-            handles.into_iter().map(|h| h.join().unwrap_or_else(|_| Err(anyhow::anyhow!("a run's thread panicked")))).collect();
-        done.store(true, Ordering::SeqCst);
-        outcomes
-    });
-    drop(evaluators);
-    if let Some(c) = cluster {
-        c.shutdown();
+                .collect();
+            let outcomes: Vec<anyhow::Result<RunOutcome>> =
+                handles.into_iter().map(|h| h.join().unwrap_or_else(|_| Err(anyhow::anyhow!("a run's thread panicked")))).collect();
+            done.store(true, Ordering::SeqCst);
+            outcomes
+        });
+        Ok(outcomes)
     }
-    Ok(outcomes)
+
+    pub fn shutdown(self) {
+        if let Some(c) = self.cluster {
+            c.shutdown();
+        }
+    }
 }
 
 /// Before a resume: drops the dispatch rows of generations the checkpoint does not hold

@@ -1,0 +1,202 @@
+//! Progress bars for runs and the cluster, and launching planned runs with them.
+
+use anyhow::Context;
+use crate::cluster::ClusterStatus;
+use crate::config::ExperimentConfig;
+use crate::run::{GenerationSummary, Progress};
+use crate::suite::launch::{self, Backend, Observer, PlannedRun};
+use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
+use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// One progress bar per run (up to 16 runs), one for all runs together, and a line for the
+/// cluster.
+struct Bars {
+    runs: Vec<Option<ProgressBar>>,
+    total: ProgressBar,
+    cluster: ProgressBar,
+}
+
+/// Above this many runs, only the whole and the cluster are shown.
+const RUN_BARS: usize = 16;
+
+impl Bars {
+    fn new(runs: &[PlannedRun], generations: u32) -> Bars {
+        let multi = MultiProgress::new();
+        let style = ProgressStyle::with_template("{prefix:24} gen {pos:>3}/{len} [{bar:25}] {elapsed_precise} ETA {eta_precise}  {msg}")
+            .expect("a valid template")
+            .progress_chars("=> ");
+        let runs_bars = runs
+            .iter()
+            .map(|r| {
+                (runs.len() <= RUN_BARS).then(|| {
+                    let bar = multi.add(ProgressBar::new(generations as u64));
+                    bar.set_style(style.clone());
+                    bar.set_prefix(r.name.clone());
+                    bar
+                })
+            })
+            .collect();
+        // Generations already done by resumed runs count as done.
+        let done: u64 = runs
+            .iter()
+            .filter(|r| r.resume)
+            .filter_map(|r| crate::run::Checkpoint::read(&r.out.join(crate::run::CHECKPOINT)).ok().flatten())
+            .map(|c| c.done as u64)
+            .sum();
+        let total = ProgressBar::new(runs.len() as u64 * generations as u64);
+        total.set_position(done);
+        total.reset_eta();
+        if runs.len() > 1 {
+            multi.add(total.clone());
+        }
+        total.set_style(
+            ProgressStyle::with_template("{prefix:24} gen {pos:>6}/{len} [{bar:25}] {elapsed_precise} ETA {eta_precise}  {msg}")
+                .expect("a valid template")
+                .progress_chars("=> "),
+        );
+        total.set_prefix(format!("all {} runs", runs.len()));
+        let cluster = multi.add(ProgressBar::new_spinner());
+        cluster.set_style(ProgressStyle::with_template("{msg}").expect("a valid template"));
+        Bars { runs: runs_bars, total, cluster }
+    }
+
+    fn finish(&self) {
+        for b in self.runs.iter().flatten() {
+            b.finish();
+        }
+        self.total.finish();
+        self.cluster.finish();
+    }
+}
+
+struct RunBar {
+    run: Option<ProgressBar>,
+    total: ProgressBar,
+}
+
+impl Progress for RunBar {
+    fn generation(&mut self, s: &GenerationSummary, best_ever: f64) {
+        self.total.inc(1);
+        if let Some(bar) = &self.run {
+            bar.set_position(s.generation as u64 + 1);
+            // Evaluations served from the run's own results need no simulation.
+            let cached = s.evaluations.saturating_sub(s.simulations);
+            bar.set_message(format!(
+                "best {:.4} (ever {best_ever:.4})  δ {:.1}°  distProjection {:.3} m  species {}  simulations {} (cached {cached})",
+                s.best_fitness, s.best_delta_deg, s.best_dist_projection, s.species, s.simulations
+            ));
+        }
+    }
+}
+
+impl Observer for Bars {
+    fn run(&self, index: usize) -> Box<dyn Progress + '_> {
+        Box::new(RunBar { run: self.runs[index].clone(), total: self.total.clone() })
+    }
+
+    fn cluster(&self, s: &ClusterStatus) {
+        let waiting = if s.workers == 0 { "  (waiting for workers)" } else { "" };
+        let checked = match (s.verified, s.mismatches) {
+            (0, _) => String::new(),
+            (v, 0) => format!("  checked {v}"),
+            (v, m) => format!("  checked {v}, WRONG {m} (workers quarantined {}, results redone {})", s.quarantined, s.redone),
+        };
+        // A slot back after a missed deadline says a worker was paused (swapping, stopped).
+        let resumed = if s.resumed == 0 { String::new() } else { format!("  slots back after a pause {}", s.resumed) };
+        self.cluster.set_message(format!(
+            "workers {} ({} slots)  busy {}  queued {}  {:.1} evaluations/s  done {}  re-queued {}  dropped {}{resumed}{checked}{waiting}",
+            s.workers,
+            s.slots,
+            s.busy,
+            s.queued,
+            s.per_second,
+            s.completed,
+            s.requeued,
+            s.duplicates + s.rejected
+        ));
+    }
+}
+
+/// A flag that the first Ctrl-C (SIGINT) sets, so work stops after the batch in flight; the
+/// second quits at once.
+pub(super) fn stop_on_ctrl_c() -> anyhow::Result<Arc<AtomicBool>> {
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    ctrlc::set_handler(move || {
+        if flag.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+        eprintln!("\ncoordinator: stopping after the batch in flight (Ctrl-C again to quit at once)");
+    })
+    .context("installing the Ctrl-C handler")?;
+    Ok(stop)
+}
+
+/// Runs every planned run at once with progress bars, prints a line per run, and says how it
+/// ended: 0 all done, 130 stopped by Ctrl-C, 2 a run failed.
+pub(super) fn launch_runs(runs: &[PlannedRun], backend: &Backend, experiment: &ExperimentConfig, out: &std::path::Path) -> anyhow::Result<ExitCode> {
+    let stop = stop_on_ctrl_c()?;
+    let generations = experiment.evolution.generations;
+    let how = match backend {
+        Backend::InProcess { threads } => format!("{threads} threads in this process"),
+        Backend::Cluster(o) => format!(
+            "{} local worker slots{}, cluster {:?}",
+            o.local_workers,
+            if o.listen.is_empty() { String::new() } else { format!(", remote workers on {}", o.listen.join(" ")) },
+            o.cluster
+        ),
+    };
+    let mut seeds: Vec<u64> = runs.iter().map(|r| r.config.seed).collect();
+    seeds.sort_unstable();
+    seeds.dedup();
+    let seeds = seeds.iter().map(u64::to_string).collect::<Vec<_>>().join(",");
+    eprintln!(
+        "coordinator: {} run(s) of {} generations × {}, seed {seeds}, on {how} -> {}",
+        runs.len(),
+        generations,
+        experiment.evolution.population,
+        out.display()
+    );
+    let bars = Bars::new(runs, generations);
+    let outcomes = launch::run_all(runs, backend, &bars, &stop)?;
+    bars.finish();
+    let mut failed = false;
+    let mut interrupted = false;
+    for (r, outcome) in runs.iter().zip(outcomes) {
+        match outcome {
+            Err(e) => {
+                failed = true;
+                eprintln!("coordinator: {e:#}");
+            }
+            Ok(outcome) => {
+                interrupted |= outcome.interrupted;
+                if let (Some(a), Some(b)) = (outcome.summaries.first(), outcome.summaries.last()) {
+                    println!(
+                        "{}: generation 0 best {:.4} (δ {:.1}°), generation {} best {:.4} (δ {:.1}°, distProjection {:.3} m); {} evaluations ({} simulated, the rest cached) in {:.0} s{} -> {}",
+                        r.name,
+                        a.best_fitness,
+                        a.best_delta_deg,
+                        b.generation,
+                        b.best_fitness,
+                        b.best_delta_deg,
+                        b.best_dist_projection,
+                        b.evaluations,
+                        b.simulations,
+                        b.wall_seconds,
+                        if outcome.interrupted { " (stopped early)" } else { "" },
+                        r.out.display()
+                    );
+                }
+            }
+        }
+    }
+    Ok(if failed {
+        ExitCode::from(2)
+    } else if interrupted {
+        ExitCode::from(130)
+    } else {
+        ExitCode::SUCCESS
+    })
+}

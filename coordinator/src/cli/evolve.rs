@@ -1,0 +1,189 @@
+//! `coordinator evolve`: bodies that evolve, each newborn learning in its infancy.
+
+use super::args::{ClusterArgs, LearnerArgs, Shorter};
+use super::bars::stop_on_ctrl_c;
+use crate::cluster::ClusterStatus;
+use crate::config::{EvaluationConfig, LearnerName};
+use crate::evolve::{EvolveConfig, EvolveObserver, GenerationRow, Inheritance};
+use crate::learner::body::EvolutionSettings;
+use crate::run::{GenerationSummary, Progress};
+use crate::suite::launch::{Observer, Pool};
+use anyhow::{Context, bail};
+use clap::Args;
+use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// `coordinator evolve`: see its help.
+#[derive(Args)]
+pub(super) struct EvolveArgs {
+    /// Target direction(s) in degrees; a body learns once per target, and its fitness is the
+    /// mean of what it learned.
+    #[arg(long, allow_hyphen_values = true, value_delimiter = ',', required = true)]
+    target: Vec<f64>,
+    /// μ: the bodies that survive each generation, and the random bodies of generation 0.
+    #[arg(long, default_value_t = 20)]
+    bodies: usize,
+    /// λ: the newborns of each later generation.
+    #[arg(long, default_value_t = 10)]
+    offspring: usize,
+    /// Generations, counting the random bodies as generation 0 (15: the initial bodies and
+    /// 14 generations of newborns).
+    #[arg(long, default_value_t = 15)]
+    body_generations: u32,
+    /// Evaluations of each newborn's learner, per target (its infancy).
+    #[arg(long, default_value_t = 50)]
+    infancy_evaluations: usize,
+    /// What a newborn's learner starts from: darwinian, from scratch (only the body is
+    /// inherited); lamarckian (not built yet), from what its fitter parent learned.
+    #[arg(long, value_enum, default_value = "darwinian")]
+    inheritance: Inheritance,
+    /// The evolution's one seed (bodies, and every infancy's seed, derived per body and target).
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Seconds per evaluation after settling (default: the sim profile's, 60).
+    #[arg(long)]
+    duration: Option<f64>,
+    /// The learner of every infancy: default bo (without --config), the most sample-efficient
+    /// of the five in docs/results/learners. Also: `--set evolution.KEY=VALUE` changes the
+    /// body evolution's settings (e.g. evolution.crossover_rate=0.3,
+    /// evolution.operators.limits.max_modules=12).
+    #[command(flatten)]
+    settings: LearnerArgs,
+    /// The evolution's folder: evolve.toml, evolution.bin, bodies.csv, generations.csv,
+    /// infancy/ (a run folder per newborn and target) and best/.
+    #[arg(long)]
+    out: PathBuf,
+    /// Continue the evolution in OUT from its checkpoint (and each infancy from its own): the
+    /// result is the same as an evolution never interrupted.
+    #[arg(long)]
+    resume: bool,
+    /// Simulate every evaluation (see `run --no-cache`).
+    #[arg(long)]
+    no_cache: bool,
+    #[command(flatten)]
+    cluster: ClusterArgs,
+}
+
+pub(super) fn evolve(args: EvolveArgs) -> anyhow::Result<ExitCode> {
+    let mut evolution = EvolutionSettings { bodies: args.bodies, offspring: args.offspring, body_generations: args.body_generations, ..Default::default() };
+    let mut settings = args.settings;
+    if settings.learner.is_none() && settings.config.is_none() {
+        settings.learner = Some(LearnerName::INFANCY);
+    }
+    let (experiment, profile) = settings.resolve(&Shorter::duration_only(args.duration), &mut |assignment, rest| match assignment.split_once('.') {
+        Some(("evolution", _)) => {
+            evolution = protocol::settings::set(&evolution, rest).map_err(anyhow::Error::msg)?;
+            Ok(())
+        }
+        _ => bail!("`--set {assignment}`: the key starts with experiment., profile. or evolution. (e.g. evolution.crossover_rate=0.3)"),
+    })?;
+    let config = EvolveConfig {
+        seed: args.seed,
+        targets: args.target,
+        infancy_evaluations: args.infancy_evaluations,
+        inheritance: args.inheritance,
+        evolution,
+        experiment,
+        profile,
+        evaluation: EvaluationConfig { cache: !args.no_cache },
+    };
+    config.validate().context("the evolve config")?;
+    let name = args.out.file_name().map_or("evolve".into(), |n| n.to_string_lossy().into_owned());
+    let backend = args.cluster.backend(&name)?;
+    let stop = stop_on_ctrl_c()?;
+    let infancy = config.infancy_experiment();
+    eprintln!(
+        "coordinator: evolving {} bodies (+{} a generation) over {} generations, {} learning {} evaluations per body and target ({} generations of {}), targets {:?}, seed {} -> {}",
+        config.evolution.bodies,
+        config.evolution.offspring,
+        config.evolution.body_generations,
+        infancy.learner.title(),
+        config.infancy_evaluations,
+        infancy.evolution.generations,
+        infancy.evolution.population,
+        config.targets,
+        config.seed,
+        args.out.display()
+    );
+    let bars = EvolveBars::new(config.evolution.body_generations);
+    let pool = Pool::start(&backend)?;
+    let outcome = crate::evolve::evolve(&config, &args.out, &pool, &bars, &stop, args.resume);
+    pool.shutdown();
+    bars.finish();
+    let outcome = outcome?;
+    match outcome.best {
+        Some((id, fitness)) => println!(
+            "{} generations, {} evaluations; best body b{id:05}, learned fitness {fitness:.4} -> {}",
+            outcome.generations,
+            outcome.evaluations,
+            args.out.join("best").display()
+        ),
+        None => println!("{} generations, {} evaluations; no body has a fitness yet", outcome.generations, outcome.evaluations),
+    }
+    Ok(if outcome.interrupted { ExitCode::from(130) } else { ExitCode::SUCCESS })
+}
+
+/// The generations, the infancies' batches, and the cluster.
+struct EvolveBars {
+    generations: ProgressBar,
+    batches: ProgressBar,
+    cluster: ProgressBar,
+}
+
+impl EvolveBars {
+    fn new(generations: u32) -> EvolveBars {
+        let multi = MultiProgress::new();
+        let bar = multi.add(ProgressBar::new(generations as u64));
+        bar.set_style(ProgressStyle::with_template("body generation {pos:>3}/{len} [{bar:25}] {elapsed_precise} ETA {eta_precise}  {msg}").expect("a valid template").progress_chars("=> "));
+        let batches = multi.add(ProgressBar::new_spinner());
+        batches.set_style(ProgressStyle::with_template("  infancy batches done {pos}  {msg}").expect("a valid template"));
+        let cluster = multi.add(ProgressBar::new_spinner());
+        cluster.set_style(ProgressStyle::with_template("  {msg}").expect("a valid template"));
+        EvolveBars { generations: bar, batches, cluster }
+    }
+
+    fn finish(&self) {
+        self.generations.finish();
+        self.batches.finish();
+        self.cluster.finish();
+    }
+}
+
+struct BatchTick(ProgressBar);
+
+impl Progress for BatchTick {
+    fn generation(&mut self, _summary: &GenerationSummary, _best_ever: f64) {
+        self.0.inc(1);
+    }
+}
+
+impl Observer for EvolveBars {
+    fn run(&self, _index: usize) -> Box<dyn Progress + '_> {
+        Box::new(BatchTick(self.batches.clone()))
+    }
+
+    fn cluster(&self, s: &ClusterStatus) {
+        self.cluster.set_message(format!("workers {} ({} slots)  busy {}  queued {}  {:.1} evaluations/s  done {}", s.workers, s.slots, s.busy, s.queued, s.per_second, s.completed));
+    }
+}
+
+impl EvolveObserver for EvolveBars {
+    fn learning(&self, generation: u32, newborns: usize) {
+        self.generations.set_position(generation as u64);
+        self.batches.set_message(format!("generation {generation}: {newborns} newborns learning"));
+    }
+
+    fn generation(&self, row: &GenerationRow) {
+        self.generations.set_position(row.generation as u64 + 1);
+        self.generations.set_message(format!(
+            "best {:.4} (b{:05})  mean {:.4}  population {}  newborns without fitness {}  evaluations {}",
+            row.best_fitness,
+            row.best_body.unwrap_or(0),
+            row.mean_fitness,
+            row.population,
+            row.newborns_without_fitness,
+            row.evaluations
+        ));
+    }
+}

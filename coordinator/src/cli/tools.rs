@@ -1,0 +1,194 @@
+//! The commands that read run folders or measure: `report`, `view`, `bench`, `compare`,
+//! `replay`.
+
+use super::args::{ClusterArgs, sim_profile};
+use anyhow::{Context, bail};
+use clap::Args;
+use crate::suite::launch::Backend;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// `coordinator report`: see its help.
+#[derive(Args)]
+pub(super) struct ReportArgs {
+    /// A suite folder (or any folder of run folders).
+    dir: PathBuf,
+    /// Where a suite compares learners: the learner whose final best the others are
+    /// measured against (the evaluations each needs to reach 50% and 90% of it).
+    #[arg(long, value_enum, default_value = "hyperneat")]
+    reference: crate::config::LearnerName,
+}
+
+pub(super) fn report(args: ReportArgs) -> anyhow::Result<ExitCode> {
+    let ReportArgs { dir, reference } = args;
+    let r = crate::report::write(&dir, &crate::report::ReportOptions { reference })?;
+    println!("{} of {} runs complete -> {}", r.complete, r.runs, r.dir.join("index.html").display());
+    for (name, done, of) in &r.partial {
+        println!("  in progress or interrupted: {name} ({done}/{of} generations)");
+    }
+    for name in &r.missing {
+        println!("  not started: {name}");
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `coordinator view`: see its help.
+#[derive(Args)]
+pub(super) struct ViewArgs {
+    /// A run's best/ folder (or the run folder).
+    best: PathBuf,
+    /// Where to write it (default BEST/viewer.html).
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+pub(super) fn view(args: ViewArgs) -> anyhow::Result<ExitCode> {
+    let ViewArgs { best, out } = args;
+    let v = crate::report::viewer::write(&best, out.as_deref())?;
+    println!("{} frames of {} boxes -> {}", v.frames, v.parts, v.file.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `coordinator bench`: see its help.
+#[derive(Args)]
+pub(super) struct BenchArgs {
+    /// A built-in robot name or the path of a robot file.
+    #[arg(default_value = "spider9")]
+    robot: String,
+    /// Evaluations per round.
+    #[arg(long, default_value_t = 100)]
+    jobs: usize,
+    /// Rounds; the median round's rate is reported.
+    #[arg(long, default_value_t = 3)]
+    rounds: usize,
+    /// Seconds per evaluation after settling (default: the sim profile's, 60).
+    #[arg(long)]
+    duration: Option<f64>,
+    /// A sim profile TOML file (`worker profile` prints the default); --duration
+    /// overrides its duration.
+    #[arg(long, value_name = "FILE.toml")]
+    profile: Option<PathBuf>,
+    /// Local workers answer at once without simulating.
+    #[arg(long)]
+    noop: bool,
+    /// Wait for this many worker slots before timing (default: the local workers', or 1).
+    #[arg(long)]
+    min_slots: Option<usize>,
+    #[command(flatten)]
+    cluster: ClusterArgs,
+}
+
+pub(super) fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
+    let BenchArgs { robot, jobs, rounds, duration, profile, noop, min_slots, cluster } = args;
+    let Backend::Cluster(options) = cluster.backend("bench")? else {
+        bail!("--in-process does not use the cluster: bench measures the cluster");
+    };
+    if jobs == 0 || rounds == 0 {
+        bail!("--jobs and --rounds must be at least 1");
+    }
+    let body = protocol::robot_file::load(&robot)?;
+    let mut profile = sim_profile(profile.as_deref())?;
+    if let Some(d) = duration {
+        profile.timing.duration_seconds = d;
+    }
+    profile.validate()?;
+    let min_slots = min_slots.unwrap_or(options.local_workers.max(1));
+    let (simulator, fingerprint) = worker::serve::simulation(noop);
+    let setup = crate::cluster::bench::BenchSetup { options, simulator, fingerprint, body, profile: profile.clone(), jobs, rounds, min_slots };
+    let told = std::cell::Cell::new(false);
+    let report = crate::cluster::bench::run(setup, &|slots| {
+        if !told.replace(true) {
+            eprintln!("coordinator: waiting for {min_slots} worker slots ({slots} so far)");
+        }
+    })?;
+    let rates: Vec<String> = report.rates.iter().map(|r| format!("{r:.1}")).collect();
+    println!(
+        "{robot}, {} s evaluations{}, {} workers with {} slots: {rounds} rounds of {jobs}: {} evaluations/s; median {:.1} µs per evaluation",
+        profile.timing.duration_seconds,
+        if noop { " (no-op simulation)" } else { "" },
+        report.workers,
+        report.slots,
+        rates.join(" "),
+        report.seconds_per_evaluation * 1e6
+    );
+    println!("payloads per evaluation: job {} bytes, result {} bytes (postcard, before Zenoh's framing)", report.job_bytes, report.result_bytes);
+    println!(
+        "results delivered {} for {} jobs sent ({}); duplicates dropped {}, jobs re-queued {}, replies or tokens refused {}",
+        report.accepted,
+        report.sent,
+        if report.accepted == report.sent && report.duplicates == 0 { "each exactly once" } else { "NOT each exactly once" },
+        report.duplicates,
+        report.requeued,
+        report.rejected
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `coordinator compare`: see its help.
+#[derive(Args)]
+pub(super) struct CompareArgs {
+    /// Run folders written by `coordinator run` (or suites' run folders).
+    #[arg(required = true)]
+    dirs: Vec<PathBuf>,
+    /// The window's first generation.
+    #[arg(long, default_value_t = 80)]
+    from: u32,
+    /// The window's last generation (default: each run's last).
+    #[arg(long)]
+    to: Option<u32>,
+    /// How many trailing components of a folder name its row.
+    #[arg(long, default_value_t = 2)]
+    name_depth: usize,
+    /// Also draw FIGURE.png and FIGURE.svg: every run's mean δ per generation (the
+    /// paper's Fig. 4) in one chart, with the share of movers below.
+    #[arg(long, value_name = "FIGURE")]
+    figure: Option<PathBuf>,
+}
+
+pub(super) fn compare(args: CompareArgs) -> anyhow::Result<ExitCode> {
+    let CompareArgs { dirs, from, to, name_depth, figure } = args;
+    let windows = dirs.iter().map(|d| crate::report::compare::window(d, from, to)).collect::<anyhow::Result<Vec<_>>>()?;
+    print!("{}", crate::report::compare::markdown(&windows, name_depth));
+    if let Some(made_by) = crate::report::compare::made_by_markdown(&windows, name_depth) {
+        print!("\n{made_by}");
+    }
+    if let Some(figure) = figure {
+        let lines = windows
+            .iter()
+            .map(|w| crate::report::compare::delta_line(&w.dir, crate::report::compare::row_name(&w.dir, name_depth)))
+            .collect::<anyhow::Result<Vec<_>>>()?;
+        let dir = figure.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+        let name = figure.file_name().context("--figure needs a file name")?.to_string_lossy();
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        crate::report::plots::delta_by_target(dir, &name, &lines, "Mean δ of the population")?;
+        println!("wrote {}.png and .svg", figure.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `coordinator replay`: see its help.
+#[derive(Args)]
+pub(super) struct ReplayArgs {
+    /// A run folder written by `coordinator run`.
+    dir: PathBuf,
+}
+
+pub(super) fn replay(args: ReplayArgs) -> anyhow::Result<ExitCode> {
+    let ReplayArgs { dir } = args;
+    let r = crate::run::replay(&dir)?;
+    if r.exact() {
+        println!("{}: the best controller reproduces fitness {} exactly, trajectory identical", dir.display(), r.stored_fitness);
+        Ok(ExitCode::SUCCESS)
+    } else {
+        println!(
+            "{}: MISMATCH: stored fitness {} ({:016x}), replayed {} ({:016x}), trajectory {}",
+            dir.display(),
+            r.stored_fitness,
+            r.stored_fitness.to_bits(),
+            r.replayed_fitness,
+            r.replayed_fitness.to_bits(),
+            if r.trajectory_identical { "identical" } else { "different" }
+        );
+        Ok(ExitCode::from(1))
+    }
+}

@@ -1,0 +1,186 @@
+//! An evolution's files: its config, checkpoint, CSVs and best body.
+
+use super::{EvolveConfig, descriptors, infancy_folder};
+use crate::learner::body::{BodyEvolution, EvolutionSettings};
+use crate::run::files::{open, write};
+use anyhow::{Context, bail};
+use serde::{Deserialize, Serialize};
+use std::io::Write;
+use std::path::Path;
+
+const CONFIG: &str = "evolve.toml";
+const CHECKPOINT: &str = "evolution.bin";
+const MAGIC: &[u8] = b"dirloco-evolution/1\n";
+const BODIES_HEADER: &str = "generation,id,born,parent1,parent2,operator,modules,hinges,limbs,extremities,symmetry,coverage,proportion,fitness,delta_deg,dist_projection_m,learning_gain,evaluations,survived";
+const GENERATIONS_HEADER: &str = "generation,best_fitness,mean_fitness,best_body,population,newborns,newborns_without_fitness,evaluations,wall_seconds";
+
+/// Writes `evolve.toml`; on a resume, refuses a config that differs from the stored one, and
+/// without one, refuses a folder that holds an evolution.
+pub(super) fn config(out: &Path, config: &EvolveConfig, resume: bool) -> anyhow::Result<()> {
+    let path = out.join(CONFIG);
+    if let Ok(text) = std::fs::read_to_string(&path) {
+        if !resume {
+            bail!("{} already holds an evolution; add --resume to continue it, or choose another --out", out.display());
+        }
+        let stored: EvolveConfig = toml::from_str(&text).with_context(|| format!("{} is not an evolve config this coordinator reads", path.display()))?;
+        if let Some(difference) = crate::run::first_difference(&toml::Value::try_from(&stored)?, &toml::Value::try_from(config)?, "") {
+            bail!("cannot resume {}: the config differs from the stored one: {difference}", out.display());
+        }
+    }
+    write(&path, &toml::to_string(config)?)
+}
+
+/// What an evolution continues from.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub(super) struct Checkpoint {
+    pub state: BodyEvolution,
+    /// Rows of `bodies.csv` and `generations.csv` the state covers.
+    pub rows: (usize, usize),
+    pub evaluations: usize,
+    pub wall_seconds: f64,
+    /// The last generation is done.
+    pub finished: bool,
+}
+
+impl Checkpoint {
+    pub fn new(state: BodyEvolution) -> Checkpoint {
+        Checkpoint { state, rows: (0, 0), evaluations: 0, wall_seconds: 0.0, finished: false }
+    }
+
+    pub fn read(out: &Path) -> anyhow::Result<Option<Checkpoint>> {
+        let path = out.join(CHECKPOINT);
+        let bytes = match std::fs::read(&path) {
+            Ok(b) => b,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+            Err(e) => return Err(e).with_context(|| format!("reading {}", path.display())),
+        };
+        let body = bytes.strip_prefix(MAGIC).with_context(|| format!("{} is not an evolution checkpoint of this version", path.display()))?;
+        Ok(Some(postcard::from_bytes(body).with_context(|| format!("{} is damaged", path.display()))?))
+    }
+
+    pub fn write(&self, out: &Path) -> anyhow::Result<()> {
+        let mut bytes = MAGIC.to_vec();
+        bytes.extend(postcard::to_stdvec(self).context("encoding the evolution checkpoint")?);
+        let path = out.join(CHECKPOINT);
+        worker::output::write_atomic_bytes(&path, &bytes).with_context(|| format!("writing {}", path.display()))
+    }
+}
+
+/// A row of `generations.csv`.
+#[derive(Clone, Debug, Serialize)]
+pub struct GenerationRow {
+    pub generation: u32,
+    /// Of the population after selection (NaN if none has a fitness).
+    pub best_fitness: f64,
+    pub mean_fitness: f64,
+    pub best_body: Option<u32>,
+    pub population: usize,
+    pub newborns: usize,
+    pub newborns_without_fitness: usize,
+    pub evaluations: usize,
+    pub wall_seconds: f64,
+}
+
+pub(super) struct Csvs {
+    bodies: std::io::BufWriter<std::fs::File>,
+    generations: std::io::BufWriter<std::fs::File>,
+    rows: (usize, usize),
+    out: std::path::PathBuf,
+}
+
+fn number(x: f64) -> String {
+    if x.is_finite() { x.to_string() } else { String::new() }
+}
+
+impl Csvs {
+    /// Opens both CSVs after the rows the checkpoint covers (rows written after it go).
+    pub fn open(out: &Path, at: &Checkpoint) -> anyhow::Result<Csvs> {
+        Ok(Csvs {
+            bodies: open(&out.join("bodies.csv"), BODIES_HEADER, at.rows.0)?,
+            generations: open(&out.join("generations.csv"), GENERATIONS_HEADER, at.rows.1)?,
+            rows: at.rows,
+            out: out.to_path_buf(),
+        })
+    }
+
+    pub fn rows(&self) -> (usize, usize) {
+        self.rows
+    }
+
+    /// The rows of a generation just selected: every body of the population before it (`before`)
+    /// and every newborn, whether it survived; and the generation's summary.
+    pub fn generation(&mut self, e: &BodyEvolution, before: &[u32], evaluations: usize, wall_seconds: f64, geometry: &protocol::Geometry, settings: &EvolutionSettings) -> anyhow::Result<GenerationRow> {
+        let writing = |file: &str| format!("writing {}", self.out.join(file).display());
+        for &id in before.iter().chain(&e.newborns) {
+            let b = e.body(id);
+            let d = descriptors(e, id, geometry, settings)?;
+            let parent = |p: Option<u32>| p.map_or(String::new(), |p| p.to_string());
+            let l = b.learned.expect("every body of a generation has learned");
+            let row = format!(
+                "{},{id},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+                e.generation,
+                b.generation,
+                parent(b.parents[0]),
+                parent(b.parents[1]),
+                b.variation.name(),
+                d.modules,
+                d.hinges,
+                d.limbs,
+                d.extremities,
+                d.symmetry,
+                d.coverage,
+                d.proportion,
+                l.fitness.map_or(String::new(), |f| f.to_string()),
+                number(l.delta_deg),
+                number(l.dist_projection),
+                number(l.gain),
+                l.evaluations,
+                e.population.contains(&id)
+            );
+            self.bodies.write_all(row.as_bytes()).with_context(|| writing("bodies.csv"))?;
+            self.rows.0 += 1;
+        }
+        self.bodies.flush().with_context(|| writing("bodies.csv"))?;
+        let fitness: Vec<f64> = e.population.iter().map(|&id| e.body(id).score()).collect();
+        let row = GenerationRow {
+            generation: e.generation,
+            best_fitness: fitness.first().copied().unwrap_or(f64::NAN),
+            mean_fitness: if fitness.is_empty() { f64::NAN } else { fitness.iter().sum::<f64>() / fitness.len() as f64 },
+            best_body: e.population.first().copied(),
+            population: e.population.len(),
+            newborns: e.newborns.len(),
+            newborns_without_fitness: e.newborns.iter().filter(|&&id| e.body(id).learned.is_some_and(|l| l.fitness.is_none())).count(),
+            evaluations,
+            wall_seconds,
+        };
+        let line = format!(
+            "{},{},{},{},{},{},{},{},{}\n",
+            row.generation,
+            number(row.best_fitness),
+            number(row.mean_fitness),
+            row.best_body.map_or(String::new(), |b| b.to_string()),
+            row.population,
+            row.newborns,
+            row.newborns_without_fitness,
+            row.evaluations,
+            row.wall_seconds
+        );
+        self.generations.write_all(line.as_bytes()).and_then(|()| self.generations.flush()).with_context(|| writing("generations.csv"))?;
+        self.rows.1 += 1;
+        Ok(row)
+    }
+}
+
+/// `best/`: the best body as a robot file (`body.json`), and the replay page of its best
+/// gait on the first target (`viewer.html`, from its infancy run).
+pub(super) fn write_best(out: &Path, config: &EvolveConfig, e: &BodyEvolution, id: u32) -> anyhow::Result<()> {
+    let dir = out.join("best");
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    let body = e.body(id).tree.to_body(&format!("b{id:05}"));
+    write(&dir.join("body.json"), &protocol::robot_file::to_json(&body))?;
+    let (_, run) = infancy_folder(out, id, config.targets[0]);
+    if run.join("best/controller.json").is_file() {
+        crate::report::viewer::write(&run.join("best"), Some(&dir.join("viewer.html"))).with_context(|| format!("the replay page of {}", run.display()))?;
+    }
+    Ok(())
+}

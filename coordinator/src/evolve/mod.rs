@@ -1,0 +1,310 @@
+//! Body evolution with learning as each newborn's infancy (issue 26): `coordinator evolve`.
+//!
+//! A generation's newborns each learn, one ordinary run per target, all at once over one
+//! [`Pool`] of evaluators; a body's fitness is what it learned. Then (μ + λ) selection and
+//! the next newborns ([`crate::learner::body`], which does no IO). The folder:
+//!
+//! - `evolve.toml`: the config; a resume is refused if it differs;
+//! - `evolution.bin`: the checkpoint, written after every generation; within a generation,
+//!   each infancy run checkpoints its own batches, so a kill loses only evaluations in flight;
+//! - `bodies.csv`: per generation, every body of the population and every newborn;
+//! - `generations.csv`: per generation, the population's best and mean learned fitness;
+//! - `infancy/b<id>_t<target>/`: each newborn's run folder (`replay`, `view`, `report` work);
+//! - `best/`: the final best body as a robot file, and its gait's `viewer.html`.
+
+mod files;
+
+use crate::config::{EvaluationConfig, ExperimentConfig};
+use crate::learner::body::{BodyEvolution, Descriptors, EvolutionSettings, Learned};
+use crate::run::{RunConfig, RunOutcome};
+use crate::suite::launch::{Observer, PlannedRun, Pool, key_safe};
+use anyhow::{Context, bail};
+use protocol::SimProfile;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// What a newborn's learner starts from.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Inheritance {
+    /// Every learner starts from scratch: only the body is inherited.
+    #[default]
+    Darwinian,
+    /// The child's learner starts from what its fitter parent learned (not built yet).
+    Lamarckian,
+}
+
+/// Everything an evolution uses: written as `evolve.toml`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EvolveConfig {
+    /// The one seed: bodies, and (derived per body and target) every infancy's.
+    pub seed: u64,
+    /// Target angles (degrees); a body learns once per target, and its fitness is the mean.
+    pub targets: Vec<f64>,
+    /// Evaluations per body and target.
+    pub infancy_evaluations: usize,
+    pub inheritance: Inheritance,
+    pub evolution: EvolutionSettings,
+    /// The learner's settings; its population and generations are set from
+    /// `infancy_evaluations` (see [`EvolveConfig::infancy_experiment`]).
+    pub experiment: ExperimentConfig,
+    pub profile: SimProfile,
+    #[serde(default)]
+    pub evaluation: EvaluationConfig,
+}
+
+impl EvolveConfig {
+    pub fn validate(&self) -> anyhow::Result<()> {
+        self.evolution.validate().map_err(anyhow::Error::msg).context("evolution")?;
+        if self.targets.is_empty() || self.targets.iter().any(|t| !(t.is_finite() && t.abs() <= 360.0)) {
+            bail!("targets {:?}: expected at least one angle in degrees in [-360, 360]", self.targets);
+        }
+        if self.infancy_evaluations == 0 {
+            bail!("infancy_evaluations must be at least 1");
+        }
+        if self.inheritance == Inheritance::Lamarckian {
+            bail!("inheritance = lamarckian is not built yet (issue 26 §3): use darwinian");
+        }
+        self.infancy_experiment().validate().map_err(anyhow::Error::msg).context("the infancy's experiment config")?;
+        self.profile.validate()?;
+        Ok(())
+    }
+
+    /// The learner's config for one infancy: a budget of exactly `infancy_evaluations`, as
+    /// generations of the largest population that divides it and is at most the config's
+    /// (50 evaluations with population 20: 5 generations of 10).
+    pub fn infancy_experiment(&self) -> ExperimentConfig {
+        let mut experiment = self.experiment.clone();
+        let n = self.infancy_evaluations;
+        let population = (1..=experiment.evolution.population.min(n)).rev().find(|p| n % p == 0).unwrap_or(1);
+        experiment.evolution.population = population;
+        experiment.evolution.generations = (n / population) as u32;
+        experiment
+    }
+
+    /// The seed of body `id`'s infancy on target `t` (its index): different for every run,
+    /// the same on every machine.
+    pub fn infancy_seed(&self, id: u32, t: usize) -> u64 {
+        use protocol::fnv::{FNV_OFFSET, fnv1a};
+        fnv1a(&(t as u64).to_le_bytes(), fnv1a(&id.to_le_bytes(), fnv1a(&self.seed.to_le_bytes(), FNV_OFFSET)))
+    }
+}
+
+/// Hooks for showing an evolution's progress.
+pub trait EvolveObserver: Observer {
+    /// A generation's newborns start (or resume) learning.
+    fn learning(&self, _generation: u32, _newborns: usize) {}
+    /// A generation has ended.
+    fn generation(&self, _row: &files::GenerationRow) {}
+}
+
+pub use files::GenerationRow;
+
+/// How an evolution ended.
+#[derive(Clone, Debug)]
+pub struct EvolveOutcome {
+    /// Generations done.
+    pub generations: u32,
+    /// The best body's id and learned fitness.
+    pub best: Option<(u32, f64)>,
+    pub evaluations: usize,
+    pub interrupted: bool,
+}
+
+/// The run name and folder of body `id`'s infancy on `target`.
+pub fn infancy_folder(out: &Path, id: u32, target: f64) -> (String, PathBuf) {
+    let name = key_safe(&format!("b{id:05}_t{target}"));
+    let folder = out.join("infancy").join(&name);
+    (name, folder)
+}
+
+/// Runs (or, with `resume`, continues) the evolution of `config` in `out` on `pool`.
+pub fn evolve(config: &EvolveConfig, out: &Path, pool: &Pool, observer: &dyn EvolveObserver, stop: &AtomicBool, resume: bool) -> anyhow::Result<EvolveOutcome> {
+    config.validate()?;
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    files::config(out, config, resume)?;
+    let geometry = &config.profile.geometry;
+    let settings = &config.evolution;
+    let mut at = match files::Checkpoint::read(out)? {
+        Some(c) => c,
+        None => files::Checkpoint::new(BodyEvolution::new(settings, geometry, config.seed)?),
+    };
+    let mut csv = files::Csvs::open(out, &at)?;
+    let started = std::time::Instant::now();
+    let wall_before = at.wall_seconds;
+    while !at.finished {
+        let e = &mut at.state;
+        observer.learning(e.generation, e.newborns.len());
+        let runs = plan(config, out, e);
+        let outcomes = pool.run_all(&runs, observer, stop)?;
+        let mut failed = Vec::new();
+        let mut interrupted = stop.load(Ordering::SeqCst);
+        for (run, outcome) in runs.iter().zip(&outcomes) {
+            match outcome {
+                Err(err) => failed.push(format!("{}: {err:#}", run.name)),
+                Ok(o) => interrupted |= o.interrupted,
+            }
+        }
+        if !failed.is_empty() {
+            bail!("generation {}: {} infancy run(s) failed; the checkpoint of the generation before is intact, and --resume continues:\n  {}", e.generation, failed.len(), failed.join("\n  "));
+        }
+        if interrupted {
+            return Ok(EvolveOutcome { generations: at.state.generation, best: best(&at.state), evaluations: at.evaluations, interrupted: true });
+        }
+        let outcomes: Vec<RunOutcome> = outcomes.into_iter().map(|o| o.expect("checked above")).collect();
+        let targets = config.targets.len();
+        for (k, &id) in e.newborns.clone().iter().enumerate() {
+            let learned = learned_of(&outcomes[k * targets..(k + 1) * targets]);
+            at.evaluations += learned.evaluations;
+            e.learned(id, learned);
+        }
+        let before: Vec<u32> = e.population.clone();
+        e.select(settings);
+        let wall_seconds = wall_before + started.elapsed().as_secs_f64();
+        let row = csv.generation(e, &before, at.evaluations, wall_seconds, geometry, settings)?;
+        observer.generation(&row);
+        at.wall_seconds = wall_seconds;
+        if e.generation + 1 >= settings.body_generations {
+            at.finished = true;
+        } else {
+            e.breed(settings, geometry).map_err(anyhow::Error::msg)?;
+        }
+        at.rows = csv.rows();
+        at.write(out)?;
+    }
+    if let Some((id, _)) = best(&at.state) {
+        files::write_best(out, config, &at.state, id)?;
+    }
+    Ok(EvolveOutcome { generations: at.state.generation + 1, best: best(&at.state), evaluations: at.evaluations, interrupted: false })
+}
+
+/// The best body of the population.
+fn best(e: &BodyEvolution) -> Option<(u32, f64)> {
+    e.population.first().map(|&id| (id, e.body(id).score()))
+}
+
+/// One run per newborn and target, resumed where its folder has one.
+fn plan(config: &EvolveConfig, out: &Path, e: &BodyEvolution) -> Vec<PlannedRun> {
+    let experiment = config.infancy_experiment();
+    e.newborns
+        .iter()
+        .flat_map(|&id| {
+            let body = e.body(id).tree.to_body(&format!("b{id:05}"));
+            let experiment = experiment.clone();
+            config.targets.iter().enumerate().map(move |(t, &target)| {
+                let (name, folder) = infancy_folder(out, id, target);
+                let run = RunConfig {
+                    robot: body.name.clone(),
+                    target_deg: target,
+                    seed: config.infancy_seed(id, t),
+                    experiment: experiment.clone(),
+                    profile: config.profile.clone(),
+                    evaluation: config.evaluation.clone(),
+                };
+                // A run never started resumes as a fresh one.
+                PlannedRun { name, config: run, body: body.clone(), out: folder, resume: true }
+            })
+        })
+        .collect()
+}
+
+/// What a body learned over its targets' runs: the means of the best valid fitness, its δ
+/// and distProjection, and the gain over the first batch; no fitness if a target had no
+/// valid evaluation.
+fn learned_of(runs: &[RunOutcome]) -> Learned {
+    let mut sum = Learned { fitness: Some(0.0), delta_deg: 0.0, dist_projection: 0.0, gain: 0.0, evaluations: 0 };
+    for run in runs {
+        sum.evaluations += run.summaries.last().map_or(0, |s| s.evaluations);
+        match run.champions.first().and_then(|c| c.result.fitness) {
+            None => sum.fitness = None,
+            Some(f) => {
+                sum.fitness = sum.fitness.map(|s| s + f.fitness);
+                sum.delta_deg += f.delta.to_degrees();
+                sum.dist_projection += f.dist_projection;
+                sum.gain += f.fitness - run.summaries.first().map_or(f64::NAN, |s| s.best_fitness);
+            }
+        }
+    }
+    let n = runs.len() as f64;
+    match sum.fitness {
+        None => Learned { fitness: None, delta_deg: f64::NAN, dist_projection: f64::NAN, gain: f64::NAN, evaluations: sum.evaluations },
+        Some(f) => Learned { fitness: Some(f / n), delta_deg: sum.delta_deg / n, dist_projection: sum.dist_projection / n, gain: sum.gain / n, evaluations: sum.evaluations },
+    }
+}
+
+/// A body's descriptors (its tree was checked when it was made, so it lays out).
+fn descriptors(e: &BodyEvolution, id: u32, geometry: &protocol::Geometry, settings: &EvolutionSettings) -> anyhow::Result<Descriptors> {
+    let tree = &e.body(id).tree;
+    let layout = tree.check(&settings.operators.limits, geometry).map_err(|why| anyhow::anyhow!("body {id}: {why}"))?;
+    Ok(Descriptors::of(tree, &layout))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::learner::Genotype;
+    use crate::run::{Champion, GenerationSummary};
+    use protocol::{CpgParams, EvaluationResult, Fitness, Validity};
+
+    fn outcome(fitness: Option<f64>, first_batch_best: f64) -> RunOutcome {
+        let result = EvaluationResult {
+            trajectory: vec![],
+            fitness: fitness.map(|f| Fitness { fitness: f, delta: 0.5, dist_projection: 2.0 * f, penalty: 0.0, length_tra: 1.0 }),
+            validity: if fitness.is_some() { Validity::Valid } else { Validity::Invalid("physics out of bounds".into()) },
+            sim_seconds: 1.0,
+        };
+        let champion = Champion { generation: 0, individual: 0, genotype: Genotype::Direct(vec![]), controller: CpgParams { oscillators: vec![], couplings: vec![] }, result };
+        let summary = |best_fitness: f64, evaluations| GenerationSummary {
+            generation: 0,
+            best_fitness,
+            mean_fitness: 0.0,
+            median_fitness: 0.0,
+            best_delta_deg: 0.0,
+            mean_delta_deg: 0.0,
+            best_dist_projection: 0.0,
+            best_length_tra: 0.0,
+            mover_share: 0.0,
+            mean_delta_deg_movers: 0.0,
+            mean_child_minus_parent: 0.0,
+            mean_oscillating_hinges: 0.0,
+            species: 0,
+            evaluations,
+            wall_seconds: 0.0,
+            simulations: evaluations,
+        };
+        RunOutcome { summaries: vec![summary(first_batch_best, 5), summary(0.0, 10)], champions: vec![champion], interrupted: false, learner_stopped: None }
+    }
+
+    #[test]
+    fn a_body_learns_the_mean_over_its_targets_and_nothing_if_one_target_never_was_valid() {
+        let l = learned_of(&[outcome(Some(0.4), 0.1), outcome(Some(0.2), 0.2)]);
+        assert_eq!(l.fitness, Some(0.30000000000000004));
+        assert_eq!((l.gain, l.evaluations), (0.15000000000000002, 20));
+        assert_eq!(l.delta_deg, 0.5f64.to_degrees());
+        let l = learned_of(&[outcome(Some(0.4), 0.1), outcome(None, f64::NAN)]);
+        assert_eq!(l.fitness, None, "a target with no valid evaluation leaves the body without fitness");
+        assert!(l.gain.is_nan() && l.delta_deg.is_nan());
+    }
+
+    #[test]
+    fn the_infancy_budget_is_exact() {
+        let mut config = EvolveConfig {
+            seed: 1,
+            targets: vec![20.0],
+            infancy_evaluations: 50,
+            inheritance: Inheritance::Darwinian,
+            evolution: Default::default(),
+            experiment: Default::default(),
+            profile: Default::default(),
+            evaluation: Default::default(),
+        };
+        let e = config.infancy_experiment();
+        assert_eq!((e.evolution.population, e.evolution.generations, e.budget()), (10, 5, 50));
+        config.infancy_evaluations = 60;
+        assert_eq!(config.infancy_experiment().evolution.population, 20);
+        assert_ne!(config.infancy_seed(1, 0), config.infancy_seed(2, 0));
+        assert_ne!(config.infancy_seed(1, 0), config.infancy_seed(1, 1));
+    }
+}
