@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Do two coordinator builds learn alike? For each learner, both binaries make the same small
 # fixed-seed run on one local worker, and its config.toml,
-# evaluations.csv and generations.csv are compared, generations.csv without its wall_seconds
-# column. For a change to the coordinator that must not change results (issue 25's refactor).
+# evaluations.csv and generations.csv are compared, generations.csv without its measured
+# times. For a change to the coordinator that must not change results (issue 25's refactor).
 #
 #   bench/same-runs.sh OLD_COORDINATOR NEW_COORDINATOR [ROBOT] [GENERATIONS]
 #   e.g. bench/same-runs.sh /tmp/coordinator-before target/release/coordinator gecko7 3
@@ -15,10 +15,11 @@ robot=${3:-gecko7}
 generations=${4:-3}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-# generations.csv with the wall_seconds column cut out, wherever it stands.
+# generations.csv with its measured times (wall_seconds, learner_seconds) cut out, wherever
+# they stand; a build without learner_seconds compares equal to one with it.
 without_wall() {
-    awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "wall_seconds") w = i }
-             { out = ""; for (i = 1; i <= NF; i++) if (i != w) out = out (out == "" ? "" : ",") $i; print out }' "$1"
+    awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "wall_seconds" || $i == "learner_seconds") w[i] = 1 }
+             { out = ""; for (i = 1; i <= NF; i++) if (!(i in w)) out = out (out == "" ? "" : ",") $i; print out }' "$1"
 }
 differ=0
 for learner in hyperneat random cmaes nsga2 bo; do

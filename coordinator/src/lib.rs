@@ -1,5 +1,6 @@
-//! The dirloco coordinator: learners of a robot's CPG, HyperNEAT over CPPNs (paper §3.2-3.3)
-//! first, and the runs, suites, cluster and reports around them.
+//! The dirloco coordinator: learners of a robot's CPG (HyperNEAT over CPPNs, paper §3.2-3.3,
+//! and four on a direct encoding), bodies that evolve with learning as their infancy, and the
+//! runs, suites, cluster and reports around them.
 //!
 //! # Layout
 //!
@@ -8,17 +9,21 @@
 //! * [`learner`]: the ask/tell seam every learner sits behind; [`learner::hyperneat`], the
 //!   paper's learner (NEAT over CPPNs queried on the body's substrate: start reading at
 //!   `learner/hyperneat/population.rs`); [`learner::direct`], the direct encoding of a CPG and
-//!   the learners on it (random search, CMA-ES, NSGA-II, Bayesian optimisation).
+//!   the learners on it (random search, CMA-ES, NSGA-II, Bayesian optimisation);
+//!   [`learner::body`], the body genotype, its operators and the outer loop's state.
 //! * [`evaluator`]: the seam where evaluations are computed: a local thread pool, or
 //!   [`cluster`], Zenoh workers on any number of hosts (and `coordinator bench`).
 //! * [`run`]: one learning run and its folder, its checkpoint and its result cache.
 //! * [`suite`]: the grid of robots × targets × seeds (× learners), and [`suite::launch`],
 //!   several runs at once over one pool.
+//! * [`evolve`]: `coordinator evolve`, body evolution with an ordinary run as each newborn's
+//!   infancy.
+//! * [`cli`]: the command line; `main.rs` only calls [`cli::main`].
 //! * [`report`]: what is read back from run folders: the paper's figures and table, learners
 //!   compared per evaluation, `coordinator compare`, the figures and the replay viewer.
 //! * [`config`]: every learner parameter, and how a run gets its evaluations.
 //!
-//! **Invariant:** the algorithm modules do no IO.
+//! **Invariant:** the learning modules ([`learner`]) do no IO (a test in `tests/` checks it).
 pub mod cli;
 pub mod cluster;
 pub mod config;

@@ -34,7 +34,7 @@ fn read(dir: &Path, file: &str) -> String {
 
 /// generations.csv without its wall-clock column.
 fn generations_without_time(dir: &Path) -> String {
-    generations_without(dir, &["wall_seconds"])
+    generations_without(dir, &["wall_seconds", "learner_seconds"])
 }
 
 /// generations.csv without the columns named.
@@ -84,7 +84,7 @@ fn a_run_writes_its_folder_and_replays_exactly() {
     let generations = std::fs::read_to_string(dir.join("generations.csv")).unwrap();
     assert_eq!(
         generations.lines().next().unwrap(),
-        "generation,best_fitness,mean_fitness,median_fitness,best_delta_deg,mean_delta_deg,best_dist_projection_m,best_length_tra_m,mover_share,mean_delta_deg_movers,mean_child_minus_parent,mean_oscillating_hinges,species,evaluations,wall_seconds,simulations"
+        "generation,best_fitness,mean_fitness,median_fitness,best_delta_deg,mean_delta_deg,best_dist_projection_m,best_length_tra_m,mover_share,mean_delta_deg_movers,mean_child_minus_parent,mean_oscillating_hinges,species,evaluations,wall_seconds,simulations,learner_seconds"
     );
     assert_eq!(generations.lines().count(), 4);
     let evaluations = std::fs::read_to_string(dir.join("evaluations.csv")).unwrap();
@@ -321,7 +321,7 @@ fn a_run_stopped_under_checkpoint_version_2_resumes_exactly() {
     let whole = scratch("v2-whole");
     run(&config, &body(), &whole, &mut LocalEvaluator::new(2), &mut (), &AtomicBool::new(false)).unwrap();
     // The resumed run's cache starts empty (version 2 had none), so it simulates more.
-    assert_eq!(generations_without(&whole, &["wall_seconds", "simulations"]), generations_without(&cut, &["wall_seconds", "simulations"]));
+    assert_eq!(generations_without(&whole, &["wall_seconds", "simulations", "learner_seconds"]), generations_without(&cut, &["wall_seconds", "simulations", "learner_seconds"]));
     for f in ["best/genome.json", "best/trajectory.csv", "best/result.json"] {
         assert_eq!(read(&whole, f), read(&cut, f), "{f}");
     }
@@ -380,13 +380,15 @@ fn the_cache_changes_nothing_but_the_simulations() {
     for file in ["evaluations.csv", "best/genome.json", "best/controller.json", "best/trajectory.csv", "best/result.json"] {
         assert_eq!(read(&a, file), read(&b, file), "{file}");
     }
-    assert_eq!(generations_without(&a, &["wall_seconds", "simulations"]), generations_without(&b, &["wall_seconds", "simulations"]));
+    assert_eq!(generations_without(&a, &["wall_seconds", "simulations", "learner_seconds"]), generations_without(&b, &["wall_seconds", "simulations", "learner_seconds"]));
     let (w, wo) = (with.summaries.last().unwrap(), without.summaries.last().unwrap());
     assert_eq!((wo.evaluations, wo.simulations), (32, 32), "without the cache every evaluation is simulated");
     // At least the two elites of each generation after the first are known.
     assert!(w.evaluations == 32 && w.simulations <= 32 - 2 * 3, "{} simulations", w.simulations);
     assert_eq!(with.champions, without.champions, "champions keep their trajectories");
-    let last = read(&a, "generations.csv").lines().last().unwrap().rsplit_once(',').unwrap().1.to_string();
+    let csv = read(&a, "generations.csv");
+    let column = csv.lines().next().unwrap().split(',').position(|c| c == "simulations").unwrap();
+    let last = csv.lines().last().unwrap().split(',').nth(column).unwrap().to_string();
     assert_eq!(last, w.simulations.to_string(), "generations.csv counts the simulations");
     for dir in [a, b] {
         std::fs::remove_dir_all(dir).unwrap();
@@ -409,7 +411,7 @@ fn a_run_stopped_under_checkpoint_version_3_resumes_exactly() {
     assert_eq!(outcome.summaries.len(), 6);
     let whole = scratch("v3-whole");
     run(&config, &body(), &whole, &mut LocalEvaluator::new(2), &mut (), &AtomicBool::new(false)).unwrap();
-    assert_eq!(generations_without(&whole, &["wall_seconds", "simulations"]), generations_without(&cut, &["wall_seconds", "simulations"]));
+    assert_eq!(generations_without(&whole, &["wall_seconds", "simulations", "learner_seconds"]), generations_without(&cut, &["wall_seconds", "simulations", "learner_seconds"]));
     for f in ["evaluations.csv", "best/genome.json", "best/controller.json", "best/trajectory.csv", "best/result.json"] {
         assert_eq!(read(&whole, f), read(&cut, f), "{f}");
     }

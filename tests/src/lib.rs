@@ -183,8 +183,11 @@ pub fn without_columns(csv: &str, names: &[&str]) -> Vec<String> {
     csv.lines().map(|l| l.split(',').enumerate().filter(|(i, _)| !drop.contains(i)).map(|(_, f)| f).collect::<Vec<_>>().join(",")).collect()
 }
 
+/// The columns of `generations.csv` that are measured times, which differ between equal runs.
+pub const TIMES: [&str; 2] = ["wall_seconds", "learner_seconds"];
+
 /// How two run folders differ: every result file must be equal byte for byte, and
-/// `generations.csv` equal but for its wall-clock column. Empty when they hold the same run.
+/// `generations.csv` equal but for its measured times ([`TIMES`]). Empty when they hold the same run.
 pub fn run_differences(a: &Path, b: &Path) -> Vec<String> {
     let read = |p: &Path| std::fs::read_to_string(p).map_err(|e| format!("reading {}: {e}", p.display()));
     let mut d = Vec::new();
@@ -196,7 +199,7 @@ pub fn run_differences(a: &Path, b: &Path) -> Vec<String> {
         }
     }
     match (read(&a.join("generations.csv")), read(&b.join("generations.csv"))) {
-        (Ok(x), Ok(y)) if without_columns(&x, &["wall_seconds"]) == without_columns(&y, &["wall_seconds"]) => {}
+        (Ok(x), Ok(y)) if without_columns(&x, &TIMES) == without_columns(&y, &TIMES) => {}
         (Ok(_), Ok(_)) => d.push(format!("generations.csv differs between {} and {}", a.display(), b.display())),
         (Err(e), _) | (_, Err(e)) => d.push(e),
     }

@@ -229,7 +229,10 @@ fn learn(
             learner_stopped = Some(why);
             break;
         }
+        // The learner's own time (BO's proposals grow with its data), for generations.csv.
+        let asking = std::time::Instant::now();
         let candidates = learner.ask(budget - evaluations);
+        let mut learner_seconds = asking.elapsed().as_secs_f64();
         for warning in learner.take_warnings() {
             tracing::warn!(run = %out.display(), generation = number, "{warning}");
         }
@@ -251,7 +254,9 @@ fn learn(
         let facts_of = |result: &EvaluationResult, controller: &CpgParams| EvaluationFacts::of(result, controller, body, layout, config);
         let (results, facts, simulated) = sources::evaluate(number, &candidates, &requests, caching.then_some(&mut cache), &champions, evaluator, facts_of).map_err(stopped)?;
         simulations += simulated;
+        let telling = std::time::Instant::now();
         let told = learner.tell(&Evaluated::all(&results))?;
+        learner_seconds += telling.elapsed().as_secs_f64();
         let batch = Batch { number, fitness: results.iter().map(EvaluationResult::score).collect(), candidates, results, told };
         evaluations += batch.results.len();
         let evaluations_path = out.join("evaluations.csv");
@@ -265,7 +270,7 @@ fn learn(
         }
         let wall_seconds = wall_before + started.elapsed().as_secs_f64();
         let summary = GenerationSummary::of(&batch, &facts, evaluations, simulations, wall_seconds);
-        generations_csv.write_all(summary.csv_row().as_bytes()).and_then(|()| generations_csv.flush()).with_context(|| writing(&generations_path)).map_err(stopped)?;
+        generations_csv.write_all(summary.csv_row(learner_seconds).as_bytes()).and_then(|()| generations_csv.flush()).with_context(|| writing(&generations_path)).map_err(stopped)?;
         evaluations_csv.flush().with_context(|| writing(&evaluations_path)).map_err(stopped)?;
         best::keep_champions(&mut champions, &batch);
         anyhow::ensure!(champions.iter().all(|c| !c.result.trajectory.is_empty()), "a champion of generation {number} has no trajectory: a cached result was kept without its simulation's");

@@ -37,7 +37,7 @@ pub struct GenerationSummary {
     pub simulations: usize,
 }
 
-pub(super) const GENERATION_HEADER: &str = "generation,best_fitness,mean_fitness,median_fitness,best_delta_deg,mean_delta_deg,best_dist_projection_m,best_length_tra_m,mover_share,mean_delta_deg_movers,mean_child_minus_parent,mean_oscillating_hinges,species,evaluations,wall_seconds,simulations";
+pub(super) const GENERATION_HEADER: &str = "generation,best_fitness,mean_fitness,median_fitness,best_delta_deg,mean_delta_deg,best_dist_projection_m,best_length_tra_m,mover_share,mean_delta_deg_movers,mean_child_minus_parent,mean_oscillating_hinges,species,evaluations,wall_seconds,simulations,learner_seconds";
 
 /// A summary of checkpoint version 4, before the cache: every evaluation was simulated.
 #[derive(Deserialize)]
@@ -141,9 +141,12 @@ impl GenerationSummary {
         }
     }
 
-    pub(super) fn csv_row(&self) -> String {
+    /// The row of `generations.csv`, with `learner_seconds`, the wall time the learner took
+    /// to ask for and be told this batch (a measurement, like `wall_seconds`, so not part of
+    /// the summary that the checkpoint keeps).
+    pub(super) fn csv_row(&self, learner_seconds: f64) -> String {
         format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3},{},{learner_seconds:.4}\n",
             self.generation,
             self.best_fitness,
             self.mean_fitness,
