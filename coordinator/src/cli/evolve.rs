@@ -112,6 +112,11 @@ pub(super) fn evolve(args: EvolveArgs) -> anyhow::Result<ExitCode> {
     pool.shutdown();
     bars.finish();
     let outcome = outcome?;
+    // The figures are drawn from what the evolution wrote, as `coordinator report` draws them.
+    if crate::evolve::read(&args.out)?.1.is_some() {
+        let figures = crate::report::evolution::write(&args.out).context("the evolution's figures")?;
+        println!("  figures: {}/fitness.png, descriptors.png, bodies.png, lineage.png", figures.display());
+    }
     match outcome.best {
         Some((id, fitness)) => println!(
             "{} generations, {} evaluations; best body b{id:05}, learned fitness {fitness:.4} -> {}",

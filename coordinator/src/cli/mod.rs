@@ -58,6 +58,10 @@ enum Command {
     /// target), Fig. 5 (the best three trajectories per robot and target), a summary table
     /// (summary.md, summary.csv) and index.html showing it all. Works on a suite that is still
     /// running or was interrupted, and says what is missing.
+    ///
+    /// On an evolution folder (`coordinator evolve`'s): the learned fitness over generations,
+    /// the body descriptors over generations, the best bodies from above and the lineage of
+    /// the best.
     Report(tools::ReportArgs),
 
     /// Evolve bodies: each newborn (random bodies first, then children by mutation and

@@ -21,6 +21,11 @@ pub(super) struct ReportArgs {
 
 pub(super) fn report(args: ReportArgs) -> anyhow::Result<ExitCode> {
     let ReportArgs { dir, reference } = args;
+    if crate::evolve::is_evolution(&dir) {
+        let out = crate::report::evolution::write(&dir)?;
+        println!("an evolution -> {}/{{fitness,descriptors,bodies,lineage}}.png (and .svg)", out.display());
+        return Ok(ExitCode::SUCCESS);
+    }
     let r = crate::report::write(&dir, &crate::report::ReportOptions { reference })?;
     println!("{} of {} runs complete -> {}", r.complete, r.runs, r.dir.join("index.html").display());
     for (name, done, of) in &r.partial {

@@ -180,6 +180,20 @@ pub fn evolve(config: &EvolveConfig, out: &Path, pool: &Pool, observer: &dyn Evo
     Ok(EvolveOutcome { generations: at.state.generation + 1, best: best(&at.state), evaluations: at.evaluations, interrupted: false })
 }
 
+/// An evolution folder read back: its config and its state at the last checkpoint (None
+/// before the first generation ended).
+pub fn read(out: &Path) -> anyhow::Result<(EvolveConfig, Option<BodyEvolution>)> {
+    let path = out.join("evolve.toml");
+    let text = std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
+    let config: EvolveConfig = toml::from_str(&text).with_context(|| format!("{} is not an evolve config this coordinator reads", path.display()))?;
+    Ok((config, files::Checkpoint::read(out)?.map(|c| c.state)))
+}
+
+/// Whether `dir` holds an evolution.
+pub fn is_evolution(dir: &Path) -> bool {
+    dir.join("evolve.toml").is_file()
+}
+
 /// The best body of the population.
 fn best(e: &BodyEvolution) -> Option<(u32, f64)> {
     e.population.first().map(|&id| (id, e.body(id).score()))

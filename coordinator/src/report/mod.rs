@@ -10,6 +10,7 @@
 
 pub mod compare;
 pub mod curves;
+pub mod evolution;
 pub mod plots;
 pub mod table;
 pub mod viewer;

@@ -11,14 +11,14 @@ use std::path::Path;
 
 static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
 
-fn register_font() {
+pub(super) fn register_font() {
     static ONCE: std::sync::Once = std::sync::Once::new();
     ONCE.call_once(|| {
         plotters::style::register_font("sans-serif", FontStyle::Normal, FONT).map_err(|_| ()).expect("the embedded font is valid");
     });
 }
 
-type DrawResult = Result<(), Box<dyn std::error::Error>>;
+pub(super) type DrawResult = Result<(), Box<dyn std::error::Error>>;
 
 /// Draws one figure twice, as `DIR/NAME.png` and `DIR/NAME.svg`: `draw(area, args...)`.
 /// plotters' backends are distinct types, so the drawing function is instantiated for each
@@ -33,6 +33,7 @@ macro_rules! png_and_svg {
         $draw(&SVGBackend::new(&svg, $size).into_drawing_area(), $($arg),*).map_err(|e| err(&svg, e))?;
     }};
 }
+pub(super) use png_and_svg;
 
 /// Writes `fitness`, `delta` and `trajectories`, each as `.png` and `.svg`, into `dir`.
 pub fn draw_all(dir: &Path, summaries: &[GenerationSummary], champions: &[Champion], config: &RunConfig) -> anyhow::Result<()> {
@@ -197,7 +198,7 @@ pub fn delta_grid(dir: &Path, name: &str, panels: &[(String, Vec<DeltaLine>)], t
     Ok(())
 }
 
-const LINE_COLOURS: [RGBColor; 6] =
+pub(super) const LINE_COLOURS: [RGBColor; 6] =
     [RGBColor(31, 119, 180), RGBColor(255, 127, 14), RGBColor(44, 160, 44), RGBColor(214, 39, 40), RGBColor(148, 103, 189), RGBColor(140, 86, 75)];
 
 fn delta_panels<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, panels: &[(String, Vec<DeltaLine>)], rows: usize, title: &str) -> DrawResult
