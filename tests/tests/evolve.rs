@@ -81,6 +81,30 @@ fn an_evolution_is_the_same_with_any_workers_and_after_kill_and_resume() {
 }
 
 #[test]
+fn a_lamarckian_child_evaluates_its_parents_best_first() {
+    let dir = scratch("evolve-lamarck");
+    evolve(&dir, "one", "1", &["--inheritance", "lamarckian"]).wait_success(Duration::from_secs(600));
+    evolve(&dir, "three", "3", &["--inheritance", "lamarckian"]).wait_success(Duration::from_secs(600));
+    assert_same_evolution(&dir.join("one"), &dir.join("three"));
+    let bodies = read(&dir.join("one/bodies.csv"));
+    // Every newborn after generation 0 has a first parent, and its infancy's first batch
+    // begins with that parent's champions (a run keeps three), mapped onto its body.
+    let newborns: Vec<&str> = bodies.lines().skip(1).filter(|l| !l.split(',').nth(2).unwrap().starts_with('0')).map(|l| l.split(',').nth(1).unwrap()).collect();
+    assert!(!newborns.is_empty());
+    for id in newborns {
+        let run = dir.join(format!("one/infancy/b{:05}_t20", id.parse::<u32>().unwrap()));
+        let config = read(&run.join("config.toml"));
+        assert_eq!(config.matches("[[inherited]]").count(), 3, "{}", run.display());
+        let evaluations = read(&run.join("evaluations.csv"));
+        let origins: Vec<&str> = evaluations.lines().skip(1).map(|l| l.split(',').nth(2).unwrap()).collect();
+        assert_eq!(&origins[..3], ["inherited"; 3], "{}", run.display());
+        assert!(origins[3..].iter().all(|&o| o != "inherited"));
+    }
+    // The random bodies of generation 0 inherit nothing.
+    assert!(!read(&dir.join("one/infancy/b00000_t20/config.toml")).contains("inherited"));
+}
+
+#[test]
 fn a_bad_evolve_config_is_refused_with_its_key_named() {
     let dir = scratch("evolve-bad");
     for (extra, says) in [
@@ -88,7 +112,7 @@ fn a_bad_evolve_config_is_refused_with_its_key_named() {
         (&["--set", "evolution.crossover_rate=2"][..], "crossover_rate 2 must be in [0, 1]"),
         (&["--set", "evolution.operators.limits.max_hinges=0"][..], "max_hinges 0"),
         (&["--set", "colour.red=1"][..], "experiment., profile. or evolution."),
-        (&["--inheritance", "lamarckian"][..], "lamarckian is not built yet"),
+        (&["--inheritance", "lamarckian", "--learner", "hyperneat"][..], "from its parent's CPPNs is not built yet"),
         (&["--target", "400"][..], "targets [20.0, 400.0]: expected"),
     ] {
         let mut p = evolve(&dir, "bad", "1", extra);

@@ -35,9 +35,15 @@ pub(super) struct EvolveArgs {
     #[arg(long, default_value_t = 50)]
     infancy_evaluations: usize,
     /// What a newborn's learner starts from: darwinian, from scratch (only the body is
-    /// inherited); lamarckian (not built yet), from what its fitter parent learned.
+    /// inherited); lamarckian, from what its fitter parent learned: the parent's best
+    /// controllers on the same target, mapped onto the child's hinges by their places in the
+    /// tree, are its first evaluations (a learner on the direct encoding; not yet HyperNEAT).
     #[arg(long, value_enum, default_value = "darwinian")]
     inheritance: Inheritance,
+    /// Lamarckian: how many of the parent's best controllers the child evaluates first
+    /// (counted in its budget; a run keeps its best three).
+    #[arg(long, default_value_t = 3)]
+    inherited_samples: usize,
     /// The evolution's one seed (bodies, and every infancy's seed, derived per body and target).
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -83,6 +89,7 @@ pub(super) fn evolve(args: EvolveArgs) -> anyhow::Result<ExitCode> {
         targets: args.target,
         infancy_evaluations: args.infancy_evaluations,
         inheritance: args.inheritance,
+        inherited_samples: args.inherited_samples,
         evolution,
         experiment,
         profile,

@@ -31,7 +31,9 @@ pub enum Inheritance {
     /// Every learner starts from scratch: only the body is inherited.
     #[default]
     Darwinian,
-    /// The child's learner starts from what its fitter parent learned (not built yet).
+    /// The child's learner starts from what its fitter parent learned: the parent's best
+    /// controllers on the same target, mapped onto the child's hinges by their places in the
+    /// tree ([`crate::learner::body::map_controller`]), are its first evaluations.
     Lamarckian,
 }
 
@@ -46,6 +48,10 @@ pub struct EvolveConfig {
     /// Evaluations per body and target.
     pub infancy_evaluations: usize,
     pub inheritance: Inheritance,
+    /// Lamarckian: how many of the parent's best controllers (its run's champions, of which a
+    /// run keeps three) the child evaluates first, counted in its budget.
+    #[serde(default = "default_inherited_samples")]
+    pub inherited_samples: usize,
     pub evolution: EvolutionSettings,
     /// The learner's settings; its population and generations are set from
     /// `infancy_evaluations` (see [`EvolveConfig::infancy_experiment`]).
@@ -53,6 +59,10 @@ pub struct EvolveConfig {
     pub profile: SimProfile,
     #[serde(default)]
     pub evaluation: EvaluationConfig,
+}
+
+fn default_inherited_samples() -> usize {
+    3
 }
 
 impl EvolveConfig {
@@ -64,8 +74,8 @@ impl EvolveConfig {
         if self.infancy_evaluations == 0 {
             bail!("infancy_evaluations must be at least 1");
         }
-        if self.inheritance == Inheritance::Lamarckian {
-            bail!("inheritance = lamarckian is not built yet (issue 26 §3): use darwinian");
+        if self.inheritance == Inheritance::Lamarckian && !crate::learner::takes_inherited_controllers(self.experiment.learner) {
+            bail!("inheritance = lamarckian with {}: starting a child from its parent's CPPNs is not built yet (issue 26 §3); use a learner on the direct encoding (bo, cmaes, nsga2, random) or darwinian", self.experiment.learner.title());
         }
         self.infancy_experiment().validate().map_err(anyhow::Error::msg).context("the infancy's experiment config")?;
         self.profile.validate()?;
@@ -137,7 +147,7 @@ pub fn evolve(config: &EvolveConfig, out: &Path, pool: &Pool, observer: &dyn Evo
     while !at.finished {
         let e = &mut at.state;
         observer.learning(e.generation, e.newborns.len());
-        let runs = plan(config, out, e);
+        let runs = plan(config, out, e)?;
         let outcomes = pool.run_all(&runs, observer, stop)?;
         let mut failed = Vec::new();
         let mut interrupted = stop.load(Ordering::SeqCst);
@@ -200,28 +210,47 @@ fn best(e: &BodyEvolution) -> Option<(u32, f64)> {
 }
 
 /// One run per newborn and target, resumed where its folder has one.
-fn plan(config: &EvolveConfig, out: &Path, e: &BodyEvolution) -> Vec<PlannedRun> {
+fn plan(config: &EvolveConfig, out: &Path, e: &BodyEvolution) -> anyhow::Result<Vec<PlannedRun>> {
     let experiment = config.infancy_experiment();
-    e.newborns
+    let mut runs = Vec::with_capacity(e.newborns.len() * config.targets.len());
+    for &id in &e.newborns {
+        let body = e.body(id).tree.to_body(&format!("b{id:05}"));
+        for (t, &target) in config.targets.iter().enumerate() {
+            let (name, folder) = infancy_folder(out, id, target);
+            let inherited = match (config.inheritance, e.body(id).parents[0]) {
+                (Inheritance::Lamarckian, Some(parent)) => inherit(config, out, parent, &body, id, t)?,
+                _ => Vec::new(),
+            };
+            let run = RunConfig {
+                robot: body.name.clone(),
+                target_deg: target,
+                seed: config.infancy_seed(id, t),
+                experiment: experiment.clone(),
+                profile: config.profile.clone(),
+                evaluation: config.evaluation.clone(),
+                inherited,
+            };
+            // A run never started resumes as a fresh one.
+            runs.push(PlannedRun { name, config: run, body: body.clone(), out: folder, resume: true });
+        }
+    }
+    Ok(runs)
+}
+
+/// The best controllers of `parent`'s infancy on target `t`, mapped onto the child's `body`
+/// (the fresh values drawn from a generator seeded from the child's infancy seed).
+fn inherit(config: &EvolveConfig, out: &Path, parent: u32, body: &protocol::Body, id: u32, t: usize) -> anyhow::Result<Vec<protocol::CpgParams>> {
+    let (_, folder) = infancy_folder(out, parent, config.targets[t]);
+    let checkpoint = crate::run::Checkpoint::read(&folder.join(crate::run::CHECKPOINT))?
+        .with_context(|| format!("{}: the parent's infancy has no checkpoint to inherit from", folder.display()))?;
+    let layout = protocol::Layout::for_profile(body, &config.profile)?;
+    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(config.infancy_seed(id, t).rotate_left(17));
+    Ok(checkpoint
+        .champions
         .iter()
-        .flat_map(|&id| {
-            let body = e.body(id).tree.to_body(&format!("b{id:05}"));
-            let experiment = experiment.clone();
-            config.targets.iter().enumerate().map(move |(t, &target)| {
-                let (name, folder) = infancy_folder(out, id, target);
-                let run = RunConfig {
-                    robot: body.name.clone(),
-                    target_deg: target,
-                    seed: config.infancy_seed(id, t),
-                    experiment: experiment.clone(),
-                    profile: config.profile.clone(),
-                    evaluation: config.evaluation.clone(),
-                };
-                // A run never started resumes as a fresh one.
-                PlannedRun { name, config: run, body: body.clone(), out: folder, resume: true }
-            })
-        })
-        .collect()
+        .take(config.inherited_samples)
+        .map(|c| crate::learner::body::map_controller(&c.controller, body, &layout, &config.experiment.direct, &mut rng).0)
+        .collect())
 }
 
 /// What a body learned over its targets' runs: the means of the best valid fitness, its δ
@@ -309,6 +338,7 @@ mod tests {
             targets: vec![20.0],
             infancy_evaluations: 50,
             inheritance: Inheritance::Darwinian,
+            inherited_samples: 3,
             evolution: Default::default(),
             experiment: Default::default(),
             profile: Default::default(),

@@ -47,6 +47,10 @@ pub struct RunConfig {
     /// resume takes the default.
     #[serde(default)]
     pub evaluation: EvaluationConfig,
+    /// Controllers the learner evaluates first (a newborn body's Lamarckian inheritance: its
+    /// parent's best, mapped onto this body); absent for every other run.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub inherited: Vec<CpgParams>,
 }
 
 /// One evaluated batch: a generation, for HyperNEAT.
@@ -168,7 +172,11 @@ fn drive(
     files::write(&out.join("config.toml"), &toml::to_string(config)?)?;
     files::write(&out.join("body.json"), &protocol::robot_file::to_json(body))?;
     let (learner, summaries, champions, evaluations, first, wall_before, cache) = match checkpoint {
-        None => (learner::start(&config.experiment, body, &layout, config.seed), Vec::new(), Vec::new(), 0, 0, 0.0, ResultCache::default()),
+        None => {
+            let mut learner = learner::start(&config.experiment, body, &layout, config.seed);
+            learner.evaluate_first(&config.inherited).context("the inherited controllers")?;
+            (learner, Vec::new(), Vec::new(), 0, 0, 0.0, ResultCache::default())
+        }
         Some(c) => (learner::restore(c.learner, &config.experiment, body, &layout)?, c.summaries, c.champions, c.evaluations, c.done, c.wall_seconds, c.cache),
     };
     let done = Done { learner, summaries, champions, evaluations, first, wall_before, cache };
@@ -336,7 +344,7 @@ mod tests {
     #[test]
     fn a_learner_that_stops_ends_the_run_before_its_budget() {
         let body = protocol::robot_file::builtin("gecko7").unwrap();
-        let mut config = RunConfig { robot: "gecko7".into(), target_deg: 0.0, seed: 1, experiment: ExperimentConfig::default(), profile: SimProfile::default(), evaluation: Default::default() };
+        let mut config = RunConfig { robot: "gecko7".into(), target_deg: 0.0, seed: 1, experiment: ExperimentConfig::default(), profile: SimProfile::default(), evaluation: Default::default(), inherited: Vec::new() };
         config.profile.timing.duration_seconds = 1.0;
         let layout = Layout::for_profile(&body, &config.profile).unwrap();
         let out = std::env::temp_dir().join(format!("dirloco-tiring-{}", std::process::id()));

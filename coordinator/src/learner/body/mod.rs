@@ -5,10 +5,12 @@
 
 mod descriptors;
 mod evolution;
+mod inherit;
 mod operators;
 mod tree;
 
 pub use descriptors::Descriptors;
 pub use evolution::{BodyEvolution, BodyRecord, EvolutionSettings, Learned};
+pub use inherit::{Carried, map_controller};
 pub use operators::{BodyOperators, CannotVary, Variation};
 pub use tree::{BodyLimits, Node, Path, Unfit};

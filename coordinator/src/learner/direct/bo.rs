@@ -25,7 +25,7 @@ use egobox_gp::mean_models::ConstantMean;
 use egobox_gp::{GaussianProcess, ThetaTuning};
 use linfa::prelude::{Dataset, Fit};
 use ndarray::{Array1, Array2};
-use protocol::{Body, Layout};
+use protocol::{Body, CpgParams, Layout};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -60,6 +60,8 @@ pub struct Bo {
     gp_starts: usize,
     /// What `ask` had to fall back on, for the run loop to log.
     warnings: Vec<String>,
+    /// Points to evaluate first (unit box), all in the first batch.
+    first: Vec<Vec<f64>>,
 }
 
 /// The standard normal density and distribution function.
@@ -96,6 +98,7 @@ impl Bo {
             candidates: config.bo.candidates,
             max_points: config.bo.max_points,
             gp_starts: config.bo.gp_starts,
+            first: Vec::new(),
             warnings: Vec::new(),
         }
     }
@@ -184,6 +187,17 @@ impl Bo {
 impl Learner for Bo {
     fn ask(&mut self, limit: usize) -> Vec<Candidate> {
         let q = self.batch.min(limit);
+        let first = std::mem::take(&mut self.first);
+        if !first.is_empty() {
+            // The inherited points, then the uniform draws of an empty model for the rest.
+            let inherited = first.len();
+            let rest: Vec<Vec<f64>> = (inherited..q).map(|_| self.uniform()).collect();
+            let points: Vec<Vec<f64>> = first.into_iter().chain(rest).collect();
+            let origin = |i: usize| if i < inherited { Origin::without_parents("inherited") } else { Origin::SAMPLED };
+            let candidates = points.iter().enumerate().map(|(i, y)| self.encoding.candidate(self.encoding.from_unit(y), origin(i))).collect();
+            self.state.asked = points;
+            return candidates;
+        }
         // A surrogate that cannot be fitted (e.g. every fitness equal) falls back to uniform
         // draws for this batch, from the same generator, so the run stays reproducible.
         let points = match self.propose(q) {
@@ -211,6 +225,11 @@ impl Learner for Bo {
 
     fn state(&self) -> LearnerState {
         LearnerState::Bo(self.state.clone())
+    }
+
+    fn evaluate_first(&mut self, controllers: &[CpgParams]) -> anyhow::Result<()> {
+        self.first = self.encoding.first_points(controllers, self.batch, "Bayesian optimisation")?;
+        Ok(())
     }
 
     fn take_warnings(&mut self) -> Vec<String> {

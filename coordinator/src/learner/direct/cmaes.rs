@@ -17,7 +17,7 @@ use super::Encoding;
 use crate::learner::{Candidate, Evaluated, Learner, LearnerState, Origin, Told, gaussian, in_batch_order};
 use crate::config::ExperimentConfig;
 use nalgebra::{DMatrix, DVector};
-use protocol::{Body, Layout};
+use protocol::{Body, CpgParams, Layout};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -79,6 +79,8 @@ pub struct Cmaes {
     encoding: Encoding,
     constants: Constants,
     boundary_penalty: f64,
+    /// Points to evaluate first (unit box), in place of the first samples of the first generation.
+    first: Vec<Vec<f64>>,
 }
 
 impl Cmaes {
@@ -104,7 +106,7 @@ impl Cmaes {
     pub fn restore(state: CmaState, config: &ExperimentConfig, body: &Body, layout: &Layout) -> Cmaes {
         let encoding = Encoding::new(body, layout, &config.direct);
         let constants = Constants::new(encoding.dimension(), config.evolution.population);
-        Cmaes { state, encoding, constants, boundary_penalty: config.cmaes.boundary_penalty }
+        Cmaes { state, encoding, constants, boundary_penalty: config.cmaes.boundary_penalty, first: Vec::new() }
     }
 
     fn covariance(&self) -> DMatrix<f64> {
@@ -131,7 +133,14 @@ impl Learner for Cmaes {
             let y = &mean + &b * d.component_mul(&z) * self.state.sigma;
             asked.push(y.as_slice().to_vec());
         }
-        let candidates = asked.iter().map(|y| self.encoding.candidate(self.encoding.from_unit(y), Origin::SAMPLED)).collect();
+        // Inherited points take the places of the first samples (as pycma's injection does).
+        let first = std::mem::take(&mut self.first);
+        let inherited = first.len();
+        for (slot, point) in asked.iter_mut().zip(first) {
+            *slot = point;
+        }
+        let origin = |i: usize| if i < inherited { Origin::without_parents("inherited") } else { Origin::SAMPLED };
+        let candidates = asked.iter().enumerate().map(|(i, y)| self.encoding.candidate(self.encoding.from_unit(y), origin(i))).collect();
         self.state.asked = asked;
         candidates
     }
@@ -185,6 +194,11 @@ impl Learner for Cmaes {
 
     fn state(&self) -> LearnerState {
         LearnerState::Cmaes(self.state.clone())
+    }
+
+    fn evaluate_first(&mut self, controllers: &[CpgParams]) -> anyhow::Result<()> {
+        self.first = self.encoding.first_points(controllers, self.constants.lambda, "CMA-ES")?;
+        Ok(())
     }
 }
 

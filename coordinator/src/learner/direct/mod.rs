@@ -115,6 +115,39 @@ impl Encoding {
         self.limits().into_iter().map(|l| if l > 0.0 { rng.random_range(-l..=l) } else { 0.0 }).collect()
     }
 
+    /// The point of `controller` in the unit box, each parameter found by name (the hinge's
+    /// id, the coupling's ends), clamped into the box: how an inherited controller is
+    /// evaluated by a learner of this encoding. An error if the controller lacks one.
+    pub fn unit_of(&self, controller: &CpgParams) -> anyhow::Result<Vec<f64>> {
+        let mut point = Vec::with_capacity(self.dimension());
+        for h in &self.hinges {
+            let o = controller.oscillators.iter().find(|o| &o.hinge == h).ok_or_else(|| anyhow::anyhow!("the controller has no oscillator for hinge `{h}`"))?;
+            point.push(o.w_xy);
+            if self.free_w_yx() {
+                point.push(o.w_yx);
+            }
+            point.extend([o.w_xo, o.bias_x, o.bias_y, o.bias_o]);
+        }
+        for &(a, b) in &self.couplings {
+            let weight = |from: usize, to: usize| {
+                let (from, to) = (&self.hinges[from], &self.hinges[to]);
+                controller.couplings.iter().find(|c| &c.from == from && &c.to == to).map(|c| c.weight).ok_or_else(|| anyhow::anyhow!("the controller has no coupling {from} -> {to}"))
+            };
+            point.push(weight(a, b)?);
+            if self.free_backward() {
+                point.push(weight(b, a)?);
+            }
+        }
+        Ok(point.iter().zip(self.limits()).map(|(v, l)| if l > 0.0 { (v / l).clamp(-1.0, 1.0) } else { 0.0 }).collect())
+    }
+
+    /// The unit-box points of controllers to evaluate first, refused if more than `batch`
+    /// (the learner's first batch must hold them all, so that a checkpoint never has to).
+    pub fn first_points(&self, controllers: &[CpgParams], batch: usize, who: &str) -> anyhow::Result<Vec<Vec<f64>>> {
+        anyhow::ensure!(controllers.len() <= batch, "{who} takes at most its first batch, {batch}, of controllers to evaluate first, not {}", controllers.len());
+        controllers.iter().map(|c| self.unit_of(c)).collect()
+    }
+
     /// The CPG parameters of `point` (clamped into the box first).
     ///
     /// # Panics

@@ -12,7 +12,7 @@
 use super::Encoding;
 use crate::learner::{Candidate, Evaluated, Groups, Learner, LearnerState, Origin, Told, in_batch_order};
 use crate::config::ExperimentConfig;
-use protocol::{Body, EvaluationResult, Layout};
+use protocol::{Body, CpgParams, EvaluationResult, Layout};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -41,6 +41,8 @@ pub struct Nsga2 {
     crossover_probability: f64,
     crossover_eta: f64,
     mutation_eta: f64,
+    /// Points to evaluate first (unit box), in the initial population.
+    first: Vec<Vec<f64>>,
 }
 
 /// The objectives of a result: (−distProjection, δ°), (+∞, +∞) for an invalid one.
@@ -124,6 +126,7 @@ impl Nsga2 {
             crossover_probability: c.crossover_probability,
             crossover_eta: c.crossover_eta,
             mutation_eta: c.mutation_eta,
+            first: Vec::new(),
         }
     }
 
@@ -185,9 +188,11 @@ impl Learner for Nsga2 {
     /// One generation of `population` candidates, whatever `limit`.
     fn ask(&mut self, _limit: usize) -> Vec<Candidate> {
         let n = self.population;
+        let inherited = self.first.len();
         let (points, origin) = if self.state.parents.is_empty() {
-            let points = (0..n).map(|_| self.encoding.sample_unit(&mut self.state.rng)).collect();
-            (points, Origin::SAMPLED)
+            let first = std::mem::take(&mut self.first);
+            let drawn: Vec<Vec<f64>> = (first.len()..n).map(|_| self.encoding.sample_unit(&mut self.state.rng)).collect();
+            (first.into_iter().chain(drawn).collect(), Origin::SAMPLED)
         } else {
             let ranks = self.ranks();
             let mut points: Vec<Vec<f64>> = Vec::with_capacity(n + 1);
@@ -203,7 +208,11 @@ impl Learner for Nsga2 {
             points.truncate(n);
             (points, Origin::without_parents("bred"))
         };
-        let candidates = points.iter().map(|y| self.encoding.candidate(self.encoding.from_unit(y), origin.clone())).collect();
+        let candidates = points
+            .iter()
+            .enumerate()
+            .map(|(i, y)| self.encoding.candidate(self.encoding.from_unit(y), if i < inherited { Origin::without_parents("inherited") } else { origin.clone() }))
+            .collect();
         self.state.asked = points;
         candidates
     }
@@ -236,6 +245,11 @@ impl Learner for Nsga2 {
 
     fn state(&self) -> LearnerState {
         LearnerState::Nsga2(self.state.clone())
+    }
+
+    fn evaluate_first(&mut self, controllers: &[CpgParams]) -> anyhow::Result<()> {
+        self.first = self.encoding.first_points(controllers, self.population, "NSGA-II")?;
+        Ok(())
     }
 }
 

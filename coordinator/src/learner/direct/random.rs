@@ -4,7 +4,7 @@
 use super::Encoding;
 use crate::learner::{Candidate, Evaluated, Learner, LearnerState, Origin, Told, in_batch_order};
 use crate::config::ExperimentConfig;
-use protocol::{Body, Layout};
+use protocol::{Body, CpgParams, Layout};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -21,6 +21,8 @@ pub struct RandomSearch {
     state: RandomState,
     encoding: Encoding,
     batch: usize,
+    /// Points to evaluate first (unit box), all in the first batch.
+    first: Vec<Vec<f64>>,
 }
 
 impl RandomSearch {
@@ -29,7 +31,7 @@ impl RandomSearch {
     }
 
     pub fn restore(state: RandomState, config: &ExperimentConfig, body: &Body, layout: &Layout) -> RandomSearch {
-        RandomSearch { state, encoding: Encoding::new(body, layout, &config.direct), batch: config.evolution.population }
+        RandomSearch { state, encoding: Encoding::new(body, layout, &config.direct), batch: config.evolution.population, first: Vec::new() }
     }
 }
 
@@ -37,12 +39,16 @@ impl Learner for RandomSearch {
     fn ask(&mut self, limit: usize) -> Vec<Candidate> {
         let n = self.batch.min(limit);
         self.state.asked = n;
-        (0..n)
+        let first = std::mem::take(&mut self.first);
+        let inherited = first.iter().map(|y| self.encoding.candidate(self.encoding.from_unit(y), Origin::without_parents("inherited")));
+        let inherited: Vec<Candidate> = inherited.collect();
+        let drawn: Vec<Candidate> = (inherited.len()..n)
             .map(|_| {
                 let point = self.encoding.sample(&mut self.state.rng);
                 self.encoding.candidate(point, Origin::SAMPLED)
             })
-            .collect()
+            .collect();
+        inherited.into_iter().chain(drawn).collect()
     }
 
     fn tell(&mut self, told: &[Evaluated<'_>]) -> anyhow::Result<Told> {
@@ -52,5 +58,10 @@ impl Learner for RandomSearch {
 
     fn state(&self) -> LearnerState {
         LearnerState::Random(self.state.clone())
+    }
+
+    fn evaluate_first(&mut self, controllers: &[CpgParams]) -> anyhow::Result<()> {
+        self.first = self.encoding.first_points(controllers, self.batch, "random search")?;
+        Ok(())
     }
 }
