@@ -136,6 +136,49 @@ pub(super) fn evolve(args: EvolveArgs) -> anyhow::Result<ExitCode> {
     Ok(if outcome.interrupted { ExitCode::from(130) } else { ExitCode::SUCCESS })
 }
 
+/// `coordinator random-body`: see its help.
+#[derive(Args)]
+pub(super) struct RandomBodyArgs {
+    /// The seed of the body.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// At most this many modules, the core included.
+    #[arg(long, default_value_t = 20)]
+    max_modules: usize,
+    /// At most this many hinges.
+    #[arg(long, default_value_t = 10)]
+    max_hinges: usize,
+    /// Where to write the robot file (JSON), which `worker simulate` and `coordinator run` take.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+pub(super) fn random_body(args: RandomBodyArgs) -> anyhow::Result<ExitCode> {
+    use crate::learner::body::{BodyLimits, BodyOperators, Descriptors};
+    let operators = BodyOperators { limits: BodyLimits { max_modules: args.max_modules, max_hinges: args.max_hinges }, ..Default::default() };
+    operators.validate().map_err(anyhow::Error::msg)?;
+    let geometry = protocol::Geometry::default();
+    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(args.seed);
+    let tree = operators.random(&geometry, &mut rng)?;
+    let name = args.out.file_stem().map_or("random".into(), |s| s.to_string_lossy().into_owned());
+    let body = tree.to_body(&name);
+    let layout = tree.check(&operators.limits, &geometry).map_err(|e| anyhow::anyhow!("{e}"))?;
+    crate::run::files::write(&args.out, &protocol::robot_file::to_json(&body))?;
+    let d = Descriptors::of(&tree, &layout);
+    println!(
+        "{}: {} modules, {} hinges, {} limbs, {} extremities, symmetry {:.2}, coverage {:.2}, proportion {:.2}",
+        args.out.display(),
+        d.modules,
+        d.hinges,
+        d.limbs,
+        d.extremities,
+        d.symmetry,
+        d.coverage,
+        d.proportion
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
 /// The generations, the infancies' batches, and the cluster.
 struct EvolveBars {
     generations: ProgressBar,

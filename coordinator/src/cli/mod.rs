@@ -72,6 +72,11 @@ enum Command {
     /// batches: Ctrl-C stops after the batches in flight, and --resume continues exactly.
     Evolve(evolve::EvolveArgs),
 
+    /// Write a random body (as generation 0 of `evolve` grows them: modules attached at random
+    /// free slots of the core and its descendants, flat, one module per grid cell, at least
+    /// one hinge) as a robot file, and print its descriptors.
+    RandomBody(evolve::RandomBodyArgs),
+
     /// Write a self-contained HTML viewer (no network) of a run's best individual: its robot
     /// from above, animated from the simulated poses, with a time slider, the core's path and
     /// the target direction.
@@ -128,6 +133,7 @@ fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
         Command::Run(args) => runs::run(args),
         Command::Suite(args) => runs::suite(args),
         Command::Evolve(args) => evolve::evolve(args),
+        Command::RandomBody(args) => evolve::random_body(args),
         Command::Report(args) => tools::report(args),
         Command::View(args) => tools::view(args),
         Command::Bench(args) => tools::bench(args),
