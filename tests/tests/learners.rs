@@ -109,6 +109,10 @@ fn a_suite_with_a_learners_axis_runs_each_and_the_report_compares_them_per_evalu
     let front = std::fs::read_to_string(report_dir.join("front_spider9_t20_s1_nsga2.csv")).unwrap();
     assert!(front.starts_with("dist_projection_m,delta_deg,fitness\n") && front.lines().count() > 1, "{front}");
     assert!(report_dir.join("front_spider9_t20_s1_nsga2.png").is_file() && report_dir.join("front_spider9_t20_s1_nsga2.svg").is_file(), "the front's figure");
+    // The run folder shows it too, as `coordinator run --learner nsga2` alone leaves it.
+    let run = out.join("spider9_t20_s1_nsga2");
+    assert_eq!(std::fs::read_to_string(run.join("front.csv")).unwrap(), front, "the run's front is the report's");
+    assert!(run.join("front.png").is_file() && run.join("front.svg").is_file());
     // Per row: …, evaluations to 50% and 90%, hypervolume, the front's best fitness.
     let fields = |l: &str| l.split(',').map(str::to_string).collect::<Vec<String>>();
     assert!(csv.lines().next().unwrap().ends_with(",hypervolume_m_deg,front_best_fitness"), "{csv}");

@@ -24,6 +24,23 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+/// The Pareto front of a run's evaluations in (distProjection, δ): `NAME.csv` and the figure
+/// `NAME.png`/`.svg` (all evaluations and the front) in `out`; its hypervolume and the best
+/// Eq. 5 fitness of a front member. None if the run has no `evaluations.csv` (nor `.gz`).
+pub fn run_front(run: &Path, out: &Path, name: &str, title: &str) -> anyhow::Result<Option<(f64, Option<f64>)>> {
+    let Some(evaluations) = objectives_of(run).with_context(|| format!("run {}", run.display()))? else { return Ok(None) };
+    let points: Vec<(f64, f64)> = evaluations.iter().map(|&(d, a, _)| (d, a)).collect();
+    let front_fitness = curves::front_with_fitness(&evaluations);
+    let front: Vec<(f64, f64)> = front_fitness.iter().map(|&(d, a, _)| (d, a)).collect();
+    let mut csv = String::from("dist_projection_m,delta_deg,fitness\n");
+    for (d, a, f) in &front_fitness {
+        let _ = writeln!(csv, "{d},{a},{f}");
+    }
+    write_file(&out.join(format!("{name}.csv")), &csv)?;
+    plots::front_figure(out, name, &points, &front, &format!("{title}: {} evaluations and their Pareto front", points.len()))?;
+    Ok(Some((curves::hypervolume(&front), curves::best_on_front(&front_fitness))))
+}
+
 /// One run as the report sees it.
 #[derive(Clone, Debug)]
 pub struct RunState {
@@ -354,19 +371,9 @@ fn compare_learners(dir: &Path, out: &Path, robot: &str, target: f64, cells: &[&
             // Each run's front of its evaluations, as a CSV beside the report's figures.
             let (mut hypervolumes, mut front_best) = (Vec::new(), Vec::new());
             for r in g.iter() {
-                let Some(evaluations) = objectives_of(&dir.join(&r.name)).with_context(|| format!("run {}", r.name))? else { continue };
-                let points: Vec<(f64, f64)> = evaluations.iter().map(|&(d, a, _)| (d, a)).collect();
-                let front_fitness = curves::front_with_fitness(&evaluations);
-                let front: Vec<(f64, f64)> = front_fitness.iter().map(|&(d, a, _)| (d, a)).collect();
-                let mut csv = String::from("dist_projection_m,delta_deg,fitness\n");
-                for (d, a, f) in &front_fitness {
-                    let _ = writeln!(csv, "{d},{a},{f}");
-                }
-                write_file(&out.join(format!("front_{}.csv", r.name)), &csv)?;
-                let title = format!("{}: {} evaluations and their Pareto front", r.name, points.len());
-                plots::front_figure(out, &format!("front_{}", r.name), &points, &front, &title)?;
-                hypervolumes.push(curves::hypervolume(&front));
-                front_best.extend(curves::best_on_front(&front_fitness));
+                let Some((hypervolume, best)) = run_front(&dir.join(&r.name), out, &format!("front_{}", r.name), &r.name)? else { continue };
+                hypervolumes.push(hypervolume);
+                front_best.extend(best);
             }
             Ok(LearnerRow { robot: robot.to_string(), target, learner: g[0].learner.name().to_string(), runs: curves.len(), marks, to_reach, hypervolumes, front_best })
         })

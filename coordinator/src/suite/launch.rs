@@ -154,6 +154,9 @@ impl Pool {
                         let outcome = go(&run.config, &run.body, &run.out, evaluator.as_mut(), progress.as_mut(), stop).with_context(|| format!("run {}", run.name))?;
                         // The run writes data; its figures are drawn from that data, here.
                         crate::report::plots::draw_all(&run.out, &outcome.summaries, &outcome.champions, &run.config).with_context(|| format!("the figures of run {}", run.name))?;
+                        // Every learner's evaluations have a front in (distProjection, δ): the
+                        // objectives NSGA-II searches, and a view of any run's trade-off.
+                        crate::report::run_front(&run.out, &run.out, "front", &run.name).with_context(|| format!("the Pareto front of run {}", run.name))?;
                         Ok(outcome)
                     })
                 })
