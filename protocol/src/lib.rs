@@ -21,6 +21,7 @@
 pub mod body;
 pub mod controller;
 pub mod evaluation;
+pub mod files;
 pub mod fingerprint;
 pub mod fitness;
 pub mod fnv;
@@ -28,6 +29,7 @@ pub mod keys;
 pub mod layout;
 pub mod profile;
 pub mod settings;
+pub mod stats;
 pub mod revolve;
 pub mod robot_file;
 pub mod wire;

@@ -83,15 +83,7 @@ pub struct BenchRow {
     pub hold_drift: f64,
 }
 
-/// The median of `v` (NaN when empty).
-pub fn median(mut v: Vec<f64>) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 { v[n / 2] } else { (v[n / 2 - 1] + v[n / 2]) / 2.0 }
-}
+pub use protocol::stats::median;
 
 /// A request for `body` under the random controller of `seed`, walking straight ahead.
 pub fn random_request(body: &Body, profile: &SimProfile, seed: u64) -> Result<EvaluationRequest, EvaluationError> {

@@ -1,18 +1,9 @@
 //! The files `worker simulate` writes: `trajectory.csv` and `result.json`.
 
-use protocol::{EvaluationResult, Sample, Validity};
+use protocol::{EvaluationResult, Validity};
 use serde::Serialize;
-use std::io::Write;
-use std::path::Path;
 
-/// `t,x,y,z,heading`, one row per sample; t in s since T0, x, y, z in m, heading in rad.
-pub fn trajectory_csv(samples: &[Sample]) -> String {
-    let mut out = String::from("t,x,y,z,heading\n");
-    for s in samples {
-        out.push_str(&format!("{},{},{},{},{}\n", s.t, s.x, s.y, s.z, s.heading));
-    }
-    out
-}
+pub use protocol::files::trajectory_csv;
 
 /// The summary of one evaluation, as `result.json` holds it.
 #[derive(Serialize)]
@@ -59,20 +50,4 @@ impl<'a> ResultJson<'a> {
     }
 }
 
-/// Writes `text` to `path` through a temporary file and a rename, so that a reader never sees
-/// half a file.
-pub fn write_atomic(path: &Path, text: &str) -> std::io::Result<()> {
-    write_atomic_bytes(path, text.as_bytes())
-}
-
-/// [`write_atomic`] for bytes.
-pub fn write_atomic_bytes(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let tmp = path.with_extension("tmp");
-    let written = std::fs::File::create(&tmp).and_then(|mut f| f.write_all(bytes).and_then(|()| f.sync_all()));
-    if let Err(e) = written {
-        // A full disk: give back what the partial file holds; the old file stays as it was.
-        let _ = std::fs::remove_file(&tmp);
-        return Err(e);
-    }
-    std::fs::rename(tmp, path)
-}
+pub use protocol::files::{write_atomic, write_atomic_bytes};

@@ -1,12 +1,10 @@
 //! Sim profiles from the command line: `--profile FILE.toml` and `--set section.key=value`.
 
-use anyhow::Context;
 use protocol::SimProfile;
 
 /// Reads a sim profile TOML file (the form `worker profile` prints).
 pub fn load(path: &std::path::Path) -> anyhow::Result<SimProfile> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    toml::from_str(&text).with_context(|| format!("{}: not a valid sim profile", path.display()))
+    Ok(protocol::files::load_profile(path)?)
 }
 
 /// Returns `profile` with the setting at the dotted `key` replaced by `value`

@@ -166,6 +166,6 @@ impl ClusterArgs {
 
 /// The sim profile of `--profile FILE`, or the default.
 pub(super) fn sim_profile(file: Option<&std::path::Path>) -> anyhow::Result<protocol::SimProfile> {
-    file.map_or_else(|| Ok(protocol::SimProfile::default()), worker::profile_edit::load)
+    file.map_or_else(|| Ok(protocol::SimProfile::default()), |f| Ok(protocol::files::load_profile(f)?))
 }
 

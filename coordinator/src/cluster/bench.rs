@@ -81,7 +81,7 @@ pub fn run(setup: BenchSetup, waiting: &dyn Fn(usize)) -> anyhow::Result<BenchRe
     let job_bytes = wire::encode(&Job { id: id.clone(), request: requests[0].clone() })?.len();
     let result = JobResult { id, result: first.expect("at least one round"), worker: "host-12345/0123456789abcdef0123456789abcdef".into(), wall_seconds: 0.0, cpu_seconds: 0.0 };
     let result_bytes = wire::encode(&result)?.len();
-    let median = worker::bench::median(rates.clone());
+    let median = protocol::stats::median(rates.clone());
     Ok(BenchReport {
         slots: status.slots,
         workers: status.workers,

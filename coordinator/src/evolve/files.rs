@@ -62,7 +62,7 @@ impl Checkpoint {
         let mut bytes = MAGIC.to_vec();
         bytes.extend(postcard::to_stdvec(self).context("encoding the evolution checkpoint")?);
         let path = out.join(CHECKPOINT);
-        worker::output::write_atomic_bytes(&path, &bytes).with_context(|| format!("writing {}", path.display()))
+        protocol::files::write_atomic_bytes(&path, &bytes).with_context(|| format!("writing {}", path.display()))
     }
 }
 

@@ -449,7 +449,7 @@ fn learners_csv(rows: &[LearnerRow], reference: LearnerName) -> String {
 }
 
 fn write_file(path: &Path, text: &str) -> anyhow::Result<()> {
-    worker::output::write_atomic(path, text).with_context(|| format!("writing {}", path.display()))
+    protocol::files::write_atomic(path, text).with_context(|| format!("writing {}", path.display()))
 }
 
 /// The best individual of one run, in the table's units.

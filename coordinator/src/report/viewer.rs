@@ -57,6 +57,6 @@ pub fn write(best: &Path, out: Option<&Path>) -> anyhow::Result<View> {
     let json = data.to_string().replace("</", "<\\/");
     let html = TEMPLATE.replace("/*DATA*/null", &json);
     let file = out.map_or_else(|| best.join("viewer.html"), Path::to_path_buf);
-    worker::output::write_atomic(&file, &html).with_context(|| format!("writing {}", file.display()))?;
+    protocol::files::write_atomic(&file, &html).with_context(|| format!("writing {}", file.display()))?;
     Ok(View { file, frames: recording.frames.len(), parts: recording.parts.len() })
 }

@@ -55,7 +55,7 @@ pub(super) fn write_best(dir: &Path, best: &Champion) -> anyhow::Result<()> {
     };
     write(&dir.join("genome.json"), &(genotype + "\n"))?;
     write(&dir.join("controller.json"), &(serde_json::to_string_pretty(&best.controller)? + "\n"))?;
-    write(&dir.join("trajectory.csv"), &worker::output::trajectory_csv(&best.result.trajectory))?;
+    write(&dir.join("trajectory.csv"), &protocol::files::trajectory_csv(&best.result.trajectory))?;
     let f = best.result.fitness.expect("champions are valid");
     let result = serde_json::json!({
         "generation": best.generation,
@@ -108,7 +108,7 @@ impl StoredBest {
 
     /// Whether `trajectory` is the stored one, bit for bit.
     pub fn matches(&self, trajectory: &[Sample]) -> bool {
-        worker::output::trajectory_csv(trajectory) == self.trajectory_csv
+        protocol::files::trajectory_csv(trajectory) == self.trajectory_csv
     }
 }
 

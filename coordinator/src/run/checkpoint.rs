@@ -66,7 +66,7 @@ impl Checkpoint {
     pub(super) fn write(&self, path: &Path) -> anyhow::Result<()> {
         let mut bytes = CHECKPOINT_MAGIC.to_vec();
         bytes.extend(postcard::to_stdvec(self).context("encoding the checkpoint")?);
-        worker::output::write_atomic_bytes(path, &bytes).with_context(|| format!("writing {}", path.display()))
+        protocol::files::write_atomic_bytes(path, &bytes).with_context(|| format!("writing {}", path.display()))
     }
 
     /// Reads a checkpoint; None if there is none.

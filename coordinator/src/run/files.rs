@@ -32,7 +32,7 @@ pub(super) fn evaluation_row(g: &Batch, i: usize, facts: &EvaluationFacts) -> St
 }
 
 pub(crate) fn write(path: &Path, text: &str) -> anyhow::Result<()> {
-    worker::output::write_atomic(path, text).with_context(|| format!("writing {}", path.display()))
+    protocol::files::write_atomic(path, text).with_context(|| format!("writing {}", path.display()))
 }
 
 /// Opens a CSV for appending after its header and its first `keep` rows (a fresh file when

@@ -114,7 +114,7 @@ impl GenerationSummary {
         let valid: Vec<&protocol::Fitness> = g.results.iter().filter_map(|r| r.fitness.as_ref()).collect();
         let mut fit: Vec<f64> = valid.iter().map(|f| f.fitness).collect();
         fit.sort_by(f64::total_cmp);
-        let median = worker::bench::median(fit.clone());
+        let median = protocol::stats::median(fit.clone());
         let best = g.results[g.best()].fitness;
         let movers: Vec<&protocol::Fitness> = g.results.iter().zip(facts).filter(|(_, f)| f.mover).filter_map(|(r, _)| r.fitness.as_ref()).collect();
         let gains = g.results.iter().zip(g.candidates.iter().map(|c| &c.origin)).filter(|(_, o)| !o.carried).filter_map(|(r, o)| {

@@ -188,5 +188,5 @@ fn prune_dispatch_log(out: &std::path::Path) -> anyhow::Result<()> {
         .filter(|(i, line)| *i == 0 || line.split(',').next().and_then(|g| g.parse::<u32>().ok()).is_some_and(|g| g < done))
         .map(|(_, line)| format!("{line}\n"))
         .collect();
-    worker::output::write_atomic(&path, &kept).with_context(|| format!("writing {}", path.display()))
+    protocol::files::write_atomic(&path, &kept).with_context(|| format!("writing {}", path.display()))
 }

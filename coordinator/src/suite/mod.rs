@@ -202,7 +202,7 @@ pub fn prepare(config: &SuiteConfig, out: &Path, resume: bool) -> anyhow::Result
         Ok(_) => bail!("{} already holds a suite: add --resume to continue it, or choose another --out", out.display()),
         Err(_) => {
             std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-            worker::output::write_atomic(&path, &text).with_context(|| format!("writing {}", path.display()))
+            protocol::files::write_atomic(&path, &text).with_context(|| format!("writing {}", path.display()))
         }
     }
 }
