@@ -138,10 +138,15 @@ mod tests {
     static RUNNING: AtomicUsize = AtomicUsize::new(0);
     static MOST: AtomicUsize = AtomicUsize::new(0);
 
+    /// Counts the simulations at once; the first waits until a second has begun (no sleep:
+    /// both slots are then in use for certain), or 10 s, after which the test fails.
     fn counting(request: &EvaluationRequest) -> EvaluationResult {
         let now = RUNNING.fetch_add(1, Ordering::SeqCst) + 1;
         MOST.fetch_max(now, Ordering::SeqCst);
-        std::thread::sleep(std::time::Duration::from_millis(5));
+        let started = std::time::Instant::now();
+        while MOST.load(Ordering::SeqCst) < 2 && started.elapsed() < std::time::Duration::from_secs(10) {
+            std::thread::yield_now();
+        }
         RUNNING.fetch_sub(1, Ordering::SeqCst);
         worker::serve::noop(request)
     }
