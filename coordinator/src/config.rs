@@ -1,10 +1,15 @@
-//! The experiment config: every parameter of the learner, one TOML section per component.
+//! The experiment config: every parameter of the learner, one TOML section per component;
+//! each learner's own sections live in its room (`learner/hyperneat/config.rs`,
+//! `learner/direct/config.rs`) and are composed here.
 //!
 //! The defaults are the paper's (Table 1) where it gives them and this project's documented
 //! choice elsewhere; `experiments/default.toml` repeats them with the reason for each value.
 
-use crate::learner::hyperneat::activation::Activation;
 use serde::{Deserialize, Serialize};
+
+// Each learner owns its sections; they are composed here, under the keys users write.
+pub use crate::learner::direct::config::{BoConfig, CmaesConfig, DirectConfig, Nsga2Config};
+pub use crate::learner::hyperneat::config::{Coordinates, CppnConfig, MutationConfig, SpeciesConfig, SubstrateConfig};
 
 /// How a generation is selected and bred (paper Table 1).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -37,117 +42,6 @@ impl Default for EvolutionConfig {
     }
 }
 
-/// What a mutation of a CPPN does.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct MutationConfig {
-    /// σ of the Gaussian added to a weight when it is perturbed. The original learner's was 0.8.
-    pub weight_sigma: f64,
-    /// The probability that each weight is perturbed in a mutation.
-    pub weight_perturb_probability: f64,
-    /// The probability that each weight is replaced by a fresh draw in a mutation.
-    pub weight_replace_probability: f64,
-    /// σ of fresh weights (initial and replaced).
-    pub initial_weight_sigma: f64,
-    /// Weights are kept within ± this.
-    pub weight_limit: f64,
-    /// The probability, per mutation, of adding a connection.
-    pub add_connection_probability: f64,
-    /// The probability, per mutation, of splitting a connection with a new node.
-    pub add_node_probability: f64,
-    /// The probability, per mutation, of changing one hidden node's activation.
-    pub activation_probability: f64,
-}
-
-impl Default for MutationConfig {
-    fn default() -> Self {
-        MutationConfig {
-            weight_sigma: 0.02,
-            weight_perturb_probability: 0.8,
-            weight_replace_probability: 0.0,
-            initial_weight_sigma: 1.0,
-            weight_limit: 8.0,
-            add_connection_probability: 0.05,
-            add_node_probability: 0.03,
-            activation_probability: 0.1,
-        }
-    }
-}
-
-/// How genomes are grouped into species.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct SpeciesConfig {
-    /// The number of species the threshold adapts towards.
-    pub target_species: usize,
-    /// The compatibility threshold at the start.
-    pub initial_threshold: f64,
-    /// How much the threshold moves per generation towards the target.
-    pub threshold_step: f64,
-    /// The threshold never goes below this.
-    pub min_threshold: f64,
-    /// Weight of excess genes in the compatibility distance.
-    pub excess_coefficient: f64,
-    /// Weight of disjoint genes.
-    pub disjoint_coefficient: f64,
-    /// Weight of the mean weight difference of matching genes.
-    pub weight_coefficient: f64,
-}
-
-impl Default for SpeciesConfig {
-    fn default() -> Self {
-        SpeciesConfig {
-            target_species: 1,
-            initial_threshold: 1.0,
-            threshold_step: 0.1,
-            min_threshold: 0.2,
-            excess_coefficient: 1.0,
-            disjoint_coefficient: 1.0,
-            weight_coefficient: 0.4,
-        }
-    }
-}
-
-/// The CPPN's structure.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct CppnConfig {
-    /// Activations a hidden node may have.
-    pub hidden_activations: Vec<Activation>,
-    /// Whether add-connection may close a cycle.
-    pub allow_recurrent: bool,
-    /// Relaxation passes when the network has cycles.
-    pub recurrent_passes: u32,
-}
-
-impl Default for CppnConfig {
-    fn default() -> Self {
-        CppnConfig {
-            hidden_activations: vec![
-                Activation::Sigmoid,
-                Activation::Tanh,
-                Activation::Sine,
-                Activation::Gaussian,
-                Activation::Abs,
-                Activation::Linear,
-            ],
-            allow_recurrent: false,
-            recurrent_passes: 3,
-        }
-    }
-}
-
-/// How a hinge's grid cell becomes a CPPN input.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Coordinates {
-    /// The module-grid cell itself, integers up to ±3 on the nine robots (MODEL.md §5).
-    Grid,
-    /// The cell divided by the body's largest |coordinate|, so every body spans [−1, 1], as
-    /// in canonical HyperNEAT.
-    Normalised,
-}
-
 /// How the CPPN sets an oscillator's two weights.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -178,37 +72,8 @@ pub enum CouplingWeights {
 
 impl CouplingWeights {
     /// What a config written before the key existed meant.
-    fn absent() -> CouplingWeights {
+    pub(crate) fn absent() -> CouplingWeights {
         CouplingWeights::Independent
-    }
-}
-
-/// How the CPPN is queried on the CPG's substrate (MODEL.md §5).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct SubstrateConfig {
-    pub coordinates: Coordinates,
-    pub oscillator_weights: OscillatorWeights,
-    #[serde(default = "CouplingWeights::absent")]
-    pub coupling_weights: CouplingWeights,
-}
-
-impl SubstrateConfig {
-    /// The paper's substrate (MODEL.md §5): raw grid cells, independent weights.
-    pub const PAPER: SubstrateConfig = SubstrateConfig {
-        coordinates: Coordinates::Grid,
-        oscillator_weights: OscillatorWeights::Independent,
-        coupling_weights: CouplingWeights::Independent,
-    };
-}
-
-impl Default for SubstrateConfig {
-    fn default() -> Self {
-        SubstrateConfig {
-            coordinates: Coordinates::Normalised,
-            oscillator_weights: OscillatorWeights::Antisymmetric,
-            coupling_weights: CouplingWeights::Independent,
-        }
     }
 }
 
@@ -288,99 +153,6 @@ impl LearnerName {
             LearnerName::Nsga2 => "NSGA-II",
             LearnerName::Bo => "BO",
         }
-    }
-}
-
-/// The direct encoding of a CPG, the search space of the learners other than HyperNEAT
-/// (`learner::direct`): which parameters are free, and the box they are drawn from.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct DirectConfig {
-    /// Whether w_yx is free or −w_xy, as for the substrate.
-    pub oscillator_weights: OscillatorWeights,
-    /// Whether x_b → x_a is free or −(x_a → x_b), as for the substrate.
-    pub coupling_weights: CouplingWeights,
-    /// |w_xy| (and |w_yx|) at most this: an oscillator's angular frequency, in rad/s.
-    pub oscillator_weight_limit: f64,
-    /// |w_xo| at most this: with the state of order 1, the output's amplitude.
-    pub output_weight_limit: f64,
-    /// |bias_x|, |bias_y| and |bias_o| at most this.
-    pub bias_limit: f64,
-    /// |x_a → x_b| at most this.
-    pub coupling_limit: f64,
-}
-
-impl Default for DirectConfig {
-    fn default() -> Self {
-        DirectConfig {
-            oscillator_weights: OscillatorWeights::Antisymmetric,
-            coupling_weights: CouplingWeights::Independent,
-            oscillator_weight_limit: 4.0,
-            output_weight_limit: 2.0,
-            bias_limit: 1.0,
-            coupling_limit: 1.0,
-        }
-    }
-}
-
-/// CMA-ES on the direct encoding (`learner::cmaes`); λ is `evolution.population`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct CmaesConfig {
-    /// The initial step σ0, in units of each parameter's limit (the box is [−1, 1]).
-    pub initial_sigma: f64,
-    /// A sample outside the box is ranked by its fitness less this × its squared distance
-    /// from the box (in the same units).
-    pub boundary_penalty: f64,
-}
-
-impl Default for CmaesConfig {
-    fn default() -> Self {
-        CmaesConfig { initial_sigma: 0.3, boundary_penalty: 1.0 }
-    }
-}
-
-/// NSGA-II on the direct encoding (`learner::nsga2`); its population is `evolution.population`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Nsga2Config {
-    /// The probability that two parents are crossed (simulated binary crossover).
-    pub crossover_probability: f64,
-    /// The crossover's distribution index η_c: larger keeps children nearer their parents.
-    pub crossover_eta: f64,
-    /// The polynomial mutation's distribution index η_m.
-    pub mutation_eta: f64,
-}
-
-impl Default for Nsga2Config {
-    fn default() -> Self {
-        Nsga2Config { crossover_probability: 0.9, crossover_eta: 15.0, mutation_eta: 20.0 }
-    }
-}
-
-/// Bayesian optimisation on the direct encoding (`learner::bo`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct BoConfig {
-    /// Points proposed per batch (q), by constant liar: the cluster evaluates them at once.
-    pub batch: usize,
-    /// The GP's length scales are reduced to this many by KPLS (Bouhlel et al. 2016).
-    pub kpls_dim: usize,
-    /// Points over which the expected improvement is maximised, per proposed point.
-    pub candidates: usize,
-    /// The GP is fitted to at most this many evaluations, the fittest: its cost grows with
-    /// the cube of the points, and the best region is where the next points are sought.
-    pub max_points: usize,
-    /// Extra starts of the GP's likelihood maximisation beyond egobox-gp's default guess: 0,
-    /// or 2 and more (egobox-gp spreads them by a seeded Latin hypercube). Not 1: egobox-gp
-    /// draws a single extra start from the operating system's entropy, so runs would not
-    /// repeat.
-    pub gp_starts: usize,
-}
-
-impl Default for BoConfig {
-    fn default() -> Self {
-        BoConfig { batch: 5, kpls_dim: 3, candidates: 1000, max_points: 250, gp_starts: 0 }
     }
 }
 

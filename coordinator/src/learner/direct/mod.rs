@@ -11,6 +11,7 @@
 
 pub mod bo;
 pub mod cmaes;
+pub mod config;
 pub mod nsga2;
 pub mod random;
 

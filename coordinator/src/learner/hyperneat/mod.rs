@@ -3,6 +3,7 @@
 //! breeds the next generation.
 
 pub mod activation;
+pub mod config;
 pub mod cppn;
 pub mod descent;
 pub mod genome;
