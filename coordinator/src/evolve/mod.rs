@@ -299,24 +299,7 @@ mod tests {
             sim_seconds: 1.0,
         };
         let champion = Champion { generation: 0, individual: 0, genotype: Genotype::Direct(vec![]), controller: CpgParams { oscillators: vec![], couplings: vec![] }, result };
-        let summary = |best_fitness: f64, evaluations| GenerationSummary {
-            generation: 0,
-            best_fitness,
-            mean_fitness: 0.0,
-            median_fitness: 0.0,
-            best_delta_deg: 0.0,
-            mean_delta_deg: 0.0,
-            best_dist_projection: 0.0,
-            best_length_tra: 0.0,
-            mover_share: 0.0,
-            mean_delta_deg_movers: 0.0,
-            mean_child_minus_parent: 0.0,
-            mean_oscillating_hinges: 0.0,
-            species: 0,
-            evaluations,
-            wall_seconds: 0.0,
-            simulations: evaluations,
-        };
+        let summary = |best_fitness: f64, evaluations| GenerationSummary { best_fitness, evaluations, simulations: evaluations, ..Default::default() };
         RunOutcome { summaries: vec![summary(first_batch_best, 5), summary(0.0, 10)], champions: vec![champion], interrupted: false, learner_stopped: None }
     }
 

@@ -99,24 +99,7 @@ mod tests {
     use super::*;
 
     fn summary(evaluations: usize, best: f64) -> GenerationSummary {
-        GenerationSummary {
-            generation: 0,
-            best_fitness: best,
-            mean_fitness: 0.0,
-            median_fitness: 0.0,
-            best_delta_deg: best * 10.0,
-            mean_delta_deg: 0.0,
-            best_dist_projection: best,
-            best_length_tra: 0.0,
-            mover_share: 0.0,
-            mean_delta_deg_movers: 0.0,
-            mean_child_minus_parent: 0.0,
-            mean_oscillating_hinges: 0.0,
-            species: 0,
-            evaluations,
-            wall_seconds: 0.0,
-            simulations: evaluations,
-        }
+        GenerationSummary { best_fitness: best, best_delta_deg: best * 10.0, best_dist_projection: best, evaluations, simulations: evaluations, ..Default::default() }
     }
 
     #[test]

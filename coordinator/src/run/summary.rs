@@ -5,8 +5,9 @@ use crate::run::{Batch, RunConfig};
 use protocol::{Body, CpgParams, EvaluationResult, Layout};
 use serde::{Deserialize, Serialize};
 
-/// The summary of one generation: a `generations.csv` row.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+/// The summary of one generation: a `generations.csv` row. (Its default, every figure 0, is
+/// for tests that need a summary with a few figures set.)
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct GenerationSummary {
     pub generation: u32,
     pub best_fitness: f64,
