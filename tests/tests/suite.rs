@@ -71,6 +71,12 @@ fn a_killed_suite_resumes_to_the_same_results() {
     assert!(html.contains("<title>dirloco report: cut</title>") && !html.contains(&dir.display().to_string()), "{html}");
     let md = std::fs::read_to_string(report_dir.join("summary.md")).unwrap();
     assert!(md.contains("(n = 1)") && !md.contains("± 0.0000"), "{md}");
+    // A folder of suites (as the paper grid's hyperneat/ and bo/) is reported as one: both
+    // suites' runs, each cell now with two runs of the same seed.
+    let text = report(&dir);
+    assert!(text.starts_with("8 of 8 runs complete"), "{text}");
+    let csv = std::fs::read_to_string(dir.join("report/summary.csv")).unwrap();
+    assert!(csv.lines().skip(1).all(|l| l.split(',').nth(2) == Some("2")), "two runs per cell: {csv}");
 }
 
 fn report(dir: &Path) -> String {

@@ -11,7 +11,9 @@ use std::process::ExitCode;
 /// `coordinator report`: see its help.
 #[derive(Args)]
 pub(super) struct ReportArgs {
-    /// A suite folder (or any folder of run folders).
+    /// A suite folder, any folder of run folders, a folder of suite folders (each with its
+    /// suite.toml: the paper grid's hyperneat/ and bo/, reported together and compared per
+    /// evaluation), or an evolution folder.
     dir: PathBuf,
     /// Where a suite compares learners: the learner whose final best the others are
     /// measured against (the evaluations each needs to reach 50% and 90% of it).

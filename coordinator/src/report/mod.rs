@@ -93,7 +93,26 @@ fn find_runs(dir: &Path) -> anyhow::Result<Vec<RunState>> {
         expected.extend(names.into_iter().map(|n| (n, None)));
     }
     if expected.is_empty() {
-        bail!("{} holds no suite.toml and no run folders", dir.display());
+        // A folder of suites (the paper grid's hyperneat/ and bo/): their runs together, each
+        // named by its suite's folder and its own.
+        let mut suites: Vec<String> = std::fs::read_dir(dir)
+            .with_context(|| format!("reading {}", dir.display()))?
+            .filter_map(|e| e.ok())
+            .filter(|e| e.path().join(SUITE_FILE).is_file())
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .collect();
+        suites.sort();
+        let mut runs = Vec::new();
+        for suite in suites {
+            for mut run in find_runs(&dir.join(&suite))? {
+                run.name = format!("{suite}/{}", run.name);
+                runs.push(run);
+            }
+        }
+        if runs.is_empty() {
+            bail!("{} holds no suite.toml, no run folders and no suite folders", dir.display());
+        }
+        return Ok(runs);
     }
     let mut runs = Vec::new();
     for (name, planned) in expected {
@@ -371,7 +390,7 @@ fn compare_learners(dir: &Path, out: &Path, robot: &str, target: f64, cells: &[&
             // Each run's front of its evaluations, as a CSV beside the report's figures.
             let (mut hypervolumes, mut front_best) = (Vec::new(), Vec::new());
             for r in g.iter() {
-                let Some((hypervolume, best)) = run_front(&dir.join(&r.name), out, &format!("front_{}", r.name), &r.name)? else { continue };
+                let Some((hypervolume, best)) = run_front(&dir.join(&r.name), out, &format!("front_{}", r.name.replace('/', "_")), &r.name)? else { continue };
                 hypervolumes.push(hypervolume);
                 front_best.extend(best);
             }
