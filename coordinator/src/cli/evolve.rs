@@ -125,6 +125,11 @@ pub(super) fn evolve(args: EvolveArgs) -> anyhow::Result<ExitCode> {
         println!("  figures: {}/fitness.png, descriptors.png, bodies.png, lineage.png", figures.display());
     }
     match outcome.best {
+        Some((id, fitness)) if outcome.interrupted => println!(
+            "stopped after {} generations, {} evaluations; best body so far b{id:05}, learned fitness {fitness:.4}; --resume continues",
+            outcome.generations,
+            outcome.evaluations
+        ),
         Some((id, fitness)) => println!(
             "{} generations, {} evaluations; best body b{id:05}, learned fitness {fitness:.4} -> {}",
             outcome.generations,
