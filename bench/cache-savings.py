@@ -13,18 +13,12 @@ Needs Python 3.
 """
 import collections
 import csv
-import gzip
 import io
 import os
 import sys
 
+from runfiles import read
 
-def read(path):
-    if os.path.exists(path):
-        return open(path, newline="").read()
-    if os.path.exists(path + ".gz"):
-        return gzip.open(path + ".gz", "rt", newline="").read()
-    return None
 
 
 def main(dirs):

@@ -15,19 +15,13 @@ plus each round's proposal (the newborns propose in parallel, over the same core
 Needs Python 3.
 """
 import csv
-import gzip
 import io
 import math
 import os
 import sys
 
+from runfiles import read
 
-def read(path):
-    if os.path.exists(path):
-        return open(path, newline="").read()
-    if os.path.exists(path + ".gz"):
-        return gzip.open(path + ".gz", "rt", newline="").read()
-    return None
 
 
 def rows(text):

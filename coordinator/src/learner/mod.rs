@@ -46,6 +46,8 @@ pub struct Origin {
 impl Origin {
     /// A draw of a learner without parents (random search, CMA-ES, Bayesian optimisation).
     pub const SAMPLED: Origin = Origin::without_parents("sampled");
+    /// A controller inherited from a parent body (Lamarckian), evaluated first.
+    pub const INHERITED: Origin = Origin::without_parents("inherited");
 
     /// Made by the learner as `making`, from no individual of the previous batch.
     pub const fn without_parents(making: &'static str) -> Origin {

@@ -104,11 +104,6 @@ impl Pool {
         })
     }
 
-    /// The cluster's state (None in process).
-    pub fn status(&self) -> Option<ClusterStatus> {
-        self.cluster.as_ref().map(Cluster::status)
-    }
-
     /// Runs every planned run to its end (or until `stop`), all at once, on this pool. One
     /// result per run, in order; a run that fails does not stop the others.
     pub fn run_all(&self, runs: &[PlannedRun], observer: &dyn Observer, stop: &AtomicBool) -> anyhow::Result<Vec<anyhow::Result<RunOutcome>>> {

@@ -188,26 +188,24 @@ impl Learner for Bo {
     fn ask(&mut self, limit: usize) -> Vec<Candidate> {
         let q = self.batch.min(limit);
         let first = std::mem::take(&mut self.first);
-        if !first.is_empty() {
+        let inherited = first.len();
+        let points: Vec<Vec<f64>> = if inherited > 0 {
             // The inherited points, then the uniform draws of an empty model for the rest.
-            let inherited = first.len();
             let rest: Vec<Vec<f64>> = (inherited..q).map(|_| self.uniform()).collect();
-            let points: Vec<Vec<f64>> = first.into_iter().chain(rest).collect();
-            let origin = |i: usize| if i < inherited { Origin::without_parents("inherited") } else { Origin::SAMPLED };
-            let candidates = points.iter().enumerate().map(|(i, y)| self.encoding.candidate(self.encoding.from_unit(y), origin(i))).collect();
-            self.state.asked = points;
-            return candidates;
-        }
-        // A surrogate that cannot be fitted (e.g. every fitness equal) falls back to uniform
-        // draws for this batch, from the same generator, so the run stays reproducible.
-        let points = match self.propose(q) {
-            Ok(p) => p,
-            Err(e) => {
-                self.warnings.push(format!("Bayesian optimisation proposes uniform draws this batch: {e:#}"));
-                (0..q).map(|_| self.uniform()).collect()
+            first.into_iter().chain(rest).collect()
+        } else {
+            // A surrogate that cannot be fitted (e.g. every fitness equal) falls back to
+            // uniform draws for this batch, from the same generator, so the run stays
+            // reproducible.
+            match self.propose(q) {
+                Ok(p) => p,
+                Err(e) => {
+                    self.warnings.push(format!("Bayesian optimisation proposes uniform draws this batch: {e:#}"));
+                    (0..q).map(|_| self.uniform()).collect()
+                }
             }
         };
-        let candidates = points.iter().map(|y| self.encoding.candidate(self.encoding.from_unit(y), Origin::SAMPLED)).collect();
+        let candidates = self.encoding.unit_candidates(&points, inherited, &Origin::SAMPLED);
         self.state.asked = points;
         candidates
     }

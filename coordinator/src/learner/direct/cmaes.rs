@@ -139,8 +139,7 @@ impl Learner for Cmaes {
         for (slot, point) in asked.iter_mut().zip(first) {
             *slot = point;
         }
-        let origin = |i: usize| if i < inherited { Origin::without_parents("inherited") } else { Origin::SAMPLED };
-        let candidates = asked.iter().enumerate().map(|(i, y)| self.encoding.candidate(self.encoding.from_unit(y), origin(i))).collect();
+        let candidates = self.encoding.unit_candidates(&asked, inherited, &Origin::SAMPLED);
         self.state.asked = asked;
         candidates
     }

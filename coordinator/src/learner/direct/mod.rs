@@ -111,6 +111,12 @@ impl Encoding {
         Candidate { controller: self.decode(&point), genotype: Genotype::Direct(point), origin }
     }
 
+    /// The candidates of unit-box `points`: the first `inherited` of them inherited controllers
+    /// ([`Origin::INHERITED`]), the rest made as `origin` says.
+    pub fn unit_candidates(&self, points: &[Vec<f64>], inherited: usize, origin: &Origin) -> Vec<Candidate> {
+        points.iter().enumerate().map(|(i, y)| self.candidate(self.from_unit(y), if i < inherited { Origin::INHERITED } else { origin.clone() })).collect()
+    }
+
     /// A point drawn uniformly from the box.
     pub fn sample(&self, rng: &mut ChaCha8Rng) -> Vec<f64> {
         self.limits().into_iter().map(|l| if l > 0.0 { rng.random_range(-l..=l) } else { 0.0 }).collect()

@@ -208,11 +208,7 @@ impl Learner for Nsga2 {
             points.truncate(n);
             (points, Origin::without_parents("bred"))
         };
-        let candidates = points
-            .iter()
-            .enumerate()
-            .map(|(i, y)| self.encoding.candidate(self.encoding.from_unit(y), if i < inherited { Origin::without_parents("inherited") } else { origin.clone() }))
-            .collect();
+        let candidates = self.encoding.unit_candidates(&points, inherited, &origin);
         self.state.asked = points;
         candidates
     }

@@ -40,7 +40,7 @@ impl Learner for RandomSearch {
         let n = self.batch.min(limit);
         self.state.asked = n;
         let first = std::mem::take(&mut self.first);
-        let inherited = first.iter().map(|y| self.encoding.candidate(self.encoding.from_unit(y), Origin::without_parents("inherited")));
+        let inherited = first.iter().map(|y| self.encoding.candidate(self.encoding.from_unit(y), Origin::INHERITED));
         let inherited: Vec<Candidate> = inherited.collect();
         let drawn: Vec<Candidate> = (inherited.len()..n)
             .map(|_| {
