@@ -23,7 +23,7 @@ pub(super) fn config(out: &Path, config: &EvolveConfig, resume: bool) -> anyhow:
             bail!("{} already holds an evolution; add --resume to continue it, or choose another --out", out.display());
         }
         let stored: EvolveConfig = toml::from_str(&text).with_context(|| format!("{} is not an evolve config this coordinator reads", path.display()))?;
-        if let Some(difference) = crate::run::first_difference(&toml::Value::try_from(&stored)?, &toml::Value::try_from(config)?, "") {
+        if let Some(difference) = crate::run::config_difference(&stored, config)? {
             bail!("cannot resume {}: the config differs from the stored one: {difference}", out.display());
         }
     }

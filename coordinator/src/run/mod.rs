@@ -123,20 +123,24 @@ pub fn resume(
     // Read as a config first, so that a key added since (whose absence means what the code did
     // then, CouplingWeights::absent) is filled in rather than counted as a difference.
     let stored: RunConfig = toml::from_str(&stored_text).with_context(|| format!("{} is not a run config this coordinator reads", stored_path.display()))?;
-    let stored = toml::Value::try_from(&stored)?;
-    let given = toml::Value::try_from(config)?;
-    if let Some(difference) = first_difference(&stored, &given, "") {
+    if let Some(difference) = config_difference(&stored, config)? {
         bail!("cannot resume {}: the config differs from the stored one: {difference}", out.display());
     }
     let checkpoint = Checkpoint::read(&out.join(CHECKPOINT))?;
     drive(config, body, out, evaluator, progress, stop, checkpoint)
 }
 
-/// The first key where two configs differ, as `key: stored X, now Y`.
-pub fn first_difference(stored: &toml::Value, given: &toml::Value, path: &str) -> Option<String> {
-    use toml::Value::Table;
+/// The first key where a stored and a given config differ, as `key: stored X, now Y`.
+// Compared as JSON values, not TOML ones: a TOML value holds an i64, and a seed (an infancy's
+// is a hash) may be any u64, which `toml::Value::try_from` refuses.
+pub fn config_difference<T: Serialize>(stored: &T, given: &T) -> anyhow::Result<Option<String>> {
+    Ok(first_difference(&serde_json::to_value(stored)?, &serde_json::to_value(given)?, ""))
+}
+
+fn first_difference(stored: &serde_json::Value, given: &serde_json::Value, path: &str) -> Option<String> {
+    use serde_json::Value::Object;
     match (stored, given) {
-        (Table(a), Table(b)) => {
+        (Object(a), Object(b)) => {
             let mut keys: Vec<&String> = a.keys().chain(b.keys()).collect();
             keys.sort();
             keys.dedup();
@@ -360,6 +364,29 @@ mod tests {
         assert!(!outcome.interrupted);
         assert_eq!(std::fs::read_to_string(out.join("evaluations.csv")).unwrap().lines().count(), 1 + 4);
         assert!(out.join("best").join("controller.json").exists(), "the champion is written");
+        std::fs::remove_dir_all(&out).unwrap();
+    }
+
+    #[test]
+    fn a_run_seeded_beyond_i64_resumes() {
+        // An infancy's seed is a hash, any u64; TOML integers are i64, and the resume check once
+        // refused half the infancies of an evolution with "u64 value was too large".
+        let body = protocol::robot_file::builtin("gecko7").unwrap();
+        let mut config = RunConfig { robot: "gecko7".into(), target_deg: 0.0, seed: u64::MAX, experiment: ExperimentConfig::default(), profile: SimProfile::default(), evaluation: Default::default(), inherited: Vec::new() };
+        config.experiment.learner = crate::config::LearnerName::Random;
+        config.experiment.evolution.population = 3;
+        config.experiment.evolution.generations = 1;
+        config.profile.timing.duration_seconds = 0.5;
+        let out = std::env::temp_dir().join(format!("dirloco-big-seed-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&out);
+        let first = run(&config, &body, &out, &mut LocalEvaluator::new(1), &mut (), &AtomicBool::new(false)).unwrap();
+        let again = resume(&config, &body, &out, &mut LocalEvaluator::new(1), &mut (), &AtomicBool::new(false)).unwrap();
+        assert_eq!(first.summaries.len(), again.summaries.len());
+        let stored: RunConfig = toml::from_str(&std::fs::read_to_string(out.join("config.toml")).unwrap()).unwrap();
+        assert_eq!(stored.seed, u64::MAX);
+        let other = RunConfig { seed: 1, ..config.clone() };
+        let err = resume(&other, &body, &out, &mut LocalEvaluator::new(1), &mut (), &AtomicBool::new(false)).unwrap_err();
+        assert!(format!("{err:#}").contains("seed: stored 18446744073709551615, now 1"), "{err:#}");
         std::fs::remove_dir_all(&out).unwrap();
     }
 }

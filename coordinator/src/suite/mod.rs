@@ -192,9 +192,7 @@ pub fn prepare(config: &SuiteConfig, out: &Path, resume: bool) -> anyhow::Result
             // Read as a suite first, so that a key added since (whose absence means what the
             // code did then) is filled in rather than counted as a difference.
             let stored: SuiteConfig = toml::from_str(&stored).with_context(|| format!("{} is not a suite file this coordinator reads", path.display()))?;
-            let stored = toml::Value::try_from(&stored)?;
-            let given = toml::Value::try_from(config)?;
-            if let Some(d) = crate::run::first_difference(&stored, &given, "") {
+            if let Some(d) = crate::run::config_difference(&stored, config)? {
                 bail!("cannot resume {}: the suite config differs from the stored one: {d}", out.display());
             }
             Ok(())
