@@ -102,6 +102,15 @@ fn a_lamarckian_child_evaluates_its_parents_best_first() {
     }
     // The random bodies of generation 0 inherit nothing.
     assert!(!read(&dir.join("one/infancy/b00000_t20/config.toml")).contains("inherited"));
+    // The folder of both is reported as a comparison of evolutions.
+    let report = std::process::Command::new(bin("coordinator")).args(["report", &dir.display().to_string()]).output().unwrap();
+    assert!(report.status.success(), "{}", String::from_utf8_lossy(&report.stderr));
+    let table = read(&dir.join("report/evolutions.md"));
+    let rows: Vec<&str> = table.lines().filter(|l| l.starts_with("| one ") || l.starts_with("| three ")).collect();
+    assert_eq!(rows.len(), 2, "{table}");
+    assert!(rows.iter().all(|r| r.contains("| Lamarckian | 3 | 4 | 130 |")), "{table}");
+    assert_eq!(rows[0].split('|').skip(7).collect::<Vec<_>>(), rows[1].split('|').skip(7).collect::<Vec<_>>(), "the same evolution, so the same figures: {table}");
+    assert!(dir.join("report/evolutions.png").is_file() && dir.join("report/evolutions.svg").is_file());
 }
 
 #[test]

@@ -13,7 +13,8 @@ use std::process::ExitCode;
 pub(super) struct ReportArgs {
     /// A suite folder, any folder of run folders, a folder of suite folders (each with its
     /// suite.toml: the paper grid's hyperneat/ and bo/, reported together and compared per
-    /// evaluation), or an evolution folder.
+    /// evaluation), an evolution folder, or a folder of evolution folders (compared: learned
+    /// fitness against evaluations spent, and each one's first and last generations).
     dir: PathBuf,
     /// Where a suite compares learners: the learner whose final best the others are
     /// measured against (the evaluations each needs to reach 50% and 90% of it).
@@ -26,6 +27,11 @@ pub(super) fn report(args: ReportArgs) -> anyhow::Result<ExitCode> {
     if crate::evolve::is_evolution(&dir) {
         let out = crate::report::evolution::write(&dir)?;
         println!("an evolution -> {}/{{fitness,descriptors,bodies,lineage}}.png (and .svg)", out.display());
+        return Ok(ExitCode::SUCCESS);
+    }
+    if crate::report::evolution::holds_evolutions(&dir) {
+        let (out, n) = crate::report::evolution::compare(&dir)?;
+        println!("{n} evolutions -> {0}/evolutions.png (and .svg), {0}/evolutions.md", out.display());
         return Ok(ExitCode::SUCCESS);
     }
     let r = crate::report::write(&dir, &crate::report::ReportOptions { reference })?;
