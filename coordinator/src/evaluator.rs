@@ -107,7 +107,7 @@ impl Slots {
 /// One evaluation, with a bad request turned into an invalid result rather than an abort
 /// (the same function the Zenoh workers run).
 pub fn evaluate_one(request: &EvaluationRequest) -> EvaluationResult {
-    worker::serve::simulate(request)
+    sim::simulate(request)
 }
 
 impl Evaluator for LocalEvaluator {
@@ -148,14 +148,14 @@ mod tests {
             std::thread::yield_now();
         }
         RUNNING.fetch_sub(1, Ordering::SeqCst);
-        worker::serve::noop(request)
+        sim::noop(request)
     }
 
     #[test]
     fn runs_that_share_slots_never_simulate_more_at_once() {
         let body = protocol::robot_file::builtin("spider9").unwrap();
         let layout = protocol::Layout::new(&body, &Default::default(), Default::default()).unwrap();
-        let request = EvaluationRequest { body: body.clone(), controller: worker::controller::random(&body, &layout, 1), target_deg: 0.0, profile: Default::default() };
+        let request = EvaluationRequest { body: body.clone(), controller: sim::controller::random(&body, &layout, 1), target_deg: 0.0, profile: Default::default() };
         let batch = vec![request; 12];
         let slots = Slots::new(2);
         // Five runs at once, as five targets of one `run --in-process`.

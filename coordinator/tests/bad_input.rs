@@ -118,12 +118,12 @@ proptest! {
     fn controller_files_are_refused_clearly(bytes in input({
         let body = protocol::robot_file::load("gecko7").unwrap();
         let layout = Layout::new(&body, &Default::default(), Default::default()).unwrap();
-        serde_json::to_vec(&worker::controller::random(&body, &layout, 1)).unwrap()
+        serde_json::to_vec(&sim::controller::random(&body, &layout, 1)).unwrap()
     })) {
         let body = protocol::robot_file::load("gecko7").unwrap();
         let layout = Layout::new(&body, &Default::default(), Default::default()).unwrap();
         let text = String::from_utf8_lossy(&bytes);
-        if let Err(e) = worker::controller::parse(&text, "fuzzed.json", &body, &layout) {
+        if let Err(e) = sim::controller::parse(&text, "fuzzed.json", &body, &layout) {
             let message = format!("{e:#}");
             prop_assert!(message.contains("fuzzed.json"), "the refusal does not name the file: {}", message);
         }

@@ -177,18 +177,18 @@ fn check_descent_and_facts(evaluations: &str, generations: &str, population: usi
 /// about half of the evaluations, chosen by their controller, so that results arrive in an
 /// order other than the batch's. Returns the evaluator and the cluster it needs alive.
 fn out_of_order(dispatch_log: &Path) -> (coordinator::cluster::Cluster, coordinator::cluster::ClusterEvaluator) {
-    let simulator: worker::serve::Simulator = std::sync::Arc::new(|request: &EvaluationRequest| {
+    let simulator: sim::Simulator = std::sync::Arc::new(|request: &EvaluationRequest| {
         if request.controller.oscillators[0].w_xy.to_bits().count_ones() % 2 == 0 {
             std::thread::sleep(std::time::Duration::from_millis(150));
         }
-        worker::serve::simulate(request)
+        sim::simulate(request)
     });
     let options = coordinator::cluster::ClusterOptions {
         cluster: format!("run-order-{}", std::process::id()),
         local_workers: 4,
         ..Default::default()
     };
-    let cluster = coordinator::cluster::Cluster::start_with(options, simulator, worker::fingerprint::of_build()).unwrap();
+    let cluster = coordinator::cluster::Cluster::start_with(options, simulator, sim::fingerprint::of_build()).unwrap();
     let evaluator = cluster.evaluator("order", Some(dispatch_log), false).unwrap();
     (cluster, evaluator)
 }

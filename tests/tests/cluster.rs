@@ -189,12 +189,12 @@ fn garbage_and_alien_messages_crash_neither_side() {
         let _t1 = s.liveliness().declare_token("dirloco/test/workers/junk").await.unwrap();
         let _t2 = s.liveliness().declare_token("dirloco/test/workers/ffff/99/4").await.unwrap();
         // Our protocol, another build: refused before it gets any job.
-        let other = protocol::Fingerprint { rapier: "0.35.0+enhanced-determinism".into(), ..worker::fingerprint::of_build() };
+        let other = protocol::Fingerprint { rapier: "0.35.0+enhanced-determinism".into(), ..sim::fingerprint::of_build() };
         let _t4 = s.liveliness().declare_token(protocol::keys::worker_token("test", "eeee", protocol::wire::PROTOCOL_VERSION, 4, &other)).await.unwrap();
         // A worker of our version that answers garbage, then one that answers another version.
         let me = s.zid().to_string();
         let q = s.declare_queryable(protocol::keys::worker_jobs("test", &me)).complete(true).await.unwrap();
-        let _t3 = s.liveliness().declare_token(protocol::keys::worker_token("test", &me, protocol::wire::PROTOCOL_VERSION, 2, &worker::fingerprint::of_build())).await.unwrap();
+        let _t3 = s.liveliness().declare_token(protocol::keys::worker_token("test", &me, protocol::wire::PROTOCOL_VERSION, 2, &sim::fingerprint::of_build())).await.unwrap();
         let liar = tokio::spawn(async move {
             let mut n = 0u32;
             while let Ok(query) = q.recv_async().await {

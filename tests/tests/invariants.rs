@@ -52,12 +52,23 @@ fn offending(files: &[(PathBuf, String)], words: &[&str]) -> Vec<String> {
 
 #[test]
 fn only_the_simulators_physics_uses_rapier() {
-    let mut files = sources("worker/src");
-    files.retain(|(p, _)| !p.ends_with("worker/src/physics.rs"));
+    let mut files = sources("worker/sim/src");
+    files.retain(|(p, _)| !p.ends_with("worker/sim/src/physics.rs"));
+    files.extend(sources("worker/src"));
     files.extend(sources("protocol/src"));
     files.extend(sources("coordinator/src"));
     let found = offending(&files, &["rapier3d::", "use rapier3d", "extern crate rapier3d"]);
-    assert!(found.is_empty(), "rapier outside worker/src/physics.rs (nalgebra itself is fine):\n{}", found.join("\n"));
+    assert!(found.is_empty(), "rapier outside worker/sim/src/physics.rs (nalgebra itself is fine):\n{}", found.join("\n"));
+}
+
+#[test]
+fn the_simulator_is_a_library_with_no_network_and_no_command_line() {
+    let found = offending(&sources("worker/sim/src"), &["zenoh", "tokio", "clap", "std::net", "println!", "eprintln!", "std::process"]);
+    assert!(found.is_empty(), "the simulator library (worker/sim) serves or parses a command line:\n{}", found.join("\n"));
+    let manifest = std::fs::read_to_string(root().join("worker/sim/Cargo.toml")).unwrap();
+    for crate_name in ["zenoh", "tokio", "clap"] {
+        assert!(!manifest.lines().any(|l| l.starts_with(crate_name)), "worker/sim/Cargo.toml depends on {crate_name}");
+    }
 }
 
 #[test]

@@ -79,7 +79,7 @@ fn secured_cluster(coordinator_file: &str, cluster: &str, acl: bool) {
         let impostor = if acl {
             let zid = s.zid().to_string();
             let q = s.declare_queryable(protocol::keys::worker_jobs(cluster, &zid)).complete(true).await.unwrap();
-            let t = s.liveliness().declare_token(protocol::keys::worker_token(cluster, &zid, protocol::wire::PROTOCOL_VERSION, 4, &worker::fingerprint::of_build())).await.unwrap();
+            let t = s.liveliness().declare_token(protocol::keys::worker_token(cluster, &zid, protocol::wire::PROTOCOL_VERSION, 4, &sim::fingerprint::of_build())).await.unwrap();
             Some((q, t))
         } else {
             None

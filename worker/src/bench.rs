@@ -1,18 +1,12 @@
 //! Measurements behind BENCHMARKS.md: the cost of an evaluation (`worker bench`) and the
 //! convergence of its outcome in the physics step (`worker converge`).
 
-use crate::controller;
-use crate::evaluate::{Diagnostics, EvaluationError, evaluate, evaluate_fixed_targets, evaluate_with_diagnostics};
+use sim::controller;
+use sim::evaluate::{Diagnostics, EvaluationError, evaluate, evaluate_fixed_targets, evaluate_with_diagnostics};
 use protocol::layout::Layout;
 use protocol::{Body, EvaluationRequest, EvaluationResult, SimProfile};
 use std::time::Instant;
 
-/// This thread's CPU time in seconds (Linux), so a busy machine does not inflate the figures.
-pub fn thread_cpu_seconds() -> Option<f64> {
-    let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
-    let ns: f64 = text.split_whitespace().next()?.parse().ok()?;
-    Some(ns * 1e-9)
-}
 
 /// The MuJoCo baseline (`bench/mujoco/`): where its script is and which Python runs it.
 #[derive(Clone, Debug)]
@@ -104,10 +98,10 @@ pub fn bench(body: &Body, profile: &SimProfile, evaluations: usize) -> Result<Be
     let mut worst = Diagnostics { min_up_z: 1.0, ..Default::default() };
     for seed in 1..=evaluations as u64 {
         let request = random_request(body, profile, seed)?;
-        let (t0, c0) = (Instant::now(), thread_cpu_seconds());
+        let (t0, c0) = (Instant::now(), crate::cpu::thread_seconds());
         let e = evaluate_with_diagnostics(&request, false)?;
         walls.push(t0.elapsed().as_secs_f64());
-        cpus.push(match (c0, thread_cpu_seconds()) {
+        cpus.push(match (c0, crate::cpu::thread_seconds()) {
             (Some(a), Some(b)) => b - a,
             _ => f64::NAN,
         });

@@ -1,26 +1,16 @@
-//! The dirloco simulator: one evaluation of a modular robot under a CPG controller.
+//! The dirloco worker: the simulator (the `sim` crate, in `worker/sim/`) served over Zenoh,
+//! and what the `worker` command line needs beside it.
 //!
 //! # Layout
 //!
-//! * [`evaluate`]: the evaluation loop (settle, walk, sample, score): start reading here.
-//! * [`physics`]: the rapier3d world of one robot; the only module that knows rapier.
-//! * [`cpg`]: the CPG network, integrated exactly between controller updates.
-//! * [`servo`]: the velocity-servo law of a hinge.
-//! * [`controller`]: random controllers and controller files.
-//! * [`oscillation`]: what a controller's CPG commands each hinge to do (`worker cpg`).
-//! * [`serve`]: `worker serve`, the Zenoh evaluation server; [`fingerprint`]: what this build
-//!   announces of itself.
-//! * [`bench`]: the `worker bench` and `worker converge` measurements.
-//! * [`body_view`], [`output`]: what the CLI prints and writes.
+//! * [`serve`]: `worker serve`, the Zenoh evaluation server (also the coordinator's local
+//!   worker slots), and the Zenoh config helpers both binaries use.
+//! * [`bench`]: the `worker bench` and `worker converge` measurements, and the MuJoCo baseline.
+//! * [`cpu`]: a thread's CPU time, which the server reports per job and the benchmarks time.
+//! * [`body_view`], [`output`], [`profile_edit`]: what the CLI prints, writes and edits.
 pub mod bench;
 pub mod body_view;
-pub mod controller;
-pub mod cpg;
-pub mod evaluate;
-pub mod fingerprint;
-pub mod oscillation;
+pub mod cpu;
 pub mod output;
-pub mod physics;
 pub mod profile_edit;
 pub mod serve;
-pub mod servo;

@@ -7,7 +7,8 @@ use protocol::{EvaluationRequest, Layout, SimProfile, Validity};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
-use worker::{bench, body_view, controller, evaluate, oscillation, output, serve};
+use sim::{controller, evaluate, oscillation};
+use worker::{bench, body_view, output, serve};
 
 /// dirloco's simulator: evaluates modular robots walking in a commanded direction.
 ///
@@ -543,7 +544,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 bail!("--slots must be at least 1");
             }
             let config = serve::client_config(&connect, zenoh_config.as_deref())?;
-            let (simulator, fingerprint) = serve::simulation(noop);
+            let (simulator, fingerprint) = sim::simulation(noop);
             let options = serve::ServeOptions {
                 cluster,
                 slots,

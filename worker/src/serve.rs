@@ -13,7 +13,8 @@
 
 use anyhow::{Context, anyhow, bail};
 use protocol::wire::{self, Job, JobResult, PROTOCOL_VERSION};
-use protocol::{EvaluationRequest, EvaluationResult, Validity, keys};
+use protocol::{EvaluationRequest, keys};
+use sim::Simulator;
 use std::future::Future;
 use std::path::Path;
 use std::sync::Arc;
@@ -24,49 +25,6 @@ use tokio::sync::Semaphore;
 /// The error text a worker that is stopping answers jobs with; the coordinator re-queues
 /// such a job without counting it against the worker.
 pub const SHUTTING_DOWN: &str = "dirloco worker shutting down";
-
-/// What a worker does with a request. The real one is [`simulate`]; benchmarks of the
-/// dispatch path plug in one that does nothing.
-pub type Simulator = Arc<dyn Fn(&EvaluationRequest) -> EvaluationResult + Send + Sync>;
-
-/// The real simulation, with a request the simulator refuses (a bad body, say) answered as an
-/// invalid result that says why, as the in-process evaluator does.
-pub fn simulate(request: &EvaluationRequest) -> EvaluationResult {
-    match crate::evaluate::evaluate(request) {
-        Ok(result) => result,
-        Err(e) => EvaluationResult {
-            trajectory: Vec::new(),
-            fitness: None,
-            validity: Validity::Invalid(format!("the request was refused: {e}")),
-            sim_seconds: 0.0,
-        },
-    }
-}
-
-/// A simulation that does nothing, for measuring the dispatch path: it answers at once with
-/// a result as large as a real one (a trajectory of the same length, all zeros).
-pub fn noop(request: &EvaluationRequest) -> EvaluationResult {
-    let t = &request.profile.timing;
-    let samples = (t.duration_seconds * t.sample_hz as f64) as usize + 1 + request.profile.path_steps().len();
-    let zero = protocol::Sample { t: 0.0, x: 0.0, y: 0.0, z: 0.0, heading: 0.0 };
-    EvaluationResult {
-        trajectory: vec![zero; samples],
-        fitness: Some(protocol::Fitness { delta: 0.0, dist_projection: 0.0, penalty: 0.0, length_tra: 0.0, fitness: 0.0 }),
-        validity: Validity::Valid,
-        sim_seconds: t.duration_seconds,
-    }
-}
-
-/// The simulator and the fingerprint that goes with it: the real physics and this build's
-/// fingerprint, or with `no_op` [`noop`] and a fingerprint no real worker shows, so that its
-/// results can never be mixed with real ones.
-pub fn simulation(no_op: bool) -> (Simulator, protocol::Fingerprint) {
-    if no_op {
-        (Arc::new(noop), crate::fingerprint::of_noop())
-    } else {
-        (Arc::new(simulate), crate::fingerprint::of_build())
-    }
-}
 
 /// For tests of result verification only (`worker serve --lie-every N`, hidden): the
 /// simulator, but every `every`-th result it gives is altered by the smallest amount (the
@@ -96,7 +54,7 @@ pub struct ServeOptions {
     /// A human name for logs and results (`host-pid` by default).
     pub name: String,
     pub simulator: Simulator,
-    /// What decides the simulator's results ([`crate::fingerprint`]), announced in the token.
+    /// What decides the simulator's results ([`sim::fingerprint`]), announced in the token.
     pub fingerprint: protocol::Fingerprint,
     /// After the stop, how long the worker goes on handing back jobs that arrive, once its
     /// running jobs have answered: a coordinator may send one more job per slot before it
@@ -338,21 +296,14 @@ enum Refusal {
 /// Runs one job and times it.
 fn run_job(job: Job, simulator: &Simulator, worker_id: &str) -> JobResult {
     let wall = Instant::now();
-    let cpu = thread_cpu_seconds();
+    let cpu = crate::cpu::thread_seconds().unwrap_or(f64::NAN);
     let result = simulator(&job.request);
     JobResult {
         id: job.id,
         result,
         worker: worker_id.to_string(),
         wall_seconds: wall.elapsed().as_secs_f64(),
-        cpu_seconds: thread_cpu_seconds() - cpu,
+        cpu_seconds: crate::cpu::thread_seconds().unwrap_or(f64::NAN) - cpu,
     }
 }
 
-/// The CPU time of the calling thread (the simulation is single-threaded).
-fn thread_cpu_seconds() -> f64 {
-    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
-    // SAFETY: clock_gettime writes into the timespec we own; CLOCK_THREAD_CPUTIME_ID exists on Linux.
-    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
-    if rc == 0 { ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9 } else { f64::NAN }
-}

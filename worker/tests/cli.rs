@@ -68,8 +68,8 @@ fn two_processes_give_bit_identical_results() {
     let layout = protocol::Layout::new(&body, &Default::default(), Default::default()).unwrap();
     let mut profile = protocol::SimProfile::default();
     profile.timing.duration_seconds = 5.0;
-    let request = protocol::EvaluationRequest { controller: worker::controller::random(&body, &layout, 9), body, target_deg: -20.0, profile };
-    let here = worker::evaluate::evaluate(&request).unwrap();
+    let request = protocol::EvaluationRequest { controller: sim::controller::random(&body, &layout, 9), body, target_deg: -20.0, profile };
+    let here = sim::evaluate::evaluate(&request).unwrap();
     assert_eq!(worker::output::trajectory_csv(&here.trajectory), read(&a, "trajectory.csv"));
     std::fs::remove_dir_all(a).unwrap();
     std::fs::remove_dir_all(b).unwrap();
@@ -79,7 +79,7 @@ fn two_processes_give_bit_identical_results() {
 fn spider9_controller_file(dir: &Path) -> PathBuf {
     let body = protocol::robot_file::builtin("spider9").unwrap();
     let layout = protocol::Layout::new(&body, &Default::default(), Default::default()).unwrap();
-    let params = worker::controller::random(&body, &layout, 9);
+    let params = sim::controller::random(&body, &layout, 9);
     let file = dir.join("cpg.json");
     std::fs::write(&file, serde_json::to_string_pretty(&params).unwrap()).unwrap();
     file
@@ -102,7 +102,7 @@ fn a_controller_file_drives_the_robot() {
 
     // A controller for another robot is refused, naming the mismatch.
     let gecko = protocol::robot_file::builtin("gecko7").unwrap();
-    let other = worker::controller::random(&gecko, &protocol::Layout::new(&gecko, &Default::default(), Default::default()).unwrap(), 1);
+    let other = sim::controller::random(&gecko, &protocol::Layout::new(&gecko, &Default::default(), Default::default()).unwrap(), 1);
     std::fs::write(&file, serde_json::to_string(&other).unwrap()).unwrap();
     let out = simulate(&dir.join("x"), &["--controller", file.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(2));

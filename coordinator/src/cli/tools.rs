@@ -106,7 +106,7 @@ pub(super) fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
     }
     profile.validate()?;
     let min_slots = min_slots.unwrap_or(options.local_workers.max(1));
-    let (simulator, fingerprint) = worker::serve::simulation(noop);
+    let (simulator, fingerprint) = sim::simulation(noop);
     let setup = crate::cluster::bench::BenchSetup { options, simulator, fingerprint, body, profile: profile.clone(), jobs, rounds, min_slots };
     let told = std::cell::Cell::new(false);
     let report = crate::cluster::bench::run(setup, &|slots| {

@@ -7,12 +7,12 @@ use anyhow::bail;
 use protocol::wire::{self, Job, JobId, JobResult};
 use protocol::{Body, EvaluationRequest, Layout, SimProfile};
 use std::time::{Duration, Instant};
-use worker::serve::Simulator;
+use sim::Simulator;
 
 /// What to measure.
 pub struct BenchSetup {
     pub options: ClusterOptions,
-    /// The local worker's simulation (the real one, or [`worker::serve::noop`]).
+    /// The local worker's simulation (the real one, or [`sim::noop`]).
     pub simulator: Simulator,
     /// What decides `simulator`'s results: remote workers must announce the same.
     pub fingerprint: protocol::Fingerprint,
@@ -52,7 +52,7 @@ pub fn run(setup: BenchSetup, waiting: &dyn Fn(usize)) -> anyhow::Result<BenchRe
     let requests: Vec<EvaluationRequest> = (0..setup.jobs)
         .map(|i| EvaluationRequest {
             body: setup.body.clone(),
-            controller: worker::controller::random(&setup.body, &layout, i as u64),
+            controller: sim::controller::random(&setup.body, &layout, i as u64),
             target_deg: 0.0,
             profile: setup.profile.clone(),
         })

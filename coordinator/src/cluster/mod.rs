@@ -161,13 +161,13 @@ impl Cluster {
     /// Opens the coordinator's Zenoh session, starts watching for workers and, if asked,
     /// starts the local worker.
     pub fn start(options: ClusterOptions) -> anyhow::Result<Cluster> {
-        Cluster::start_with(options, Arc::new(serve::simulate), worker::fingerprint::of_build())
+        Cluster::start_with(options, Arc::new(sim::simulate), sim::fingerprint::of_build())
     }
 
     /// As [`Cluster::start`], with the local worker and the verification running `simulator`,
     /// whose results `fingerprint` describes (benchmarks of the dispatch path use one that
     /// does nothing, and `fingerprint::of_noop`).
-    pub fn start_with(options: ClusterOptions, simulator: serve::Simulator, fingerprint: protocol::Fingerprint) -> anyhow::Result<Cluster> {
+    pub fn start_with(options: ClusterOptions, simulator: sim::Simulator, fingerprint: protocol::Fingerprint) -> anyhow::Result<Cluster> {
         keys::check_chunk("cluster", &options.cluster).map_err(anyhow::Error::msg)?;
         if options.listen.is_empty() && options.local_workers == 0 && options.zenoh_config.is_none() {
             bail!("with --local-workers 0 the coordinator needs --listen ENDPOINT, or no worker could ever reach it");

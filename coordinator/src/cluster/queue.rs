@@ -20,7 +20,7 @@ pub(super) struct Shared {
     /// are this build's own and need no check.
     pub(super) local_zid: String,
     /// What the local worker runs, and what verification re-runs.
-    pub(super) simulator: worker::serve::Simulator,
+    pub(super) simulator: sim::Simulator,
     /// This build's fingerprint, which a worker's must equal.
     pub(super) fingerprint: protocol::Fingerprint,
 }

@@ -296,7 +296,7 @@ mod tests {
 
     #[test]
     fn only_the_same_build_gets_work_unless_mixed_builds_are_allowed() {
-        let own = worker::fingerprint::of_build();
+        let own = sim::fingerprint::of_build();
         let token = |fingerprint: Option<protocol::Fingerprint>| keys::WorkerToken { zid: "ab12".into(), version: 3, slots: 2, fingerprint };
         let other = protocol::Fingerprint { source: "0000000000000000".into(), ..own.clone() };
         assert_eq!(admission(&own, &token(Some(own.clone())), false, false), Admission::Admit);

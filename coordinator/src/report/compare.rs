@@ -207,7 +207,7 @@ pub fn window(dir: &Path, from: u32, to: Option<u32>) -> anyhow::Result<RunWindo
         },
     };
     controller.validate(&body, &layout)?;
-    let oscillating = worker::oscillation::oscillating_hinges(&body, &layout, &controller, &config.profile);
+    let oscillating = sim::oscillation::oscillating_hinges(&body, &layout, &controller, &config.profile);
     Ok(RunWindow {
         dir: dir.to_path_buf(),
         from,

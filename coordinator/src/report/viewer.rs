@@ -29,7 +29,7 @@ pub fn write(best: &Path, out: Option<&Path>) -> anyhow::Result<View> {
     };
     let stored = StoredBest::read(&run)?;
     let config = &stored.config;
-    let (result, recording) = worker::evaluate::evaluate_recording(&stored.request)?;
+    let (result, recording) = sim::evaluate::evaluate_recording(&stored.request)?;
     if !stored.matches(&result.trajectory) {
         bail!("re-simulating best/controller.json does not reproduce best/trajectory.csv: was the run made by another build?");
     }

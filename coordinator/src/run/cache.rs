@@ -66,7 +66,7 @@ mod tests {
     fn a_key_tells_apart_one_bit_of_the_controller_and_the_target() {
         let body = protocol::robot_file::builtin("spider9").unwrap();
         let layout = protocol::Layout::new(&body, &Default::default(), Default::default()).unwrap();
-        let request = EvaluationRequest { body: body.clone(), controller: worker::controller::random(&body, &layout, 3), target_deg: 20.0, profile: Default::default() };
+        let request = EvaluationRequest { body: body.clone(), controller: sim::controller::random(&body, &layout, 3), target_deg: 20.0, profile: Default::default() };
         let key = ResultCache::key(&request);
         assert_eq!(key, ResultCache::key(&request.clone()));
         let mut other = request.clone();

@@ -327,7 +327,7 @@ mod tests {
             (0..2)
                 .map(|i| Candidate {
                     genotype: Genotype::Direct(vec![]),
-                    controller: worker::controller::random(&self.body, &self.layout, u64::from(self.told * 2 + i)),
+                    controller: sim::controller::random(&self.body, &self.layout, u64::from(self.told * 2 + i)),
                     origin: Origin::SAMPLED,
                 })
                 .collect()

@@ -90,7 +90,7 @@ pub struct EvaluationFacts {
     pub displacement: f64,
     /// Whether the displacement reaches `diagnostics.mover_displacement_m`.
     pub mover: bool,
-    /// Hinges whose commanded angle oscillates over the second half (`worker::oscillation`).
+    /// Hinges whose commanded angle oscillates over the second half (`sim::oscillation`).
     pub oscillating_hinges: usize,
 }
 
@@ -103,7 +103,7 @@ impl EvaluationFacts {
             (Some(_), Some(a), Some(b)) => (b.x - a.x).hypot(b.y - a.y),
             _ => f64::NAN,
         };
-        let oscillating_hinges = worker::oscillation::oscillating_hinges(body, layout, params, &config.profile);
+        let oscillating_hinges = sim::oscillation::oscillating_hinges(body, layout, params, &config.profile);
         EvaluationFacts { displacement, mover: displacement >= threshold, oscillating_hinges }
     }
 }

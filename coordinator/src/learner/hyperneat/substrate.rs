@@ -242,12 +242,12 @@ mod tests {
                 assert_eq!(pair[1].weight, -pair[0].weight, "{name}");
             }
             assert!(params.couplings.iter().any(|c| c.weight.abs() > 1e-3), "{name}: couplings are not all zero");
-            let largest = worker::cpg::eigenvalues(&body, &params).iter().map(|(re, _)| re.abs()).fold(0.0, f64::max);
+            let largest = sim::cpg::eigenvalues(&body, &params).iter().map(|(re, _)| re.abs()).fold(0.0, f64::max);
             assert!(largest < 1e-9, "{name}: an eigenvalue with real part {largest}");
             // The paper's independent couplings on the same CPPN let modes grow.
             let independent = Substrate::new(&body, &layout, &SubstrateConfig::default()).cpg_params(&cppn);
             if !independent.couplings.is_empty() {
-                assert!(worker::cpg::eigenvalues(&body, &independent)[0].0 > 1e-3, "{name}");
+                assert!(sim::cpg::eigenvalues(&body, &independent)[0].0 > 1e-3, "{name}");
             }
         }
     }

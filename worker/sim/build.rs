@@ -7,7 +7,8 @@ use std::path::{Path, PathBuf};
 
 fn main() {
     let manifest = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR"));
-    let root = manifest.parent().expect("the worker crate sits in the workspace").to_path_buf();
+    // worker/sim/ sits two folders below the workspace root.
+    let root = manifest.ancestors().nth(2).expect("the simulator crate sits in worker/ of the workspace").to_path_buf();
     let lock_path = root.join("Cargo.lock");
     let lock = std::fs::read_to_string(&lock_path)
         .unwrap_or_else(|e| panic!("the worker's fingerprint needs the workspace's Cargo.lock at {}: {e}", lock_path.display()));
@@ -56,4 +57,4 @@ fn collect(dir: &Path, files: &mut Vec<PathBuf>) {
 }
 
 // The protocol crate's FNV-1a (FNV_OFFSET, fnv1a), one copy for both.
-include!("../protocol/src/fnv.rs");
+include!("../../protocol/src/fnv.rs");

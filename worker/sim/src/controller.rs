@@ -97,19 +97,28 @@ pub fn perturbed(params: &CpgParams, relative: f64, seed: u64) -> CpgParams {
     p
 }
 
+/// Why a controller file was refused; each kind names the file (`source`).
+#[derive(Debug, thiserror::Error)]
+pub enum ControllerFileError {
+    #[error("reading controller file {path}")]
+    Read { path: String, source: std::io::Error },
+    #[error("{file}: not a valid controller file")]
+    Parse { file: String, source: serde_json::Error },
+    #[error("{file}: the controller does not fit robot `{robot}`")]
+    Misfit { file: String, robot: String, source: protocol::controller::ControllerError },
+}
+
 /// Reads a controller file (the JSON form documented in `protocol::controller`) and checks it
 /// fits the body.
-pub fn load(path: &std::path::Path, body: &Body, layout: &Layout) -> anyhow::Result<CpgParams> {
-    use anyhow::Context;
-    let text = std::fs::read_to_string(path).with_context(|| format!("reading controller file {}", path.display()))?;
+pub fn load(path: &std::path::Path, body: &Body, layout: &Layout) -> Result<CpgParams, ControllerFileError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ControllerFileError::Read { path: path.display().to_string(), source })?;
     parse(&text, &path.display().to_string(), body, layout)
 }
 
-/// Reads a controller file's text; errors name `source`.
-pub fn parse(text: &str, source: &str, body: &Body, layout: &Layout) -> anyhow::Result<CpgParams> {
-    use anyhow::Context;
-    let params: CpgParams = serde_json::from_str(text).with_context(|| format!("{source}: not a valid controller file"))?;
-    params.validate(body, layout).with_context(|| format!("{source}: the controller does not fit robot `{}`", body.name))?;
+/// Reads a controller file's text; errors name `file`.
+pub fn parse(text: &str, file: &str, body: &Body, layout: &Layout) -> Result<CpgParams, ControllerFileError> {
+    let params: CpgParams = serde_json::from_str(text).map_err(|source| ControllerFileError::Parse { file: file.to_string(), source })?;
+    params.validate(body, layout).map_err(|source| ControllerFileError::Misfit { file: file.to_string(), robot: body.name.clone(), source })?;
     Ok(params)
 }
 

@@ -29,7 +29,7 @@ mod tests {
 
     #[test]
     fn the_fingerprint_names_the_rapier_the_workspace_builds() {
-        let manifest = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../Cargo.toml")).unwrap();
+        let manifest = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../Cargo.toml")).unwrap();
         let table: toml::Table = toml::from_str(&manifest).unwrap();
         let rapier = &table["workspace"]["dependencies"]["rapier3d"];
         let features: Vec<&str> = rapier["features"].as_array().unwrap().iter().map(|f| f.as_str().unwrap()).collect();

@@ -1,8 +1,8 @@
 //! Physics sanity on all nine robots (run optimised: `cargo test --profile ci`, as CI does).
 
 use protocol::{EvaluationRequest, Layout, SimProfile, robot_file};
-use worker::evaluate::{evaluate, evaluate_fixed_targets, evaluate_with_diagnostics};
-use worker::{controller, servo};
+use sim::evaluate::{evaluate, evaluate_fixed_targets, evaluate_with_diagnostics};
+use sim::{controller, servo};
 
 fn request(name: &str, seed: u64) -> EvaluationRequest {
     let body = robot_file::builtin(name).unwrap();
@@ -129,7 +129,7 @@ fn on_every_robot(each: impl Fn(&str) + Sync) {
 
 /// Evaluates `req`, checking what every evaluation must be: valid, with finite fitness, no
 /// explosion (the core below 2 m/s and 0.15 m), and the whole 60 s simulated.
-fn evaluate_sanely(name: &str, seed: u64, req: &EvaluationRequest) -> worker::evaluate::Evaluation {
+fn evaluate_sanely(name: &str, seed: u64, req: &EvaluationRequest) -> sim::evaluate::Evaluation {
     let e = evaluate_with_diagnostics(req, false).unwrap();
     let f = e.result.fitness.unwrap_or_else(|| panic!("{name} seed {seed}: {:?}", e.result.validity));
     for v in [f.fitness, f.delta, f.dist_projection, f.penalty, f.length_tra] {
@@ -167,7 +167,7 @@ fn twenty_bang_bang_controllers_per_robot_stay_sane() {
         let (mut worst_angle, mut fastest, mut at_limit, mut amplitude): (f64, f64, Vec<f64>, Vec<f64>) = (0.0, 0.0, Vec::new(), Vec::new());
         for seed in 1..=20 {
             let req = EvaluationRequest { controller: controller::bang_bang(&body, &layout, seed), body: body.clone(), target_deg: 0.0, profile: SimProfile::default() };
-            let report = worker::oscillation::analyse(&body, &layout, &req.controller, &req.profile);
+            let report = sim::oscillation::analyse(&body, &layout, &req.controller, &req.profile);
             at_limit.extend(report.hinges.iter().map(|h| h.at_limit_share));
             amplitude.extend(report.hinges.iter().map(|h| h.amplitude_deg));
             let e = evaluate_sanely(name, seed, &req);
