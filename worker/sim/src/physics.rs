@@ -8,7 +8,7 @@
 
 use protocol::layout::{Layout, Mat3, Vec3};
 use protocol::profile::{JointModel, SimProfile};
-use protocol::{Body, ModuleKind};
+use protocol::{Body, Geometry, ModuleKind};
 use rapier3d::glamx::{Mat3 as GMat3, Quat, Vec3 as GVec3};
 use rapier3d::na::Unit;
 use rapier3d::prelude::*;
@@ -62,32 +62,20 @@ pub struct RobotWorld {
     parts: Vec<(ColliderHandle, Part)>,
 }
 
-impl RobotWorld {
-    /// Builds the world: the robot at rest in its layout pose, its lowest point just above the
-    /// ground, every joint at angle 0 with its motor commanding speed 0.
-    pub fn new(body: &Body, layout: &Layout, profile: &SimProfile) -> RobotWorld {
-        let g = &profile.geometry;
-        let p = &profile.physics;
-        let mut world = PhysicsWorld::new();
-        world.gravity = GVec3::new(0.0, 0.0, -(p.gravity as f32));
-        let ip = &mut world.integration_parameters;
-        ip.dt = 1.0 / p.step_hz as f32;
-        ip.num_solver_iterations = p.substeps as usize;
-        ip.num_internal_pgs_iterations = p.solver_iterations as usize;
-        ip.length_unit = p.length_unit as f32;
+/// The robot's boxes and how they group into rigid segments, found by walking the tree.
+struct Boxes {
+    /// Each segment's origin: the core's, then each hinge's joint anchor.
+    segment_origin: Vec<Vec3>,
+    /// (hinge module, parent segment, child segment).
+    joints: Vec<(usize, usize, usize)>,
+    /// (segment, centre, rotation, size, mass).
+    boxes: Vec<(usize, Vec3, Mat3, Vec3, f64)>,
+    /// Beside `boxes`: the module and part each one is.
+    box_parts: Vec<(usize, PartKind)>,
+}
 
-        let ground_groups = InteractionGroups::new(GROUND, ROBOT, InteractionTestMode::And);
-        let robot_filter = if p.self_collisions { GROUND | ROBOT } else { GROUND };
-        let robot_groups = InteractionGroups::new(ROBOT, robot_filter, InteractionTestMode::And);
-        let ground = world.insert_body(RigidBodyBuilder::fixed());
-        world.insert_collider(
-            ColliderBuilder::halfspace(Unit::new_unchecked(GVec3::Z))
-                .friction(p.friction as f32)
-                .collision_groups(ground_groups),
-            Some(ground),
-        );
-
-        // Boxes: (segment, centre, rotation, size, mass), found by walking the tree.
+impl Boxes {
+    fn of(body: &Body, layout: &Layout, g: &Geometry) -> Boxes {
         let n = body.modules.len();
         let mut segment_of = vec![0usize; n]; // the segment holding the module (a hinge's attach side)
         let mut far_segment = vec![0usize; n]; // for a hinge, the segment on its other side
@@ -128,6 +116,36 @@ impl RobotWorld {
                 }
             }
         }
+        Boxes { segment_origin, joints, boxes, box_parts }
+    }
+}
+
+impl RobotWorld {
+    /// Builds the world: the robot at rest in its layout pose, its lowest point just above the
+    /// ground, every joint at angle 0 with its motor commanding speed 0.
+    pub fn new(body: &Body, layout: &Layout, profile: &SimProfile) -> RobotWorld {
+        let g = &profile.geometry;
+        let p = &profile.physics;
+        let mut world = PhysicsWorld::new();
+        world.gravity = GVec3::new(0.0, 0.0, -(p.gravity as f32));
+        let ip = &mut world.integration_parameters;
+        ip.dt = 1.0 / p.step_hz as f32;
+        ip.num_solver_iterations = p.substeps as usize;
+        ip.num_internal_pgs_iterations = p.solver_iterations as usize;
+        ip.length_unit = p.length_unit as f32;
+
+        let ground_groups = InteractionGroups::new(GROUND, ROBOT, InteractionTestMode::And);
+        let robot_filter = if p.self_collisions { GROUND | ROBOT } else { GROUND };
+        let robot_groups = InteractionGroups::new(ROBOT, robot_filter, InteractionTestMode::And);
+        let ground = world.insert_body(RigidBodyBuilder::fixed());
+        world.insert_collider(
+            ColliderBuilder::halfspace(Unit::new_unchecked(GVec3::Z))
+                .friction(p.friction as f32)
+                .collision_groups(ground_groups),
+            Some(ground),
+        );
+
+        let Boxes { segment_origin, joints, boxes, box_parts } = Boxes::of(body, layout, g);
 
         // Rest on the ground: lift by the lowest box bottom, plus half a millimetre to fall.
         let lowest = boxes

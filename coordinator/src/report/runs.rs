@@ -1,0 +1,87 @@
+//! The runs a report reads: those a suite plans, the run folders of any folder, or the runs of
+//! a folder of suites, each with its config and checkpoint.
+
+use crate::config::LearnerName;
+use crate::run::{Checkpoint, RunConfig};
+use crate::suite::{SUITE_FILE, SuiteConfig};
+use anyhow::{Context, bail};
+use std::path::Path;
+
+/// One run as the report sees it.
+#[derive(Clone, Debug)]
+pub struct RunState {
+    pub name: String,
+    pub robot: String,
+    pub target_deg: f64,
+    pub seed: u64,
+    pub learner: LearnerName,
+    /// Generations done, of how many; None when the run has no checkpoint yet.
+    pub progress: Option<(u32, u32)>,
+    /// The run's budget of evaluations.
+    pub(super) budget: usize,
+    pub(super) checkpoint: Option<Checkpoint>,
+    pub(super) duration_seconds: f64,
+}
+
+/// The runs of `dir`: those its `suite.toml` plans, or else every sub-folder with a run in it.
+pub(super) fn find_runs(dir: &Path) -> anyhow::Result<Vec<RunState>> {
+    let mut expected: Vec<(String, Option<RunConfig>)> = Vec::new();
+    if dir.join(SUITE_FILE).is_file() {
+        let suite = SuiteConfig::load(&dir.join(SUITE_FILE))?;
+        for cell in suite.cells() {
+            let robot_name = protocol::robot_file::builtin(cell.robot).map_or_else(|| robot_stem(cell.robot), |b| b.name.clone());
+            expected.push((cell.name(&robot_name), Some(suite.run_config(&robot_name, &cell))));
+        }
+    } else {
+        let entries = std::fs::read_dir(dir).with_context(|| format!("reading {}", dir.display()))?;
+        let mut names: Vec<String> = entries.filter_map(|e| e.ok()).filter(|e| e.path().join("config.toml").is_file()).map(|e| e.file_name().to_string_lossy().into_owned()).collect();
+        names.sort();
+        expected.extend(names.into_iter().map(|n| (n, None)));
+    }
+    if expected.is_empty() {
+        // A folder of suites (the paper grid's hyperneat/ and bo/): their runs together, each
+        // named by its suite's folder and its own.
+        let mut suites: Vec<String> = std::fs::read_dir(dir)
+            .with_context(|| format!("reading {}", dir.display()))?
+            .filter_map(|e| e.ok())
+            .filter(|e| e.path().join(SUITE_FILE).is_file())
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .collect();
+        suites.sort();
+        let mut runs = Vec::new();
+        for suite in suites {
+            for mut run in find_runs(&dir.join(&suite))? {
+                run.name = format!("{suite}/{}", run.name);
+                runs.push(run);
+            }
+        }
+        if runs.is_empty() {
+            bail!("{} holds no suite.toml, no run folders and no suite folders", dir.display());
+        }
+        return Ok(runs);
+    }
+    let mut runs = Vec::new();
+    for (name, planned) in expected {
+        let folder = dir.join(&name);
+        let stored: Option<RunConfig> = std::fs::read_to_string(folder.join("config.toml")).ok().and_then(|t| toml::from_str(&t).ok());
+        let Some(config) = stored.or(planned) else { continue };
+        let checkpoint = Checkpoint::read(&folder.join(crate::run::CHECKPOINT)).with_context(|| format!("run {name}"))?;
+        let generations = config.experiment.evolution.generations;
+        runs.push(RunState {
+            name,
+            robot: config.robot.clone(),
+            target_deg: config.target_deg,
+            seed: config.seed,
+            learner: config.experiment.learner,
+            progress: checkpoint.as_ref().map(|c| (c.done, generations)),
+            budget: config.experiment.budget(),
+            checkpoint,
+            duration_seconds: config.profile.timing.duration_seconds,
+        });
+    }
+    Ok(runs)
+}
+
+fn robot_stem(robot: &str) -> String {
+    Path::new(robot).file_stem().map_or(robot.to_string(), |s| s.to_string_lossy().into_owned())
+}
