@@ -177,11 +177,24 @@ fn check_descent_and_facts(evaluations: &str, generations: &str, population: usi
 /// about half of the evaluations, chosen by their controller, so that results arrive in an
 /// order other than the batch's. Returns the evaluator and the cluster it needs alive.
 fn out_of_order(dispatch_log: &Path) -> (coordinator::cluster::Cluster, coordinator::cluster::ClusterEvaluator) {
-    let simulator: sim::Simulator = std::sync::Arc::new(|request: &EvaluationRequest| {
-        if request.controller.oscillators[0].w_xy.to_bits().count_ones() % 2 == 0 {
-            std::thread::sleep(std::time::Duration::from_millis(150));
+    // A held-back evaluation waits until one that is not held back has finished after it
+    // began, so it arrives after a job sent later; released by that signal, not by a sleep.
+    // The bound only keeps four held-back jobs in the four slots from waiting for ever.
+    let finished = std::sync::Arc::new((std::sync::Mutex::new(0u64), std::sync::Condvar::new()));
+    let simulator: sim::Simulator = std::sync::Arc::new(move |request: &EvaluationRequest| {
+        let held = request.controller.oscillators[0].w_xy.to_bits().count_ones() % 2 == 0;
+        let (count, signal) = &*finished;
+        if held {
+            let guard = count.lock().unwrap();
+            let seen = *guard;
+            let _ = signal.wait_timeout_while(guard, std::time::Duration::from_secs(2), |n| *n == seen).unwrap();
         }
-        sim::simulate(request)
+        let result = sim::simulate(request);
+        if !held {
+            *count.lock().unwrap() += 1;
+            signal.notify_all();
+        }
+        result
     });
     let options = coordinator::cluster::ClusterOptions {
         cluster: format!("run-order-{}", std::process::id()),
