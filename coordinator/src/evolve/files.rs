@@ -8,21 +8,28 @@ use serde::{Deserialize, Serialize};
 use std::io::Write;
 use std::path::Path;
 
-const CONFIG: &str = "evolve.toml";
+pub(super) const CONFIG: &str = "evolve.toml";
 const CHECKPOINT: &str = "evolution.bin";
 const MAGIC: &[u8] = b"dirloco-evolution/1\n";
 const BODIES_HEADER: &str = "generation,id,born,parent1,parent2,operator,modules,hinges,limbs,extremities,symmetry,coverage,proportion,fitness,delta_deg,dist_projection_m,learning_gain,evaluations,survived";
 const GENERATIONS_HEADER: &str = "generation,best_fitness,mean_fitness,best_body,population,newborns,newborns_without_fitness,evaluations,wall_seconds";
 
+/// An evolution folder's `evolve.toml`, without decoding its checkpoint.
+pub fn read_config(out: &Path) -> anyhow::Result<EvolveConfig> {
+    let path = out.join(CONFIG);
+    let text = std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
+    toml::from_str(&text).with_context(|| format!("{} is not an evolve config this coordinator reads", path.display()))
+}
+
 /// Writes `evolve.toml`; on a resume, refuses a config that differs from the stored one, and
 /// without one, refuses a folder that holds an evolution.
 pub(super) fn config(out: &Path, config: &EvolveConfig, resume: bool) -> anyhow::Result<()> {
     let path = out.join(CONFIG);
-    if let Ok(text) = std::fs::read_to_string(&path) {
+    if path.is_file() {
         if !resume {
             bail!("{} already holds an evolution; add --resume to continue it, or choose another --out", out.display());
         }
-        let stored: EvolveConfig = toml::from_str(&text).with_context(|| format!("{} is not an evolve config this coordinator reads", path.display()))?;
+        let stored = read_config(out)?;
         if let Some(difference) = crate::run::config_difference(&stored, config)? {
             bail!("cannot resume {}: the config differs from the stored one: {difference}", out.display());
         }

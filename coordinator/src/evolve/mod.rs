@@ -110,7 +110,7 @@ pub trait EvolveObserver: Observer {
     fn generation(&self, _row: &files::GenerationRow) {}
 }
 
-pub use files::GenerationRow;
+pub use files::{GenerationRow, read_config};
 
 /// How an evolution ended.
 #[derive(Clone, Debug)]
@@ -193,15 +193,13 @@ pub fn evolve(config: &EvolveConfig, out: &Path, pool: &Pool, observer: &dyn Evo
 /// An evolution folder read back: its config and its state at the last checkpoint (None
 /// before the first generation ended).
 pub fn read(out: &Path) -> anyhow::Result<(EvolveConfig, Option<BodyEvolution>)> {
-    let path = out.join("evolve.toml");
-    let text = std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
-    let config: EvolveConfig = toml::from_str(&text).with_context(|| format!("{} is not an evolve config this coordinator reads", path.display()))?;
-    Ok((config, files::Checkpoint::read(out)?.map(|c| c.state)))
+    Ok((read_config(out)?, files::Checkpoint::read(out)?.map(|c| c.state)))
 }
+
 
 /// Whether `dir` holds an evolution.
 pub fn is_evolution(dir: &Path) -> bool {
-    dir.join("evolve.toml").is_file()
+    dir.join(files::CONFIG).is_file()
 }
 
 /// The best body of the population.

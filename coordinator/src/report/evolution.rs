@@ -78,7 +78,7 @@ struct Curve {
 }
 
 fn read_curve(dir: &Path, name: &str) -> anyhow::Result<Curve> {
-    let (config, _) = crate::evolve::read(dir)?;
+    let config = crate::evolve::read_config(dir)?;
     let generations = Table::read(&dir.join("generations.csv"))?;
     let (e, best, mean, wall, body) = (generations.require("evaluations")?, generations.require("best_fitness")?, generations.require("mean_fitness")?, generations.require("wall_seconds")?, generations.require("best_body")?);
     let mut points = Vec::new();
@@ -101,7 +101,7 @@ fn mean(values: impl Iterator<Item = f64>) -> f64 {
 
 /// Whether `dir` holds evolution folders (each with its evolve.toml).
 pub fn holds_evolutions(dir: &Path) -> bool {
-    std::fs::read_dir(dir).is_ok_and(|entries| entries.filter_map(|e| e.ok()).any(|e| crate::evolve::is_evolution(&e.path())))
+    super::runs::subfolders(dir, crate::evolve::is_evolution).is_ok_and(|names| !names.is_empty())
 }
 
 /// On a folder of evolutions, writes `DIR/report/evolutions.{png,svg}` (best and mean learned
@@ -109,13 +109,7 @@ pub fn holds_evolutions(dir: &Path) -> bool {
 /// by inheritance) and `DIR/report/evolutions.md` (per evolution, the first 3 generations
 /// against the last 3). Returns the report folder and how many evolutions it compared.
 pub fn compare(dir: &Path) -> anyhow::Result<(std::path::PathBuf, usize)> {
-    let mut names: Vec<String> = std::fs::read_dir(dir)
-        .with_context(|| format!("reading {}", dir.display()))?
-        .filter_map(|e| e.ok())
-        .filter(|e| crate::evolve::is_evolution(&e.path()) && e.path().join("generations.csv").is_file())
-        .map(|e| e.file_name().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
+    let names = super::runs::subfolders(dir, |f| crate::evolve::is_evolution(f) && f.join("generations.csv").is_file())?;
     anyhow::ensure!(!names.is_empty(), "{} holds no evolution with a finished generation", dir.display());
     let curves: Vec<Curve> = names.iter().map(|n| read_curve(&dir.join(n), n).with_context(|| format!("evolution {n}"))).collect::<anyhow::Result<_>>()?;
     let out = dir.join("report");

@@ -33,21 +33,12 @@ pub(super) fn find_runs(dir: &Path) -> anyhow::Result<Vec<RunState>> {
             expected.push((cell.name(&robot_name), Some(suite.run_config(&robot_name, &cell))));
         }
     } else {
-        let entries = std::fs::read_dir(dir).with_context(|| format!("reading {}", dir.display()))?;
-        let mut names: Vec<String> = entries.filter_map(|e| e.ok()).filter(|e| e.path().join("config.toml").is_file()).map(|e| e.file_name().to_string_lossy().into_owned()).collect();
-        names.sort();
-        expected.extend(names.into_iter().map(|n| (n, None)));
+        expected.extend(subfolders(dir, |f| f.join("config.toml").is_file())?.into_iter().map(|n| (n, None)));
     }
     if expected.is_empty() {
         // A folder of suites (the paper grid's hyperneat/ and bo/): their runs together, each
         // named by its suite's folder and its own.
-        let mut suites: Vec<String> = std::fs::read_dir(dir)
-            .with_context(|| format!("reading {}", dir.display()))?
-            .filter_map(|e| e.ok())
-            .filter(|e| e.path().join(SUITE_FILE).is_file())
-            .map(|e| e.file_name().to_string_lossy().into_owned())
-            .collect();
-        suites.sort();
+        let suites = subfolders(dir, |f| f.join(SUITE_FILE).is_file())?;
         let mut runs = Vec::new();
         for suite in suites {
             for mut run in find_runs(&dir.join(&suite))? {
@@ -80,6 +71,14 @@ pub(super) fn find_runs(dir: &Path) -> anyhow::Result<Vec<RunState>> {
         });
     }
     Ok(runs)
+}
+
+/// The names of `dir`'s sub-folders that `keep` accepts, sorted.
+pub(super) fn subfolders(dir: &Path, keep: impl Fn(&Path) -> bool) -> anyhow::Result<Vec<String>> {
+    let entries = std::fs::read_dir(dir).with_context(|| format!("reading {}", dir.display()))?;
+    let mut names: Vec<String> = entries.filter_map(|e| e.ok()).filter(|e| keep(&e.path())).map(|e| e.file_name().to_string_lossy().into_owned()).collect();
+    names.sort();
+    Ok(names)
 }
 
 fn robot_stem(robot: &str) -> String {

@@ -40,8 +40,7 @@ impl Learner for RandomSearch {
         let n = self.batch.min(limit);
         self.state.asked = n;
         let first = std::mem::take(&mut self.first);
-        let inherited = first.iter().map(|y| self.encoding.candidate(self.encoding.from_unit(y), Origin::INHERITED));
-        let inherited: Vec<Candidate> = inherited.collect();
+        let inherited = self.encoding.unit_candidates(&first, first.len(), &Origin::INHERITED);
         let drawn: Vec<Candidate> = (inherited.len()..n)
             .map(|_| {
                 let point = self.encoding.sample(&mut self.state.rng);
