@@ -42,6 +42,22 @@ fn assert_same_evolution(a: &Path, b: &Path) {
     }
 }
 
+/// Each newborn's infancy (every body after generation 0) on target 20 in evolution `out`:
+/// its folder, its `config.toml`, and its evaluations' origins in order.
+fn newborn_infancies(out: &Path) -> Vec<(std::path::PathBuf, String, Vec<String>)> {
+    let bodies = read(&out.join("bodies.csv"));
+    let newborns: Vec<u32> = bodies.lines().skip(1).filter(|l| !l.split(',').nth(2).unwrap().starts_with('0')).map(|l| l.split(',').nth(1).unwrap().parse().unwrap()).collect();
+    assert!(!newborns.is_empty(), "{bodies}");
+    newborns
+        .into_iter()
+        .map(|id| {
+            let run = out.join(format!("infancy/b{id:05}_t20"));
+            let origins = read(&run.join("evaluations.csv")).lines().skip(1).map(|l| l.split(',').nth(2).unwrap().to_string()).collect();
+            (run.clone(), read(&run.join("config.toml")), origins)
+        })
+        .collect()
+}
+
 #[test]
 fn an_evolution_is_the_same_with_any_workers_and_after_kill_and_resume() {
     let dir = scratch("evolve");
@@ -86,19 +102,12 @@ fn a_lamarckian_child_evaluates_its_parents_best_first() {
     evolve(&dir, "one", "1", &["--inheritance", "lamarckian"]).wait_success(Duration::from_secs(600));
     evolve(&dir, "three", "3", &["--inheritance", "lamarckian"]).wait_success(Duration::from_secs(600));
     assert_same_evolution(&dir.join("one"), &dir.join("three"));
-    let bodies = read(&dir.join("one/bodies.csv"));
     // Every newborn after generation 0 has a first parent, and its infancy's first batch
     // begins with that parent's champions (a run keeps three), mapped onto its body.
-    let newborns: Vec<&str> = bodies.lines().skip(1).filter(|l| !l.split(',').nth(2).unwrap().starts_with('0')).map(|l| l.split(',').nth(1).unwrap()).collect();
-    assert!(!newborns.is_empty());
-    for id in newborns {
-        let run = dir.join(format!("one/infancy/b{:05}_t20", id.parse::<u32>().unwrap()));
-        let config = read(&run.join("config.toml"));
+    for (run, config, origins) in newborn_infancies(&dir.join("one")) {
         assert_eq!(config.matches("[[inherited]]").count(), 3, "{}", run.display());
-        let evaluations = read(&run.join("evaluations.csv"));
-        let origins: Vec<&str> = evaluations.lines().skip(1).map(|l| l.split(',').nth(2).unwrap()).collect();
         assert_eq!(&origins[..3], ["inherited"; 3], "{}", run.display());
-        assert!(origins[3..].iter().all(|&o| o != "inherited"));
+        assert!(origins[3..].iter().all(|o| o != "inherited"));
     }
     // The random bodies of generation 0 inherit nothing.
     assert!(!read(&dir.join("one/infancy/b00000_t20/config.toml")).contains("inherited"));
@@ -113,6 +122,26 @@ fn a_lamarckian_child_evaluates_its_parents_best_first() {
     assert!(dir.join("report/evolutions.png").is_file() && dir.join("report/evolutions.svg").is_file());
 }
 
+/// HyperNEAT's Lamarckian form: a child's first generation is its parent's CPPNs (its three
+/// champions lead), the same with 1 and 3 workers.
+#[test]
+fn a_lamarckian_hyperneat_child_starts_from_its_parents_cppns() {
+    let dir = scratch("evolve-lamarck-hyperneat");
+    let extra = ["--inheritance", "lamarckian", "--learner", "hyperneat"];
+    evolve(&dir, "one", "1", &extra).wait_success(Duration::from_secs(600));
+    evolve(&dir, "three", "3", &extra).wait_success(Duration::from_secs(600));
+    assert_same_evolution(&dir.join("one"), &dir.join("three"));
+    for (run, config, origins) in newborn_infancies(&dir.join("one")) {
+        assert!(!config.contains("[[inherited]]"), "{}", run.display());
+        // Three champions and the parent's next generation of 10, cut to the child's 10.
+        let cppns = config.matches("[[inherited_cppns]]").count();
+        assert!((3..=13).contains(&cppns), "{cppns} in {}", run.display());
+        let inherited = origins.iter().take_while(|o| *o == "inherited").count();
+        assert!(inherited >= 3 && origins[inherited..].iter().all(|o| o == "initial"), "{origins:?} in {}", run.display());
+    }
+    assert!(!read(&dir.join("one/infancy/b00000_t20/config.toml")).contains("inherited"));
+}
+
 #[test]
 fn a_bad_evolve_config_is_refused_with_its_key_named() {
     let dir = scratch("evolve-bad");
@@ -121,7 +150,7 @@ fn a_bad_evolve_config_is_refused_with_its_key_named() {
         (&["--set", "evolution.crossover_rate=2"][..], "crossover_rate 2 must be in [0, 1]"),
         (&["--set", "evolution.operators.limits.max_hinges=0"][..], "max_hinges 0"),
         (&["--set", "colour.red=1"][..], "experiment., profile. or evolution."),
-        (&["--inheritance", "lamarckian", "--learner", "hyperneat"][..], "from its parent's CPPNs is not built yet"),
+        (&["--inheritance", "lamarckian", "--learner", "hyperneat", "--set", "experiment.evolution.tournament_size=0"][..], "tournament_size"),
         (&["--target", "400"][..], "targets [20.0, 400.0]: expected"),
     ] {
         let mut p = evolve(&dir, "bad", "1", extra);

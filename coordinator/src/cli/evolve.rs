@@ -37,11 +37,12 @@ pub(super) struct EvolveArgs {
     /// What a newborn's learner starts from: darwinian, from scratch (only the body is
     /// inherited); lamarckian, from what its fitter parent learned: the parent's best
     /// controllers on the same target, mapped onto the child's hinges by their places in the
-    /// tree, are its first evaluations (a learner on the direct encoding; not yet HyperNEAT).
+    /// tree, are its first evaluations; with HyperNEAT, the child's first generation is the
+    /// parent's CPPNs (its champions, then the generation it had bred next).
     #[arg(long, value_enum, default_value = "darwinian")]
     inheritance: Inheritance,
-    /// Lamarckian: how many of the parent's best controllers the child evaluates first
-    /// (counted in its budget; a run keeps its best three).
+    /// Lamarckian: how many of the parent's best controllers (HyperNEAT: champion CPPNs) the
+    /// child evaluates first (counted in its budget; a run keeps its best three).
     #[arg(long, default_value_t = 3)]
     inherited_samples: usize,
     /// The evolution's one seed (bodies, and every infancy's seed, derived per body and target).

@@ -67,6 +67,7 @@ pub(super) fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
                 profile: sim.clone(),
                 evaluation: EvaluationConfig { cache: !no_cache },
                 inherited: Vec::new(),
+                inherited_cppns: Vec::new(),
             };
             PlannedRun { name, config, body: body.clone(), out: folder, resume }
         })

@@ -16,6 +16,8 @@ mod files;
 
 use crate::config::{EvaluationConfig, ExperimentConfig};
 use crate::learner::body::{BodyEvolution, Descriptors, EvolutionSettings, Learned};
+use crate::learner::hyperneat::genome::Genome;
+use crate::learner::{Genotype, LearnerState};
 use crate::run::{RunConfig, RunOutcome};
 use crate::suite::launch::{Observer, PlannedRun, Pool, key_safe};
 use anyhow::{Context, bail};
@@ -31,9 +33,10 @@ pub enum Inheritance {
     /// Every learner starts from scratch: only the body is inherited.
     #[default]
     Darwinian,
-    /// The child's learner starts from what its fitter parent learned: the parent's best
-    /// controllers on the same target, mapped onto the child's hinges by their places in the
-    /// tree ([`crate::learner::body::map_controller`]), are its first evaluations.
+    /// The child's learner starts from what its fitter parent learned on the same target: on
+    /// the direct encoding, the parent's best controllers, mapped onto the child's hinges by
+    /// their places in the tree ([`crate::learner::body::map_controller`]), are its first
+    /// evaluations; HyperNEAT's first generation is the parent's CPPNs.
     Lamarckian,
 }
 
@@ -49,7 +52,8 @@ pub struct EvolveConfig {
     pub infancy_evaluations: usize,
     pub inheritance: Inheritance,
     /// Lamarckian: how many of the parent's best controllers (its run's champions, of which a
-    /// run keeps three) the child evaluates first, counted in its budget.
+    /// run keeps three) the child evaluates first, counted in its budget; for HyperNEAT, how
+    /// many of the parent's champion CPPNs lead the child's first generation.
     #[serde(default = "default_inherited_samples")]
     pub inherited_samples: usize,
     pub evolution: EvolutionSettings,
@@ -73,9 +77,6 @@ impl EvolveConfig {
         }
         if self.infancy_evaluations == 0 {
             bail!("infancy_evaluations must be at least 1");
-        }
-        if self.inheritance == Inheritance::Lamarckian && !crate::learner::takes_inherited_controllers(self.experiment.learner) {
-            bail!("inheritance = lamarckian with {}: starting a child from its parent's CPPNs is not built yet (issue 26 §3); use a learner on the direct encoding (bo, cmaes, nsga2, random) or darwinian", self.experiment.learner.title());
         }
         self.infancy_experiment().validate().map_err(anyhow::Error::msg).context("the infancy's experiment config")?;
         self.profile.validate()?;
@@ -215,9 +216,9 @@ fn plan(config: &EvolveConfig, out: &Path, e: &BodyEvolution) -> anyhow::Result<
         let body = e.body(id).tree.to_body(&format!("b{id:05}"));
         for (t, &target) in config.targets.iter().enumerate() {
             let (name, folder) = infancy_folder(out, id, target);
-            let inherited = match (config.inheritance, e.body(id).parents[0]) {
+            let (inherited, inherited_cppns) = match (config.inheritance, e.body(id).parents[0]) {
                 (Inheritance::Lamarckian, Some(parent)) => inherit(config, out, parent, &body, id, t)?,
-                _ => Vec::new(),
+                _ => (Vec::new(), Vec::new()),
             };
             let run = RunConfig {
                 robot: body.name.clone(),
@@ -227,6 +228,7 @@ fn plan(config: &EvolveConfig, out: &Path, e: &BodyEvolution) -> anyhow::Result<
                 profile: config.profile.clone(),
                 evaluation: config.evaluation.clone(),
                 inherited,
+                inherited_cppns,
             };
             // A run never started resumes as a fresh one.
             runs.push(PlannedRun { name, config: run, body: body.clone(), out: folder, resume: true });
@@ -235,20 +237,28 @@ fn plan(config: &EvolveConfig, out: &Path, e: &BodyEvolution) -> anyhow::Result<
     Ok(runs)
 }
 
-/// The best controllers of `parent`'s infancy on target `t`, mapped onto the child's `body`
-/// (the fresh values drawn from a generator seeded from the child's infancy seed).
-fn inherit(config: &EvolveConfig, out: &Path, parent: u32, body: &protocol::Body, id: u32, t: usize) -> anyhow::Result<Vec<protocol::CpgParams>> {
+/// What the child `id` inherits from `parent`'s infancy on target `t`: for a learner on the
+/// direct encoding, the parent's best controllers mapped onto the child's `body` (the fresh
+/// values drawn from a generator seeded from the child's infancy seed); for HyperNEAT, the
+/// parent's CPPNs: its best (`inherited_samples` of its champions), then the generation its
+/// learner had bred next, for the child's first generation.
+fn inherit(config: &EvolveConfig, out: &Path, parent: u32, body: &protocol::Body, id: u32, t: usize) -> anyhow::Result<(Vec<protocol::CpgParams>, Vec<Genome>)> {
     let (_, folder) = infancy_folder(out, parent, config.targets[t]);
     let checkpoint = crate::run::Checkpoint::read(&folder.join(crate::run::CHECKPOINT))?
         .with_context(|| format!("{}: the parent's infancy has no checkpoint to inherit from", folder.display()))?;
+    let best = checkpoint.champions.iter().take(config.inherited_samples);
+    if let LearnerState::HyperNeat(population) = &checkpoint.learner {
+        let champions = best.map(|c| match &c.genotype {
+            Genotype::Cppn(g) => Ok(g.clone()),
+            Genotype::Direct(_) => bail!("{}: a HyperNEAT run's champion without a CPPN", folder.display()),
+        });
+        let cppns = champions.chain(population.genomes.iter().cloned().map(Ok)).collect::<anyhow::Result<_>>()?;
+        return Ok((Vec::new(), cppns));
+    }
     let layout = protocol::Layout::for_profile(body, &config.profile)?;
     let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(config.infancy_seed(id, t).rotate_left(17));
-    Ok(checkpoint
-        .champions
-        .iter()
-        .take(config.inherited_samples)
-        .map(|c| crate::learner::body::map_controller(&c.controller, body, &layout, &config.experiment.direct, &mut rng).0)
-        .collect())
+    let controllers = best.map(|c| crate::learner::body::map_controller(&c.controller, body, &layout, &config.experiment.direct, &mut rng).0).collect();
+    Ok((controllers, Vec::new()))
 }
 
 /// What a body learned over its targets' runs: the means of the best valid fitness, its δ
@@ -285,7 +295,6 @@ fn descriptors(e: &BodyEvolution, id: u32, geometry: &protocol::Geometry, settin
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::learner::Genotype;
     use crate::run::{Champion, GenerationSummary};
     use protocol::{CpgParams, EvaluationResult, Fitness, Validity};
 

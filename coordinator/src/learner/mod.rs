@@ -141,6 +141,13 @@ pub trait Learner: Send {
         anyhow::ensure!(controllers.is_empty(), "this learner cannot start from inherited controllers");
         Ok(())
     }
+    /// CPPNs to start from, in the first generation: a newborn body's inheritance for
+    /// HyperNEAT (its parent's CPPNs, which work on any body). Called before the first `ask`;
+    /// refused by a learner that has no CPPNs.
+    fn start_from_cppns(&mut self, genomes: &[Genome]) -> anyhow::Result<()> {
+        anyhow::ensure!(genomes.is_empty(), "this learner cannot start from inherited CPPNs");
+        Ok(())
+    }
     /// Why the learner has nothing more to ask, if it has stopped (it has converged, or has
     /// no candidate left): the run then ends before its budget. None while it goes on.
     fn stopped(&self) -> Option<String> {
@@ -183,13 +190,6 @@ pub fn gaussian(rng: &mut ChaCha8Rng, sigma: f64) -> f64 {
     let u1: f64 = 1.0 - rng.random::<f64>(); // (0, 1]
     let u2: f64 = rng.random();
     sigma * libm::sqrt(-2.0 * libm::log(u1)) * libm::cos(2.0 * std::f64::consts::PI * u2)
-}
-
-/// Whether a learner can evaluate inherited controllers first ([`Learner::evaluate_first`]):
-/// those on the direct encoding can; HyperNEAT, whose inheritance would be its parent's
-/// CPPNs, not yet.
-pub fn takes_inherited_controllers(name: LearnerName) -> bool {
-    !matches!(name, LearnerName::Hyperneat)
 }
 
 /// The learner `config` names, for `body`, from `seed`.

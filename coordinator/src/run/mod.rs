@@ -23,6 +23,7 @@ pub use summary::{EvaluationFacts, GenerationSummary};
 
 use crate::config::{EvaluationConfig, ExperimentConfig};
 use crate::evaluator::Evaluator;
+use crate::learner::hyperneat::genome::Genome;
 use crate::learner::{self, Candidate, Evaluated, Learner, Told};
 use anyhow::{Context, bail};
 use protocol::{Body, CpgParams, EvaluationRequest, EvaluationResult, Layout, SimProfile, Validity};
@@ -51,6 +52,10 @@ pub struct RunConfig {
     /// parent's best, mapped onto this body); absent for every other run.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub inherited: Vec<CpgParams>,
+    /// CPPNs HyperNEAT's first generation starts from (a newborn body's Lamarckian
+    /// inheritance: its parent's); absent for every other run.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub inherited_cppns: Vec<Genome>,
 }
 
 /// One evaluated batch: a generation, for HyperNEAT.
@@ -179,6 +184,7 @@ fn drive(
         None => {
             let mut learner = learner::start(&config.experiment, body, &layout, config.seed);
             learner.evaluate_first(&config.inherited).context("the inherited controllers")?;
+            learner.start_from_cppns(&config.inherited_cppns).context("the inherited CPPNs")?;
             (learner, Vec::new(), Vec::new(), 0, 0, 0.0, ResultCache::default())
         }
         Some(c) => (learner::restore(c.learner, &config.experiment, body, &layout)?, c.summaries, c.champions, c.evaluations, c.done, c.wall_seconds, c.cache),
@@ -348,7 +354,7 @@ mod tests {
     #[test]
     fn a_learner_that_stops_ends_the_run_before_its_budget() {
         let body = protocol::robot_file::builtin("gecko7").unwrap();
-        let mut config = RunConfig { robot: "gecko7".into(), target_deg: 0.0, seed: 1, experiment: ExperimentConfig::default(), profile: SimProfile::default(), evaluation: Default::default(), inherited: Vec::new() };
+        let mut config = RunConfig { robot: "gecko7".into(), target_deg: 0.0, seed: 1, experiment: ExperimentConfig::default(), profile: SimProfile::default(), evaluation: Default::default(), inherited: Vec::new(), inherited_cppns: Vec::new() };
         config.profile.timing.duration_seconds = 1.0;
         let layout = Layout::for_profile(&body, &config.profile).unwrap();
         let out = std::env::temp_dir().join(format!("dirloco-tiring-{}", std::process::id()));
@@ -372,7 +378,7 @@ mod tests {
         // An infancy's seed is a hash, any u64; TOML integers are i64, and the resume check once
         // refused half the infancies of an evolution with "u64 value was too large".
         let body = protocol::robot_file::builtin("gecko7").unwrap();
-        let mut config = RunConfig { robot: "gecko7".into(), target_deg: 0.0, seed: u64::MAX, experiment: ExperimentConfig::default(), profile: SimProfile::default(), evaluation: Default::default(), inherited: Vec::new() };
+        let mut config = RunConfig { robot: "gecko7".into(), target_deg: 0.0, seed: u64::MAX, experiment: ExperimentConfig::default(), profile: SimProfile::default(), evaluation: Default::default(), inherited: Vec::new(), inherited_cppns: Vec::new() };
         config.experiment.learner = crate::config::LearnerName::Random;
         config.experiment.evolution.population = 3;
         config.experiment.evolution.generations = 1;

@@ -128,7 +128,7 @@ impl SuiteConfig {
         if let Some(l) = cell.learner {
             experiment.learner = l;
         }
-        RunConfig { robot: robot_name.to_string(), target_deg: cell.target, seed: cell.seed, experiment, profile: self.profile.clone(), evaluation: self.evaluation.clone(), inherited: Vec::new() }
+        RunConfig { robot: robot_name.to_string(), target_deg: cell.target, seed: cell.seed, experiment, profile: self.profile.clone(), evaluation: self.evaluation.clone(), inherited: Vec::new(), inherited_cppns: Vec::new() }
     }
 
     /// Every run of the grid, in [`SuiteConfig::cells`] order, each in

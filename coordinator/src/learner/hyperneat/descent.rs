@@ -21,6 +21,8 @@ pub enum Making {
     Crossover,
     /// The crossover of two tournament winners, mutated.
     CrossoverMutant,
+    /// A CPPN of the first generation inherited from a parent body's learner (Lamarckian).
+    Inherited,
 }
 
 impl Making {
@@ -32,6 +34,7 @@ impl Making {
             Making::Mutant => "mutant",
             Making::Crossover => "crossover",
             Making::CrossoverMutant => "crossover_mutant",
+            Making::Inherited => "inherited",
         }
     }
 }
@@ -51,6 +54,7 @@ pub struct Descent {
 
 impl Descent {
     pub const INITIAL: Descent = Descent { making: Making::Initial, parents: [None, None], parent_fitness: f64::NAN, mutation: None };
+    pub const INHERITED: Descent = Descent { making: Making::Inherited, ..Descent::INITIAL };
 
     /// The seam's origin: a mutant whose mutation was not recorded says `unrecorded`.
     pub fn origin(&self) -> Origin {

@@ -119,6 +119,44 @@ impl Genome {
         Genome { nodes, connections }
     }
 
+    /// Why this genome is not one the CPPN can be built from, if it is not: a genome read
+    /// from a file (an inherited one, in a run's `config.toml`) is checked before use.
+    pub fn check(&self) -> Result<(), String> {
+        if !self.nodes.windows(2).all(|w| w[0].id < w[1].id) {
+            return Err("its nodes are not sorted by id without repeats".into());
+        }
+        for id in 0..FIRST_HIDDEN {
+            let kind = match id {
+                BIAS => NodeKind::Bias,
+                id if id < INPUTS => NodeKind::Input,
+                _ => NodeKind::Output,
+            };
+            if self.node(id).map(|n| n.kind) != Some(kind) {
+                return Err(format!("node {id} should be {kind:?}"));
+            }
+        }
+        if let Some(n) = self.nodes.iter().find(|n| n.id >= FIRST_HIDDEN && n.kind != NodeKind::Hidden) {
+            return Err(format!("node {} should be Hidden", n.id));
+        }
+        if !self.connections.windows(2).all(|w| w[0].innovation < w[1].innovation) {
+            return Err("its connections are not sorted by innovation without repeats".into());
+        }
+        for c in &self.connections {
+            let into = self.node(c.to).map(|n| n.kind);
+            if self.node(c.from).is_none() || into.is_none() || matches!(into, Some(NodeKind::Input | NodeKind::Bias)) || !c.weight.is_finite() {
+                return Err(format!("connection {} ({} -> {}, weight {}) joins no valid nodes or has no finite weight", c.innovation, c.from, c.to, c.weight));
+            }
+        }
+        Ok(())
+    }
+
+    /// The next innovation number and node id after every one this genome uses.
+    pub fn next_numbers(&self) -> (u32, u32) {
+        let innovation = self.connections.iter().map(|c| c.innovation + 1).max().unwrap_or(0);
+        let node = self.nodes.iter().map(|n| n.id + 1).max().unwrap_or(0);
+        (innovation, node)
+    }
+
     fn node(&self, id: u32) -> Option<&NodeGene> {
         self.nodes.binary_search_by_key(&id, |n| n.id).ok().map(|i| &self.nodes[i])
     }

@@ -14,6 +14,7 @@ pub mod substrate;
 
 use crate::learner::{Candidate, Evaluated, Genotype, Groups, Learner, LearnerState, Told, in_batch_order};
 use crate::config::ExperimentConfig;
+use self::genome::Genome;
 use self::population::Population;
 use self::substrate::Substrate;
 use protocol::{Body, Layout};
@@ -56,6 +57,11 @@ impl Learner for HyperNeat {
 
     fn state(&self) -> LearnerState {
         LearnerState::HyperNeat(self.population.clone())
+    }
+
+    fn start_from_cppns(&mut self, genomes: &[Genome]) -> anyhow::Result<()> {
+        self.population.inherit(genomes).map_err(anyhow::Error::msg)?;
+        Ok(())
     }
 }
 

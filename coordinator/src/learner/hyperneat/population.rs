@@ -56,6 +56,36 @@ impl Population {
         }
     }
 
+    /// A newborn body's first generation from its parent's CPPNs (Lamarckian; a CPPN works
+    /// on any body): `inherited` first, in their order, repeats left out, up to the
+    /// population's size; the initial genomes fill the rest. Innovation numbers and node ids
+    /// go on after the highest inherited ones, so that a new gene never takes the number of
+    /// an inherited one; species are formed afresh. Refused for a genome the CPPN cannot be
+    /// built from (its index named), or if called after the first generation.
+    pub fn inherit(&mut self, inherited: &[Genome]) -> Result<usize, String> {
+        if self.generation != 0 || self.origins.iter().any(|o| o.making != Making::Initial) {
+            return Err("a population inherits only before its first generation".into());
+        }
+        let mut taken: Vec<Genome> = Vec::new();
+        for (i, g) in inherited.iter().enumerate() {
+            g.check().map_err(|why| format!("inherited CPPN {i}: {why}"))?;
+            if taken.len() < self.genomes.len() && !taken.contains(g) {
+                taken.push(g.clone());
+            }
+        }
+        let (mut innovation, mut node) = (INITIAL_CONNECTIONS, FIRST_HIDDEN);
+        for g in &taken {
+            let (i, n) = g.next_numbers();
+            (innovation, node) = (innovation.max(i), node.max(n));
+        }
+        self.innovations = Innovations::new(innovation, node);
+        for (k, g) in taken.iter().enumerate() {
+            self.genomes[k] = g.clone();
+            self.origins[k] = Descent::INHERITED;
+        }
+        Ok(taken.len())
+    }
+
     /// Each genome's CPG parameters on `substrate`.
     pub fn cpg_params(&self, substrate: &Substrate) -> Vec<CpgParams> {
         self.genomes.iter().map(|g| substrate.cpg_params(&Cppn::new(g, self.config.cppn.recurrent_passes))).collect()
@@ -290,6 +320,7 @@ fn tournament(rng: &mut ChaCha8Rng, members: &[usize], fitness: &[f64], size: us
 #[cfg(test)]
 mod tests {
     use super::*;
+    use super::super::genome::FIRST_OUTPUT;
     use protocol::Layout;
 
     /// Scores a controller by how close its first oscillator's w_xy is to 3: a landscape the
@@ -331,5 +362,41 @@ mod tests {
         // Elitism: the best never gets worse.
         assert!(h.windows(2).all(|w| best(&w[1]) >= best(&w[0])));
         assert!(h.iter().all(|g| g.0.len() == 20));
+    }
+
+    /// A child's first generation from its parent's CPPNs: those first, in their order, a
+    /// repeat left out, fresh ones after; new genes numbered after the inherited ones; a
+    /// malformed CPPN refused with its index.
+    #[test]
+    fn a_child_population_starts_from_its_parents_cppns() {
+        let config = ExperimentConfig::default();
+        let mut parent = Population::new(config.clone(), 1);
+        let body = protocol::robot_file::builtin("spider9").unwrap();
+        let substrate = Substrate::new(&body, &Layout::new(&body, &Default::default(), Default::default()).unwrap(), &Default::default());
+        for _ in 0..30 {
+            let fitness: Vec<f64> = parent.cpg_params(&substrate).iter().map(toy).collect();
+            parent.select_and_breed(&fitness);
+        }
+        let grown: Vec<usize> = (0..20).filter(|&i| parent.genomes[i].next_numbers() != (INITIAL_CONNECTIONS, FIRST_HIDDEN)).collect();
+        assert!(grown.len() >= 2, "thirty generations add genes");
+        let (a, b) = (grown[0], grown[1]);
+        let inherited = [parent.genomes[a].clone(), parent.genomes[a].clone(), parent.genomes[b].clone()];
+        let mut child = Population::new(config.clone(), 2);
+        let fresh = Population::new(config.clone(), 2);
+        assert_eq!(child.inherit(&inherited), Ok(2));
+        assert_eq!(child.genomes[..2], [inherited[0].clone(), inherited[2].clone()]);
+        assert_eq!(child.genomes[2..], fresh.genomes[2..], "the rest are the child's own initial genomes");
+        assert_eq!(child.origins[..3].iter().map(|o| o.making).collect::<Vec<_>>(), [Making::Inherited, Making::Inherited, Making::Initial]);
+        let highest = inherited.iter().map(Genome::next_numbers).fold((0, 0), |a, b| (a.0.max(b.0), a.1.max(b.1)));
+        let (n, i, _) = child.innovations.split(u32::MAX);
+        assert!(i >= highest.0.max(INITIAL_CONNECTIONS) && n >= highest.1.max(FIRST_HIDDEN), "{i} {n} after {highest:?}");
+        // A population takes inherited CPPNs only at its start, and only well-formed ones.
+        let mut broken = inherited[0].clone();
+        broken.nodes.retain(|n| n.id != FIRST_OUTPUT);
+        let message = Population::new(config.clone(), 2).inherit(&[inherited[0].clone(), broken]).unwrap_err();
+        assert!(message.contains("inherited CPPN 1: node 7 should be Output"), "{message}");
+        let mut late = Population::new(config, 2);
+        late.select_and_breed(&vec![0.0; 20]);
+        assert!(late.inherit(&inherited).is_err());
     }
 }
