@@ -249,14 +249,12 @@ pub fn assert_counted_once(run: &Path, generations: u32, population: u32) -> Vec
     rows
 }
 
-/// A Zenoh client session of the test itself, connected to `endpoint`.
+/// A Zenoh client session of the test itself, connected to `endpoint`: a worker's client
+/// config, but giving up after 10 s instead of retrying for ever.
 pub async fn client(endpoint: &str) -> anyhow::Result<zenoh::Session> {
-    let mut c = zenoh::Config::default();
-    let set = |c: &mut zenoh::Config, k: &str, v: &str| c.insert_json5(k, v).map_err(|e| anyhow!("{k}: {e}"));
-    set(&mut c, "mode", r#""client""#)?;
-    set(&mut c, "scouting/multicast/enabled", "false")?;
-    set(&mut c, "connect/endpoints", &format!(r#"["{endpoint}"]"#))?;
-    set(&mut c, "connect/timeout_ms", "10000")?;
+    let mut c = worker::serve::client_config(&[endpoint.to_string()], None)?;
+    worker::serve::set(&mut c, "connect/timeout_ms", "10000")?;
+    worker::serve::set(&mut c, "connect/exit_on_failure", "true")?;
     zenoh::open(c).await.map_err(|e| anyhow!("connecting to {endpoint}: {e}"))
 }
 

@@ -15,9 +15,7 @@
 mod files;
 
 use crate::config::{EvaluationConfig, ExperimentConfig};
-use crate::learner::body::{BodyEvolution, Descriptors, EvolutionSettings, Learned};
-use crate::learner::hyperneat::genome::Genome;
-use crate::learner::{Genotype, LearnerState};
+use crate::learner::body::{BodyEvolution, Descriptors, EvolutionSettings, Inherited, Learned};
 use crate::run::{RunConfig, RunOutcome};
 use crate::suite::launch::{Observer, PlannedRun, Pool, key_safe};
 use anyhow::{Context, bail};
@@ -216,9 +214,9 @@ fn plan(config: &EvolveConfig, out: &Path, e: &BodyEvolution) -> anyhow::Result<
         let body = e.body(id).tree.to_body(&format!("b{id:05}"));
         for (t, &target) in config.targets.iter().enumerate() {
             let (name, folder) = infancy_folder(out, id, target);
-            let (inherited, inherited_cppns) = match (config.inheritance, e.body(id).parents[0]) {
+            let inherited = match (config.inheritance, e.body(id).parents[0]) {
                 (Inheritance::Lamarckian, Some(parent)) => inherit(config, out, parent, &body, id, t)?,
-                _ => (Vec::new(), Vec::new()),
+                _ => Inherited::default(),
             };
             let run = RunConfig {
                 robot: body.name.clone(),
@@ -227,8 +225,8 @@ fn plan(config: &EvolveConfig, out: &Path, e: &BodyEvolution) -> anyhow::Result<
                 experiment: experiment.clone(),
                 profile: config.profile.clone(),
                 evaluation: config.evaluation.clone(),
-                inherited,
-                inherited_cppns,
+                inherited: inherited.controllers,
+                inherited_cppns: inherited.cppns,
             };
             // A run never started resumes as a fresh one.
             runs.push(PlannedRun { name, config: run, body: body.clone(), out: folder, resume: true });
@@ -237,28 +235,19 @@ fn plan(config: &EvolveConfig, out: &Path, e: &BodyEvolution) -> anyhow::Result<
     Ok(runs)
 }
 
-/// What the child `id` inherits from `parent`'s infancy on target `t`: for a learner on the
-/// direct encoding, the parent's best controllers mapped onto the child's `body` (the fresh
-/// values drawn from a generator seeded from the child's infancy seed); for HyperNEAT, the
-/// parent's CPPNs: its best (`inherited_samples` of its champions), then the generation its
-/// learner had bred next, for the child's first generation.
-fn inherit(config: &EvolveConfig, out: &Path, parent: u32, body: &protocol::Body, id: u32, t: usize) -> anyhow::Result<(Vec<protocol::CpgParams>, Vec<Genome>)> {
+/// What the child `id` inherits from `parent`'s infancy on target `t`
+/// ([`crate::learner::body::inheritance`]: `inherited_samples` of the parent's champions;
+/// the fresh values of a mapped controller are drawn from a generator seeded from the
+/// child's infancy seed).
+fn inherit(config: &EvolveConfig, out: &Path, parent: u32, body: &protocol::Body, id: u32, t: usize) -> anyhow::Result<Inherited> {
     let (_, folder) = infancy_folder(out, parent, config.targets[t]);
     let checkpoint = crate::run::Checkpoint::read(&folder.join(crate::run::CHECKPOINT))?
         .with_context(|| format!("{}: the parent's infancy has no checkpoint to inherit from", folder.display()))?;
-    let best = checkpoint.champions.iter().take(config.inherited_samples);
-    if let LearnerState::HyperNeat(population) = &checkpoint.learner {
-        let champions = best.map(|c| match &c.genotype {
-            Genotype::Cppn(g) => Ok(g.clone()),
-            Genotype::Direct(_) => bail!("{}: a HyperNEAT run's champion without a CPPN", folder.display()),
-        });
-        let cppns = champions.chain(population.genomes.iter().cloned().map(Ok)).collect::<anyhow::Result<_>>()?;
-        return Ok((Vec::new(), cppns));
-    }
+    let best: Vec<_> = checkpoint.champions.iter().take(config.inherited_samples).map(|c| (&c.genotype, &c.controller)).collect();
     let layout = protocol::Layout::for_profile(body, &config.profile)?;
     let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(config.infancy_seed(id, t).rotate_left(17));
-    let controllers = best.map(|c| crate::learner::body::map_controller(&c.controller, body, &layout, &config.experiment.direct, &mut rng).0).collect();
-    Ok((controllers, Vec::new()))
+    crate::learner::body::inheritance(&checkpoint.learner, &best, body, &layout, &config.experiment.direct, &mut rng)
+        .map_err(|why| anyhow::anyhow!("{}: {why}", folder.display()))
 }
 
 /// What a body learned over its targets' runs: the means of the best valid fitness, its δ
@@ -295,6 +284,7 @@ fn descriptors(e: &BodyEvolution, id: u32, geometry: &protocol::Geometry, settin
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::learner::Genotype;
     use crate::run::{Champion, GenerationSummary};
     use protocol::{CpgParams, EvaluationResult, Fitness, Validity};
 

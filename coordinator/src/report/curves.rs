@@ -4,6 +4,7 @@
 //! run's evaluations and its hypervolume.
 
 use crate::run::GenerationSummary;
+use crate::learner::direct::nsga2;
 
 /// The best individual seen after some evaluations.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -52,16 +53,13 @@ pub const REFERENCE: (f64, f64) = (0.0, 180.0);
 /// minimised, sorted by distProjection, largest first; only those better than [`REFERENCE`]
 /// in both.
 pub fn front(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
-    let mut inside: Vec<(f64, f64)> = points.iter().copied().filter(|&(d, a)| d > REFERENCE.0 && a < REFERENCE.1).collect();
-    inside.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.total_cmp(&b.1)));
-    let mut front: Vec<(f64, f64)> = Vec::new();
-    for p in inside {
-        // Sorted by distance, largest first: a point is on the front if it deviates less than
-        // every point that walked further.
-        if front.last().is_none_or(|q| p.1 < q.1) {
-            front.push(p);
-        }
-    }
+    // NSGA-II's first front, so that the report and the learner agree on what dominates:
+    // its objectives are minimised, so distProjection is negated.
+    let inside: Vec<[f64; 2]> = points.iter().filter(|&&(d, a)| d > REFERENCE.0 && a < REFERENCE.1).map(|&(d, a)| [-d, a]).collect();
+    let first = nsga2::fronts(&inside).into_iter().next().unwrap_or_default();
+    let mut front: Vec<(f64, f64)> = first.into_iter().map(|i| (-inside[i][0], inside[i][1])).collect();
+    front.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.total_cmp(&b.1)));
+    front.dedup();
     front
 }
 

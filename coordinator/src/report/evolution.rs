@@ -6,6 +6,7 @@
 
 use super::plots::{DrawResult, LINE_COLOURS, png_and_svg, register_font};
 use super::table::Table;
+use super::summary::mean;
 use crate::learner::body::BodyEvolution;
 use anyhow::Context;
 use plotters::coord::Shift;
@@ -94,11 +95,6 @@ fn read_curve(dir: &Path, name: &str) -> anyhow::Result<Curve> {
 }
 
 /// The mean of `values`, or NaN for none.
-fn mean(values: impl Iterator<Item = f64>) -> f64 {
-    let (sum, n) = values.fold((0.0, 0usize), |(s, n), v| (s + v, n + 1));
-    sum / n as f64
-}
-
 /// Whether `dir` holds evolution folders (each with its evolve.toml).
 pub fn holds_evolutions(dir: &Path) -> bool {
     super::runs::subfolders(dir, crate::evolve::is_evolution).is_ok_and(|names| !names.is_empty())

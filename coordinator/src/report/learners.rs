@@ -4,6 +4,7 @@
 
 use super::runs::RunState;
 use super::{curves, plots, run_front};
+use super::summary::mean;
 use crate::config::LearnerName;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -56,12 +57,12 @@ pub(super) struct LearnerRow {
 impl LearnerRow {
     /// The mean hypervolume over the runs whose evaluations were read; None without any.
     fn mean_hypervolume(&self) -> Option<f64> {
-        (!self.hypervolumes.is_empty()).then(|| self.hypervolumes.iter().sum::<f64>() / self.hypervolumes.len() as f64)
+        (!self.hypervolumes.is_empty()).then(|| mean(self.hypervolumes.iter().copied()))
     }
 
     /// The mean over runs of the front's best fitness; None without any run's evaluations.
     fn mean_front_best(&self) -> Option<f64> {
-        (!self.front_best.is_empty()).then(|| self.front_best.iter().sum::<f64>() / self.front_best.len() as f64)
+        (!self.front_best.is_empty()).then(|| mean(self.front_best.iter().copied()))
     }
 }
 

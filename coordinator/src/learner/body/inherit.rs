@@ -10,9 +10,14 @@
 //!   places, if the parent's hinges there were coupled;
 //! - a hinge or coupling without a counterpart gets the values of one uniform draw from the
 //!   child's direct encoding (its box, `[direct]`), as the learner's own first samples do.
+//!
+//! HyperNEAT's CPPN works on any body, so nothing is mapped: the child starts from the
+//! parent's CPPNs ([`inheritance`]).
 
 use crate::config::DirectConfig;
 use crate::learner::direct::Encoding;
+use crate::learner::hyperneat::genome::Genome;
+use crate::learner::{Genotype, LearnerState};
 use protocol::{Body, CpgParams, Layout};
 use rand_chacha::ChaCha8Rng;
 
@@ -50,6 +55,36 @@ pub fn map_controller(parent: &CpgParams, body: &Body, layout: &Layout, direct: 
         }
     }
     (child, carried)
+}
+
+/// What a child's learner starts from: controllers to evaluate first
+/// ([`crate::learner::Learner::evaluate_first`]) or CPPNs for its first generation
+/// ([`crate::learner::Learner::start_from_cppns`]).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Inherited {
+    pub controllers: Vec<CpgParams>,
+    pub cppns: Vec<Genome>,
+}
+
+/// What a child with `body` inherits from its parent's learner, as it was at the end of the
+/// parent's infancy (`parent`) with its `best` (genotype, controller), fittest first: on the
+/// direct encoding, those controllers mapped onto the child ([`map_controller`], fresh
+/// values from `rng`); for HyperNEAT, the best's CPPNs, then the generation the parent's
+/// learner had bred next.
+pub fn inheritance(parent: &LearnerState, best: &[(&Genotype, &CpgParams)], body: &Body, layout: &Layout, direct: &DirectConfig, rng: &mut ChaCha8Rng) -> Result<Inherited, String> {
+    if let LearnerState::HyperNeat(population) = parent {
+        let mut cppns = Vec::with_capacity(best.len() + population.genomes.len());
+        for (genotype, _) in best {
+            match genotype {
+                Genotype::Cppn(g) => cppns.push(g.clone()),
+                Genotype::Direct(_) => return Err("a HyperNEAT run's champion has no CPPN".into()),
+            }
+        }
+        cppns.extend(population.genomes.iter().cloned());
+        return Ok(Inherited { controllers: Vec::new(), cppns });
+    }
+    let controllers = best.iter().map(|(_, c)| map_controller(c, body, layout, direct, rng).0).collect();
+    Ok(Inherited { controllers, cppns: Vec::new() })
 }
 
 #[cfg(test)]

@@ -11,6 +11,6 @@ mod tree;
 
 pub use descriptors::Descriptors;
 pub use evolution::{BodyEvolution, BodyRecord, EvolutionSettings, Learned};
-pub use inherit::{Carried, map_controller};
+pub use inherit::{Carried, Inherited, inheritance, map_controller};
 pub use operators::{BodyOperators, CannotVary, Variation};
 pub use tree::{BodyLimits, Node, Path, Unfit};
