@@ -27,6 +27,7 @@
 pub mod cli;
 pub mod cluster;
 pub mod config;
+pub mod dashboard;
 pub mod evolve;
 pub mod evaluator;
 pub mod learner;

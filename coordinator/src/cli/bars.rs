@@ -1,5 +1,6 @@
 //! Progress bars for runs and the cluster, and launching planned runs with them.
 
+use super::args::DashboardArgs;
 use anyhow::Context;
 use crate::cluster::ClusterStatus;
 use crate::config::ExperimentConfig;
@@ -136,7 +137,7 @@ pub(super) fn stop_on_ctrl_c() -> anyhow::Result<Arc<AtomicBool>> {
 
 /// Runs every planned run at once with progress bars, prints a line per run, and says how it
 /// ended: 0 all done, 130 stopped by Ctrl-C, 2 a run failed.
-pub(super) fn launch_runs(runs: &[PlannedRun], backend: &Backend, experiment: &ExperimentConfig, out: &std::path::Path) -> anyhow::Result<ExitCode> {
+pub(super) fn launch_runs(runs: &[PlannedRun], backend: &Backend, experiment: &ExperimentConfig, out: &std::path::Path, dashboard: &DashboardArgs) -> anyhow::Result<ExitCode> {
     let stop = stop_on_ctrl_c()?;
     let generations = experiment.evolution.generations;
     let how = match backend {
@@ -159,9 +160,14 @@ pub(super) fn launch_runs(runs: &[PlannedRun], backend: &Backend, experiment: &E
         experiment.evolution.population,
         out.display()
     );
+    let pool = launch::Pool::start(backend)?;
+    let page = dashboard.start(out, &pool)?;
     let bars = Bars::new(runs, generations);
-    let outcomes = launch::run_all(runs, backend, &bars, &stop)?;
+    let outcomes = pool.run_all(runs, &bars, &stop);
+    pool.shutdown();
     bars.finish();
+    drop(page);
+    let outcomes = outcomes?;
     let mut failed = false;
     let mut interrupted = false;
     for (r, outcome) in runs.iter().zip(outcomes) {

@@ -1,6 +1,6 @@
 //! `coordinator evolve`: bodies that evolve, each newborn learning in its infancy.
 
-use super::args::{ClusterArgs, LearnerArgs, Shorter};
+use super::args::{ClusterArgs, DashboardArgs, LearnerArgs, Shorter};
 use super::bars::stop_on_ctrl_c;
 use crate::cluster::ClusterStatus;
 use crate::config::{EvaluationConfig, LearnerName};
@@ -70,6 +70,8 @@ pub(super) struct EvolveArgs {
     no_cache: bool,
     #[command(flatten)]
     cluster: ClusterArgs,
+    #[command(flatten)]
+    dashboard: DashboardArgs,
 }
 
 pub(super) fn evolve(args: EvolveArgs) -> anyhow::Result<ExitCode> {
@@ -116,9 +118,11 @@ pub(super) fn evolve(args: EvolveArgs) -> anyhow::Result<ExitCode> {
     );
     let bars = EvolveBars::new(config.evolution.body_generations);
     let pool = Pool::start(&backend)?;
+    let page = args.dashboard.start(&args.out, &pool)?;
     let outcome = crate::evolve::evolve(&config, &args.out, &pool, &bars, &stop, args.resume);
     pool.shutdown();
     bars.finish();
+    drop(page);
     let outcome = outcome?;
     // The figures are drawn from what the evolution wrote, as `coordinator report` draws them.
     if crate::evolve::read(&args.out)?.1.is_some() {

@@ -104,6 +104,16 @@ enum Command {
     /// Re-evaluate a run's stored best controller and check it reproduces the stored fitness
     /// and trajectory exactly.
     Replay(tools::ReplayArgs),
+
+    /// Serve the dashboard of a folder on disk: a web page of every run (for a suite, the
+    /// robot × direction × seed grid with each run's state, generation, best fitness, δ and
+    /// ETA), each run's curves, trajectories, Pareto front and replay, the learners of one case
+    /// side by side, an evolution's bodies and lineage, and the workers as dispatch.csv tells
+    /// them. It updates as the folder grows, without a reload. Read-only; everything it needs
+    /// is served by this process (no network). `run`, `suite` and `evolve` serve the same page
+    /// live with --dashboard ADDR. To reach it from another machine, prefer
+    /// `ssh -L 8080:127.0.0.1:8080 HOST` to binding beyond loopback.
+    Dashboard(tools::DashboardServeArgs),
 }
 
 /// Parses the command line, sets up the logs, runs the command and says how it ended.
@@ -139,5 +149,6 @@ fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
         Command::Bench(args) => tools::bench(args),
         Command::Compare(args) => tools::compare(args),
         Command::Replay(args) => tools::replay(args),
+        Command::Dashboard(args) => tools::dashboard(args),
     }
 }

@@ -1,6 +1,6 @@
 //! `coordinator run` and `coordinator suite`: learning runs, one or a grid, over the pool.
 
-use super::args::{ClusterArgs, LearnerArgs, Shorter};
+use super::args::{ClusterArgs, DashboardArgs, LearnerArgs, Shorter};
 use super::bars::launch_runs;
 use anyhow::{Context, bail};
 use clap::Args;
@@ -44,10 +44,12 @@ pub(super) struct RunArgs {
     no_cache: bool,
     #[command(flatten)]
     cluster: ClusterArgs,
+    #[command(flatten)]
+    dashboard: DashboardArgs,
 }
 
 pub(super) fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
-    let RunArgs { robot, target, seed, shorter, settings, out, resume, no_cache, cluster } = args;
+    let RunArgs { robot, target, seed, shorter, settings, out, resume, no_cache, cluster, dashboard } = args;
     let (experiment, sim) = settings.resolve(&shorter, &mut |key, _| bail!("`--set {key}`: the key starts with experiment. or profile. (e.g. experiment.mutation.weight_sigma=0.2)"))?;
     if target.iter().any(|t| !(t.is_finite() && t.abs() <= 360.0)) {
         bail!("--target {target:?}: expected degrees in [-360, 360]");
@@ -88,7 +90,7 @@ pub(super) fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
     let experiment_name = out.file_name().map_or("experiment".into(), |n| n.to_string_lossy().into_owned());
     let backend = cluster.backend(&experiment_name)?;
 
-    let code = launch_runs(&runs, &backend, &experiment, &out)?;
+    let code = launch_runs(&runs, &backend, &experiment, &out, &dashboard)?;
     // The replay page of each run's best individual, and where to look.
     for r in runs.iter().filter(|r| r.out.join("best/controller.json").is_file()) {
         let v = crate::report::viewer::write(&r.out.join("best"), None).with_context(|| format!("the replay page of {}", r.out.display()))?;
@@ -128,10 +130,12 @@ pub(super) struct SuiteArgs {
     shorter: Shorter,
     #[command(flatten)]
     cluster: ClusterArgs,
+    #[command(flatten)]
+    dashboard: DashboardArgs,
 }
 
 pub(super) fn suite(args: SuiteArgs) -> anyhow::Result<ExitCode> {
-    let SuiteArgs { file, out, resume, robots, targets, repeats, no_cache, shorter, cluster } = args;
+    let SuiteArgs { file, out, resume, robots, targets, repeats, no_cache, shorter, cluster, dashboard } = args;
     let mut suite = SuiteConfig::load(&file)?;
     if let Some(r) = robots {
         suite.suite.robots = r;
@@ -155,5 +159,5 @@ pub(super) fn suite(args: SuiteArgs) -> anyhow::Result<ExitCode> {
     }
     let experiment_name = out.file_name().map_or("suite".into(), |n| n.to_string_lossy().into_owned());
     let backend = cluster.backend(&experiment_name)?;
-    launch_runs(&runs, &backend, &suite.experiment, &out)
+    launch_runs(&runs, &backend, &suite.experiment, &out, &dashboard)
 }

@@ -205,3 +205,31 @@ pub(super) fn replay(args: ReplayArgs) -> anyhow::Result<ExitCode> {
         Ok(ExitCode::from(1))
     }
 }
+
+/// `coordinator dashboard`: see its help.
+#[derive(Args)]
+pub(super) struct DashboardServeArgs {
+    /// A run, suite or evolution folder, or a folder of them (finished or still growing).
+    dir: PathBuf,
+    /// Where to listen (127.0.0.1:0 picks a free port). Beyond loopback a token is needed:
+    /// DIRLOCO_DASHBOARD_TOKEN or --token-file.
+    #[arg(long, default_value = "127.0.0.1:8080", value_name = "ADDR")]
+    bind: std::net::SocketAddr,
+    /// A file holding the token (not the command line, where `ps` shows it).
+    #[arg(long, value_name = "FILE")]
+    token_file: Option<PathBuf>,
+}
+
+pub(super) fn dashboard(args: DashboardServeArgs) -> anyhow::Result<ExitCode> {
+    if !args.dir.is_dir() {
+        anyhow::bail!("{} is not a folder", args.dir.display());
+    }
+    let options = crate::dashboard::DashboardOptions::new(args.bind, args.token_file.as_deref())?;
+    let stop = super::bars::stop_on_ctrl_c()?;
+    let page = crate::dashboard::Dashboard::start(&args.dir, options, None)?;
+    eprintln!("coordinator: dashboard on {} (of {}; Ctrl-C stops it)", page.url(), args.dir.display());
+    while !stop.load(std::sync::atomic::Ordering::SeqCst) {
+        std::thread::sleep(std::time::Duration::from_millis(200));
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -119,7 +119,7 @@ pub fn plain_and_exposed(endpoint: &str) -> bool {
 }
 
 /// What the cluster looks like now, for progress displays.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
 pub struct ClusterStatus {
     /// Connected workers and their slots.
     pub workers: usize,
@@ -146,6 +146,26 @@ pub struct ClusterStatus {
     pub redone: u64,
     /// Workers given no more work because a result of theirs was wrong.
     pub quarantined: usize,
+}
+
+fn status_of(shared: &Shared) -> ClusterStatus {
+    let mut state = shared.state.lock().expect("cluster state");
+    let cutoff = Instant::now() - Duration::from_secs(30);
+    while state.recent.front().is_some_and(|t| *t < cutoff) {
+        state.recent.pop_front();
+    }
+    let mut s = state.stats.clone();
+    let alive: Vec<&WorkerState> = state.workers.values().filter(|w| w.alive).collect();
+    s.workers = alive.len();
+    s.slots = alive.iter().map(|w| w.slots).sum();
+    s.busy = state.workers.values().map(|w| w.busy).sum();
+    s.quarantined = state.quarantined.len();
+    s.queued = state.runs.iter().map(|r| r.queue.len()).sum();
+    s.per_second = match (state.recent.front(), state.recent.back()) {
+        (Some(first), Some(last)) if state.recent.len() > 1 => (state.recent.len() - 1) as f64 / (*last - *first).as_secs_f64().max(1e-9),
+        _ => 0.0,
+    };
+    s
 }
 
 /// The Zenoh side of a coordinator. Dropping it closes the session.
@@ -257,23 +277,14 @@ impl Cluster {
 
     /// The cluster now.
     pub fn status(&self) -> ClusterStatus {
-        let mut state = self.shared.state.lock().expect("cluster state");
-        let cutoff = Instant::now() - Duration::from_secs(30);
-        while state.recent.front().is_some_and(|t| *t < cutoff) {
-            state.recent.pop_front();
-        }
-        let mut s = state.stats.clone();
-        let alive: Vec<&WorkerState> = state.workers.values().filter(|w| w.alive).collect();
-        s.workers = alive.len();
-        s.slots = alive.iter().map(|w| w.slots).sum();
-        s.busy = state.workers.values().map(|w| w.busy).sum();
-        s.quarantined = state.quarantined.len();
-        s.queued = state.runs.iter().map(|r| r.queue.len()).sum();
-        s.per_second = match (state.recent.front(), state.recent.back()) {
-            (Some(first), Some(last)) if state.recent.len() > 1 => (state.recent.len() - 1) as f64 / (*last - *first).as_secs_f64().max(1e-9),
-            _ => 0.0,
-        };
-        s
+        status_of(&self.shared)
+    }
+
+    /// The cluster's status as JSON, callable from another thread for as long as it is
+    /// kept (the dashboard's live view).
+    pub fn live(&self) -> crate::dashboard::Live {
+        let shared = self.shared.clone();
+        Arc::new(move || serde_json::to_value(status_of(&shared)).unwrap_or_default())
     }
 
     /// Publishes a finished generation's summary (JSON) on `dirloco/<cluster>/runs/<run>/generation`.

@@ -171,14 +171,14 @@ fn label(e: &BodyEvolution, id: u32) -> String {
 }
 
 /// A body's modules by grid cell.
-fn cells(e: &BodyEvolution, id: u32, geometry: &Geometry) -> anyhow::Result<Vec<([i32; 2], ModuleKind)>> {
+pub(crate) fn cells(e: &BodyEvolution, id: u32, geometry: &Geometry) -> anyhow::Result<Vec<([i32; 2], ModuleKind)>> {
     let body = e.body(id).tree.to_body("drawn");
     let layout = Layout::new(&body, geometry, Default::default()).with_context(|| format!("laying out body {id}"))?;
     Ok(layout.modules.iter().zip(&body.modules).map(|(l, m)| (l.grid, m.kind)).collect())
 }
 
 /// The first-parent chain of body `id`, oldest first: (generation born, fitness, id, how made).
-fn lineage(e: &BodyEvolution, id: u32) -> Vec<(f64, f64, u32, &'static str)> {
+pub(crate) fn lineage(e: &BodyEvolution, id: u32) -> Vec<(f64, f64, u32, &'static str)> {
     let mut chain = Vec::new();
     let mut at = Some(id);
     while let Some(id) = at {

@@ -18,7 +18,7 @@ pub mod curves;
 pub mod evolution;
 mod learners;
 pub mod plots;
-mod runs;
+pub(crate) mod runs;
 mod summary;
 pub mod table;
 pub mod viewer;

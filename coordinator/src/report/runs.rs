@@ -25,16 +25,7 @@ pub struct RunState {
 
 /// The runs of `dir`: those its `suite.toml` plans, or else every sub-folder with a run in it.
 pub(super) fn find_runs(dir: &Path) -> anyhow::Result<Vec<RunState>> {
-    let mut expected: Vec<(String, Option<RunConfig>)> = Vec::new();
-    if dir.join(SUITE_FILE).is_file() {
-        let suite = SuiteConfig::load(&dir.join(SUITE_FILE))?;
-        for cell in suite.cells() {
-            let robot_name = protocol::robot_file::builtin(cell.robot).map_or_else(|| robot_stem(cell.robot), |b| b.name.clone());
-            expected.push((cell.name(&robot_name), Some(suite.run_config(&robot_name, &cell))));
-        }
-    } else {
-        expected.extend(subfolders(dir, |f| f.join("config.toml").is_file())?.into_iter().map(|n| (n, None)));
-    }
+    let expected = run_names(dir)?;
     if expected.is_empty() {
         // A folder of suites (the paper grid's hyperneat/ and bo/): their runs together, each
         // named by its suite's folder and its own.
@@ -73,8 +64,23 @@ pub(super) fn find_runs(dir: &Path) -> anyhow::Result<Vec<RunState>> {
     Ok(runs)
 }
 
+/// The runs of `dir` by folder name: those its `suite.toml` plans, each with its config, or
+/// else every sub-folder with a `config.toml`.
+pub(crate) fn run_names(dir: &Path) -> anyhow::Result<Vec<(String, Option<RunConfig>)>> {
+    if dir.join(SUITE_FILE).is_file() {
+        let suite = SuiteConfig::load(&dir.join(SUITE_FILE))?;
+        let mut planned = Vec::new();
+        for cell in suite.cells() {
+            let robot_name = protocol::robot_file::builtin(cell.robot).map_or_else(|| robot_stem(cell.robot), |b| b.name.clone());
+            planned.push((cell.name(&robot_name), Some(suite.run_config(&robot_name, &cell))));
+        }
+        return Ok(planned);
+    }
+    Ok(subfolders(dir, |f| f.join("config.toml").is_file())?.into_iter().map(|n| (n, None)).collect())
+}
+
 /// The names of `dir`'s sub-folders that `keep` accepts, sorted.
-pub(super) fn subfolders(dir: &Path, keep: impl Fn(&Path) -> bool) -> anyhow::Result<Vec<String>> {
+pub(crate) fn subfolders(dir: &Path, keep: impl Fn(&Path) -> bool) -> anyhow::Result<Vec<String>> {
     let entries = std::fs::read_dir(dir).with_context(|| format!("reading {}", dir.display()))?;
     let mut names: Vec<String> = entries.filter_map(|e| e.ok()).filter(|e| keep(&e.path())).map(|e| e.file_name().to_string_lossy().into_owned()).collect();
     names.sort();

@@ -164,6 +164,11 @@ impl Pool {
         Ok(outcomes)
     }
 
+    /// The cluster's live status for the dashboard; None in process.
+    pub fn live(&self) -> Option<crate::dashboard::Live> {
+        self.cluster.as_ref().map(Cluster::live)
+    }
+
     pub fn shutdown(self) {
         if let Some(c) = self.cluster {
             c.shutdown();

@@ -1,0 +1,369 @@
+//! What the dashboard's page reads, as JSON, from the folder on disk: the files every run,
+//! suite and evolution writes as it goes (`config.toml`, `generations.csv`, `dispatch.csv`,
+//! `bodies.csv`, `evolution.bin`), so that a folder still growing and a finished one look the
+//! same. Nothing here writes.
+
+use crate::report::runs::{run_names, subfolders};
+use crate::report::table::Table;
+use crate::run::RunConfig;
+use crate::suite::SUITE_FILE;
+use serde_json::{Value, json};
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant, SystemTime};
+
+/// A run whose files changed within this long is shown as running.
+const RUNNING_WITHIN: Duration = Duration::from_secs(300);
+
+/// A number for unique scratch names.
+pub fn stamp() -> u64 {
+    static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
+}
+
+/// JSON has no NaN or infinity: those become null.
+fn number(v: f64) -> Value {
+    if v.is_finite() { json!(v) } else { Value::Null }
+}
+
+/// Every run and evolution of `root`, one row each.
+pub fn overview(root: &Path) -> anyhow::Result<Value> {
+    let mut runs = Vec::new();
+    let mut evolutions = Vec::new();
+    let kind = if root.join("config.toml").is_file() {
+        runs.push(run_row(root, String::new(), None)?);
+        "run"
+    } else if crate::evolve::is_evolution(root) {
+        evolutions.push(evolution_row(root, String::new())?);
+        "evolution"
+    } else {
+        collect(root, "", &mut runs)?;
+        for suite in subfolders(root, |f| f.join(SUITE_FILE).is_file())? {
+            collect(&root.join(&suite), &format!("{suite}/"), &mut runs)?;
+        }
+        for name in subfolders(root, crate::evolve::is_evolution)? {
+            evolutions.push(evolution_row(&root.join(&name), name)?);
+        }
+        if root.join(SUITE_FILE).is_file() { "suite" } else { "folder" }
+    };
+    let folder = root.file_name().map_or(String::new(), |n| n.to_string_lossy().into_owned());
+    Ok(json!({ "folder": folder, "kind": kind, "runs": runs, "evolutions": evolutions }))
+}
+
+fn collect(dir: &Path, prefix: &str, rows: &mut Vec<Value>) -> anyhow::Result<()> {
+    for (name, planned) in run_names(dir)? {
+        rows.push(run_row(&dir.join(&name), format!("{prefix}{name}"), planned)?);
+    }
+    Ok(())
+}
+
+/// The newest modification of `files` in `dir`, if any exists.
+fn modified(dir: &Path, files: &[&str]) -> Option<SystemTime> {
+    files.iter().filter_map(|f| std::fs::metadata(dir.join(f)).and_then(|m| m.modified()).ok()).max()
+}
+
+fn recently(time: Option<SystemTime>) -> bool {
+    time.and_then(|t| t.elapsed().ok()).is_some_and(|age| age < RUNNING_WITHIN)
+}
+
+/// The generations written so far, or none if the file is not there yet.
+fn generations(folder: &Path) -> anyhow::Result<Option<Table>> {
+    let path = folder.join("generations.csv");
+    if !path.is_file() {
+        return Ok(None);
+    }
+    Table::read(&path).map(Some)
+}
+
+/// A column as numbers (a missing column is all NaN: older runs lack some).
+fn column(table: &Table, name: &str) -> Vec<f64> {
+    match table.column(&[name]) {
+        Some(c) => (0..table.len()).map(|r| table.number(r, c).unwrap_or(f64::NAN)).collect(),
+        None => vec![f64::NAN; table.len()],
+    }
+}
+
+fn run_row(folder: &Path, name: String, planned: Option<RunConfig>) -> anyhow::Result<Value> {
+    let stored: Option<RunConfig> = std::fs::read_to_string(folder.join("config.toml")).ok().and_then(|t| toml::from_str(&t).ok());
+    let Some(config) = stored.or(planned) else {
+        return Ok(json!({ "name": name, "state": "unreadable" }));
+    };
+    // Progress in evaluations, which every learner spends alike (a batch of BO is not a
+    // generation of HyperNEAT).
+    let budget = config.experiment.budget();
+    let table = generations(folder)?;
+    let (done, best, delta, evaluations, eta) = match &table {
+        Some(t) if !t.is_empty() => {
+            let best = column(t, "best_fitness");
+            let at = (0..best.len()).max_by(|&a, &b| best[a].total_cmp(&best[b]).then(b.cmp(&a))).unwrap_or(0);
+            let (wall, spent) = (column(t, "wall_seconds"), column(t, "evaluations"));
+            let done = t.len();
+            let eta = wall[done - 1] / spent[done - 1] * (budget as f64 - spent[done - 1]).max(0.0);
+            (done, best[at], column(t, "best_delta_deg")[at], spent[done - 1], eta)
+        }
+        _ => (0, f64::NAN, f64::NAN, 0.0, f64::NAN),
+    };
+    let state = if evaluations >= budget as f64 {
+        "finished"
+    } else if recently(modified(folder, &["generations.csv", "evaluations.csv", "dispatch.csv"])) {
+        "running"
+    } else if done == 0 && !folder.join("evaluations.csv").is_file() {
+        "planned"
+    } else {
+        "stopped"
+    };
+    Ok(json!({
+        "name": name,
+        "robot": config.robot,
+        "target": config.target_deg,
+        "seed": config.seed.to_string(),
+        "learner": config.experiment.learner.name(),
+        "state": state,
+        "done": done,
+        "evaluations": evaluations,
+        "budget": budget,
+        "best_fitness": number(best),
+        "best_delta_deg": number(delta),
+        "eta_seconds": if state == "finished" { Value::Null } else { number(eta) },
+    }))
+}
+
+/// One run: its curves per generation, its front, and which figures it has.
+pub fn run(folder: &Path) -> anyhow::Result<Value> {
+    let config: RunConfig = toml::from_str(&std::fs::read_to_string(folder.join("config.toml"))?).map_err(|e| anyhow::anyhow!("{}: {e}", folder.join("config.toml").display()))?;
+    let mut curves = serde_json::Map::new();
+    if let Some(t) = generations(folder)? {
+        for c in ["generation", "best_fitness", "mean_fitness", "best_delta_deg", "mean_delta_deg", "mover_share", "evaluations", "wall_seconds", "species"] {
+            curves.insert(c.to_string(), Value::Array(column(&t, c).into_iter().map(number).collect()));
+        }
+    }
+    let front: Vec<Value> = match Table::read(&folder.join("front.csv")) {
+        Ok(t) => {
+            let (d, a) = (column(&t, "dist_projection_m"), column(&t, "delta_deg"));
+            d.into_iter().zip(a).map(|(d, a)| json!([number(d), number(a)])).collect()
+        }
+        Err(_) => Vec::new(),
+    };
+    let has = |f: &str| folder.join(f).is_file();
+    Ok(json!({
+        "robot": config.robot,
+        "target": config.target_deg,
+        "seed": config.seed.to_string(),
+        "learner": config.experiment.learner.name(),
+        "budget": config.experiment.budget(),
+        "generations": curves,
+        "front": front,
+        "trajectories": has("trajectories.png"),
+        "replay": has("best/controller.json"),
+    }))
+}
+
+fn evolution_row(folder: &Path, name: String) -> anyhow::Result<Value> {
+    let config = crate::evolve::read_config(folder)?;
+    let total = config.evolution.body_generations;
+    let (done, best, mean, evaluations) = match generations(folder)? {
+        Some(t) if !t.is_empty() => {
+            let n = t.len();
+            (n, column(&t, "best_fitness")[n - 1], column(&t, "mean_fitness")[n - 1], column(&t, "evaluations")[n - 1])
+        }
+        _ => (0, f64::NAN, f64::NAN, 0.0),
+    };
+    let state = if done >= total as usize {
+        "finished"
+    } else if recently(modified(folder, &["generations.csv", "evolution.bin"])) || recently(newest_infancy(folder)) {
+        "running"
+    } else {
+        "stopped"
+    };
+    Ok(json!({
+        "name": name,
+        "learner": config.experiment.learner.name(),
+        "inheritance": format!("{:?}", config.inheritance).to_lowercase(),
+        "targets": config.targets,
+        "state": state,
+        "done": done,
+        "planned": total,
+        "best_fitness": number(best),
+        "mean_fitness": number(mean),
+        "evaluations": evaluations,
+    }))
+}
+
+/// When the newest infancy last wrote (the evolution's own files change once a generation).
+fn newest_infancy(folder: &Path) -> Option<SystemTime> {
+    let infancy = folder.join("infancy");
+    let names = subfolders(&infancy, |_| true).ok()?;
+    names.iter().rev().take(40).filter_map(|n| modified(&infancy.join(n), &["evaluations.csv", "generations.csv"])).max()
+}
+
+/// A body evolution: its curves, the current population's bodies (their modules by grid
+/// cell, for drawing from above), the lineage of the best, and its newborns' infancies.
+pub fn evolution(folder: &Path) -> anyhow::Result<Value> {
+    let (config, state) = crate::evolve::read(folder)?;
+    let mut curves = serde_json::Map::new();
+    if let Some(t) = generations(folder)? {
+        for c in ["generation", "best_fitness", "mean_fitness", "evaluations", "wall_seconds"] {
+            curves.insert(c.to_string(), Value::Array(column(&t, c).into_iter().map(number).collect()));
+        }
+    }
+    let (mut bodies, mut lineage, mut newborns) = (Vec::new(), Vec::new(), Vec::new());
+    if let Some(e) = &state {
+        for &id in &e.population {
+            let cells = crate::report::evolution::cells(e, id, &config.profile.geometry)?;
+            let cells: Vec<Value> = cells.iter().map(|(g, kind)| json!([g[0], g[1], format!("{kind:?}")])).collect();
+            bodies.push(json!({ "id": id, "fitness": number(e.body(id).score()), "cells": cells }));
+        }
+        if let Some(&best) = e.population.first() {
+            lineage = crate::report::evolution::lineage(e, best).into_iter().map(|(g, f, id, how)| json!({ "generation": g, "fitness": number(f), "id": id, "made": how })).collect();
+        }
+        for &id in &e.newborns {
+            for &target in &config.targets {
+                let (_, run) = crate::evolve::infancy_folder(folder, id, target);
+                let done = generations(&run).ok().flatten().map_or(0, |t| t.len());
+                newborns.push(json!({ "id": id, "target": target, "done": done }));
+            }
+        }
+    }
+    Ok(json!({
+        "generations": curves,
+        "planned": config.evolution.body_generations,
+        "infancy_generations": config.infancy_experiment().evolution.generations,
+        "bodies": bodies,
+        "lineage": lineage,
+        "newborns": newborns,
+    }))
+}
+
+/// The run folders under `folder` whose dispatch logs count: itself, its runs, its suites'
+/// runs, and its evolutions' infancies.
+fn run_folders(folder: &Path) -> Vec<PathBuf> {
+    if folder.join("config.toml").is_file() {
+        return vec![folder.to_path_buf()];
+    }
+    let mut found = Vec::new();
+    let mut dirs = vec![folder.to_path_buf()];
+    if crate::evolve::is_evolution(folder) {
+        dirs = vec![folder.join("infancy")];
+    }
+    dirs.extend(subfolders(folder, |f| f.join(SUITE_FILE).is_file() || crate::evolve::is_evolution(f)).unwrap_or_default().into_iter().map(|n| {
+        let sub = folder.join(n);
+        if crate::evolve::is_evolution(&sub) { sub.join("infancy") } else { sub }
+    }));
+    for dir in dirs {
+        found.extend(subfolders(&dir, |f| f.join("dispatch.csv").is_file()).unwrap_or_default().into_iter().map(|n| dir.join(n)));
+    }
+    found
+}
+
+/// The workers as the dispatch logs tell them: per worker its evaluations, re-queued jobs,
+/// checks and failed checks; and for a run, evaluations per second per generation.
+pub fn cluster(folder: &Path) -> anyhow::Result<Value> {
+    #[derive(Default)]
+    struct Worker {
+        accepted: u64,
+        requeued: u64,
+        verified: u64,
+        wrong: u64,
+        redone: u64,
+        seconds: f64,
+    }
+    let mut workers: std::collections::BTreeMap<String, Worker> = Default::default();
+    let mut cached = 0u64;
+    let runs = run_folders(folder);
+    for run in &runs {
+        let Ok(t) = Table::read(&run.join("dispatch.csv")) else { continue };
+        let (Some(w), Some(o), Some(s)) = (t.column(&["worker"]), t.column(&["outcome"]), t.column(&["wall_seconds"])) else { continue };
+        for r in 0..t.len() {
+            let outcome = t.text(r, o);
+            if outcome == "cached" {
+                cached += 1;
+                continue;
+            }
+            let worker = workers.entry(t.text(r, w).to_string()).or_default();
+            match outcome {
+                "accepted" => {
+                    worker.accepted += 1;
+                    worker.seconds += t.number(r, s).unwrap_or(0.0);
+                }
+                "verified" => worker.verified += 1,
+                o if o.starts_with("requeued") => worker.requeued += 1,
+                o if o.starts_with("wrong") => worker.wrong += 1,
+                o if o.starts_with("redone") => worker.redone += 1,
+                _ => {}
+            }
+        }
+    }
+    let rows: Vec<Value> = workers
+        .into_iter()
+        .map(|(name, w)| {
+            json!({
+                "worker": name, "accepted": w.accepted, "requeued": w.requeued, "verified": w.verified,
+                "wrong": w.wrong, "redone": w.redone, "quarantined": w.wrong > 0,
+                "mean_seconds": number(w.seconds / w.accepted as f64),
+            })
+        })
+        .collect();
+    // Evaluations per second, generation by generation, of a single run.
+    let mut rate = Vec::new();
+    if let (true, Some(t)) = (folder.join("config.toml").is_file(), generations(folder)?) {
+        let (e, s) = (column(&t, "evaluations"), column(&t, "wall_seconds"));
+        let (mut e0, mut s0) = (0.0, 0.0);
+        for g in 0..t.len() {
+            rate.push(json!([g, number((e[g] - e0) / (s[g] - s0))]));
+            (e0, s0) = (e[g], s[g]);
+        }
+    }
+    Ok(json!({ "runs": runs.len(), "workers": rows, "cached": cached, "per_generation": rate }))
+}
+
+/// The data files a page's view depends on, listed again every so often (a suite's folders
+/// appear as it goes); between listings only these are looked at.
+pub struct Watch {
+    root: PathBuf,
+    files: Vec<PathBuf>,
+    listed: Option<Instant>,
+}
+
+/// How often the list of watched files is made again.
+const RELIST: Duration = Duration::from_secs(10);
+
+/// Files whose change is a new generation (not those that grow with every evaluation, so the
+/// page fetches once a generation).
+const WATCHED: [&str; 4] = ["generations.csv", "bodies.csv", "evolution.bin", "config.toml"];
+
+impl Watch {
+    pub fn new(root: &Path) -> Watch {
+        Watch { root: root.to_path_buf(), files: Vec::new(), listed: None }
+    }
+
+    /// A number that changes when a watched file does (its size or time).
+    pub fn version(&mut self) -> u64 {
+        if self.listed.is_none_or(|t| t.elapsed() > RELIST) {
+            self.files = watched(&self.root);
+            self.listed = Some(Instant::now());
+        }
+        let mut hash = protocol::fnv::FNV_OFFSET;
+        for f in &self.files {
+            let (len, time) = std::fs::metadata(f).map_or((0, 0), |m| (m.len(), m.modified().ok().and_then(|t| t.duration_since(SystemTime::UNIX_EPOCH).ok()).map_or(0, |d| d.as_nanos() as u64)));
+            hash = protocol::fnv::fnv1a(&time.to_le_bytes(), protocol::fnv::fnv1a(&len.to_le_bytes(), hash));
+        }
+        protocol::fnv::fnv1a(&(self.files.len() as u64).to_le_bytes(), hash)
+    }
+}
+
+/// The watched files of `root` and of its runs, suites and evolutions, down to the
+/// infancies of a folder of evolutions.
+fn watched(root: &Path) -> Vec<PathBuf> {
+    let mut files: Vec<PathBuf> = WATCHED.iter().map(|f| root.join(f)).collect();
+    let mut dirs = vec![(root.to_path_buf(), 0)];
+    while let Some((dir, depth)) = dirs.pop() {
+        let Ok(names) = subfolders(&dir, |f| f.join("config.toml").is_file() || f.join(SUITE_FILE).is_file() || crate::evolve::is_evolution(f) || f.ends_with("infancy")) else { continue };
+        for name in names {
+            let sub = dir.join(&name);
+            files.extend(WATCHED.iter().map(|f| sub.join(f)));
+            if depth < 3 && !sub.join("config.toml").is_file() {
+                dirs.push((sub, depth + 1));
+            }
+        }
+    }
+    files
+}

@@ -1,0 +1,16 @@
+//! The dashboard (issue 27): `coordinator dashboard DIR` and `run|suite|evolve --dashboard
+//! ADDR` serve a page that shows a folder of runs, suites or evolutions as it grows: the
+//! overview of every run, each run's curves, trajectories, front and replay, the learners of
+//! one case side by side, an evolution's bodies and lineage, and the cluster's workers.
+//!
+//! - `server`: the HTTP server (axum), the token, the files it may serve, the event stream;
+//! - `data`: the JSON the page reads, from the files the runs write (so a folder on disk and
+//!   a running coordinator look the same); `page/`: the page, its script and style.
+//!
+//! **Invariant:** read-only. No route writes into the folder; a replay made on demand goes to
+//! a scratch file.
+
+mod data;
+mod server;
+
+pub use server::{Dashboard, DashboardOptions, Live, TOKEN_VARIABLE, inside};
