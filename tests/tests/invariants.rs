@@ -91,6 +91,17 @@ fn nothing_outside_the_learners_matches_on_which_learner_it_is() {
     assert!(found.is_empty(), "code outside learner/ that names a learner (a report setting or the seam should):\n{}", found.join("\n"));
 }
 
+/// The dashboard is read-only: nothing in it writes, creates, renames or removes a folder
+/// (its on-demand replay goes to a scratch file, which it removes).
+#[test]
+fn the_dashboard_writes_nothing() {
+    let files = sources("coordinator/src/dashboard");
+    assert!(!files.is_empty());
+    let writes = ["fs::write", "File::create", "OpenOptions", "create_dir", "fs::rename", "remove_dir", "fs::copy", "write_all"];
+    let found = offending(&files, &writes);
+    assert!(found.is_empty(), "the dashboard writes:\n{}", found.join("\n"));
+}
+
 /// The checks can fail: each finds what it looks for in a file made to break it.
 #[test]
 fn the_checks_find_what_they_look_for() {

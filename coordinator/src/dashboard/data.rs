@@ -218,15 +218,15 @@ pub fn evolution(folder: &Path) -> anyhow::Result<Value> {
         for &id in &e.newborns {
             for &target in &config.targets {
                 let (_, run) = crate::evolve::infancy_folder(folder, id, target);
-                let done = generations(&run).ok().flatten().map_or(0, |t| t.len());
-                newborns.push(json!({ "id": id, "target": target, "done": done }));
+                let spent = generations(&run).ok().flatten().map_or(0.0, |t| column(&t, "evaluations").last().copied().unwrap_or(0.0));
+                newborns.push(json!({ "id": id, "target": target, "evaluations": spent }));
             }
         }
     }
     Ok(json!({
         "generations": curves,
         "planned": config.evolution.body_generations,
-        "infancy_generations": config.infancy_experiment().evolution.generations,
+        "infancy_evaluations": config.infancy_evaluations,
         "bodies": bodies,
         "lineage": lineage,
         "newborns": newborns,
@@ -255,7 +255,7 @@ fn run_folders(folder: &Path) -> Vec<PathBuf> {
 }
 
 /// The workers as the dispatch logs tell them: per worker its evaluations, re-queued jobs,
-/// checks and failed checks; and for a run, evaluations per second per generation.
+/// checks and failed checks.
 pub fn cluster(folder: &Path) -> anyhow::Result<Value> {
     #[derive(Default)]
     struct Worker {
@@ -302,17 +302,7 @@ pub fn cluster(folder: &Path) -> anyhow::Result<Value> {
             })
         })
         .collect();
-    // Evaluations per second, generation by generation, of a single run.
-    let mut rate = Vec::new();
-    if let (true, Some(t)) = (folder.join("config.toml").is_file(), generations(folder)?) {
-        let (e, s) = (column(&t, "evaluations"), column(&t, "wall_seconds"));
-        let (mut e0, mut s0) = (0.0, 0.0);
-        for g in 0..t.len() {
-            rate.push(json!([g, number((e[g] - e0) / (s[g] - s0))]));
-            (e0, s0) = (e[g], s[g]);
-        }
-    }
-    Ok(json!({ "runs": runs.len(), "workers": rows, "cached": cached, "per_generation": rate }))
+    Ok(json!({ "runs": runs.len(), "workers": rows, "cached": cached }))
 }
 
 /// The data files a page's view depends on, listed again every so often (a suite's folders

@@ -158,6 +158,8 @@ async function renderRun(name) {
   $('run-best').textContent = fmt(Math.max(...bestSoFar(g.best_fitness), -Infinity));
   chart($('fitness-chart'), [{ name: 'best', points: zip(g.generation, g.best_fitness) }, { name: 'mean', points: zip(g.generation, g.mean_fitness) }], 'generation', 'fitness');
   chart($('delta-chart'), [{ name: 'mean δ (°)', points: zip(g.generation, g.mean_delta_deg) }, { name: 'movers (%)', points: zip(g.generation, (g.mover_share || []).map((s) => (s === null ? null : 100 * s))) }], 'generation', 'δ (°), movers (%)');
+  const rate = (g.evaluations || []).map((e, i) => [i, i === 0 ? e / g.wall_seconds[0] : (e - g.evaluations[i - 1]) / (g.wall_seconds[i] - g.wall_seconds[i - 1])]);
+  chart($('rate-chart'), [{ name: 'evaluations / s', points: rate }], 'generation', 'evaluations / s');
   $('front-figure').hidden = r.front.length === 0;
   if (r.front.length) chart($('front-chart'), [{ name: 'front', points: r.front, dots: true }], 'distProjection (m)', 'δ (°)');
   $('trajectories-figure').hidden = !r.trajectories;
@@ -201,8 +203,8 @@ async function renderEvolution(name) {
   $('evolution-title').textContent = name || overview.folder;
   $('evolution-generations').textContent = (g.generation || []).length;
   $('evolution-planned').textContent = e.planned;
-  const learning = e.newborns.filter((n) => n.done < e.infancy_generations);
-  $('newborns').textContent = `${e.newborns.length} newborn infancies this generation, ${learning.length} still learning (${e.newborns.reduce((s, n) => s + n.done, 0)} of ${e.newborns.length * e.infancy_generations} of their batches done)`;
+  const learning = e.newborns.filter((n) => n.evaluations < e.infancy_evaluations);
+  $('newborns').textContent = `${e.newborns.length} newborn infancies this generation, ${learning.length} still learning (${e.newborns.reduce((s, n) => s + n.evaluations, 0)} of their ${e.newborns.length * e.infancy_evaluations} evaluations done)`;
   chart($('evolution-chart'), [{ name: 'best', points: zip(g.generation, g.best_fitness) }, { name: 'mean', points: zip(g.generation, g.mean_fitness) }], 'generation', 'learned fitness');
   chart($('lineage-chart'), [{ name: 'ancestors', points: e.lineage.map((l) => [l.generation, l.fitness]) }], 'generation born', 'learned fitness');
   $('lineage').replaceChildren(...e.lineage.map((l) => el('li', {}, `b${String(l.id).padStart(5, '0')}, born in generation ${l.generation} (${l.made}): ${fmt(l.fitness)}`)));
@@ -210,11 +212,10 @@ async function renderEvolution(name) {
 }
 
 async function renderCluster() {
-  const c = await get('/api/cluster', { name: chosen ? chosen.name : '' });
+  // The whole folder's workers: a suite's runs share them.
+  const c = await get('/api/cluster');
   table($('workers'), ['worker', 'evaluations', 'mean s', 're-queued', 'checks', 'failed checks', 'redone here', 'quarantined'],
     c.workers.map((w) => ({ cells: [w.worker, w.accepted, fmt(w.mean_seconds, 2), w.requeued, w.verified, w.wrong, w.redone, w.quarantined ? 'yes' : 'no'] })));
-  $('rate-figure').hidden = c.per_generation.length === 0;
-  if (c.per_generation.length) chart($('rate-chart'), [{ name: 'evaluations / s', points: c.per_generation }], 'generation', 'evaluations / s');
   if (c.live) renderLive(c.live);
   else if (!liveRates.length) $('live').textContent = `From the dispatch logs of ${c.runs} run(s); ${c.cached} evaluations served by the cache.`;
 }
