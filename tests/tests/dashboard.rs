@@ -184,6 +184,12 @@ fn a_running_runs_page_changes_without_a_reload() {
     assert_eq!(page.eval("document.getElementById('status').textContent"), json!("live"));
     // The cluster panel shows the coordinator's own workers, live.
     page.wait_until("the live cluster", Duration::from_secs(30), "document.getElementById('live').textContent.includes('2 slots')");
+    // The replay of the best gait so far, made on demand and written nowhere in the run.
+    page.wait_until("a replay link", Duration::from_secs(120), "!document.getElementById('replay').hidden");
+    let replay = page.call("Runtime.evaluate", json!({ "expression": "fetch(document.getElementById('replay').href).then(r => r.text()).then(t => t.length)", "awaitPromise": true, "returnByValue": true }));
+    assert!(replay["result"]["value"].as_f64().unwrap_or(0.0) > 10_000.0, "the replay page: {replay}");
+    let best = std::fs::read_dir(dir.join("runs")).unwrap().next().unwrap().unwrap().path().join("best");
+    assert!(run.running() && !best.join("viewer.html").exists(), "the dashboard wrote nothing into the running run's folder");
     assert!(page.problems.is_empty(), "{:?}", page.problems);
     run.signal(libc::SIGINT);
     let _ = run.wait(Duration::from_secs(120));

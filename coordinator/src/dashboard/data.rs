@@ -153,7 +153,7 @@ pub fn run(folder: &Path) -> anyhow::Result<Value> {
         "generations": curves,
         "front": front,
         "trajectories": has("trajectories.png"),
-        "replay": has("best/controller.json"),
+        "replay": has("best/controller.json") || has(crate::run::CHECKPOINT),
     }))
 }
 

@@ -17,17 +17,19 @@ pub struct View {
     pub parts: usize,
 }
 
-/// Writes the viewer of the run whose `best/` folder is `best` (a run folder is accepted too)
-/// to `out`, or to `best/viewer.html`.
+/// Writes the viewer of the run whose `best/` folder is `best` (a run folder is accepted too;
+/// one still learning, without `best/` yet, shows the best so far from its checkpoint) to
+/// `out`, or to `best/viewer.html`.
 pub fn write(best: &Path, out: Option<&Path>) -> anyhow::Result<View> {
-    let (run, best) = if best.join("controller.json").is_file() {
-        (best.parent().unwrap_or(Path::new(".")).to_path_buf(), best.to_path_buf())
+    let (best, stored) = if best.join("controller.json").is_file() {
+        (best.to_path_buf(), StoredBest::read(best.parent().unwrap_or(Path::new(".")))?)
     } else if best.join("best/controller.json").is_file() {
-        (best.to_path_buf(), best.join("best"))
+        (best.join("best"), StoredBest::read(best)?)
+    } else if best.join(crate::run::CHECKPOINT).is_file() {
+        (best.join("best"), StoredBest::so_far(best)?)
     } else {
-        bail!("{} is neither a run's best/ folder nor a run folder (no controller.json)", best.display());
+        bail!("{} is neither a run's best/ folder nor a run folder (no controller.json, no checkpoint)", best.display());
     };
-    let stored = StoredBest::read(&run)?;
     let config = &stored.config;
     let (result, recording) = sim::evaluate::evaluate_recording(&stored.request)?;
     if !stored.matches(&result.trajectory) {

@@ -106,6 +106,16 @@ impl StoredBest {
         Ok(StoredBest { config, request, trajectory_csv: read("best/trajectory.csv")? })
     }
 
+    /// The best so far of a run still learning, from its checkpoint (its first champion).
+    pub fn so_far(dir: &Path) -> anyhow::Result<StoredBest> {
+        let config: RunConfig = toml::from_str(&read_in(dir, "config.toml")?).context("config.toml")?;
+        let body = protocol::robot_file::parse(&read_in(dir, "body.json")?, "body.json")?;
+        let checkpoint = super::Checkpoint::read(&dir.join(super::CHECKPOINT))?.with_context(|| format!("{}: no checkpoint yet", dir.display()))?;
+        let best = checkpoint.champions.first().with_context(|| format!("{}: no valid evaluation yet", dir.display()))?;
+        let request = EvaluationRequest { body, controller: best.controller.clone(), target_deg: config.target_deg, profile: config.profile.clone() };
+        Ok(StoredBest { config, request, trajectory_csv: protocol::files::trajectory_csv(&best.result.trajectory) })
+    }
+
     /// Whether `trajectory` is the stored one, bit for bit.
     pub fn matches(&self, trajectory: &[Sample]) -> bool {
         protocol::files::trajectory_csv(trajectory) == self.trajectory_csv
