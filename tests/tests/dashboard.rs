@@ -184,6 +184,8 @@ fn a_running_runs_page_changes_without_a_reload() {
     assert_eq!(page.eval("document.getElementById('status').textContent"), json!("live"));
     // The cluster panel shows the coordinator's own workers, live.
     page.wait_until("the live cluster", Duration::from_secs(30), "document.getElementById('live').textContent.includes('2 slots')");
+    // The Pareto front of the evaluations so far.
+    page.wait_until("a Pareto front", Duration::from_secs(60), "Number(document.getElementById('front-chart').dataset.points) > 0");
     // The replay of the best gait so far, made on demand and written nowhere in the run.
     page.wait_until("a replay link", Duration::from_secs(120), "!document.getElementById('replay').hidden");
     let replay = page.call("Runtime.evaluate", json!({ "expression": "fetch(document.getElementById('replay').href).then(r => r.text()).then(t => t.length)", "awaitPromise": true, "returnByValue": true }));

@@ -136,13 +136,10 @@ pub fn run(folder: &Path) -> anyhow::Result<Value> {
             curves.insert(c.to_string(), Value::Array(column(&t, c).into_iter().map(number).collect()));
         }
     }
-    let front: Vec<Value> = match Table::read(&folder.join("front.csv")) {
-        Ok(t) => {
-            let (d, a) = (column(&t, "dist_projection_m"), column(&t, "delta_deg"));
-            d.into_iter().zip(a).map(|(d, a)| json!([number(d), number(a)])).collect()
-        }
-        Err(_) => Vec::new(),
-    };
+    // The Pareto front in (distProjection, δ) of the evaluations so far, as the report draws
+    // it (NSGA-II's objectives; any learner's evaluations have a front).
+    let points: Vec<(f64, f64)> = crate::report::objectives_of(folder)?.unwrap_or_default().into_iter().map(|(d, a, _)| (d, a)).collect();
+    let front: Vec<Value> = crate::report::curves::front(&points).into_iter().map(|(d, a)| json!([number(d), number(a)])).collect();
     let has = |f: &str| folder.join(f).is_file();
     Ok(json!({
         "robot": config.robot,

@@ -55,7 +55,7 @@ pub fn run_front(run: &Path, out: &Path, name: &str, title: &str) -> anyhow::Res
 
 /// The (distProjection, δ°, fitness) of every valid evaluation of a run, from its
 /// `evaluations.csv`; None if it is not there (a committed run may hold it only compressed).
-fn objectives_of(run: &Path) -> anyhow::Result<Option<Vec<(f64, f64, f64)>>> {
+pub(crate) fn objectives_of(run: &Path) -> anyhow::Result<Option<Vec<(f64, f64, f64)>>> {
     let path = run.join("evaluations.csv");
     if !path.is_file() {
         return Ok(None);

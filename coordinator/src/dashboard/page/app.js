@@ -161,7 +161,7 @@ async function renderRun(name) {
   const rate = (g.evaluations || []).map((e, i) => [i, i === 0 ? e / g.wall_seconds[0] : (e - g.evaluations[i - 1]) / (g.wall_seconds[i] - g.wall_seconds[i - 1])]);
   chart($('rate-chart'), [{ name: 'evaluations / s', points: rate }], 'generation', 'evaluations / s');
   $('front-figure').hidden = r.front.length === 0;
-  if (r.front.length) chart($('front-chart'), [{ name: 'front', points: r.front, dots: true }], 'distProjection (m)', 'δ (°)');
+  if (r.front.length) chart($('front-chart'), [{ name: `front (${r.front.length} points)`, points: r.front, dots: true }], 'distProjection (m)', 'δ (°)');
   $('trajectories-figure').hidden = !r.trajectories;
   if (r.trajectories) $('trajectories').src = url(`/files/${name ? name + '/' : ''}trajectories.png`, { v: g.generation ? g.generation.length : 0 });
   $('replay').hidden = !r.replay;
