@@ -184,6 +184,7 @@ fn a_running_runs_page_changes_without_a_reload() {
     assert_eq!(page.eval("document.getElementById('status').textContent"), json!("live"));
     // The cluster panel shows the coordinator's own workers, live.
     page.wait_until("the live cluster", Duration::from_secs(30), "document.getElementById('live').textContent.includes('2 slots')");
+    page.wait_until("the live worker's row", Duration::from_secs(30), "document.querySelectorAll('#live-workers tr').length === 2");
     // The Pareto front of the evaluations so far.
     page.wait_until("a Pareto front", Duration::from_secs(60), "Number(document.getElementById('front-chart').dataset.points) > 0");
     // The replay of the best gait so far, made on demand and written nowhere in the run.

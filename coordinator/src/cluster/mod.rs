@@ -284,7 +284,17 @@ impl Cluster {
     /// kept (the dashboard's live view).
     pub fn live(&self) -> crate::dashboard::Live {
         let shared = self.shared.clone();
-        Arc::new(move || serde_json::to_value(status_of(&shared)).unwrap_or_default())
+        Arc::new(move || {
+            let mut v = serde_json::to_value(status_of(&shared)).unwrap_or_default();
+            let state = shared.state.lock().expect("cluster state");
+            let each: Vec<serde_json::Value> = state
+                .workers
+                .iter()
+                .map(|(zid, w)| serde_json::json!({ "zid": zid, "slots": w.slots, "busy": w.busy, "alive": w.alive, "quarantined": state.quarantined.contains(zid) }))
+                .collect();
+            v["each"] = serde_json::Value::Array(each);
+            v
+        })
     }
 
     /// Publishes a finished generation's summary (JSON) on `dirloco/<cluster>/runs/<run>/generation`.

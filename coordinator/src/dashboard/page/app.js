@@ -224,6 +224,9 @@ function renderLive(live) {
   liveRates.push([liveRates.length, live.per_second]);
   if (liveRates.length > 300) liveRates.shift();
   $('live').textContent = `Live: ${live.workers} worker(s), ${live.slots} slots, ${live.busy} busy, ${live.queued} queued · ${live.completed} evaluations, ${fmt(live.per_second, 2)}/s · ${live.requeued} re-queued · ${live.verified} checked, ${live.mismatches} failed · ${live.quarantined} quarantined`;
+  const each = live.each || [];
+  table($('live-workers'), ['worker (zid)', 'slots', 'busy', 'connected', 'quarantined'],
+    each.map((w) => ({ cells: [w.zid, w.slots, w.busy, w.alive ? 'yes' : 'no', w.quarantined ? 'yes' : 'no'] })));
   $('live-rate-figure').hidden = false;
   chart($('live-rate-chart'), [{ name: 'evaluations / s (30 s window)', points: liveRates.map((p, i) => [i, p[1]]) }], 'seconds (every 1.2 s)', 'evaluations / s');
 }
