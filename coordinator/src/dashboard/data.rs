@@ -14,12 +14,6 @@ use std::time::{Duration, Instant, SystemTime};
 /// A run whose files changed within this long is shown as running.
 const RUNNING_WITHIN: Duration = Duration::from_secs(300);
 
-/// A number for unique scratch names.
-pub fn stamp() -> u64 {
-    static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-    NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
-}
-
 /// JSON has no NaN or infinity: those become null.
 fn number(v: f64) -> Value {
     if v.is_finite() { json!(v) } else { Value::Null }
@@ -82,6 +76,18 @@ fn column(table: &Table, name: &str) -> Vec<f64> {
     }
 }
 
+/// `columns` of the folder's `generations.csv`, each as a JSON array (empty before the first
+/// generation).
+fn curves(folder: &Path, columns: &[&str]) -> anyhow::Result<serde_json::Map<String, Value>> {
+    let mut curves = serde_json::Map::new();
+    if let Some(t) = generations(folder)? {
+        for &c in columns {
+            curves.insert(c.to_string(), Value::Array(column(&t, c).into_iter().map(number).collect()));
+        }
+    }
+    Ok(curves)
+}
+
 fn run_row(folder: &Path, name: String, planned: Option<RunConfig>) -> anyhow::Result<Value> {
     let stored: Option<RunConfig> = std::fs::read_to_string(folder.join("config.toml")).ok().and_then(|t| toml::from_str(&t).ok());
     let Some(config) = stored.or(planned) else {
@@ -130,12 +136,7 @@ fn run_row(folder: &Path, name: String, planned: Option<RunConfig>) -> anyhow::R
 /// One run: its curves per generation, its front, and which figures it has.
 pub fn run(folder: &Path) -> anyhow::Result<Value> {
     let config: RunConfig = toml::from_str(&std::fs::read_to_string(folder.join("config.toml"))?).map_err(|e| anyhow::anyhow!("{}: {e}", folder.join("config.toml").display()))?;
-    let mut curves = serde_json::Map::new();
-    if let Some(t) = generations(folder)? {
-        for c in ["generation", "best_fitness", "mean_fitness", "best_delta_deg", "mean_delta_deg", "mover_share", "evaluations", "wall_seconds", "species"] {
-            curves.insert(c.to_string(), Value::Array(column(&t, c).into_iter().map(number).collect()));
-        }
-    }
+    let curves = curves(folder, &["generation", "best_fitness", "mean_fitness", "best_delta_deg", "mean_delta_deg", "mover_share", "evaluations", "wall_seconds", "species"])?;
     // The Pareto front in (distProjection, δ) of the evaluations so far, as the report draws
     // it (NSGA-II's objectives; any learner's evaluations have a front).
     let points: Vec<(f64, f64)> = crate::report::objectives_of(folder)?.unwrap_or_default().into_iter().map(|(d, a, _)| (d, a)).collect();
@@ -196,12 +197,7 @@ fn newest_infancy(folder: &Path) -> Option<SystemTime> {
 /// cell, for drawing from above), the lineage of the best, and its newborns' infancies.
 pub fn evolution(folder: &Path) -> anyhow::Result<Value> {
     let (config, state) = crate::evolve::read(folder)?;
-    let mut curves = serde_json::Map::new();
-    if let Some(t) = generations(folder)? {
-        for c in ["generation", "best_fitness", "mean_fitness", "evaluations", "wall_seconds"] {
-            curves.insert(c.to_string(), Value::Array(column(&t, c).into_iter().map(number).collect()));
-        }
-    }
+    let curves = curves(folder, &["generation", "best_fitness", "mean_fitness", "evaluations", "wall_seconds"])?;
     let (mut bodies, mut lineage, mut newborns) = (Vec::new(), Vec::new(), Vec::new());
     if let Some(e) = &state {
         for &id in &e.population {

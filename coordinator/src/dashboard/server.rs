@@ -239,54 +239,47 @@ async fn blocking<T: Send + 'static>(shared: &Shared, work: impl FnOnce() -> T +
     tokio::task::spawn_blocking(timed).await.map_err(|e| (StatusCode::INTERNAL_SERVER_ERROR, format!("{e}\n")).into_response())
 }
 
+/// `work` on the folder the request's `name` names, off the server's thread; 404 for a name
+/// that is no folder inside the root.
+async fn in_folder(shared: &Shared, params: &HashMap<String, String>, work: impl FnOnce(PathBuf) -> Response + Send + 'static) -> Response {
+    match named(shared, params) {
+        Ok(folder) => blocking(shared, move || work(folder)).await.unwrap_or_else(|r| r),
+        Err(r) => r,
+    }
+}
+
 async fn overview(State(shared): State<Shared>) -> Response {
-    let root = shared.root.clone();
-    blocking(&shared, move || json(data::overview(&root))).await.unwrap_or_else(|r| r)
+    in_folder(&shared, &HashMap::new(), |root| json(data::overview(&root))).await
 }
 
 async fn run(State(shared): State<Shared>, Query(params): Params) -> Response {
-    let folder = match named(&shared, &params) {
-        Ok(f) => f,
-        Err(r) => return r,
-    };
-    blocking(&shared, move || json(data::run(&folder))).await.unwrap_or_else(|r| r)
+    in_folder(&shared, &params, |folder| json(data::run(&folder))).await
 }
 
 async fn evolution(State(shared): State<Shared>, Query(params): Params) -> Response {
-    let folder = match named(&shared, &params) {
-        Ok(f) => f,
-        Err(r) => return r,
-    };
-    blocking(&shared, move || json(data::evolution(&folder))).await.unwrap_or_else(|r| r)
+    in_folder(&shared, &params, |folder| json(data::evolution(&folder))).await
 }
 
 async fn cluster(State(shared): State<Shared>, Query(params): Params) -> Response {
-    let folder = match named(&shared, &params) {
-        Ok(f) => f,
-        Err(r) => return r,
-    };
     let live = shared.live.as_ref().map(|l| l());
-    blocking(&shared, move || json(data::cluster(&folder).map(|mut v| {
-        v["live"] = live.unwrap_or(serde_json::Value::Null);
-        v
-    })))
+    in_folder(&shared, &params, move |folder| {
+        json(data::cluster(&folder).map(|mut v| {
+            v["live"] = live.unwrap_or(serde_json::Value::Null);
+            v
+        }))
+    })
     .await
-    .unwrap_or_else(|r| r)
 }
 
 /// The replay of a run's best gait, made on demand (the run's `best/viewer.html` if it has
 /// one; else simulated now into a scratch file, so nothing is written into the folder).
 async fn viewer(State(shared): State<Shared>, Query(params): Params) -> Response {
-    let folder = match named(&shared, &params) {
-        Ok(f) => f,
-        Err(r) => return r,
-    };
-    blocking(&shared, move || {
+    in_folder(&shared, &params, |folder| {
         let made = folder.join("best/viewer.html");
         let page = if made.is_file() {
             std::fs::read_to_string(&made).map_err(anyhow::Error::from)
         } else {
-            let scratch = std::env::temp_dir().join(format!("dirloco-dashboard-viewer-{}-{}.html", std::process::id(), data::stamp()));
+            let scratch = std::env::temp_dir().join(format!("dirloco-dashboard-viewer-{}-{}.html", std::process::id(), stamp()));
             let page = crate::report::viewer::write(&folder, Some(&scratch)).and_then(|_| Ok(std::fs::read_to_string(&scratch)?));
             let _ = std::fs::remove_file(&scratch);
             page
@@ -297,7 +290,12 @@ async fn viewer(State(shared): State<Shared>, Query(params): Params) -> Response
         }
     })
     .await
-    .unwrap_or_else(|r| r)
+}
+
+/// A number for unique scratch names.
+fn stamp() -> u64 {
+    static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
 }
 
 async fn file(State(shared): State<Shared>, axum::extract::Path(path): axum::extract::Path<String>) -> Response {

@@ -80,15 +80,6 @@ impl Progress for Publishing<'_> {
     }
 }
 
-/// Runs every planned run to its end (or until `stop`), all at once. One result per run, in
-/// order; a run that fails does not stop the others.
-pub fn run_all(runs: &[PlannedRun], backend: &Backend, observer: &dyn Observer, stop: &AtomicBool) -> anyhow::Result<Vec<anyhow::Result<RunOutcome>>> {
-    let pool = Pool::start(backend)?;
-    let outcomes = pool.run_all(runs, observer, stop);
-    pool.shutdown();
-    outcomes
-}
-
 /// The evaluators that runs share: the cluster, or slots in this process. Started once, it
 /// serves batch after batch of runs (a body evolution's generations) with the same workers.
 pub struct Pool {
