@@ -145,6 +145,37 @@ fn a_suite_with_a_learners_axis_runs_each_and_the_report_compares_them_per_evalu
     assert!(md.contains("| best fitness on the front |"), "{md}");
     let html = std::fs::read_to_string(report_dir.join("index.html")).unwrap();
     assert!(html.contains("learners_spider9_t20.png") && html.contains("learners.md"));
+    // The cases side by side: per run, its best and the evaluations to HyperNEAT's final best
+    // (100%, worked out again from generations.csv as above).
+    let cases = std::fs::read_to_string(report_dir.join("cases.csv")).unwrap();
+    assert!(cases.starts_with("robot,target_deg,learner,seed,best_fitness,delta_deg,dist_projection_m,speed_m_per_s,length_tra_m,evaluations_to_hyperneat_final_best\n"), "{cases}");
+    assert_eq!(cases.lines().count(), 1 + 5 * 2, "{cases}");
+    for row in cases.lines().skip(1).map(fields) {
+        let (learner, seed): (&str, u32) = (&row[2], row[3].parse().unwrap());
+        let expected = curve(learner, seed).into_iter().find(|p| p.1 >= reference).map_or("never".to_string(), |p| p.0.to_string());
+        assert_eq!(row[9], expected, "{row:?}");
+    }
+    // The time to HyperNEAT's result: a row per learner and seed, and one for the two side by
+    // side; HyperNEAT's first seed spent the CPU of its dispatch.csv up to the batch that
+    // reached the reference (all of it if it never did).
+    let md = std::fs::read_to_string(report_dir.join("cases.md")).unwrap();
+    let time_rows: Vec<&str> = md.lines().filter(|l| l.starts_with("| ") && l.contains(" of 1 |")).collect();
+    assert_eq!(time_rows.len(), 5 * 3, "{md}");
+    let first = curve("hyperneat", 1);
+    let upto = first.iter().position(|p| p.1 >= reference).unwrap_or(first.len() - 1);
+    let dispatch = std::fs::read_to_string(out.join("spider9_t20_s1_hyperneat/dispatch.csv")).unwrap();
+    let cpu: f64 = dispatch.lines().skip(1).map(fields).filter(|f| f[0].parse::<usize>().unwrap() <= upto).filter_map(|f| f[6].parse::<f64>().ok()).sum();
+    let row = time_rows.iter().find(|l| l.starts_with("| HyperNEAT | 1 |")).unwrap();
+    let cells: Vec<&str> = row.split(" | ").collect();
+    assert_eq!(cells[3], format!("{}", first[upto].0), "{row}");
+    assert_eq!(cells[5], format!("{cpu:.1}"), "{row}");
+    assert!(md.contains("| BO | any of 1-2 |"), "{md}");
+    // Fig. 4's grid per learner; Fig. 5 in the robot's frame, a panel per learner.
+    for file in ["fig4.png", "fig4_random.png", "fig4_cmaes.svg", "fig4_nsga2.png", "fig4_bo.png"] {
+        assert!(report_dir.join(file).is_file(), "report/{file}");
+    }
+    let png = std::fs::read(report_dir.join("fig5_spider9.png")).unwrap();
+    assert_eq!(u32::from_be_bytes(png[16..20].try_into().unwrap()), 5 * 800, "five panels side by side");
     // Fig. 4 and the table split by learner.
     let summary = std::fs::read_to_string(report_dir.join("summary.md")).unwrap();
     assert!(summary.contains("| spider9 · cmaes | +20° | 2/2 |"), "{summary}");

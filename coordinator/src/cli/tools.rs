@@ -173,7 +173,7 @@ pub(super) fn compare(args: CompareArgs) -> anyhow::Result<ExitCode> {
         let dir = figure.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
         let name = figure.file_name().context("--figure needs a file name")?.to_string_lossy();
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-        crate::report::plots::delta_by_target(dir, &name, &lines, "Mean δ of the population")?;
+        crate::report::plots::delta_by_target(dir, &name, &lines, crate::report::plots::XAxis::Generation, "Mean δ of the population")?;
         println!("wrote {}.png and .svg", figure.display());
     }
     Ok(ExitCode::SUCCESS)

@@ -30,7 +30,7 @@ pub struct RunWindow {
     pub best_dist_projection: f64,
     /// The stored best controller's oscillating hinges, of all its hinges.
     pub champion_oscillating: (usize, usize),
-    /// From `evaluations.csv`, when it is there (not the committed `.gz`): over the bred
+    /// From `evaluations.csv` (or its `.gz`), when it is there: over the bred
     /// (non-elite) children of the window, the share whose first parent was a mover, and
     /// the share of those that are movers themselves: whether selection breeds from walkers,
     /// and whether their children keep walking.
@@ -79,11 +79,8 @@ pub const DIRECTED_CHILD_DEG: f64 = 30.0;
 
 /// Reads the descent of generations `from..=to` from a run's `evaluations.csv`.
 fn descent(dir: &Path, from: u32, to: u32, threshold: f64) -> anyhow::Result<Option<Descent>> {
-    let path = dir.join("evaluations.csv");
-    if !path.is_file() {
-        return Ok(None);
-    }
-    descent_of(&Table::read(&path)?, from, to, threshold)
+    let Some(table) = Table::read_either(&dir.join("evaluations.csv"))? else { return Ok(None) };
+    descent_of(&table, from, to, threshold)
 }
 
 fn descent_of(t: &Table, from: u32, to: u32, threshold: f64) -> anyhow::Result<Option<Descent>> {
@@ -311,7 +308,7 @@ pub fn delta_line(dir: &Path, label: String) -> anyhow::Result<super::plots::Del
     let t = generations(dir)?;
     let (generation, delta) = (t.require("generation")?, t.require("mean_delta_deg")?);
     let movers = t.column(&["mover_share"]);
-    let mut line = super::plots::DeltaLine { label, points: Vec::new(), movers: Vec::new() };
+    let mut line = super::plots::DeltaLine { label, points: Vec::new(), movers: Vec::new(), colour: None, thin: false };
     for k in 0..t.len() {
         let g = t.number(k, generation)? as u32;
         line.points.push((g, t.number(k, delta)?));

@@ -3,16 +3,23 @@
 //! checkpoints hold and says what is missing.
 //!
 //! * Fig. 4: per robot, the population's mean δ against generation, one line per target,
-//!   averaged over the repeats that reached that generation, with the share of movers below.
-//! * Fig. 5: per robot and target, the best three trajectories over all repeats.
+//!   averaged over the repeats that reached that generation, with the share of movers below;
+//!   and all robots in a 3 × 3 grid, one per learner. Where learners share a figure, its x
+//!   axis is evaluations (their batches differ in size).
+//! * Fig. 5: per robot, the best path per target in the robot's frame, a panel per learner;
+//!   and per robot and target, the best three trajectories over all repeats.
 //! * A table per robot × target: the best individual's fitness, δ, distProjection, speed
 //!   (distProjection over the evaluation's duration) and lengthTra, mean ± sd over repeats.
+//! * With several learners: the learners per evaluation, and the cases side by side with the
+//!   time to the paper's result (`cases.rs`), measured against a reference learner that is a
+//!   setting ([`ReportOptions::reference`]).
 //!
 //! `runs.rs` finds the runs, `summary.rs` makes the table, `learners.rs` compares learners per
-//! evaluation, `plots.rs` and `curves.rs` draw and compute, `evolution.rs` reports body
+//! evaluation, `cases.rs` sets them side by side per case, `plots.rs` and `curves.rs` draw and compute, `evolution.rs` reports body
 //! evolutions, `compare.rs` (`coordinator compare`) and `viewer.rs` (`coordinator view`) stand
 //! alone.
 
+pub mod cases;
 pub mod compare;
 pub mod curves;
 pub mod evolution;
@@ -29,7 +36,7 @@ use crate::config::LearnerName;
 use crate::run::Champion;
 use anyhow::Context;
 use learners::{compare_learners, curve_line, learners_csv, learners_markdown};
-use plots::DeltaLine;
+use plots::{DeltaLine, XAxis};
 use runs::find_runs;
 use summary::{Best, COLUMNS, TableRow, formatted, table_csv, table_markdown};
 use std::collections::BTreeMap;
@@ -54,13 +61,9 @@ pub fn run_front(run: &Path, out: &Path, name: &str, title: &str) -> anyhow::Res
 }
 
 /// The (distProjection, δ°, fitness) of every valid evaluation of a run, from its
-/// `evaluations.csv`; None if it is not there (a committed run may hold it only compressed).
+/// `evaluations.csv` (or its compressed `.gz`); None if neither is there.
 pub(crate) fn objectives_of(run: &Path) -> anyhow::Result<Option<Vec<(f64, f64, f64)>>> {
-    let path = run.join("evaluations.csv");
-    if !path.is_file() {
-        return Ok(None);
-    }
-    let table = self::table::Table::read(&path)?;
+    let Some(table) = self::table::Table::read_either(&run.join("evaluations.csv"))? else { return Ok(None) };
     let (d, a, f) = (table.require("dist_projection_m")?, table.require("delta_deg")?, table.require("fitness")?);
     let mut points = Vec::with_capacity(table.len());
     for row in 0..table.len() {
@@ -111,19 +114,35 @@ pub fn write(dir: &Path, options: &ReportOptions) -> anyhow::Result<ReportSummar
             learners.push(r.learner);
         }
     }
+    // The reference learner first: its Fig. 4 grid is fig4, its panel of Fig. 5 the left one.
+    if let Some(k) = learners.iter().position(|&l| l == options.reference) {
+        learners[..=k].rotate_right(1);
+    }
     let several = learners.len() > 1;
     let mut acc = Sections::default();
     for robot in &robots {
         robot_section(dir, &out, robot, &runs, &learners, options, &mut acc)?;
     }
     let Sections { rows, comparison, html: mut html_sections, html_learners, grid } = acc;
-    plots::delta_grid(&out, "fig4", &grid, "Fig. 4: the population's mean δ per target, averaged over the repeats")?;
+    // Fig. 4's grid: fig4 is the first learner's (the reference, when it is there),
+    // fig4_<learner> each other's.
+    for (l, panels) in &grid {
+        let (name, title) = match (several, *l == 0) {
+            (false, _) => ("fig4".to_string(), "Fig. 4: the population's mean δ per target, averaged over the repeats".to_string()),
+            (true, true) => ("fig4".to_string(), format!("Fig. 4, {}: the population's mean δ per target, averaged over the repeats", learners[*l].title())),
+            (true, false) => (format!("fig4_{}", learners[*l].name()), format!("Fig. 4, {}: the population's mean δ per target, averaged over the repeats", learners[*l].title())),
+        };
+        plots::delta_grid(&out, &name, panels, XAxis::Generation, &title)?;
+    }
     let complete = runs.iter().filter(|r| r.progress.is_some_and(|(d, g)| d >= g)).count();
     let partial: Vec<(String, u32, u32)> = runs.iter().filter_map(|r| r.progress.filter(|(d, g)| d < g).map(|(d, g)| (r.name.clone(), d, g))).collect();
     let missing: Vec<String> = runs.iter().filter(|r| r.progress.is_none()).map(|r| r.name.clone()).collect();
     let summary = ReportSummary { dir: out.clone(), runs: runs.len(), complete, partial, missing };
 
     if several {
+        cases::write(dir, &out, &runs, &learners, options.reference)?;
+        let others: String = learners.iter().skip(1).map(|l| format!("<p><img src=\"fig4_{}.png\" alt=\"Fig. 4, {}\" width=\"1080\"></p>\n", l.name(), l.title())).collect();
+        html_sections.insert_str(0, &format!("{others}<h2>The learners side by side</h2>\n<p>Each learner's best per robot and target, the evaluations each run needed to reach {}'s final best, and the time to the paper's result: <a href=\"cases.md\">cases.md</a> (<a href=\"cases.csv\">CSV</a>).</p>\n", options.reference.title()));
         write_file(&out.join("learners.csv"), &learners_csv(&comparison, options.reference))?;
         write_file(&out.join("learners.md"), &learners_markdown(&comparison, options.reference))?;
         let _ = write!(
@@ -145,7 +164,8 @@ struct Sections {
     comparison: Vec<learners::LearnerRow>,
     html: String,
     html_learners: String,
-    grid: Vec<(String, Vec<DeltaLine>)>,
+    /// Per learner (its index in the report's list), a panel per robot.
+    grid: BTreeMap<usize, Vec<(String, Vec<DeltaLine>)>>,
 }
 
 /// One robot's figures (Fig. 4, Fig. 5 per target, the learners per evaluation) and its rows.
@@ -163,42 +183,69 @@ fn robot_section(dir: &Path, out: &Path, robot: &str, runs: &[RunState], learner
     let label = |group: &[&RunState]| {
         if several { format!("{:+}° {}", group[0].target_deg, group[0].learner.name()) } else { format!("{:+}°", group[0].target_deg) }
     };
-    // Fig. 4.
-    let lines: Vec<DeltaLine> = by_cell
-        .values()
-        .map(|group| {
-            let longest = group.iter().filter_map(|r| r.checkpoint.as_ref()).map(|c| c.summaries.len()).max().unwrap_or(0);
-            // The mean over the repeats that have generation g.
-            let mean_at = |g: usize, figure: fn(&crate::run::GenerationSummary) -> f64| {
-                let values: Vec<f64> =
-                    group.iter().filter_map(|r| r.checkpoint.as_ref()?.summaries.get(g).map(figure)).filter(|v| v.is_finite()).collect();
-                (!values.is_empty()).then(|| (g as u32, values.iter().sum::<f64>() / values.len() as f64))
-            };
-            DeltaLine {
-                label: label(group),
-                points: (0..longest).filter_map(|g| mean_at(g, |s| s.mean_delta_deg)).collect(),
-                movers: (0..longest).filter_map(|g| mean_at(g, |s| s.mover_share)).collect(),
-            }
-        })
-        .collect();
+    // Fig. 4: per learner and target, the mean over the repeats that reached each generation.
+    // Beside other learners, against evaluations (their batches differ in size).
+    let x = if several { XAxis::Evaluations } else { XAxis::Generation };
+    let targets: Vec<i64> = by_target.keys().copied().collect();
+    let delta_line = |group: &Vec<&RunState>, x: XAxis, label: String| {
+        let longest = group.iter().filter_map(|r| r.checkpoint.as_ref()).map(|c| c.summaries.len()).max().unwrap_or(0);
+        let summary_at = |g: usize| group.iter().find_map(|r| r.checkpoint.as_ref()?.summaries.get(g));
+        let x_at = |g: usize| match x {
+            XAxis::Generation => g as u32,
+            XAxis::Evaluations => summary_at(g).map_or(0, |s| s.evaluations as u32),
+        };
+        let mean_at = |g: usize, figure: fn(&crate::run::GenerationSummary) -> f64| {
+            let values: Vec<f64> = group.iter().filter_map(|r| r.checkpoint.as_ref()?.summaries.get(g).map(figure)).filter(|v| v.is_finite()).collect();
+            (!values.is_empty()).then(|| (x_at(g), values.iter().sum::<f64>() / values.len() as f64))
+        };
+        // A target's colour is the same for every learner; the reference learner's line is thick.
+        let target = targets.iter().position(|&t| t == (group[0].target_deg * 1000.0).round() as i64);
+        DeltaLine {
+            label,
+            points: (0..longest).filter_map(|g| mean_at(g, |s| s.mean_delta_deg)).collect(),
+            movers: (0..longest).filter_map(|g| mean_at(g, |s| s.mover_share)).collect(),
+            colour: target,
+            thin: x == XAxis::Evaluations && group[0].learner != options.reference,
+        }
+    };
+    let lines: Vec<DeltaLine> = by_cell.values().map(|group| delta_line(group, x, label(group))).collect();
     let fig4 = format!("fig4_{robot}");
     let repeats = by_cell.values().map(|g| g.len()).max().unwrap_or(0);
-    plots::delta_by_target(out, &fig4, &lines, &format!("{robot}: mean δ of the population, averaged over up to {repeats} repeats"))?;
-    // Fig. 5 as the paper draws it: the best path per target, in the robot's frame.
-    let framed: Vec<plots::FramedPath> = by_target
-        .values()
-        .filter_map(|group| {
-            let best = group.iter().filter_map(|r| r.checkpoint.as_ref()?.champions.first()).max_by(|a, b| a.fitness().total_cmp(&b.fitness()))?;
-            Some(plots::FramedPath { target_deg: group[0].target_deg, champion: best.clone() })
+    plots::delta_by_target(out, &fig4, &lines, x, &format!("{robot}: mean δ of the population, averaged over up to {repeats} repeats"))?;
+    // The grid of every robot's Fig. 4 is drawn per learner, against its own generations.
+    for (&(_, l), group) in &by_cell {
+        let panels = acc.grid.entry(l).or_default();
+        if panels.last().is_none_or(|(r, _)| r != robot) {
+            panels.push((robot.to_string(), Vec::new()));
+        }
+        let line = delta_line(group, XAxis::Generation, format!("{:+}°", group[0].target_deg));
+        panels.last_mut().expect("pushed above").1.push(line);
+    }
+    // Fig. 5 as the paper draws it: the best path per target in the robot's frame, a panel per
+    // learner side by side.
+    let panels: Vec<(String, Vec<plots::FramedPath>)> = learners
+        .iter()
+        .enumerate()
+        .map(|(l, learner)| {
+            let paths = by_cell
+                .iter()
+                .filter(|((_, m), _)| *m == l)
+                .filter_map(|(_, group)| {
+                    let best = group.iter().filter_map(|r| r.checkpoint.as_ref()?.champions.first()).max_by(|a, b| a.fitness().total_cmp(&b.fitness()))?;
+                    Some(plots::FramedPath { target_deg: group[0].target_deg, champion: best.clone() })
+                })
+                .collect();
+            let title = if several { format!("{robot}, {}: the best path per target", learner.title()) } else { format!("{robot}: the best path per target") };
+            (title, paths)
         })
         .collect();
     let fig5 = format!("fig5_{robot}");
-    plots::robot_frame_figure(out, &fig5, &framed, &format!("{robot}: the best path per target"))?;
+    plots::robot_frame_figure(out, &fig5, &panels)?;
+    let width = 480 * learners.len();
     let _ = writeln!(
         acc.html,
-        "<h2>{robot}</h2>\n<p><img src=\"{fig4}.png\" alt=\"Fig. 4, {robot}\" width=\"540\"> <img src=\"{fig5}.png\" alt=\"Fig. 5, {robot}, robot frame\" width=\"480\"></p>\n<p>Per target, the best three paths in the world frame (the robot starts facing −y):</p>\n<div class=\"row\">"
+        "<h2>{robot}</h2>\n<p><img src=\"{fig4}.png\" alt=\"Fig. 4, {robot}\" width=\"540\"> <img src=\"{fig5}.png\" alt=\"Fig. 5, {robot}, robot frame\" width=\"{width}\"></p>\n<p>Per target, the best three paths in the world frame (the robot starts facing −y):</p>\n<div class=\"row\">"
     );
-    acc.grid.push((robot.to_string(), lines));
     // Fig. 5 and the table rows.
     for group in by_target.values() {
         let target = group[0].target_deg;

@@ -53,30 +53,60 @@ pub fn trajectories_figure(dir: &Path, name: &str, champions: &[Champion], targe
 }
 
 /// One line of a [`delta_by_target`] figure: a label (a target, a variant) with its mean δ
-/// and its share of movers per generation.
+/// and its share of movers per generation (or per evaluation count: see [`XAxis`]).
 pub struct DeltaLine {
     pub label: String,
     pub points: Vec<(u32, f64)>,
     /// The share of movers (0-1) per generation; empty for runs that predate the column.
     pub movers: Vec<(u32, f64)>,
+    /// Its colour's index (lines of one target share it across learners); None: its place.
+    pub colour: Option<usize>,
+    /// Drawn thin: a learner other than the reference beside it.
+    pub thin: bool,
 }
 
-/// Writes `<name>.png` and `<name>.svg`: the population's mean δ against generation, one line
-/// per label (the paper's Fig. 4), and below it the share of movers.
-pub fn delta_by_target(dir: &Path, name: &str, lines: &[DeltaLine], title: &str) -> anyhow::Result<()> {
+impl DeltaLine {
+    fn colour(&self, place: usize) -> RGBColor {
+        LINE_COLOURS[self.colour.unwrap_or(place) % LINE_COLOURS.len()]
+    }
+
+    fn width(&self) -> u32 {
+        if self.thin { 1 } else { 2 }
+    }
+}
+
+/// What a [`DeltaLine`]'s x is: the generation, or the evaluations so far, for lines of
+/// learners whose batches differ in size (BO asks 5 at a time, the others 20).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum XAxis {
+    Generation,
+    Evaluations,
+}
+
+impl XAxis {
+    fn description(self) -> &'static str {
+        match self {
+            XAxis::Generation => "generation",
+            XAxis::Evaluations => "evaluations",
+        }
+    }
+}
+
+/// Writes `<name>.png` and `<name>.svg`: the population's mean δ against generation (or
+/// evaluations), one line per label (the paper's Fig. 4), and below it the share of movers.
+pub fn delta_by_target(dir: &Path, name: &str, lines: &[DeltaLine], x: XAxis, title: &str) -> anyhow::Result<()> {
     let size = (900, 800);
-    png_and_svg!(dir, name, size, delta_lines(lines, title));
+    png_and_svg!(dir, name, size, delta_lines(lines, x, title));
     Ok(())
 }
 
-fn delta_lines<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, lines: &[DeltaLine], title: &str) -> DrawResult
+fn delta_lines<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, lines: &[DeltaLine], x: XAxis, title: &str) -> DrawResult
 where
     DB::ErrorType: 'static,
 {
     area.fill(&WHITE)?;
     let (top, bottom) = area.split_vertically(540);
     let last = lines.iter().flat_map(|l| l.points.iter().map(|p| p.0)).max().unwrap_or(1).max(1);
-    let colours = LINE_COLOURS;
     let mut chart = ChartBuilder::on(&top)
         .caption(title, ("sans-serif", 22))
         .margin(15)
@@ -85,17 +115,17 @@ where
         .build_cartesian_2d(0u32..last, 0.0..180.0)?;
     chart.configure_mesh().y_desc("mean δ of the population (degrees)").label_style(("sans-serif", 14)).draw()?;
     for (k, line) in lines.iter().enumerate() {
-        let colour = colours[k % colours.len()];
+        let (colour, width) = (line.colour(k), line.width());
         chart
-            .draw_series(LineSeries::new(line.points.iter().copied().filter(|p| p.1.is_finite()), colour.stroke_width(2)))?
+            .draw_series(LineSeries::new(line.points.iter().copied().filter(|p| p.1.is_finite()), colour.stroke_width(width)))?
             .label(line.label.clone())
-            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour));
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(width)));
     }
     chart.configure_series_labels().background_style(WHITE).border_style(BLACK).label_font(("sans-serif", 14)).draw()?;
     let mut share = ChartBuilder::on(&bottom).margin(15).x_label_area_size(40).y_label_area_size(60).build_cartesian_2d(0u32..last, 0.0..100.0)?;
-    share.configure_mesh().x_desc("generation").y_desc("movers (%)").label_style(("sans-serif", 14)).draw()?;
+    share.configure_mesh().x_desc(x.description()).y_desc("movers (%)").label_style(("sans-serif", 14)).draw()?;
     for (k, line) in lines.iter().enumerate() {
-        let colour = colours[k % colours.len()];
+        let colour = line.colour(k);
         share.draw_series(LineSeries::new(line.movers.iter().filter(|p| p.1.is_finite()).map(|&(g, m)| (g, 100.0 * m)), colour))?;
     }
     area.present()?;
@@ -190,18 +220,19 @@ where
 }
 
 /// Writes `<name>.png` and `<name>.svg`: one small Fig. 4 per robot (its mean δ per target
-/// against generation), three to a row, as the paper's Fig. 4 shows its nine robots.
-pub fn delta_grid(dir: &Path, name: &str, panels: &[(String, Vec<DeltaLine>)], title: &str) -> anyhow::Result<()> {
+/// against generation or evaluations), three to a row, as the paper's Fig. 4 shows its nine
+/// robots.
+pub fn delta_grid(dir: &Path, name: &str, panels: &[(String, Vec<DeltaLine>)], x: XAxis, title: &str) -> anyhow::Result<()> {
     let rows = panels.len().div_ceil(3).max(1);
     let size = (1200, 60 + 330 * rows as u32);
-    png_and_svg!(dir, name, size, delta_panels(panels, rows, title));
+    png_and_svg!(dir, name, size, delta_panels(panels, rows, x, title));
     Ok(())
 }
 
 pub(super) const LINE_COLOURS: [RGBColor; 6] =
     [RGBColor(31, 119, 180), RGBColor(255, 127, 14), RGBColor(44, 160, 44), RGBColor(214, 39, 40), RGBColor(148, 103, 189), RGBColor(140, 86, 75)];
 
-fn delta_panels<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, panels: &[(String, Vec<DeltaLine>)], rows: usize, title: &str) -> DrawResult
+fn delta_panels<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, panels: &[(String, Vec<DeltaLine>)], rows: usize, x: XAxis, title: &str) -> DrawResult
 where
     DB::ErrorType: 'static,
 {
@@ -215,13 +246,13 @@ where
             .x_label_area_size(30)
             .y_label_area_size(45)
             .build_cartesian_2d(0u32..last, 0.0..180.0)?;
-        chart.configure_mesh().x_desc("generation").y_desc("mean δ (°)").label_style(("sans-serif", 12)).draw()?;
+        chart.configure_mesh().x_desc(x.description()).y_desc("mean δ (°)").label_style(("sans-serif", 12)).draw()?;
         for (k, line) in lines.iter().enumerate() {
-            let colour = LINE_COLOURS[k % LINE_COLOURS.len()];
+            let (colour, width) = (line.colour(k), line.width());
             chart
-                .draw_series(LineSeries::new(line.points.iter().copied().filter(|p| p.1.is_finite()), colour.stroke_width(2)))?
+                .draw_series(LineSeries::new(line.points.iter().copied().filter(|p| p.1.is_finite()), colour.stroke_width(width)))?
                 .label(line.label.clone())
-                .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], colour));
+                .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], colour.stroke_width(width)));
         }
         chart.configure_series_labels().position(SeriesLabelPosition::UpperRight).background_style(WHITE).border_style(BLACK).label_font(("sans-serif", 11)).draw()?;
     }
@@ -237,12 +268,32 @@ pub struct FramedPath {
     pub champion: Champion,
 }
 
-/// Writes `<name>.png` and `<name>.svg`: the paths of `paths`, in the robot's frame, with the
-/// target arrows fanned out from one start.
-pub fn robot_frame_figure(dir: &Path, name: &str, paths: &[FramedPath], title: &str) -> anyhow::Result<()> {
-    let square = (800, 800);
-    png_and_svg!(dir, name, square, robot_frame(paths, title));
+/// Writes `<name>.png` and `<name>.svg`: per panel (a learner), its paths in the robot's
+/// frame with the target arrows fanned out from one start, the panels side by side on one
+/// scale.
+pub fn robot_frame_figure(dir: &Path, name: &str, panels: &[(String, Vec<FramedPath>)]) -> anyhow::Result<()> {
+    let size = (800 * panels.len().max(1) as u32, 800);
+    png_and_svg!(dir, name, size, robot_frame_panels(panels));
     Ok(())
+}
+
+fn robot_frame_panels<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, panels: &[(String, Vec<FramedPath>)]) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    area.fill(&WHITE)?;
+    let framed: Vec<Vec<Vec<(f64, f64)>>> = panels.iter().map(|(_, paths)| paths.iter().map(framed_path).collect()).collect();
+    let extent = framed.iter().flatten().flatten().map(|(x, y)| x.abs().max(y.abs())).fold(0.1, f64::max) * 1.15;
+    for (((title, paths), framed), cell) in panels.iter().zip(&framed).zip(area.split_evenly((1, panels.len().max(1)))) {
+        robot_frame(&cell, paths, framed, extent, title)?;
+    }
+    area.present()?;
+    Ok(())
+}
+
+fn framed_path(p: &FramedPath) -> Vec<(f64, f64)> {
+    let t = &p.champion.result.trajectory;
+    in_robot_frame(&planar(t), t.first().map_or(0.0, |s| s.heading))
 }
 
 /// A world path from its start in the robot's frame, as (right, forward) in metres, for a
@@ -259,19 +310,10 @@ pub fn in_robot_frame(path: &[(f64, f64)], heading: f64) -> Vec<(f64, f64)> {
         .collect()
 }
 
-fn robot_frame<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, paths: &[FramedPath], title: &str) -> DrawResult
+fn robot_frame<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, paths: &[FramedPath], framed: &[Vec<(f64, f64)>], extent: f64, title: &str) -> DrawResult
 where
     DB::ErrorType: 'static,
 {
-    area.fill(&WHITE)?;
-    let framed: Vec<Vec<(f64, f64)>> = paths
-        .iter()
-        .map(|p| {
-            let t = &p.champion.result.trajectory;
-            in_robot_frame(&planar(t), t.first().map_or(0.0, |s| s.heading))
-        })
-        .collect();
-    let extent = framed.iter().flatten().map(|(x, y)| x.abs().max(y.abs())).fold(0.1, f64::max) * 1.15;
     let mut chart = ChartBuilder::on(area)
         .caption(format!("{title} (robot frame: heading up, + to the left)"), ("sans-serif", 20))
         .margin(15)
@@ -279,7 +321,7 @@ where
         .y_label_area_size(60)
         .build_cartesian_2d(-extent..extent, -extent..extent)?;
     chart.configure_mesh().x_desc("to the robot's right (m)").y_desc("forward (m)").label_style(("sans-serif", 14)).draw()?;
-    for (k, (p, path)) in paths.iter().zip(&framed).enumerate() {
+    for (k, (p, path)) in paths.iter().zip(framed).enumerate() {
         let colour = LINE_COLOURS[k % LINE_COLOURS.len()];
         let t = p.target_deg.to_radians();
         let arrow = (-extent * 0.9 * libm::sin(t), extent * 0.9 * libm::cos(t));
@@ -299,7 +341,6 @@ where
     }
     chart.draw_series(std::iter::once(Circle::new((0.0, 0.0), 4, BLACK.filled())))?;
     chart.configure_series_labels().position(SeriesLabelPosition::LowerRight).background_style(WHITE).border_style(BLACK).label_font(("sans-serif", 14)).draw()?;
-    area.present()?;
     Ok(())
 }
 

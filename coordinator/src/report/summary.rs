@@ -4,13 +4,13 @@
 use crate::run::Champion;
 use std::fmt::Write as _;
 
-/// Mean and sample standard deviation (0 for one value).
 /// The mean of `values`; NaN for none.
 pub fn mean(values: impl IntoIterator<Item = f64>) -> f64 {
     let (sum, n) = values.into_iter().fold((0.0, 0usize), |(s, n), v| (s + v, n + 1));
     sum / n as f64
 }
 
+/// Mean and sample standard deviation (0 for one value).
 fn mean_sd(values: &[f64]) -> (f64, f64) {
     let n = values.len() as f64;
     let mean = mean(values.iter().copied());

@@ -20,6 +20,24 @@ impl Table {
         Table::parse(&text, path)
     }
 
+    /// Reads `path`, or else its gzip-compressed `path.gz` (how committed runs keep their
+    /// per-evaluation files); None if neither is there.
+    pub fn read_either(path: &Path) -> anyhow::Result<Option<Table>> {
+        if path.is_file() {
+            return Table::read(path).map(Some);
+        }
+        let mut packed = path.as_os_str().to_owned();
+        packed.push(".gz");
+        let packed = PathBuf::from(packed);
+        if !packed.is_file() {
+            return Ok(None);
+        }
+        let file = std::fs::File::open(&packed).with_context(|| format!("reading {}", packed.display()))?;
+        let mut text = Vec::new();
+        std::io::Read::read_to_end(&mut flate2::read::GzDecoder::new(file), &mut text).with_context(|| format!("decompressing {}", packed.display()))?;
+        Table::parse(&text, &packed).map(Some)
+    }
+
     /// Parses `text`, naming `path` in errors. Every row must have the header's number of
     /// fields (a row cut short by a crash is an error, not a silent gap).
     pub fn parse(text: &[u8], path: &Path) -> anyhow::Result<Table> {
@@ -92,6 +110,26 @@ mod tests {
         assert_eq!(t.number(0, 1).unwrap(), 0.5);
         assert_eq!(t.optional_number(1, 1).unwrap(), None);
         assert_eq!(t.text(1, 2), "fell, then flipped");
+    }
+
+    #[test]
+    fn a_compressed_file_is_read_when_the_plain_one_is_not_there() {
+        let dir = std::env::temp_dir().join(format!("dirloco-table-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let plain = dir.join("evaluations.csv");
+        assert!(Table::read_either(&plain).unwrap().is_none(), "neither file");
+        let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::default());
+        std::io::Write::write_all(&mut gz, b"generation,fitness\n0,0.25\n").unwrap();
+        std::fs::write(dir.join("evaluations.csv.gz"), gz.finish().unwrap()).unwrap();
+        let t = Table::read_either(&plain).unwrap().unwrap();
+        assert_eq!((t.len(), t.number(0, 1).unwrap()), (1, 0.25));
+        std::fs::write(&plain, "generation,fitness\n0,0.5\n1,0.75\n").unwrap();
+        assert_eq!(Table::read_either(&plain).unwrap().unwrap().len(), 2, "the plain file first");
+        std::fs::write(dir.join("evaluations.csv.gz"), b"not gzip").unwrap();
+        std::fs::remove_file(&plain).unwrap();
+        let e = format!("{:#}", Table::read_either(&plain).unwrap_err());
+        assert!(e.contains("decompressing") && e.contains("evaluations.csv.gz"), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
