@@ -10,6 +10,7 @@
 //!   and per robot and target, the best three trajectories over all repeats.
 //! * A table per robot × target: the best individual's fitness, δ, distProjection, speed
 //!   (distProjection over the evaluation's duration) and lengthTra, mean ± sd over repeats.
+//! * With three robots or more, the paper's claims measured (`claims.rs`, `claims.md`).
 //! * With several learners: the learners per evaluation, and the cases side by side with the
 //!   time to the paper's result (`cases.rs`), measured against a reference learner that is a
 //!   setting ([`ReportOptions::reference`]).
@@ -20,11 +21,13 @@
 //! alone.
 
 pub mod cases;
+mod claims;
 pub mod compare;
 pub mod curves;
 pub mod evolution;
 mod learners;
 pub mod plots;
+mod ranks;
 pub(crate) mod runs;
 mod summary;
 pub mod table;
@@ -139,6 +142,9 @@ pub fn write(dir: &Path, options: &ReportOptions) -> anyhow::Result<ReportSummar
     let missing: Vec<String> = runs.iter().filter(|r| r.progress.is_none()).map(|r| r.name.clone()).collect();
     let summary = ReportSummary { dir: out.clone(), runs: runs.len(), complete, partial, missing };
 
+    if claims::write(dir, &out, &runs, &learners)? {
+        html_sections.insert_str(0, "<h2>The paper's claims</h2>\n<p>Measured on these runs: the fall of δ, fitness, δ and speed by robot size with rank tests, how closely the best follow their targets: <a href=\"claims.md\">claims.md</a>.</p>\n");
+    }
     if several {
         cases::write(dir, &out, &runs, &learners, options.reference)?;
         let others: String = learners.iter().skip(1).map(|l| format!("<p><img src=\"fig4_{}.png\" alt=\"Fig. 4, {}\" width=\"1080\"></p>\n", l.name(), l.title())).collect();
