@@ -263,7 +263,8 @@ pub fn cluster(folder: &Path) -> anyhow::Result<Value> {
     let mut cached = 0u64;
     let runs = run_folders(folder);
     for run in &runs {
-        let Ok(t) = Table::read(&run.join("dispatch.csv")) else { continue };
+        // A committed run may keep it only compressed.
+        let Ok(Some(t)) = Table::read_either(&run.join("dispatch.csv")) else { continue };
         let (Some(w), Some(o), Some(s)) = (t.column(&["worker"]), t.column(&["outcome"]), t.column(&["wall_seconds"])) else { continue };
         for r in 0..t.len() {
             let outcome = t.text(r, o);

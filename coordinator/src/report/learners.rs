@@ -67,11 +67,18 @@ impl LearnerRow {
 }
 
 /// The evaluation counts a learner comparison is read at: about a quarter, a half and all of
-/// the budget, each where every learner's batch has ended (BO asks 5 at a time, the others
-/// 20), so that every learner is read after the same number of evaluations.
-fn marks(budget: usize, batches: impl Iterator<Item = usize>) -> [usize; 3] {
+/// the largest budget, and all of each smaller one (the paper grid's BO has 200 evaluations
+/// beside HyperNEAT's 1,000), each where every learner's batch has ended (BO asks 5 at a time,
+/// the others 20), so that every learner is read after the same number of evaluations.
+fn marks(budgets: impl Iterator<Item = usize>, batches: impl Iterator<Item = usize>) -> Vec<usize> {
     let step = batches.fold(1, lcm);
-    [budget / 4, budget / 2, budget].map(|e| e / step * step)
+    let mut budgets: Vec<usize> = budgets.collect();
+    let largest = budgets.iter().copied().max().unwrap_or(0);
+    budgets.extend([largest / 4, largest / 2]);
+    let mut marks: Vec<usize> = budgets.into_iter().map(|e| e / step * step).collect();
+    marks.sort_unstable();
+    marks.dedup();
+    marks
 }
 
 fn lcm(a: usize, b: usize) -> usize {
@@ -87,14 +94,14 @@ pub(super) fn compare_learners(dir: &Path, out: &Path, robot: &str, target: f64,
         (!finals.is_empty()).then(|| finals.iter().sum::<f64>() / finals.len() as f64)
     });
     let batches = cells.iter().flat_map(|g| g.iter()).filter_map(|r| r.checkpoint.as_ref()?.summaries.first().map(|s| s.evaluations));
-    let marks = marks(cells.iter().flat_map(|g| g.iter()).map(|r| r.budget).max().unwrap_or(0), batches);
+    let marks = marks(cells.iter().flat_map(|g| g.iter()).map(|r| r.budget), batches);
     cells
         .iter()
         .map(|g| {
             let curves = curves_of(g);
             let marks = marks
-                .into_iter()
-                .map(|e| {
+                .iter()
+                .map(|&e| {
                     let at: Vec<curves::Point> = curves.iter().filter_map(|c| curves::at(c, e)).collect();
                     let mean = |f: fn(&curves::Point) -> f64| at.iter().map(f).sum::<f64>() / at.len() as f64;
                     (e, (!at.is_empty()).then(|| (mean(|p| p.fitness), mean(|p| p.delta_deg), mean(|p| p.dist_projection))))
@@ -185,9 +192,12 @@ pub(super) fn learners_csv(rows: &[LearnerRow], reference: LearnerName) -> Strin
 mod tests {
     #[test]
     fn learners_are_compared_where_every_batch_has_ended() {
-        assert_eq!(super::marks(1000, [20, 5, 20].into_iter()), [240, 500, 1000]);
-        assert_eq!(super::marks(1000, [5].into_iter()), [250, 500, 1000]);
-        assert_eq!(super::marks(40, [10, 5].into_iter()), [10, 20, 40]);
-        assert_eq!(super::marks(1000, [20, 6].into_iter()), [240, 480, 960], "lcm(20, 6) = 60");
+        let marks = |budgets: &[usize], batches: &[usize]| super::marks(budgets.iter().copied(), batches.iter().copied());
+        assert_eq!(marks(&[1000, 1000], &[20, 5, 20]), [240, 500, 1000]);
+        assert_eq!(marks(&[1000], &[5]), [250, 500, 1000]);
+        assert_eq!(marks(&[40], &[10, 5]), [10, 20, 40]);
+        assert_eq!(marks(&[1000], &[20, 6]), [240, 480, 960], "lcm(20, 6) = 60");
+        assert_eq!(marks(&[1000, 200], &[20, 5]), [200, 240, 500, 1000], "the smaller budget's end too");
+        assert!(marks(&[], &[]).iter().all(|&m| m == 0));
     }
 }
