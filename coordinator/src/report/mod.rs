@@ -204,14 +204,19 @@ fn robot_section(dir: &Path, out: &Path, robot: &str, runs: &[RunState], learner
             let values: Vec<f64> = group.iter().filter_map(|r| r.checkpoint.as_ref()?.summaries.get(g).map(figure)).filter(|v| v.is_finite()).collect();
             (!values.is_empty()).then(|| (x_at(g), values.iter().sum::<f64>() / values.len() as f64))
         };
-        // A target's colour is the same for every learner; the reference learner's line is thick.
-        let target = targets.iter().position(|&t| t == (group[0].target_deg * 1000.0).round() as i64);
+        // Several targets: a target's colour is the same for every learner, the reference
+        // learner's line thick. One target: a colour per learner.
+        let target = if targets.len() > 1 {
+            targets.iter().position(|&t| t == (group[0].target_deg * 1000.0).round() as i64)
+        } else {
+            Some(learner_index(group[0].learner))
+        };
         DeltaLine {
             label,
             points: (0..longest).filter_map(|g| mean_at(g, |s| s.mean_delta_deg)).collect(),
             movers: (0..longest).filter_map(|g| mean_at(g, |s| s.mover_share)).collect(),
             colour: target,
-            thin: x == XAxis::Evaluations && group[0].learner != options.reference,
+            thin: x == XAxis::Evaluations && targets.len() > 1 && group[0].learner != options.reference,
         }
     };
     let lines: Vec<DeltaLine> = by_cell.values().map(|group| delta_line(group, x, label(group))).collect();
