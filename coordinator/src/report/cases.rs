@@ -108,9 +108,9 @@ fn reached_at(run: &RunState, fitness: f64) -> Option<usize> {
     run.checkpoint.as_ref()?.summaries.iter().position(|s| s.best_fitness >= fitness)
 }
 
-/// A run's best so far, from its checkpoint's summaries.
-fn final_best(run: &RunState) -> Option<f64> {
-    run.checkpoint.as_ref()?.summaries.iter().map(|s| s.best_fitness).filter(|f| f.is_finite()).max_by(f64::total_cmp)
+/// The evaluations after which a run's best so far is at least `fitness`.
+fn evaluations_to(run: &RunState, fitness: f64) -> Option<usize> {
+    reached_at(run, fitness).map(|b| run.checkpoint.as_ref().expect("reached").summaries[b].evaluations)
 }
 
 /// One robot × target: each learner's runs (sorted by seed) and the reference's final best.
@@ -129,7 +129,7 @@ fn cases<'a>(runs: &'a [RunState], learners: &[LearnerName], reference: LearnerN
         if !robots.contains(&r.robot.as_str()) {
             robots.push(&r.robot);
         }
-        let key = (robots.iter().position(|&n| n == r.robot).expect("pushed above"), (r.target_deg * 1000.0).round() as i64);
+        let key = (robots.iter().position(|&n| n == r.robot).expect("pushed above"), r.target_key());
         let case = grouped.entry(key).or_insert_with(|| Case { robot: r.robot.clone(), target: r.target_deg, by_learner: vec![Vec::new(); learners.len()], reference_best: None });
         let l = learners.iter().position(|&l| l == r.learner).expect("every run's learner is listed");
         case.by_learner[l].push(r);
@@ -141,10 +141,7 @@ fn cases<'a>(runs: &'a [RunState], learners: &[LearnerName], reference: LearnerN
             for runs in &mut case.by_learner {
                 runs.sort_by_key(|r| r.seed);
             }
-            case.reference_best = reference.and_then(|l| {
-                let finals: Vec<f64> = case.by_learner[l].iter().filter_map(|r| final_best(r)).collect();
-                (!finals.is_empty()).then(|| mean(finals))
-            });
+            case.reference_best = reference.and_then(|l| super::runs::mean_final_best(&case.by_learner[l]));
             case
         })
         .collect()
@@ -169,7 +166,7 @@ pub(super) fn write(dir: &Path, out: &Path, runs: &[RunState], learners: &[Learn
 /// final best, None for a run that did not.
 fn to_reach(case: &Case, l: usize) -> Vec<Option<usize>> {
     let Some(best) = case.reference_best else { return Vec::new() };
-    case.by_learner[l].iter().map(|r| reached_at(r, best).map(|b| r.checkpoint.as_ref().expect("reached").summaries[b].evaluations)).collect()
+    case.by_learner[l].iter().map(|r| evaluations_to(r, best)).collect()
 }
 
 fn bests(case: &Case, l: usize) -> Vec<Best> {
@@ -219,9 +216,7 @@ fn cases_csv(cases: &[Case], learners: &[LearnerName], reference: LearnerName) -
             for r in runs {
                 let best = r.checkpoint.as_ref().and_then(|c| c.champions.first()).map(|c| Best::of(c, r.duration_seconds));
                 let values = best.map_or(",,,,".to_string(), |b| COLUMNS.iter().map(|(_, f, _)| f(&b).to_string()).collect::<Vec<_>>().join(","));
-                let reach = case.reference_best.map_or(String::new(), |best| {
-                    reached_at(r, best).map_or("never".to_string(), |b| r.checkpoint.as_ref().expect("reached").summaries[b].evaluations.to_string())
-                });
+                let reach = case.reference_best.map_or(String::new(), |best| evaluations_to(r, best).map_or("never".to_string(), |e| e.to_string()));
                 let _ = writeln!(s, "{},{},{},{},{values},{reach}", case.robot, case.target, learners[l].name(), r.seed);
             }
         }
@@ -278,13 +273,11 @@ fn time_markdown(cases: &[Case], learners: &[LearnerName], reference: LearnerNam
             let recorded = chains.iter().flatten().all(|b| b.learner_seconds.is_some());
             let learner_s = if recorded { format!("{:.1}", chains.iter().flatten().filter_map(|b| b.learner_seconds).sum::<f64>()) } else { "not recorded".to_string() };
             let _ = write!(s, "| {} | {name} | {reached} of {of} | {evaluations} | {simulations} | {cpu:.1} | {learner_s} |", learner.title());
-            let mut critical = 0.0;
-            for p in CORES {
-                let schedule = makespan(&chains, p);
-                critical = schedule.critical_path;
+            let schedules: Vec<Schedule> = CORES.iter().map(|&p| makespan(&chains, p)).collect();
+            for schedule in &schedules {
                 let _ = write!(s, " {} |", hours(schedule.makespan));
             }
-            let _ = writeln!(s, " {} |", hours(critical));
+            let _ = writeln!(s, " {} |", hours(schedules[0].critical_path));
         }
     }
     let _ = writeln!(

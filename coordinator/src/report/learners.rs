@@ -89,10 +89,7 @@ fn lcm(a: usize, b: usize) -> usize {
 }
 
 pub(super) fn compare_learners(dir: &Path, out: &Path, robot: &str, target: f64, cells: &[&Vec<&RunState>], reference: LearnerName) -> anyhow::Result<Vec<LearnerRow>> {
-    let reference: Option<f64> = cells.iter().find(|g| g[0].learner == reference).and_then(|g| {
-        let finals: Vec<f64> = curves_of(g).iter().filter_map(|c| c.last().map(|p| p.fitness)).collect();
-        (!finals.is_empty()).then(|| finals.iter().sum::<f64>() / finals.len() as f64)
-    });
+    let reference: Option<f64> = cells.iter().find(|g| g[0].learner == reference).and_then(|g| super::runs::mean_final_best(g));
     let batches = cells.iter().flat_map(|g| g.iter()).filter_map(|r| r.checkpoint.as_ref()?.summaries.first().map(|s| s.evaluations));
     let marks = marks(cells.iter().flat_map(|g| g.iter()).map(|r| r.budget), batches);
     cells

@@ -182,7 +182,7 @@ fn robot_section(dir: &Path, out: &Path, robot: &str, runs: &[RunState], learner
     let mut by_target: BTreeMap<i64, Vec<&RunState>> = BTreeMap::new();
     let mut by_cell: BTreeMap<(i64, usize), Vec<&RunState>> = BTreeMap::new();
     for r in &mine {
-        let key = (r.target_deg * 1000.0).round() as i64;
+        let key = r.target_key();
         by_target.entry(key).or_default().push(r);
         by_cell.entry((key, learner_index(r.learner))).or_default().push(r);
     }
@@ -207,7 +207,7 @@ fn robot_section(dir: &Path, out: &Path, robot: &str, runs: &[RunState], learner
         // Several targets: a target's colour is the same for every learner, the reference
         // learner's line thick. One target: a colour per learner.
         let target = if targets.len() > 1 {
-            targets.iter().position(|&t| t == (group[0].target_deg * 1000.0).round() as i64)
+            targets.iter().position(|&t| t == group[0].target_key())
         } else {
             Some(learner_index(group[0].learner))
         };

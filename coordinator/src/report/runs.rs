@@ -23,6 +23,24 @@ pub struct RunState {
     pub(super) duration_seconds: f64,
 }
 
+impl RunState {
+    /// Its target as a key for grouping runs (millidegrees: targets are read from TOML).
+    pub(super) fn target_key(&self) -> i64 {
+        (self.target_deg * 1000.0).round() as i64
+    }
+
+    /// Its best fitness so far, from its checkpoint's summaries; None before a valid one.
+    pub(super) fn final_best(&self) -> Option<f64> {
+        self.checkpoint.as_ref()?.summaries.iter().map(|s| s.best_fitness).filter(|f| f.is_finite()).max_by(f64::total_cmp)
+    }
+}
+
+/// The mean over `runs` of their best so far: the reference a learner is measured against.
+pub(super) fn mean_final_best(runs: &[&RunState]) -> Option<f64> {
+    let finals: Vec<f64> = runs.iter().filter_map(|r| r.final_best()).collect();
+    (!finals.is_empty()).then(|| super::summary::mean(finals))
+}
+
 /// The runs of `dir`: those its `suite.toml` plans, or else every sub-folder with a run in it.
 pub(super) fn find_runs(dir: &Path) -> anyhow::Result<Vec<RunState>> {
     let expected = run_names(dir)?;
