@@ -18,6 +18,8 @@
 //!   several runs at once over one pool.
 //! * [`evolve`]: `coordinator evolve`, body evolution with an ordinary run as each newborn's
 //!   infancy.
+//! * [`relearn`]: `coordinator relearn`, bodies learned again from scratch with fresh
+//!   seeds, in groups compared by the report ([`report::relearn`]).
 //! * [`cli`]: the command line; `main.rs` only calls [`cli::main`].
 //! * [`report`]: what is read back from run folders: the paper's figures and table, learners
 //!   compared per evaluation, `coordinator compare`, the figures and the replay viewer.
@@ -31,6 +33,7 @@ pub mod dashboard;
 pub mod evolve;
 pub mod evaluator;
 pub mod learner;
+pub mod relearn;
 pub mod report;
 pub mod run;
 pub mod suite;

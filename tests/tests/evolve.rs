@@ -1,5 +1,6 @@
 //! `coordinator evolve`: a small body evolution is the same with 1 and 3 workers and after
-//! kill -9 and --resume, and a bad evolve config is refused with its key named.
+//! kill -9 and --resume, with issue 34's options off and on; a bad evolve config is refused
+//! with its key named; `coordinator relearn` learns bodies again, resumably.
 
 use harness::*;
 use std::path::Path;
@@ -23,8 +24,8 @@ fn read(path: &Path) -> String {
 }
 
 /// Two evolution folders hold the same evolution: the same config, bodies, generations (but
-/// wall time), best body, and every infancy the same run.
-fn assert_same_evolution(a: &Path, b: &Path) {
+/// wall time), best body, and every infancy the same run; `infancies` infancy folders.
+fn assert_same_evolution(a: &Path, b: &Path, infancies: usize) {
     for file in ["evolve.toml", "bodies.csv", "best/body.json"] {
         assert_eq!(read(&a.join(file)), read(&b.join(file)), "{file} of {} and {}", a.display(), b.display());
     }
@@ -35,7 +36,7 @@ fn assert_same_evolution(a: &Path, b: &Path) {
         names
     };
     let names = runs(a);
-    assert_eq!(names.len(), 4 + 3 * 3, "one infancy per body");
+    assert_eq!(names.len(), infancies, "{names:?}");
     assert_eq!(names, runs(b));
     for name in names {
         assert_same_run(&a.join("infancy").join(&name), &b.join("infancy").join(&name));
@@ -70,7 +71,7 @@ fn an_evolution_is_the_same_with_any_workers_and_after_kill_and_resume() {
     assert!(bodies.lines().skip(5).any(|l| l.contains(",crossover,")) || bodies.lines().skip(5).any(|l| l.contains("_subtree,") || l.contains(",rotate,") || l.contains(",swap_kind,")));
 
     evolve(&dir, "three", "3", &[]).wait_success(Duration::from_secs(600));
-    assert_same_evolution(&dir.join("one"), &dir.join("three"));
+    assert_same_evolution(&dir.join("one"), &dir.join("three"), 4 + 3 * 3);
 
     // Killed within generation 2 (an infancy of it has begun), then resumed.
     let cut = evolve(&dir, "cut", "2", &[]);
@@ -85,7 +86,7 @@ fn an_evolution_is_the_same_with_any_workers_and_after_kill_and_resume() {
     assert!(!changed.wait(Duration::from_secs(60)).unwrap().success());
     assert!(changed.log_text().contains("evolution.crossover_rate: stored 0.5, now 0.2"), "{}", changed.log_text());
     evolve(&dir, "cut", "2", &["--resume"]).wait_success(Duration::from_secs(600));
-    assert_same_evolution(&dir.join("one"), &dir.join("cut"));
+    assert_same_evolution(&dir.join("one"), &dir.join("cut"), 4 + 3 * 3);
     // The best body is a robot file the worker simulates.
     let out = dir.join("simulated");
     let status = std::process::Command::new(bin("worker"))
@@ -101,7 +102,7 @@ fn a_lamarckian_child_evaluates_its_parents_best_first() {
     let dir = scratch("evolve-lamarck");
     evolve(&dir, "one", "1", &["--inheritance", "lamarckian"]).wait_success(Duration::from_secs(600));
     evolve(&dir, "three", "3", &["--inheritance", "lamarckian"]).wait_success(Duration::from_secs(600));
-    assert_same_evolution(&dir.join("one"), &dir.join("three"));
+    assert_same_evolution(&dir.join("one"), &dir.join("three"), 4 + 3 * 3);
     // Every newborn after generation 0 has a first parent, and its infancy's first batch
     // begins with that parent's champions (a run keeps three), mapped onto its body.
     for (run, config, origins) in newborn_infancies(&dir.join("one")) {
@@ -130,7 +131,7 @@ fn a_lamarckian_hyperneat_child_starts_from_its_parents_cppns() {
     let extra = ["--inheritance", "lamarckian", "--learner", "hyperneat"];
     evolve(&dir, "one", "1", &extra).wait_success(Duration::from_secs(600));
     evolve(&dir, "three", "3", &extra).wait_success(Duration::from_secs(600));
-    assert_same_evolution(&dir.join("one"), &dir.join("three"));
+    assert_same_evolution(&dir.join("one"), &dir.join("three"), 4 + 3 * 3);
     for (run, config, origins) in newborn_infancies(&dir.join("one")) {
         assert!(!config.contains("[[inherited]]"), "{}", run.display());
         // Three champions and the parent's next generation of 10, cut to the child's 10.
@@ -140,6 +141,127 @@ fn a_lamarckian_hyperneat_child_starts_from_its_parents_cppns() {
         assert!(inherited >= 3 && origins[inherited..].iter().all(|o| o == "initial"), "{origins:?} in {}", run.display());
     }
     assert!(!read(&dir.join("one/infancy/b00000_t20/config.toml")).contains("inherited"));
+}
+
+/// The infancy runs an evolution's generations.csv says it learned, summed.
+fn infancy_runs(out: &Path) -> usize {
+    let text = read(&out.join("generations.csv"));
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let column = header.iter().position(|c| *c == "infancies").expect("an infancies column");
+    text.lines().skip(1).map(|l| l.split(',').nth(column).unwrap().parse::<usize>().unwrap()).sum()
+}
+
+fn column(header: &str, name: &str) -> usize {
+    header.split(',').position(|c| c == name).unwrap_or_else(|| panic!("no column {name} in {header}"))
+}
+
+/// Every robustness option of issue 34 on (two infancies a newborn aggregated by their lower
+/// quartile, survivors re-measured, distinct layouts, age-fitness selection, a total budget):
+/// the same with 1 and 3 workers, and after kill -9 and a resume that names none of them.
+#[test]
+fn a_robust_evolution_is_the_same_with_any_workers_and_after_kill_and_resume() {
+    let dir = scratch("evolve-robust");
+    let options = ["--infancies", "2", "--aggregate", "quantile", "--remeasure-cap", "3", "--remeasure-best", "2", "--distinct", "--selection", "age_fitness", "--max-evaluations", "300"];
+    evolve(&dir, "one", "1", &options).wait_success(Duration::from_secs(600));
+    let one = dir.join("one");
+    // Every infancy counts: 80 a generation (4 or 3 newborns x 2, 0 or 2 re-measured, x 10),
+    // so the budget of 300 ends it after generation 2, before --body-generations 4.
+    let generations = read(&one.join("generations.csv"));
+    assert_eq!(generations.lines().count(), 1 + 3, "{generations}");
+    let last = generations.lines().last().unwrap();
+    let evaluations: usize = last.split(',').nth(column(generations.lines().next().unwrap(), "evaluations")).unwrap().parse().unwrap();
+    assert_eq!(evaluations, 240, "{generations}");
+    assert!(generations.lines().skip(2).all(|l| l.ends_with(",2")), "two survivors re-measured each later generation: {generations}");
+    // bodies.csv: each body's infancies, and `fitness` their lower quartile.
+    let bodies = read(&one.join("bodies.csv"));
+    let header = bodies.lines().next().unwrap();
+    let (fitness, count, list) = (column(header, "fitness"), column(header, "infancies"), column(header, "infancy_fitness"));
+    let mut remeasured = 0;
+    for row in bodies.lines().skip(1) {
+        let cells: Vec<&str> = row.split(',').collect();
+        let mut values: Vec<f64> = cells[list].split(';').map(|v| v.parse().unwrap()).collect();
+        assert_eq!(values.len(), cells[count].parse::<usize>().unwrap(), "{row}");
+        assert!((2..=3).contains(&values.len()), "{row}");
+        remeasured += usize::from(values.len() == 3);
+        values.sort_by(f64::total_cmp);
+        let position = 0.25 * (values.len() - 1) as f64;
+        let (lo, hi) = (values[position.floor() as usize], values[position.ceil() as usize]);
+        let quartile = lo + (hi - lo) * position.fract();
+        assert!((cells[fitness].parse::<f64>().unwrap() - quartile).abs() < 1e-12, "{row}");
+    }
+    assert!(remeasured > 0, "{bodies}");
+    // No living layout twice: the final population's bodies are all different.
+    let population: Vec<u32> = bodies.lines().skip(1).filter(|l| l.starts_with("2,") && l.contains(",true,")).map(|l| l.split(',').nth(1).unwrap().parse().unwrap()).collect();
+    assert_eq!(population.len(), 4, "{bodies}");
+    let mut layouts: Vec<String> = population.iter().map(|id| read(&one.join(format!("infancy/b{id:05}_t20/body.json")))).collect();
+    layouts.sort();
+    layouts.dedup();
+    assert_eq!(layouts.len(), 4, "four distinct bodies");
+    let runs = infancy_runs(&one);
+    assert!(one.join("infancy/b00000_t20_i1").is_dir(), "a later infancy has its own folder");
+
+    evolve(&dir, "three", "3", &options).wait_success(Duration::from_secs(600));
+    assert_same_evolution(&one, &dir.join("three"), runs);
+
+    let cut = evolve(&dir, "cut", "2", &options);
+    let progress = dir.join("cut/generations.csv");
+    wait_for("generation 1 to end", Duration::from_secs(600), || lines(&progress) >= 3);
+    cut.signal(libc::SIGKILL);
+    drop(cut);
+    // evolve.toml holds the options: a resume without them continues the same evolution.
+    evolve(&dir, "cut", "2", &["--resume"]).wait_success(Duration::from_secs(600));
+    assert_same_evolution(&one, &dir.join("cut"), runs);
+    let mut changed = evolve(&dir, "cut", "2", &["--resume", "--remeasure-cap", "4"]);
+    assert!(!changed.wait(Duration::from_secs(60)).unwrap().success());
+    assert!(changed.log_text().contains("remeasure_cap: stored 3, now 4"), "{}", changed.log_text());
+
+    // The final population's top 2 and a hand-made robot, learned again with two seeds;
+    // killed, resumed, and the same as a relearning on one worker.
+    let relearn = |out: &str, workers: &str, extra: &[&str]| {
+        let mut args: Vec<String> = ["relearn", "--evolution", &format!("evolved={}", one.display()), "--top", "2", "--robot", "spider9", "--seeds", "5-6", "--infancy-evaluations", "10", "--duration", "4", "--local-workers", workers, "--out"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        args.push(dir.join(out).display().to_string());
+        args.extend(extra.iter().map(|s| s.to_string()));
+        Proc::start(out, &bin("coordinator"), &args, &dir.join(format!("{out}-{}.log", extra.len())))
+    };
+    relearn("re-one", "1", &[]).wait_success(Duration::from_secs(600));
+    let table = read(&dir.join("re-one/relearn.md"));
+    assert!(table.contains("6 of 6 runs finished"), "{table}");
+    assert!(table.contains("| evolved | 2 |") && table.contains("| robots | 1 |"), "{table}");
+    assert!(table.contains("| evolved | robots |"), "the two groups tested: {table}");
+    assert!(dir.join("re-one/relearn.png").is_file());
+    let cut = relearn("re-cut", "2", &[]);
+    wait_for("a relearning run to finish", Duration::from_secs(600), || {
+        std::fs::read_dir(dir.join("re-cut/runs")).map(|d| d.filter_map(Result::ok).any(|e| lines(&e.path().join("generations.csv")) >= 2)).unwrap_or(false)
+    });
+    cut.signal(libc::SIGKILL);
+    drop(cut);
+    let mut again = relearn("re-cut", "2", &[]);
+    assert!(!again.wait(Duration::from_secs(60)).unwrap().success(), "an existing relearning is not overwritten");
+    relearn("re-cut", "2", &["--resume"]).wait_success(Duration::from_secs(600));
+    assert_eq!(read(&dir.join("re-one/relearn.csv")), read(&dir.join("re-cut/relearn.csv")));
+}
+
+/// Lamarckian with a from-scratch infancy beside the inherited one, selection reading both:
+/// the same with 1 and 3 workers; the inherited infancy inherits, the other does not.
+#[test]
+fn a_lamarckian_body_can_also_learn_from_scratch() {
+    let dir = scratch("evolve-scratch");
+    let options = ["--inheritance", "lamarckian", "--scratch-infancy", "--selection-reads", "all", "--remeasure-cap", "3", "--distinct"];
+    evolve(&dir, "one", "1", &options).wait_success(Duration::from_secs(600));
+    evolve(&dir, "three", "3", &options).wait_success(Duration::from_secs(600));
+    let runs = infancy_runs(&dir.join("one"));
+    assert_same_evolution(&dir.join("one"), &dir.join("three"), runs);
+    let bodies = read(&dir.join("one/bodies.csv"));
+    let scratch = column(bodies.lines().next().unwrap(), "scratch_fitness");
+    assert!(bodies.lines().skip(1).all(|l| !l.split(',').nth(scratch).unwrap().is_empty()), "every body learned once from scratch: {bodies}");
+    for (run, config, _) in newborn_infancies(&dir.join("one")) {
+        assert_eq!(config.matches("[[inherited]]").count(), 3, "{}", run.display());
+        let from_scratch = read(&run.with_file_name(format!("{}_i1", run.file_name().unwrap().to_string_lossy())).join("config.toml"));
+        assert!(!from_scratch.contains("inherited"), "{}_i1", run.display());
+    }
 }
 
 #[test]
@@ -152,6 +274,13 @@ fn a_bad_evolve_config_is_refused_with_its_key_named() {
         (&["--set", "colour.red=1"][..], "experiment., profile. or evolution."),
         (&["--inheritance", "lamarckian", "--learner", "hyperneat", "--set", "experiment.evolution.tournament_size=0"][..], "tournament_size"),
         (&["--target", "400"][..], "targets [20.0, 400.0]: expected"),
+        (&["--scratch-infancy"][..], "for Lamarckian evolutions"),
+        (&["--selection", "tournament"][..], "--selection"),
+        (&["--aggregate", "median"][..], "--aggregate"),
+        (&["--quantile", "1.5"][..], "quantile 1.5 must be in [0, 1]"),
+        (&["--remeasure-best", "2"][..], "remeasure_best 2 needs remeasure_cap"),
+        (&["--infancies", "0"][..], "infancies must be at least 1"),
+        (&["--max-evaluations", "30"][..], "evolution.max_evaluations 30: generation 0 alone needs 40"),
     ] {
         let mut p = evolve(&dir, "bad", "1", extra);
         let status = p.wait(Duration::from_secs(60)).unwrap();

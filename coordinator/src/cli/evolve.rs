@@ -5,7 +5,7 @@ use super::bars::stop_on_ctrl_c;
 use crate::cluster::ClusterStatus;
 use crate::config::{EvaluationConfig, LearnerName};
 use crate::evolve::{EvolveConfig, EvolveObserver, GenerationRow, Inheritance};
-use crate::learner::body::EvolutionSettings;
+use crate::learner::body::{Aggregate, EvolutionSettings, Reads, Selection, by_name};
 use crate::run::{GenerationSummary, Progress};
 use crate::suite::launch::{Observer, Pool};
 use anyhow::{Context, bail};
@@ -21,16 +21,54 @@ pub(super) struct EvolveArgs {
     /// mean of what it learned.
     #[arg(long, allow_hyphen_values = true, value_delimiter = ',', required = true)]
     target: Vec<f64>,
-    /// μ: the bodies that survive each generation, and the random bodies of generation 0.
-    #[arg(long, default_value_t = 20)]
-    bodies: usize,
-    /// λ: the newborns of each later generation.
-    #[arg(long, default_value_t = 10)]
-    offspring: usize,
-    /// Generations, counting the random bodies as generation 0 (15: the initial bodies and
-    /// 14 generations of newborns).
-    #[arg(long, default_value_t = 15)]
-    body_generations: u32,
+    /// μ: the bodies that survive each generation, and the random bodies of generation 0
+    /// [default: 20].
+    #[arg(long)]
+    bodies: Option<usize>,
+    /// λ: the newborns of each later generation [default: 10].
+    #[arg(long)]
+    offspring: Option<usize>,
+    /// Generations, counting the random bodies as generation 0 [default: 15: the initial
+    /// bodies and 14 generations of newborns].
+    #[arg(long)]
+    body_generations: Option<u32>,
+    /// At most this many evaluations in all, every infancy counted: the evolution ends after
+    /// the last generation that fits [default: 0, no bound but --body-generations].
+    #[arg(long)]
+    max_evaluations: Option<usize>,
+    /// Infancies each newborn learns, with independent seeds; its fitness aggregates them
+    /// (--aggregate) [default: 1].
+    #[arg(long)]
+    infancies: Option<usize>,
+    /// How a body's infancies make its fitness: mean, or quantile (--quantile, a lower one
+    /// favours bodies that learn well every time) [default: mean].
+    #[arg(long, value_parser = by_name::<Aggregate>)]
+    aggregate: Option<Aggregate>,
+    /// The quantile of --aggregate quantile [default: 0.25].
+    #[arg(long)]
+    quantile: Option<f64>,
+    /// Re-measure survivors: each generation a survivor learns once more with a fresh seed,
+    /// until its fitness is read from this many infancies [default: 0, never].
+    #[arg(long)]
+    remeasure_cap: Option<usize>,
+    /// Re-measure only the fittest this many survivors a generation [default: 0, all under
+    /// the cap].
+    #[arg(long)]
+    remeasure_best: Option<usize>,
+    /// Lamarckian: each newborn also learns once from scratch, beside its inherited infancies.
+    #[arg(long)]
+    scratch_infancy: bool,
+    /// Lamarckian: which infancies selection reads: inherited, scratch (needs
+    /// --scratch-infancy) or all [default: inherited].
+    #[arg(long, value_parser = by_name::<Reads>)]
+    selection_reads: Option<Reads>,
+    /// Survivor selection: plus, (μ + λ) on fitness; age_fitness, the Pareto fronts of
+    /// fitness and age (generations since birth), which protects newborns [default: plus].
+    #[arg(long, value_parser = by_name::<Selection>)]
+    selection: Option<Selection>,
+    /// A newborn whose layout equals a living body's is bred again.
+    #[arg(long)]
+    distinct: bool,
     /// Evaluations of each newborn's learner, per target (its infancy).
     #[arg(long, default_value_t = 50)]
     infancy_evaluations: usize,
@@ -75,7 +113,7 @@ pub(super) struct EvolveArgs {
 }
 
 pub(super) fn evolve(args: EvolveArgs) -> anyhow::Result<ExitCode> {
-    let mut evolution = EvolutionSettings { bodies: args.bodies, offspring: args.offspring, body_generations: args.body_generations, ..Default::default() };
+    let mut evolution = evolution_settings(&args)?;
     let mut settings = args.settings;
     if settings.learner.is_none() && settings.config.is_none() {
         settings.learner = Some(LearnerName::INFANCY);
@@ -146,17 +184,39 @@ pub(super) fn evolve(args: EvolveArgs) -> anyhow::Result<ExitCode> {
     Ok(if outcome.interrupted { ExitCode::from(130) } else { ExitCode::SUCCESS })
 }
 
+/// The body evolution's settings: on --resume, the stored evolution's, so an evolution
+/// resumes with the command that started it even where a default has changed since (the
+/// body limits, issue 34); else the defaults; then what the flags give.
+fn evolution_settings(args: &EvolveArgs) -> anyhow::Result<EvolutionSettings> {
+    let mut e = if args.resume && crate::evolve::is_evolution(&args.out) { crate::evolve::read_config(&args.out)?.evolution } else { EvolutionSettings::default() };
+    let set = |field: &mut usize, value: Option<usize>| value.into_iter().for_each(|v| *field = v);
+    set(&mut e.bodies, args.bodies);
+    set(&mut e.offspring, args.offspring);
+    set(&mut e.max_evaluations, args.max_evaluations);
+    set(&mut e.infancies, args.infancies);
+    set(&mut e.remeasure_cap, args.remeasure_cap);
+    set(&mut e.remeasure_best, args.remeasure_best);
+    e.body_generations = args.body_generations.unwrap_or(e.body_generations);
+    e.aggregate = args.aggregate.unwrap_or(e.aggregate);
+    e.quantile = args.quantile.unwrap_or(e.quantile);
+    e.selection_reads = args.selection_reads.unwrap_or(e.selection_reads);
+    e.selection = args.selection.unwrap_or(e.selection);
+    e.scratch_infancy |= args.scratch_infancy;
+    e.distinct |= args.distinct;
+    Ok(e)
+}
+
 /// `coordinator random-body`: see its help.
 #[derive(Args)]
 pub(super) struct RandomBodyArgs {
     /// The seed of the body.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// At most this many modules, the core included.
-    #[arg(long, default_value_t = 20)]
+    /// At most this many modules, the core included (the default admits every hand-made robot).
+    #[arg(long, default_value_t = 33)]
     max_modules: usize,
     /// At most this many hinges.
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = 16)]
     max_hinges: usize,
     /// Where to write the robot file (JSON), which `worker simulate` and `coordinator run` take.
     #[arg(long)]

@@ -4,6 +4,7 @@
 mod args;
 mod bars;
 mod evolve;
+mod relearn;
 mod runs;
 mod tools;
 
@@ -77,6 +78,15 @@ enum Command {
     /// one hinge) as a robot file, and print its descriptors.
     RandomBody(evolve::RandomBodyArgs),
 
+    /// Learn bodies again from scratch, each with several fresh seeds and one infancy (BO, 50
+    /// evaluations by default), so that neither a lucky infancy nor an inherited gait decides:
+    /// an evolution's fittest distinct bodies (--evolution, --top), robot files (--robot),
+    /// the nine hand-made robots (--handmade), random bodies (--random, the control). Runs
+    /// over the cluster, resumable (--resume); ends with relearn.md: each body's mean and 95%
+    /// interval, each group's, and a two-sided Mann-Whitney test between groups on per-body
+    /// means (a body is the unit, its seeds repeated measurements), and relearn.png.
+    Relearn(relearn::RelearnArgs),
+
     /// Write a self-contained HTML viewer (no network) of a run's best individual: its robot
     /// from above, animated from the simulated poses, with a time slider, the core's path and
     /// the target direction.
@@ -144,6 +154,7 @@ fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
         Command::Suite(args) => runs::suite(args),
         Command::Evolve(args) => evolve::evolve(args),
         Command::RandomBody(args) => evolve::random_body(args),
+        Command::Relearn(args) => relearn::relearn(args),
         Command::Report(args) => tools::report(args),
         Command::View(args) => tools::view(args),
         Command::Bench(args) => tools::bench(args),

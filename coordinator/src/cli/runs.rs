@@ -136,7 +136,7 @@ pub(super) struct SuiteArgs {
 
 pub(super) fn suite(args: SuiteArgs) -> anyhow::Result<ExitCode> {
     let SuiteArgs { file, out, resume, robots, targets, repeats, no_cache, shorter, cluster, dashboard } = args;
-    let mut suite = SuiteConfig::load(&file)?;
+    let mut suite = SuiteConfig::load_for(&file, &out, resume)?;
     if let Some(r) = robots {
         suite.suite.robots = r;
     }

@@ -24,6 +24,11 @@ pub(super) struct ReportArgs {
 
 pub(super) fn report(args: ReportArgs) -> anyhow::Result<ExitCode> {
     let ReportArgs { dir, reference } = args;
+    if crate::relearn::is_relearning(&dir) {
+        let (done, planned) = crate::report::relearn::write(&dir)?;
+        println!("a relearning, {done} of {planned} runs finished -> {0}/relearn.md, relearn.csv, relearn.png (and .svg)", dir.display());
+        return Ok(ExitCode::SUCCESS);
+    }
     if crate::evolve::is_evolution(&dir) {
         let out = crate::report::evolution::write(&dir)?;
         println!("an evolution -> {}/{{fitness,descriptors,bodies,lineage}}.png (and .svg)", out.display());

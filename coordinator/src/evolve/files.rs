@@ -10,9 +10,16 @@ use std::path::Path;
 
 pub(super) const CONFIG: &str = "evolve.toml";
 const CHECKPOINT: &str = "evolution.bin";
-const MAGIC: &[u8] = b"dirloco-evolution/1\n";
-const BODIES_HEADER: &str = "generation,id,born,parent1,parent2,operator,modules,hinges,limbs,extremities,symmetry,coverage,proportion,fitness,delta_deg,dist_projection_m,learning_gain,evaluations,survived";
-const GENERATIONS_HEADER: &str = "generation,best_fitness,mean_fitness,best_body,population,newborns,newborns_without_fitness,evaluations,wall_seconds";
+/// Version 2 (issue 34) keeps every body's infancies; version 1 is still read.
+const MAGIC: &[u8] = b"dirloco-evolution/2\n";
+const MAGIC_V1: &[u8] = b"dirloco-evolution/1\n";
+/// Issue 34 appended: the body's age, its infancies, each one's fitness (`;` between, in the
+/// order learned; scratch ones apart), and the spread (greatest less least) of those
+/// selection reads. `fitness` is what selection reads.
+const BODIES_HEADER: &str = "generation,id,born,parent1,parent2,operator,modules,hinges,limbs,extremities,symmetry,coverage,proportion,fitness,delta_deg,dist_projection_m,learning_gain,evaluations,survived,age,infancies,infancy_fitness,scratch_fitness,infancy_spread";
+/// Issue 34 appended: the distinct layouts of the population, the infancy runs of the
+/// generation (per body and target set), and the survivors re-measured.
+const GENERATIONS_HEADER: &str = "generation,best_fitness,mean_fitness,best_body,population,newborns,newborns_without_fitness,evaluations,wall_seconds,distinct_layouts,infancies,remeasured";
 
 /// An evolution folder's `evolve.toml`, without decoding its checkpoint.
 pub fn read_config(out: &Path) -> anyhow::Result<EvolveConfig> {
@@ -49,6 +56,16 @@ pub(super) struct Checkpoint {
     pub finished: bool,
 }
 
+/// [`Checkpoint`] of version 1, field for field.
+#[derive(Deserialize)]
+struct CheckpointV1 {
+    state: crate::learner::body::legacy::BodyEvolutionV1,
+    rows: (usize, usize),
+    evaluations: usize,
+    wall_seconds: f64,
+    finished: bool,
+}
+
 impl Checkpoint {
     pub fn new(state: BodyEvolution) -> Checkpoint {
         Checkpoint { state, rows: (0, 0), evaluations: 0, wall_seconds: 0.0, finished: false }
@@ -61,8 +78,13 @@ impl Checkpoint {
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
             Err(e) => return Err(e).with_context(|| format!("reading {}", path.display())),
         };
-        let body = bytes.strip_prefix(MAGIC).with_context(|| format!("{} is not an evolution checkpoint of this version", path.display()))?;
-        Ok(Some(postcard::from_bytes(body).with_context(|| format!("{} is damaged", path.display()))?))
+        let damaged = || format!("{} is damaged", path.display());
+        if let Some(body) = bytes.strip_prefix(MAGIC) {
+            return Ok(Some(postcard::from_bytes(body).with_context(damaged)?));
+        }
+        let body = bytes.strip_prefix(MAGIC_V1).with_context(|| format!("{} is not an evolution checkpoint this coordinator reads (version 1 or 2)", path.display()))?;
+        let v1: CheckpointV1 = postcard::from_bytes(body).with_context(damaged)?;
+        Ok(Some(Checkpoint { state: v1.state.into(), rows: v1.rows, evaluations: v1.evaluations, wall_seconds: v1.wall_seconds, finished: v1.finished }))
     }
 
     pub fn write(&self, out: &Path) -> anyhow::Result<()> {
@@ -86,6 +108,10 @@ pub struct GenerationRow {
     pub newborns_without_fitness: usize,
     pub evaluations: usize,
     pub wall_seconds: f64,
+    pub distinct_layouts: usize,
+    /// Infancy runs (on every target) this generation, and how many survivors learned again.
+    pub infancies: usize,
+    pub remeasured: usize,
 }
 
 pub(super) struct Csvs {
@@ -116,15 +142,18 @@ impl Csvs {
 
     /// The rows of a generation just selected: every body of the population before it (`before`)
     /// and every newborn, whether it survived; and the generation's summary.
-    pub fn generation(&mut self, e: &BodyEvolution, before: &[u32], evaluations: usize, wall_seconds: f64, geometry: &protocol::Geometry, settings: &EvolutionSettings) -> anyhow::Result<GenerationRow> {
+    pub fn generation(&mut self, e: &BodyEvolution, before: &[u32], evaluations: usize, wall_seconds: f64, geometry: &protocol::Geometry, settings: &EvolutionSettings, (infancies, remeasured): (usize, usize)) -> anyhow::Result<GenerationRow> {
         let writing = |file: &str| format!("writing {}", self.out.join(file).display());
         for &id in before.iter().chain(&e.newborns) {
             let b = e.body(id);
             let d = descriptors(e, id, geometry, settings)?;
             let parent = |p: Option<u32>| p.map_or(String::new(), |p| p.to_string());
             let l = b.learned.expect("every body of a generation has learned");
+            let list = |scratch: bool| b.infancies.iter().filter(|i| i.scratch == scratch).map(|i| i.learned.fitness.map_or(String::new(), |f| f.to_string())).collect::<Vec<_>>().join(";");
+            let read: Vec<f64> = b.infancies.iter().filter(|i| settings.selection_reads.reads(i)).filter_map(|i| i.learned.fitness).collect();
+            let spread = read.iter().copied().fold(f64::NEG_INFINITY, f64::max) - read.iter().copied().fold(f64::INFINITY, f64::min);
             let row = format!(
-                "{},{id},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+                "{},{id},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
                 e.generation,
                 b.generation,
                 parent(b.parents[0]),
@@ -142,7 +171,12 @@ impl Csvs {
                 number(l.dist_projection),
                 number(l.gain),
                 l.evaluations,
-                e.population.contains(&id)
+                e.population.contains(&id),
+                e.generation - b.generation,
+                b.infancies.len(),
+                list(false),
+                list(true),
+                number(spread)
             );
             self.bodies.write_all(row.as_bytes()).with_context(|| writing("bodies.csv"))?;
             self.rows.0 += 1;
@@ -159,9 +193,12 @@ impl Csvs {
             newborns_without_fitness: e.newborns.iter().filter(|&&id| e.body(id).learned.is_some_and(|l| l.fitness.is_none())).count(),
             evaluations,
             wall_seconds,
+            distinct_layouts: e.distinct_layouts(settings, geometry),
+            infancies,
+            remeasured,
         };
         let line = format!(
-            "{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{}\n",
             row.generation,
             number(row.best_fitness),
             number(row.mean_fitness),
@@ -170,7 +207,10 @@ impl Csvs {
             row.newborns,
             row.newborns_without_fitness,
             row.evaluations,
-            row.wall_seconds
+            row.wall_seconds,
+            row.distinct_layouts,
+            row.infancies,
+            row.remeasured
         );
         self.generations.write_all(line.as_bytes()).and_then(|()| self.generations.flush()).with_context(|| writing("generations.csv"))?;
         self.rows.1 += 1;

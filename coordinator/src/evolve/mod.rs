@@ -1,21 +1,23 @@
 //! Body evolution with learning as each newborn's infancy (issue 26): `coordinator evolve`.
 //!
-//! A generation's newborns each learn, one ordinary run per target, all at once over one
-//! [`Pool`] of evaluators; a body's fitness is what it learned. Then (μ + λ) selection and
-//! the next newborns ([`crate::learner::body`], which does no IO). The folder:
+//! A generation's newborns each learn, one ordinary run per target and infancy (and, with
+//! re-measurement, some survivors learn once more), all at once over one [`Pool`] of
+//! evaluators; a body's fitness is an aggregate of what it learned. Then survivor selection
+//! and the next newborns ([`crate::learner::body`], which does no IO). The folder:
 //!
 //! - `evolve.toml`: the config; a resume is refused if it differs;
 //! - `evolution.bin`: the checkpoint, written after every generation; within a generation,
 //!   each infancy run checkpoints its own batches, so a kill loses only evaluations in flight;
 //! - `bodies.csv`: per generation, every body of the population and every newborn;
 //! - `generations.csv`: per generation, the population's best and mean learned fitness;
-//! - `infancy/b<id>_t<target>/`: each newborn's run folder (`replay`, `view`, `report` work);
+//! - `infancy/b<id>_t<target>/`: each newborn's run folder (`replay`, `view`, `report` work),
+//!   `b<id>_t<target>_i<k>/` its infancy k > 0;
 //! - `best/`: the final best body as a robot file, and its gait's `viewer.html`.
 
 mod files;
 
 use crate::config::{EvaluationConfig, ExperimentConfig};
-use crate::learner::body::{BodyEvolution, Descriptors, EvolutionSettings, Inherited, Learned};
+use crate::learner::body::{BodyEvolution, Descriptors, EvolutionSettings, Inherited, Learned, Reads};
 use crate::run::{RunConfig, RunOutcome};
 use crate::suite::launch::{Observer, PlannedRun, Pool, key_safe};
 use anyhow::{Context, bail};
@@ -76,6 +78,14 @@ impl EvolveConfig {
         if self.infancy_evaluations == 0 {
             bail!("infancy_evaluations must be at least 1");
         }
+        let e = &self.evolution;
+        if self.inheritance == Inheritance::Darwinian && (e.scratch_infancy || e.selection_reads != Reads::Inherited) {
+            bail!("evolution.scratch_infancy and evolution.selection_reads are for Lamarckian evolutions: a Darwinian body learns every infancy from scratch");
+        }
+        let first = self.generation_cost(e.bodies * self.newborn_infancies());
+        if e.max_evaluations > 0 && first > e.max_evaluations {
+            bail!("evolution.max_evaluations {}: generation 0 alone needs {first} ({} bodies x {} infancies x {} targets x {} evaluations)", e.max_evaluations, e.bodies, self.newborn_infancies(), self.targets.len(), self.infancy_evaluations);
+        }
         self.infancy_experiment().validate().map_err(anyhow::Error::msg).context("the infancy's experiment config")?;
         self.profile.validate()?;
         Ok(())
@@ -85,20 +95,48 @@ impl EvolveConfig {
     /// generations of the largest population that divides it and is at most the config's
     /// (50 evaluations with population 20: 5 generations of 10).
     pub fn infancy_experiment(&self) -> ExperimentConfig {
-        let mut experiment = self.experiment.clone();
-        let n = self.infancy_evaluations;
-        let population = (1..=experiment.evolution.population.min(n)).rev().find(|p| n % p == 0).unwrap_or(1);
-        experiment.evolution.population = population;
-        experiment.evolution.generations = (n / population) as u32;
-        experiment
+        infancy_experiment(&self.experiment, self.infancy_evaluations)
     }
 
-    /// The seed of body `id`'s infancy on target `t` (its index): different for every run,
-    /// the same on every machine.
+    /// The seed of body `id`'s first infancy on target `t` (its index): different for every
+    /// run, the same on every machine.
     pub fn infancy_seed(&self, id: u32, t: usize) -> u64 {
         use protocol::fnv::{FNV_OFFSET, fnv1a};
         fnv1a(&(t as u64).to_le_bytes(), fnv1a(&id.to_le_bytes(), fnv1a(&self.seed.to_le_bytes(), FNV_OFFSET)))
     }
+
+    /// The seed of body `id`'s infancy `index` on target `t`: infancy 0's is
+    /// [`EvolveConfig::infancy_seed`], as before there were several.
+    pub fn infancy_seed_of(&self, id: u32, t: usize, index: u32) -> u64 {
+        match index {
+            0 => self.infancy_seed(id, t),
+            i => protocol::fnv::fnv1a(&u64::from(i).to_le_bytes(), self.infancy_seed(id, t)),
+        }
+    }
+
+    /// The infancies a newborn learns.
+    fn newborn_infancies(&self) -> usize {
+        self.evolution.infancies + usize::from(self.inheritance == Inheritance::Lamarckian && self.evolution.scratch_infancy)
+    }
+
+    /// The most evaluations `infancies` infancies (of a body on every target) spend.
+    fn generation_cost(&self, infancies: usize) -> usize {
+        infancies * self.targets.len() * self.infancy_evaluations
+    }
+
+    fn lamarckian(&self) -> bool {
+        self.inheritance == Inheritance::Lamarckian
+    }
+}
+
+/// `experiment` with a budget of exactly `n` evaluations, as generations of the largest
+/// population that divides it and is at most the config's.
+pub fn infancy_experiment(experiment: &ExperimentConfig, n: usize) -> ExperimentConfig {
+    let mut experiment = experiment.clone();
+    let population = (1..=experiment.evolution.population.min(n)).rev().find(|p| n % p == 0).unwrap_or(1);
+    experiment.evolution.population = population;
+    experiment.evolution.generations = (n / population) as u32;
+    experiment
 }
 
 /// Hooks for showing an evolution's progress.
@@ -122,9 +160,18 @@ pub struct EvolveOutcome {
     pub interrupted: bool,
 }
 
-/// The run name and folder of body `id`'s infancy on `target`.
+/// The run name and folder of body `id`'s first infancy on `target`.
 pub fn infancy_folder(out: &Path, id: u32, target: f64) -> (String, PathBuf) {
-    let name = key_safe(&format!("b{id:05}_t{target}"));
+    infancy_folder_of(out, id, target, 0)
+}
+
+/// The run name and folder of body `id`'s infancy `index` on `target`: `b<id>_t<target>` for
+/// the first, as before there were several, `b<id>_t<target>_i<index>` for the others.
+pub fn infancy_folder_of(out: &Path, id: u32, target: f64, index: u32) -> (String, PathBuf) {
+    let name = match index {
+        0 => key_safe(&format!("b{id:05}_t{target}")),
+        i => key_safe(&format!("b{id:05}_t{target}_i{i}")),
+    };
     let folder = out.join("infancy").join(&name);
     (name, folder)
 }
@@ -146,7 +193,8 @@ pub fn evolve(config: &EvolveConfig, out: &Path, pool: &Pool, observer: &dyn Evo
     while !at.finished {
         let e = &mut at.state;
         observer.learning(e.generation, e.newborns.len());
-        let runs = plan(config, out, e)?;
+        let infancies = planned(config, e);
+        let runs = plan(config, out, e, &infancies)?;
         let outcomes = pool.run_all(&runs, observer, stop)?;
         let mut failed = Vec::new();
         let mut interrupted = stop.load(Ordering::SeqCst);
@@ -164,18 +212,21 @@ pub fn evolve(config: &EvolveConfig, out: &Path, pool: &Pool, observer: &dyn Evo
         }
         let outcomes: Vec<RunOutcome> = outcomes.into_iter().map(|o| o.expect("checked above")).collect();
         let targets = config.targets.len();
-        for (k, &id) in e.newborns.clone().iter().enumerate() {
+        for (k, &(id, index, scratch)) in infancies.iter().enumerate() {
             let learned = learned_of(&outcomes[k * targets..(k + 1) * targets]);
             at.evaluations += learned.evaluations;
-            e.learned(id, learned);
+            e.learned(id, index, scratch, learned, settings);
         }
         let before: Vec<u32> = e.population.clone();
+        let remeasured = e.remeasured(settings).len();
         e.select(settings);
         let wall_seconds = wall_before + started.elapsed().as_secs_f64();
-        let row = csv.generation(e, &before, at.evaluations, wall_seconds, geometry, settings)?;
+        let row = csv.generation(e, &before, at.evaluations, wall_seconds, geometry, settings, (infancies.len(), remeasured))?;
         observer.generation(&row);
         at.wall_seconds = wall_seconds;
-        if e.generation + 1 >= settings.body_generations {
+        // The next generation's newborns and re-measured survivors, at most.
+        let next = config.generation_cost(settings.offspring * config.newborn_infancies() + e.remeasured(settings).len());
+        if e.generation + 1 >= settings.body_generations || (settings.max_evaluations > 0 && at.evaluations + next > settings.max_evaluations) {
             at.finished = true;
         } else {
             e.breed(settings, geometry).map_err(anyhow::Error::msg)?;
@@ -206,22 +257,31 @@ fn best(e: &BodyEvolution) -> Option<(u32, f64)> {
     e.population.first().map(|&id| (id, e.body(id).score()))
 }
 
-/// One run per newborn and target, resumed where its folder has one.
-fn plan(config: &EvolveConfig, out: &Path, e: &BodyEvolution) -> anyhow::Result<Vec<PlannedRun>> {
+/// This generation's infancies as (body, index, from scratch): each newborn's, then each
+/// re-measured survivor's.
+fn planned(config: &EvolveConfig, e: &BodyEvolution) -> Vec<(u32, u32, bool)> {
+    let settings = &config.evolution;
+    let bodies = e.newborns.iter().chain(&e.remeasured(settings)).copied().collect::<Vec<u32>>();
+    bodies.into_iter().flat_map(|id| e.planned(id, settings, config.lamarckian()).into_iter().map(move |(index, scratch)| (id, index, scratch))).collect()
+}
+
+/// One run per infancy and target, resumed where its folder has one.
+fn plan(config: &EvolveConfig, out: &Path, e: &BodyEvolution, infancies: &[(u32, u32, bool)]) -> anyhow::Result<Vec<PlannedRun>> {
     let experiment = config.infancy_experiment();
-    let mut runs = Vec::with_capacity(e.newborns.len() * config.targets.len());
-    for &id in &e.newborns {
+    let mut runs = Vec::with_capacity(infancies.len() * config.targets.len());
+    for &(id, index, scratch) in infancies {
         let body = e.body(id).tree.to_body(&format!("b{id:05}"));
         for (t, &target) in config.targets.iter().enumerate() {
-            let (name, folder) = infancy_folder(out, id, target);
-            let inherited = match (config.inheritance, e.body(id).parents[0]) {
-                (Inheritance::Lamarckian, Some(parent)) => inherit(config, out, parent, &body, id, t)?,
+            let (name, folder) = infancy_folder_of(out, id, target, index);
+            let seed = config.infancy_seed_of(id, t, index);
+            let inherited = match (config.inheritance, e.body(id).parents[0], scratch) {
+                (Inheritance::Lamarckian, Some(parent), false) => inherit(config, out, e, parent, &body, seed, t)?,
                 _ => Inherited::default(),
             };
             let run = RunConfig {
                 robot: body.name.clone(),
                 target_deg: target,
-                seed: config.infancy_seed(id, t),
+                seed,
                 experiment: experiment.clone(),
                 profile: config.profile.clone(),
                 evaluation: config.evaluation.clone(),
@@ -235,17 +295,24 @@ fn plan(config: &EvolveConfig, out: &Path, e: &BodyEvolution) -> anyhow::Result<
     Ok(runs)
 }
 
-/// What the child `id` inherits from `parent`'s infancy on target `t`
+/// What a child's infancy seeded `seed` inherits from `parent`'s on target `t`
 /// ([`crate::learner::body::inheritance`]: `inherited_samples` of the parent's champions;
 /// the fresh values of a mapped controller are drawn from a generator seeded from the
-/// child's infancy seed).
-fn inherit(config: &EvolveConfig, out: &Path, parent: u32, body: &protocol::Body, id: u32, t: usize) -> anyhow::Result<Inherited> {
-    let (_, folder) = infancy_folder(out, parent, config.targets[t]);
+/// child's infancy seed). Of a parent's inherited infancies, the one that learned the most
+/// (the first of equals; infancy 0 when there is one).
+fn inherit(config: &EvolveConfig, out: &Path, e: &BodyEvolution, parent: u32, body: &protocol::Body, seed: u64, t: usize) -> anyhow::Result<Inherited> {
+    let fitness = |i: &crate::learner::body::Infancy| i.learned.fitness.unwrap_or(f64::NEG_INFINITY);
+    let best = e.body(parent).infancies.iter().filter(|i| !i.scratch).fold(None, |b: Option<&crate::learner::body::Infancy>, i| match b {
+        Some(b) if fitness(b) >= fitness(i) => Some(b),
+        _ => Some(i),
+    });
+    let index = best.map_or(0, |i| i.index);
+    let (_, folder) = infancy_folder_of(out, parent, config.targets[t], index);
     let checkpoint = crate::run::Checkpoint::read(&folder.join(crate::run::CHECKPOINT))?
         .with_context(|| format!("{}: the parent's infancy has no checkpoint to inherit from", folder.display()))?;
     let best: Vec<_> = checkpoint.champions.iter().take(config.inherited_samples).map(|c| (&c.genotype, &c.controller)).collect();
     let layout = protocol::Layout::for_profile(body, &config.profile)?;
-    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(config.infancy_seed(id, t).rotate_left(17));
+    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(seed.rotate_left(17));
     crate::learner::body::inheritance(&checkpoint.learner, &best, body, &layout, &config.experiment.direct, &mut rng)
         .map_err(|why| anyhow::anyhow!("{}: {why}", folder.display()))
 }
@@ -330,5 +397,30 @@ mod tests {
         assert_eq!(config.infancy_experiment().evolution.population, 20);
         assert_ne!(config.infancy_seed(1, 0), config.infancy_seed(2, 0));
         assert_ne!(config.infancy_seed(1, 0), config.infancy_seed(1, 1));
+    }
+
+    /// The committed issue-26 evolutions: evolve.toml without issue 34's keys means what it
+    /// did (one infancy, plain selection, the old limits), and evolution.bin of version 1 is
+    /// read, each body's learned fitness its infancy 0.
+    #[test]
+    fn a_committed_evolution_of_version_1_still_reads() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/results/evolution/lamarckian_s1");
+        let config = read_config(&dir).unwrap();
+        assert_eq!(config.evolution.operators.limits, crate::learner::body::BodyLimits { max_modules: 20, max_hinges: 10 });
+        assert_eq!((config.evolution.infancies, config.evolution.remeasure_cap, config.evolution.selection), (1, 0, crate::learner::body::Selection::Plus));
+        let at = files::Checkpoint::read(&dir).unwrap().unwrap();
+        assert!(at.finished);
+        assert_eq!((at.state.generation, at.evaluations), (14, 8000));
+        assert_eq!(at.state.population.len(), 20);
+        for &id in &at.state.population {
+            let body = at.state.body(id);
+            assert_eq!(body.infancies.len(), 1);
+            assert_eq!((body.infancies[0].index, body.infancies[0].scratch), (0, false));
+            assert_eq!(body.learned.unwrap().fitness, body.infancies[0].learned.fitness);
+        }
+        // The first of the final population is the best body RESULTS.md names (b00159, 1.274).
+        let best = at.state.population[0];
+        assert_eq!(best, 159);
+        assert!((at.state.body(best).score() - 1.274).abs() < 5e-4, "{}", at.state.body(best).score());
     }
 }

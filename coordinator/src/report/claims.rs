@@ -166,7 +166,7 @@ fn p_value(p: f64) -> String {
 /// Fitness, δ and speed by size class, per learner, with the rank tests.
 fn by_size(facts: &[RunFacts], learners: &[LearnerName]) -> String {
     let mut s = String::from(
-        "## By robot size: \"small robots have the highest fitness\", \"the medium and large reach significantly lower values\", \"small robots have higher δ\", \"larger robots control their direction more precisely\", \"small robots have the better trajectories, especially in terms of speed\"\n\nEach run is a replicate (the five targets, and for BO its two seeds): its best individual's fitness, δ and speed (distProjection over the evaluation's duration), and the population's mean δ over its last 5 generations. The median per size class; the Kruskal-Wallis H test across the three classes, and the two-sided Mann-Whitney U test (normal approximation, ties and continuity corrected) of small against medium and against large (U is small's: of its pairs with the other class, those small wins).\n\n| learner | measure | runs per class | small | medium | large | Kruskal-Wallis H | small vs medium: U | small vs large: U |\n|---|---|---|---|---|---|---|---|---|\n",
+        "## By robot size: \"small robots have the highest fitness\", \"the medium and large reach significantly lower values\", \"small robots have higher δ\", \"larger robots control their direction more precisely\", \"small robots have the better trajectories, especially in terms of speed\"\n\nEach run is a replicate (the five targets, and for BO its two seeds): its best individual's fitness, δ and speed (distProjection over the evaluation's duration), and the population's mean δ over its last 5 generations. The median per size class; the Kruskal-Wallis H test across the three classes, and the two-sided Mann-Whitney U test (normal approximation, ties and continuity corrected) of small against medium and against large (U is small's: of its pairs with the other class, those small wins).\n\nThe unit of each row is said: *run* counts every run as a replicate, *robot* each robot once (the mean of its runs). A robot's runs share its body, and in suites made before issue 34 their seeds as well (its targets start from the same generation 0), so they are not independent: the per-run p-values are too small. The per-robot rows count what is independent, but with 3 robots a class they have little power: 3 against 3 cannot give a two-sided p below 0.08, so a per-robot row that misses 0.05 does not refute the claim.\n\n| learner | measure | unit | per class | small | medium | large | Kruskal-Wallis H | small vs medium: U | small vs large: U |\n|---|---|---|---|---|---|---|---|---|---|\n",
     );
     let measures: [(&str, fn(&RunFacts) -> f64); 4] = [
         ("best fitness", |f| f.best_fitness),
@@ -176,25 +176,36 @@ fn by_size(facts: &[RunFacts], learners: &[LearnerName]) -> String {
     ];
     for learner in learners {
         for (name, measure) in measures {
-            let groups: Vec<Vec<f64>> = (0..3).map(|k| facts.iter().filter(|f| f.learner == *learner && f.size == k).map(measure).filter(|v| v.is_finite()).collect()).collect();
-            if groups.iter().all(Vec::is_empty) {
+            let of = |k: usize| facts.iter().filter(move |f| f.learner == *learner && f.size == k).filter(move |f| measure(f).is_finite());
+            let per_run: Vec<Vec<f64>> = (0..3).map(|k| of(k).map(measure).collect()).collect();
+            if per_run.iter().all(Vec::is_empty) {
                 continue;
             }
-            let counts: Vec<String> = groups.iter().map(|g| g.len().to_string()).collect();
+            let per_robot: Vec<Vec<f64>> = (0..3)
+                .map(|k| {
+                    let mut robots: Vec<&str> = of(k).map(|f| f.robot.as_str()).collect();
+                    robots.sort_unstable();
+                    robots.dedup();
+                    robots.iter().map(|r| super::summary::mean(of(k).filter(|f| f.robot == *r).map(measure))).collect()
+                })
+                .collect();
             let digits = if name.contains("δ") { 1 } else { 4 };
-            let medians: Vec<String> = groups.iter().map(|g| format!("{:.digits$}", median(g.clone()))).collect();
-            let _ = writeln!(
-                s,
-                "| {} | {name} | {} | {} | {} | {} | {} | {} | {} |",
-                learner.title(),
-                counts.join(", "),
-                medians[0],
-                medians[1],
-                medians[2],
-                test_cells(kruskal_wallis(&groups)),
-                test_cells(mann_whitney(&groups[0], &groups[1])),
-                test_cells(mann_whitney(&groups[0], &groups[2])),
-            );
+            for (unit, groups) in [("run", &per_run), ("robot", &per_robot)] {
+                let counts: Vec<String> = groups.iter().map(|g| g.len().to_string()).collect();
+                let medians: Vec<String> = groups.iter().map(|g| format!("{:.digits$}", median(g.clone()))).collect();
+                let _ = writeln!(
+                    s,
+                    "| {} | {name} | {unit} | {} | {} | {} | {} | {} | {} | {} |",
+                    learner.title(),
+                    counts.join(", "),
+                    medians[0],
+                    medians[1],
+                    medians[2],
+                    test_cells(kruskal_wallis(groups)),
+                    test_cells(mann_whitney(&groups[0], &groups[1])),
+                    test_cells(mann_whitney(&groups[0], &groups[2])),
+                );
+            }
         }
     }
     s.push('\n');
@@ -270,12 +281,15 @@ mod tests {
             }
         }
         let text = by_size(&facts, &[LearnerName::Hyperneat]);
-        let row = text.lines().find(|l| l.contains("| best fitness |")).unwrap();
+        let row = text.lines().find(|l| l.contains("| best fitness | run |")).unwrap();
         let groups: Vec<Vec<f64>> = (0..3).map(|k| facts.iter().filter(|f| f.size == k).map(|f| f.best_fitness).collect()).collect();
         let h = kruskal_wallis(&groups).unwrap();
         assert!(row.contains("| 5, 5, 5 | 3.2000 | 2.2000 | 1.2000 |"), "{row}");
         assert!(row.contains(&format!("| {:.1}, p = {} |", h.statistic, p_value(h.p))), "{row}");
         assert!(row.contains("| 25.0, p = 0.012 |"), "small wins all 25 pairs against medium: {row}");
+        // One value per robot: 3.2, 2.2 and 1.2, one robot a class, too few to test.
+        let robots = text.lines().find(|l| l.contains("| best fitness | robot |")).unwrap();
+        assert!(robots.contains("| 1, 1, 1 | 3.2000 | 2.2000 | 1.2000 |"), "{robots}");
         let classes: Vec<(String, usize, usize)> = ["spider9", "gecko12", "babyC"].iter().enumerate().map(|(k, r)| (r.to_string(), 10 * (k + 1), k)).collect();
         let text = following(&facts, &[LearnerName::Hyperneat], &classes);
         let row = text.lines().find(|l| l.starts_with("| HyperNEAT")).unwrap();

@@ -28,6 +28,7 @@ pub mod evolution;
 mod learners;
 pub mod plots;
 mod ranks;
+pub mod relearn;
 pub(crate) mod runs;
 mod summary;
 pub mod table;

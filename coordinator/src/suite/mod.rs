@@ -19,10 +19,15 @@ pub struct Grid {
     pub robots: Vec<String>,
     /// Target directions, degrees.
     pub targets: Vec<f64>,
-    /// Runs per robot and target; repeat k uses seed `first_seed + k`.
+    /// Runs per robot and target; repeat k is named `_s<first_seed + k>`.
     pub repeats: u32,
     #[serde(default = "one")]
     pub first_seed: u64,
+    /// How a run's seed follows from its case ([`Seeds`]). Absent from a stored suite.toml
+    /// (a suite made before it existed) it means `shared`, what such a suite did; a new suite
+    /// whose file does not give it gets `per_case` ([`SuiteConfig::load_for`]).
+    #[serde(default)]
+    pub seeds: Seeds,
     /// Learners to compare: every cell is run by each, in `<robot>_t<target>_s<seed>_<learner>`.
     /// Empty: the experiment's one learner, in `<robot>_t<target>_s<seed>`.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
@@ -35,6 +40,7 @@ pub struct Grid {
 pub struct Cell<'a> {
     pub robot: &'a str,
     pub target: f64,
+    /// `first_seed + k`, which names the run; its seed is [`Seeds::of`] it.
     pub seed: u64,
     pub learner: Option<LearnerName>,
 }
@@ -52,6 +58,30 @@ impl Cell<'_> {
 
 fn one() -> u64 {
     1
+}
+
+/// How the runs of a suite are seeded (issue 34).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Seeds {
+    /// Repeat k is seeded `first_seed + k` on every robot and target, so a robot's targets
+    /// share their generation 0: runs of one robot are not independent.
+    #[default]
+    Shared,
+    /// Each case (robot × target × repeat) has its own seed, drawn from its name; every
+    /// learner of a case the same one, so learners are compared on equal starts.
+    PerCase,
+}
+
+impl Seeds {
+    /// The seed of repeat `repeat_seed` (`first_seed + k`) of `robot_name` on `target`.
+    pub fn of(self, robot_name: &str, target: f64, repeat_seed: u64) -> u64 {
+        use protocol::fnv::{FNV_OFFSET, fnv1a};
+        match self {
+            Seeds::Shared => repeat_seed,
+            Seeds::PerCase => fnv1a(&repeat_seed.to_le_bytes(), fnv1a(&target.to_bits().to_le_bytes(), fnv1a(robot_name.as_bytes(), FNV_OFFSET))),
+        }
+    }
 }
 
 /// A suite file: the grid, the learner config and the sim profile.
@@ -76,6 +106,21 @@ impl SuiteConfig {
     pub fn load(path: &Path) -> anyhow::Result<SuiteConfig> {
         let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
         SuiteConfig::parse(&text, &path.display().to_string())
+    }
+
+    /// Reads the suite file a user gives for the suite folder `out`: where the file does not
+    /// say how runs are seeded, a suite being resumed keeps what its stored suite.toml says
+    /// (`shared` if it predates the key) and a new suite gets `per_case`.
+    pub fn load_for(path: &Path, out: &Path, resume: bool) -> anyhow::Result<SuiteConfig> {
+        let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        let mut config = SuiteConfig::parse(&text, &path.display().to_string())?;
+        let table: toml::Table = toml::from_str(&text)?;
+        let given = table.get("suite").and_then(|s| s.get("seeds")).is_some();
+        if !given {
+            let stored = out.join(SUITE_FILE);
+            config.suite.seeds = if resume && stored.is_file() { SuiteConfig::load(&stored)?.suite.seeds } else { Seeds::PerCase };
+        }
+        Ok(config)
     }
 
     /// Reads a suite file's text; errors name `source`.
@@ -128,7 +173,8 @@ impl SuiteConfig {
         if let Some(l) = cell.learner {
             experiment.learner = l;
         }
-        RunConfig { robot: robot_name.to_string(), target_deg: cell.target, seed: cell.seed, experiment, profile: self.profile.clone(), evaluation: self.evaluation.clone(), inherited: Vec::new(), inherited_cppns: Vec::new() }
+        let seed = self.suite.seeds.of(robot_name, cell.target, cell.seed);
+        RunConfig { robot: robot_name.to_string(), target_deg: cell.target, seed, experiment, profile: self.profile.clone(), evaluation: self.evaluation.clone(), inherited: Vec::new(), inherited_cppns: Vec::new() }
     }
 
     /// Every run of the grid, in [`SuiteConfig::cells`] order, each in
@@ -280,6 +326,44 @@ mod tests {
         let mut other = config.clone();
         other.experiment.evolution.generations = 7;
         assert!(format!("{:#}", prepare(&other, &dir, true).unwrap_err()).contains("experiment.evolution.generations"));
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+
+    #[test]
+    fn a_new_suite_seeds_each_case_apart_and_an_old_one_keeps_shared_seeds() {
+        let dir = std::env::temp_dir().join(format!("dirloco-suite-seeds-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("grid.toml");
+        std::fs::write(&file, "[suite]\nrobots = [\"gecko7\", \"spider9\"]\ntargets = [0.0, 20.0]\nrepeats = 2\nlearners = [\"bo\", \"cmaes\"]\n").unwrap();
+        let out = dir.join("out");
+        let fresh = SuiteConfig::load_for(&file, &out, false).unwrap();
+        assert_eq!(fresh.suite.seeds, Seeds::PerCase);
+        let runs = fresh.plan(&out, &dir).unwrap();
+        let seed = |name: &str| runs.iter().find(|r| r.name == name).unwrap_or_else(|| panic!("{name}")).config.seed;
+        // Every learner of a case the same seed; every case its own; the names as before.
+        assert_eq!(seed("gecko7_t0_s1_bo"), seed("gecko7_t0_s1_cmaes"));
+        let cases = ["gecko7_t0_s1_bo", "gecko7_t20_s1_bo", "gecko7_t0_s2_bo", "spider9_t0_s1_bo", "spider9_t20_s2_bo"];
+        let mut seeds: Vec<u64> = cases.iter().map(|c| seed(c)).collect();
+        seeds.sort_unstable();
+        seeds.dedup();
+        assert_eq!(seeds.len(), cases.len());
+        // A folder stored before the key: resumed with the same file, its runs keep seed k.
+        prepare(&fresh, &out, false).unwrap();
+        let stored = out.join(SUITE_FILE);
+        let text = std::fs::read_to_string(&stored).unwrap();
+        assert!(text.contains("seeds = \"per_case\""), "{text}");
+        std::fs::write(&stored, text.replace("seeds = \"per_case\"\n", "")).unwrap();
+        let old = SuiteConfig::load_for(&file, &out, true).unwrap();
+        assert_eq!(old.suite.seeds, Seeds::Shared);
+        prepare(&old, &out, true).unwrap();
+        let runs = old.plan(&out, &dir).unwrap();
+        assert!(runs.iter().all(|r| r.config.seed == if r.name.contains("_s1") { 1 } else { 2 }));
+        // A file that says it wins, and a resume that changes it is refused.
+        std::fs::write(&file, "[suite]\nrobots = [\"gecko7\"]\ntargets = [0.0]\nrepeats = 1\nseeds = \"per_case\"\n").unwrap();
+        let given = SuiteConfig::load_for(&file, &out, true).unwrap();
+        assert_eq!(given.suite.seeds, Seeds::PerCase);
+        assert!(format!("{:#}", prepare(&given, &out, true).unwrap_err()).contains("suite."));
         std::fs::remove_dir_all(dir).unwrap();
     }
 

@@ -1,9 +1,12 @@
 //! The outer loop's state, without IO: every body made so far, the surviving population,
-//! and the newborns of the generation being learned. (μ + λ) survivor selection and
-//! tournament parent selection, all from one seeded generator.
+//! and the newborns of the generation being learned. Survivor selection ([`Selection`]),
+//! which survivors learn again, and tournament parent selection, all from one seeded
+//! generator.
 
+use super::infancy::{Aggregate, Infancy, Reads, summary};
 use super::operators::{BodyOperators, CannotVary, Variation};
-use super::tree::Node;
+use super::selection::{Contender, Selection, survivors};
+use super::tree::{LayoutKey, Node};
 use protocol::Geometry;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -25,11 +28,53 @@ pub struct EvolutionSettings {
     /// The chance that a newborn is the crossover of two parents rather than a mutant of one.
     pub crossover_rate: f64,
     pub operators: BodyOperators,
+    // Issue 34. Each default is what an evolution before it did, so an evolve.toml without
+    // the key resumes as it began.
+    /// Infancies each newborn learns at birth, with independent seeds.
+    pub infancies: usize,
+    /// How a body's infancies make the fitness selection reads: `mean` or `quantile`.
+    pub aggregate: Aggregate,
+    /// The quantile `aggregate = "quantile"` takes (0.25: the lower quartile).
+    pub quantile: f64,
+    /// Re-measurement: each generation a survivor learns once more with a fresh seed, until
+    /// selection reads this many of its infancies (0: never).
+    pub remeasure_cap: usize,
+    /// Re-measure only the fittest this many survivors a generation (0: all under the cap).
+    pub remeasure_best: usize,
+    /// Lamarckian: each newborn also learns once from scratch, beside its inherited infancies.
+    pub scratch_infancy: bool,
+    /// Which infancies a Lamarckian body's fitness is read from: `inherited`, `scratch`, `all`.
+    pub selection_reads: Reads,
+    /// Survivor selection: `plus` ((μ + λ)) or `age_fitness` (Pareto over fitness and age).
+    pub selection: Selection,
+    /// A newborn whose layout equals a living body's (a survivor's or an earlier newborn's of
+    /// its generation) is bred again, up to the operators' `attempts`.
+    pub distinct: bool,
+    /// The evolution spends at most this many evaluations: it ends after the last
+    /// generation that fits (0: no bound but `body_generations`).
+    pub max_evaluations: usize,
 }
 
 impl Default for EvolutionSettings {
     fn default() -> Self {
-        EvolutionSettings { bodies: 20, offspring: 10, body_generations: 15, tournament: 4, crossover_rate: 0.5, operators: BodyOperators::default() }
+        EvolutionSettings {
+            bodies: 20,
+            offspring: 10,
+            body_generations: 15,
+            tournament: 4,
+            crossover_rate: 0.5,
+            operators: BodyOperators::default(),
+            infancies: 1,
+            aggregate: Aggregate::Mean,
+            quantile: 0.25,
+            remeasure_cap: 0,
+            remeasure_best: 0,
+            scratch_infancy: false,
+            selection_reads: Reads::Inherited,
+            selection: Selection::Plus,
+            distinct: false,
+            max_evaluations: 0,
+        }
     }
 }
 
@@ -43,6 +88,18 @@ impl EvolutionSettings {
         }
         if !(0.0..=1.0).contains(&self.crossover_rate) {
             return Err(format!("crossover_rate {} must be in [0, 1]", self.crossover_rate));
+        }
+        if self.infancies < 1 {
+            return Err("infancies must be at least 1".into());
+        }
+        if !(0.0..=1.0).contains(&self.quantile) {
+            return Err(format!("quantile {} must be in [0, 1]", self.quantile));
+        }
+        if self.remeasure_cap == 0 && self.remeasure_best > 0 {
+            return Err(format!("remeasure_best {} needs remeasure_cap, the most infancies a body is measured by", self.remeasure_best));
+        }
+        if self.selection_reads == Reads::Scratch && !self.scratch_infancy {
+            return Err("selection_reads = \"scratch\" needs scratch_infancy = true: there is no infancy from scratch to read".into());
         }
         self.operators.validate().map_err(|e| format!("operators: {e}"))
     }
@@ -71,8 +128,11 @@ pub struct BodyRecord {
     pub parents: [Option<u32>; 2],
     pub variation: Variation,
     pub tree: Node,
-    /// None until its infancy ends.
+    /// What selection reads of its infancies ([`summary`]): the aggregate fitness, the means
+    /// of the rest; None until its first infancy ends.
     pub learned: Option<Learned>,
+    /// Every infancy it learned, in the order learned.
+    pub infancies: Vec<Infancy>,
 }
 
 impl BodyRecord {
@@ -101,21 +161,36 @@ impl BodyEvolution {
     pub fn new(settings: &EvolutionSettings, geometry: &Geometry, seed: u64) -> Result<BodyEvolution, CannotVary> {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let mut bodies = Vec::with_capacity(settings.bodies);
+        let mut living = std::collections::HashSet::new();
         for id in 0..settings.bodies as u32 {
-            let tree = settings.operators.random(geometry, &mut rng)?;
-            bodies.push(BodyRecord { id, generation: 0, parents: [None, None], variation: Variation::Random, tree, learned: None });
+            let mut tree = settings.operators.random(geometry, &mut rng)?;
+            for _ in 1..settings.operators.attempts {
+                if !settings.distinct || living.insert(key_of(&tree, settings, geometry)) {
+                    break;
+                }
+                tree = settings.operators.random(geometry, &mut rng)?;
+            }
+            bodies.push(BodyRecord { id, generation: 0, parents: [None, None], variation: Variation::Random, tree, learned: None, infancies: Vec::new() });
         }
         let newborns = (0..settings.bodies as u32).collect();
         Ok(BodyEvolution { generation: 0, bodies, population: Vec::new(), newborns, rng })
+    }
+
+    /// The state from its parts (an older checkpoint's, [`super::legacy`]).
+    pub(super) fn from_parts(generation: u32, bodies: Vec<BodyRecord>, population: Vec<u32>, newborns: Vec<u32>, rng: ChaCha8Rng) -> BodyEvolution {
+        BodyEvolution { generation, bodies, population, newborns, rng }
     }
 
     pub fn body(&self, id: u32) -> &BodyRecord {
         &self.bodies[id as usize]
     }
 
-    /// Records what body `id` learned.
-    pub fn learned(&mut self, id: u32, learned: Learned) {
-        self.bodies[id as usize].learned = Some(learned);
+    /// Records an infancy of body `id` in this generation, and what selection now reads.
+    pub fn learned(&mut self, id: u32, index: u32, scratch: bool, learned: Learned, settings: &EvolutionSettings) {
+        let generation = self.generation;
+        let body = &mut self.bodies[id as usize];
+        body.infancies.push(Infancy { index, scratch, generation, learned });
+        body.learned = summary(&body.infancies, settings.selection_reads, settings.aggregate, settings.quantile);
     }
 
     /// Whether every newborn has learned.
@@ -123,13 +198,50 @@ impl BodyEvolution {
         self.newborns.iter().all(|&id| self.body(id).learned.is_some())
     }
 
-    /// (μ + λ): the fittest `settings.bodies` of the population and the newborns, the older
-    /// (lower id) first among equals; bodies without fitness never survive.
+    /// The infancies body `id` learns this generation, as (index, from scratch): a newborn's
+    /// `infancies` (and, Lamarckian with `scratch_infancy`, one from scratch), a survivor
+    /// chosen by [`BodyEvolution::remeasured`] one of the kind selection reads.
+    pub fn planned(&self, id: u32, settings: &EvolutionSettings, lamarckian: bool) -> Vec<(u32, bool)> {
+        let next = self.body(id).infancies.len() as u32;
+        if self.newborns.contains(&id) {
+            let mut plan: Vec<(u32, bool)> = (0..settings.infancies as u32).map(|i| (i, false)).collect();
+            if lamarckian && settings.scratch_infancy {
+                plan.push((settings.infancies as u32, true));
+            }
+            plan
+        } else {
+            vec![(next, settings.selection_reads == Reads::Scratch)]
+        }
+    }
+
+    /// The survivors that learn again this generation: those of which selection reads fewer
+    /// than `remeasure_cap` infancies, the fittest `remeasure_best` of them (all if 0).
+    pub fn remeasured(&self, settings: &EvolutionSettings) -> Vec<u32> {
+        if settings.remeasure_cap == 0 {
+            return Vec::new();
+        }
+        let reads = |id: u32| self.body(id).infancies.iter().filter(|i| settings.selection_reads.reads(i)).count();
+        let under: Vec<u32> = self.population.iter().copied().filter(|&id| reads(id) < settings.remeasure_cap).collect();
+        let best = if settings.remeasure_best == 0 { under.len() } else { settings.remeasure_best };
+        under.into_iter().take(best).collect()
+    }
+
+    /// The infancy runs of this generation: newborns and re-measured survivors.
+    pub fn infancy_runs(&self, settings: &EvolutionSettings, lamarckian: bool) -> usize {
+        self.newborns.iter().chain(&self.remeasured(settings)).map(|&id| self.planned(id, settings, lamarckian).len()).sum()
+    }
+
+    /// The survivors of the population and the newborns ([`Selection`]), fittest first, the
+    /// older (lower id) first among equals; bodies without fitness never survive.
     pub fn select(&mut self, settings: &EvolutionSettings) {
-        let mut pool: Vec<u32> = self.population.iter().chain(&self.newborns).copied().filter(|&id| self.body(id).score() > f64::NEG_INFINITY).collect();
-        pool.sort_by(|&a, &b| self.body(b).score().total_cmp(&self.body(a).score()).then(a.cmp(&b)));
-        pool.truncate(settings.bodies);
-        self.population = pool;
+        let pool: Vec<Contender> = self
+            .population
+            .iter()
+            .chain(&self.newborns)
+            .map(|&id| Contender { id, fitness: self.body(id).score(), age: self.generation - self.body(id).generation })
+            .filter(|c| c.fitness > f64::NEG_INFINITY)
+            .collect();
+        self.population = survivors(settings.selection, pool, settings.bodies);
     }
 
     /// The fittest of `tournament` draws from the population.
@@ -146,26 +258,60 @@ impl BodyEvolution {
         }
         self.generation += 1;
         let mut newborns = Vec::with_capacity(settings.offspring);
+        let mut living: std::collections::HashSet<LayoutKey> = if settings.distinct { self.population.iter().map(|&id| self.key(id, settings, geometry)).collect() } else { Default::default() };
         for _ in 0..settings.offspring {
-            let first = self.tournament(settings.tournament);
-            let (tree, parents, variation) = if self.rng.random_bool(settings.crossover_rate) {
-                let second = self.tournament(settings.tournament);
-                let (a, b) = if self.body(second).score() > self.body(first).score() { (second, first) } else { (first, second) };
-                let (ta, tb) = (self.body(a).tree.clone(), self.body(b).tree.clone());
-                let tree = settings.operators.crossover(&ta, &tb, geometry, &mut self.rng).map_err(|e| e.to_string())?;
-                (tree, [Some(a), Some(b)], Variation::Crossover)
-            } else {
-                let parent = self.body(first).tree.clone();
-                let (tree, variation) = settings.operators.mutate(&parent, geometry, &mut self.rng).map_err(|e| e.to_string())?;
-                (tree, [Some(first), None], variation)
+            let mut tries = 0;
+            let (tree, parents, variation) = loop {
+                let child = self.child(settings, geometry)?;
+                tries += 1;
+                if !settings.distinct {
+                    break child;
+                }
+                let key = key_of(&child.0, settings, geometry);
+                // Past its tries a duplicate is admitted rather than the evolution stopped.
+                if living.insert(key) || tries >= settings.operators.attempts {
+                    break child;
+                }
             };
             let id = self.bodies.len() as u32;
-            self.bodies.push(BodyRecord { id, generation: self.generation, parents, variation, tree, learned: None });
+            self.bodies.push(BodyRecord { id, generation: self.generation, parents, variation, tree, learned: None, infancies: Vec::new() });
             newborns.push(id);
         }
         self.newborns = newborns;
         Ok(())
     }
+
+    fn key(&self, id: u32, settings: &EvolutionSettings, geometry: &Geometry) -> LayoutKey {
+        key_of(&self.body(id).tree, settings, geometry)
+    }
+
+    /// The distinct layouts among the population.
+    pub fn distinct_layouts(&self, settings: &EvolutionSettings, geometry: &Geometry) -> usize {
+        self.population.iter().map(|&id| self.key(id, settings, geometry)).collect::<std::collections::HashSet<_>>().len()
+    }
+
+    /// One child: a tournament's parent mutated, or two parents crossed.
+    fn child(&mut self, settings: &EvolutionSettings, geometry: &Geometry) -> Result<(Node, [Option<u32>; 2], Variation), String> {
+        let first = self.tournament(settings.tournament);
+        let (tree, parents, variation) = if self.rng.random_bool(settings.crossover_rate) {
+            let second = self.tournament(settings.tournament);
+            let (a, b) = if self.body(second).score() > self.body(first).score() { (second, first) } else { (first, second) };
+            let (ta, tb) = (self.body(a).tree.clone(), self.body(b).tree.clone());
+            let tree = settings.operators.crossover(&ta, &tb, geometry, &mut self.rng).map_err(|e| e.to_string())?;
+            (tree, [Some(a), Some(b)], Variation::Crossover)
+        } else {
+            let parent = self.body(first).tree.clone();
+            let (tree, variation) = settings.operators.mutate(&parent, geometry, &mut self.rng).map_err(|e| e.to_string())?;
+            (tree, [Some(first), None], variation)
+        };
+        Ok((tree, parents, variation))
+    }
+}
+
+/// The layout key of a tree the operators made (so it lays out).
+fn key_of(tree: &Node, settings: &EvolutionSettings, geometry: &Geometry) -> LayoutKey {
+    let layout = tree.check(&settings.operators.limits, geometry).expect("the operators make only bodies that pass the check");
+    LayoutKey::of(tree, &layout)
 }
 
 #[cfg(test)]
@@ -182,7 +328,7 @@ mod tests {
         let geometry = Geometry::default();
         let mut e = BodyEvolution::new(&settings, &geometry, 5).unwrap();
         for (id, f) in [(0, Some(1.0)), (1, None), (2, Some(0.5))] {
-            e.learned(id, learned(f));
+            e.learned(id, 0, false, learned(f), &settings);
         }
         assert!(e.all_learned());
         e.select(&settings);
@@ -190,8 +336,8 @@ mod tests {
         e.breed(&settings, &geometry).unwrap();
         assert_eq!((e.generation, e.newborns.clone()), (1, vec![3, 4]));
         assert!(e.newborns.iter().all(|&id| e.body(id).parents[0].is_some_and(|p| p == 0 || p == 2)));
-        e.learned(3, learned(Some(2.0)));
-        e.learned(4, learned(Some(0.5)));
+        e.learned(3, 0, false, learned(Some(2.0)), &settings);
+        e.learned(4, 0, false, learned(Some(0.5)), &settings);
         e.select(&settings);
         assert_eq!(e.population, vec![3, 0, 2], "of equals (2 and 4 at 0.5), the older");
     }
@@ -200,9 +346,62 @@ mod tests {
     fn a_population_with_no_fitness_cannot_breed() {
         let settings = EvolutionSettings { bodies: 2, ..Default::default() };
         let mut e = BodyEvolution::new(&settings, &Geometry::default(), 5).unwrap();
-        e.learned(0, learned(None));
-        e.learned(1, learned(None));
+        e.learned(0, 0, false, learned(None), &settings);
+        e.learned(1, 0, false, learned(None), &settings);
         e.select(&settings);
         assert!(e.breed(&settings, &Geometry::default()).unwrap_err().contains("every evaluation was invalid"));
+    }
+
+    #[test]
+    fn survivors_learn_again_up_to_the_cap_the_fittest_first() {
+        let settings = EvolutionSettings { bodies: 3, offspring: 2, remeasure_cap: 2, remeasure_best: 2, ..Default::default() };
+        let geometry = Geometry::default();
+        let mut e = BodyEvolution::new(&settings, &geometry, 5).unwrap();
+        assert!(e.remeasured(&settings).is_empty(), "generation 0 has no survivors");
+        assert_eq!(e.infancy_runs(&settings, false), 3);
+        for (id, f) in [(0, 0.2), (1, 0.9), (2, 0.5)] {
+            e.learned(id, 0, false, learned(Some(f)), &settings);
+        }
+        e.select(&settings);
+        e.breed(&settings, &geometry).unwrap();
+        assert_eq!(e.remeasured(&settings), vec![1, 2]);
+        assert_eq!(e.planned(1, &settings, false), vec![(1, false)]);
+        assert_eq!(e.infancy_runs(&settings, false), 4);
+        e.learned(1, 1, false, learned(Some(0.1)), &settings);
+        assert_eq!(e.body(1).score(), 0.5, "the mean of 0.9 and 0.1");
+        assert_eq!(e.body(1).learned.unwrap().evaluations, 2);
+        e.learned(2, 1, false, learned(Some(0.5)), &settings);
+        e.learned(3, 0, false, learned(Some(0.0)), &settings);
+        e.learned(4, 0, false, learned(Some(0.0)), &settings);
+        e.select(&settings);
+        assert_eq!(e.population, vec![1, 2, 0]);
+        e.breed(&settings, &geometry).unwrap();
+        assert_eq!(e.remeasured(&settings), vec![0], "1 and 2 are at the cap");
+        let lamarckian = EvolutionSettings { scratch_infancy: true, infancies: 2, ..settings.clone() };
+        assert_eq!(e.planned(e.newborns[0], &lamarckian, true), vec![(0, false), (1, false), (2, true)]);
+        assert_eq!(e.planned(e.newborns[0], &lamarckian, false), vec![(0, false), (1, false)]);
+    }
+
+    #[test]
+    fn with_distinct_no_newborn_repeats_a_living_layout() {
+        // Tiny bodies of at most 3 modules: few layouts, so duplicates are common.
+        let mut settings = EvolutionSettings { bodies: 6, offspring: 12, ..Default::default() };
+        settings.operators.limits = super::super::BodyLimits { max_modules: 4, max_hinges: 2 };
+        let geometry = Geometry::default();
+        let count = |distinct: bool| {
+            let settings = EvolutionSettings { distinct, ..settings.clone() };
+            let mut e = BodyEvolution::new(&settings, &geometry, 3).unwrap();
+            for id in 0..6 {
+                e.learned(id, 0, false, learned(Some(id as f64)), &settings);
+            }
+            e.select(&settings);
+            e.breed(&settings, &geometry).unwrap();
+            let mut living: std::collections::HashSet<LayoutKey> = e.population.iter().map(|&id| e.key(id, &settings, &geometry)).collect();
+            let first: std::collections::HashSet<LayoutKey> = (0..6).map(|id| e.key(id, &settings, &geometry)).collect();
+            let repeats = e.newborns.iter().filter(|&&id| !living.insert(e.key(id, &settings, &geometry))).count();
+            (first.len(), repeats)
+        };
+        assert!(count(false).1 > 0, "without the check some newborn repeats a living layout");
+        assert_eq!(count(true), (6, 0), "each random body and each of the 12 newborns is unlike every living one");
     }
 }

@@ -220,7 +220,7 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(1);
         for _ in 0..200 {
             let tree = ops.random(&Geometry::default(), &mut rng).unwrap();
-            assert!(tree.size() >= 2 && tree.size() <= 20 && tree.hinges() >= 1 && tree.hinges() <= 10);
+            assert!(tree.size() >= 2 && tree.size() <= ops.limits.max_modules && tree.hinges() >= 1 && tree.hinges() <= ops.limits.max_hinges);
         }
     }
 

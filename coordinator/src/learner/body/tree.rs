@@ -135,7 +135,10 @@ impl Node {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct BodyLimits {
-    /// At most this many modules, the core included.
+    /// At most this many modules, the core included. The defaults (33, 16) are the least
+    /// that admit all nine hand-made robots (gecko17 and spider17 have 33 modules, babyC,
+    /// gecko17 and spider17 16 hinges), so evolved bodies are compared with them like for
+    /// like; evolutions before issue 34 wrote 20 and 10 into their evolve.toml.
     pub max_modules: usize,
     /// At most this many active hinges (each is one oscillator, so it sets the learner's
     /// dimension).
@@ -144,7 +147,7 @@ pub struct BodyLimits {
 
 impl Default for BodyLimits {
     fn default() -> Self {
-        BodyLimits { max_modules: 20, max_hinges: 10 }
+        BodyLimits { max_modules: 33, max_hinges: 16 }
     }
 }
 
@@ -182,6 +185,32 @@ impl Node {
     }
 }
 
+/// What makes two bodies the same robot: every module's kind, grid cell and its parent's
+/// cell, and each hinge's axis, as laid out (a brick's turn, which moves nothing, is not in
+/// it; a mirrored or rotated body is another robot, since targets are relative to the
+/// starting heading). Two trees with equal keys are one body to selection.
+#[derive(Clone, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct LayoutKey(Vec<(u8, [i32; 2], [i32; 2], [i8; 3])>);
+
+impl LayoutKey {
+    pub fn of(tree: &Node, layout: &Layout) -> LayoutKey {
+        let body = tree.to_body("key");
+        let mut key: Vec<_> = body
+            .modules
+            .iter()
+            .zip(&layout.modules)
+            .map(|(m, l)| {
+                let parent = m.parent.map_or([i32::MIN; 2], |p| layout.modules[p].grid);
+                // Axes are along x, y or z (quarter turns): rounding is exact.
+                let axis = l.joint.as_ref().map_or([0; 3], |j| j.axis.map(|a| a.round() as i8));
+                (m.kind as u8, l.grid, parent, axis)
+            })
+            .collect();
+        key.sort();
+        LayoutKey(key)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -216,5 +245,36 @@ mod tests {
         assert_eq!(tree.get(&[]).unwrap().free_slots(true), vec![1, 3]);
         assert_eq!(tree.detach(&[2]).size(), 2);
         assert_eq!(tree.check(&BodyLimits::default(), &Geometry::default()).unwrap_err(), Unfit::NoHinge);
+    }
+
+    #[test]
+    fn the_default_limits_admit_every_hand_made_robot() {
+        for name in protocol::robot_file::builtin_names() {
+            let tree = Node::of_body(&protocol::robot_file::builtin(name).unwrap());
+            if let Err(why) = tree.check(&BodyLimits::default(), &Geometry::default()) {
+                panic!("{name} does not fit the default limits: {why}");
+            }
+        }
+        let smaller = BodyLimits { max_modules: 32, ..Default::default() };
+        assert!(protocol::robot_file::builtin_names().iter().any(|n| Node::of_body(&protocol::robot_file::builtin(n).unwrap()).check(&smaller, &Geometry::default()).is_err()), "the limits are the least that admit all nine");
+    }
+
+    #[test]
+    fn a_layout_key_ignores_a_leaf_bricks_turn_but_not_a_hinges_or_a_mirror() {
+        let key = |t: &Node| LayoutKey::of(t, &t.check(&BodyLimits::default(), &Geometry::default()).unwrap());
+        let mut a = Node::leaf(ModuleKind::Core, 0);
+        a.attach(&[], 2, Node::leaf(ModuleKind::ActiveHinge, 0));
+        a.attach(&[2], 1, Node::leaf(ModuleKind::FixedBrick, 0));
+        let mut turned_brick = a.clone();
+        turned_brick.get_mut(&[2, 1]).unwrap().orientation_deg = 90;
+        assert_ne!(turned_brick, a);
+        assert_eq!(key(&turned_brick), key(&a));
+        let mut turned_hinge = a.clone();
+        turned_hinge.get_mut(&[2]).unwrap().orientation_deg = 90;
+        assert_ne!(key(&turned_hinge), key(&a));
+        let mut mirrored = Node::leaf(ModuleKind::Core, 0);
+        mirrored.attach(&[], 3, Node::leaf(ModuleKind::ActiveHinge, 0));
+        mirrored.attach(&[3], 1, Node::leaf(ModuleKind::FixedBrick, 0));
+        assert_ne!(key(&mirrored), key(&a));
     }
 }
