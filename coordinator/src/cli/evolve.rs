@@ -142,10 +142,14 @@ pub(super) fn evolve(args: EvolveArgs) -> anyhow::Result<ExitCode> {
     let stop = stop_on_ctrl_c()?;
     let infancy = config.infancy_experiment();
     eprintln!(
-        "coordinator: evolving {} bodies (+{} a generation) over {} generations, {} learning {} evaluations per body and target ({} generations of {}), targets {:?}, seed {} -> {}",
+        "coordinator: evolving {} bodies (+{} a generation) over {} generations{}, {} learning {} evaluations per body and target ({} generations of {}), targets {:?}, seed {} -> {}",
         config.evolution.bodies,
         config.evolution.offspring,
         config.evolution.body_generations,
+        match config.evolution.max_evaluations {
+            0 => String::new(),
+            n => format!(" or {n} evaluations, whichever ends first"),
+        },
         infancy.learner.title(),
         config.infancy_evaluations,
         infancy.evolution.generations,

@@ -67,8 +67,10 @@ enum Command {
 
     /// Evolve bodies: each newborn (random bodies first, then children by mutation and
     /// subtree crossover) learns to walk towards the target(s) in its infancy, with any
-    /// learner (BO by default), and its fitness is what it learned; (μ + λ) selection keeps
-    /// the fittest. All newborns of a generation learn at once over the workers, as a suite's
+    /// learner (BO by default), and its fitness is what it learned (one infancy or several,
+    /// survivors re-measured: --infancies, --remeasure-cap); (μ + λ) selection keeps the
+    /// fittest, or age-fitness Pareto selection protects newborns. All newborns of a generation
+    /// learn at once over the workers, as a suite's
     /// runs do. A checkpoint after every generation, and every infancy's own after each of its
     /// batches: Ctrl-C stops after the batches in flight, and --resume continues exactly.
     Evolve(evolve::EvolveArgs),

@@ -31,7 +31,7 @@ pub(super) fn report(args: ReportArgs) -> anyhow::Result<ExitCode> {
     }
     if crate::evolve::is_evolution(&dir) {
         let out = crate::report::evolution::write(&dir)?;
-        println!("an evolution -> {}/{{fitness,descriptors,bodies,lineage}}.png (and .svg)", out.display());
+        println!("an evolution -> {}/{{fitness,descriptors,diversity,bodies,lineage}}.png (and .svg)", out.display());
         return Ok(ExitCode::SUCCESS);
     }
     if crate::report::evolution::holds_evolutions(&dir) {

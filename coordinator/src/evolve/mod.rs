@@ -194,6 +194,7 @@ pub fn evolve(config: &EvolveConfig, out: &Path, pool: &Pool, observer: &dyn Evo
         let e = &mut at.state;
         observer.learning(e.generation, e.newborns.len());
         let infancies = planned(config, e);
+        let remeasured = e.remeasured(settings).len();
         let runs = plan(config, out, e, &infancies)?;
         let outcomes = pool.run_all(&runs, observer, stop)?;
         let mut failed = Vec::new();
@@ -218,7 +219,6 @@ pub fn evolve(config: &EvolveConfig, out: &Path, pool: &Pool, observer: &dyn Evo
             e.learned(id, index, scratch, learned, settings);
         }
         let before: Vec<u32> = e.population.clone();
-        let remeasured = e.remeasured(settings).len();
         e.select(settings);
         let wall_seconds = wall_before + started.elapsed().as_secs_f64();
         let row = csv.generation(e, &before, at.evaluations, wall_seconds, geometry, settings, (infancies.len(), remeasured))?;

@@ -99,8 +99,12 @@ pub fn gather(sources: &[Source], profile: &SimProfile) -> anyhow::Result<Vec<(R
             Source::Random { group, count, seed, operators } => {
                 let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(*seed);
                 let mut seen = std::collections::HashSet::new();
-                let mut made = 0;
+                let (mut made, mut tries) = (0, 0);
                 while made < *count {
+                    tries += 1;
+                    if tries > 1000 * count {
+                        bail!("{tries} random bodies gave only {made} distinct layouts, not {count}: the body limits leave too few");
+                    }
                     let tree = operators.random(&profile.geometry, &mut rng)?;
                     let layout = tree.check(&operators.limits, &profile.geometry).map_err(|e| anyhow::anyhow!("a random body: {e}"))?;
                     if !seen.insert(LayoutKey::of(&tree, &layout)) {

@@ -1,5 +1,6 @@
 //! `coordinator report` on an evolution folder: the learned fitness over generations (best
-//! and mean of the population), the body descriptors over generations, the best bodies seen
+//! and mean of the population), the body descriptors over generations, the diversity (distinct
+//! layouts, infancies and their spread per survivor) over generations, the best bodies seen
 //! from above, and the lineage of the best, from `bodies.csv` and the checkpoint. On a folder
 //! of evolutions, their learned fitness against the evaluations spent, side by side, and a
 //! table of each one's first and last generations.
@@ -30,7 +31,8 @@ fn per_generation(bodies: &Table, column: &str) -> anyhow::Result<Vec<(f64, f64)
     Ok(sums.into_iter().map(|(g, (s, n))| (g as f64, s / n as f64)).collect())
 }
 
-/// Writes `DIR/report/`: `fitness`, `descriptors`, `bodies` and `lineage`, each PNG and SVG.
+/// Writes `DIR/report/`: `fitness`, `descriptors`, `diversity`, `bodies` and `lineage`, each
+/// PNG and SVG.
 /// Returns the report folder.
 pub fn write(dir: &Path) -> anyhow::Result<std::path::PathBuf> {
     let (config, state) = crate::evolve::read(dir)?;
@@ -57,6 +59,8 @@ pub fn write(dir: &Path) -> anyhow::Result<std::path::PathBuf> {
     let shares: Vec<(String, Vec<(f64, f64)>)> =
         [("symmetry", "symmetry"), ("coverage", "coverage"), ("proportion", "proportion")].iter().map(|(label, c)| Ok((label.to_string(), per_generation(&bodies, c)?))).collect::<anyhow::Result<_>>()?;
     png_and_svg!(out, "descriptors", (1200, 480), two_charts(&counts, &shares, &title));
+    let diversity = diversity(&bodies, &state, &config)?;
+    png_and_svg!(out, "diversity", (1200, 480), diversity_charts(&diversity, &title));
     let best: Vec<u32> = state.population.iter().take(6).copied().collect();
     let drawn: Vec<(String, Vec<([i32; 2], ModuleKind)>)> = best.iter().map(|&id| Ok((label(&state, id), cells(&state, id, &config.profile.geometry)?))).collect::<anyhow::Result<_>>()?;
     png_and_svg!(out, "bodies", (1200, 800), bodies_from_above(&drawn, "The best bodies, from above (core dark, bricks blue, hinges orange)"));
@@ -65,6 +69,48 @@ pub fn write(dir: &Path) -> anyhow::Result<std::path::PathBuf> {
         png_and_svg!(out, "lineage", (900, 560), lineage_chart(&chain, &format!("The lineage of b{id:05}, by first parent")));
     }
     Ok(out)
+}
+
+/// Per generation, from the survivors' rows of bodies.csv: (the distinct layouts, the mean
+/// infancies a survivor learned) and the mean spread (greatest less least) of the infancies
+/// selection reads, where bodies.csv has it (evolutions since issue 34).
+fn diversity(bodies: &Table, state: &BodyEvolution, config: &crate::evolve::EvolveConfig) -> anyhow::Result<(Vec<(String, Vec<(f64, f64)>)>, Vec<(String, Vec<(f64, f64)>)>)> {
+    let (g, id, survived) = (bodies.require("generation")?, bodies.require("id")?, bodies.require("survived")?);
+    let mut survivors: std::collections::BTreeMap<u64, Vec<u32>> = Default::default();
+    for row in 0..bodies.len() {
+        if bodies.text(row, survived) == "true" {
+            survivors.entry(bodies.number(row, g)? as u64).or_default().push(bodies.number(row, id)? as u32);
+        }
+    }
+    let mut counts = vec![("distinct layouts of the survivors".to_string(), Vec::new())];
+    for (generation, ids) in &survivors {
+        if ids.iter().any(|&i| i as usize >= state.bodies.len()) {
+            anyhow::bail!("bodies.csv names a body the checkpoint does not hold in generation {generation}");
+        }
+        counts[0].1.push((*generation as f64, state.distinct_among(ids, &config.evolution, &config.profile.geometry) as f64));
+    }
+    let mut spreads = Vec::new();
+    if bodies.column(&["infancies"]).is_some() {
+        counts.push(("infancies a survivor learned (mean)".to_string(), per_generation(bodies, "infancies")?));
+        spreads.push(("spread of a survivor's infancies (mean)".to_string(), per_generation(bodies, "infancy_spread")?));
+    }
+    Ok((counts, spreads))
+}
+
+fn diversity_charts<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, (counts, spreads): &(Vec<(String, Vec<(f64, f64)>)>, Vec<(String, Vec<(f64, f64)>)>), title: &str) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let (left, right) = area.split_horizontally(area.dim_in_pixel().0 / 2);
+    lines_chart(&left, counts, "body generation", "count", title)?;
+    if spreads.is_empty() {
+        right.fill(&WHITE)?;
+        right.draw(&Text::new("one infancy a body: no spread (an evolution before issue 34)", (40, 200), ("sans-serif", 16)))?;
+    } else {
+        lines_chart(&right, spreads, "body generation", "learned fitness, greatest less least", "")?;
+    }
+    area.present()?;
+    Ok(())
 }
 
 /// One evolution's `generations.csv`, read for the comparison.

@@ -287,7 +287,12 @@ impl BodyEvolution {
 
     /// The distinct layouts among the population.
     pub fn distinct_layouts(&self, settings: &EvolutionSettings, geometry: &Geometry) -> usize {
-        self.population.iter().map(|&id| self.key(id, settings, geometry)).collect::<std::collections::HashSet<_>>().len()
+        self.distinct_among(&self.population, settings, geometry)
+    }
+
+    /// The distinct layouts among the bodies `ids`.
+    pub fn distinct_among(&self, ids: &[u32], settings: &EvolutionSettings, geometry: &Geometry) -> usize {
+        ids.iter().map(|&id| self.key(id, settings, geometry)).collect::<std::collections::HashSet<_>>().len()
     }
 
     /// One child: a tournament's parent mutated, or two parents crossed.
