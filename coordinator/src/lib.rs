@@ -6,11 +6,8 @@
 //!
 //! One folder per job:
 //!
-//! * [`learner`]: the ask/tell seam every learner sits behind; [`learner::hyperneat`], the
-//!   paper's learner (NEAT over CPPNs queried on the body's substrate: start reading at
-//!   `learner/hyperneat/population.rs`); [`learner::direct`], the direct encoding of a CPG and
-//!   the learners on it (random search, CMA-ES, NSGA-II, Bayesian optimisation);
-//!   [`learner::body`], the body genotype, its operators and the outer loop's state.
+//! * the learners are the learning crate's ([`learn`], `coordinator/learn/`): the ask/tell seam,
+//!   HyperNEAT, the direct encoding's learners and the body genotype, with no IO.
 //! * [`evaluator`]: the seam where evaluations are computed: a local thread pool, or
 //!   [`cluster`], Zenoh workers on any number of hosts (and `coordinator bench`).
 //! * [`run`]: one learning run and its folder, its checkpoint and its result cache.
@@ -25,14 +22,14 @@
 //!   compared per evaluation, `coordinator compare`, the figures and the replay viewer.
 //! * [`config`]: every learner parameter, and how a run gets its evaluations.
 //!
-//! **Invariant:** the learning modules ([`learner`]) do no IO (a test in `tests/` checks it).
+//! **Invariant:** learning is a crate of its own ([`learn`]) that does no IO; this crate does
+//! the IO around it (a test in `tests/` checks both).
 pub mod cli;
 pub mod cluster;
 pub mod config;
 pub mod dashboard;
 pub mod evolve;
 pub mod evaluator;
-pub mod learner;
 pub mod relearn;
 pub mod report;
 pub mod run;

@@ -57,6 +57,7 @@ fn only_the_simulators_physics_uses_rapier() {
     files.extend(sources("worker/src"));
     files.extend(sources("protocol/src"));
     files.extend(sources("coordinator/src"));
+    files.extend(sources("coordinator/learn/src"));
     let found = offending(&files, &["rapier3d::", "use rapier3d", "extern crate rapier3d"]);
     assert!(found.is_empty(), "rapier outside worker/sim/src/physics.rs (nalgebra itself is fine):\n{}", found.join("\n"));
 }
@@ -73,7 +74,7 @@ fn the_simulator_is_a_library_with_no_network_and_no_command_line() {
 
 #[test]
 fn the_learners_do_no_io_and_read_no_clock() {
-    let files = sources("coordinator/src/learner");
+    let files = sources("coordinator/learn/src");
     let io = [
         "std::fs", "std::io", "std::net", "std::env", "File::", "println!", "eprintln!", "print!(", "eprint!(", "dbg!", "tracing::", "zenoh", "tokio", "Instant", "SystemTime",
         "thread_rng", "OsRng", "from_entropy",
@@ -85,10 +86,10 @@ fn the_learners_do_no_io_and_read_no_clock() {
 #[test]
 fn nothing_outside_the_learners_matches_on_which_learner_it_is() {
     let files: Vec<(PathBuf, String)> =
-        sources("coordinator/src").into_iter().filter(|(p, _)| !p.starts_with(root().join("coordinator/src/learner")) && !p.ends_with("coordinator/src/config.rs")).collect();
+        sources("coordinator/src").into_iter().filter(|(p, _)| !p.ends_with("coordinator/src/config.rs")).collect();
     let variants = ["LearnerName::Hyperneat", "LearnerName::Random", "LearnerName::Cmaes", "LearnerName::Nsga2", "LearnerName::Bo", "LearnerState::"];
     let found = offending(&files, &variants);
-    assert!(found.is_empty(), "code outside learner/ that names a learner (a report setting or the seam should):\n{}", found.join("\n"));
+    assert!(found.is_empty(), "code outside the learning crate that names a learner (a report setting or the seam should):\n{}", found.join("\n"));
 }
 
 /// The dashboard is read-only: nothing in it writes, creates, renames or removes a folder

@@ -5,7 +5,7 @@ use super::bars::stop_on_ctrl_c;
 use crate::cluster::ClusterStatus;
 use crate::config::{EvaluationConfig, LearnerName};
 use crate::evolve::{EvolveConfig, EvolveObserver, GenerationRow, Inheritance};
-use crate::learner::body::{Aggregate, EvolutionSettings, Reads, Selection, by_name};
+use learn::body::{Aggregate, EvolutionSettings, Reads, Selection, by_name};
 use crate::run::{GenerationSummary, Progress};
 use crate::suite::launch::{Observer, Pool};
 use anyhow::{Context, bail};
@@ -228,7 +228,7 @@ pub(super) struct RandomBodyArgs {
 }
 
 pub(super) fn random_body(args: RandomBodyArgs) -> anyhow::Result<ExitCode> {
-    use crate::learner::body::{BodyLimits, BodyOperators, Descriptors};
+    use learn::body::{BodyLimits, BodyOperators, Descriptors};
     let operators = BodyOperators { limits: BodyLimits { max_modules: args.max_modules, max_hinges: args.max_hinges }, ..Default::default() };
     operators.validate().map_err(anyhow::Error::msg)?;
     let geometry = protocol::Geometry::default();

@@ -3,7 +3,7 @@
 use super::args::{ClusterArgs, DashboardArgs, LearnerArgs, Shorter};
 use super::bars::launch_runs;
 use crate::config::{EvaluationConfig, LearnerName};
-use crate::learner::body::BodyOperators;
+use learn::body::BodyOperators;
 use crate::relearn::{RelearnConfig, Source, gather, parse_seeds, prepare};
 use anyhow::{Context, bail};
 use clap::Args;

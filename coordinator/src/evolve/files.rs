@@ -1,7 +1,7 @@
 //! An evolution's files: its config, checkpoint, CSVs and best body.
 
 use super::{EvolveConfig, descriptors, infancy_folder};
-use crate::learner::body::{BodyEvolution, EvolutionSettings};
+use learn::body::{BodyEvolution, EvolutionSettings};
 use crate::run::files::{open, write};
 use anyhow::{Context, bail};
 use serde::{Deserialize, Serialize};
@@ -59,7 +59,7 @@ pub(super) struct Checkpoint {
 /// [`Checkpoint`] of version 1, field for field.
 #[derive(Deserialize)]
 struct CheckpointV1 {
-    state: crate::learner::body::legacy::BodyEvolutionV1,
+    state: learn::body::legacy::BodyEvolutionV1,
     rows: (usize, usize),
     evaluations: usize,
     wall_seconds: f64,

@@ -3,7 +3,7 @@
 //! A generation's newborns each learn, one ordinary run per target and infancy (and, with
 //! re-measurement, some survivors learn once more), all at once over one [`Pool`] of
 //! evaluators; a body's fitness is an aggregate of what it learned. Then survivor selection
-//! and the next newborns ([`crate::learner::body`], which does no IO). The folder:
+//! and the next newborns ([`learn::body`], which does no IO). The folder:
 //!
 //! - `evolve.toml`: the config; a resume is refused if it differs;
 //! - `evolution.bin`: the checkpoint, written after every generation; within a generation,
@@ -17,7 +17,7 @@
 mod files;
 
 use crate::config::{EvaluationConfig, ExperimentConfig};
-use crate::learner::body::{BodyEvolution, Descriptors, EvolutionSettings, Inherited, Learned, Reads};
+use learn::body::{BodyEvolution, Descriptors, EvolutionSettings, Inherited, Learned, Reads};
 use crate::run::{RunConfig, RunOutcome};
 use crate::suite::launch::{Observer, PlannedRun, Pool, key_safe};
 use anyhow::{Context, bail};
@@ -35,7 +35,7 @@ pub enum Inheritance {
     Darwinian,
     /// The child's learner starts from what its fitter parent learned on the same target: on
     /// the direct encoding, the parent's best controllers, mapped onto the child's hinges by
-    /// their places in the tree ([`crate::learner::body::map_controller`]), are its first
+    /// their places in the tree ([`learn::body::map_controller`]), are its first
     /// evaluations; HyperNEAT's first generation is the parent's CPPNs.
     Lamarckian,
 }
@@ -296,13 +296,13 @@ fn plan(config: &EvolveConfig, out: &Path, e: &BodyEvolution, infancies: &[(u32,
 }
 
 /// What a child's infancy seeded `seed` inherits from `parent`'s on target `t`
-/// ([`crate::learner::body::inheritance`]: `inherited_samples` of the parent's champions;
+/// ([`learn::body::inheritance`]: `inherited_samples` of the parent's champions;
 /// the fresh values of a mapped controller are drawn from a generator seeded from the
 /// child's infancy seed). Of a parent's inherited infancies, the one that learned the most
 /// (the first of equals; infancy 0 when there is one).
 fn inherit(config: &EvolveConfig, out: &Path, e: &BodyEvolution, parent: u32, body: &protocol::Body, seed: u64, t: usize) -> anyhow::Result<Inherited> {
-    let fitness = |i: &crate::learner::body::Infancy| i.learned.fitness.unwrap_or(f64::NEG_INFINITY);
-    let best = e.body(parent).infancies.iter().filter(|i| !i.scratch).fold(None, |b: Option<&crate::learner::body::Infancy>, i| match b {
+    let fitness = |i: &learn::body::Infancy| i.learned.fitness.unwrap_or(f64::NEG_INFINITY);
+    let best = e.body(parent).infancies.iter().filter(|i| !i.scratch).fold(None, |b: Option<&learn::body::Infancy>, i| match b {
         Some(b) if fitness(b) >= fitness(i) => Some(b),
         _ => Some(i),
     });
@@ -313,7 +313,7 @@ fn inherit(config: &EvolveConfig, out: &Path, e: &BodyEvolution, parent: u32, bo
     let best: Vec<_> = checkpoint.champions.iter().take(config.inherited_samples).map(|c| (&c.genotype, &c.controller)).collect();
     let layout = protocol::Layout::for_profile(body, &config.profile)?;
     let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(seed.rotate_left(17));
-    crate::learner::body::inheritance(&checkpoint.learner, &best, body, &layout, &config.experiment.direct, &mut rng)
+    learn::body::inheritance(&checkpoint.learner, &best, body, &layout, &config.experiment.direct, &mut rng)
         .map_err(|why| anyhow::anyhow!("{}: {why}", folder.display()))
 }
 
@@ -351,7 +351,7 @@ fn descriptors(e: &BodyEvolution, id: u32, geometry: &protocol::Geometry, settin
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::learner::Genotype;
+    use learn::Genotype;
     use crate::run::{Champion, GenerationSummary};
     use protocol::{CpgParams, EvaluationResult, Fitness, Validity};
 
@@ -406,8 +406,8 @@ mod tests {
     fn a_committed_evolution_of_version_1_still_reads() {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/results/evolution/lamarckian_s1");
         let config = read_config(&dir).unwrap();
-        assert_eq!(config.evolution.operators.limits, crate::learner::body::BodyLimits { max_modules: 20, max_hinges: 10 });
-        assert_eq!((config.evolution.infancies, config.evolution.remeasure_cap, config.evolution.selection), (1, 0, crate::learner::body::Selection::Plus));
+        assert_eq!(config.evolution.operators.limits, learn::body::BodyLimits { max_modules: 20, max_hinges: 10 });
+        assert_eq!((config.evolution.infancies, config.evolution.remeasure_cap, config.evolution.selection), (1, 0, learn::body::Selection::Plus));
         let at = files::Checkpoint::read(&dir).unwrap().unwrap();
         assert!(at.finished);
         assert_eq!((at.state.generation, at.evaluations), (14, 8000));

@@ -9,7 +9,7 @@
 //! `relearn.md`, `relearn.csv`, `relearn.png` from the report.
 
 use crate::config::{EvaluationConfig, ExperimentConfig};
-use crate::learner::body::{BodyOperators, LayoutKey};
+use learn::body::{BodyOperators, LayoutKey};
 use crate::run::RunConfig;
 use crate::suite::launch::{PlannedRun, key_safe};
 use anyhow::{Context, bail};
@@ -215,7 +215,7 @@ pub fn parse_seeds(text: &str) -> Result<Vec<u64>, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::learner::body::Node;
+    use learn::body::Node;
 
     #[test]
     fn seeds_are_ranges_and_lists() {

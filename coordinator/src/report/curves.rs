@@ -4,7 +4,7 @@
 //! run's evaluations and its hypervolume.
 
 use crate::run::GenerationSummary;
-use crate::learner::direct::nsga2;
+use learn::direct::nsga2;
 
 /// The best individual seen after some evaluations.
 #[derive(Clone, Copy, Debug, PartialEq)]

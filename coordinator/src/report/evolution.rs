@@ -8,7 +8,7 @@
 use super::plots::{DrawResult, LINE_COLOURS, png_and_svg, register_font};
 use super::table::Table;
 use super::summary::mean;
-use crate::learner::body::BodyEvolution;
+use learn::body::BodyEvolution;
 use anyhow::Context;
 use plotters::coord::Shift;
 use plotters::prelude::*;

@@ -1,7 +1,7 @@
 //! A run's best individuals: the champions kept while it learns, `best/` written from them,
 //! and read back for `replay` and the viewer.
 
-use crate::learner::Genotype;
+use learn::Genotype;
 use crate::run::{Batch, RunConfig};
 use anyhow::{Context, bail};
 use protocol::{CpgParams, EvaluationRequest, EvaluationResult, Sample};

@@ -1,8 +1,8 @@
 //! The checkpoint: everything a run needs to continue exactly where it stopped.
 
-use crate::learner::hyperneat::genome::Genome;
-use crate::learner::{Genotype, LearnerState};
-use crate::learner::hyperneat::population::legacy::{PopulationV2, PopulationV3};
+use learn::hyperneat::genome::Genome;
+use learn::{Genotype, LearnerState};
+use learn::hyperneat::population::legacy::{PopulationV2, PopulationV3};
 use crate::run::cache::ResultCache;
 use crate::run::summary::GenerationSummaryV4;
 use crate::run::{Champion, GenerationSummary};

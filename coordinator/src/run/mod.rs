@@ -23,8 +23,8 @@ pub use summary::{EvaluationFacts, GenerationSummary};
 
 use crate::config::{EvaluationConfig, ExperimentConfig};
 use crate::evaluator::Evaluator;
-use crate::learner::hyperneat::genome::Genome;
-use crate::learner::{self, Candidate, Evaluated, Learner, Told};
+use learn::hyperneat::genome::Genome;
+use learn::{Candidate, Evaluated, Learner, Told};
 use anyhow::{Context, bail};
 use protocol::{Body, CpgParams, EvaluationRequest, EvaluationResult, Layout, SimProfile, Validity};
 use serde::{Deserialize, Serialize};
@@ -73,7 +73,7 @@ pub struct Batch {
 impl Batch {
     /// The index of the fittest individual (the first of equals).
     pub fn best(&self) -> usize {
-        (0..self.fitness.len()).max_by(|&a, &b| crate::learner::by_fitness(&self.fitness, a, b)).expect("a non-empty batch")
+        (0..self.fitness.len()).max_by(|&a, &b| learn::by_fitness(&self.fitness, a, b)).expect("a non-empty batch")
     }
 }
 
@@ -182,12 +182,12 @@ fn drive(
     files::write(&out.join("body.json"), &protocol::robot_file::to_json(body))?;
     let (learner, summaries, champions, evaluations, first, wall_before, cache) = match checkpoint {
         None => {
-            let mut learner = learner::start(&config.experiment, body, &layout, config.seed);
+            let mut learner = learn::start(&config.experiment, body, &layout, config.seed);
             learner.evaluate_first(&config.inherited).context("the inherited controllers")?;
             learner.start_from_cppns(&config.inherited_cppns).context("the inherited CPPNs")?;
             (learner, Vec::new(), Vec::new(), 0, 0, 0.0, ResultCache::default())
         }
-        Some(c) => (learner::restore(c.learner, &config.experiment, body, &layout)?, c.summaries, c.champions, c.evaluations, c.done, c.wall_seconds, c.cache),
+        Some(c) => (learn::restore(c.learner, &config.experiment, body, &layout)?, c.summaries, c.champions, c.evaluations, c.done, c.wall_seconds, c.cache),
     };
     let done = Done { learner, summaries, champions, evaluations, first, wall_before, cache };
     learn(config, body, &layout, out, evaluator, progress, stop, done)
@@ -317,7 +317,7 @@ fn learn(
 mod tests {
     use super::*;
     use crate::evaluator::LocalEvaluator;
-    use crate::learner::{Genotype, LearnerState, Origin};
+    use learn::{Genotype, LearnerState, Origin};
 
     /// Asks two random controllers a batch and stops after two batches.
     struct Tiring {
@@ -339,7 +339,7 @@ mod tests {
                 .collect()
         }
         fn tell(&mut self, results: &[Evaluated<'_>]) -> anyhow::Result<Told> {
-            learner::in_batch_order(results, 2, "tiring")?;
+            learn::in_batch_order(results, 2, "tiring")?;
             self.told += 1;
             Ok(Told::default())
         }
@@ -361,7 +361,7 @@ mod tests {
         let _ = std::fs::remove_dir_all(&out);
         std::fs::create_dir_all(&out).unwrap();
         let random = ExperimentConfig { learner: crate::config::LearnerName::Random, ..ExperimentConfig::default() };
-        let state = learner::start(&random, &body, &layout, 1).state();
+        let state = learn::start(&random, &body, &layout, 1).state();
         let learner = Box::new(Tiring { body: body.clone(), layout: layout.clone(), told: 0, state });
         let done = Done { learner, summaries: Vec::new(), champions: Vec::new(), evaluations: 0, first: 0, wall_before: 0.0, cache: ResultCache::default() };
         let outcome = learn(&config, &body, &layout, &out, &mut LocalEvaluator::new(1), &mut (), &AtomicBool::new(false), done).unwrap();

@@ -5,7 +5,7 @@
 use super::cache::{self, Known, ResultCache};
 use super::{Champion, EvaluationFacts};
 use crate::evaluator::{Evaluator, Indexed};
-use crate::learner::Candidate;
+use learn::Candidate;
 use protocol::{CpgParams, EvaluationRequest, EvaluationResult};
 use std::collections::HashMap;
 use std::collections::hash_map::Entry;

@@ -27,7 +27,7 @@ pub struct GenerationSummary {
     pub mean_child_minus_parent: f64,
     /// The mean number of oscillating hinges per individual.
     pub mean_oscillating_hinges: f64,
-    /// The count of the groups the learner reports ([`crate::learner::Groups`]: HyperNEAT's
+    /// The count of the groups the learner reports ([`learn::Groups`]: HyperNEAT's
     /// species, NSGA-II's fronts); 0 for a learner without groups. Named for the paper's learner.
     pub species: usize,
     /// Evaluations so far, as the learner counts them: the budget's unit.

@@ -88,7 +88,7 @@ impl Cppn {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::learner::hyperneat::genome::{ConnectionGene, NodeGene};
+    use crate::hyperneat::genome::{ConnectionGene, NodeGene};
 
     #[test]
     fn a_hand_built_cppn_computes_what_it_should() {

@@ -1,7 +1,7 @@
 //! The evolution loop (neat-python's `Population`, paper §3.3):
 //!
 //! 1. Build each genome's CPPN and query the substrate for its CPG parameters.
-//! 2. Have them evaluated (the run loop does, through the ask/tell seam of [`crate::learner`]).
+//! 2. Have them evaluated (the run loop does, through the ask/tell seam of [`crate`]).
 //! 3. Sort the genomes into species; the threshold adapts.
 //! 4. Breed the next generation: elites copied, then per species, in proportion to its mean
 //!    fitness rank, children of tournament-selected parents, crossed over and mutated.
@@ -14,7 +14,7 @@ use super::cppn::Cppn;
 use super::genome::{FIRST_HIDDEN, Genome, INITIAL_CONNECTIONS};
 use super::innovation::Innovations;
 use super::descent::{Descent, Making};
-use crate::learner::by_fitness;
+use crate::by_fitness;
 use super::species::Speciation;
 use super::substrate::Substrate;
 use protocol::CpgParams;
@@ -298,9 +298,9 @@ pub mod legacy {
     }
 
     /// Every run of a version-2 or -3 checkpoint was HyperNEAT's.
-    impl From<PopulationV3> for crate::learner::LearnerState {
-        fn from(p: PopulationV3) -> crate::learner::LearnerState {
-            crate::learner::LearnerState::HyperNeat(p.into())
+    impl From<PopulationV3> for crate::LearnerState {
+        fn from(p: PopulationV3) -> crate::LearnerState {
+            crate::LearnerState::HyperNeat(p.into())
         }
     }
 }

@@ -10,7 +10,7 @@
 //! draws. An invalid evaluation is dominated by every valid one.
 
 use super::Encoding;
-use crate::learner::{Candidate, Evaluated, Groups, Learner, LearnerState, Origin, Told, in_batch_order};
+use crate::{Candidate, Evaluated, Groups, Learner, LearnerState, Origin, Told, in_batch_order};
 use crate::config::ExperimentConfig;
 use protocol::{Body, CpgParams, EvaluationResult, Layout};
 use rand::{Rng, SeedableRng};
@@ -252,7 +252,7 @@ impl Learner for Nsga2 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::learner::Genotype;
+    use crate::Genotype;
     use protocol::{Fitness, Validity};
 
     #[test]

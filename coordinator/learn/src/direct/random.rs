@@ -2,7 +2,7 @@
 //! of every result. The baseline a learner must beat to have learned anything.
 
 use super::Encoding;
-use crate::learner::{Candidate, Evaluated, Learner, LearnerState, Origin, Told, in_batch_order};
+use crate::{Candidate, Evaluated, Learner, LearnerState, Origin, Told, in_batch_order};
 use crate::config::ExperimentConfig;
 use protocol::{Body, CpgParams, Layout};
 use rand::SeedableRng;

@@ -55,7 +55,7 @@ impl Speciation {
     /// Makes each species' best member (by `fitness`) its representative for the next generation.
     pub fn choose_representatives(&mut self, genomes: &[Genome], fitness: &[f64]) {
         for s in &mut self.species {
-            let best = *s.members.iter().max_by(|&&a, &&b| crate::learner::by_fitness(fitness, a, b)).expect("non-empty");
+            let best = *s.members.iter().max_by(|&&a, &&b| crate::by_fitness(fitness, a, b)).expect("non-empty");
             s.representative = genomes[best].clone();
         }
     }
@@ -74,7 +74,7 @@ mod tests {
         // The paper learner's weight mutation (σ 0.8, redraws), so weights differ too.
         let m = MutationConfig { add_node_probability: 0.5, add_connection_probability: 0.5, weight_sigma: 0.8, weight_replace_probability: 0.1, ..Default::default() };
         let c = Default::default();
-        let mut innovations = crate::learner::hyperneat::innovation::Innovations::new(crate::learner::hyperneat::genome::INITIAL_CONNECTIONS, crate::learner::hyperneat::genome::FIRST_HIDDEN);
+        let mut innovations = crate::hyperneat::innovation::Innovations::new(crate::hyperneat::genome::INITIAL_CONNECTIONS, crate::hyperneat::genome::FIRST_HIDDEN);
         let genomes: Vec<Genome> = (0..20)
             .map(|k| {
                 let mut g = Genome::initial(&mut rng, &m);

@@ -12,7 +12,7 @@ pub mod population;
 pub mod species;
 pub mod substrate;
 
-use crate::learner::{Candidate, Evaluated, Genotype, Groups, Learner, LearnerState, Told, in_batch_order};
+use crate::{Candidate, Evaluated, Genotype, Groups, Learner, LearnerState, Told, in_batch_order};
 use crate::config::ExperimentConfig;
 use self::genome::Genome;
 use self::population::Population;

@@ -126,7 +126,7 @@ impl Substrate {
 mod tests {
     use super::*;
     use crate::config::MutationConfig;
-    use crate::learner::hyperneat::genome::Genome;
+    use crate::hyperneat::genome::Genome;
     use rand::SeedableRng;
 
     #[test]
@@ -229,7 +229,7 @@ mod tests {
             // A CPPN with some structure, so that the couplings differ from pair to pair.
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed as u64);
             let mut genome = Genome::initial(&mut rng, &mutation);
-            let mut innovations = crate::learner::hyperneat::innovation::Innovations::new(crate::learner::hyperneat::genome::INITIAL_CONNECTIONS, crate::learner::hyperneat::genome::FIRST_HIDDEN);
+            let mut innovations = crate::hyperneat::innovation::Innovations::new(crate::hyperneat::genome::INITIAL_CONNECTIONS, crate::hyperneat::genome::FIRST_HIDDEN);
             for _ in 0..10 {
                 genome.mutate(&mut rng, &mut innovations, &mutation, &cppn_config);
             }

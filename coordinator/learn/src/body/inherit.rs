@@ -15,9 +15,9 @@
 //! parent's CPPNs ([`inheritance`]).
 
 use crate::config::DirectConfig;
-use crate::learner::direct::Encoding;
-use crate::learner::hyperneat::genome::Genome;
-use crate::learner::{Genotype, LearnerState};
+use crate::direct::Encoding;
+use crate::hyperneat::genome::Genome;
+use crate::{Genotype, LearnerState};
 use protocol::{Body, CpgParams, Layout};
 use rand_chacha::ChaCha8Rng;
 
@@ -58,8 +58,8 @@ pub fn map_controller(parent: &CpgParams, body: &Body, layout: &Layout, direct: 
 }
 
 /// What a child's learner starts from: controllers to evaluate first
-/// ([`crate::learner::Learner::evaluate_first`]) or CPPNs for its first generation
-/// ([`crate::learner::Learner::start_from_cppns`]).
+/// ([`crate::Learner::evaluate_first`]) or CPPNs for its first generation
+/// ([`crate::Learner::start_from_cppns`]).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Inherited {
     pub controllers: Vec<CpgParams>,
@@ -90,7 +90,7 @@ pub fn inheritance(parent: &LearnerState, best: &[(&Genotype, &CpgParams)], body
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::learner::body::Node;
+    use crate::body::Node;
     use protocol::{Geometry, ModuleKind};
     use rand::SeedableRng;
 

@@ -1,8 +1,8 @@
 //! How HyperNEAT made each genome of a generation: its own words for the seam's
-//! [`crate::learner::Origin`], stored in its population (and so in the checkpoint).
+//! [`crate::Origin`], stored in its population (and so in the checkpoint).
 
 use super::genome::Mutation;
-use crate::learner::Origin;
+use crate::Origin;
 use serde::{Deserialize, Serialize};
 
 /// How a genome was made.

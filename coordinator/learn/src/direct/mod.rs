@@ -15,7 +15,7 @@ pub mod config;
 pub mod nsga2;
 pub mod random;
 
-use crate::learner::{Candidate, Genotype, Origin};
+use crate::{Candidate, Genotype, Origin};
 use crate::config::{CouplingWeights, DirectConfig, OscillatorWeights};
 use protocol::layout::Layout;
 use protocol::{Body, Coupling, CpgParams, Oscillator};

@@ -14,12 +14,13 @@
 //! restored state continues exactly.
 
 pub mod body;
+pub mod config;
 pub mod direct;
 pub mod hyperneat;
 
 use crate::config::{ExperimentConfig, LearnerName};
-use crate::learner::hyperneat::genome::Genome;
-use crate::learner::hyperneat::population::Population;
+use crate::hyperneat::genome::Genome;
+use crate::hyperneat::population::Population;
 use protocol::{Body, CpgParams, EvaluationResult, Layout};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -251,7 +252,7 @@ mod tests {
     fn every_learner_goes_by_the_ids_not_the_order() {
         let body = protocol::robot_file::builtin("gecko7").unwrap();
         let layout = Layout::new(&body, &Default::default(), Default::default()).unwrap();
-        for &name in <LearnerName as clap::ValueEnum>::value_variants() {
+        for name in LearnerName::ALL {
             let config = ExperimentConfig { learner: name, ..ExperimentConfig::default() };
             let (mut a, mut b) = (start(&config, &body, &layout, 3), start(&config, &body, &layout, 3));
             for _ in 0..2 {

@@ -1,7 +1,7 @@
 //! The body operators as properties: 10⁵ random bodies, each mutated and crossed with the one
 //! before, are all valid and all the same when made again from the same seeds.
 
-use coordinator::learner::body::{BodyOperators, Node, Variation};
+use learn::body::{BodyOperators, Node, Variation};
 use protocol::{Geometry, Layout};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;

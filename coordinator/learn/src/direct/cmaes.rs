@@ -14,7 +14,7 @@
 //! only: negative fitness needs no shift and an invalid evaluation (−∞) ranks last.
 
 use super::Encoding;
-use crate::learner::{Candidate, Evaluated, Learner, LearnerState, Origin, Told, gaussian, in_batch_order};
+use crate::{Candidate, Evaluated, Learner, LearnerState, Origin, Told, gaussian, in_batch_order};
 use crate::config::ExperimentConfig;
 use nalgebra::{DMatrix, DVector};
 use protocol::{Body, CpgParams, Layout};
@@ -204,7 +204,7 @@ impl Learner for Cmaes {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::learner::Genotype;
+    use crate::Genotype;
     use protocol::{EvaluationResult, Fitness, Validity};
 
     fn result(fitness: f64) -> EvaluationResult {

@@ -6,7 +6,7 @@
 use super::activation::Activation;
 use crate::config::{CppnConfig, MutationConfig, SpeciesConfig};
 use super::innovation::Innovations;
-use crate::learner::gaussian;
+use crate::gaussian;
 use rand::Rng;
 use rand::seq::IndexedRandom;
 use rand_chacha::ChaCha8Rng;

@@ -18,7 +18,7 @@
 //! same however long the run. `coordinator/examples/bo_cost.rs` measures a step.
 
 use super::Encoding;
-use crate::learner::{Candidate, Evaluated, Learner, LearnerState, Origin, Told, gaussian, in_batch_order};
+use crate::{Candidate, Evaluated, Learner, LearnerState, Origin, Told, gaussian, in_batch_order};
 use crate::config::ExperimentConfig;
 use egobox_gp::correlation_models::SquaredExponentialCorr;
 use egobox_gp::mean_models::ConstantMean;
@@ -238,7 +238,7 @@ impl Learner for Bo {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::learner::Genotype;
+    use crate::Genotype;
     use protocol::{EvaluationResult, Fitness, Validity};
 
     #[test]
