@@ -21,7 +21,7 @@ fn small(seed: u64) -> RunConfig {
     experiment.evolution.population = 8;
     let mut profile = SimProfile::default();
     profile.timing.duration_seconds = 3.0;
-    RunConfig { robot: "gecko7".into(), target_deg: -20.0, seed, experiment, profile, evaluation: Default::default(), inherited: Vec::new(), inherited_cppns: Vec::new() }
+    RunConfig { robot: "gecko7".into(), target_deg: -20.0, seed, experiment, profile, evaluation: Default::default(), inherited: Default::default() }
 }
 
 fn body() -> protocol::Body {

@@ -259,9 +259,9 @@ pub fn assert_counted_once(run: &Path, generations: u32, population: u32) -> Vec
 /// A Zenoh client session of the test itself, connected to `endpoint`: a worker's client
 /// config, but giving up after 10 s instead of retrying for ever.
 pub async fn client(endpoint: &str) -> anyhow::Result<zenoh::Session> {
-    let mut c = worker::serve::client_config(&[endpoint.to_string()], None)?;
-    worker::serve::set(&mut c, "connect/timeout_ms", "10000")?;
-    worker::serve::set(&mut c, "connect/exit_on_failure", "true")?;
+    let mut c = serve::client_config(&[endpoint.to_string()], None)?;
+    serve::set(&mut c, "connect/timeout_ms", "10000")?;
+    serve::set(&mut c, "connect/exit_on_failure", "true")?;
     zenoh::open(c).await.map_err(|e| anyhow!("connecting to {endpoint}: {e}"))
 }
 

@@ -98,10 +98,10 @@ pub fn bench(body: &Body, profile: &SimProfile, evaluations: usize) -> Result<Be
     let mut worst = Diagnostics { min_up_z: 1.0, ..Default::default() };
     for seed in 1..=evaluations as u64 {
         let request = random_request(body, profile, seed)?;
-        let (t0, c0) = (Instant::now(), crate::cpu::thread_seconds());
+        let (t0, c0) = (Instant::now(), sim::cpu::thread_seconds());
         let e = evaluate_with_diagnostics(&request, false)?;
         walls.push(t0.elapsed().as_secs_f64());
-        cpus.push(match (c0, crate::cpu::thread_seconds()) {
+        cpus.push(match (c0, sim::cpu::thread_seconds()) {
             (Some(a), Some(b)) => b - a,
             _ => f64::NAN,
         });

@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 // Each learner owns its sections; they are composed here, under the keys users write.
 pub use crate::direct::config::{BoConfig, CmaesConfig, DirectConfig, Nsga2Config};
 pub use crate::hyperneat::config::{Coordinates, CppnConfig, MutationConfig, SpeciesConfig, SubstrateConfig};
+pub use crate::learners::LearnerName;
 
 /// How a generation is selected and bred (paper Table 1).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -89,55 +90,6 @@ pub struct DiagnosticsConfig {
 impl Default for DiagnosticsConfig {
     fn default() -> Self {
         DiagnosticsConfig { mover_displacement_m: 0.1 }
-    }
-}
-
-/// Which learner a run uses (`coordinator run --learner`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
-#[serde(rename_all = "lowercase")]
-pub enum LearnerName {
-    /// HyperNEAT: NEAT evolves CPPNs that are queried on the body's substrate (the paper's).
-    #[default]
-    Hyperneat,
-    /// Uniform draws from the direct encoding's box: the baseline every learner must beat.
-    Random,
-    /// CMA-ES on the direct encoding: a Gaussian search distribution adapted to the best half.
-    Cmaes,
-    /// NSGA-II on the direct encoding, with two objectives: distProjection and δ.
-    Nsga2,
-    /// Bayesian optimisation on the direct encoding: a GP surrogate, q points per batch.
-    Bo,
-}
-
-impl LearnerName {
-    /// The learner of a newborn body's infancy unless told otherwise (`coordinator evolve`):
-    /// BO, which reached HyperNEAT's 1,000-evaluation quality in 42-85 evaluations
-    /// (docs/results/learners).
-    pub const INFANCY: LearnerName = LearnerName::Bo;
-
-    /// Every learner, in the order of the enum (and of [`crate::LearnerState`]'s variants).
-    pub const ALL: [LearnerName; 5] = [LearnerName::Hyperneat, LearnerName::Random, LearnerName::Cmaes, LearnerName::Nsga2, LearnerName::Bo];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            LearnerName::Hyperneat => "hyperneat",
-            LearnerName::Random => "random",
-            LearnerName::Cmaes => "cmaes",
-            LearnerName::Nsga2 => "nsga2",
-            LearnerName::Bo => "bo",
-        }
-    }
-
-    /// The learner's name in prose and tables.
-    pub fn title(self) -> &'static str {
-        match self {
-            LearnerName::Hyperneat => "HyperNEAT",
-            LearnerName::Random => "random search",
-            LearnerName::Cmaes => "CMA-ES",
-            LearnerName::Nsga2 => "NSGA-II",
-            LearnerName::Bo => "BO",
-        }
     }
 }
 

@@ -17,11 +17,13 @@ pub mod body;
 pub mod config;
 pub mod direct;
 pub mod hyperneat;
+mod learners;
+pub mod legacy;
 
-use crate::config::{ExperimentConfig, LearnerName};
+pub use learners::{LearnerName, LearnerState, restore, start};
+
 use crate::hyperneat::genome::Genome;
-use crate::hyperneat::population::Population;
-use protocol::{Body, CpgParams, EvaluationResult, Layout};
+use protocol::{CpgParams, EvaluationResult};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -135,18 +137,10 @@ pub trait Learner: Send {
     fn take_warnings(&mut self) -> Vec<String> {
         Vec::new()
     }
-    /// Controllers to evaluate first, in the first batch: a newborn body's inheritance (its
-    /// parent's best, mapped onto this body). Called before the first `ask`; refused by a
-    /// learner that cannot take them.
-    fn evaluate_first(&mut self, controllers: &[CpgParams]) -> anyhow::Result<()> {
-        anyhow::ensure!(controllers.is_empty(), "this learner cannot start from inherited controllers");
-        Ok(())
-    }
-    /// CPPNs to start from, in the first generation: a newborn body's inheritance for
-    /// HyperNEAT (its parent's CPPNs, which work on any body). Called before the first `ask`;
-    /// refused by a learner that has no CPPNs.
-    fn start_from_cppns(&mut self, genomes: &[Genome]) -> anyhow::Result<()> {
-        anyhow::ensure!(genomes.is_empty(), "this learner cannot start from inherited CPPNs");
+    /// What a newborn body inherited from its parent's learner, taken before the first `ask`;
+    /// refused by a learner that cannot start from it (every learner takes an empty one).
+    fn inherit(&mut self, inherited: &Inherited) -> anyhow::Result<()> {
+        anyhow::ensure!(inherited.is_empty(), "this learner cannot start from an inheritance");
         Ok(())
     }
     /// Why the learner has nothing more to ask, if it has stopped (it has converged, or has
@@ -156,27 +150,36 @@ pub trait Learner: Send {
     }
 }
 
-/// A learner's whole state between batches: what the checkpoint stores. One per run, moved
-/// once per batch, so the variants' sizes do not matter.
-#[allow(clippy::large_enum_variant)]
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub enum LearnerState {
-    HyperNeat(Population),
-    Random(direct::random::RandomState),
-    Cmaes(direct::cmaes::CmaState),
-    Nsga2(direct::nsga2::Nsga2State),
-    Bo(direct::bo::BoState),
+/// What a newborn body's learner starts from, inherited from its parent's (Lamarckian
+/// inheritance, [`body::inheritance`]): for the direct encoding's learners, controllers to
+/// evaluate first, mapped onto the child's body; for HyperNEAT, CPPNs for its first generation.
+/// Opaque outside this crate: a run stores it in its config (the keys `inherited` and
+/// `inherited_cppns`, absent when empty) and hands it to its learner ([`Learner::inherit`]).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Inherited {
+    #[serde(default, rename = "inherited", skip_serializing_if = "Vec::is_empty")]
+    controllers: Vec<CpgParams>,
+    #[serde(default, rename = "inherited_cppns", skip_serializing_if = "Vec::is_empty")]
+    cppns: Vec<Genome>,
 }
 
-impl LearnerState {
-    fn name(&self) -> LearnerName {
-        match self {
-            LearnerState::HyperNeat(_) => LearnerName::Hyperneat,
-            LearnerState::Random(_) => LearnerName::Random,
-            LearnerState::Cmaes(_) => LearnerName::Cmaes,
-            LearnerState::Nsga2(_) => LearnerName::Nsga2,
-            LearnerState::Bo(_) => LearnerName::Bo,
-        }
+impl Inherited {
+    /// Nothing inherited: every run but a Lamarckian newborn's.
+    pub fn is_empty(&self) -> bool {
+        self.controllers.is_empty() && self.cppns.is_empty()
+    }
+
+    /// The controllers a direct learner evaluates first; refused if there are CPPNs (`who`
+    /// names the learner).
+    fn controllers(&self, who: &str) -> anyhow::Result<&[CpgParams]> {
+        anyhow::ensure!(self.cppns.is_empty(), "{who} cannot start from inherited CPPNs");
+        Ok(&self.controllers)
+    }
+
+    /// The CPPNs HyperNEAT starts from; refused if there are controllers.
+    fn cppns(&self) -> anyhow::Result<&[Genome]> {
+        anyhow::ensure!(self.controllers.is_empty(), "HyperNEAT cannot start from inherited controllers");
+        Ok(&self.cppns)
     }
 }
 
@@ -193,39 +196,11 @@ pub fn gaussian(rng: &mut ChaCha8Rng, sigma: f64) -> f64 {
     sigma * libm::sqrt(-2.0 * libm::log(u1)) * libm::cos(2.0 * std::f64::consts::PI * u2)
 }
 
-/// The learner `config` names, for `body`, from `seed`.
-pub fn start(config: &ExperimentConfig, body: &Body, layout: &Layout, seed: u64) -> Box<dyn Learner> {
-    match config.learner {
-        LearnerName::Hyperneat => Box::new(hyperneat::HyperNeat::new(config, body, layout, seed)),
-        LearnerName::Random => Box::new(direct::random::RandomSearch::new(config, body, layout, seed)),
-        LearnerName::Cmaes => Box::new(direct::cmaes::Cmaes::new(config, body, layout, seed)),
-        LearnerName::Nsga2 => Box::new(direct::nsga2::Nsga2::new(config, body, layout, seed)),
-        LearnerName::Bo => Box::new(direct::bo::Bo::new(config, body, layout, seed)),
-    }
-}
-
-/// The learner of a stored state; refused if the state is of another learner than `config`
-/// names.
-pub fn restore(state: LearnerState, config: &ExperimentConfig, body: &Body, layout: &Layout) -> anyhow::Result<Box<dyn Learner>> {
-    anyhow::ensure!(
-        state.name() == config.learner,
-        "the checkpoint holds the state of learner `{}`, but the config names `{}`",
-        state.name().name(),
-        config.learner.name()
-    );
-    Ok(match state {
-        LearnerState::HyperNeat(population) => Box::new(hyperneat::HyperNeat::restore(population, config, body, layout)),
-        LearnerState::Random(state) => Box::new(direct::random::RandomSearch::restore(state, config, body, layout)),
-        LearnerState::Cmaes(state) => Box::new(direct::cmaes::Cmaes::restore(state, config, body, layout)),
-        LearnerState::Nsga2(state) => Box::new(direct::nsga2::Nsga2::restore(state, config, body, layout)),
-        LearnerState::Bo(state) => Box::new(direct::bo::Bo::restore(state, config, body, layout)),
-    })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use protocol::{Fitness, Validity};
+    use crate::config::ExperimentConfig;
+    use protocol::{Fitness, Layout, Validity};
 
     fn result(fitness: f64) -> EvaluationResult {
         let f = Fitness { fitness, delta: 0.1, dist_projection: fitness, penalty: 0.0, length_tra: 1.0 };
@@ -252,7 +227,7 @@ mod tests {
     fn every_learner_goes_by_the_ids_not_the_order() {
         let body = protocol::robot_file::builtin("gecko7").unwrap();
         let layout = Layout::new(&body, &Default::default(), Default::default()).unwrap();
-        for name in LearnerName::ALL {
+        for &name in LearnerName::ALL {
             let config = ExperimentConfig { learner: name, ..ExperimentConfig::default() };
             let (mut a, mut b) = (start(&config, &body, &layout, 3), start(&config, &body, &layout, 3));
             for _ in 0..2 {

@@ -68,8 +68,7 @@ pub(super) fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
                 experiment: experiment.clone(),
                 profile: sim.clone(),
                 evaluation: EvaluationConfig { cache: !no_cache },
-                inherited: Vec::new(),
-                inherited_cppns: Vec::new(),
+                inherited: Default::default(),
             };
             PlannedRun { name, config, body: body.clone(), out: folder, resume }
         })

@@ -40,7 +40,7 @@ use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use tokio::sync::Notify;
-use worker::serve;
+
 use zenoh::Wait;
 
 /// The default share of remote results re-evaluated: about one per generation of 50.

@@ -7,7 +7,7 @@ use protocol::keys;
 use protocol::wire::{self, Job, JobId, JobResult, PROTOCOL_VERSION};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
-use worker::serve;
+
 use zenoh::query::{ConsolidationMode, QueryTarget};
 use zenoh::sample::SampleKind;
 

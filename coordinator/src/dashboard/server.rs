@@ -121,9 +121,9 @@ impl Dashboard {
                 }
             });
             runtime.shutdown_timeout(Duration::from_secs(1));
-            add_cpu(&thread_cpu, worker::cpu::thread_seconds().unwrap_or(0.0));
+            add_cpu(&thread_cpu, sim::cpu::thread_seconds().unwrap_or(0.0));
         })?;
-        let process_at_start = worker::cpu::process_seconds().unwrap_or(0.0);
+        let process_at_start = sim::cpu::process_seconds().unwrap_or(0.0);
         Ok(Dashboard { addr, url, stop: Some(stop), thread: Some(thread), cpu, process_at_start })
     }
 
@@ -147,7 +147,7 @@ impl Drop for Dashboard {
             let _ = thread.join();
         }
         // What the dashboard cost beside the work it watched (BENCHMARKS.md quotes it).
-        let process = worker::cpu::process_seconds().unwrap_or(0.0) - self.process_at_start;
+        let process = sim::cpu::process_seconds().unwrap_or(0.0) - self.process_at_start;
         let own = self.cpu_seconds();
         tracing::info!("the dashboard used {own:.3} s of CPU, {:.2}% of this process's {process:.1} s while it served", 100.0 * own / process.max(1e-9));
     }
@@ -231,9 +231,9 @@ fn json(result: anyhow::Result<serde_json::Value>) -> Response {
 async fn blocking<T: Send + 'static>(shared: &Shared, work: impl FnOnce() -> T + Send + 'static) -> Result<T, Response> {
     let cpu = shared.cpu.clone();
     let timed = move || {
-        let start = worker::cpu::thread_seconds().unwrap_or(0.0);
+        let start = sim::cpu::thread_seconds().unwrap_or(0.0);
         let out = work();
-        add_cpu(&cpu, worker::cpu::thread_seconds().unwrap_or(0.0) - start);
+        add_cpu(&cpu, sim::cpu::thread_seconds().unwrap_or(0.0) - start);
         out
     };
     tokio::task::spawn_blocking(timed).await.map_err(|e| (StatusCode::INTERNAL_SERVER_ERROR, format!("{e}\n")).into_response())

@@ -17,7 +17,8 @@
 mod files;
 
 use crate::config::{EvaluationConfig, ExperimentConfig};
-use learn::body::{BodyEvolution, Descriptors, EvolutionSettings, Inherited, Learned, Reads};
+use learn::body::{BodyEvolution, Descriptors, EvolutionSettings, Learned, Reads};
+use learn::Inherited;
 use crate::run::{RunConfig, RunOutcome};
 use crate::suite::launch::{Observer, PlannedRun, Pool, key_safe};
 use anyhow::{Context, bail};
@@ -285,8 +286,7 @@ fn plan(config: &EvolveConfig, out: &Path, e: &BodyEvolution, infancies: &[(u32,
                 experiment: experiment.clone(),
                 profile: config.profile.clone(),
                 evaluation: config.evaluation.clone(),
-                inherited: inherited.controllers,
-                inherited_cppns: inherited.cppns,
+                inherited,
             };
             // A run never started resumes as a fresh one.
             runs.push(PlannedRun { name, config: run, body: body.clone(), out: folder, resume: true });

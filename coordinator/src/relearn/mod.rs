@@ -168,8 +168,7 @@ pub fn prepare(config: &RelearnConfig, bodies: &[Body], out: &Path, resume: bool
                 experiment: config.experiment.clone(),
                 profile: config.profile.clone(),
                 evaluation: config.evaluation.clone(),
-                inherited: Vec::new(),
-                inherited_cppns: Vec::new(),
+                inherited: Default::default(),
             };
             runs.push(PlannedRun { name: run_name(&body.name, seed), config: run, body: body.clone(), out: run_folder(out, &body.name, seed), resume: true });
         }

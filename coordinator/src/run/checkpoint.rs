@@ -1,8 +1,7 @@
 //! The checkpoint: everything a run needs to continue exactly where it stopped.
 
-use learn::hyperneat::genome::Genome;
-use learn::{Genotype, LearnerState};
-use learn::hyperneat::population::legacy::{PopulationV2, PopulationV3};
+use learn::LearnerState;
+use learn::legacy::{GenotypeV3, StateV2, StateV3};
 use crate::run::cache::ResultCache;
 use crate::run::summary::GenerationSummaryV4;
 use crate::run::{Champion, GenerationSummary};
@@ -85,38 +84,38 @@ impl Checkpoint {
             return Ok(Some(old.into()));
         }
         if let Some(body) = bytes.strip_prefix(CHECKPOINT_MAGIC_V3) {
-            let old: HyperNeatCheckpoint<PopulationV3> = postcard::from_bytes(body).with_context(damaged)?;
+            let old: LearnerV3Checkpoint<StateV3> = postcard::from_bytes(body).with_context(damaged)?;
             return Ok(Some(old.into()));
         }
         if let Some(body) = bytes.strip_prefix(CHECKPOINT_MAGIC_V2) {
-            let old: HyperNeatCheckpoint<PopulationV2> = postcard::from_bytes(body).with_context(damaged)?;
-            return Ok(Some(old.map_population(PopulationV3::from).into()));
+            let old: LearnerV3Checkpoint<StateV2> = postcard::from_bytes(body).with_context(damaged)?;
+            return Ok(Some(old.map_population(StateV3::from).into()));
         }
         bail!("{} is not a dirloco checkpoint of a version this coordinator reads (2 to 5)", path.display())
     }
 }
 
-/// Versions 2 and 3 of the checkpoint, when every run was HyperNEAT's: the population in its
+/// Versions 2 and 3 of the checkpoint, when every run was HyperNEAT's: the learner's state in its
 /// form of then, and champions with a genome.
 #[derive(Deserialize)]
-struct HyperNeatCheckpoint<P> {
+struct LearnerV3Checkpoint<P> {
     done: u32,
     population: P,
     summaries: Vec<GenerationSummaryV4>,
-    champions: Vec<GenomeChampion>,
+    champions: Vec<ChampionV3>,
     evaluations: usize,
     wall_seconds: f64,
 }
 
-impl<P> HyperNeatCheckpoint<P> {
-    fn map_population<Q>(self, f: impl FnOnce(P) -> Q) -> HyperNeatCheckpoint<Q> {
+impl<P> LearnerV3Checkpoint<P> {
+    fn map_population<Q>(self, f: impl FnOnce(P) -> Q) -> LearnerV3Checkpoint<Q> {
         let population = f(self.population);
-        HyperNeatCheckpoint { done: self.done, population, summaries: self.summaries, champions: self.champions, evaluations: self.evaluations, wall_seconds: self.wall_seconds }
+        LearnerV3Checkpoint { done: self.done, population, summaries: self.summaries, champions: self.champions, evaluations: self.evaluations, wall_seconds: self.wall_seconds }
     }
 }
 
-impl From<HyperNeatCheckpoint<PopulationV3>> for Checkpoint {
-    fn from(c: HyperNeatCheckpoint<PopulationV3>) -> Checkpoint {
+impl From<LearnerV3Checkpoint<StateV3>> for Checkpoint {
+    fn from(c: LearnerV3Checkpoint<StateV3>) -> Checkpoint {
         Checkpoint {
             done: c.done,
             learner: c.population.into(),
@@ -124,7 +123,7 @@ impl From<HyperNeatCheckpoint<PopulationV3>> for Checkpoint {
             champions: c
                 .champions
                 .into_iter()
-                .map(|g| Champion { generation: g.generation, individual: g.individual, genotype: Genotype::Cppn(g.genome), controller: g.controller, result: g.result })
+                .map(|g| Champion { generation: g.generation, individual: g.individual, genotype: g.genome.into(), controller: g.controller, result: g.result })
                 .collect(),
             evaluations: c.evaluations,
             wall_seconds: c.wall_seconds,
@@ -135,10 +134,10 @@ impl From<HyperNeatCheckpoint<PopulationV3>> for Checkpoint {
 
 /// A champion of versions 2 and 3: always a genome.
 #[derive(Deserialize)]
-struct GenomeChampion {
+struct ChampionV3 {
     generation: u32,
     individual: usize,
-    genome: Genome,
+    genome: GenotypeV3,
     controller: CpgParams,
     result: EvaluationResult,
 }

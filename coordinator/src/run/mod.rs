@@ -23,8 +23,7 @@ pub use summary::{EvaluationFacts, GenerationSummary};
 
 use crate::config::{EvaluationConfig, ExperimentConfig};
 use crate::evaluator::Evaluator;
-use learn::hyperneat::genome::Genome;
-use learn::{Candidate, Evaluated, Learner, Told};
+use learn::{Candidate, Evaluated, Inherited, Learner, Told};
 use anyhow::{Context, bail};
 use protocol::{Body, CpgParams, EvaluationRequest, EvaluationResult, Layout, SimProfile, Validity};
 use serde::{Deserialize, Serialize};
@@ -48,14 +47,11 @@ pub struct RunConfig {
     /// resume takes the default.
     #[serde(default)]
     pub evaluation: EvaluationConfig,
-    /// Controllers the learner evaluates first (a newborn body's Lamarckian inheritance: its
-    /// parent's best, mapped onto this body); absent for every other run.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub inherited: Vec<CpgParams>,
-    /// CPPNs HyperNEAT's first generation starts from (a newborn body's Lamarckian
-    /// inheritance: its parent's); absent for every other run.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub inherited_cppns: Vec<Genome>,
+    /// What the learner starts from, inherited from a parent body's (Lamarckian); it keeps
+    /// the keys `inherited` and `inherited_cppns` of the runs made before the seam took one
+    /// value, and is absent for every other run.
+    #[serde(flatten)]
+    pub inherited: Inherited,
 }
 
 /// One evaluated batch: a generation, for HyperNEAT.
@@ -183,8 +179,7 @@ fn drive(
     let (learner, summaries, champions, evaluations, first, wall_before, cache) = match checkpoint {
         None => {
             let mut learner = learn::start(&config.experiment, body, &layout, config.seed);
-            learner.evaluate_first(&config.inherited).context("the inherited controllers")?;
-            learner.start_from_cppns(&config.inherited_cppns).context("the inherited CPPNs")?;
+            learner.inherit(&config.inherited).context("the inheritance")?;
             (learner, Vec::new(), Vec::new(), 0, 0, 0.0, ResultCache::default())
         }
         Some(c) => (learn::restore(c.learner, &config.experiment, body, &layout)?, c.summaries, c.champions, c.evaluations, c.done, c.wall_seconds, c.cache),
@@ -354,7 +349,7 @@ mod tests {
     #[test]
     fn a_learner_that_stops_ends_the_run_before_its_budget() {
         let body = protocol::robot_file::builtin("gecko7").unwrap();
-        let mut config = RunConfig { robot: "gecko7".into(), target_deg: 0.0, seed: 1, experiment: ExperimentConfig::default(), profile: SimProfile::default(), evaluation: Default::default(), inherited: Vec::new(), inherited_cppns: Vec::new() };
+        let mut config = RunConfig { robot: "gecko7".into(), target_deg: 0.0, seed: 1, experiment: ExperimentConfig::default(), profile: SimProfile::default(), evaluation: Default::default(), inherited: Inherited::default() };
         config.profile.timing.duration_seconds = 1.0;
         let layout = Layout::for_profile(&body, &config.profile).unwrap();
         let out = std::env::temp_dir().join(format!("dirloco-tiring-{}", std::process::id()));
@@ -378,7 +373,7 @@ mod tests {
         // An infancy's seed is a hash, any u64; TOML integers are i64, and the resume check once
         // refused half the infancies of an evolution with "u64 value was too large".
         let body = protocol::robot_file::builtin("gecko7").unwrap();
-        let mut config = RunConfig { robot: "gecko7".into(), target_deg: 0.0, seed: u64::MAX, experiment: ExperimentConfig::default(), profile: SimProfile::default(), evaluation: Default::default(), inherited: Vec::new(), inherited_cppns: Vec::new() };
+        let mut config = RunConfig { robot: "gecko7".into(), target_deg: 0.0, seed: u64::MAX, experiment: ExperimentConfig::default(), profile: SimProfile::default(), evaluation: Default::default(), inherited: Inherited::default() };
         config.experiment.learner = crate::config::LearnerName::Random;
         config.experiment.evolution.population = 3;
         config.experiment.evolution.generations = 1;
@@ -394,5 +389,27 @@ mod tests {
         let err = resume(&other, &body, &out, &mut LocalEvaluator::new(1), &mut (), &AtomicBool::new(false)).unwrap_err();
         assert!(format!("{err:#}").contains("seed: stored 18446744073709551615, now 1"), "{err:#}");
         std::fs::remove_dir_all(&out).unwrap();
+    }
+
+    /// The inheritance is one value in the run, but its keys are the ones committed configs
+    /// hold, and an unknown key is still refused beside it.
+    #[test]
+    fn the_inheritance_keeps_its_keys_and_unknown_keys_are_refused() {
+        let base = RunConfig { robot: "gecko7".into(), target_deg: 20.0, seed: 3, experiment: ExperimentConfig::default(), profile: SimProfile::default(), evaluation: Default::default(), inherited: Inherited::default() };
+        let text = toml::to_string(&base).unwrap();
+        assert!(!text.contains("inherited"), "an empty inheritance is not written");
+        assert_eq!(toml::from_str::<RunConfig>(&text).unwrap(), base);
+        let err = toml::from_str::<RunConfig>(&format!("colour = 1\n{text}")).unwrap_err().to_string();
+        assert!(err.contains("colour"), "{err}");
+        // A Lamarckian newborn's config, as evolutions before the seam wrote it.
+        let body = protocol::robot_file::builtin("gecko7").unwrap();
+        let layout = Layout::new(&body, &Default::default(), Default::default()).unwrap();
+        let controller = sim::controller::random(&body, &layout, 5);
+        let mut old = toml::Value::try_from(&base).unwrap();
+        old.as_table_mut().unwrap().insert("inherited".into(), toml::Value::try_from(vec![controller.clone()]).unwrap());
+        let read: RunConfig = toml::from_str(&toml::to_string(&old).unwrap()).unwrap();
+        assert!(!read.inherited.is_empty());
+        let again = toml::to_string(&read).unwrap();
+        assert_eq!(toml::from_str::<toml::Value>(&again).unwrap(), old, "written back with the same keys");
     }
 }

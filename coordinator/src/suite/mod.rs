@@ -174,7 +174,7 @@ impl SuiteConfig {
             experiment.learner = l;
         }
         let seed = self.suite.seeds.of(robot_name, cell.target, cell.seed);
-        RunConfig { robot: robot_name.to_string(), target_deg: cell.target, seed, experiment, profile: self.profile.clone(), evaluation: self.evaluation.clone(), inherited: Vec::new(), inherited_cppns: Vec::new() }
+        RunConfig { robot: robot_name.to_string(), target_deg: cell.target, seed, experiment, profile: self.profile.clone(), evaluation: self.evaluation.clone(), inherited: Default::default() }
     }
 
     /// Every run of the grid, in [`SuiteConfig::cells`] order, each in

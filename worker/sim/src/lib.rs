@@ -9,11 +9,14 @@
 //! * [`cpg`]: the CPG network, integrated exactly between controller updates.
 //! * [`servo`]: the velocity-servo law of a hinge.
 //! * [`controller`]: random controllers and controller files.
+//! * [`cpu`]: a thread's and the process's CPU time (what a job costs a worker, whatever
+//!   else shares its cores; what the benchmarks time).
 //! * [`oscillation`]: what a controller's CPG commands each hinge to do (`worker cpg`).
 //! * [`fingerprint`]: what this build announces of itself; `build.rs` digests every source
 //!   the simulator is built from (this crate's, the protocol's, the patched rapier's).
 pub mod controller;
 pub mod cpg;
+pub mod cpu;
 pub mod evaluate;
 pub mod fingerprint;
 pub mod oscillation;

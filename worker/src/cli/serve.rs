@@ -3,7 +3,6 @@
 use anyhow::bail;
 use clap::Args;
 use std::path::PathBuf;
-use crate::serve;
 
 // `worker serve`: see its help.
 #[derive(Args)]

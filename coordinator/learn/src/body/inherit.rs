@@ -16,8 +16,7 @@
 
 use crate::config::DirectConfig;
 use crate::direct::Encoding;
-use crate::hyperneat::genome::Genome;
-use crate::{Genotype, LearnerState};
+use crate::{Genotype, Inherited, LearnerState};
 use protocol::{Body, CpgParams, Layout};
 use rand_chacha::ChaCha8Rng;
 
@@ -55,15 +54,6 @@ pub fn map_controller(parent: &CpgParams, body: &Body, layout: &Layout, direct: 
         }
     }
     (child, carried)
-}
-
-/// What a child's learner starts from: controllers to evaluate first
-/// ([`crate::Learner::evaluate_first`]) or CPPNs for its first generation
-/// ([`crate::Learner::start_from_cppns`]).
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct Inherited {
-    pub controllers: Vec<CpgParams>,
-    pub cppns: Vec<Genome>,
 }
 
 /// What a child with `body` inherits from its parent's learner, as it was at the end of the

@@ -17,7 +17,7 @@ mod tree;
 pub use descriptors::Descriptors;
 pub use evolution::{BodyEvolution, BodyRecord, EvolutionSettings, Learned};
 pub use infancy::{Aggregate, Infancy, Reads, by_name, quantile};
-pub use inherit::{Carried, Inherited, inheritance, map_controller};
+pub use inherit::{Carried, inheritance, map_controller};
 pub use operators::{BodyOperators, CannotVary, Variation};
 pub use selection::Selection;
 pub use tree::{BodyLimits, LayoutKey, Node, Path, Unfit};

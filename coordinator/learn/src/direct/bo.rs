@@ -18,14 +18,14 @@
 //! same however long the run. `coordinator/examples/bo_cost.rs` measures a step.
 
 use super::Encoding;
-use crate::{Candidate, Evaluated, Learner, LearnerState, Origin, Told, gaussian, in_batch_order};
+use crate::{Candidate, Evaluated, Inherited, Learner, LearnerState, Origin, Told, gaussian, in_batch_order};
 use crate::config::ExperimentConfig;
 use egobox_gp::correlation_models::SquaredExponentialCorr;
 use egobox_gp::mean_models::ConstantMean;
 use egobox_gp::{GaussianProcess, ThetaTuning};
 use linfa::prelude::{Dataset, Fit};
 use ndarray::{Array1, Array2};
-use protocol::{Body, CpgParams, Layout};
+use protocol::{Body, Layout};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -225,8 +225,8 @@ impl Learner for Bo {
         LearnerState::Bo(self.state.clone())
     }
 
-    fn evaluate_first(&mut self, controllers: &[CpgParams]) -> anyhow::Result<()> {
-        self.first = self.encoding.first_points(controllers, self.batch, "Bayesian optimisation")?;
+    fn inherit(&mut self, inherited: &Inherited) -> anyhow::Result<()> {
+        self.first = self.encoding.first_points(inherited.controllers("Bayesian optimisation")?, self.batch, "Bayesian optimisation")?;
         Ok(())
     }
 

@@ -14,10 +14,10 @@
 //! only: negative fitness needs no shift and an invalid evaluation (−∞) ranks last.
 
 use super::Encoding;
-use crate::{Candidate, Evaluated, Learner, LearnerState, Origin, Told, gaussian, in_batch_order};
+use crate::{Candidate, Evaluated, Inherited, Learner, LearnerState, Origin, Told, gaussian, in_batch_order};
 use crate::config::ExperimentConfig;
 use nalgebra::{DMatrix, DVector};
-use protocol::{Body, CpgParams, Layout};
+use protocol::{Body, Layout};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -195,8 +195,8 @@ impl Learner for Cmaes {
         LearnerState::Cmaes(self.state.clone())
     }
 
-    fn evaluate_first(&mut self, controllers: &[CpgParams]) -> anyhow::Result<()> {
-        self.first = self.encoding.first_points(controllers, self.constants.lambda, "CMA-ES")?;
+    fn inherit(&mut self, inherited: &Inherited) -> anyhow::Result<()> {
+        self.first = self.encoding.first_points(inherited.controllers("CMA-ES")?, self.constants.lambda, "CMA-ES")?;
         Ok(())
     }
 }

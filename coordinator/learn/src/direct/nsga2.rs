@@ -10,9 +10,9 @@
 //! draws. An invalid evaluation is dominated by every valid one.
 
 use super::Encoding;
-use crate::{Candidate, Evaluated, Groups, Learner, LearnerState, Origin, Told, in_batch_order};
+use crate::{Candidate, Evaluated, Groups, Inherited, Learner, LearnerState, Origin, Told, in_batch_order};
 use crate::config::ExperimentConfig;
-use protocol::{Body, CpgParams, EvaluationResult, Layout};
+use protocol::{Body, EvaluationResult, Layout};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -243,8 +243,8 @@ impl Learner for Nsga2 {
         LearnerState::Nsga2(self.state.clone())
     }
 
-    fn evaluate_first(&mut self, controllers: &[CpgParams]) -> anyhow::Result<()> {
-        self.first = self.encoding.first_points(controllers, self.population, "NSGA-II")?;
+    fn inherit(&mut self, inherited: &Inherited) -> anyhow::Result<()> {
+        self.first = self.encoding.first_points(inherited.controllers("NSGA-II")?, self.population, "NSGA-II")?;
         Ok(())
     }
 }

@@ -2,9 +2,9 @@
 //! of every result. The baseline a learner must beat to have learned anything.
 
 use super::Encoding;
-use crate::{Candidate, Evaluated, Learner, LearnerState, Origin, Told, in_batch_order};
+use crate::{Candidate, Evaluated, Inherited, Learner, LearnerState, Origin, Told, in_batch_order};
 use crate::config::ExperimentConfig;
-use protocol::{Body, CpgParams, Layout};
+use protocol::{Body, Layout};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -59,8 +59,8 @@ impl Learner for RandomSearch {
         LearnerState::Random(self.state.clone())
     }
 
-    fn evaluate_first(&mut self, controllers: &[CpgParams]) -> anyhow::Result<()> {
-        self.first = self.encoding.first_points(controllers, self.batch, "random search")?;
+    fn inherit(&mut self, inherited: &Inherited) -> anyhow::Result<()> {
+        self.first = self.encoding.first_points(inherited.controllers("random search")?, self.batch, "random search")?;
         Ok(())
     }
 }

@@ -12,9 +12,8 @@ pub mod population;
 pub mod species;
 pub mod substrate;
 
-use crate::{Candidate, Evaluated, Genotype, Groups, Learner, LearnerState, Told, in_batch_order};
+use crate::{Candidate, Evaluated, Genotype, Groups, Inherited, Learner, LearnerState, Told, in_batch_order};
 use crate::config::ExperimentConfig;
-use self::genome::Genome;
 use self::population::Population;
 use self::substrate::Substrate;
 use protocol::{Body, Layout};
@@ -59,8 +58,8 @@ impl Learner for HyperNeat {
         LearnerState::HyperNeat(self.population.clone())
     }
 
-    fn start_from_cppns(&mut self, genomes: &[Genome]) -> anyhow::Result<()> {
-        self.population.inherit(genomes).map_err(anyhow::Error::msg)?;
+    fn inherit(&mut self, inherited: &Inherited) -> anyhow::Result<()> {
+        self.population.inherit(inherited.cppns()?).map_err(anyhow::Error::msg)?;
         Ok(())
     }
 }

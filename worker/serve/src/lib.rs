@@ -1,4 +1,5 @@
-//! `worker serve`: a stateless evaluation server on Zenoh.
+//! The evaluation server on Zenoh, as a library with no command line: `worker serve` runs it,
+//! and so do the coordinator's local worker slots. Stateless: each job is one simulation.
 //!
 //! The worker declares its job queryable and then its liveliness token (in that order, so
 //! that a coordinator that sees the token can reach the queryable; ZENOH.md §1.5). Each query
@@ -296,14 +297,14 @@ enum Refusal {
 /// Runs one job and times it.
 fn run_job(job: Job, simulator: &Simulator, worker_id: &str) -> JobResult {
     let wall = Instant::now();
-    let cpu = crate::cpu::thread_seconds().unwrap_or(f64::NAN);
+    let cpu = sim::cpu::thread_seconds().unwrap_or(f64::NAN);
     let result = simulator(&job.request);
     JobResult {
         id: job.id,
         result,
         worker: worker_id.to_string(),
         wall_seconds: wall.elapsed().as_secs_f64(),
-        cpu_seconds: crate::cpu::thread_seconds().unwrap_or(f64::NAN) - cpu,
+        cpu_seconds: sim::cpu::thread_seconds().unwrap_or(f64::NAN) - cpu,
     }
 }
 
