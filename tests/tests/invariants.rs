@@ -33,6 +33,22 @@ fn sources(dir: &str) -> Vec<(PathBuf, String)> {
         .collect()
 }
 
+/// A line as the checks read it: a grouped import is spelled out, so that `use std::{fs, io}`
+/// holds `std::fs` and `std::io` (and `use rand::{rng, Rng}` holds `rand::rng`).
+fn spelled_out(line: &str) -> String {
+    let Some((head, rest)) = line.split_once("::{") else { return line.to_string() };
+    let root = head.trim_start_matches("pub ").trim_start_matches("use ").trim();
+    let inside = rest.split('}').next().unwrap_or_default();
+    let mut out = line.to_string();
+    for name in inside.split(',') {
+        let name = name.trim().split_whitespace().next().unwrap_or_default();
+        if !name.is_empty() {
+            out.push_str(&format!(" {root}::{name}"));
+        }
+    }
+    out
+}
+
 /// Every line of `files` (outside comments) that holds one of `words`, as `file:line: text`.
 fn offending(files: &[(PathBuf, String)], words: &[&str]) -> Vec<String> {
     let mut found = Vec::new();
@@ -42,6 +58,7 @@ fn offending(files: &[(PathBuf, String)], words: &[&str]) -> Vec<String> {
             if text.starts_with("//") {
                 continue;
             }
+            let text = spelled_out(text);
             if let Some(w) = words.iter().find(|w| text.contains(*w)) {
                 found.push(format!("{}:{}: `{w}` in {}", path.strip_prefix(root()).unwrap_or(path).display(), n + 1, text));
             }
@@ -77,7 +94,8 @@ fn the_learners_do_no_io_and_read_no_clock() {
     let files = sources("coordinator/learn/src");
     let io = [
         "std::fs", "std::io", "std::net", "std::env", "File::", "println!", "eprintln!", "print!(", "eprint!(", "dbg!", "tracing::", "zenoh", "tokio", "Instant", "SystemTime",
-        "thread_rng", "OsRng", "from_entropy",
+        // rand 0.8's and 0.9's ways to an unseeded generator.
+        "thread_rng", "OsRng", "from_entropy", "from_os_rng", "rand::rng", "rand::random", "getrandom",
     ];
     let found = offending(&files, &io);
     assert!(found.is_empty(), "IO, a clock or unseeded randomness in the learning code:\n{}", found.join("\n"));
@@ -103,11 +121,113 @@ fn the_dashboard_writes_nothing() {
     assert!(found.is_empty(), "the dashboard writes:\n{}", found.join("\n"));
 }
 
+/// Zenoh is spoken only where the cluster is: the server library, the worker's `serve`
+/// command, and the coordinator's `cluster/`.
+#[test]
+fn zenoh_only_in_the_server_and_the_cluster() {
+    let mut files = sources("coordinator/src");
+    files.retain(|(p, _)| !p.starts_with(root().join("coordinator/src/cluster")));
+    files.extend(sources("coordinator/learn/src"));
+    files.extend(sources("protocol/src"));
+    files.extend(sources("worker/sim/src"));
+    let mut worker = sources("worker/src");
+    worker.retain(|(p, _)| !p.ends_with("worker/src/cli/serve.rs"));
+    files.extend(worker);
+    let found = offending(&files, &["zenoh::", "use zenoh"]);
+    assert!(found.is_empty(), "Zenoh outside worker/serve, worker serve and coordinator/src/cluster:\n{}", found.join("\n"));
+}
+
+/// The workspace's packages and the packages each depends on (normal and build dependencies;
+/// dev-dependencies are the tests'), from `cargo metadata`.
+fn dependencies() -> Vec<(String, Vec<String>)> {
+    let output = std::process::Command::new(env!("CARGO"))
+        .args(["metadata", "--format-version", "1", "--no-deps", "--offline"])
+        .current_dir(root())
+        .output()
+        .expect("cargo metadata runs");
+    assert!(output.status.success(), "cargo metadata: {}", String::from_utf8_lossy(&output.stderr));
+    let metadata: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    metadata["packages"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| {
+            let deps = p["dependencies"].as_array().unwrap().iter().filter(|d| d["kind"] != "dev").map(|d| d["name"].as_str().unwrap().to_string()).collect();
+            (p["name"].as_str().unwrap().to_string(), deps)
+        })
+        .collect()
+}
+
+/// What each crate may depend on, by the job it has: the workspace crates it may use, and the
+/// outside crates its job forbids.
+type Rule = (&'static str, &'static [&'static str], &'static [&'static str]);
+
+fn crate_rules() -> Vec<Rule> {
+    vec![
+        ("dirloco-protocol", &[], &["zenoh", "tokio", "rapier3d", "axum", "plotters", "clap"]),
+        ("dirloco-sim", &["dirloco-protocol"], &["zenoh", "tokio", "axum", "plotters", "clap"]),
+        ("dirloco-serve", &["dirloco-protocol", "dirloco-sim"], &["clap", "axum", "plotters"]),
+        (
+            "dirloco-learn",
+            &["dirloco-protocol"],
+            &["zenoh", "tokio", "axum", "plotters", "rapier3d", "tracing", "tracing-subscriber", "indicatif", "csv", "flate2", "ctrlc", "toml", "serde_json", "postcard"],
+        ),
+        ("dirloco-worker", &["dirloco-protocol", "dirloco-sim", "dirloco-serve"], &["axum", "plotters"]),
+        ("dirloco-coordinator", &["dirloco-protocol", "dirloco-sim", "dirloco-serve", "dirloco-learn"], &[]),
+        ("dirloco-tests", &["dirloco-protocol", "dirloco-sim", "dirloco-serve"], &[]),
+    ]
+}
+
+/// Which crate breaks a rule of [`crate_rules`], as one line each.
+fn broken_rules(packages: &[(String, Vec<String>)]) -> Vec<String> {
+    let rules = crate_rules();
+    let mut broken = Vec::new();
+    for (name, deps) in packages {
+        let Some((_, allowed, forbidden)) = rules.iter().find(|(n, _, _)| n == name) else {
+            broken.push(format!("{name}: a workspace crate without a rule in crate_rules"));
+            continue;
+        };
+        for dep in deps {
+            if dep.starts_with("dirloco-") && !allowed.contains(&dep.as_str()) {
+                broken.push(format!("{name} depends on {dep}, which it may not"));
+            }
+            if forbidden.contains(&dep.as_str()) {
+                broken.push(format!("{name} depends on {dep}, which its job forbids"));
+            }
+        }
+    }
+    broken
+}
+
+/// ARCHITECTURE.md's crate graph: each crate depends only on the crates below it, learning
+/// on no IO crate, the simulator and the server on no learning, the coordinator not on the
+/// worker binary's crate.
+#[test]
+fn each_crate_depends_only_on_what_its_job_needs() {
+    let packages = dependencies();
+    assert!(packages.len() >= 7, "{packages:?}");
+    let broken = broken_rules(&packages);
+    assert!(broken.is_empty(), "crate dependencies against ARCHITECTURE.md:\n{}", broken.join("\n"));
+}
+
 /// The checks can fail: each finds what it looks for in a file made to break it.
 #[test]
 fn the_checks_find_what_they_look_for() {
-    let planted = vec![(PathBuf::from("planted.rs"), "use rapier3d::na;\n// println! in a comment\nfn f() { println!(\"x\"); }\nmatch l { LearnerName::Bo => 1 }\n".to_string())];
+    let planted = vec![(
+        PathBuf::from("planted.rs"),
+        "use rapier3d::na;\n// println! in a comment\nfn f() { println!(\"x\"); }\nmatch l { LearnerName::Bo => 1 }\nuse std::{collections::HashMap, fs};\nuse rand::{Rng, rng};\nlet z = zenoh::open(c);\n".to_string(),
+    )];
     assert_eq!(offending(&planted, &["use rapier3d"]).len(), 1);
     assert_eq!(offending(&planted, &["println!"]).len(), 1, "comments are skipped, code is not");
     assert_eq!(offending(&planted, &["LearnerName::Bo"]).len(), 1);
+    assert_eq!(offending(&planted, &["std::fs"]).len(), 1, "a grouped import is spelled out");
+    assert_eq!(offending(&planted, &["rand::rng"]).len(), 1, "rand 0.9's unseeded generator");
+    assert_eq!(offending(&planted, &["zenoh::"]).len(), 1);
+    let bad = vec![
+        ("dirloco-learn".to_string(), vec!["dirloco-protocol".to_string(), "zenoh".to_string()]),
+        ("dirloco-coordinator".to_string(), vec!["dirloco-worker".to_string()]),
+        ("dirloco-new".to_string(), vec![]),
+    ];
+    let broken = broken_rules(&bad);
+    assert_eq!(broken.len(), 3, "{broken:?}");
 }

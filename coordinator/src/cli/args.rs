@@ -5,7 +5,7 @@ use anyhow::{Context, bail};
 use clap::Args;
 use crate::cluster::ClusterOptions;
 use crate::config::ExperimentConfig;
-use crate::suite::launch::{self, Backend};
+use crate::run::pool::{self, Backend};
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -109,7 +109,7 @@ pub(super) struct DashboardArgs {
 
 impl DashboardArgs {
     /// Starts the dashboard on `out` if asked, with the pool's live cluster.
-    pub(super) fn start(&self, out: &std::path::Path, pool: &crate::suite::launch::Pool) -> anyhow::Result<Option<crate::dashboard::Dashboard>> {
+    pub(super) fn start(&self, out: &std::path::Path, pool: &crate::run::pool::Pool) -> anyhow::Result<Option<crate::dashboard::Dashboard>> {
         let Some(bind) = self.dashboard else { return Ok(None) };
         let options = crate::dashboard::DashboardOptions::new(bind, self.dashboard_token_file.as_deref())?;
         std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
@@ -178,7 +178,7 @@ impl ClusterArgs {
         }
         Ok(Backend::Cluster(ClusterOptions {
             cluster: self.cluster.clone(),
-            experiment: launch::key_safe(experiment),
+            experiment: pool::key_safe(experiment),
             listen: self.listen.clone(),
             zenoh_config: self.zenoh_config.clone(),
             local_workers,

@@ -4,8 +4,8 @@ use super::args::DashboardArgs;
 use anyhow::Context;
 use crate::cluster::ClusterStatus;
 use crate::config::ExperimentConfig;
-use crate::run::{GenerationSummary, Progress};
-use crate::suite::launch::{self, Backend, Observer, PlannedRun};
+use crate::run::{GenerationSummary, Progress, RunOutcome};
+use crate::run::pool::{self, Backend, Observer, PlannedRun};
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use std::process::ExitCode;
 use std::sync::Arc;
@@ -97,6 +97,10 @@ impl Observer for Bars {
         Box::new(RunBar { run: self.runs[index].clone(), total: self.total.clone() })
     }
 
+    fn finished(&self, run: &PlannedRun, outcome: &RunOutcome) -> anyhow::Result<()> {
+        crate::report::draw_run(run, outcome)
+    }
+
     fn cluster(&self, s: &ClusterStatus) {
         let waiting = if s.workers == 0 { "  (waiting for workers)" } else { "" };
         let checked = match (s.verified, s.mismatches) {
@@ -160,7 +164,7 @@ pub(super) fn launch_runs(runs: &[PlannedRun], backend: &Backend, experiment: &E
         experiment.evolution.population,
         out.display()
     );
-    let pool = launch::Pool::start(backend)?;
+    let pool = pool::Pool::start(backend)?;
     let page = dashboard.start(out, &pool)?;
     let bars = Bars::new(runs, generations);
     let outcomes = pool.run_all(runs, &bars, &stop);

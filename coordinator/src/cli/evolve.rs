@@ -6,8 +6,8 @@ use crate::cluster::ClusterStatus;
 use crate::config::{EvaluationConfig, LearnerName};
 use crate::evolve::{EvolveConfig, EvolveObserver, GenerationRow, Inheritance};
 use learn::body::{Aggregate, EvolutionSettings, Reads, Selection, by_name};
-use crate::run::{GenerationSummary, Progress};
-use crate::suite::launch::{Observer, Pool};
+use crate::run::{GenerationSummary, Progress, RunOutcome};
+use crate::run::pool::{Observer, PlannedRun, Pool};
 use anyhow::{Context, bail};
 use clap::Args;
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
@@ -292,12 +292,21 @@ impl Observer for EvolveBars {
         Box::new(BatchTick(self.batches.clone()))
     }
 
+    fn finished(&self, run: &PlannedRun, outcome: &RunOutcome) -> anyhow::Result<()> {
+        crate::report::draw_run(run, outcome)
+    }
+
     fn cluster(&self, s: &ClusterStatus) {
         self.cluster.set_message(format!("workers {} ({} slots)  busy {}  queued {}  {:.1} evaluations/s  done {}", s.workers, s.slots, s.busy, s.queued, s.per_second, s.completed));
     }
 }
 
 impl EvolveObserver for EvolveBars {
+    fn best(&self, best: &std::path::Path, infancy_best: &std::path::Path) -> anyhow::Result<()> {
+        crate::report::viewer::write(infancy_best, Some(&best.join("viewer.html"))).with_context(|| format!("the replay page of {}", infancy_best.display()))?;
+        Ok(())
+    }
+
     fn learning(&self, generation: u32, newborns: usize) {
         self.generations.set_position(generation as u64);
         self.batches.set_message(format!("generation {generation}: {newborns} newborns learning"));

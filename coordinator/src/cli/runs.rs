@@ -7,7 +7,7 @@ use clap::Args;
 use crate::config::EvaluationConfig;
 use crate::run::RunConfig;
 use crate::suite::SuiteConfig;
-use crate::suite::launch::{self, PlannedRun};
+use crate::run::pool::{self, PlannedRun};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -59,7 +59,7 @@ pub(super) fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
     let runs: Vec<PlannedRun> = target
         .iter()
         .map(|&t| {
-            let name = launch::run_name(&body.name, t, seed);
+            let name = pool::run_name(&body.name, t, seed);
             let folder = out.join(&name);
             let config = RunConfig {
                 robot: body.name.clone(),

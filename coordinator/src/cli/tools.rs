@@ -4,7 +4,7 @@
 use super::args::{ClusterArgs, sim_profile};
 use anyhow::{Context, bail};
 use clap::Args;
-use crate::suite::launch::Backend;
+use crate::run::pool::Backend;
 use std::path::PathBuf;
 use std::process::ExitCode;
 

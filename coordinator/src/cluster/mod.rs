@@ -40,8 +40,11 @@ use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use tokio::sync::Notify;
-
 use zenoh::Wait;
+
+/// The live cluster as JSON, for a dashboard inside a running coordinator: called once a
+/// second while a page listens (the dashboard shows it; the cluster only offers it).
+pub type Live = Arc<dyn Fn() -> serde_json::Value + Send + Sync>;
 
 /// The default share of remote results re-evaluated: about one per generation of 50.
 pub const DEFAULT_VERIFY_SHARE: f64 = 0.02;
@@ -282,7 +285,7 @@ impl Cluster {
 
     /// The cluster's status as JSON, callable from another thread for as long as it is
     /// kept (the dashboard's live view).
-    pub fn live(&self) -> crate::dashboard::Live {
+    pub fn live(&self) -> Live {
         let shared = self.shared.clone();
         Arc::new(move || {
             let mut v = serde_json::to_value(status_of(&shared)).unwrap_or_default();

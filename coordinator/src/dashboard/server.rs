@@ -27,9 +27,7 @@ pub const TOKEN_VARIABLE: &str = "DIRLOCO_DASHBOARD_TOKEN";
 /// shows within this and one fetch.
 const POLL: Duration = Duration::from_millis(400);
 
-/// The live cluster, for a dashboard inside a running coordinator: called once a second
-/// while a page listens.
-pub type Live = Arc<dyn Fn() -> serde_json::Value + Send + Sync>;
+pub use crate::cluster::Live;
 
 /// Where the dashboard listens and the token it asks for.
 #[derive(Clone, Debug)]

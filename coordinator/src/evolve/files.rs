@@ -218,16 +218,13 @@ impl Csvs {
     }
 }
 
-/// `best/`: the best body as a robot file (`body.json`), and the replay page of its best
-/// gait on the first target (`viewer.html`, from its infancy run).
-pub(super) fn write_best(out: &Path, config: &EvolveConfig, e: &BodyEvolution, id: u32) -> anyhow::Result<()> {
+/// `best/`: the best body as a robot file (`body.json`); the folder of its infancy's champion
+/// on the first target, if it has one (the replay page is drawn from it).
+pub(super) fn write_best(out: &Path, config: &EvolveConfig, e: &BodyEvolution, id: u32) -> anyhow::Result<Option<std::path::PathBuf>> {
     let dir = out.join("best");
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     let body = e.body(id).tree.to_body(&format!("b{id:05}"));
     write(&dir.join("body.json"), &protocol::robot_file::to_json(&body))?;
     let (_, run) = infancy_folder(out, id, config.targets[0]);
-    if run.join("best/controller.json").is_file() {
-        crate::report::viewer::write(&run.join("best"), Some(&dir.join("viewer.html"))).with_context(|| format!("the replay page of {}", run.display()))?;
-    }
-    Ok(())
+    Ok(run.join("best/controller.json").is_file().then(|| run.join("best")))
 }

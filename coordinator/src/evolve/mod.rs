@@ -20,7 +20,7 @@ use crate::config::{EvaluationConfig, ExperimentConfig};
 use learn::body::{BodyEvolution, Descriptors, EvolutionSettings, Learned, Reads};
 use learn::Inherited;
 use crate::run::{RunConfig, RunOutcome};
-use crate::suite::launch::{Observer, PlannedRun, Pool, key_safe};
+use crate::run::pool::{Observer, PlannedRun, Pool, key_safe};
 use anyhow::{Context, bail};
 use protocol::SimProfile;
 use serde::{Deserialize, Serialize};
@@ -146,6 +146,12 @@ pub trait EvolveObserver: Observer {
     fn learning(&self, _generation: u32, _newborns: usize) {}
     /// A generation has ended.
     fn generation(&self, _row: &files::GenerationRow) {}
+    /// The evolution has ended and its best body is in `best` (`best/body.json`); its
+    /// infancy's champion on the first target is in `infancy_best` (what the command line
+    /// makes the replay page `best/viewer.html` of).
+    fn best(&self, _best: &Path, _infancy_best: &Path) -> anyhow::Result<()> {
+        Ok(())
+    }
 }
 
 pub use files::{GenerationRow, read_config};
@@ -236,7 +242,9 @@ pub fn evolve(config: &EvolveConfig, out: &Path, pool: &Pool, observer: &dyn Evo
         at.write(out)?;
     }
     if let Some((id, _)) = best(&at.state) {
-        files::write_best(out, config, &at.state, id)?;
+        if let Some(infancy_best) = files::write_best(out, config, &at.state, id)? {
+            observer.best(&out.join("best"), &infancy_best)?;
+        }
     }
     Ok(EvolveOutcome { generations: at.state.generation + 1, best: best(&at.state), evaluations: at.evaluations, interrupted: false })
 }

@@ -11,7 +11,7 @@
 use crate::config::{EvaluationConfig, ExperimentConfig};
 use learn::body::{BodyOperators, LayoutKey};
 use crate::run::RunConfig;
-use crate::suite::launch::{PlannedRun, key_safe};
+use crate::run::pool::{PlannedRun, key_safe};
 use anyhow::{Context, bail};
 use protocol::{Body, SimProfile};
 use serde::{Deserialize, Serialize};

@@ -47,6 +47,15 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+/// What is drawn in a run's folder when it ends (the command line's observers call it): its
+/// figures, and the Pareto front of its evaluations in (distProjection, δ), the objectives
+/// NSGA-II searches and a view of any run's trade-off.
+pub fn draw_run(run: &crate::run::PlannedRun, outcome: &crate::run::RunOutcome) -> anyhow::Result<()> {
+    plots::draw_all(&run.out, &outcome.summaries, &outcome.champions, &run.config).with_context(|| format!("the figures of run {}", run.name))?;
+    run_front(&run.out, &run.out, "front", &run.name).with_context(|| format!("the Pareto front of run {}", run.name))?;
+    Ok(())
+}
+
 /// The Pareto front of a run's evaluations in (distProjection, δ): `NAME.csv` and the figure
 /// `NAME.png`/`.svg` (all evaluations and the front) in `out`; its hypervolume and the best
 /// Eq. 5 fitness of a front member. None if the run has no `evaluations.csv` (nor `.gz`).
@@ -264,7 +273,7 @@ fn robot_section(dir: &Path, out: &Path, robot: &str, runs: &[RunState], learner
         let mut champions: Vec<&Champion> = group.iter().filter_map(|r| r.checkpoint.as_ref()).flat_map(|c| c.champions.iter()).collect();
         champions.sort_by(|a, b| b.fitness().total_cmp(&a.fitness()));
         let best3: Vec<Champion> = champions.iter().take(3).map(|c| (*c).clone()).collect();
-        let fig5 = format!("fig5_{}", crate::suite::launch::key_safe(&format!("{robot}_t{target}")));
+        let fig5 = format!("fig5_{}", crate::run::pool::key_safe(&format!("{robot}_t{target}")));
         let with_data = group.iter().filter(|r| r.checkpoint.is_some()).count();
         plots::trajectories_figure(out, &fig5, &best3, target, &format!("{robot}, target {target:+}°: best 3 of {with_data} run(s)"))?;
         let _ = writeln!(acc.html, "<img src=\"{fig5}.png\" alt=\"Fig. 5, {robot} {target:+}\" width=\"360\">");
@@ -284,7 +293,7 @@ fn robot_section(dir: &Path, out: &Path, robot: &str, runs: &[RunState], learner
         for (&key, group) in &by_target {
             let target = group[0].target_deg;
             let cells: Vec<&Vec<&RunState>> = by_cell.iter().filter(|((k, _), _)| *k == key).map(|(_, g)| g).collect();
-            let name = format!("learners_{}", crate::suite::launch::key_safe(&format!("{robot}_t{target}")));
+            let name = format!("learners_{}", crate::run::pool::key_safe(&format!("{robot}_t{target}")));
             let lines: Vec<plots::CurveLine> = cells.iter().map(|g| curve_line(g)).collect();
             plots::best_so_far_figure(out, &name, &lines, &format!("{robot}, target {target:+}°: best fitness so far, mean and range over repeats"))?;
             let _ = writeln!(acc.html_learners, "<img src=\"{name}.png\" alt=\"learners, {robot} {target:+}\" width=\"540\">");

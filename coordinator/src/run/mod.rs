@@ -12,6 +12,7 @@
 mod best;
 mod cache;
 mod checkpoint;
+pub mod pool;
 pub(crate) mod files;
 mod sources;
 mod summary;
@@ -19,6 +20,7 @@ mod summary;
 pub use best::{Champion, Replay, StoredBest, planar, replay};
 pub use cache::{Known, ResultCache};
 pub use checkpoint::{CHECKPOINT, Checkpoint};
+pub use pool::{Backend, Observer, PlannedRun, Pool, Quiet, key_safe, run_name};
 pub use summary::{EvaluationFacts, GenerationSummary};
 
 use crate::config::{EvaluationConfig, ExperimentConfig};

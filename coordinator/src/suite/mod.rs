@@ -1,11 +1,9 @@
 //! A suite: the grid of robots × targets × repeats (seeds) of the paper's experiment, every
 //! run in its own folder under the suite's, all learning at once over one worker pool.
 
-pub mod launch;
 
 use crate::config::{EvaluationConfig, ExperimentConfig, LearnerName};
-use launch::PlannedRun;
-use crate::run::RunConfig;
+use crate::run::{PlannedRun, RunConfig};
 use anyhow::{Context, bail};
 use protocol::SimProfile;
 use serde::{Deserialize, Serialize};
@@ -48,7 +46,7 @@ pub struct Cell<'a> {
 impl Cell<'_> {
     /// The run's name (and folder), for the robot's name.
     pub fn name(&self, robot_name: &str) -> String {
-        let name = launch::run_name(robot_name, self.target, self.seed);
+        let name = crate::run::run_name(robot_name, self.target, self.seed);
         match self.learner {
             Some(l) => format!("{name}_{}", l.name()),
             None => name,

@@ -1,5 +1,6 @@
 //! Several learning runs at once over one pool of evaluators: what `coordinator run` does with
-//! `--target -40,-20,0,20,40`, and what a suite builds on.
+//! `--target -40,-20,0,20,40`, and what a suite, a relearning and each generation of a body
+//! evolution build on.
 //!
 //! Each run learns on its own thread and blocks while its generation is evaluated; the runs'
 //! jobs share the cluster round-robin, so the pool stays busy while any run has work.
@@ -53,6 +54,12 @@ pub trait Observer: Sync {
     fn run(&self, index: usize) -> Box<dyn Progress + '_>;
     /// The cluster's state, about twice a second while runs are going.
     fn cluster(&self, _status: &ClusterStatus) {}
+    /// A run has ended (or stopped) with `outcome`, on its thread: what the command line draws
+    /// from its folder (`report::draw_run`) is done here, so the runs below the report know
+    /// nothing of figures. An error fails that run.
+    fn finished(&self, _run: &PlannedRun, _outcome: &RunOutcome) -> anyhow::Result<()> {
+        Ok(())
+    }
 }
 
 /// No display.
@@ -138,11 +145,8 @@ impl Pool {
                         };
                         let go = if run.resume { crate::run::resume } else { crate::run::run };
                         let outcome = go(&run.config, &run.body, &run.out, evaluator.as_mut(), progress.as_mut(), stop).with_context(|| format!("run {}", run.name))?;
-                        // The run writes data; its figures are drawn from that data, here.
-                        crate::report::plots::draw_all(&run.out, &outcome.summaries, &outcome.champions, &run.config).with_context(|| format!("the figures of run {}", run.name))?;
-                        // Every learner's evaluations have a front in (distProjection, δ): the
-                        // objectives NSGA-II searches, and a view of any run's trade-off.
-                        crate::report::run_front(&run.out, &run.out, "front", &run.name).with_context(|| format!("the Pareto front of run {}", run.name))?;
+                        // The run writes data; what is drawn from it (figures) is the observer's.
+                        observer.finished(run, &outcome)?;
                         Ok(outcome)
                     })
                 })
@@ -156,7 +160,7 @@ impl Pool {
     }
 
     /// The cluster's live status for the dashboard; None in process.
-    pub fn live(&self) -> Option<crate::dashboard::Live> {
+    pub fn live(&self) -> Option<crate::cluster::Live> {
         self.cluster.as_ref().map(Cluster::live)
     }
 
