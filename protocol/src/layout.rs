@@ -167,12 +167,6 @@ impl Layout {
         Layout::build(body, geometry, rule)
     }
 
-    /// Lays out `body` as `profile` says: its geometry and its coupling rule (the grid rule for
-    /// a version-1 profile, which names none).
-    pub fn for_profile(body: &Body, profile: &crate::profile::SimProfile) -> Result<Layout, BodyError> {
-        Layout::build(body, &profile.geometry, profile.cpg.coupling_rule())
-    }
-
     fn build(body: &Body, geometry: &Geometry, rule: CouplingRule) -> Result<Layout, BodyError> {
         let mut modules: Vec<ModuleLayout> = Vec::with_capacity(body.modules.len());
         let mut cells = std::collections::HashMap::new();

@@ -5,7 +5,8 @@
 //! with every evaluation request and is written into every run folder.
 
 use crate::fitness::FitnessSettings;
-use crate::layout::{CouplingRule, Geometry};
+use crate::body::{Body, BodyError};
+use crate::layout::{CouplingRule, Geometry, Layout};
 use serde::{Deserialize, Serialize};
 
 /// The version of the profile's meaning. Bump it whenever a field is added or its meaning or
@@ -298,6 +299,16 @@ impl SimProfile {
             return fail("every geometry size, mass and offset must be a positive number".into());
         }
         Ok(())
+    }
+}
+
+// Here rather than in layout.rs: a layout knows geometry and a coupling rule, and the profile
+// is what chooses them (so layout.rs does not depend on the profile).
+impl Layout {
+    /// Lays out `body` as `profile` says: its geometry and its coupling rule (the grid rule for
+    /// a version-1 profile, which names none).
+    pub fn for_profile(body: &Body, profile: &SimProfile) -> Result<Layout, BodyError> {
+        Layout::new(body, &profile.geometry, profile.cpg.coupling_rule())
     }
 }
 
