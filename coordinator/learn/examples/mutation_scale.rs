@@ -1,12 +1,12 @@
 //! How far one weight mutation of a CPPN moves the CPG it sets: the median relative change
 //! |Δp| / |p| of spider9's CPG parameter vector, over 200 minimal genomes, per weight σ (weight
 //! perturbations only, on the normalised, antisymmetric substrate of the ablation's combined
-//! variant). `cargo run --profile ci -p dirloco-coordinator --example mutation_scale`
-use coordinator::config::*;
-use coordinator::learner::hyperneat::cppn::Cppn;
-use coordinator::learner::hyperneat::genome::{Genome, FIRST_HIDDEN, INITIAL_CONNECTIONS};
-use coordinator::learner::hyperneat::innovation::Innovations;
-use coordinator::learner::hyperneat::substrate::Substrate;
+//! variant). `cargo run --profile ci -p dirloco-learn --example mutation_scale`
+use learn::config::*;
+use learn::hyperneat::cppn::Cppn;
+use learn::hyperneat::genome::{Genome, FIRST_HIDDEN, INITIAL_CONNECTIONS};
+use learn::hyperneat::innovation::Innovations;
+use learn::hyperneat::substrate::Substrate;
 use rand::SeedableRng;
 fn main() {
     let body = protocol::robot_file::builtin("spider9").unwrap();

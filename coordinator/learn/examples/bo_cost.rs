@@ -3,10 +3,10 @@
 //! with the default `[bo]` settings, on synthetic data: uniform points with a smooth fitness
 //! of two parameters (the cost depends on the number of points, not their values).
 //!
-//! `cargo run --release -p dirloco-coordinator --example bo_cost [N ...]`
-use coordinator::config::ExperimentConfig;
-use coordinator::learner::Learner;
-use coordinator::learner::direct::bo::{Bo, BoState};
+//! `cargo run --release -p dirloco-learn --example bo_cost [N ...]`
+use learn::config::ExperimentConfig;
+use learn::Learner;
+use learn::direct::bo::{Bo, BoState};
 use protocol::Layout;
 use rand::{Rng, SeedableRng};
 use std::time::Instant;
@@ -17,7 +17,7 @@ fn main() {
     let body = protocol::robot_file::builtin("spider9").unwrap();
     let layout = Layout::for_profile(&body, &Default::default()).unwrap();
     let config = ExperimentConfig::default();
-    let d = coordinator::learner::direct::Encoding::new(&body, &layout, &config.direct).dimension();
+    let d = learn::direct::Encoding::new(&body, &layout, &config.direct).dimension();
     println!("spider9, {d} parameters, [bo] {:?}", config.bo);
     println!("| evaluations so far | proposal of {} points (s) |", config.bo.batch);
     println!("|---|---|");
