@@ -559,3 +559,41 @@ fn the_cli_refuses_bad_input_clearly() {
     assert!(stored.contains("seed = 1\n") && stored.contains("weight_sigma = 0.25\n") && stored.contains("p_gain = 3.0\n"), "{stored}");
     std::fs::remove_dir_all(dir).unwrap();
 }
+
+/// The fitness seam: a run named `fitness = "projection"` optimises the distance along the
+/// target only. Its fitness column is each evaluation's distProjection, its champion is the
+/// evaluation that went farthest, the replay agrees, and the paper's fitness stays out of
+/// config.toml at its default. NSGA-II reads its objectives through the same seam.
+#[test]
+fn a_second_fitness_is_optimised_through_the_seam() {
+    let out = scratch("projection");
+    let mut config = small(4);
+    config.experiment.learner = coordinator::config::LearnerName::Random;
+    config.experiment.fitness = learn::fitness::FitnessName::Projection;
+    run(&config, &body(), &out, &mut LocalEvaluator::new(2), &mut (), &AtomicBool::new(false)).unwrap();
+    assert!(read(&out, "config.toml").contains("fitness = \"projection\""));
+    let stored: RunConfig = toml::from_str(&read(&out, "config.toml")).unwrap();
+    assert_eq!(stored.experiment.fitness, learn::fitness::FitnessName::Projection);
+    let csv = read(&out, "evaluations.csv");
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let column = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (fitness, projection) = (column("fitness"), column("dist_projection_m"));
+    let mut farthest = f64::NEG_INFINITY;
+    for line in csv.lines().skip(1) {
+        let fields: Vec<&str> = line.split(',').collect();
+        let (f, d): (f64, f64) = (fields[fitness].parse().unwrap(), fields[projection].parse().unwrap());
+        assert!((f - d).abs() <= 1e-9 * d.abs().max(1.0), "fitness {f} is not distProjection {d}: {line}");
+        farthest = farthest.max(f);
+    }
+    let best: f64 = read(&out, "generations.csv").lines().skip(1).map(|l| l.split(',').nth(1).unwrap().parse::<f64>().unwrap()).fold(f64::NEG_INFINITY, f64::max);
+    assert_eq!(best, farthest, "the best of the run is the farthest evaluation");
+    let r = replay(&out).unwrap();
+    assert!(r.exact(), "{r:?}");
+    assert_eq!(r.replayed_fitness, farthest);
+    // The paper's fitness at its default is not written, so configs stay as they were.
+    let paper = scratch("directed");
+    run(&small(4), &body(), &paper, &mut LocalEvaluator::new(2), &mut (), &AtomicBool::new(false)).unwrap();
+    assert!(!read(&paper, "config.toml").contains("fitness ="), "{}", read(&paper, "config.toml"));
+    let _ = std::fs::remove_dir_all(&out);
+    let _ = std::fs::remove_dir_all(&paper);
+}

@@ -5,6 +5,7 @@
 //! The defaults are the paper's (Table 1) where it gives them and this project's documented
 //! choice elsewhere; `experiments/default.toml` repeats them with the reason for each value.
 
+use crate::fitness::FitnessName;
 use serde::{Deserialize, Serialize};
 
 // Each learner owns its sections; they are composed here, under the keys users write.
@@ -100,6 +101,10 @@ pub struct ExperimentConfig {
     /// The learner. Every learner has the budget of `evolution`: population × generations
     /// evaluations, asked for in batches of the population's size.
     pub learner: LearnerName,
+    /// The fitness the learner optimises (`crate::fitness`): the paper's Eq. 1-5 unless named;
+    /// not written at its default, so configs made before the key stay as they were.
+    #[serde(skip_serializing_if = "FitnessName::is_default")]
+    pub fitness: FitnessName,
     pub evolution: EvolutionConfig,
     pub mutation: MutationConfig,
     pub species: SpeciesConfig,

@@ -16,6 +16,7 @@
 pub mod body;
 pub mod config;
 pub mod direct;
+pub mod fitness;
 pub mod hyperneat;
 mod learners;
 pub mod legacy;

@@ -134,7 +134,7 @@ pub fn replay(dir: &Path) -> anyhow::Result<Replay> {
     let Some(bits) = stored["fitness_bits"].as_str().and_then(|b| u64::from_str_radix(b, 16).ok()) else {
         bail!("best/result.json has no fitness_bits");
     };
-    let result = sim::evaluate::evaluate(&best.request)?;
+    let result = best.config.experiment.fitness.apply(sim::evaluate::evaluate(&best.request)?);
     Ok(Replay { stored_fitness: f64::from_bits(bits), replayed_fitness: result.score(), trajectory_identical: best.matches(&result.trajectory) })
 }
 

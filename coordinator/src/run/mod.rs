@@ -269,6 +269,9 @@ fn learn(
         let facts_of = |result: &EvaluationResult, controller: &CpgParams| EvaluationFacts::of(result, controller, body, layout, config);
         let (results, facts, simulated) = sources::evaluate(number, &candidates, &requests, caching.then_some(&mut cache), &champions, evaluator, facts_of).map_err(stopped)?;
         simulations += simulated;
+        // The run's fitness from the measures every worker returns (learn::fitness); the
+        // cache keeps the measures.
+        let results: Vec<EvaluationResult> = results.into_iter().map(|r| config.experiment.fitness.apply(r)).collect();
         let telling = std::time::Instant::now();
         let told = learner.tell(&Evaluated::all(&results))?;
         learner_seconds += telling.elapsed().as_secs_f64();

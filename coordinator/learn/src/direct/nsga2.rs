@@ -12,7 +12,8 @@
 use super::Encoding;
 use crate::{Candidate, Evaluated, Groups, Inherited, Learner, LearnerState, Origin, Told, in_batch_order};
 use crate::config::ExperimentConfig;
-use protocol::{Body, EvaluationResult, Layout};
+use crate::fitness::FitnessName;
+use protocol::{Body, Layout};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -43,14 +44,8 @@ pub struct Nsga2 {
     mutation_eta: f64,
     /// Points to evaluate first (unit box), in the initial population.
     first: Vec<Vec<f64>>,
-}
-
-/// The objectives of a result: (−distProjection, δ°), (+∞, +∞) for an invalid one.
-pub fn objectives(result: &EvaluationResult) -> [f64; 2] {
-    match result.fitness {
-        Some(f) => [-f.dist_projection, f.delta.to_degrees()],
-        None => [f64::INFINITY, f64::INFINITY],
-    }
+    /// The run's fitness, which names the two objectives.
+    fitness: FitnessName,
 }
 
 /// Whether `a` dominates `b`: no worse in both objectives, better in one.
@@ -127,6 +122,7 @@ impl Nsga2 {
             crossover_eta: c.crossover_eta,
             mutation_eta: c.mutation_eta,
             first: Vec::new(),
+            fitness: config.fitness,
         }
     }
 
@@ -218,7 +214,7 @@ impl Learner for Nsga2 {
         anyhow::ensure!(!asked.is_empty(), "NSGA-II was told {} results without being asked", told.len());
         let results = in_batch_order(told, asked.len(), "NSGA-II")?;
         let mut all = std::mem::take(&mut self.state.parents);
-        all.extend(asked.into_iter().zip(results).map(|(point, r)| Member { point, objectives: objectives(r) }));
+        all.extend(asked.into_iter().zip(results).map(|(point, r)| Member { point, objectives: self.fitness.objectives(r) }));
         let points: Vec<[f64; 2]> = all.iter().map(|m| m.objectives).collect();
         let mut keep: Vec<usize> = Vec::with_capacity(self.population);
         let sorted = fronts(&points);
@@ -253,7 +249,7 @@ impl Learner for Nsga2 {
 mod tests {
     use super::*;
     use crate::Genotype;
-    use protocol::{Fitness, Validity};
+    use protocol::{EvaluationResult, Fitness, Validity};
 
     #[test]
     fn fronts_and_crowding_are_those_of_the_definition() {

@@ -221,6 +221,8 @@ pub mod legacy {
         fn from(c: ExperimentConfigV3) -> ExperimentConfig {
             ExperimentConfig {
                 learner: LearnerName::Hyperneat,
+                // Every run of then optimised the paper's fitness.
+                fitness: crate::fitness::FitnessName::Directed,
                 evolution: c.evolution,
                 mutation: c.mutation,
                 species: c.species,
