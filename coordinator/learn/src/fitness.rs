@@ -13,6 +13,7 @@ use serde::{Deserialize, Serialize};
 
 /// Which fitness a run optimises.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "snake_case")]
 pub enum FitnessName {
     /// Eq. 5 of the paper: distance along the target direction, weighed by how straight the

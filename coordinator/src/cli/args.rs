@@ -49,6 +49,10 @@ pub(super) struct LearnerArgs {
     /// same budget, population × generations evaluations, in batches of the population.
     #[arg(long, value_enum)]
     pub(super) learner: Option<crate::config::LearnerName>,
+    /// The fitness the learner optimises (default: the config's `fitness`, directed, the
+    /// paper's Eq. 1-5; projection is the distance along the target only).
+    #[arg(long, value_enum)]
+    pub(super) fitness: Option<learn::fitness::FitnessName>,
     /// An experiment config TOML file (see experiments/default.toml).
     #[arg(long, value_name = "FILE.toml")]
     pub(super) config: Option<PathBuf>,
@@ -79,6 +83,9 @@ impl LearnerArgs {
         shorter.apply(&mut experiment, &mut sim);
         if let Some(l) = self.learner {
             experiment.learner = l;
+        }
+        if let Some(f) = self.fitness {
+            experiment.fitness = f;
         }
         for assignment in &self.set {
             match assignment.split_once('.') {
