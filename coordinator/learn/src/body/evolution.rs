@@ -3,7 +3,7 @@
 //! which survivors learn again, and tournament parent selection, all from one seeded
 //! generator.
 
-use super::infancy::{Aggregate, Infancy, Reads, summary};
+use super::infancy::{Aggregate, Infancy, Learned, Reads, summary};
 use super::operators::{BodyOperators, CannotVary, Variation};
 use super::selection::{Contender, Selection, survivors};
 use super::tree::{LayoutKey, Node};
@@ -103,19 +103,6 @@ impl EvolutionSettings {
         }
         self.operators.validate().map_err(|e| format!("operators: {e}"))
     }
-}
-
-/// What a body learned in its infancy (the mean over its targets).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Learned {
-    /// The best Eq. 5 fitness learned; None if a target had no valid evaluation.
-    pub fitness: Option<f64>,
-    /// δ and distProjection of the best.
-    pub delta_deg: f64,
-    pub dist_projection: f64,
-    /// The best at the end of infancy less the best of its first batch.
-    pub gain: f64,
-    pub evaluations: usize,
 }
 
 /// One body ever made.

@@ -3,8 +3,21 @@
 //! infancies at birth, or one more each generation it survives), and its fitness is an
 //! aggregate of the infancies selection reads.
 
-use super::evolution::Learned;
 use serde::{Deserialize, Serialize};
+
+/// What a body learned in its infancy (the mean over its targets), or the aggregate of
+/// several infancies ([`summary`]).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Learned {
+    /// The best Eq. 5 fitness learned; None if a target had no valid evaluation.
+    pub fitness: Option<f64>,
+    /// δ and distProjection of the best.
+    pub delta_deg: f64,
+    pub dist_projection: f64,
+    /// The best at the end of infancy less the best of its first batch.
+    pub gain: f64,
+    pub evaluations: usize,
+}
 
 /// One infancy a body learned.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]

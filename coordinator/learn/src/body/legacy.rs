@@ -1,7 +1,8 @@
 //! The body evolution's state as evolutions before issue 34 checkpointed it (one infancy a
 //! body, no infancy records), read so that they still resume.
 
-use super::evolution::{BodyEvolution, BodyRecord, Learned};
+use super::evolution::{BodyEvolution, BodyRecord};
+use super::infancy::Learned;
 use super::infancy::Infancy;
 use super::operators::Variation;
 use super::tree::Node;

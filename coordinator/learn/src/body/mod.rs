@@ -15,8 +15,8 @@ mod selection;
 mod tree;
 
 pub use descriptors::Descriptors;
-pub use evolution::{BodyEvolution, BodyRecord, EvolutionSettings, Learned};
-pub use infancy::{Aggregate, Infancy, Reads, by_name, quantile};
+pub use evolution::{BodyEvolution, BodyRecord, EvolutionSettings};
+pub use infancy::{Aggregate, Infancy, Learned, Reads, by_name, quantile};
 pub use inherit::{Carried, inheritance, map_controller};
 pub use operators::{BodyOperators, CannotVary, Variation};
 pub use selection::Selection;
