@@ -10,9 +10,9 @@
 //!   HyperNEAT, the direct encoding's learners and the body genotype, with no IO.
 //! * [`evaluator`]: the seam where evaluations are computed: a local thread pool, or
 //!   [`cluster`], Zenoh workers on any number of hosts (and `coordinator bench`).
-//! * [`run`]: one learning run and its folder, its checkpoint and its result cache.
-//! * [`suite`]: the grid of robots × targets × seeds (× learners), and [`suite::launch`],
-//!   several runs at once over one pool.
+//! * [`run`]: one learning run and its folder, its checkpoint and its result cache, and
+//!   [`run::pool`], several runs at once over one pool of evaluators.
+//! * [`suite`]: the grid of robots × targets × seeds (× learners).
 //! * [`evolve`]: `coordinator evolve`, body evolution with an ordinary run as each newborn's
 //!   infancy.
 //! * [`relearn`]: `coordinator relearn`, bodies learned again from scratch with fresh
