@@ -150,9 +150,15 @@ fn a_suite_with_a_learners_axis_runs_each_and_the_report_compares_them_per_evalu
     let cases = std::fs::read_to_string(report_dir.join("cases.csv")).unwrap();
     assert!(cases.starts_with("robot,target_deg,learner,seed,best_fitness,delta_deg,dist_projection_m,speed_m_per_s,length_tra_m,evaluations_to_hyperneat_final_best\n"), "{cases}");
     assert_eq!(cases.lines().count(), 1 + 5 * 2, "{cases}");
+    // A suite seeds each case apart: the table gives a run's own seed, its folder the repeat.
+    let seed_of = |learner: &str, repeat: u32| -> u64 {
+        let config = std::fs::read_to_string(out.join(format!("spider9_t20_s{repeat}_{learner}/config.toml"))).unwrap();
+        config.lines().find_map(|l| l.strip_prefix("seed = ")).unwrap().parse().unwrap()
+    };
     for row in cases.lines().skip(1).map(fields) {
-        let (learner, seed): (&str, u32) = (&row[2], row[3].parse().unwrap());
-        let expected = curve(learner, seed).into_iter().find(|p| p.1 >= reference).map_or("never".to_string(), |p| p.0.to_string());
+        let (learner, seed): (&str, u64) = (&row[2], row[3].parse().unwrap());
+        let repeat = [1, 2].into_iter().find(|&r| seed_of(learner, r) == seed).unwrap_or_else(|| panic!("no run of {learner} with seed {seed}"));
+        let expected = curve(learner, repeat).into_iter().find(|p| p.1 >= reference).map_or("never".to_string(), |p| p.0.to_string());
         assert_eq!(row[9], expected, "{row:?}");
     }
     // The time to HyperNEAT's result: a row per learner and seed, and one for the two side by
