@@ -237,7 +237,7 @@ pub(super) fn random_body(args: RandomBodyArgs) -> anyhow::Result<ExitCode> {
     let name = args.out.file_stem().map_or("random".into(), |s| s.to_string_lossy().into_owned());
     let body = tree.to_body(&name);
     let layout = tree.check(&operators.limits, &geometry).map_err(|e| anyhow::anyhow!("{e}"))?;
-    crate::run::files::write(&args.out, &protocol::robot_file::to_json(&body))?;
+    crate::run::folder::write(&args.out, &protocol::robot_file::to_json(&body))?;
     let d = Descriptors::of(&tree, &layout);
     println!(
         "{}: {} modules, {} hinges, {} limbs, {} extremities, symmetry {:.2}, coverage {:.2}, proportion {:.2}",

@@ -20,15 +20,15 @@
 //!
 //! - `queue`: the shared state, the runs' queues and the round robin over them;
 //! - `workers`: worker discovery by liveliness, one task per slot, one attempt per job;
-//! - `evaluator`: a run's [`ClusterEvaluator`] and its `dispatch.csv`.
+//! - `dispatch`: a run's [`ClusterEvaluator`] and its `dispatch.csv`.
 
 pub mod bench;
 
-mod evaluator;
+mod dispatch;
 mod queue;
 mod workers;
 
-pub use evaluator::ClusterEvaluator;
+pub use dispatch::ClusterEvaluator;
 
 use anyhow::{Context, anyhow, bail};
 use protocol::keys;
@@ -334,7 +334,7 @@ mod tests {
 
     #[test]
     fn the_checked_share_is_reproducible_and_about_its_size() {
-        let picks = |run: &str, share: f64| (0..50u32).flat_map(|g| (0..20).map(move |i| (g, i))).filter(|&(g, i)| evaluator::sampled(run, g, i, share)).collect::<Vec<_>>();
+        let picks = |run: &str, share: f64| (0..50u32).flat_map(|g| (0..20).map(move |i| (g, i))).filter(|&(g, i)| dispatch::sampled(run, g, i, share)).collect::<Vec<_>>();
         let a = picks("spider9_t20_s1", 0.02);
         assert_eq!(a, picks("spider9_t20_s1", 0.02));
         assert_ne!(a, picks("spider9_t20_s2", 0.02));

@@ -14,7 +14,7 @@
 //!   `b<id>_t<target>_i<k>/` its infancy k > 0;
 //! - `best/`: the final best body as a robot file, and its gait's `viewer.html`.
 
-mod files;
+mod folder;
 
 use crate::config::{EvaluationConfig, ExperimentConfig};
 use learn::body::{BodyEvolution, Descriptors, EvolutionSettings, Learned, Reads};
@@ -145,7 +145,7 @@ pub trait EvolveObserver: Observer {
     /// A generation's newborns start (or resume) learning.
     fn learning(&self, _generation: u32, _newborns: usize) {}
     /// A generation has ended.
-    fn generation(&self, _row: &files::GenerationRow) {}
+    fn generation(&self, _row: &folder::GenerationRow) {}
     /// The evolution has ended and its best body is in `best` (`best/body.json`); its
     /// infancy's champion on the first target is in `infancy_best` (what the command line
     /// makes the replay page `best/viewer.html` of).
@@ -154,7 +154,7 @@ pub trait EvolveObserver: Observer {
     }
 }
 
-pub use files::{GenerationRow, read_config};
+pub use folder::{GenerationRow, read_config};
 
 /// How an evolution ended.
 #[derive(Clone, Debug)]
@@ -187,14 +187,14 @@ pub fn infancy_folder_of(out: &Path, id: u32, target: f64, index: u32) -> (Strin
 pub fn evolve(config: &EvolveConfig, out: &Path, pool: &Pool, observer: &dyn EvolveObserver, stop: &AtomicBool, resume: bool) -> anyhow::Result<EvolveOutcome> {
     config.validate()?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    files::config(out, config, resume)?;
+    folder::config(out, config, resume)?;
     let geometry = &config.profile.geometry;
     let settings = &config.evolution;
-    let mut at = match files::Checkpoint::read(out)? {
+    let mut at = match folder::Checkpoint::read(out)? {
         Some(c) => c,
-        None => files::Checkpoint::new(BodyEvolution::new(settings, geometry, config.seed)?),
+        None => folder::Checkpoint::new(BodyEvolution::new(settings, geometry, config.seed)?),
     };
-    let mut csv = files::Csvs::open(out, &at)?;
+    let mut csv = folder::Csvs::open(out, &at)?;
     let started = std::time::Instant::now();
     let wall_before = at.wall_seconds;
     while !at.finished {
@@ -242,7 +242,7 @@ pub fn evolve(config: &EvolveConfig, out: &Path, pool: &Pool, observer: &dyn Evo
         at.write(out)?;
     }
     if let Some((id, _)) = best(&at.state) {
-        if let Some(infancy_best) = files::write_best(out, config, &at.state, id)? {
+        if let Some(infancy_best) = folder::write_best(out, config, &at.state, id)? {
             observer.best(&out.join("best"), &infancy_best)?;
         }
     }
@@ -252,13 +252,13 @@ pub fn evolve(config: &EvolveConfig, out: &Path, pool: &Pool, observer: &dyn Evo
 /// An evolution folder read back: its config and its state at the last checkpoint (None
 /// before the first generation ended).
 pub fn read(out: &Path) -> anyhow::Result<(EvolveConfig, Option<BodyEvolution>)> {
-    Ok((read_config(out)?, files::Checkpoint::read(out)?.map(|c| c.state)))
+    Ok((read_config(out)?, folder::Checkpoint::read(out)?.map(|c| c.state)))
 }
 
 
 /// Whether `dir` holds an evolution.
 pub fn is_evolution(dir: &Path) -> bool {
-    dir.join(files::CONFIG).is_file()
+    dir.join(folder::CONFIG).is_file()
 }
 
 /// The best body of the population.
@@ -416,7 +416,7 @@ mod tests {
         let config = read_config(&dir).unwrap();
         assert_eq!(config.evolution.operators.limits, learn::body::BodyLimits { max_modules: 20, max_hinges: 10 });
         assert_eq!((config.evolution.infancies, config.evolution.remeasure_cap, config.evolution.selection), (1, 0, learn::body::Selection::Plus));
-        let at = files::Checkpoint::read(&dir).unwrap().unwrap();
+        let at = folder::Checkpoint::read(&dir).unwrap().unwrap();
         assert!(at.finished);
         assert_eq!((at.state.generation, at.evaluations), (14, 8000));
         assert_eq!(at.state.population.len(), 20);

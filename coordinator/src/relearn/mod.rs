@@ -155,9 +155,9 @@ pub fn prepare(config: &RelearnConfig, bodies: &[Body], out: &Path, resume: bool
         if resume && file.is_file() && std::fs::read_to_string(&file).with_context(|| format!("reading {}", file.display()))? != json {
             bail!("cannot resume {}: {} differs from the body this relearning would learn", out.display(), file.display());
         }
-        crate::run::files::write(&file, &json)?;
+        crate::run::folder::write(&file, &json)?;
     }
-    crate::run::files::write(&path, &toml::to_string(config)?)?;
+    crate::run::folder::write(&path, &toml::to_string(config)?)?;
     let mut runs = Vec::with_capacity(bodies.len() * config.seeds.len());
     for body in bodies {
         for &seed in &config.seeds {

@@ -144,8 +144,8 @@ pub fn write(dir: &Path) -> anyhow::Result<(usize, usize)> {
             writeln!(csv, "{},{},{s},{f},{}", r.group, r.name, r.evolved_fitness.map_or(String::new(), |f| f.to_string()))?;
         }
     }
-    crate::run::files::write(&dir.join("relearn.md"), &md)?;
-    crate::run::files::write(&dir.join("relearn.csv"), &csv)?;
+    crate::run::folder::write(&dir.join("relearn.md"), &md)?;
+    crate::run::folder::write(&dir.join("relearn.csv"), &csv)?;
     let title = format!("learned again from scratch, target {:+}°, {} evaluations", config.target, config.infancy_evaluations);
     png_and_svg!(dir, "relearn", (900, 560), figure(&results, &groups, &title));
     Ok((done, planned))

@@ -17,10 +17,28 @@ pub struct View {
     pub parts: usize,
 }
 
-/// Writes the viewer of the run whose `best/` folder is `best` (a run folder is accepted too;
-/// one still learning, without `best/` yet, shows the best so far from its checkpoint) to
-/// `out`, or to `best/viewer.html`.
+/// A viewer page made in memory: its HTML, the `best/` folder it shows, what it holds.
+#[derive(Clone, Debug)]
+pub struct Page {
+    pub html: String,
+    pub best: PathBuf,
+    pub frames: usize,
+    pub parts: usize,
+}
+
+/// Writes the viewer of the run whose `best/` folder is `best` (see [`page`]) to `out`, or to
+/// `best/viewer.html`.
 pub fn write(best: &Path, out: Option<&Path>) -> anyhow::Result<View> {
+    let page = page(best)?;
+    let file = out.map_or_else(|| page.best.join("viewer.html"), Path::to_path_buf);
+    protocol::files::write_atomic(&file, &page.html).with_context(|| format!("writing {}", file.display()))?;
+    Ok(View { file, frames: page.frames, parts: page.parts })
+}
+
+/// The viewer of the run whose `best/` folder is `best` (a run folder is accepted too; one
+/// still learning, without `best/` yet, shows the best so far from its checkpoint), made in
+/// memory: the dashboard serves it without writing anything.
+pub fn page(best: &Path) -> anyhow::Result<Page> {
     let (best, stored) = if best.join("controller.json").is_file() {
         (best.to_path_buf(), StoredBest::read(best.parent().unwrap_or(Path::new(".")))?)
     } else if best.join("best/controller.json").is_file() {
@@ -58,7 +76,5 @@ pub fn write(best: &Path, out: Option<&Path>) -> anyhow::Result<View> {
     // `</` cannot end the script early: JSON has no other way to contain it.
     let json = data.to_string().replace("</", "<\\/");
     let html = TEMPLATE.replace("/*DATA*/null", &json);
-    let file = out.map_or_else(|| best.join("viewer.html"), Path::to_path_buf);
-    protocol::files::write_atomic(&file, &html).with_context(|| format!("writing {}", file.display()))?;
-    Ok(View { file, frames: recording.frames.len(), parts: recording.parts.len() })
+    Ok(Page { html, best, frames: recording.frames.len(), parts: recording.parts.len() })
 }

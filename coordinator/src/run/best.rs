@@ -6,7 +6,7 @@ use crate::run::{Batch, RunConfig};
 use anyhow::{Context, bail};
 use protocol::{CpgParams, EvaluationRequest, EvaluationResult, Sample};
 use serde::{Deserialize, Serialize};
-use super::files::write;
+use super::folder::write;
 use std::path::{Path, PathBuf};
 
 /// An individual worth keeping: one of the best seen so far.

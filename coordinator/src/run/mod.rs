@@ -2,7 +2,7 @@
 //! `evaluations.csv` and `best/` (its figures are drawn from these by `report::plots`).
 //!
 //! - `summary`: the rows of `generations.csv` and the facts measured beside each result;
-//! - `files`: the CSV files (opened to append after what a checkpoint covers), an evaluation's row, and atomic writes;
+//! - `folder`: the CSV files (opened to append after what a checkpoint covers), an evaluation's row, and atomic writes;
 //! - `checkpoint`: the state a run resumes from;
 //! - `best`: the champions, `best/`, and `replay`;
 //! - `cache`: the results of the run's own evaluations, served to requests equal to them;
@@ -13,7 +13,7 @@ mod best;
 mod cache;
 mod checkpoint;
 pub mod pool;
-pub(crate) mod files;
+pub(crate) mod folder;
 mod sources;
 mod summary;
 
@@ -176,8 +176,8 @@ fn drive(
     config.profile.validate()?;
     let layout = Layout::for_profile(body, &config.profile)?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    files::write(&out.join("config.toml"), &toml::to_string(config)?)?;
-    files::write(&out.join("body.json"), &protocol::robot_file::to_json(body))?;
+    folder::write(&out.join("config.toml"), &toml::to_string(config)?)?;
+    folder::write(&out.join("body.json"), &protocol::robot_file::to_json(body))?;
     let (learner, summaries, champions, evaluations, first, wall_before, cache) = match checkpoint {
         None => {
             let mut learner = learn::start(&config.experiment, body, &layout, config.seed);
@@ -226,8 +226,8 @@ fn learn(
     let caching = config.evaluation.cache;
     // Rows written after the checkpoint (a crash between the CSVs and the checkpoint) go: the
     // batch is evaluated again, with the same result.
-    let mut generations_csv = files::open(&out.join("generations.csv"), summary::GENERATION_HEADER, first as usize)?;
-    let mut evaluations_csv = files::open(&out.join("evaluations.csv"), EVALUATION_HEADER, evaluations)?;
+    let mut generations_csv = folder::open(&out.join("generations.csv"), summary::GENERATION_HEADER, first as usize)?;
+    let mut evaluations_csv = folder::open(&out.join("evaluations.csv"), EVALUATION_HEADER, evaluations)?;
 
     let started = std::time::Instant::now();
     let budget = config.experiment.budget();
@@ -281,7 +281,7 @@ fn learn(
         let generations_path = out.join("generations.csv");
         let writing = |path: &Path| format!("writing {}", path.display());
         for i in 0..batch.results.len() {
-            evaluations_csv.write_all(files::evaluation_row(&batch, i, &facts[i]).as_bytes()).with_context(|| writing(&evaluations_path)).map_err(stopped)?;
+            evaluations_csv.write_all(folder::evaluation_row(&batch, i, &facts[i]).as_bytes()).with_context(|| writing(&evaluations_path)).map_err(stopped)?;
             if let Validity::Invalid(why) = &batch.results[i].validity {
                 tracing::info!(run = %out.display(), generation = number, individual = i, "invalid evaluation: {why}");
             }

@@ -2,7 +2,7 @@
 
 use super::{EvolveConfig, descriptors, infancy_folder};
 use learn::body::{BodyEvolution, EvolutionSettings};
-use crate::run::files::{open, write};
+use crate::run::folder::{open, write};
 use anyhow::{Context, bail};
 use serde::{Deserialize, Serialize};
 use std::io::Write;
