@@ -4,7 +4,8 @@ the page has rendered (a page with an open event stream never "loads", so --scre
 catches it empty). Needs Debian's chromium and `pip install websocket-client`.
 
     bench/dashboard-screenshot.py URL OUT.png [--width 1400] [--height 2000] [--wait 4]
-    [--click-evolution]
+
+The run or evolution to show goes in the address: URL#run=NAME or URL#evolution=NAME.
 """
 import argparse, json, subprocess, tempfile, time, urllib.request, base64, socket, shutil
 import websocket
@@ -29,7 +30,8 @@ try:
             urllib.request.urlopen(f"http://127.0.0.1:{port}/json/version", timeout=1); break
         except Exception:
             time.sleep(0.2)
-    req = urllib.request.Request(f"http://127.0.0.1:{port}/json/new?{a.url}", method="PUT")
+    # A blank tab, then navigated: an address given to /json/new would lose its #fragment.
+    req = urllib.request.Request(f"http://127.0.0.1:{port}/json/new?about:blank", method="PUT")
     target = json.load(urllib.request.urlopen(req))
     ws = websocket.create_connection(target["webSocketDebuggerUrl"], suppress_origin=True)
     n = 0
@@ -42,6 +44,7 @@ try:
             if m.get("id") == n:
                 return m.get("result", {})
     call("Emulation.setDeviceMetricsOverride", width=a.width, height=a.height, deviceScaleFactor=1, mobile=False)
+    call("Page.navigate", url=a.url)
     for _ in range(300):
         v = call("Runtime.evaluate", expression="Number(document.body.dataset.updates)", returnByValue=True)
         if v.get("result", {}).get("value", 0) >= 1:

@@ -110,13 +110,17 @@ fn nothing_outside_the_learners_matches_on_which_learner_it_is() {
     assert!(found.is_empty(), "code outside the learning crate that names a learner (a report setting or the seam should):\n{}", found.join("\n"));
 }
 
-/// The dashboard is read-only: nothing in it writes, creates, renames or removes a folder
-/// (its on-demand replay goes to a scratch file, which it removes).
+/// The dashboard is read-only: nothing in it writes, creates, renames or removes a file or a
+/// folder, itself or through the writers of other rooms (its on-demand replay is made in
+/// memory, by `viewer::page`).
 #[test]
 fn the_dashboard_writes_nothing() {
     let files = sources("coordinator/src/dashboard");
     assert!(!files.is_empty());
-    let writes = ["fs::write", "File::create", "OpenOptions", "create_dir", "fs::rename", "remove_dir", "fs::copy", "write_all"];
+    let writes = [
+        "fs::write", "File::create", "OpenOptions", "create_dir", "fs::rename", "remove_dir", "remove_file", "fs::copy", "write_all", "write_atomic",
+        "viewer::write", "files::write", "folder::write", "temp_dir", "tempfile",
+    ];
     let found = offending(&files, &writes);
     assert!(found.is_empty(), "the dashboard writes:\n{}", found.join("\n"));
 }

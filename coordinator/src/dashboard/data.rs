@@ -19,35 +19,93 @@ fn number(v: f64) -> Value {
     if v.is_finite() { json!(v) } else { Value::Null }
 }
 
-/// Every run and evolution of `root`, one row each.
+/// How many folders below the root runs and evolutions are looked for
+/// (`docs/results/evolution/relearned_final/learned/RUN` is 3 down).
+const DEPTH: usize = 4;
+
+/// The runs and evolutions of a folder, each with its name relative to it.
+#[derive(Default)]
+struct Found {
+    /// A run's folder, its name, and its config if a suite plans it.
+    runs: Vec<(PathBuf, String, Option<RunConfig>)>,
+    evolutions: Vec<(PathBuf, String)>,
+    /// Folders that could not be read (a damaged `suite.toml`), with the reason.
+    damaged: Vec<(String, String)>,
+}
+
+/// The runs and evolutions of `root`: itself if it is one, else every one below it down to
+/// [`DEPTH`] folders, not looking inside a run or an evolution (an evolution's infancies are
+/// its own).
+fn find(root: &Path) -> Found {
+    let mut found = Found::default();
+    if root.join("config.toml").is_file() {
+        found.runs.push((root.to_path_buf(), String::new(), None));
+    } else if crate::evolve::is_evolution(root) {
+        found.evolutions.push((root.to_path_buf(), String::new()));
+    } else {
+        walk(root, "", 0, &mut found);
+    }
+    found
+}
+
+fn walk(dir: &Path, prefix: &str, depth: usize, found: &mut Found) {
+    match run_names(dir) {
+        Ok(names) => found.runs.extend(names.into_iter().map(|(name, planned)| (dir.join(&name), format!("{prefix}{name}"), planned))),
+        Err(e) => found.damaged.push((prefix.trim_end_matches('/').to_string(), reason(dir, &e))),
+    }
+    if depth >= DEPTH {
+        return;
+    }
+    let Ok(names) = subfolders(dir, |f| f.is_dir() && !f.join("config.toml").is_file()) else { return };
+    for name in names.into_iter().filter(|n| !n.starts_with('.')) {
+        let sub = dir.join(&name);
+        if crate::evolve::is_evolution(&sub) {
+            found.evolutions.push((sub, format!("{prefix}{name}")));
+        } else {
+            walk(&sub, &format!("{prefix}{name}/"), depth + 1, found);
+        }
+    }
+}
+
+/// Why a run or evolution cannot be shown: the error, with paths relative to its folder.
+fn reason(folder: &Path, e: &anyhow::Error) -> String {
+    format!("{e:#}").replace(&format!("{}/", folder.display()), "")
+}
+
+/// A row for what cannot be read: the rest of the folder still shows.
+fn damaged(name: &str, reason: String) -> Value {
+    json!({ "name": name, "state": "damaged", "reason": reason })
+}
+
+/// Every run and evolution of `root`, one row each; a damaged one says why.
 pub fn overview(root: &Path) -> anyhow::Result<Value> {
-    let mut runs = Vec::new();
-    let mut evolutions = Vec::new();
     let kind = if root.join("config.toml").is_file() {
-        runs.push(run_row(root, String::new(), None)?);
         "run"
     } else if crate::evolve::is_evolution(root) {
-        evolutions.push(evolution_row(root, String::new())?);
         "evolution"
+    } else if root.join(SUITE_FILE).is_file() {
+        "suite"
     } else {
-        collect(root, "", &mut runs)?;
-        for suite in subfolders(root, |f| f.join(SUITE_FILE).is_file())? {
-            collect(&root.join(&suite), &format!("{suite}/"), &mut runs)?;
-        }
-        for name in subfolders(root, crate::evolve::is_evolution)? {
-            evolutions.push(evolution_row(&root.join(&name), name)?);
-        }
-        if root.join(SUITE_FILE).is_file() { "suite" } else { "folder" }
+        "folder"
     };
+    let found = find(root);
+    let mut runs: Vec<Value> = found.runs.into_iter().map(|(folder, name, planned)| run_row(&folder, name.clone(), planned).unwrap_or_else(|e| damaged_run(&folder, &name, e))).collect();
+    runs.extend(found.damaged.into_iter().map(|(name, why)| damaged(&name, why)));
+    let evolutions: Vec<Value> = found.evolutions.into_iter().map(|(folder, name)| evolution_row(&folder, name.clone()).unwrap_or_else(|e| damaged(&name, reason(&folder, &e)))).collect();
     let folder = root.file_name().map_or(String::new(), |n| n.to_string_lossy().into_owned());
     Ok(json!({ "folder": folder, "kind": kind, "runs": runs, "evolutions": evolutions }))
 }
 
-fn collect(dir: &Path, prefix: &str, rows: &mut Vec<Value>) -> anyhow::Result<()> {
-    for (name, planned) in run_names(dir)? {
-        rows.push(run_row(&dir.join(&name), format!("{prefix}{name}"), planned)?);
+/// A damaged run's row keeps what its name tells (robot, target, seed) for the grid.
+fn damaged_run(folder: &Path, name: &str, e: anyhow::Error) -> Value {
+    let mut row = damaged(name, reason(folder, &e));
+    if let Some(config) = std::fs::read_to_string(folder.join("config.toml")).ok().and_then(|t| toml::from_str::<RunConfig>(&t).ok()) {
+        row["robot"] = json!(config.robot);
+        row["target"] = json!(config.target_deg);
+        row["seed"] = json!(config.seed.to_string());
+        row["learner"] = json!(config.experiment.learner.name());
     }
-    Ok(())
+    row
 }
 
 /// The newest modification of `files` in `dir`, if any exists.
@@ -89,10 +147,11 @@ fn curves(folder: &Path, columns: &[&str]) -> anyhow::Result<serde_json::Map<Str
 }
 
 fn run_row(folder: &Path, name: String, planned: Option<RunConfig>) -> anyhow::Result<Value> {
-    let stored: Option<RunConfig> = std::fs::read_to_string(folder.join("config.toml")).ok().and_then(|t| toml::from_str(&t).ok());
-    let Some(config) = stored.or(planned) else {
-        return Ok(json!({ "name": name, "state": "unreadable" }));
+    let stored = match std::fs::read_to_string(folder.join("config.toml")) {
+        Ok(text) => Some(toml::from_str::<RunConfig>(&text).map_err(|e| anyhow::anyhow!("config.toml: {e}"))?),
+        Err(_) => None,
     };
+    let Some(config) = stored.or(planned) else { anyhow::bail!("no config.toml") };
     // Progress in evaluations, which every learner spends alike (a batch of BO is not a
     // generation of HyperNEAT).
     let budget = config.experiment.budget();
@@ -136,7 +195,7 @@ fn run_row(folder: &Path, name: String, planned: Option<RunConfig>) -> anyhow::R
 /// One run: its curves per generation, its front, and which figures it has.
 pub fn run(folder: &Path) -> anyhow::Result<Value> {
     let config: RunConfig = toml::from_str(&std::fs::read_to_string(folder.join("config.toml"))?).map_err(|e| anyhow::anyhow!("{}: {e}", folder.join("config.toml").display()))?;
-    let curves = curves(folder, &["generation", "best_fitness", "mean_fitness", "best_delta_deg", "mean_delta_deg", "mover_share", "evaluations", "wall_seconds", "species"])?;
+    let curves = curves(folder, &["generation", "best_fitness", "mean_fitness", "best_delta_deg", "mean_delta_deg", "mover_share", "evaluations", "simulations", "wall_seconds", "species"])?;
     // The Pareto front in (distProjection, δ) of the evaluations so far, as the report draws
     // it (NSGA-II's objectives; any learner's evaluations have a front).
     let points: Vec<(f64, f64)> = crate::report::objectives_of(folder)?.unwrap_or_default().into_iter().map(|(d, a, _)| (d, a)).collect();
@@ -186,11 +245,14 @@ fn evolution_row(folder: &Path, name: String) -> anyhow::Result<Value> {
     }))
 }
 
+/// The infancies looked at for an evolution's progress: a generation's newborns and more.
+const NEWEST_INFANCIES: usize = 40;
+
 /// When the newest infancy last wrote (the evolution's own files change once a generation).
 fn newest_infancy(folder: &Path) -> Option<SystemTime> {
     let infancy = folder.join("infancy");
     let names = subfolders(&infancy, |_| true).ok()?;
-    names.iter().rev().take(40).filter_map(|n| modified(&infancy.join(n), &["evaluations.csv", "generations.csv"])).max()
+    names.iter().rev().take(NEWEST_INFANCIES).filter_map(|n| modified(&infancy.join(n), &["evaluations.csv", "generations.csv"])).max()
 }
 
 /// A body evolution: its curves, the current population's bodies (their modules by grid
@@ -198,12 +260,21 @@ fn newest_infancy(folder: &Path) -> Option<SystemTime> {
 pub fn evolution(folder: &Path) -> anyhow::Result<Value> {
     let (config, state) = crate::evolve::read(folder)?;
     let curves = curves(folder, &["generation", "best_fitness", "mean_fitness", "evaluations", "wall_seconds"])?;
-    let (mut bodies, mut lineage, mut newborns) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut bodies, mut lineage, mut newborns, mut replay) = (Vec::new(), Vec::new(), Vec::new(), None);
     if let Some(e) = &state {
         for &id in &e.population {
             let cells = crate::report::evolution::cells(e, id, &config.profile.geometry)?;
             let cells: Vec<Value> = cells.iter().map(|(g, kind)| json!([g[0], g[1], format!("{kind:?}")])).collect();
             bodies.push(json!({ "id": id, "fitness": number(e.body(id).score()), "cells": cells }));
+        }
+        if let Some(&best) = e.population.first()
+            && let Some(&target) = config.targets.first()
+        {
+            // The best body's first infancy, whose best gait the page can replay.
+            let (name, run) = crate::evolve::infancy_folder(folder, best, target);
+            if run.join("best/controller.json").is_file() || run.join(crate::run::CHECKPOINT).is_file() {
+                replay = Some(json!({ "run": format!("infancy/{name}") }));
+            }
         }
         if let Some(&best) = e.population.first() {
             lineage = crate::report::evolution::lineage(e, best).into_iter().map(|(g, f, id, how)| json!({ "generation": g, "fitness": number(f), "id": id, "made": how })).collect();
@@ -223,28 +294,23 @@ pub fn evolution(folder: &Path) -> anyhow::Result<Value> {
         "bodies": bodies,
         "lineage": lineage,
         "newborns": newborns,
+        // The finished evolution's replay page, else its best body's infancy, if it can be
+        // simulated again (a committed infancy keeps no controller).
+        "replay": if folder.join("best/viewer.html").is_file() { json!({ "file": "best/viewer.html" }) } else { replay.unwrap_or(Value::Null) },
     }))
 }
 
-/// The run folders under `folder` whose dispatch logs count: itself, its runs, its suites'
-/// runs, and its evolutions' infancies.
+/// The run folders under `folder` whose dispatch logs count: its runs wherever they are,
+/// and its evolutions' infancies; a committed run keeps its log compressed.
 fn run_folders(folder: &Path) -> Vec<PathBuf> {
-    if folder.join("config.toml").is_file() {
-        return vec![folder.to_path_buf()];
+    let found = find(folder);
+    let mut runs: Vec<PathBuf> = found.runs.into_iter().map(|(f, _, _)| f).collect();
+    for (evolution, _) in found.evolutions {
+        let infancy = evolution.join("infancy");
+        runs.extend(subfolders(&infancy, |_| true).unwrap_or_default().into_iter().map(|n| infancy.join(n)));
     }
-    let mut found = Vec::new();
-    let mut dirs = vec![folder.to_path_buf()];
-    if crate::evolve::is_evolution(folder) {
-        dirs = vec![folder.join("infancy")];
-    }
-    dirs.extend(subfolders(folder, |f| f.join(SUITE_FILE).is_file() || crate::evolve::is_evolution(f)).unwrap_or_default().into_iter().map(|n| {
-        let sub = folder.join(n);
-        if crate::evolve::is_evolution(&sub) { sub.join("infancy") } else { sub }
-    }));
-    for dir in dirs {
-        found.extend(subfolders(&dir, |f| f.join("dispatch.csv").is_file()).unwrap_or_default().into_iter().map(|n| dir.join(n)));
-    }
-    found
+    runs.retain(|r| r.join("dispatch.csv").is_file() || r.join("dispatch.csv.gz").is_file());
+    runs
 }
 
 /// The workers as the dispatch logs tell them: per worker its evaluations, re-queued jobs,
@@ -334,20 +400,19 @@ impl Watch {
     }
 }
 
-/// The watched files of `root` and of its runs, suites and evolutions, down to the
-/// infancies of a folder of evolutions.
+/// The watched files of `root`, of its runs and evolutions (found as the overview finds
+/// them), and of each evolution's newest infancies.
 fn watched(root: &Path) -> Vec<PathBuf> {
-    let mut files: Vec<PathBuf> = WATCHED.iter().map(|f| root.join(f)).collect();
-    let mut dirs = vec![(root.to_path_buf(), 0)];
-    while let Some((dir, depth)) = dirs.pop() {
-        let Ok(names) = subfolders(&dir, |f| f.join("config.toml").is_file() || f.join(SUITE_FILE).is_file() || crate::evolve::is_evolution(f) || f.ends_with("infancy")) else { continue };
-        for name in names {
-            let sub = dir.join(&name);
-            files.extend(WATCHED.iter().map(|f| sub.join(f)));
-            if depth < 3 && !sub.join("config.toml").is_file() {
-                dirs.push((sub, depth + 1));
-            }
-        }
+    let found = find(root);
+    let mut dirs: Vec<PathBuf> = vec![root.to_path_buf()];
+    dirs.extend(found.runs.into_iter().map(|(f, _, _)| f));
+    for (evolution, _) in found.evolutions {
+        let infancy = evolution.join("infancy");
+        let names = subfolders(&infancy, |_| true).unwrap_or_default();
+        dirs.extend(names.iter().rev().take(NEWEST_INFANCIES).map(|n| infancy.join(n)));
+        dirs.push(evolution);
     }
-    files
+    dirs.sort();
+    dirs.dedup();
+    dirs.iter().flat_map(|d| WATCHED.iter().map(move |f| d.join(f))).collect()
 }

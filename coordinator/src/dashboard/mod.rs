@@ -7,8 +7,8 @@
 //! - `data`: the JSON the page reads, from the files the runs write (so a folder on disk and
 //!   a running coordinator look the same); `page/`: the page, its script and style.
 //!
-//! **Invariant:** read-only. No route writes into the folder; a replay made on demand goes to
-//! a scratch file.
+//! **Invariant:** read-only. No route writes anything, anywhere: a replay made on demand is
+//! kept in memory (tests/tests/invariants.rs checks the source).
 
 mod data;
 mod server;

@@ -1,20 +1,30 @@
 //! The dashboard's HTTP server: the page and its assets (compiled in, so it needs no
-//! network), the JSON the page reads, files of the folder, and a stream of server-sent events
-//! that says when the folder changed. Read-only: no route writes anything into the folder.
+//! network), the JSON the page reads, files of the folder, the replay of a run's best gait,
+//! and a stream of server-sent events that says when the folder changed. Read-only: no route
+//! writes anything, anywhere.
+//!
+//! A browser reaches it, so every web page the user opens does too (issue 36). Hence: every
+//! answer carries security headers; a loopback bind answers only to loopback host names (DNS
+//! rebinding); a request from another site is refused; with a token every request carries it
+//! (the first load's `?token=` becomes a cookie); connections, event streams and replays are
+//! capped with a clear refusal; a connection that sends no whole request head within
+//! [`HEAD_TIMEOUT`] is closed.
 
 use super::data;
 use axum::Router;
 use axum::extract::{Query, Request, State};
-use axum::http::{HeaderValue, StatusCode, header};
+use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::middleware::{self, Next};
 use axum::response::sse::{Event, KeepAlive, Sse};
 use axum::response::{IntoResponse, Response};
 use axum::routing::get;
-use std::collections::HashMap;
+use std::collections::{HashMap, VecDeque};
 use std::net::SocketAddr;
 use std::path::{Component, Path, PathBuf};
-use std::sync::Arc;
-use std::time::Duration;
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, SystemTime};
+use tokio::sync::{Semaphore, watch};
 
 const INDEX: &str = include_str!("page/index.html");
 const APP: &str = include_str!("page/app.js");
@@ -26,6 +36,19 @@ pub const TOKEN_VARIABLE: &str = "DIRLOCO_DASHBOARD_TOKEN";
 /// How often the folder is looked at for changes while a page listens: a generation's end
 /// shows within this and one fetch.
 const POLL: Duration = Duration::from_millis(400);
+
+/// Connections served at once; beyond, a connection gets a 503 and is closed. Inside `run
+/// --dashboard` they share the run's file limit, so this stays far below it.
+pub const MAX_CONNECTIONS: usize = 256;
+/// Event streams (open pages) at once.
+pub const MAX_STREAMS: usize = 32;
+/// A connection must send a whole request head within this, also between requests: a slow
+/// or idle client does not hold a connection for ever.
+pub const HEAD_TIMEOUT: Duration = Duration::from_secs(10);
+/// Replays kept in memory, and replay requests that may wait for the one being made (a
+/// replay simulates the run's best controller: about a CPU second).
+const REPLAYS_KEPT: usize = 8;
+const REPLAYS_WAITING: usize = 4;
 
 pub use crate::cluster::Live;
 
@@ -60,7 +83,7 @@ pub struct Dashboard {
     url: String,
     stop: Option<tokio::sync::oneshot::Sender<()>>,
     thread: Option<std::thread::JoinHandle<()>>,
-    cpu: Arc<std::sync::atomic::AtomicU64>,
+    cpu: Arc<AtomicU64>,
     process_at_start: f64,
 }
 
@@ -68,14 +91,31 @@ pub struct Dashboard {
 struct Shared {
     root: Arc<PathBuf>,
     token: Option<Arc<str>>,
+    /// The token's cookie, named by port: two dashboards on one host keep their own.
+    cookie: Arc<str>,
+    /// On a loopback bind, the host names a request may name (else any).
+    hosts: Option<Arc<Vec<String>>>,
     live: Option<Live>,
     /// CPU time of the dashboard's work (ns): its thread's, and the reads it hands to the
     /// blocking pool, so that its cost beside a run can be told.
-    cpu: Arc<std::sync::atomic::AtomicU64>,
+    cpu: Arc<AtomicU64>,
+    /// What the one watcher of the folder last saw; every event stream subscribes to it.
+    signal: Arc<watch::Sender<Signal>>,
+    streams: Arc<Semaphore>,
+    replays: Arc<Replays>,
 }
 
-fn add_cpu(cpu: &std::sync::atomic::AtomicU64, seconds: f64) {
-    cpu.fetch_add((seconds.max(0.0) * 1e9) as u64, std::sync::atomic::Ordering::Relaxed);
+/// The folder's version and the live cluster's latest state, as the watcher last saw them.
+#[derive(Clone, Default)]
+struct Signal {
+    version: u64,
+    live: Option<Arc<str>>,
+    /// Counts the live states sent, so a stream sends each once.
+    live_seq: u64,
+}
+
+fn add_cpu(cpu: &AtomicU64, seconds: f64) {
+    cpu.fetch_add((seconds.max(0.0) * 1e9) as u64, Ordering::Relaxed);
 }
 
 impl Dashboard {
@@ -92,8 +132,19 @@ impl Dashboard {
             Some(_) => format!("http://{host}:{}/?token=<the token>", addr.port()),
             None => format!("http://{host}:{}/", addr.port()),
         };
-        let cpu = Arc::new(std::sync::atomic::AtomicU64::new(0));
-        let shared = Shared { root: Arc::new(root), token: options.token.map(Arc::from), live, cpu: cpu.clone() };
+        let hosts = addr.ip().is_loopback().then(|| Arc::new(vec!["localhost".to_string(), "127.0.0.1".to_string(), "[::1]".to_string(), host.to_ascii_lowercase()]));
+        let cpu = Arc::new(AtomicU64::new(0));
+        let shared = Shared {
+            root: Arc::new(root),
+            token: options.token.map(Arc::from),
+            cookie: Arc::from(format!("dirloco_token_{}", addr.port())),
+            hosts,
+            live,
+            cpu: cpu.clone(),
+            signal: Arc::new(watch::Sender::new(Signal::default())),
+            streams: Arc::new(Semaphore::new(MAX_STREAMS)),
+            replays: Arc::new(Replays::default()),
+        };
         let thread_cpu = cpu.clone();
         let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
         let thread = std::thread::Builder::new().name("dirloco-dashboard".into()).spawn(move || {
@@ -107,14 +158,11 @@ impl Dashboard {
                     Ok(l) => l,
                     Err(e) => return tracing::error!("the dashboard's listener: {e}"),
                 };
+                tokio::spawn(watch_folder(shared.clone()));
                 // Not a graceful shutdown: a page left open holds its event stream for ever,
                 // and the run that served it must not wait for it.
                 tokio::select! {
-                    served = axum::serve(listener, router(shared)).into_future() => {
-                        if let Err(e) = served {
-                            tracing::error!("the dashboard stopped: {e}");
-                        }
-                    }
+                    () = serve(listener, router(shared)) => {}
                     _ = stopped => {}
                 }
             });
@@ -132,7 +180,7 @@ impl Dashboard {
 
     /// The dashboard's CPU seconds so far (its server thread's only once it has stopped).
     fn cpu_seconds(&self) -> f64 {
-        self.cpu.load(std::sync::atomic::Ordering::Relaxed) as f64 * 1e-9
+        self.cpu.load(Ordering::Relaxed) as f64 * 1e-9
     }
 }
 
@@ -151,6 +199,74 @@ impl Drop for Dashboard {
     }
 }
 
+/// Accepts connections for ever, at most [`MAX_CONNECTIONS`] at once, each closed if its
+/// request head is slower than [`HEAD_TIMEOUT`]. Written out (not `axum::serve`) because
+/// axum's server sets neither a limit nor a timeout.
+async fn serve(listener: tokio::net::TcpListener, router: Router) {
+    let open = Arc::new(Semaphore::new(MAX_CONNECTIONS));
+    loop {
+        let stream = match listener.accept().await {
+            Ok((stream, _)) => stream,
+            Err(e) => {
+                // Out of file descriptors, most likely: wait for some to close.
+                tracing::warn!("the dashboard could not accept a connection: {e}");
+                tokio::time::sleep(Duration::from_millis(100)).await;
+                continue;
+            }
+        };
+        let Ok(permit) = open.clone().try_acquire_owned() else {
+            tokio::spawn(refuse(stream));
+            continue;
+        };
+        let service = hyper_util::service::TowerToHyperService::new(router.clone());
+        tokio::spawn(async move {
+            let _permit = permit;
+            let mut http = hyper::server::conn::http1::Builder::new();
+            http.timer(hyper_util::rt::TokioTimer::new()).header_read_timeout(HEAD_TIMEOUT).max_buf_size(64 * 1024);
+            // A client that goes away or times out ends its connection: nothing to report.
+            let _ = http.serve_connection(hyper_util::rt::TokioIo::new(stream), service).await;
+        });
+    }
+}
+
+/// A clear answer to a connection beyond the limit, then closed.
+async fn refuse(stream: tokio::net::TcpStream) {
+    let body = format!("the dashboard serves at most {MAX_CONNECTIONS} connections at once; try again later\n");
+    let answer = format!("HTTP/1.1 503 Service Unavailable\r\ncontent-type: text/plain; charset=utf-8\r\ncontent-length: {}\r\nretry-after: 5\r\nconnection: close\r\n\r\n{body}", body.len());
+    // One write: a new socket's buffer holds these 200 bytes, and a client that reads
+    // nothing gets no more of the server's time.
+    if let Ok(Ok(())) = tokio::time::timeout(Duration::from_secs(1), stream.writable()).await {
+        let _ = stream.try_write(answer.as_bytes());
+    }
+}
+
+/// The one watcher of the folder: while a page listens, it looks every [`POLL`] (and asks the
+/// live cluster every third time), so the cost does not grow with the pages open.
+async fn watch_folder(shared: Shared) {
+    let watch = Arc::new(Mutex::new(data::Watch::new(&shared.root)));
+    let mut ticks = 0u64;
+    loop {
+        tokio::time::sleep(POLL).await;
+        if shared.signal.receiver_count() == 0 {
+            continue;
+        }
+        ticks += 1;
+        let watch = watch.clone();
+        let Ok(version) = blocking(&shared, move || watch.lock().unwrap_or_else(|p| p.into_inner()).version()).await else { continue };
+        let live = if ticks % 3 == 0 { shared.live.as_ref().map(|l| Arc::<str>::from(l().to_string())) } else { None };
+        shared.signal.send_if_modified(|s| {
+            let changed = s.version != version;
+            s.version = version;
+            if let Some(live) = live {
+                s.live = Some(live);
+                s.live_seq += 1;
+                return true;
+            }
+            changed
+        });
+    }
+}
+
 fn router(shared: Shared) -> Router {
     Router::new()
         .route("/", get(|| async { asset(INDEX, "text/html; charset=utf-8") }))
@@ -163,7 +279,7 @@ fn router(shared: Shared) -> Router {
         .route("/api/events", get(events))
         .route("/viewer", get(viewer))
         .route("/files/{*path}", get(file))
-        .layer(middleware::from_fn_with_state(shared.clone(), authorise))
+        .layer(middleware::from_fn_with_state(shared.clone(), guard))
         .with_state(shared)
 }
 
@@ -171,19 +287,90 @@ fn asset(text: &'static str, kind: &'static str) -> Response {
     ([(header::CONTENT_TYPE, kind), (header::CACHE_CONTROL, "no-cache")], text).into_response()
 }
 
-/// With a token, every request carries it: as `Authorization: Bearer …` or `?token=…` (the
-/// page passes it on, and an event stream cannot set headers).
-async fn authorise(State(shared): State<Shared>, request: Request, next: Next) -> Response {
-    let Some(token) = &shared.token else { return next.run(request).await };
-    let bearer = request.headers().get(header::AUTHORIZATION).and_then(|v| v.to_str().ok()).and_then(|v| v.strip_prefix("Bearer "));
-    let query = request.uri().query().unwrap_or("");
-    let in_query = query.split('&').filter_map(|kv| kv.strip_prefix("token=")).next();
-    let given = bearer.or(in_query).unwrap_or("");
-    if same(given.as_bytes(), token.as_bytes()) {
-        next.run(request).await
-    } else {
-        (StatusCode::UNAUTHORIZED, "a token is needed: open the page as /?token=…\n").into_response()
+fn refusal(status: StatusCode, text: impl Into<String>) -> Response {
+    // Closed after: a refused client does not keep a connection.
+    (status, [(header::CONTENT_TYPE, "text/plain; charset=utf-8"), (header::CONNECTION, "close")], text.into()).into_response()
+}
+
+/// The page's own policy: its script, style and the folder's images, from here only.
+const PAGE_POLICY: &str = "default-src 'none'; script-src 'self'; style-src 'self'; img-src 'self' data:; connect-src 'self'; base-uri 'none'; form-action 'none'; frame-ancestors 'none'";
+/// The replay and the folder's files (HTML, SVG: they may hold scripts): run sandboxed, in an
+/// origin of their own, so that they cannot read the dashboard with the user's cookie.
+const FILE_POLICY: &str = "sandbox allow-scripts; default-src 'none'; script-src 'unsafe-inline'; style-src 'unsafe-inline'; img-src 'self' data:; frame-ancestors 'none'";
+
+/// Every request passes here: the Host check, the other-site check and the token; every
+/// answer, refusals included, leaves with the security headers.
+async fn guard(State(shared): State<Shared>, request: Request, next: Next) -> Response {
+    let path = request.uri().path().to_string();
+    let mut response = match admit(&shared, request.headers(), request.uri().query().unwrap_or(""), &path) {
+        Ok(from_query) => {
+            let mut response = next.run(request).await;
+            // The first load's token becomes a cookie, so the address bar can drop it and the
+            // page's requests (assets, event stream, replay) carry it without a query.
+            if let (true, Some(token)) = (from_query, &shared.token) {
+                let value = percent_encoding::utf8_percent_encode(token, percent_encoding::NON_ALPHANUMERIC);
+                if let Ok(v) = HeaderValue::from_str(&format!("{}={value}; Path=/; HttpOnly; SameSite=Strict", shared.cookie)) {
+                    response.headers_mut().insert(header::SET_COOKIE, v);
+                }
+            }
+            response
+        }
+        Err(refused) => refused,
+    };
+    let headers = response.headers_mut();
+    let policy = if path == "/viewer" || path.starts_with("/files/") { FILE_POLICY } else { PAGE_POLICY };
+    headers.insert(header::CONTENT_SECURITY_POLICY, HeaderValue::from_static(policy));
+    headers.insert(header::X_CONTENT_TYPE_OPTIONS, HeaderValue::from_static("nosniff"));
+    headers.insert(header::REFERRER_POLICY, HeaderValue::from_static("no-referrer"));
+    headers.insert(header::X_FRAME_OPTIONS, HeaderValue::from_static("DENY"));
+    headers.insert("cross-origin-resource-policy", HeaderValue::from_static("same-origin"));
+    response
+}
+
+/// Whether a request may pass; if so, whether its token came in the query.
+fn admit(shared: &Shared, headers: &HeaderMap, query: &str, path: &str) -> Result<bool, Response> {
+    if let Some(hosts) = &shared.hosts {
+        let host = headers.get(header::HOST).and_then(|h| h.to_str().ok()).map(host_name);
+        if !host.is_some_and(|h| hosts.iter().any(|k| *k == h)) {
+            // DNS rebinding: a page of another site that made its name point here.
+            return Err(refusal(StatusCode::MISDIRECTED_REQUEST, "this dashboard listens on loopback and answers only to localhost, 127.0.0.1 and [::1]: open it by one of those names\n"));
+        }
     }
+    // A browser says where a request comes from; another site may only link to the page.
+    let site = headers.get("sec-fetch-site").and_then(|h| h.to_str().ok()).unwrap_or("");
+    let navigation = headers.get("sec-fetch-mode").and_then(|h| h.to_str().ok()) == Some("navigate");
+    if site == "cross-site" && !(path == "/" && navigation) {
+        return Err(refusal(StatusCode::FORBIDDEN, "a request from another site is refused: open the dashboard's page itself\n"));
+    }
+    let Some(token) = &shared.token else { return Ok(false) };
+    let bearer = headers.get(header::AUTHORIZATION).and_then(|v| v.to_str().ok()).and_then(|v| v.strip_prefix("Bearer ")).map(|t| t.as_bytes().to_vec());
+    let in_query = query.split('&').find_map(|kv| kv.strip_prefix("token=")).map(decoded);
+    let in_cookie = headers.get_all(header::COOKIE).iter().filter_map(|v| v.to_str().ok()).flat_map(|v| v.split(';')).find_map(|c| c.trim().strip_prefix(&*shared.cookie)?.strip_prefix('=').map(decoded));
+    let from_query = bearer.is_none() && in_query.is_some();
+    let given = bearer.or(in_query).or(in_cookie).unwrap_or_default();
+    if same(&given, token.as_bytes()) {
+        Ok(from_query)
+    } else {
+        Err(refusal(StatusCode::UNAUTHORIZED, "a token is needed: open the page as /?token=…\n"))
+    }
+}
+
+/// A Host header's name without its port, lower case (`[::1]:8080` → `[::1]`).
+fn host_name(host: &str) -> String {
+    let host = host.trim().to_ascii_lowercase();
+    if host.starts_with('[') {
+        return host.split_inclusive(']').next().unwrap_or("").to_string();
+    }
+    match host.rsplit_once(':') {
+        Some((name, port)) if port.bytes().all(|b| b.is_ascii_digit()) => name.to_string(),
+        _ => host,
+    }
+}
+
+/// A query or cookie value, percent-decoded as RFC 3986 says: `%2B` is `+`, and a `+` stays
+/// a `+` (it means a space only in HTML forms).
+fn decoded(value: &str) -> Vec<u8> {
+    percent_encoding::percent_decode_str(value).collect()
 }
 
 /// Equal, in a time that does not depend on where they differ.
@@ -214,13 +401,20 @@ fn named(shared: &Shared, params: &HashMap<String, String>) -> Result<PathBuf, R
     if name.is_empty() {
         return Ok(shared.root.to_path_buf());
     }
-    inside(&shared.root, name).filter(|p| p.is_dir()).ok_or_else(|| (StatusCode::NOT_FOUND, format!("no folder {name} in the dashboard's folder\n")).into_response())
+    inside(&shared.root, name).filter(|p| p.is_dir()).ok_or_else(|| refusal(StatusCode::NOT_FOUND, format!("no folder {name} in the dashboard's folder\n")))
 }
 
-fn json(result: anyhow::Result<serde_json::Value>) -> Response {
+/// An error's text with the folder's own path cut off: a page sees names inside it, not
+/// where it lies on the host.
+fn relative_to(root: &Path, text: &str) -> String {
+    let root = root.display().to_string();
+    text.replace(&format!("{root}/"), "").replace(&root, ".")
+}
+
+fn json(root: &Path, result: anyhow::Result<serde_json::Value>) -> Response {
     match result {
         Ok(v) => ([(header::CONTENT_TYPE, "application/json"), (header::CACHE_CONTROL, "no-cache")], v.to_string()).into_response(),
-        Err(e) => (StatusCode::UNPROCESSABLE_ENTITY, format!("{e:#}\n")).into_response(),
+        Err(e) => refusal(StatusCode::UNPROCESSABLE_ENTITY, relative_to(root, &format!("{e:#}\n"))),
     }
 }
 
@@ -234,76 +428,135 @@ async fn blocking<T: Send + 'static>(shared: &Shared, work: impl FnOnce() -> T +
         add_cpu(&cpu, sim::cpu::thread_seconds().unwrap_or(0.0) - start);
         out
     };
-    tokio::task::spawn_blocking(timed).await.map_err(|e| (StatusCode::INTERNAL_SERVER_ERROR, format!("{e}\n")).into_response())
+    tokio::task::spawn_blocking(timed).await.map_err(|e| refusal(StatusCode::INTERNAL_SERVER_ERROR, format!("{e}\n")))
 }
 
 /// `work` on the folder the request's `name` names, off the server's thread; 404 for a name
 /// that is no folder inside the root.
-async fn in_folder(shared: &Shared, params: &HashMap<String, String>, work: impl FnOnce(PathBuf) -> Response + Send + 'static) -> Response {
+async fn in_folder(shared: &Shared, params: &HashMap<String, String>, work: impl FnOnce(PathBuf) -> anyhow::Result<serde_json::Value> + Send + 'static) -> Response {
     match named(shared, params) {
-        Ok(folder) => blocking(shared, move || work(folder)).await.unwrap_or_else(|r| r),
+        Ok(folder) => {
+            let root = shared.root.clone();
+            blocking(shared, move || json(&root, work(folder))).await.unwrap_or_else(|r| r)
+        }
         Err(r) => r,
     }
 }
 
 async fn overview(State(shared): State<Shared>) -> Response {
-    in_folder(&shared, &HashMap::new(), |root| json(data::overview(&root))).await
+    in_folder(&shared, &HashMap::new(), |root| data::overview(&root)).await
 }
 
 async fn run(State(shared): State<Shared>, Query(params): Params) -> Response {
-    in_folder(&shared, &params, |folder| json(data::run(&folder))).await
+    in_folder(&shared, &params, |folder| data::run(&folder)).await
 }
 
 async fn evolution(State(shared): State<Shared>, Query(params): Params) -> Response {
-    in_folder(&shared, &params, |folder| json(data::evolution(&folder))).await
+    in_folder(&shared, &params, |folder| data::evolution(&folder)).await
 }
 
 async fn cluster(State(shared): State<Shared>, Query(params): Params) -> Response {
     let live = shared.live.as_ref().map(|l| l());
     in_folder(&shared, &params, move |folder| {
-        json(data::cluster(&folder).map(|mut v| {
+        data::cluster(&folder).map(|mut v| {
             v["live"] = live.unwrap_or(serde_json::Value::Null);
             v
-        }))
+        })
     })
     .await
 }
 
-/// The replay of a run's best gait, made on demand (the run's `best/viewer.html` if it has
-/// one; else simulated now into a scratch file, so nothing is written into the folder).
-async fn viewer(State(shared): State<Shared>, Query(params): Params) -> Response {
-    in_folder(&shared, &params, |folder| {
-        let made = folder.join("best/viewer.html");
-        let page = if made.is_file() {
-            std::fs::read_to_string(&made).map_err(anyhow::Error::from)
-        } else {
-            let scratch = std::env::temp_dir().join(format!("dirloco-dashboard-viewer-{}-{}.html", std::process::id(), stamp()));
-            let page = crate::report::viewer::write(&folder, Some(&scratch)).and_then(|_| Ok(std::fs::read_to_string(&scratch)?));
-            let _ = std::fs::remove_file(&scratch);
-            page
-        };
-        match page {
-            Ok(html) => ([(header::CONTENT_TYPE, "text/html; charset=utf-8")], html).into_response(),
-            Err(e) => (StatusCode::NOT_FOUND, format!("no replay of this run: {e:#}\n")).into_response(),
+/// Replays made on demand, kept in memory (nothing is written), one made at a time.
+struct Replays {
+    kept: Mutex<VecDeque<(PathBuf, Stamp, Arc<str>)>>,
+    making: Semaphore,
+    waiting: AtomicUsize,
+}
+
+impl Default for Replays {
+    fn default() -> Replays {
+        Replays { kept: Mutex::default(), making: Semaphore::new(1), waiting: AtomicUsize::new(0) }
+    }
+}
+
+/// The sizes and times of the files a replay is made from: a new best makes a new replay.
+type Stamp = Vec<(u64, SystemTime)>;
+
+fn stamp(folder: &Path) -> Stamp {
+    ["best/controller.json", "best/trajectory.csv", crate::run::CHECKPOINT]
+        .iter()
+        .map(|f| std::fs::metadata(folder.join(f)).map_or((0, SystemTime::UNIX_EPOCH), |m| (m.len(), m.modified().unwrap_or(SystemTime::UNIX_EPOCH))))
+        .collect()
+}
+
+impl Replays {
+    fn get(&self, folder: &Path, stamp: &Stamp) -> Option<Arc<str>> {
+        let kept = self.kept.lock().unwrap_or_else(|p| p.into_inner());
+        kept.iter().find(|(f, s, _)| f == folder && s == stamp).map(|(_, _, html)| html.clone())
+    }
+
+    fn keep(&self, folder: PathBuf, stamp: Stamp, html: Arc<str>) {
+        let mut kept = self.kept.lock().unwrap_or_else(|p| p.into_inner());
+        kept.retain(|(f, _, _)| *f != folder);
+        kept.push_back((folder, stamp, html));
+        while kept.len() > REPLAYS_KEPT {
+            kept.pop_front();
         }
-    })
-    .await
+    }
 }
 
-/// A number for unique scratch names.
-fn stamp() -> u64 {
-    static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-    NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
+/// The replay of a run's best gait: the run's `best/viewer.html` if it has one, else made
+/// now from its best controller (or its checkpoint's best so far) and kept in memory.
+async fn viewer(State(shared): State<Shared>, Query(params): Params) -> Response {
+    let folder = match named(&shared, &params) {
+        Ok(f) => f,
+        Err(r) => return r,
+    };
+    let html = |text: Arc<str>| ([(header::CONTENT_TYPE, "text/html; charset=utf-8"), (header::CACHE_CONTROL, "no-cache")], text.to_string()).into_response();
+    // Like every file served, only if it lies inside the folder (no link out).
+    let written = folder.join("best/viewer.html").canonicalize().ok().filter(|f| f.starts_with(&*shared.root));
+    if let Some(f) = written
+        && let Ok(made) = tokio::fs::read_to_string(f).await
+    {
+        return html(Arc::from(made));
+    }
+    let looked = folder.clone();
+    let Ok(now) = blocking(&shared, move || stamp(&looked)).await else { return refusal(StatusCode::INTERNAL_SERVER_ERROR, "the replay's files could not be read\n") };
+    if let Some(kept) = shared.replays.get(&folder, &now) {
+        return html(kept);
+    }
+    let replays = &shared.replays;
+    if replays.waiting.fetch_add(1, Ordering::SeqCst) >= REPLAYS_WAITING {
+        replays.waiting.fetch_sub(1, Ordering::SeqCst);
+        return refusal(StatusCode::SERVICE_UNAVAILABLE, format!("{REPLAYS_WAITING} replays are waiting to be made (each simulates a run again): try again in a minute\n"));
+    }
+    let permit = replays.making.acquire().await;
+    replays.waiting.fetch_sub(1, Ordering::SeqCst);
+    let Ok(_permit) = permit else { return refusal(StatusCode::SERVICE_UNAVAILABLE, "the dashboard is stopping\n") };
+    // Another request may have made it while this one waited.
+    if let Some(kept) = replays.get(&folder, &now) {
+        return html(kept);
+    }
+    let made = folder.clone();
+    match blocking(&shared, move || crate::report::viewer::page(&made)).await {
+        Ok(Ok(page)) => {
+            let text: Arc<str> = Arc::from(page.html);
+            replays.keep(folder, now, text.clone());
+            html(text)
+        }
+        Ok(Err(e)) => refusal(StatusCode::NOT_FOUND, relative_to(&shared.root, &format!("no replay of this run: {e:#}\n"))),
+        Err(r) => r,
+    }
 }
 
 async fn file(State(shared): State<Shared>, axum::extract::Path(path): axum::extract::Path<String>) -> Response {
     let found = inside(&shared.root, &path);
     // Outside (by `..`, an absolute path or a link out): refused; inside but absent: missing.
     if !plain(&path) || (found.is_none() && std::fs::symlink_metadata(shared.root.join(&path)).is_ok()) {
-        return (StatusCode::FORBIDDEN, "only files inside the dashboard's folder are served\n").into_response();
+        return refusal(StatusCode::FORBIDDEN, "only files inside the dashboard's folder are served\n");
     }
     let Some(found) = found.filter(|f| f.is_file()) else {
-        return (StatusCode::NOT_FOUND, format!("no file {path}\n")).into_response();
+        return refusal(StatusCode::NOT_FOUND, format!("no file {path}\n"));
     };
     let kind = match found.extension().and_then(|e| e.to_str()).unwrap_or("") {
         "png" => "image/png",
@@ -315,40 +568,39 @@ async fn file(State(shared): State<Shared>, axum::extract::Path(path): axum::ext
     };
     match tokio::fs::read(&found).await {
         Ok(bytes) => ([(header::CONTENT_TYPE, HeaderValue::from_static(kind)), (header::CACHE_CONTROL, HeaderValue::from_static("no-cache"))], bytes).into_response(),
-        Err(e) => (StatusCode::NOT_FOUND, format!("{path}: {e}\n")).into_response(),
+        Err(e) => refusal(StatusCode::NOT_FOUND, format!("{path}: {e}\n")),
     }
 }
 
 /// `change` whenever the folder's data files change (the page then fetches again), and
-/// with a live cluster `cluster` once a second.
-async fn events(State(shared): State<Shared>) -> impl IntoResponse {
+/// with a live cluster `cluster` about once a second; at most [`MAX_STREAMS`] at once.
+async fn events(State(shared): State<Shared>) -> Response {
+    let Ok(permit) = shared.streams.clone().try_acquire_owned() else {
+        return refusal(StatusCode::SERVICE_UNAVAILABLE, format!("the dashboard serves at most {MAX_STREAMS} open pages at once: close one and reload\n"));
+    };
     struct Listening {
-        shared: Shared,
-        watch: data::Watch,
-        version: u64,
-        ticks: u64,
+        signal: watch::Receiver<Signal>,
+        version: Option<u64>,
+        live_seq: u64,
+        _permit: tokio::sync::OwnedSemaphorePermit,
     }
-    let start = Listening { watch: data::Watch::new(&shared.root), shared, version: 0, ticks: 0 };
+    let start = Listening { signal: shared.signal.subscribe(), version: None, live_seq: 0, _permit: permit };
     let stream = futures_util::stream::unfold(start, |mut l| async move {
         loop {
-            if l.ticks > 0 {
-                tokio::time::sleep(POLL).await;
+            let now = l.signal.borrow_and_update().clone();
+            // The first event is always a change: the page's first fetch waits for it.
+            if l.version != Some(now.version) {
+                l.version = Some(now.version);
+                return Some((Ok::<Event, std::convert::Infallible>(Event::default().event("change").data(now.version.to_string())), l));
             }
-            l.ticks += 1;
-            // Inline: a few hundred stat calls, cheaper than a trip to the blocking pool.
-            let version = l.watch.version();
-            if version != l.version {
-                l.version = version;
-                return Some((Ok::<Event, std::convert::Infallible>(Event::default().event("change").data(version.to_string())), l));
+            if let Some(live) = now.live.filter(|_| now.live_seq != l.live_seq) {
+                l.live_seq = now.live_seq;
+                return Some((Ok(Event::default().event("cluster").data(&*live)), l));
             }
-            if let Some(live) = &l.shared.live
-                && l.ticks % 3 == 0
-            {
-                return Some((Ok(Event::default().event("cluster").data(live().to_string())), l));
-            }
+            l.signal.changed().await.ok()?;
         }
     });
-    Sse::new(stream).keep_alive(KeepAlive::default())
+    Sse::new(stream).keep_alive(KeepAlive::default()).into_response()
 }
 
 #[cfg(test)]
@@ -387,5 +639,25 @@ mod tests {
         assert!(DashboardOptions::new("127.0.0.1:0".parse().unwrap(), None).is_ok());
         let _ = std::fs::remove_file(file);
         assert!(same(b"abc", b"abc") && !same(b"abc", b"abd") && !same(b"abc", b"ab"));
+    }
+
+    #[test]
+    fn a_token_is_percent_decoded_and_a_plus_stays_a_plus() {
+        assert_eq!(decoded("ab%2Fcd%2Bef%3D%3D"), b"ab/cd+ef==");
+        assert_eq!(decoded("ab/cd+ef=="), b"ab/cd+ef==");
+        assert_eq!(decoded("a+b"), b"a+b");
+        assert_eq!(decoded("%zz"), b"%zz", "a bad escape stays as it is, and so does not match");
+    }
+
+    #[test]
+    fn a_host_is_named_without_its_port() {
+        for (host, name) in [("localhost:8080", "localhost"), ("LOCALHOST", "localhost"), ("127.0.0.1:1", "127.0.0.1"), ("[::1]:8080", "[::1]"), ("[::1]", "[::1]"), ("attacker.example", "attacker.example"), ("localhost.attacker.example:80", "localhost.attacker.example")] {
+            assert_eq!(host_name(host), name, "{host}");
+        }
+    }
+
+    #[test]
+    fn a_paths_prefix_is_cut_from_errors() {
+        assert_eq!(relative_to(Path::new("/home/u/runs"), "reading /home/u/runs/a/generations.csv: bad"), "reading a/generations.csv: bad");
     }
 }

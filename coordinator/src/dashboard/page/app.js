@@ -3,18 +3,22 @@
 // and a scatter are a few dozen lines; no library to vendor, load or keep up to date).
 'use strict';
 
-const token = new URLSearchParams(location.search).get('token');
+// With a token, the first load's `?token=` is now a cookie (HttpOnly: this script never sees
+// it), so the address bar drops it: it is not bookmarked, shared or shown.
+if (new URLSearchParams(location.search).has('token')) history.replaceState(null, '', location.pathname + location.hash);
+
 const $ = (id) => document.getElementById(id);
 const SVG = 'http://www.w3.org/2000/svg';
 const COLOURS = ['#1f77b4', '#d62728', '#2ca02c', '#ff7f0e', '#9467bd', '#8c564b', '#17becf'];
 let overview = null;
 let chosen = null; // { kind: 'run' | 'evolution', name }
-let liveRates = [];
+let liveRates = []; // [seconds since the page opened, evaluations / s]
+const opened = performance.now();
+let sortBy = { column: 0, down: false };
 
 function url(path, params = {}) {
   const u = new URL(path, location.origin);
   for (const [k, v] of Object.entries(params)) u.searchParams.set(k, v);
-  if (token) u.searchParams.set('token', token);
   return u.toString();
 }
 
@@ -47,102 +51,191 @@ function svgEl(tag, attrs) {
   return e;
 }
 
-// series: [{ name, points: [[x, y]], dots }]; the SVG's data-points counts what is drawn.
-function chart(svg, series, xLabel, yLabel) {
-  const W = 460, H = 260, L = 58, R = 12, T = 12, B = 38;
+// Round ticks over [lo, hi]: steps of 1, 2 or 5 × 10^k (whole numbers only if `integer`),
+// and the axis widened to the ticks around the data.
+function ticks(lo, hi, integer) {
+  const raw = (hi - lo) / 5;
+  const mag = 10 ** Math.floor(Math.log10(raw));
+  const r = raw / mag;
+  let step = (r >= 7.5 ? 10 : r >= 3.5 ? 5 : r >= 1.5 ? 2 : 1) * mag;
+  if (integer) step = Math.max(1, Math.round(step));
+  const first = Math.floor(lo / step + 1e-9) * step, last = Math.ceil(hi / step - 1e-9) * step;
+  const values = [];
+  for (let i = 0; first + i * step <= last + step * 1e-6; i++) values.push(+(first + i * step).toPrecision(12));
+  const digits = Math.max(0, -Math.floor(Math.log10(step) + 1e-9));
+  return { lo: first, hi: last, values, label: (v) => v.toFixed(digits) };
+}
+
+function range(points, integer) {
+  const xs = points.filter((v) => v !== null && isFinite(v));
+  let [lo, hi] = [Math.min(...xs), Math.max(...xs)];
+  if (hi === lo) { lo -= Math.abs(lo) * 0.1 + (integer ? 1 : 0.1); hi += Math.abs(hi) * 0.1 + (integer ? 1 : 0.1); }
+  return ticks(lo, hi, integer);
+}
+
+const finite = (p) => p[0] !== null && p[1] !== null && isFinite(p[0]) && isFinite(p[1]);
+
+// series: [{ name, points: [[x, y]], dots, right }]; a series marked `right` is read on a
+// second axis (its unit differs). The SVG's data-points counts what is drawn.
+function chart(svg, series, axes) {
+  const W = 430, H = 250, L = 58, T = 12, B = 38;
+  const twin = series.some((s) => s.right);
+  const R = twin ? 52 : 18;
   svg.replaceChildren();
   svg.setAttribute('viewBox', `0 0 ${W} ${H}`);
-  const all = series.flatMap((s) => s.points).filter((p) => p[0] !== null && p[1] !== null && isFinite(p[0]) && isFinite(p[1]));
+  const all = series.flatMap((s) => s.points.filter(finite));
   svg.dataset.points = all.length;
   if (all.length === 0) {
     svg.appendChild(svgEl('text', { x: W / 2, y: H / 2, 'text-anchor': 'middle' })).textContent = 'no data yet';
     return;
   }
-  let [x0, x1] = [Math.min(...all.map((p) => p[0])), Math.max(...all.map((p) => p[0]))];
-  let [y0, y1] = [Math.min(...all.map((p) => p[1])), Math.max(...all.map((p) => p[1]))];
-  if (x1 === x0) { x0 -= 1; x1 += 1; }
-  if (y1 === y0) { y0 -= Math.abs(y0) * 0.1 + 0.1; y1 += Math.abs(y1) * 0.1 + 0.1; }
-  const X = (x) => L + ((x - x0) / (x1 - x0)) * (W - L - R);
-  const Y = (y) => H - B - ((y - y0) / (y1 - y0)) * (H - T - B);
+  const xt = range(all.map((p) => p[0]), axes.integerX);
+  const side = (right) => series.filter((s) => !!s.right === right).flatMap((s) => s.points.filter(finite)).map((p) => p[1]);
+  const yt = range(side(false).length ? side(false) : side(true));
+  const yt2 = twin ? range(side(true)) : null;
+  const X = (x) => L + ((x - xt.lo) / (xt.hi - xt.lo)) * (W - L - R);
+  const Y = (t) => (y) => H - B - ((y - t.lo) / (t.hi - t.lo)) * (H - T - B);
   svg.appendChild(svgEl('line', { x1: L, y1: H - B, x2: W - R, y2: H - B, stroke: '#999' }));
   svg.appendChild(svgEl('line', { x1: L, y1: T, x2: L, y2: H - B, stroke: '#999' }));
-  for (let i = 0; i <= 4; i++) {
-    const xv = x0 + ((x1 - x0) * i) / 4, yv = y0 + ((y1 - y0) * i) / 4;
-    svg.appendChild(svgEl('text', { x: X(xv), y: H - B + 14, 'text-anchor': 'middle' })).textContent = +xv.toPrecision(3);
-    svg.appendChild(svgEl('text', { x: L - 4, y: Y(yv) + 4, 'text-anchor': 'end' })).textContent = +yv.toPrecision(3);
+  for (const v of xt.values) svg.appendChild(svgEl('text', { x: X(v), y: H - B + 14, 'text-anchor': 'middle' })).textContent = xt.label(v);
+  for (const v of yt.values) {
+    svg.appendChild(svgEl('line', { x1: L, y1: Y(yt)(v), x2: W - R, y2: Y(yt)(v), stroke: '#f0f0f0' }));
+    svg.appendChild(svgEl('text', { x: L - 4, y: Y(yt)(v) + 4, 'text-anchor': 'end' })).textContent = yt.label(v);
   }
-  svg.appendChild(svgEl('text', { x: (L + W - R) / 2, y: H - 4, 'text-anchor': 'middle' })).textContent = xLabel;
-  svg.appendChild(svgEl('text', { x: 12, y: (T + H - B) / 2, transform: `rotate(-90 12 ${(T + H - B) / 2})`, 'text-anchor': 'middle' })).textContent = yLabel;
+  svg.appendChild(svgEl('text', { x: (L + W - R) / 2, y: H - 4, 'text-anchor': 'middle' })).textContent = axes.x;
+  svg.appendChild(svgEl('text', { x: 12, y: (T + H - B) / 2, transform: `rotate(-90 12 ${(T + H - B) / 2})`, 'text-anchor': 'middle' })).textContent = axes.y;
+  if (twin) {
+    svg.appendChild(svgEl('line', { x1: W - R, y1: T, x2: W - R, y2: H - B, stroke: '#999' }));
+    for (const v of yt2.values) svg.appendChild(svgEl('text', { x: W - R + 4, y: Y(yt2)(v) + 4, 'text-anchor': 'start' })).textContent = yt2.label(v);
+    svg.appendChild(svgEl('text', { x: W - 8, y: (T + H - B) / 2, transform: `rotate(90 ${W - 8} ${(T + H - B) / 2})`, 'text-anchor': 'middle' })).textContent = axes.y2;
+  }
   series.forEach((s, k) => {
-    const colour = COLOURS[k % COLOURS.length];
-    const pts = s.points.filter((p) => p[0] !== null && p[1] !== null && isFinite(p[0]) && isFinite(p[1]));
+    const colour = s.colour || COLOURS[k % COLOURS.length];
+    const y = Y(s.right ? yt2 : yt);
+    const pts = s.points.filter(finite);
     if (s.dots) {
-      for (const p of pts) svg.appendChild(svgEl('circle', { cx: X(p[0]), cy: Y(p[1]), r: 3, fill: colour }));
+      for (const p of pts) svg.appendChild(svgEl('circle', { cx: X(p[0]), cy: y(p[1]), r: 3, fill: colour }));
     } else {
-      svg.appendChild(svgEl('polyline', { points: pts.map((p) => `${X(p[0])},${Y(p[1])}`).join(' '), fill: 'none', stroke: colour, 'stroke-width': 2 }));
+      const line = svgEl('polyline', { points: pts.map((p) => `${X(p[0])},${y(p[1])}`).join(' '), fill: 'none', stroke: colour, 'stroke-width': 2 });
+      if (s.dashed) line.setAttribute('stroke-dasharray', '4 3');
+      svg.appendChild(line);
     }
-    svg.appendChild(svgEl('text', { x: L + 8, y: T + 12 + 13 * k, fill: colour })).textContent = s.name;
+    svg.appendChild(svgEl('text', { x: L + 8, y: T + 12 + 13 * k, fill: colour, class: 'legend' })).textContent = s.name + (s.right ? ' (right axis)' : '');
   });
 }
 
 const zip = (xs, ys) => (xs || []).map((x, i) => [x, ys ? ys[i] : null]);
 const bestSoFar = (ys) => { let b = -Infinity; return (ys || []).map((y) => (b = Math.max(b, y ?? -Infinity))); };
 
-function table(t, header, rows, pick) {
+// A table whose header sorts it (click again: the other way) and that `filter` narrows.
+function table(t, header, rows, pick, sortable) {
   t.replaceChildren();
   if (rows.length === 0) return;
   const head = el('tr');
-  for (const h of header) head.appendChild(el('th', {}, h));
+  header.forEach((h, i) => {
+    const th = el('th', {}, h + (sortable && sortBy.column === i ? (sortBy.down ? ' ▼' : ' ▲') : ''));
+    if (sortable) {
+      th.classList.add('sort');
+      th.addEventListener('click', () => { sortBy = { column: i, down: sortBy.column === i ? !sortBy.down : false }; renderOverview(); });
+    }
+    head.appendChild(th);
+  });
   t.appendChild(head);
+  if (sortable) {
+    const key = (r) => r.sort?.[sortBy.column] ?? r.cells[sortBy.column];
+    const order = (a, b) => {
+      const [x, y] = [key(a), key(b)];
+      const c = typeof x === 'number' && typeof y === 'number' ? x - y : String(x).localeCompare(String(y), undefined, { numeric: true });
+      return sortBy.down ? -c : c;
+    };
+    rows = [...rows].sort(order);
+  }
   for (const r of rows) {
     const tr = el('tr', pick ? { class: 'pick' } : {});
     for (const c of r.cells) tr.appendChild(el('td', {}, c));
+    if (r.title) tr.title = r.title;
+    if (r.state) tr.classList.add(`row-${r.state}`);
     if (pick) tr.addEventListener('click', () => pick(r));
     if (r.chosen) tr.classList.add('chosen');
     t.appendChild(tr);
   }
 }
 
+// Colours from low (dark blue) to high (yellow), as viridis runs.
+const VIRIDIS = ['#440154', '#3b528b', '#21918c', '#5ec962', '#fde725'];
+function scale(v, lo, hi) {
+  if (v === null || !isFinite(v) || !isFinite(lo) || hi <= lo) return null;
+  const t = Math.min(1, Math.max(0, (v - lo) / (hi - lo))) * (VIRIDIS.length - 1);
+  return VIRIDIS[Math.round(t)];
+}
+
+function renderGrid(o) {
+  const grid = $('grid');
+  grid.replaceChildren();
+  $('grid-controls').hidden = o.runs.length < 2;
+  if (o.runs.length < 2) return;
+  const by = $('colour-by').value;
+  // Fitness: higher is better; δ: lower is better, so its scale runs the other way.
+  const value = (r) => (by === 'delta' ? (r.best_delta_deg === null ? null : -r.best_delta_deg) : r.best_fitness);
+  const values = o.runs.map(value).filter((v) => v !== null && v !== undefined && isFinite(v));
+  const [lo, hi] = [Math.min(...values), Math.max(...values)];
+  $('grid-scale').textContent = values.length
+    ? (by === 'delta' ? `δ of the best: ${fmt(-lo, 1)}° (dark) to ${fmt(-hi, 1)}° (yellow)` : `best fitness: ${fmt(lo)} (dark) to ${fmt(hi)} (yellow)`)
+    : '';
+  const robots = [...new Set(o.runs.filter((r) => r.robot !== undefined).map((r) => r.robot))];
+  const targets = [...new Set(o.runs.filter((r) => r.target !== undefined).map((r) => r.target))].sort((a, b) => a - b);
+  const t = el('table');
+  const head = el('tr');
+  head.appendChild(el('th', {}, 'robot \\ target'));
+  for (const tg of targets) head.appendChild(el('th', {}, `${tg}°`));
+  t.appendChild(head);
+  for (const robot of robots) {
+    const tr = el('tr');
+    tr.appendChild(el('td', {}, robot));
+    for (const tg of targets) {
+      const td = el('td');
+      for (const r of o.runs.filter((r) => r.robot === robot && r.target === tg)) {
+        const what = r.state === 'damaged' ? `damaged: ${r.reason}` : `${r.state}, ${r.evaluations}/${r.budget} evaluations, best ${fmt(r.best_fitness)}, δ ${fmt(r.best_delta_deg, 1)}°`;
+        // The learner's initial marks the square (b: bo, c: cmaes, h: hyperneat, …).
+        const c = el('span', { class: `cell ${r.state}`, title: `${r.name} (${r.learner}): ${what}` }, (r.learner || '?')[0]);
+        const colour = r.state === 'damaged' ? null : scale(value(r), lo, hi);
+        if (colour) c.style.background = colour;
+        if (chosen && chosen.name === r.name) c.classList.add('chosen-cell');
+        c.addEventListener('click', () => choose({ kind: 'run', name: r.name }));
+        td.appendChild(c);
+      }
+      tr.appendChild(td);
+    }
+    t.appendChild(tr);
+  }
+  grid.appendChild(t);
+}
+
 function renderOverview() {
   const o = overview;
   $('folder').textContent = `${o.folder} (${o.kind})`;
   const count = (s) => o.runs.filter((r) => r.state === s).length;
-  $('totals').textContent = o.runs.length
+  const damaged = count('damaged') + o.evolutions.filter((e) => e.state === 'damaged').length;
+  $('totals').textContent = (o.runs.length
     ? `${o.runs.length} runs: ${count('finished')} finished, ${count('running')} running, ${count('stopped')} stopped, ${count('planned')} not started`
-    : `${o.evolutions.length} evolution(s)`;
-  // A grid of robot × target, one square per run (seed, learner), for suites.
-  const grid = $('grid');
-  grid.replaceChildren();
-  if (o.runs.length > 1) {
-    const robots = [...new Set(o.runs.map((r) => r.robot))];
-    const targets = [...new Set(o.runs.map((r) => r.target))].sort((a, b) => a - b);
-    const t = el('table');
-    const head = el('tr');
-    head.appendChild(el('th', {}, 'robot \\ target'));
-    for (const tg of targets) head.appendChild(el('th', {}, `${tg}°`));
-    t.appendChild(head);
-    for (const robot of robots) {
-      const tr = el('tr');
-      tr.appendChild(el('td', {}, robot));
-      for (const tg of targets) {
-        const td = el('td');
-        for (const r of o.runs.filter((r) => r.robot === robot && r.target === tg)) {
-          const c = el('span', { class: `cell ${r.state}`, title: `${r.name}: ${r.state}, ${r.evaluations}/${r.budget} evaluations, best ${fmt(r.best_fitness)}` });
-          if (chosen && chosen.name === r.name) c.classList.add('chosen-cell');
-          c.addEventListener('click', () => choose({ kind: 'run', name: r.name }));
-          td.appendChild(c);
-        }
-        tr.appendChild(td);
-      }
-      t.appendChild(tr);
-    }
-    grid.appendChild(t);
-  }
+    : `${o.evolutions.length} evolution(s)`) + (damaged ? `; ${damaged} damaged (hover for why)` : '');
+  renderGrid(o);
+  const filter = $('filter').value.trim().toLowerCase();
+  const shown = o.runs.filter((r) => !filter || [r.name, r.learner, r.state, r.robot].some((c) => String(c ?? '').toLowerCase().includes(filter)));
+  $('filter-count').textContent = filter ? `${shown.length} of ${o.runs.length}` : '';
+  $('filter-row').hidden = o.runs.length < 2;
   table($('runs'), ['run', 'learner', 'state', 'generation', 'evaluations', 'best fitness', 'δ (°)', 'ETA'],
-    o.runs.map((r) => ({ name: r.name, chosen: chosen && chosen.name === r.name, cells: [r.name || o.folder, r.learner, r.state, r.done, `${r.evaluations} / ${r.budget}`, fmt(r.best_fitness), fmt(r.best_delta_deg, 1), duration(r.eta_seconds)] })),
-    (r) => choose({ kind: 'run', name: r.name }));
+    shown.map((r) => ({
+      name: r.name, state: r.state, title: r.reason, chosen: chosen && chosen.name === r.name,
+      cells: [r.name || o.folder, r.learner ?? '', r.state, r.done ?? '', r.state === 'damaged' ? r.reason : `${r.evaluations} / ${r.budget}`, fmt(r.best_fitness), fmt(r.best_delta_deg, 1), duration(r.eta_seconds)],
+      sort: [r.name, r.learner ?? '', r.state, r.done ?? -1, r.evaluations ?? -1, r.best_fitness ?? -Infinity, r.best_delta_deg ?? Infinity, r.eta_seconds ?? Infinity],
+    })),
+    (r) => choose({ kind: 'run', name: r.name }), true);
   table($('evolutions'), ['evolution', 'learner', 'inheritance', 'state', 'generation', 'best', 'mean', 'evaluations'],
-    o.evolutions.map((e) => ({ name: e.name, chosen: chosen && chosen.name === e.name, cells: [e.name || o.folder, e.learner, e.inheritance, e.state, `${e.done} / ${e.planned}`, fmt(e.best_fitness), fmt(e.mean_fitness), e.evaluations] })),
+    o.evolutions.map((e) => ({
+      name: e.name, state: e.state, title: e.reason, chosen: chosen && chosen.name === e.name,
+      cells: e.state === 'damaged' ? [e.name || o.folder, '', '', 'damaged', e.reason, '', '', ''] : [e.name || o.folder, e.learner, e.inheritance, e.state, `${e.done} / ${e.planned}`, fmt(e.best_fitness), fmt(e.mean_fitness), e.evaluations],
+    })),
     (e) => choose({ kind: 'evolution', name: e.name }));
 }
 
@@ -156,18 +249,29 @@ async function renderRun(name) {
   const spent = g.evaluations && g.evaluations.length ? g.evaluations[g.evaluations.length - 1] : 0;
   $('run-evaluations').textContent = `${spent} of ${r.budget}`;
   $('run-best').textContent = fmt(Math.max(...bestSoFar(g.best_fitness), -Infinity));
-  chart($('fitness-chart'), [{ name: 'best', points: zip(g.generation, g.best_fitness) }, { name: 'mean', points: zip(g.generation, g.mean_fitness) }], 'generation', 'fitness');
-  chart($('delta-chart'), [{ name: 'mean δ (°)', points: zip(g.generation, g.mean_delta_deg) }, { name: 'movers (%)', points: zip(g.generation, (g.mover_share || []).map((s) => (s === null ? null : 100 * s))) }], 'generation', 'δ (°), movers (%)');
-  const rate = (g.evaluations || []).map((e, i) => [i, i === 0 ? e / g.wall_seconds[0] : (e - g.evaluations[i - 1]) / (g.wall_seconds[i] - g.wall_seconds[i - 1])]);
-  chart($('rate-chart'), [{ name: 'evaluations / s', points: rate }], 'generation', 'evaluations / s');
+  // A generation's best falls when the learner explores (BO's batches do): the best so far
+  // is what the run has found.
+  chart($('fitness-chart'), [
+    { name: 'best so far', points: zip(g.generation, bestSoFar(g.best_fitness)) },
+    { name: 'best of the generation', points: zip(g.generation, g.best_fitness), dashed: true },
+    { name: 'mean', points: zip(g.generation, g.mean_fitness) },
+  ], { x: 'generation', y: 'fitness', integerX: true });
+  chart($('delta-chart'), [
+    { name: 'mean δ (°)', points: zip(g.generation, g.mean_delta_deg) },
+    { name: 'movers (%)', points: zip(g.generation, (g.mover_share || []).map((s) => (s === null ? null : 100 * s))), right: true },
+  ], { x: 'generation', y: 'mean δ (°)', y2: 'movers (%)', integerX: true });
+  // Simulations only: an evaluation the cache answered cost no worker anything.
+  const done = g.simulations && g.simulations.some((v) => v !== null) ? g.simulations : g.evaluations;
+  const rate = (done || []).map((e, i) => [g.generation[i], i === 0 ? e / g.wall_seconds[0] : (e - done[i - 1]) / (g.wall_seconds[i] - g.wall_seconds[i - 1])]);
+  chart($('rate-chart'), [{ name: 'simulations / s', points: rate }], { x: 'generation', y: 'simulations / s', integerX: true });
   $('front-figure').hidden = r.front.length === 0;
-  if (r.front.length) chart($('front-chart'), [{ name: `front (${r.front.length} points)`, points: r.front, dots: true }], 'distProjection (m)', 'δ (°)');
+  if (r.front.length) chart($('front-chart'), [{ name: `front (${r.front.length} points)`, points: r.front, dots: true }], { x: 'distProjection (m)', y: 'δ (°)' });
   $('trajectories-figure').hidden = !r.trajectories;
   if (r.trajectories) $('trajectories').src = url(`/files/${name ? name + '/' : ''}trajectories.png`, { v: g.generation ? g.generation.length : 0 });
   $('replay').hidden = !r.replay;
   $('replay').href = url('/viewer', { name });
   // The other learners on the same case (robot, target, seed).
-  const others = overview.runs.filter((o) => o.robot === r.robot && o.target === r.target && o.seed === r.seed);
+  const others = overview.runs.filter((o) => o.state !== 'damaged' && o.robot === r.robot && o.target === r.target && o.seed === r.seed);
   $('compare-figure').hidden = others.length < 2;
   if (others.length > 1) {
     const series = [];
@@ -175,7 +279,7 @@ async function renderRun(name) {
       const d = o.name === name ? r : await get('/api/run', { name: o.name });
       series.push({ name: o.learner, points: zip(d.generations.evaluations, bestSoFar(d.generations.best_fitness)) });
     }
-    chart($('compare-chart'), series, 'evaluations', 'best fitness so far');
+    chart($('compare-chart'), series, { x: 'evaluations', y: 'best fitness so far', integerX: true });
   }
 }
 
@@ -205,10 +309,24 @@ async function renderEvolution(name) {
   $('evolution-planned').textContent = e.planned;
   const learning = e.newborns.filter((n) => n.evaluations < e.infancy_evaluations);
   $('newborns').textContent = `${e.newborns.length} newborn infancies this generation, ${learning.length} still learning (${e.newborns.reduce((s, n) => s + n.evaluations, 0)} of their ${e.newborns.length * e.infancy_evaluations} evaluations done)`;
-  chart($('evolution-chart'), [{ name: 'best', points: zip(g.generation, g.best_fitness) }, { name: 'mean', points: zip(g.generation, g.mean_fitness) }], 'generation', 'learned fitness');
-  chart($('lineage-chart'), [{ name: 'ancestors', points: e.lineage.map((l) => [l.generation, l.fitness]) }], 'generation born', 'learned fitness');
+  const prefix = name ? `${name}/` : '';
+  $('evolution-replay').hidden = !e.replay;
+  if (e.replay) $('evolution-replay').href = e.replay.file ? url(`/files/${prefix}${e.replay.file}`) : url('/viewer', { name: prefix + e.replay.run });
+  chart($('evolution-chart'), [{ name: 'best', points: zip(g.generation, g.best_fitness) }, { name: 'mean', points: zip(g.generation, g.mean_fitness) }], { x: 'generation', y: 'learned fitness', integerX: true });
+  chart($('lineage-chart'), [{ name: 'ancestors', points: e.lineage.map((l) => [l.generation, l.fitness]) }], { x: 'generation born', y: 'learned fitness', integerX: true });
   $('lineage').replaceChildren(...e.lineage.map((l) => el('li', {}, `b${String(l.id).padStart(5, '0')}, born in generation ${l.generation} (${l.made}): ${fmt(l.fitness)}`)));
   $('bodies').replaceChildren(...e.bodies.map(drawBody));
+  // Every evolution of the folder on one budget axis: the same evaluations, which found more?
+  const all = overview.evolutions.filter((o) => o.state !== 'damaged').slice(0, COLOURS.length);
+  $('evolutions-figure').hidden = all.length < 2;
+  if (all.length > 1) {
+    const series = [];
+    for (const o of all) {
+      const d = o.name === name ? e : await get('/api/evolution', { name: o.name });
+      series.push({ name: o.name || overview.folder, points: zip(d.generations.evaluations, d.generations.best_fitness) });
+    }
+    chart($('evolutions-chart'), series, { x: 'evaluations', y: 'best learned fitness', integerX: true });
+  }
 }
 
 async function renderCluster() {
@@ -221,33 +339,57 @@ async function renderCluster() {
 }
 
 function renderLive(live) {
-  liveRates.push([liveRates.length, live.per_second]);
+  liveRates.push([(performance.now() - opened) / 1000, live.per_second]);
   if (liveRates.length > 300) liveRates.shift();
   $('live').textContent = `Live: ${live.workers} worker(s), ${live.slots} slots, ${live.busy} busy, ${live.queued} queued · ${live.completed} evaluations, ${fmt(live.per_second, 2)}/s · ${live.requeued} re-queued · ${live.verified} checked, ${live.mismatches} failed · ${live.quarantined} quarantined`;
   const each = live.each || [];
   table($('live-workers'), ['worker (zid)', 'slots', 'busy', 'connected', 'quarantined'],
     each.map((w) => ({ cells: [w.zid, w.slots, w.busy, w.alive ? 'yes' : 'no', w.quarantined ? 'yes' : 'no'] })));
   $('live-rate-figure').hidden = false;
-  chart($('live-rate-chart'), [{ name: 'evaluations / s (30 s window)', points: liveRates.map((p, i) => [i, p[1]]) }], 'seconds (every 1.2 s)', 'evaluations / s');
+  chart($('live-rate-chart'), [{ name: 'simulations / s (30 s window)', points: liveRates }], { x: 'seconds since the page opened', y: 'simulations / s' });
 }
 
-async function choose(c) {
+// The selection lives in the address (#run=NAME or #evolution=NAME): a view can be shared,
+// reloaded, and gone back to.
+function fromHash() {
+  const m = /^#(run|evolution)=(.*)$/.exec(location.hash);
+  return m ? { kind: m[1], name: decodeURIComponent(m[2]) } : null;
+}
+
+function toHash(c) {
+  return `#${c.kind}=${encodeURIComponent(c.name).replace(/%2F/g, '/')}`;
+}
+
+async function choose(c, scroll = true) {
   chosen = c;
+  if (location.hash !== toHash(c)) history.pushState(null, '', toHash(c));
   await refresh(false);
+  if (scroll) $(c.kind).scrollIntoView({ block: 'nearest' });
+}
+
+function known(c) {
+  return c && (c.kind === 'run' ? overview.runs : overview.evolutions).some((r) => r.name === c.name && r.state !== 'damaged');
 }
 
 async function refresh(counted = true) {
   try {
     overview = await get('/api/overview');
+    if (!known(chosen)) chosen = known(fromHash()) ? fromHash() : null;
     if (!chosen) {
-      if (overview.kind === 'evolution' || (overview.runs.length === 0 && overview.evolutions.length)) chosen = { kind: 'evolution', name: overview.evolutions[0].name };
-      else if (overview.runs.length) chosen = { kind: 'run', name: (overview.runs.find((r) => r.state === 'running') || overview.runs[0]).name };
+      const runs = overview.runs.filter((r) => r.state !== 'damaged');
+      const evolutions = overview.evolutions.filter((e) => e.state !== 'damaged');
+      if (evolutions.length && (overview.kind === 'evolution' || runs.length === 0)) chosen = { kind: 'evolution', name: evolutions[0].name };
+      else if (runs.length) chosen = { kind: 'run', name: (runs.find((r) => r.state === 'running') || runs[0]).name };
     }
     renderOverview();
-    if (chosen && chosen.kind === 'run') await renderRun(chosen.name);
-    if (chosen && chosen.kind === 'evolution') await renderEvolution(chosen.name);
-    await renderCluster();
-    $('updated').textContent = `updated ${new Date().toLocaleTimeString()}`;
+    // One panel's failure (a run whose files are damaged) leaves the others standing.
+    const problems = [];
+    const panel = async (what, draw) => { try { await draw(); } catch (e) { problems.push(`${what}: ${e.message}`); } };
+    if (chosen && chosen.kind === 'run') await panel('run', () => renderRun(chosen.name));
+    if (chosen && chosen.kind === 'evolution') await panel('evolution', () => renderEvolution(chosen.name));
+    await panel('cluster', renderCluster);
+    $('updated').textContent = problems.length ? `error: ${problems.join('; ')}` : `updated ${new Date().toLocaleTimeString()}`;
+    $('updated').className = problems.length ? 'error' : '';
     if (counted) document.body.dataset.updates = Number(document.body.dataset.updates) + 1;
     if (!document.body.dataset.firstGenerations) document.body.dataset.firstGenerations = $('run-generations').textContent;
   } catch (e) {
@@ -256,6 +398,10 @@ async function refresh(counted = true) {
     $('updated').className = 'error';
   }
 }
+
+window.addEventListener('popstate', () => { const c = fromHash(); if (c) choose(c); });
+$('colour-by').addEventListener('change', () => overview && renderOverview());
+$('filter').addEventListener('input', () => overview && renderOverview());
 
 const events = new EventSource(url('/api/events'));
 events.addEventListener('open', () => { $('status').textContent = 'live'; $('status').className = 'on'; });
