@@ -179,6 +179,7 @@ fn crate_rules() -> Vec<Rule> {
         ("dirloco-worker", &["dirloco-protocol", "dirloco-sim", "dirloco-serve"], &["axum", "plotters"]),
         ("dirloco-coordinator", &["dirloco-protocol", "dirloco-sim", "dirloco-serve", "dirloco-learn"], &[]),
         ("dirloco-tests", &["dirloco-protocol", "dirloco-sim", "dirloco-serve"], &[]),
+        ("dirloco-python", &["dirloco-protocol", "dirloco-sim", "dirloco-learn", "dirloco-coordinator"], &["zenoh", "tokio", "rapier3d", "axum", "plotters", "clap"]),
     ]
 }
 

@@ -124,25 +124,39 @@ impl Observer for Bars {
     }
 }
 
-/// A flag that the first Ctrl-C (SIGINT) sets, so work stops after the batch in flight; the
-/// second quits at once.
-pub(super) fn stop_on_ctrl_c() -> anyhow::Result<Arc<AtomicBool>> {
-    let stop = Arc::new(AtomicBool::new(false));
-    let flag = stop.clone();
-    ctrlc::set_handler(move || {
-        if flag.swap(true, Ordering::SeqCst) {
-            std::process::exit(130);
-        }
-        eprintln!("\ncoordinator: stopping after the batch in flight (Ctrl-C again to quit at once)");
-    })
-    .context("installing the Ctrl-C handler")?;
-    Ok(stop)
+/// How a command learns that it should stop after the batch in flight: from Ctrl-C (the
+/// binary), or from a flag its caller sets (a program embedding the command line, such as
+/// the Python package, which keeps SIGINT for itself).
+#[derive(Clone)]
+pub enum Stop {
+    CtrlC,
+    Flag(Arc<AtomicBool>),
+}
+
+impl Stop {
+    /// The flag the command polls. For [`Stop::CtrlC`] the first Ctrl-C (SIGINT) sets it and
+    /// the second quits at once; the handler can be installed once per process.
+    pub(super) fn flag(&self) -> anyhow::Result<Arc<AtomicBool>> {
+        let flag = match self {
+            Stop::Flag(flag) => return Ok(flag.clone()),
+            Stop::CtrlC => Arc::new(AtomicBool::new(false)),
+        };
+        let set = flag.clone();
+        ctrlc::set_handler(move || {
+            if set.swap(true, Ordering::SeqCst) {
+                std::process::exit(130);
+            }
+            eprintln!("\ncoordinator: stopping after the batch in flight (Ctrl-C again to quit at once)");
+        })
+        .context("installing the Ctrl-C handler")?;
+        Ok(flag)
+    }
 }
 
 /// Runs every planned run at once with progress bars, prints a line per run, and says how it
 /// ended: 0 all done, 130 stopped by Ctrl-C, 2 a run failed.
-pub(super) fn launch_runs(runs: &[PlannedRun], backend: &Backend, experiment: &ExperimentConfig, out: &std::path::Path, dashboard: &DashboardArgs) -> anyhow::Result<ExitCode> {
-    let stop = stop_on_ctrl_c()?;
+pub(super) fn launch_runs(runs: &[PlannedRun], backend: &Backend, experiment: &ExperimentConfig, out: &std::path::Path, dashboard: &DashboardArgs, stop: &Stop) -> anyhow::Result<ExitCode> {
+    let stop = stop.flag()?;
     let generations = experiment.evolution.generations;
     let how = match backend {
         Backend::InProcess { threads } => format!("{threads} threads in this process"),

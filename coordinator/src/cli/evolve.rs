@@ -1,7 +1,7 @@
 //! `coordinator evolve`: bodies that evolve, each newborn learning in its infancy.
 
 use super::args::{ClusterArgs, DashboardArgs, LearnerArgs, Shorter};
-use super::bars::stop_on_ctrl_c;
+use super::bars::Stop;
 use crate::cluster::ClusterStatus;
 use crate::config::{EvaluationConfig, LearnerName};
 use crate::evolve::{EvolveConfig, EvolveObserver, GenerationRow, Inheritance};
@@ -112,7 +112,7 @@ pub(super) struct EvolveArgs {
     dashboard: DashboardArgs,
 }
 
-pub(super) fn evolve(args: EvolveArgs) -> anyhow::Result<ExitCode> {
+pub(super) fn evolve(args: EvolveArgs, stop: &Stop) -> anyhow::Result<ExitCode> {
     let mut evolution = evolution_settings(&args)?;
     let mut settings = args.settings;
     if settings.learner.is_none() && settings.config.is_none() {
@@ -139,7 +139,7 @@ pub(super) fn evolve(args: EvolveArgs) -> anyhow::Result<ExitCode> {
     config.validate().context("the evolve config")?;
     let name = args.out.file_name().map_or("evolve".into(), |n| n.to_string_lossy().into_owned());
     let backend = args.cluster.backend(&name)?;
-    let stop = stop_on_ctrl_c()?;
+    let stop = stop.flag()?;
     let infancy = config.infancy_experiment();
     eprintln!(
         "coordinator: evolving {} bodies (+{} a generation) over {} generations{}, {} learning {} evaluations per body and target ({} generations of {}), targets {:?}, seed {} -> {}",

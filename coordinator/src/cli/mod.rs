@@ -8,8 +8,11 @@ mod relearn;
 mod runs;
 mod tools;
 
+use bars::Stop;
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
 
 /// dirloco's learner: HyperNEAT evolves CPPNs that set a modular robot's CPG so that it walks
 /// in a commanded direction (Lan et al., PPSN 2018).
@@ -131,17 +134,8 @@ enum Command {
 /// Parses the command line, sets up the logs, runs the command and says how it ended.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
-    // By default the coordinator's own decisions (workers joining and leaving, slots retired,
-    // jobs re-queued, invalid evaluations) and everyone's warnings.
-    let filter = tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "warn,coordinator=info".into());
-    // Colours only on a terminal: a log file or journal gets plain text.
-    let ansi = std::io::IsTerminal::is_terminal(&std::io::stderr());
-    let logs = tracing_subscriber::fmt().with_writer(std::io::stderr).with_ansi(ansi).with_env_filter(filter);
-    match cli.log_format {
-        LogFormat::Text => logs.init(),
-        LogFormat::Json => logs.json().init(),
-    }
-    match dispatch(cli.command) {
+    logs(cli.log_format, false);
+    match dispatch(cli.command, &Stop::CtrlC) {
         Ok(code) => code,
         Err(err) => {
             eprintln!("coordinator: {err:#}");
@@ -150,18 +144,67 @@ pub fn main() -> ExitCode {
     }
 }
 
-fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
+/// How an embedded command ended.
+#[derive(Debug)]
+pub enum Ended {
+    /// Its exit status: 0 done, 130 stopped by the flag, 2 a run failed (said on stderr).
+    Status(u8),
+    /// `--help` or `--version`: the text, which the caller shows.
+    Help(String),
+}
+
+/// The command line run by another program (the Python package): `args` as the binary
+/// would get them (the first is the program's name), `stop` polled as Ctrl-C would be. The
+/// same folders and prints as the binary; a bad argument or a failed command is the error
+/// the binary would print. Logs go to stderr, set up by the first command of the process.
+pub fn execute(args: Vec<String>, stop: Arc<AtomicBool>) -> anyhow::Result<Ended> {
+    let cli = match Cli::try_parse_from(args) {
+        Ok(cli) => cli,
+        Err(e) if matches!(e.kind(), clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion) => return Ok(Ended::Help(e.to_string())),
+        Err(e) => anyhow::bail!("{}", e.render()),
+    };
+    logs(cli.log_format, true);
+    // ExitCode hides its number; the commands return only these three.
+    let code = dispatch(cli.command, &Stop::Flag(stop))?;
+    Ok(Ended::Status(if code == ExitCode::SUCCESS { 0 } else if code == ExitCode::from(130) { 130 } else { 2 }))
+}
+
+/// The coordinator's logs on stderr, as the binary sets them up (RUST_LOG, default
+/// `warn,coordinator=info`), for a program that embeds the cluster (the Python package);
+/// nothing if the process has a subscriber already.
+pub fn log_to_stderr() {
+    logs(LogFormat::Text, true);
+}
+
+fn logs(format: LogFormat, embedded: bool) {
+    // By default the coordinator's own decisions (workers joining and leaving, slots retired,
+    // jobs re-queued, invalid evaluations) and everyone's warnings.
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "warn,coordinator=info".into());
+    // Colours only on a terminal: a log file or journal gets plain text.
+    let ansi = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let logs = tracing_subscriber::fmt().with_writer(std::io::stderr).with_ansi(ansi).with_env_filter(filter);
+    // An embedding program runs many commands in one process: the first one's logs stay.
+    let set = match format {
+        LogFormat::Text => logs.try_init(),
+        LogFormat::Json => logs.json().try_init(),
+    };
+    if set.is_err() && !embedded {
+        eprintln!("coordinator: the logs were set up already");
+    }
+}
+
+fn dispatch(command: Command, stop: &Stop) -> anyhow::Result<ExitCode> {
     match command {
-        Command::Run(args) => runs::run(args),
-        Command::Suite(args) => runs::suite(args),
-        Command::Evolve(args) => evolve::evolve(args),
+        Command::Run(args) => runs::run(args, stop),
+        Command::Suite(args) => runs::suite(args, stop),
+        Command::Evolve(args) => evolve::evolve(args, stop),
         Command::RandomBody(args) => evolve::random_body(args),
-        Command::Relearn(args) => relearn::relearn(args),
+        Command::Relearn(args) => relearn::relearn(args, stop),
         Command::Report(args) => tools::report(args),
         Command::View(args) => tools::view(args),
         Command::Bench(args) => tools::bench(args),
         Command::Compare(args) => tools::compare(args),
         Command::Replay(args) => tools::replay(args),
-        Command::Dashboard(args) => tools::dashboard(args),
+        Command::Dashboard(args) => tools::dashboard(args, stop),
     }
 }

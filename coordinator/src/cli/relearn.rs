@@ -1,7 +1,7 @@
 //! `coordinator relearn`: bodies learned again from scratch with fresh seeds.
 
 use super::args::{ClusterArgs, DashboardArgs, LearnerArgs, Shorter};
-use super::bars::launch_runs;
+use super::bars::{Stop, launch_runs};
 use crate::config::{EvaluationConfig, LearnerName};
 use learn::body::BodyOperators;
 use crate::relearn::{RelearnConfig, Source, gather, parse_seeds, prepare};
@@ -73,7 +73,7 @@ fn grouped(text: &str, default: impl FnOnce(&str) -> String) -> (String, String)
     }
 }
 
-pub(super) fn relearn(args: RelearnArgs) -> anyhow::Result<ExitCode> {
+pub(super) fn relearn(args: RelearnArgs, stop: &Stop) -> anyhow::Result<ExitCode> {
     let seeds = parse_seeds(&args.seeds).map_err(anyhow::Error::msg).context("--seeds")?;
     let mut settings = args.settings;
     if settings.learner.is_none() && settings.config.is_none() {
@@ -119,7 +119,7 @@ pub(super) fn relearn(args: RelearnArgs) -> anyhow::Result<ExitCode> {
     let runs = prepare(&config, &trees, &args.out, args.resume)?;
     let name = args.out.file_name().map_or("relearn".into(), |n| n.to_string_lossy().into_owned());
     let backend = args.cluster.backend(&name)?;
-    let code = launch_runs(&runs, &backend, &experiment, &args.out, &args.dashboard)?;
+    let code = launch_runs(&runs, &backend, &experiment, &args.out, &args.dashboard, stop)?;
     let (done, planned) = crate::report::relearn::write(&args.out).context("the relearning's table")?;
     println!("{done} of {planned} runs finished -> {}", args.out.join("relearn.md").display());
     Ok(code)

@@ -1,7 +1,7 @@
 //! `coordinator run` and `coordinator suite`: learning runs, one or a grid, over the pool.
 
 use super::args::{ClusterArgs, DashboardArgs, LearnerArgs, Shorter};
-use super::bars::launch_runs;
+use super::bars::{Stop, launch_runs};
 use anyhow::{Context, bail};
 use clap::Args;
 use crate::config::EvaluationConfig;
@@ -48,7 +48,7 @@ pub(super) struct RunArgs {
     dashboard: DashboardArgs,
 }
 
-pub(super) fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
+pub(super) fn run(args: RunArgs, stop: &Stop) -> anyhow::Result<ExitCode> {
     let RunArgs { robot, target, seed, shorter, settings, out, resume, no_cache, cluster, dashboard } = args;
     let (experiment, sim) = settings.resolve(&shorter, &mut |key, _| bail!("`--set {key}`: the key starts with experiment. or profile. (e.g. experiment.mutation.weight_sigma=0.2)"))?;
     if target.iter().any(|t| !(t.is_finite() && t.abs() <= 360.0)) {
@@ -89,7 +89,7 @@ pub(super) fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
     let experiment_name = out.file_name().map_or("experiment".into(), |n| n.to_string_lossy().into_owned());
     let backend = cluster.backend(&experiment_name)?;
 
-    let code = launch_runs(&runs, &backend, &experiment, &out, &dashboard)?;
+    let code = launch_runs(&runs, &backend, &experiment, &out, &dashboard, stop)?;
     // The replay page of each run's best individual, and where to look.
     for r in runs.iter().filter(|r| r.out.join("best/controller.json").is_file()) {
         let v = crate::report::viewer::write(&r.out.join("best"), None).with_context(|| format!("the replay page of {}", r.out.display()))?;
@@ -133,7 +133,7 @@ pub(super) struct SuiteArgs {
     dashboard: DashboardArgs,
 }
 
-pub(super) fn suite(args: SuiteArgs) -> anyhow::Result<ExitCode> {
+pub(super) fn suite(args: SuiteArgs, stop: &Stop) -> anyhow::Result<ExitCode> {
     let SuiteArgs { file, out, resume, robots, targets, repeats, no_cache, shorter, cluster, dashboard } = args;
     let mut suite = SuiteConfig::load_for(&file, &out, resume)?;
     if let Some(r) = robots {
@@ -158,5 +158,5 @@ pub(super) fn suite(args: SuiteArgs) -> anyhow::Result<ExitCode> {
     }
     let experiment_name = out.file_name().map_or("suite".into(), |n| n.to_string_lossy().into_owned());
     let backend = cluster.backend(&experiment_name)?;
-    launch_runs(&runs, &backend, &suite.experiment, &out, &dashboard)
+    launch_runs(&runs, &backend, &suite.experiment, &out, &dashboard, stop)
 }

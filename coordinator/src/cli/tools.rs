@@ -225,12 +225,12 @@ pub(super) struct DashboardServeArgs {
     token_file: Option<PathBuf>,
 }
 
-pub(super) fn dashboard(args: DashboardServeArgs) -> anyhow::Result<ExitCode> {
+pub(super) fn dashboard(args: DashboardServeArgs, stop: &super::bars::Stop) -> anyhow::Result<ExitCode> {
     if !args.dir.is_dir() {
         anyhow::bail!("{} is not a folder", args.dir.display());
     }
     let options = crate::dashboard::DashboardOptions::new(args.bind, args.token_file.as_deref())?;
-    let stop = super::bars::stop_on_ctrl_c()?;
+    let stop = stop.flag()?;
     let page = crate::dashboard::Dashboard::start(&args.dir, options, None)?;
     eprintln!("coordinator: dashboard on {} (of {}; Ctrl-C stops it)", page.url(), args.dir.display());
     while !stop.load(std::sync::atomic::Ordering::SeqCst) {

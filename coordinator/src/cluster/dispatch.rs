@@ -16,6 +16,7 @@ use protocol::fnv::{FNV_OFFSET, fnv1a};
 use protocol::EvaluationResult;
 use std::collections::HashMap;
 use std::io::Write;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, mpsc};
 use std::time::Instant;
 
@@ -29,6 +30,32 @@ pub struct ClusterEvaluator {
     /// The best score among the run's results so far: a result above it is checked before
     /// the run may keep it.
     pub(super) best: f64,
+    /// Set by [`Cancel::cancel`]: the batch in flight was called off.
+    pub(super) cancelled: Arc<AtomicBool>,
+}
+
+/// Calls off a run's batch in flight from another thread: how a program that embeds the
+/// cluster (the Python package) stops on Ctrl-C without waiting for the whole batch.
+#[derive(Clone)]
+pub struct Cancel {
+    shared: Arc<Shared>,
+    run: usize,
+    cancelled: Arc<AtomicBool>,
+}
+
+impl Cancel {
+    /// Drops the run's jobs that no worker has taken yet. The `evaluate` waiting for them
+    /// returns an error once the jobs already on a worker are back (a job that fails on its
+    /// worker meanwhile is queued again and runs). Returns how many were dropped.
+    pub fn cancel(&self) -> usize {
+        self.cancelled.store(true, Ordering::SeqCst);
+        let mut state = self.shared.state.lock().expect("cluster state");
+        let queue = &mut state.runs[self.run].queue;
+        let dropped = queue.len();
+        // Dropping a job drops its way back, so the waiting batch sees the channel close.
+        queue.clear();
+        dropped
+    }
 }
 
 /// A result as it arrived, and from where.
@@ -43,6 +70,7 @@ struct Arrival {
 impl Evaluator for ClusterEvaluator {
     fn evaluate(&mut self, generation: u32, batch: &[Indexed<'_>]) -> anyhow::Result<Vec<EvaluationResult>> {
         let (tx, rx) = mpsc::channel();
+        self.cancelled.store(false, Ordering::SeqCst);
         {
             let mut state = self.shared.state.lock().expect("cluster state");
             for job in batch {
@@ -63,7 +91,10 @@ impl Evaluator for ClusterEvaluator {
         let mut results: Vec<Option<Arrival>> = (0..batch.len()).map(|_| None).collect();
         let mut missing = batch.len();
         while missing > 0 {
-            let delivery = rx.recv().map_err(|_| anyhow!("the cluster closed with {missing} evaluations of generation {generation} outstanding"))?;
+            let delivery = rx.recv().map_err(|_| match self.cancelled.load(Ordering::SeqCst) {
+                true => anyhow!("the batch was cancelled with {missing} of its {} evaluations not done", batch.len()),
+                false => anyhow!("the cluster closed with {missing} evaluations of generation {generation} outstanding"),
+            })?;
             match delivery {
                 Delivery::Result { individual, attempt, zid, result } => {
                     let Some(&i) = place.get(&individual) else { bail!("a result for individual {individual} of generation {generation}, which was not asked for") };
@@ -118,6 +149,11 @@ pub(super) fn sampled(run: &str, generation: u32, individual: usize, share: f64)
 }
 
 impl ClusterEvaluator {
+    /// A handle that calls off this run's batch in flight (see [`Cancel`]).
+    pub fn canceller(&self) -> Cancel {
+        Cancel { shared: self.shared.clone(), run: self.run, cancelled: self.cancelled.clone() }
+    }
+
     /// Checks the remote results of a batch (see the module's doc) and returns the batch's
     /// results as an honest cluster gives them.
     fn check(&mut self, generation: u32, batch: &[Indexed<'_>], arrivals: Vec<Arrival>) -> anyhow::Result<Vec<EvaluationResult>> {

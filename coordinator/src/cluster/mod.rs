@@ -28,7 +28,7 @@ mod dispatch;
 mod queue;
 mod workers;
 
-pub use dispatch::ClusterEvaluator;
+pub use dispatch::{Cancel, ClusterEvaluator};
 
 use anyhow::{Context, anyhow, bail};
 use protocol::keys;
@@ -275,7 +275,7 @@ impl Cluster {
         };
         let mut state = self.shared.state.lock().expect("cluster state");
         state.runs.push(RunQueue { name: run.to_string(), queue: VecDeque::new() });
-        Ok(ClusterEvaluator { shared: self.shared.clone(), run: state.runs.len() - 1, log, log_path: dispatch_log.map(Path::to_path_buf), best: f64::NEG_INFINITY })
+        Ok(ClusterEvaluator { shared: self.shared.clone(), run: state.runs.len() - 1, log, log_path: dispatch_log.map(Path::to_path_buf), best: f64::NEG_INFINITY, cancelled: Default::default() })
     }
 
     /// The cluster now.

@@ -69,7 +69,14 @@ fn walk(dir: &Path, prefix: &str, depth: usize, found: &mut Found) {
 
 /// Why a run or evolution cannot be shown: the error, with paths relative to its folder.
 fn reason(folder: &Path, e: &anyhow::Error) -> String {
-    format!("{e:#}").replace(&format!("{}/", folder.display()), "")
+    relative_to(folder, &format!("{e:#}"))
+}
+
+/// An error's text with a folder's own path cut off (the folder itself becomes `.`): a page
+/// sees names inside the dashboard's folder, not where it lies on the host.
+pub(super) fn relative_to(folder: &Path, text: &str) -> String {
+    let folder = folder.display().to_string();
+    text.replace(&format!("{folder}/"), "").replace(&folder, ".")
 }
 
 /// A row for what cannot be read: the rest of the folder still shows.

@@ -404,17 +404,10 @@ fn named(shared: &Shared, params: &HashMap<String, String>) -> Result<PathBuf, R
     inside(&shared.root, name).filter(|p| p.is_dir()).ok_or_else(|| refusal(StatusCode::NOT_FOUND, format!("no folder {name} in the dashboard's folder\n")))
 }
 
-/// An error's text with the folder's own path cut off: a page sees names inside it, not
-/// where it lies on the host.
-fn relative_to(root: &Path, text: &str) -> String {
-    let root = root.display().to_string();
-    text.replace(&format!("{root}/"), "").replace(&root, ".")
-}
-
 fn json(root: &Path, result: anyhow::Result<serde_json::Value>) -> Response {
     match result {
         Ok(v) => ([(header::CONTENT_TYPE, "application/json"), (header::CACHE_CONTROL, "no-cache")], v.to_string()).into_response(),
-        Err(e) => refusal(StatusCode::UNPROCESSABLE_ENTITY, relative_to(root, &format!("{e:#}\n"))),
+        Err(e) => refusal(StatusCode::UNPROCESSABLE_ENTITY, data::relative_to(root, &format!("{e:#}\n"))),
     }
 }
 
@@ -514,7 +507,7 @@ async fn viewer(State(shared): State<Shared>, Query(params): Params) -> Response
     };
     let html = |text: Arc<str>| ([(header::CONTENT_TYPE, "text/html; charset=utf-8"), (header::CACHE_CONTROL, "no-cache")], text.to_string()).into_response();
     // Like every file served, only if it lies inside the folder (no link out).
-    let written = folder.join("best/viewer.html").canonicalize().ok().filter(|f| f.starts_with(&*shared.root));
+    let written = folder.strip_prefix(&*shared.root).ok().and_then(|name| inside(&shared.root, &name.join("best/viewer.html").to_string_lossy()));
     if let Some(f) = written
         && let Ok(made) = tokio::fs::read_to_string(f).await
     {
@@ -544,19 +537,28 @@ async fn viewer(State(shared): State<Shared>, Query(params): Params) -> Response
             replays.keep(folder, now, text.clone());
             html(text)
         }
-        Ok(Err(e)) => refusal(StatusCode::NOT_FOUND, relative_to(&shared.root, &format!("no replay of this run: {e:#}\n"))),
+        Ok(Err(e)) => refusal(StatusCode::NOT_FOUND, data::relative_to(&shared.root, &format!("no replay of this run: {e:#}\n"))),
         Err(r) => r,
     }
 }
 
 async fn file(State(shared): State<Shared>, axum::extract::Path(path): axum::extract::Path<String>) -> Response {
-    let found = inside(&shared.root, &path);
-    // Outside (by `..`, an absolute path or a link out): refused; inside but absent: missing.
-    if !plain(&path) || (found.is_none() && std::fs::symlink_metadata(shared.root.join(&path)).is_ok()) {
-        return refusal(StatusCode::FORBIDDEN, "only files inside the dashboard's folder are served\n");
-    }
-    let Some(found) = found.filter(|f| f.is_file()) else {
-        return refusal(StatusCode::NOT_FOUND, format!("no file {path}\n"));
+    // The checks touch the disk (canonicalize, lstat): off the server's thread, as reads are.
+    let (root, asked) = (shared.root.clone(), path.clone());
+    let Ok(found) = blocking(&shared, move || {
+        let found = inside(&root, &asked);
+        // Outside (by `..`, an absolute path or a link out): refused; inside but absent: missing.
+        let outside = !plain(&asked) || (found.is_none() && std::fs::symlink_metadata(root.join(&asked)).is_ok());
+        (outside, found.filter(|f| f.is_file()))
+    })
+    .await
+    else {
+        return refusal(StatusCode::INTERNAL_SERVER_ERROR, "the file could not be looked up\n");
+    };
+    let found = match found {
+        (true, _) => return refusal(StatusCode::FORBIDDEN, "only files inside the dashboard's folder are served\n"),
+        (false, None) => return refusal(StatusCode::NOT_FOUND, format!("no file {path}\n")),
+        (false, Some(found)) => found,
     };
     let kind = match found.extension().and_then(|e| e.to_str()).unwrap_or("") {
         "png" => "image/png",
@@ -658,6 +660,6 @@ mod tests {
 
     #[test]
     fn a_paths_prefix_is_cut_from_errors() {
-        assert_eq!(relative_to(Path::new("/home/u/runs"), "reading /home/u/runs/a/generations.csv: bad"), "reading a/generations.csv: bad");
+        assert_eq!(data::relative_to(Path::new("/home/u/runs"), "reading /home/u/runs/a/generations.csv: bad"), "reading a/generations.csv: bad");
     }
 }

@@ -120,6 +120,10 @@ function chart(svg, series, axes) {
       if (s.dashed) line.setAttribute('stroke-dasharray', '4 3');
       svg.appendChild(line);
     }
+  });
+  // The legends after every line: each one's halo then lies over all the lines, not under the next.
+  series.forEach((s, k) => {
+    const colour = s.colour || COLOURS[k % COLOURS.length];
     svg.appendChild(svgEl('text', { x: L + 8, y: T + 12 + 13 * k, fill: colour, class: 'legend' })).textContent = s.name + (s.right ? ' (right axis)' : '');
   });
 }

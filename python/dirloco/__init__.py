@@ -1,0 +1,75 @@
+"""dirloco from Python: modular robots that learn to walk in a commanded direction.
+
+The simulator, the bodies, the CPG controllers and the Zenoh evaluation cluster of dirloco
+(Lan et al., PPSN 2018, "Directed Locomotion for Modular Robots with Evolvable
+Morphologies"), so that any optimiser written in Python (pycma, Nevergrad, Optuna, your
+own) learns on dirloco's workers, and dirloco's own runs, suites and evolutions start from a
+notebook.
+
+Bodies
+    robot("spider9"), robots(), load_robot(path), body_from_json(text),
+    random_body(seed, limits), crossover(a, b, seed), Body.mutate(seed), BodyLimits
+Controllers
+    Controller.from_vector(body, x) with len(x) == body.controller_size,
+    Controller.random(body, seed), Controller.load(path, body), controller.save(path)
+One evaluation
+    simulate(body, controller, target_deg=20.0, duration=60.0) -> Evaluation
+Many evaluations
+    Cluster(local_workers=N) or Cluster(listen="tcp/0.0.0.0:7447", cluster="lab");
+    cluster.evaluate([(body, controller, target_deg), ...]) and evaluate_async(...)
+dirloco's own work (the folders the command line writes)
+    run(...), suite(...), evolve(...), relearn(...), report(...), coordinator(*args)
+
+Results are bit-identical to the command line's for the same input, whatever the number of
+workers. Errors are exceptions (BodyError, ControllerError, EvaluationError, CommandError)
+with the command line's message.
+"""
+
+from ._dirloco import (
+    BUILD_FINGERPRINT,
+    Body,
+    BodyError,
+    BodyLimits,
+    Cluster,
+    CommandError,
+    Controller,
+    ControllerError,
+    Evaluation,
+    EvaluationError,
+    __version__,
+    body_from_json,
+    crossover,
+    load_robot,
+    random_body,
+    robot,
+    robots,
+    simulate,
+)
+from ._commands import coordinator, evolve, relearn, report, run, suite
+
+__all__ = [
+    "BUILD_FINGERPRINT",
+    "Body",
+    "BodyError",
+    "BodyLimits",
+    "Cluster",
+    "CommandError",
+    "Controller",
+    "ControllerError",
+    "Evaluation",
+    "EvaluationError",
+    "__version__",
+    "body_from_json",
+    "coordinator",
+    "crossover",
+    "evolve",
+    "load_robot",
+    "random_body",
+    "relearn",
+    "report",
+    "robot",
+    "robots",
+    "run",
+    "simulate",
+    "suite",
+]

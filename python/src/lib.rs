@@ -1,0 +1,52 @@
+//! `import dirloco`: the Python package's native module (`dirloco._dirloco`), over the
+//! workspace's crates: bodies and their genotype (`protocol`, `learn::body`), the direct CPG
+//! encoding (`learn::direct`), one evaluation (`sim`), the Zenoh cluster and the command line
+//! (`coordinator`). It adds no science of its own: every number comes from the same code the
+//! binaries run, so a result from Python is the command line's, bit for bit.
+//!
+//! # Layout
+//!
+//! * [`errors`]: the Python exceptions, and how a Rust error becomes one (never a panic).
+//! * [`bodies`]: `Body`, `BodyLimits`, the nine robots, robot files, random bodies, mutation
+//!   and crossover.
+//! * [`controllers`]: `Controller`, the direct encoding's vector, controller files.
+//! * [`evaluation`]: `simulate` and its `Evaluation`.
+//! * [`cluster`]: `Cluster`, batches over the coordinator's Zenoh cluster.
+//! * [`commands`]: the `coordinator` command line in this process (runs, suites, evolutions),
+//!   which `dirloco/_commands.py` wraps in typed functions.
+//! * [`interrupt`]: waiting without the GIL while Ctrl-C can still stop the wait.
+
+mod bodies;
+mod cluster;
+mod commands;
+mod controllers;
+mod errors;
+mod evaluation;
+mod interrupt;
+
+use pyo3::prelude::*;
+
+#[pymodule]
+fn _dirloco(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    // The cluster's warnings (a worker of another build refused, a job re-queued) on stderr,
+    // as the coordinator prints them; RUST_LOG sets the level.
+    ::coordinator::cli::log_to_stderr();
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("BUILD_FINGERPRINT", sim::fingerprint::of_build().to_chunk())?;
+    errors::register(py, m)?;
+    m.add_class::<bodies::Body>()?;
+    m.add_class::<bodies::BodyLimits>()?;
+    m.add_function(wrap_pyfunction!(bodies::robot, m)?)?;
+    m.add_function(wrap_pyfunction!(bodies::robots, m)?)?;
+    m.add_function(wrap_pyfunction!(bodies::load_robot, m)?)?;
+    m.add_function(wrap_pyfunction!(bodies::body_from_json, m)?)?;
+    m.add_function(wrap_pyfunction!(bodies::random_body, m)?)?;
+    m.add_function(wrap_pyfunction!(bodies::crossover, m)?)?;
+    m.add_class::<controllers::Controller>()?;
+    m.add_class::<evaluation::Evaluation>()?;
+    m.add_function(wrap_pyfunction!(evaluation::simulate, m)?)?;
+    m.add_class::<cluster::Cluster>()?;
+    m.add_function(wrap_pyfunction!(commands::coordinator, m)?)?;
+    Ok(())
+}
