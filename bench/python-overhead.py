@@ -1,8 +1,10 @@
 """What the Python package adds to an evaluation, in CPU time (so a loaded machine does not
 blur it), against the simulation's own CPU time: BENCHMARKS.md, "The Python package".
 
-  simulate: per call, the process CPU time of dirloco.simulate minus the simulation's own
-            thread CPU time (Evaluation.cpu_seconds): building the request, checking the
+  simulate: per call, the calling thread's CPU time in dirloco.simulate minus the
+            simulation's own (Evaluation.cpu_seconds; it runs on the calling thread); with
+            --worker PATH, beside it the CPU time of `worker simulate` (a process: start-up,
+            the robot file, the simulation, the written result) on the same controller.: building the request, checking the
             controller, and turning the trajectory into a NumPy array.
   cluster:  the main thread's CPU time during Cluster.evaluate of a batch (building the
             requests, waiting, converting the results; the simulations run on the workers'
@@ -14,13 +16,16 @@ blur it), against the simulation's own CPU time: BENCHMARKS.md, "The Python pack
             so the machine must be idle.
 
 Usage: python bench/python-overhead.py [--repeats 3] [--batch 20] [--workers 2]
-           [--coordinator target/release/coordinator --jobs 40 --rounds 3 --blocks 2]
+           [--worker target/release/worker] [--coordinator target/release/coordinator --jobs 40 --rounds 3 --blocks 2]
 """
 
 import argparse
+import os
 import re
+import resource
 import statistics
 import subprocess
+import tempfile
 import time
 
 import dirloco
@@ -29,6 +34,7 @@ parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.R
 parser.add_argument("--repeats", type=int, default=3)
 parser.add_argument("--batch", type=int, default=20)
 parser.add_argument("--workers", type=int, default=2)
+parser.add_argument("--worker", help="the worker binary, for the comparison with `worker simulate`")
 parser.add_argument("--coordinator", help="the coordinator binary, for the dispatch comparison")
 parser.add_argument("--jobs", type=int, default=40)
 parser.add_argument("--rounds", type=int, default=3)
@@ -36,23 +42,44 @@ parser.add_argument("--blocks", type=int, default=2)
 args = parser.parse_args()
 
 print(f"dirloco {dirloco.__version__}, build {dirloco.BUILD_FINGERPRINT}")
-print("robot     sim CPU s  call CPU s  overhead ms  overhead %")
+# The process's first simulation pays once for what later calls reuse (NumPy's array
+# machinery on the first trajectory): measured apart. Thread CPU, not the process's: NumPy's
+# BLAS threads spin for a while after it loads, on other threads.
+warm = dirloco.robot("spider9")
+start = time.thread_time()
+first = dirloco.simulate(warm, dirloco.Controller.random(warm, 999), target_deg=20.0)
+first.trajectory
+print(f"first call in the process: {1e3 * (time.thread_time() - start - first.cpu_seconds):.1f} ms beyond its simulation, once")
+
+
+def worker_cpu(name, seed):
+    """The CPU seconds of `worker simulate NAME --seed SEED` (user + system)."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    with tempfile.TemporaryDirectory() as out:
+        subprocess.run([args.worker, "simulate", name, "--target", "20", "--seed", str(seed), "--out", os.path.join(out, "r")], check=True, capture_output=True)
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime
+
+
+print("robot     sim CPU s  call CPU s  overhead ms  overhead %" + ("  worker simulate CPU s" if args.worker else ""))
 shares = []
 sim_cpu = {}
 for name in dirloco.robots():
     body = dirloco.robot(name)
-    sims, calls = [], []
+    sims, calls, workers = [], [], []
     for seed in range(args.repeats):
         controller = dirloco.Controller.random(body, seed)
-        start = time.process_time()
+        start = time.thread_time()
         result = dirloco.simulate(body, controller, target_deg=20.0)
         result.trajectory  # the NumPy array a caller reads
-        calls.append(time.process_time() - start)
+        calls.append(time.thread_time() - start)
         sims.append(result.cpu_seconds)
+        if args.worker:
+            workers.append(worker_cpu(name, seed))
     sim, call = statistics.mean(sims), statistics.mean(calls)
     sim_cpu[name] = sim
     shares.append((call - sim) / sim)
-    print(f"{name:9s} {sim:9.3f}  {call:10.3f}  {1e3 * (call - sim):11.2f}  {100 * (call - sim) / sim:10.2f}")
+    print(f"{name:9s} {sim:9.3f}  {call:10.3f}  {1e3 * (call - sim):11.2f}  {100 * (call - sim) / sim:10.2f}" + (f"  {statistics.mean(workers):21.3f}" if workers else ""))
 print(f"simulate: the Python call adds {100 * statistics.mean(shares):.2f}% on average (max {100 * max(shares):.2f}%)")
 
 body = dirloco.robot("gecko7")
