@@ -11,6 +11,7 @@ fitness. The same loop runs on a lab's machines: start the cluster with
 
 import argparse
 import time
+from typing import List, Optional
 
 import cma
 import numpy as np
@@ -32,7 +33,7 @@ def main() -> None:
     body = dirloco.robot(args.robot)
     options = {"bounds": [-1, 1], "popsize": args.population, "seed": args.seed, "verbose": -9}
     es = cma.CMAEvolutionStrategy(np.zeros(body.controller_size), 0.3, options)
-    best = (-np.inf, None)
+    best_fitness, best_controller = -np.inf, None  # type: float, Optional[dirloco.Controller]
     started = time.perf_counter()
     done = 0
     with dirloco.Cluster(local_workers=args.workers) as cluster:
@@ -41,16 +42,18 @@ def main() -> None:
             controllers = [dirloco.Controller.from_vector(body, x) for x in xs]
             results = cluster.evaluate([(body, c, args.target) for c in controllers], duration=args.duration)
             # An invalid evaluation (the physics failed) scores worst, as in dirloco's learners.
-            fitness = [r.fitness if r.valid else -np.inf for r in results]
+            fitness: List[float] = [r.fitness if r.valid and r.fitness is not None else -np.inf for r in results]
             es.tell(xs, [-f if np.isfinite(f) else 1e9 for f in fitness])
             done += len(xs)
             i = int(np.argmax(fitness))
-            if fitness[i] > best[0]:
-                best = (fitness[i], controllers[i])
+            if fitness[i] > best_fitness:
+                best_fitness, best_controller = fitness[i], controllers[i]
             r = results[i]
-            print(f"{done:5d} evaluations  best {best[0]:.4f}  this batch {fitness[i]:.4f} (δ {r.delta_deg:.1f}°, {r.dist_projection_m:.3f} m)  {done / (time.perf_counter() - started):.2f} evaluations/s")
-    best[1].save("cma_best_controller.json")
-    print(f"best fitness {best[0]:.4f} -> cma_best_controller.json (worker simulate {args.robot} --target {args.target:g} --controller cma_best_controller.json --out DIR replays it)")
+            print(f"{done:5d} evaluations  best {best_fitness:.4f}  this batch {fitness[i]:.4f} (δ {r.delta_deg:.1f}°, {r.dist_projection_m:.3f} m)  {done / (time.perf_counter() - started):.2f} evaluations/s")
+    if best_controller is None:
+        raise SystemExit("no evaluation was valid: nothing to save")
+    best_controller.save("cma_best_controller.json")
+    print(f"best fitness {best_fitness:.4f} -> cma_best_controller.json (worker simulate {args.robot} --target {args.target:g} --controller cma_best_controller.json --out DIR replays it)")
 
 
 if __name__ == "__main__":
