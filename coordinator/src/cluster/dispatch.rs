@@ -30,7 +30,9 @@ pub struct ClusterEvaluator {
     /// The best score among the run's results so far: a result above it is checked before
     /// the run may keep it.
     pub(super) best: f64,
-    /// Set by [`Cancel::cancel`]: the batch in flight was called off.
+    /// Set by [`Cancel::cancel`]: the batch in flight, or the next one, was called off.
+    /// Each [`ClusterEvaluator::canceller`] arms a fresh flag; `evaluate` never clears it,
+    /// so a cancel that comes before the batch is queued still counts.
     pub(super) cancelled: Arc<AtomicBool>,
 }
 
@@ -70,11 +72,11 @@ struct Arrival {
 impl Evaluator for ClusterEvaluator {
     fn evaluate(&mut self, generation: u32, batch: &[Indexed<'_>]) -> anyhow::Result<Vec<EvaluationResult>> {
         let (tx, rx) = mpsc::channel();
-        self.cancelled.store(false, Ordering::SeqCst);
         {
             let mut state = self.shared.state.lock().expect("cluster state");
+            let queue = &mut state.runs[self.run].queue;
             for job in batch {
-                state.runs[self.run].queue.push_back(PendingJob {
+                queue.push_back(PendingJob {
                     run: self.run,
                     generation,
                     individual: job.individual,
@@ -82,6 +84,11 @@ impl Evaluator for ClusterEvaluator {
                     request: Arc::new(job.request.clone()),
                     deliver: tx.clone(),
                 });
+            }
+            // A cancel that came before the jobs were queued found nothing to drop: drop
+            // them now. One that comes later takes this lock after us and drops them itself.
+            if self.cancelled.load(Ordering::SeqCst) {
+                queue.clear();
             }
         }
         drop(tx);
@@ -149,8 +156,11 @@ pub(super) fn sampled(run: &str, generation: u32, individual: usize, share: f64)
 }
 
 impl ClusterEvaluator {
-    /// A handle that calls off this run's batch in flight (see [`Cancel`]).
-    pub fn canceller(&self) -> Cancel {
+    /// A handle that calls off this run's next batch, or the one in flight (see [`Cancel`]).
+    /// Once used, it stays used: every batch after it is called off too until a new
+    /// canceller is made, so take one per batch.
+    pub fn canceller(&mut self) -> Cancel {
+        self.cancelled = Arc::new(AtomicBool::new(false));
         Cancel { shared: self.shared.clone(), run: self.run, cancelled: self.cancelled.clone() }
     }
 
@@ -250,5 +260,49 @@ impl ClusterEvaluator {
     fn log_error(&self, e: std::io::Error) -> anyhow::Error {
         let path = self.log_path.as_ref().map_or("dispatch.csv".to_string(), |p| p.display().to_string());
         anyhow::Error::new(e).context(format!("writing {path}"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cluster::{Cluster, ClusterOptions};
+    use protocol::EvaluationRequest;
+    use std::sync::atomic::AtomicUsize;
+
+    /// The gap the Python package's batches have: the `Cancel` is handed out, and used,
+    /// before the batch's thread has queued its jobs. The batch must still be called off.
+    #[test]
+    fn a_cancel_before_the_batch_is_queued_calls_it_off() {
+        let simulated = Arc::new(AtomicUsize::new(0));
+        let count = simulated.clone();
+        let simulator: sim::Simulator = Arc::new(move |request: &EvaluationRequest| {
+            count.fetch_add(1, Ordering::SeqCst);
+            sim::noop(request)
+        });
+        let (_, fingerprint) = sim::simulation(true);
+        let options = ClusterOptions { cluster: "test-cancel-early".into(), local_workers: 1, ..ClusterOptions::default() };
+        let cluster = Cluster::start_with(options, simulator, fingerprint).unwrap();
+        let body = protocol::robot_file::builtin("spider9").unwrap();
+        let layout = protocol::Layout::new(&body, &Default::default(), Default::default()).unwrap();
+        let requests: Vec<EvaluationRequest> = (0..8)
+            .map(|i| EvaluationRequest { body: body.clone(), controller: sim::controller::random(&body, &layout, i), target_deg: 0.0, profile: Default::default() })
+            .collect();
+        let mut evaluator = cluster.evaluator("early", None, false).unwrap();
+
+        let cancel = evaluator.canceller();
+        assert_eq!(cancel.cancel(), 0, "nothing was queued yet");
+        let error = evaluator.evaluate(0, &Indexed::all(&requests)).unwrap_err().to_string();
+        assert!(error.contains("cancelled with 8 of its 8"), "{error}");
+        // A used canceller stays used: the next batch is called off as well.
+        assert!(evaluator.evaluate(1, &Indexed::all(&requests)).is_err());
+        assert_eq!(simulated.load(Ordering::SeqCst), 0, "no job reached the worker");
+        assert_eq!(cluster.status().queued, 0);
+
+        // A fresh canceller, unused, lets the next batch run whole.
+        let _unused = evaluator.canceller();
+        assert_eq!(evaluator.evaluate(2, &Indexed::all(&requests)).unwrap().len(), 8);
+        assert_eq!(simulated.load(Ordering::SeqCst), 8);
+        cluster.shutdown();
     }
 }
