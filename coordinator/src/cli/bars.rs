@@ -12,9 +12,12 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// One progress bar per run (up to 16 runs), one for all runs together, and a line for the
-/// cluster.
+/// cluster. They count evaluations, the budget's unit: a learner's batches need not be the
+/// evolution's generations (BO spends 50 evaluations in 10 batches of 5).
 struct Bars {
     runs: Vec<Option<ProgressBar>>,
+    /// Each run's evaluations when it was launched (a resumed run's checkpoint).
+    before: Vec<u64>,
     total: ProgressBar,
     cluster: ProgressBar,
 }
@@ -23,44 +26,51 @@ struct Bars {
 const RUN_BARS: usize = 16;
 
 impl Bars {
-    fn new(runs: &[PlannedRun], generations: u32) -> Bars {
+    fn new(runs: &[PlannedRun], budget: u64) -> Bars {
         let multi = MultiProgress::new();
-        let style = ProgressStyle::with_template("{prefix:24} gen {pos:>3}/{len} [{bar:25}] {elapsed_precise} ETA {eta_precise}  {msg}")
+        let style = ProgressStyle::with_template("{prefix:24} evaluations {pos:>5}/{len} [{bar:25}] {elapsed_precise} ETA {eta_precise}  {msg}")
             .expect("a valid template")
             .progress_chars("=> ");
-        let runs_bars = runs
+        let runs_bars: Vec<Option<ProgressBar>> = runs
             .iter()
             .map(|r| {
                 (runs.len() <= RUN_BARS).then(|| {
-                    let bar = multi.add(ProgressBar::new(generations as u64));
+                    let bar = multi.add(ProgressBar::new(budget));
                     bar.set_style(style.clone());
                     bar.set_prefix(r.name.clone());
                     bar
                 })
             })
             .collect();
-        // Generations already done by resumed runs count as done.
-        let done: u64 = runs
+        // Evaluations already done by resumed runs count as done.
+        let before: Vec<u64> = runs
             .iter()
-            .filter(|r| r.resume)
-            .filter_map(|r| crate::run::Checkpoint::read(&r.out.join(crate::run::CHECKPOINT)).ok().flatten())
-            .map(|c| c.done as u64)
-            .sum();
-        let total = ProgressBar::new(runs.len() as u64 * generations as u64);
-        total.set_position(done);
+            .map(|r| match r.resume {
+                true => crate::run::Checkpoint::read(&r.out.join(crate::run::CHECKPOINT)).ok().flatten().map_or(0, |c| c.evaluations as u64),
+                false => 0,
+            })
+            .collect();
+        for (bar, &done) in runs_bars.iter().zip(&before) {
+            if let Some(bar) = bar {
+                bar.set_position(done);
+                bar.reset_eta();
+            }
+        }
+        let total = ProgressBar::new(runs.len() as u64 * budget);
+        total.set_position(before.iter().sum());
         total.reset_eta();
         if runs.len() > 1 {
             multi.add(total.clone());
         }
         total.set_style(
-            ProgressStyle::with_template("{prefix:24} gen {pos:>6}/{len} [{bar:25}] {elapsed_precise} ETA {eta_precise}  {msg}")
+            ProgressStyle::with_template("{prefix:24} evaluations {pos:>7}/{len} [{bar:25}] {elapsed_precise} ETA {eta_precise}  {msg}")
                 .expect("a valid template")
                 .progress_chars("=> "),
         );
         total.set_prefix(format!("all {} runs", runs.len()));
         let cluster = multi.add(ProgressBar::new_spinner());
         cluster.set_style(ProgressStyle::with_template("{msg}").expect("a valid template"));
-        Bars { runs: runs_bars, total, cluster }
+        Bars { runs: runs_bars, before, total, cluster }
     }
 
     fn finish(&self) {
@@ -75,13 +85,17 @@ impl Bars {
 struct RunBar {
     run: Option<ProgressBar>,
     total: ProgressBar,
+    /// The run's evaluations at its last summary.
+    done: u64,
 }
 
 impl Progress for RunBar {
     fn generation(&mut self, s: &GenerationSummary, best_ever: f64) {
-        self.total.inc(1);
+        let done = s.evaluations as u64;
+        self.total.inc(done.saturating_sub(self.done));
+        self.done = done;
         if let Some(bar) = &self.run {
-            bar.set_position(s.generation as u64 + 1);
+            bar.set_position(done);
             // Evaluations served from the run's own results need no simulation.
             let cached = s.evaluations.saturating_sub(s.simulations);
             bar.set_message(format!(
@@ -94,7 +108,7 @@ impl Progress for RunBar {
 
 impl Observer for Bars {
     fn run(&self, index: usize) -> Box<dyn Progress + '_> {
-        Box::new(RunBar { run: self.runs[index].clone(), total: self.total.clone() })
+        Box::new(RunBar { run: self.runs[index].clone(), total: self.total.clone(), done: self.before[index] })
     }
 
     fn finished(&self, run: &PlannedRun, outcome: &RunOutcome) -> anyhow::Result<()> {
@@ -157,7 +171,7 @@ impl Stop {
 /// ended: 0 all done, 130 stopped by Ctrl-C, 2 a run failed.
 pub(super) fn launch_runs(runs: &[PlannedRun], backend: &Backend, experiment: &ExperimentConfig, out: &std::path::Path, dashboard: &DashboardArgs, stop: &Stop) -> anyhow::Result<ExitCode> {
     let stop = stop.flag()?;
-    let generations = experiment.evolution.generations;
+    let budget = experiment.budget();
     let how = match backend {
         Backend::InProcess { threads } => format!("{threads} threads in this process"),
         Backend::Cluster(o) => format!(
@@ -172,15 +186,14 @@ pub(super) fn launch_runs(runs: &[PlannedRun], backend: &Backend, experiment: &E
     seeds.dedup();
     let seeds = seeds.iter().map(u64::to_string).collect::<Vec<_>>().join(",");
     eprintln!(
-        "coordinator: {} run(s) of {} generations × {}, seed {seeds}, on {how} -> {}",
+        "coordinator: {} run(s) of {budget} evaluations ({}), seed {seeds}, on {how} -> {}",
         runs.len(),
-        generations,
-        experiment.evolution.population,
+        experiment.learner.name(),
         out.display()
     );
     let pool = pool::Pool::start(backend)?;
     let page = dashboard.start(out, &pool)?;
-    let bars = Bars::new(runs, generations);
+    let bars = Bars::new(runs, budget as u64);
     let outcomes = pool.run_all(runs, &bars, &stop);
     pool.shutdown();
     bars.finish();
@@ -197,8 +210,10 @@ pub(super) fn launch_runs(runs: &[PlannedRun], backend: &Backend, experiment: &E
             Ok(outcome) => {
                 interrupted |= outcome.interrupted;
                 if let (Some(a), Some(b)) = (outcome.summaries.first(), outcome.summaries.last()) {
+                    // A learner without elites (BO, CMA-ES) can end below its best batch.
+                    let ever = outcome.summaries.iter().map(|s| s.best_fitness).fold(f64::NEG_INFINITY, f64::max);
                     println!(
-                        "{}: generation 0 best {:.4} (δ {:.1}°), generation {} best {:.4} (δ {:.1}°, distProjection {:.3} m); {} evaluations ({} simulated, the rest cached) in {:.0} s{} -> {}",
+                        "{}: generation 0 best {:.4} (δ {:.1}°), generation {} best {:.4} (δ {:.1}°, distProjection {:.3} m), best ever {ever:.4}; {} evaluations ({} simulated, the rest cached) in {:.0} s{} -> {}",
                         r.name,
                         a.best_fitness,
                         a.best_delta_deg,
