@@ -51,3 +51,8 @@ echo "## gecko7 at +20 deg with the mutation recorded (docs/results/tail/fine), 
 cp -r docs/results/tail/fine "$tmp/fine"
 gunzip -kf "$tmp"/fine/*/evaluations.csv.gz
 "$coordinator" compare "$tmp"/fine/gecko7_t20_s1 --from 20 --to 99 --name-depth 1 | sed -n '/made by/,$p'
+
+echo
+echo "## Issue 34: how much a survivor's first infancy overstated it, and the re-learning per evolution"
+python3 bench/remeasured.py docs/results/evolution_robust/robust_s{1,2,3}
+python3 bench/relearn-by-evolution.py docs/results/evolution_robust/relearn/relearn.csv
