@@ -239,3 +239,25 @@ pub(super) fn launch_runs(runs: &[PlannedRun], backend: &Backend, experiment: &E
         ExitCode::SUCCESS
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// BO spends a 50-evaluation budget in batches of 5: the bars follow evaluations, not
+    /// batches, and a resumed run starts from its checkpoint's count.
+    #[test]
+    fn the_bars_count_evaluations_from_where_a_run_resumed() {
+        let total = ProgressBar::hidden();
+        total.set_length(100);
+        total.set_position(20);
+        let run = ProgressBar::hidden();
+        run.set_length(50);
+        run.set_position(20);
+        let mut bar = RunBar { run: Some(run.clone()), total: total.clone(), done: 20 };
+        for (generation, evaluations) in [(4, 25), (5, 30), (9, 50)] {
+            bar.generation(&GenerationSummary { generation, evaluations, ..Default::default() }, 0.0);
+        }
+        assert_eq!((run.position(), total.position()), (50, 50));
+    }
+}
