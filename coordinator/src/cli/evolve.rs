@@ -142,7 +142,7 @@ pub(super) fn evolve(args: EvolveArgs, stop: &Stop) -> anyhow::Result<ExitCode> 
     let stop = stop.flag()?;
     let infancy = config.infancy_experiment();
     eprintln!(
-        "coordinator: evolving {} bodies (+{} a generation) over {} generations{}, {} learning {} evaluations per body and target{}, targets {:?}, seed {} -> {}",
+        "coordinator: evolving {} bodies (+{} a generation) over {} generations{}, {} learning {} evaluations per body and target, targets {:?}, seed {} -> {}",
         config.evolution.bodies,
         config.evolution.offspring,
         config.evolution.body_generations,
@@ -152,11 +152,6 @@ pub(super) fn evolve(args: EvolveArgs, stop: &Stop) -> anyhow::Result<ExitCode> 
         },
         infancy.learner.title(),
         config.infancy_evaluations,
-        // Only HyperNEAT's batches are the config's generations (BO's are its own, of 5).
-        match infancy.learner {
-            LearnerName::Hyperneat => format!(" ({} generations of {})", infancy.evolution.generations, infancy.evolution.population),
-            _ => String::new(),
-        },
         config.targets,
         config.seed,
         args.out.display()
