@@ -199,8 +199,7 @@ impl Cluster {
     /// Evaluates `batch`, an iterable of (Body, Controller, target_deg) triples, over the
     /// cluster; returns one Evaluation per triple, in order. `duration` and `profile` as in
     /// `simulate`. `progress(done, total)` is called about ten times a second (done counts
-    /// every result the cluster accepted since the batch began, so overlapping batches count
-    /// each other's). Ctrl-C drops the jobs not yet on a worker, waits for those that are,
+    /// this batch's results, whatever else the cluster runs at once). Ctrl-C drops the jobs not yet on a worker, waits for those that are,
     /// and raises KeyboardInterrupt; the cluster stays usable.
     #[pyo3(signature = (batch, duration = 60.0, profile = None, progress = None))]
     fn evaluate(&self, py: Python<'_>, batch: &Bound<'_, PyAny>, duration: Option<f64>, profile: Option<std::path::PathBuf>, progress: Option<Bound<'_, PyAny>>) -> PyResult<Vec<Evaluation>> {
@@ -209,16 +208,11 @@ impl Cluster {
             return Ok(Vec::new());
         }
         let total = requests.len();
-        let before = self.inner.status()?.completed;
         let (rx, cancel) = self.inner.start(requests)?;
-        let inner = self.inner.clone();
         let results = crate::interrupt::wait(py, rx, || {
             cancel.cancel();
         }, |_| match &progress {
-            Some(callback) => {
-                let done = inner.status().map_or(0, |s| s.completed.saturating_sub(before) as usize).min(total);
-                callback.call1((done, total)).map(drop)
-            }
+            Some(callback) => callback.call1((cancel.done(), total)).map(drop),
             None => Ok(()),
         })?;
         let results = results.map_err(errors::evaluation)?;

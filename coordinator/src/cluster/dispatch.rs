@@ -16,7 +16,7 @@ use protocol::fnv::{FNV_OFFSET, fnv1a};
 use protocol::EvaluationResult;
 use std::collections::HashMap;
 use std::io::Write;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, mpsc};
 use std::time::Instant;
 
@@ -34,15 +34,20 @@ pub struct ClusterEvaluator {
     /// Each [`ClusterEvaluator::canceller`] arms a fresh flag; `evaluate` never clears it,
     /// so a cancel that comes before the batch is queued still counts.
     pub(super) cancelled: Arc<AtomicBool>,
+    /// Results of the batch armed with the last [`ClusterEvaluator::canceller`] accepted so
+    /// far, for [`Cancel::done`].
+    pub(super) accepted: Arc<AtomicUsize>,
 }
 
 /// Calls off a run's batch in flight from another thread: how a program that embeds the
-/// cluster (the Python package) stops on Ctrl-C without waiting for the whole batch.
+/// cluster (the Python package) stops on Ctrl-C without waiting for the whole batch. It also
+/// counts the batch's results as they arrive, for that program's progress display.
 #[derive(Clone)]
 pub struct Cancel {
     shared: Arc<Shared>,
     run: usize,
     cancelled: Arc<AtomicBool>,
+    accepted: Arc<AtomicUsize>,
 }
 
 impl Cancel {
@@ -57,6 +62,11 @@ impl Cancel {
         // Dropping a job drops its way back, so the waiting batch sees the channel close.
         queue.clear();
         dropped
+    }
+
+    /// The batch's results accepted so far (those of other batches and runs not counted).
+    pub fn done(&self) -> usize {
+        self.accepted.load(Ordering::SeqCst)
     }
 }
 
@@ -113,6 +123,7 @@ impl Evaluator for ClusterEvaluator {
                     self.log_row(generation, individual, attempt, &result.worker, "accepted", result.wall_seconds, result.cpu_seconds)?;
                     *slot = Some(Arrival { result: result.result, zid, worker: result.worker, attempt });
                     missing -= 1;
+                    self.accepted.fetch_add(1, Ordering::SeqCst);
                 }
                 Delivery::Retry { individual, attempt, worker, reason } => {
                     tracing::warn!(generation, individual, attempt, %worker, "re-queued: {reason}");
@@ -161,7 +172,8 @@ impl ClusterEvaluator {
     /// canceller is made, so take one per batch.
     pub fn canceller(&mut self) -> Cancel {
         self.cancelled = Arc::new(AtomicBool::new(false));
-        Cancel { shared: self.shared.clone(), run: self.run, cancelled: self.cancelled.clone() }
+        self.accepted = Arc::new(AtomicUsize::new(0));
+        Cancel { shared: self.shared.clone(), run: self.run, cancelled: self.cancelled.clone(), accepted: self.accepted.clone() }
     }
 
     /// Checks the remote results of a batch (see the module's doc) and returns the batch's
@@ -268,7 +280,6 @@ mod tests {
     use super::*;
     use crate::cluster::{Cluster, ClusterOptions};
     use protocol::EvaluationRequest;
-    use std::sync::atomic::AtomicUsize;
 
     /// The gap the Python package's batches have: the `Cancel` is handed out, and used,
     /// before the batch's thread has queued its jobs. The batch must still be called off.
@@ -299,10 +310,13 @@ mod tests {
         assert_eq!(simulated.load(Ordering::SeqCst), 0, "no job reached the worker");
         assert_eq!(cluster.status().queued, 0);
 
-        // A fresh canceller, unused, lets the next batch run whole.
-        let _unused = evaluator.canceller();
+        assert_eq!(cancel.done(), 0);
+
+        // A fresh canceller, unused, lets the next batch run whole, and counts its results.
+        let fresh = evaluator.canceller();
         assert_eq!(evaluator.evaluate(2, &Indexed::all(&requests)).unwrap().len(), 8);
         assert_eq!(simulated.load(Ordering::SeqCst), 8);
+        assert_eq!((fresh.done(), cancel.done()), (8, 0));
         cluster.shutdown();
     }
 }

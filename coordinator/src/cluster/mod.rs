@@ -275,7 +275,7 @@ impl Cluster {
         };
         let mut state = self.shared.state.lock().expect("cluster state");
         state.runs.push(RunQueue { name: run.to_string(), queue: VecDeque::new() });
-        Ok(ClusterEvaluator { shared: self.shared.clone(), run: state.runs.len() - 1, log, log_path: dispatch_log.map(Path::to_path_buf), best: f64::NEG_INFINITY, cancelled: Default::default() })
+        Ok(ClusterEvaluator { shared: self.shared.clone(), run: state.runs.len() - 1, log, log_path: dispatch_log.map(Path::to_path_buf), best: f64::NEG_INFINITY, cancelled: Default::default(), accepted: Default::default() })
     }
 
     /// The cluster now.
