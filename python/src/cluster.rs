@@ -199,8 +199,9 @@ impl Cluster {
     /// Evaluates `batch`, an iterable of (Body, Controller, target_deg) triples, over the
     /// cluster; returns one Evaluation per triple, in order. `duration` and `profile` as in
     /// `simulate`. `progress(done, total)` is called about ten times a second (done counts
-    /// this batch's results, whatever else the cluster runs at once). Ctrl-C drops the jobs not yet on a worker, waits for those that are,
-    /// and raises KeyboardInterrupt; the cluster stays usable.
+    /// this batch's results, whatever else the cluster runs at once). Ctrl-C drops the jobs
+    /// not yet on a worker, waits for those that are, and raises KeyboardInterrupt; the
+    /// cluster stays usable.
     #[pyo3(signature = (batch, duration = 60.0, profile = None, progress = None))]
     fn evaluate(&self, py: Python<'_>, batch: &Bound<'_, PyAny>, duration: Option<f64>, profile: Option<std::path::PathBuf>, progress: Option<Bound<'_, PyAny>>) -> PyResult<Vec<Evaluation>> {
         let (requests, targets) = requests(batch, duration, profile)?;

@@ -3,7 +3,6 @@
 use super::args::DashboardArgs;
 use anyhow::Context;
 use crate::cluster::ClusterStatus;
-use crate::config::ExperimentConfig;
 use crate::run::{GenerationSummary, Progress, RunOutcome};
 use crate::run::pool::{self, Backend, Observer, PlannedRun};
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
@@ -26,7 +25,7 @@ struct Bars {
 const RUN_BARS: usize = 16;
 
 impl Bars {
-    fn new(runs: &[PlannedRun], budget: u64) -> Bars {
+    fn new(runs: &[PlannedRun]) -> Bars {
         let multi = MultiProgress::new();
         let style = ProgressStyle::with_template("{prefix:24} evaluations {pos:>5}/{len} [{bar:25}] {elapsed_precise} ETA {eta_precise}  {msg}")
             .expect("a valid template")
@@ -35,7 +34,7 @@ impl Bars {
             .iter()
             .map(|r| {
                 (runs.len() <= RUN_BARS).then(|| {
-                    let bar = multi.add(ProgressBar::new(budget));
+                    let bar = multi.add(ProgressBar::new(budget(r)));
                     bar.set_style(style.clone());
                     bar.set_prefix(r.name.clone());
                     bar
@@ -56,7 +55,7 @@ impl Bars {
                 bar.reset_eta();
             }
         }
-        let total = ProgressBar::new(runs.len() as u64 * budget);
+        let total = ProgressBar::new(runs.iter().map(budget).sum());
         total.set_position(before.iter().sum());
         total.reset_eta();
         if runs.len() > 1 {
@@ -167,11 +166,23 @@ impl Stop {
     }
 }
 
+/// A run's budget of evaluations: its own config's (a suite's learners axis may differ).
+fn budget(run: &PlannedRun) -> u64 {
+    run.config.experiment.budget() as u64
+}
+
+/// The distinct values, in order, joined by commas: the header's summary of the runs.
+fn distinct<T: Ord + ToString>(values: impl Iterator<Item = T>) -> String {
+    let mut values: Vec<T> = values.collect();
+    values.sort_unstable();
+    values.dedup();
+    values.iter().map(T::to_string).collect::<Vec<_>>().join(",")
+}
+
 /// Runs every planned run at once with progress bars, prints a line per run, and says how it
 /// ended: 0 all done, 130 stopped by Ctrl-C, 2 a run failed.
-pub(super) fn launch_runs(runs: &[PlannedRun], backend: &Backend, experiment: &ExperimentConfig, out: &std::path::Path, dashboard: &DashboardArgs, stop: &Stop) -> anyhow::Result<ExitCode> {
+pub(super) fn launch_runs(runs: &[PlannedRun], backend: &Backend, out: &std::path::Path, dashboard: &DashboardArgs, stop: &Stop) -> anyhow::Result<ExitCode> {
     let stop = stop.flag()?;
-    let budget = experiment.budget();
     let how = match backend {
         Backend::InProcess { threads } => format!("{threads} threads in this process"),
         Backend::Cluster(o) => format!(
@@ -181,19 +192,17 @@ pub(super) fn launch_runs(runs: &[PlannedRun], backend: &Backend, experiment: &E
             o.cluster
         ),
     };
-    let mut seeds: Vec<u64> = runs.iter().map(|r| r.config.seed).collect();
-    seeds.sort_unstable();
-    seeds.dedup();
-    let seeds = seeds.iter().map(u64::to_string).collect::<Vec<_>>().join(",");
     eprintln!(
-        "coordinator: {} run(s) of {budget} evaluations ({}), seed {seeds}, on {how} -> {}",
+        "coordinator: {} run(s) of {} evaluations ({}), seed {}, on {how} -> {}",
         runs.len(),
-        experiment.learner.name(),
+        distinct(runs.iter().map(budget)),
+        distinct(runs.iter().map(|r| r.config.experiment.learner.name())),
+        distinct(runs.iter().map(|r| r.config.seed)),
         out.display()
     );
     let pool = pool::Pool::start(backend)?;
     let page = dashboard.start(out, &pool)?;
-    let bars = Bars::new(runs, budget as u64);
+    let bars = Bars::new(runs);
     let outcomes = pool.run_all(runs, &bars, &stop);
     pool.shutdown();
     bars.finish();

@@ -119,7 +119,7 @@ pub(super) fn relearn(args: RelearnArgs, stop: &Stop) -> anyhow::Result<ExitCode
     let runs = prepare(&config, &trees, &args.out, args.resume)?;
     let name = args.out.file_name().map_or("relearn".into(), |n| n.to_string_lossy().into_owned());
     let backend = args.cluster.backend(&name)?;
-    let code = launch_runs(&runs, &backend, &experiment, &args.out, &args.dashboard, stop)?;
+    let code = launch_runs(&runs, &backend, &args.out, &args.dashboard, stop)?;
     let (done, planned) = crate::report::relearn::write(&args.out).context("the relearning's table")?;
     println!("{done} of {planned} runs finished -> {}", args.out.join("relearn.md").display());
     Ok(code)

@@ -89,7 +89,7 @@ pub(super) fn run(args: RunArgs, stop: &Stop) -> anyhow::Result<ExitCode> {
     let experiment_name = out.file_name().map_or("experiment".into(), |n| n.to_string_lossy().into_owned());
     let backend = cluster.backend(&experiment_name)?;
 
-    let code = launch_runs(&runs, &backend, &experiment, &out, &dashboard, stop)?;
+    let code = launch_runs(&runs, &backend, &out, &dashboard, stop)?;
     // The replay page of each run's best individual, and where to look.
     for r in runs.iter().filter(|r| r.out.join("best/controller.json").is_file()) {
         let v = crate::report::viewer::write(&r.out.join("best"), None).with_context(|| format!("the replay page of {}", r.out.display()))?;
@@ -158,5 +158,5 @@ pub(super) fn suite(args: SuiteArgs, stop: &Stop) -> anyhow::Result<ExitCode> {
     }
     let experiment_name = out.file_name().map_or("suite".into(), |n| n.to_string_lossy().into_owned());
     let backend = cluster.backend(&experiment_name)?;
-    launch_runs(&runs, &backend, &suite.experiment, &out, &dashboard, stop)
+    launch_runs(&runs, &backend, &out, &dashboard, stop)
 }

@@ -309,7 +309,6 @@ mod tests {
         assert!(evaluator.evaluate(1, &Indexed::all(&requests)).is_err());
         assert_eq!(simulated.load(Ordering::SeqCst), 0, "no job reached the worker");
         assert_eq!(cluster.status().queued, 0);
-
         assert_eq!(cancel.done(), 0);
 
         // A fresh canceller, unused, lets the next batch run whole, and counts its results.
