@@ -5,7 +5,7 @@ use super::bars::Stop;
 use crate::cluster::ClusterStatus;
 use crate::config::{EvaluationConfig, LearnerName};
 use crate::evolve::{EvolveConfig, EvolveObserver, GenerationRow, Inheritance};
-use learn::body::{Aggregate, EvolutionSettings, Reads, Selection, by_name};
+use learn::body::{Aggregate, EvolutionSettings, Promote, Reads, Rung, Selection, by_name};
 use crate::run::{GenerationSummary, Progress, RunOutcome};
 use crate::run::pool::{Observer, PlannedRun, Pool};
 use anyhow::{Context, bail};
@@ -69,9 +69,27 @@ pub(super) struct EvolveArgs {
     /// A newborn whose layout equals a living body's is bred again.
     #[arg(long)]
     distinct: bool,
-    /// Evaluations of each newborn's learner, per target (its infancy).
+    /// Evaluations of each newborn's learner, per target (its infancy; with --rung, the last
+    /// rung).
     #[arg(long, default_value_t = 50)]
     infancy_evaluations: usize,
+    /// A cheap rung before the full infancy, as EVALUATIONSxSECONDS (`10x20`: 10 evaluations
+    /// of 20 s, from scratch). Every newborn learns the first rung; the fittest --promote of
+    /// each rung's bodies learn the next, and the full infancy (--infancy-evaluations of
+    /// --duration) last. A generation breeds enough newborns that --offspring (generation 0:
+    /// --bodies) finish it; only those can survive. Repeatable, cheapest first [default:
+    /// none, every newborn learns the full infancy].
+    #[arg(long = "rung", value_name = "NxSECONDS", value_parser = Rung::parse)]
+    rungs: Vec<Rung>,
+    /// The share of a rung's bodies that goes on to the next, as a fraction [default with
+    /// --rung: 1/3].
+    #[arg(long, value_parser = Promote::parse)]
+    promote: Option<Promote>,
+    /// At most this many hours simulated in all (settling and duration of every evaluation
+    /// simulated; a cache hit costs nothing): the evolution ends after the last generation
+    /// that fits. Deterministic, unlike CPU time [default: no bound].
+    #[arg(long)]
+    max_simulated_hours: Option<f64>,
     /// What a newborn's learner starts from: darwinian, from scratch (only the body is
     /// inherited); lamarckian, from what its fitter parent learned: the parent's best
     /// controllers on the same target, mapped onto the child's hinges by their places in the
@@ -146,9 +164,11 @@ pub(super) fn evolve(args: EvolveArgs, stop: &Stop) -> anyhow::Result<ExitCode> 
         config.evolution.bodies,
         config.evolution.offspring,
         config.evolution.body_generations,
-        match config.evolution.max_evaluations {
-            0 => String::new(),
-            n => format!(" or {n} evaluations, whichever ends first"),
+        match (config.evolution.max_evaluations, config.evolution.max_simulated_seconds) {
+            (0, s) if s == 0.0 => String::new(),
+            (0, s) => format!(" or {:.1} simulated hours, whichever ends first", s / 3600.0),
+            (n, s) if s == 0.0 => format!(" or {n} evaluations, whichever ends first"),
+            (n, s) => format!(" or {n} evaluations or {:.1} simulated hours, whichever ends first", s / 3600.0),
         },
         infancy.learner.title(),
         config.infancy_evaluations,
@@ -156,6 +176,18 @@ pub(super) fn evolve(args: EvolveArgs, stop: &Stop) -> anyhow::Result<ExitCode> 
         config.seed,
         args.out.display()
     );
+    if config.evolution.screened() {
+        let e = &config.evolution;
+        let ladder: Vec<String> = e.rungs.iter().map(|r| r.to_string()).collect();
+        eprintln!(
+            "coordinator: rungs {} then the full infancy ({}x{}), promoting {} of each: {} newborns a generation learn the first rung",
+            ladder.join(", "),
+            config.infancy_evaluations,
+            config.profile.timing.duration_seconds,
+            String::from(e.promote.expect("validated")),
+            e.newborns(1)
+        );
+    }
     let bars = EvolveBars::new(config.evolution.body_generations);
     let pool = Pool::start(&backend)?;
     let page = args.dashboard.start(&args.out, &pool)?;
@@ -205,6 +237,16 @@ fn evolution_settings(args: &EvolveArgs) -> anyhow::Result<EvolutionSettings> {
     e.selection = args.selection.unwrap_or(e.selection);
     e.scratch_infancy |= args.scratch_infancy;
     e.distinct |= args.distinct;
+    if !args.rungs.is_empty() {
+        e.rungs = args.rungs.clone();
+    }
+    e.promote = args.promote.or(e.promote).or((!e.rungs.is_empty()).then_some(Promote { numerator: 1, denominator: 3 }));
+    if let Some(hours) = args.max_simulated_hours {
+        if !(hours.is_finite() && hours >= 0.0) {
+            bail!("--max-simulated-hours {hours}: expected a number of hours, 0 for no bound");
+        }
+        e.max_simulated_seconds = hours * 3600.0;
+    }
     Ok(e)
 }
 

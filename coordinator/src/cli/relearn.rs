@@ -101,7 +101,7 @@ pub(super) fn relearn(args: RelearnArgs, stop: &Stop) -> anyhow::Result<ExitCode
     if args.infancy_evaluations == 0 {
         bail!("--infancy-evaluations must be at least 1");
     }
-    let bodies = gather(&sources, &profile)?;
+    let bodies = gather(&sources, &profile, &args.out)?;
     let experiment = crate::evolve::infancy_experiment(&experiment, args.infancy_evaluations);
     experiment.validate().map_err(anyhow::Error::msg).context("the learner's config")?;
     profile.validate()?;

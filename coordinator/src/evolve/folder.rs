@@ -10,8 +10,10 @@ use std::path::Path;
 
 pub(super) const CONFIG: &str = "evolve.toml";
 const CHECKPOINT: &str = "evolution.bin";
-/// Version 2 (issue 34) keeps every body's infancies; version 1 is still read.
-const MAGIC: &[u8] = b"dirloco-evolution/2\n";
+/// Version 3 (issue 43) keeps every body's rungs and the simulated seconds; version 2
+/// (issue 34) kept every body's infancies; versions 1 and 2 are still read.
+const MAGIC: &[u8] = b"dirloco-evolution/3\n";
+const MAGIC_V2: &[u8] = b"dirloco-evolution/2\n";
 const MAGIC_V1: &[u8] = b"dirloco-evolution/1\n";
 /// Issue 34 appended: the body's age, its infancies, each one's fitness (`;` between, in the
 /// order learned; scratch ones apart), and the spread (greatest less least) of those
@@ -20,6 +22,13 @@ const BODIES_HEADER: &str = "generation,id,born,parent1,parent2,operator,modules
 /// Issue 34 appended: the distinct layouts of the population, the infancy runs of the
 /// generation (per body and target set), and the survivors re-measured.
 const GENERATIONS_HEADER: &str = "generation,best_fitness,mean_fitness,best_body,population,newborns,newborns_without_fitness,evaluations,wall_seconds,distinct_layouts,infancies,remeasured";
+/// Issue 43 appends, only with rungs: the last rung a body learned (the full infancy is rung
+/// `rungs.len()`), its fitness in each cheap rung (`;` between) and their evaluations.
+const BODIES_RUNGS: &str = ",rung,rung_fitness,rung_evaluations";
+/// Issue 43 appends, only with rungs or a simulated-time budget: the simulated seconds
+/// spent so far, and the bodies that finished each rung this generation (`;` between, the
+/// full infancy last).
+const GENERATIONS_RUNGS: &str = ",simulated_seconds,rung_bodies";
 
 /// An evolution folder's `evolve.toml`, without decoding its checkpoint.
 pub fn read_config(out: &Path) -> anyhow::Result<EvolveConfig> {
@@ -54,6 +63,19 @@ pub(super) struct Checkpoint {
     pub wall_seconds: f64,
     /// The last generation is done.
     pub finished: bool,
+    /// Seconds simulated (settling and duration of every evaluation not served by the
+    /// cache); an evolution of version 2 or before starts from 0.
+    pub simulated_seconds: f64,
+}
+
+/// [`Checkpoint`] of version 2, field for field.
+#[derive(Deserialize)]
+struct CheckpointV2 {
+    state: learn::body::legacy::BodyEvolutionV2,
+    rows: (usize, usize),
+    evaluations: usize,
+    wall_seconds: f64,
+    finished: bool,
 }
 
 /// [`Checkpoint`] of version 1, field for field.
@@ -68,7 +90,7 @@ struct CheckpointV1 {
 
 impl Checkpoint {
     pub fn new(state: BodyEvolution) -> Checkpoint {
-        Checkpoint { state, rows: (0, 0), evaluations: 0, wall_seconds: 0.0, finished: false }
+        Checkpoint { state, rows: (0, 0), evaluations: 0, wall_seconds: 0.0, finished: false, simulated_seconds: 0.0 }
     }
 
     pub fn read(out: &Path) -> anyhow::Result<Option<Checkpoint>> {
@@ -82,9 +104,13 @@ impl Checkpoint {
         if let Some(body) = bytes.strip_prefix(MAGIC) {
             return Ok(Some(postcard::from_bytes(body).with_context(damaged)?));
         }
-        let body = bytes.strip_prefix(MAGIC_V1).with_context(|| format!("{} is not an evolution checkpoint this coordinator reads (version 1 or 2)", path.display()))?;
+        if let Some(body) = bytes.strip_prefix(MAGIC_V2) {
+            let v2: CheckpointV2 = postcard::from_bytes(body).with_context(damaged)?;
+            return Ok(Some(Checkpoint { state: v2.state.into(), rows: v2.rows, evaluations: v2.evaluations, wall_seconds: v2.wall_seconds, finished: v2.finished, simulated_seconds: 0.0 }));
+        }
+        let body = bytes.strip_prefix(MAGIC_V1).with_context(|| format!("{} is not an evolution checkpoint this coordinator reads (version 1, 2 or 3)", path.display()))?;
         let v1: CheckpointV1 = postcard::from_bytes(body).with_context(damaged)?;
-        Ok(Some(Checkpoint { state: v1.state.into(), rows: v1.rows, evaluations: v1.evaluations, wall_seconds: v1.wall_seconds, finished: v1.finished }))
+        Ok(Some(Checkpoint { state: v1.state.into(), rows: v1.rows, evaluations: v1.evaluations, wall_seconds: v1.wall_seconds, finished: v1.finished, simulated_seconds: 0.0 }))
     }
 
     pub fn write(&self, out: &Path) -> anyhow::Result<()> {
@@ -112,6 +138,19 @@ pub struct GenerationRow {
     /// Infancy runs (on every target) this generation, and how many survivors learned again.
     pub infancies: usize,
     pub remeasured: usize,
+    /// Seconds simulated so far.
+    pub simulated_seconds: f64,
+    /// The bodies that finished each rung this generation, the full infancy last (one number
+    /// without rungs: the newborns that learned).
+    pub rung_bodies: Vec<usize>,
+}
+
+/// What an evolution has spent when a generation ends.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Spent {
+    pub evaluations: usize,
+    pub wall_seconds: f64,
+    pub simulated_seconds: f64,
 }
 
 pub(super) struct Csvs {
@@ -119,6 +158,9 @@ pub(super) struct Csvs {
     generations: std::io::BufWriter<std::fs::File>,
     rows: (usize, usize),
     out: std::path::PathBuf,
+    /// Whether the issue-43 columns are written.
+    rungs: bool,
+    simulated: bool,
 }
 
 fn number(x: f64) -> String {
@@ -127,12 +169,19 @@ fn number(x: f64) -> String {
 
 impl Csvs {
     /// Opens both CSVs after the rows the checkpoint covers (rows written after it go).
-    pub fn open(out: &Path, at: &Checkpoint) -> anyhow::Result<Csvs> {
+    /// With rungs or a simulated-time budget, the issue-43 columns are appended.
+    pub fn open(out: &Path, at: &Checkpoint, settings: &EvolutionSettings) -> anyhow::Result<Csvs> {
+        let rungs = settings.screened();
+        let simulated = rungs || settings.max_simulated_seconds > 0.0;
+        let bodies = format!("{BODIES_HEADER}{}", if rungs { BODIES_RUNGS } else { "" });
+        let generations = format!("{GENERATIONS_HEADER}{}", if simulated { GENERATIONS_RUNGS } else { "" });
         Ok(Csvs {
-            bodies: open(&out.join("bodies.csv"), BODIES_HEADER, at.rows.0)?,
-            generations: open(&out.join("generations.csv"), GENERATIONS_HEADER, at.rows.1)?,
+            bodies: open(&out.join("bodies.csv"), &bodies, at.rows.0)?,
+            generations: open(&out.join("generations.csv"), &generations, at.rows.1)?,
             rows: at.rows,
             out: out.to_path_buf(),
+            rungs,
+            simulated,
         })
     }
 
@@ -142,13 +191,19 @@ impl Csvs {
 
     /// The rows of a generation just selected: every body of the population before it (`before`)
     /// and every newborn, whether it survived; and the generation's summary.
-    pub fn generation(&mut self, e: &BodyEvolution, before: &[u32], evaluations: usize, wall_seconds: f64, geometry: &protocol::Geometry, settings: &EvolutionSettings, (infancies, remeasured): (usize, usize)) -> anyhow::Result<GenerationRow> {
+    pub fn generation(&mut self, e: &BodyEvolution, before: &[u32], spent: Spent, geometry: &protocol::Geometry, settings: &EvolutionSettings, (infancies, remeasured): (usize, usize)) -> anyhow::Result<GenerationRow> {
         let writing = |file: &str| format!("writing {}", self.out.join(file).display());
         for &id in before.iter().chain(&e.newborns) {
             let b = e.body(id);
             let d = descriptors(e, id, geometry, settings)?;
             let parent = |p: Option<u32>| p.map_or(String::new(), |p| p.to_string());
-            let l = b.learned.expect("every body of a generation has learned");
+            // A newborn that stopped at a cheap rung has no infancy: its row has no fitness.
+            let unlearned = learn::body::Learned { fitness: None, delta_deg: f64::NAN, dist_projection: f64::NAN, gain: f64::NAN, evaluations: 0 };
+            let l = match b.learned {
+                Some(l) => l,
+                None if self.rungs => unlearned,
+                None => bail!("body {id} of generation {} has not learned", e.generation),
+            };
             let list = |scratch: bool| b.infancies.iter().filter(|i| i.scratch == scratch).map(|i| i.learned.fitness.map_or(String::new(), |f| f.to_string())).collect::<Vec<_>>().join(";");
             let read: Vec<f64> = b.infancies.iter().filter(|i| settings.selection_reads.reads(i)).filter_map(|i| i.learned.fitness).collect();
             let spread = read.iter().copied().fold(f64::NEG_INFINITY, f64::max) - read.iter().copied().fold(f64::INFINITY, f64::min);
@@ -178,6 +233,14 @@ impl Csvs {
                 list(true),
                 number(spread)
             );
+            let row = if self.rungs {
+                let rung = if b.learned.is_some() { settings.rungs.len() } else { b.rungs.len().saturating_sub(1) };
+                let fitness = b.rungs.iter().map(|r| r.fitness.map_or(String::new(), |f| f.to_string())).collect::<Vec<_>>().join(";");
+                let evaluations: usize = b.rungs.iter().map(|r| r.evaluations).sum();
+                format!("{},{rung},{fitness},{evaluations}\n", row.trim_end())
+            } else {
+                row
+            };
             self.bodies.write_all(row.as_bytes()).with_context(|| writing("bodies.csv"))?;
             self.rows.0 += 1;
         }
@@ -191,11 +254,13 @@ impl Csvs {
             population: e.population.len(),
             newborns: e.newborns.len(),
             newborns_without_fitness: e.newborns.iter().filter(|&&id| e.body(id).learned.is_some_and(|l| l.fitness.is_none())).count(),
-            evaluations,
-            wall_seconds,
+            evaluations: spent.evaluations,
+            wall_seconds: spent.wall_seconds,
             distinct_layouts: e.distinct_layouts(settings, geometry),
             infancies,
             remeasured,
+            simulated_seconds: spent.simulated_seconds,
+            rung_bodies: (0..=settings.rungs.len()).map(|k| e.cohort(k, settings).len()).collect(),
         };
         let line = format!(
             "{},{},{},{},{},{},{},{},{},{},{},{}\n",
@@ -212,6 +277,12 @@ impl Csvs {
             row.infancies,
             row.remeasured
         );
+        let line = if self.simulated {
+            let bodies = row.rung_bodies.iter().map(|n| n.to_string()).collect::<Vec<_>>().join(";");
+            format!("{},{},{bodies}\n", line.trim_end(), row.simulated_seconds)
+        } else {
+            line
+        };
         self.generations.write_all(line.as_bytes()).and_then(|()| self.generations.flush()).with_context(|| writing("generations.csv"))?;
         self.rows.1 += 1;
         Ok(row)

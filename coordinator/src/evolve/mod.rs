@@ -83,9 +83,22 @@ impl EvolveConfig {
         if self.inheritance == Inheritance::Darwinian && (e.scratch_infancy || e.selection_reads != Reads::Inherited) {
             bail!("evolution.scratch_infancy and evolution.selection_reads are for Lamarckian evolutions: a Darwinian body learns every infancy from scratch");
         }
-        let first = self.generation_cost(e.bodies * self.newborn_infancies());
-        if e.max_evaluations > 0 && first > e.max_evaluations {
-            bail!("evolution.max_evaluations {}: generation 0 alone needs {first} ({} bodies x {} infancies x {} targets x {} evaluations)", e.max_evaluations, e.bodies, self.newborn_infancies(), self.targets.len(), self.infancy_evaluations);
+        let settle = self.profile.settle_steps() as f64 / f64::from(self.profile.physics.step_hz);
+        for (k, rung) in e.rungs.iter().enumerate() {
+            if rung.duration_seconds < settle {
+                bail!("evolution.rungs: rung {} ({rung}) lasts {} s, under the settling time ({settle} s): a shorter evaluation measures the fall, not the gait", k + 1, rung.duration_seconds);
+            }
+            infancy_experiment(&self.experiment, rung.evaluations).validate().map_err(anyhow::Error::msg).with_context(|| format!("rung {} ({rung})'s experiment config", k + 1))?;
+        }
+        if e.screened() && self.lamarckian() {
+            bail!("evolution.rungs with --inheritance lamarckian: a cheap rung would measure the parent's inherited gait rather than the newborn's body; rungs are for Darwinian evolutions");
+        }
+        let first = self.cost(0, 0);
+        if e.max_evaluations > 0 && first.evaluations > e.max_evaluations {
+            bail!("evolution.max_evaluations {}: generation 0 alone needs {} ({} bodies x {} infancies x {} targets x {} evaluations{})", e.max_evaluations, first.evaluations, e.bodies, self.newborn_infancies(), self.targets.len(), self.infancy_evaluations, if e.screened() { ", and the rungs before" } else { "" });
+        }
+        if e.max_simulated_seconds > 0.0 && first.simulated_seconds > e.max_simulated_seconds {
+            bail!("evolution.max_simulated_seconds {}: generation 0 alone may simulate {} s", e.max_simulated_seconds, first.simulated_seconds);
         }
         self.infancy_experiment().validate().map_err(anyhow::Error::msg).context("the infancy's experiment config")?;
         self.profile.validate()?;
@@ -120,14 +133,53 @@ impl EvolveConfig {
         self.evolution.infancies + usize::from(self.inheritance == Inheritance::Lamarckian && self.evolution.scratch_infancy)
     }
 
-    /// The most evaluations `infancies` infancies (of a body on every target) spend.
-    fn generation_cost(&self, infancies: usize) -> usize {
-        infancies * self.targets.len() * self.infancy_evaluations
+    /// The most a generation spends: its newborns' rungs and full infancies (generation 0:
+    /// enough for μ to finish; later, λ), and `remeasured` survivors' infancies, on every
+    /// target, with no cache hit.
+    fn cost(&self, generation: u32, remeasured: usize) -> Cost {
+        let e = &self.evolution;
+        let sizes = e.cohorts(if generation == 0 { e.bodies } else { e.offspring });
+        let targets = self.targets.len();
+        let mut cost = Cost { evaluations: 0, simulated_seconds: 0.0 };
+        for (rung, &bodies) in e.rungs.iter().zip(&sizes) {
+            cost.evaluations += bodies * targets * rung.evaluations;
+            cost.simulated_seconds += (bodies * targets * rung.evaluations) as f64 * self.evaluation_seconds(rung.duration_seconds);
+        }
+        let full = (sizes[sizes.len() - 1] * self.newborn_infancies() + remeasured) * targets * self.infancy_evaluations;
+        cost.evaluations += full;
+        cost.simulated_seconds += full as f64 * self.evaluation_seconds(self.profile.timing.duration_seconds);
+        cost
+    }
+
+    /// The most the next generation spends, with `remeasured` survivors learning again.
+    fn next_cost(&self, remeasured: usize) -> Cost {
+        self.cost(1, remeasured)
+    }
+
+    /// The seconds one evaluation of `duration` simulates: its settling steps and its
+    /// duration's, as the simulator steps them.
+    pub fn evaluation_seconds(&self, duration: f64) -> f64 {
+        let mut profile = self.profile.clone();
+        profile.timing.duration_seconds = duration;
+        (profile.settle_steps() + profile.duration_steps()) as f64 / f64::from(profile.physics.step_hz)
+    }
+
+    /// The seed of body `id`'s cheap rung `rung` on target `t`: apart from every infancy's.
+    pub fn rung_seed(&self, id: u32, t: usize, rung: usize) -> u64 {
+        use protocol::fnv::fnv1a;
+        fnv1a(&(rung as u64).to_le_bytes(), fnv1a(b"rung", self.infancy_seed(id, t)))
     }
 
     fn lamarckian(&self) -> bool {
         self.inheritance == Inheritance::Lamarckian
     }
+}
+
+/// What a generation spends, at most.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Cost {
+    evaluations: usize,
+    simulated_seconds: f64,
 }
 
 /// `experiment` with a budget of exactly `n` evaluations, as generations of the largest
@@ -183,6 +235,14 @@ pub fn infancy_folder_of(out: &Path, id: u32, target: f64, index: u32) -> (Strin
     (name, folder)
 }
 
+/// The run name and folder of body `id`'s cheap rung `rung` (0 the first) on `target`:
+/// `b<id>_t<target>_r<rung>`; the full infancy keeps [`infancy_folder`]'s name.
+pub fn rung_folder(out: &Path, id: u32, target: f64, rung: usize) -> (String, PathBuf) {
+    let name = key_safe(&format!("b{id:05}_t{target}_r{rung}"));
+    let folder = out.join("infancy").join(&name);
+    (name, folder)
+}
+
 /// Runs (or, with `resume`, continues) the evolution of `config` in `out` on `pool`.
 pub fn evolve(config: &EvolveConfig, out: &Path, pool: &Pool, observer: &dyn EvolveObserver, stop: &AtomicBool, resume: bool) -> anyhow::Result<EvolveOutcome> {
     config.validate()?;
@@ -194,46 +254,59 @@ pub fn evolve(config: &EvolveConfig, out: &Path, pool: &Pool, observer: &dyn Evo
         Some(c) => c,
         None => folder::Checkpoint::new(BodyEvolution::new(settings, geometry, config.seed)?),
     };
-    let mut csv = folder::Csvs::open(out, &at)?;
+    let mut csv = folder::Csvs::open(out, &at, settings)?;
     let started = std::time::Instant::now();
     let wall_before = at.wall_seconds;
+    let targets = config.targets.len();
     while !at.finished {
         let e = &mut at.state;
         observer.learning(e.generation, e.newborns.len());
+        // The cheap rungs first (issue 43): each rung's cohort is chosen by the one before,
+        // so the rungs run one after the other; a resume re-reads the finished runs.
+        for rung in 0..settings.rungs.len() {
+            let cohort = e.cohort(rung, settings);
+            let runs = plan_rung(config, out, e, rung, &cohort);
+            let Some(outcomes) = learn_all(pool, &runs, observer, stop, e.generation)? else {
+                return Ok(EvolveOutcome { generations: at.state.generation, best: best(&at.state), evaluations: at.evaluations, interrupted: true });
+            };
+            let seconds = config.evaluation_seconds(settings.rungs[rung].duration_seconds);
+            for (k, &id) in cohort.iter().enumerate() {
+                let outcomes = &outcomes[k * targets..(k + 1) * targets];
+                let learned = learned_of(outcomes);
+                at.evaluations += learned.evaluations;
+                at.simulated_seconds += simulations(outcomes) as f64 * seconds;
+                e.rung_learned(id, rung, learned);
+            }
+        }
         let infancies = planned(config, e);
         let remeasured = e.remeasured(settings).len();
         let runs = plan(config, out, e, &infancies)?;
-        let outcomes = pool.run_all(&runs, observer, stop)?;
-        let mut failed = Vec::new();
-        let mut interrupted = stop.load(Ordering::SeqCst);
-        for (run, outcome) in runs.iter().zip(&outcomes) {
-            match outcome {
-                Err(err) => failed.push(format!("{}: {err:#}", run.name)),
-                Ok(o) => interrupted |= o.interrupted,
-            }
-        }
-        if !failed.is_empty() {
-            bail!("generation {}: {} infancy run(s) failed; the checkpoint of the generation before is intact, and --resume continues:\n  {}", e.generation, failed.len(), failed.join("\n  "));
-        }
-        if interrupted {
+        let Some(outcomes) = learn_all(pool, &runs, observer, stop, e.generation)? else {
             return Ok(EvolveOutcome { generations: at.state.generation, best: best(&at.state), evaluations: at.evaluations, interrupted: true });
-        }
-        let outcomes: Vec<RunOutcome> = outcomes.into_iter().map(|o| o.expect("checked above")).collect();
-        let targets = config.targets.len();
+        };
+        let seconds = config.evaluation_seconds(config.profile.timing.duration_seconds);
         for (k, &(id, index, scratch)) in infancies.iter().enumerate() {
-            let learned = learned_of(&outcomes[k * targets..(k + 1) * targets]);
+            let outcomes = &outcomes[k * targets..(k + 1) * targets];
+            let learned = learned_of(outcomes);
             at.evaluations += learned.evaluations;
+            at.simulated_seconds += simulations(outcomes) as f64 * seconds;
             e.learned(id, index, scratch, learned, settings);
         }
         let before: Vec<u32> = e.population.clone();
         e.select(settings);
         let wall_seconds = wall_before + started.elapsed().as_secs_f64();
-        let row = csv.generation(e, &before, at.evaluations, wall_seconds, geometry, settings, (infancies.len(), remeasured))?;
+        let spent = folder::Spent { evaluations: at.evaluations, wall_seconds, simulated_seconds: at.simulated_seconds };
+        let row = csv.generation(e, &before, spent, geometry, settings, (infancies.len(), remeasured))?;
         observer.generation(&row);
         at.wall_seconds = wall_seconds;
         // The next generation's newborns and re-measured survivors, at most.
-        let next = config.generation_cost(settings.offspring * config.newborn_infancies() + e.remeasured(settings).len());
-        if e.generation + 1 >= settings.body_generations || (settings.max_evaluations > 0 && at.evaluations + next > settings.max_evaluations) {
+        let remeasured = e.remeasured(settings).len();
+        let next = config.next_cost(remeasured);
+        let over = |spent: f64, next: f64, max: f64| max > 0.0 && spent + next > max;
+        if e.generation + 1 >= settings.body_generations
+            || over(at.evaluations as f64, next.evaluations as f64, settings.max_evaluations as f64)
+            || over(at.simulated_seconds, next.simulated_seconds, settings.max_simulated_seconds)
+        {
             at.finished = true;
         } else {
             e.breed(settings, geometry).map_err(anyhow::Error::msg)?;
@@ -247,6 +320,32 @@ pub fn evolve(config: &EvolveConfig, out: &Path, pool: &Pool, observer: &dyn Evo
         }
     }
     Ok(EvolveOutcome { generations: at.state.generation + 1, best: best(&at.state), evaluations: at.evaluations, interrupted: false })
+}
+
+/// Runs `runs` on the pool: their outcomes in order, or None if the evolution was stopped
+/// (the runs checkpoint themselves; the generation's checkpoint is the one before).
+fn learn_all(pool: &Pool, runs: &[PlannedRun], observer: &dyn EvolveObserver, stop: &AtomicBool, generation: u32) -> anyhow::Result<Option<Vec<RunOutcome>>> {
+    let outcomes = pool.run_all(runs, observer, stop)?;
+    let mut failed = Vec::new();
+    let mut interrupted = stop.load(Ordering::SeqCst);
+    for (run, outcome) in runs.iter().zip(&outcomes) {
+        match outcome {
+            Err(err) => failed.push(format!("{}: {err:#}", run.name)),
+            Ok(o) => interrupted |= o.interrupted,
+        }
+    }
+    if !failed.is_empty() {
+        bail!("generation {generation}: {} infancy run(s) failed; the checkpoint of the generation before is intact, and --resume continues:\n  {}", failed.len(), failed.join("\n  "));
+    }
+    if interrupted {
+        return Ok(None);
+    }
+    Ok(Some(outcomes.into_iter().map(|o| o.expect("checked above")).collect()))
+}
+
+/// The evaluations `runs` simulated (a cache hit is not one).
+fn simulations(runs: &[RunOutcome]) -> usize {
+    runs.iter().map(|r| r.summaries.last().map_or(0, |s| s.simulations)).sum()
 }
 
 /// An evolution folder read back: its config and its state at the last checkpoint (None
@@ -270,8 +369,35 @@ fn best(e: &BodyEvolution) -> Option<(u32, f64)> {
 /// re-measured survivor's.
 fn planned(config: &EvolveConfig, e: &BodyEvolution) -> Vec<(u32, u32, bool)> {
     let settings = &config.evolution;
-    let bodies = e.newborns.iter().chain(&e.remeasured(settings)).copied().collect::<Vec<u32>>();
+    let bodies = e.finalists(settings).iter().chain(&e.remeasured(settings)).copied().collect::<Vec<u32>>();
     bodies.into_iter().flat_map(|id| e.planned(id, settings, config.lamarckian()).into_iter().map(move |(index, scratch)| (id, index, scratch))).collect()
+}
+
+/// One run per body of `cohort` and target for cheap rung `rung`: from scratch, with the
+/// rung's budget and duration, its own seed and folder ([`rung_folder`]).
+fn plan_rung(config: &EvolveConfig, out: &Path, e: &BodyEvolution, rung: usize, cohort: &[u32]) -> Vec<PlannedRun> {
+    let r = config.evolution.rungs[rung];
+    let experiment = infancy_experiment(&config.experiment, r.evaluations);
+    let mut profile = config.profile.clone();
+    profile.timing.duration_seconds = r.duration_seconds;
+    let mut runs = Vec::with_capacity(cohort.len() * config.targets.len());
+    for &id in cohort {
+        let body = e.body(id).tree.to_body(&format!("b{id:05}"));
+        for (t, &target) in config.targets.iter().enumerate() {
+            let (name, folder) = rung_folder(out, id, target, rung);
+            let run = RunConfig {
+                robot: body.name.clone(),
+                target_deg: target,
+                seed: config.rung_seed(id, t, rung),
+                experiment: experiment.clone(),
+                profile: profile.clone(),
+                evaluation: config.evaluation.clone(),
+                inherited: Inherited::default(),
+            };
+            runs.push(PlannedRun { name, config: run, body: body.clone(), out: folder, resume: true });
+        }
+    }
+    runs
 }
 
 /// One run per infancy and target, resumed where its folder has one.

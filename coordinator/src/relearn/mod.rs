@@ -27,7 +27,9 @@ pub struct RelearnBody {
     pub group: String,
     /// Its name: the run folders' prefix and `bodies/<name>.json`.
     pub name: String,
-    /// Where it came from (an evolution folder and body id, a robot file, a seed).
+    /// Where it came from (an evolution folder, relative to the relearning's, and body id; a
+    /// robot file; a seed). Folders written before issue 43 hold an absolute path, which a
+    /// resume still takes.
     pub source: String,
     /// Its fitness in the evolution it came from, if any.
     #[serde(skip_serializing_if = "Option::is_none", default)]
@@ -63,8 +65,9 @@ pub enum Source {
 }
 
 /// The bodies of `sources`, in order, with their trees: an evolution's must have been
-/// learned with `profile` (its geometry decides the body), and no two names may repeat.
-pub fn gather(sources: &[Source], profile: &SimProfile) -> anyhow::Result<Vec<(RelearnBody, Body)>> {
+/// learned with `profile` (its geometry decides the body), and no two names may repeat. An
+/// evolution's source is recorded relative to `out`, the relearning's folder.
+pub fn gather(sources: &[Source], profile: &SimProfile, folder: &Path) -> anyhow::Result<Vec<(RelearnBody, Body)>> {
     let mut out: Vec<(RelearnBody, Body)> = Vec::new();
     for source in sources {
         match source {
@@ -75,6 +78,7 @@ pub fn gather(sources: &[Source], profile: &SimProfile) -> anyhow::Result<Vec<(R
                     bail!("{}: its sim profile differs from this relearning's ({difference}): bodies are compared under one profile", dir.display());
                 }
                 let stem = dir.file_name().map_or("evolution".into(), |n| n.to_string_lossy().into_owned());
+                let from = relative(dir, folder);
                 let mut seen = std::collections::HashSet::new();
                 for &id in &state.population {
                     if seen.len() >= *top {
@@ -88,7 +92,7 @@ pub fn gather(sources: &[Source], profile: &SimProfile) -> anyhow::Result<Vec<(R
                     let name = key_safe(&format!("{stem}_b{id:05}"));
                     let body = record.tree.to_body(&name);
                     let evolved_fitness = Some(record.score()).filter(|f| f.is_finite());
-                    out.push((RelearnBody { group: group.clone(), name, source: format!("{}:b{id:05}", dir.display()), evolved_fitness }, body));
+                    out.push((RelearnBody { group: group.clone(), name, source: format!("{}:b{id:05}", from.display()), evolved_fitness }, body));
                 }
             }
             Source::Robot { group, robot } => {
@@ -124,6 +128,14 @@ pub fn gather(sources: &[Source], profile: &SimProfile) -> anyhow::Result<Vec<(R
     Ok(out)
 }
 
+/// `dir` as a path from `base` (both made absolute against the working directory; `dir`
+/// itself if they share no root).
+fn relative(dir: &Path, base: &Path) -> PathBuf {
+    let absolute = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
+    let (dir, base) = (absolute(dir), absolute(base));
+    pathdiff::diff_paths(&dir, &base).unwrap_or(dir)
+}
+
 /// The run name of `body` learned with `seed`.
 pub fn run_name(body: &str, seed: u64) -> String {
     key_safe(&format!("{body}_s{seed}"))
@@ -144,7 +156,16 @@ pub fn prepare(config: &RelearnConfig, bodies: &[Body], out: &Path, resume: bool
             bail!("{} already holds a relearning; add --resume to continue it, or choose another --out", out.display());
         }
         let stored = read_config(out)?;
-        if let Some(difference) = crate::run::config_difference(&stored, config)? {
+        // A source is where a body came from, not what is learned (bodies/ holds that, and is
+        // compared below): one recorded as an absolute path before issue 43, or from another
+        // clone's place, still resumes, and the stored text stays.
+        let mut same_sources = config.clone();
+        if stored.bodies.len() == config.bodies.len() {
+            for (b, s) in same_sources.bodies.iter_mut().zip(&stored.bodies) {
+                b.source.clone_from(&s.source);
+            }
+        }
+        if let Some(difference) = crate::run::config_difference(&stored, &same_sources)? {
             bail!("cannot resume {}: the relearning differs from the stored one: {difference}", out.display());
         }
     }
@@ -157,7 +178,9 @@ pub fn prepare(config: &RelearnConfig, bodies: &[Body], out: &Path, resume: bool
         }
         crate::run::folder::write(&file, &json)?;
     }
-    crate::run::folder::write(&path, &toml::to_string(config)?)?;
+    if !(resume && path.is_file()) {
+        crate::run::folder::write(&path, &toml::to_string(config)?)?;
+    }
     let mut runs = Vec::with_capacity(bodies.len() * config.seeds.len());
     for body in bodies {
         for &seed in &config.seeds {
@@ -230,12 +253,12 @@ mod tests {
         let profile = SimProfile::default();
         let mut sources: Vec<Source> = protocol::robot_file::builtin_names().iter().map(|n| Source::Robot { group: "handmade".into(), robot: n.to_string() }).collect();
         sources.push(Source::Random { group: "random".into(), count: 20, seed: 1, operators: BodyOperators::default() });
-        let bodies = gather(&sources, &profile).unwrap();
+        let bodies = gather(&sources, &profile, Path::new(".")).unwrap();
         assert_eq!(bodies.len(), 29);
         let random: Vec<&Body> = bodies.iter().filter(|(b, _)| b.group == "random").map(|(_, b)| b).collect();
         assert!(random.iter().all(|b| Node::of_body(b).check(&Default::default(), &profile.geometry).is_ok()));
-        assert_eq!(gather(&sources, &profile).unwrap(), bodies, "the same from the same seed");
+        assert_eq!(gather(&sources, &profile, Path::new(".")).unwrap(), bodies, "the same from the same seed");
         sources.push(Source::Robot { group: "again".into(), robot: "spider9".into() });
-        assert!(gather(&sources, &profile).unwrap_err().to_string().contains("spider9 comes twice"));
+        assert!(gather(&sources, &profile, Path::new(".")).unwrap_err().to_string().contains("spider9 comes twice"));
     }
 }

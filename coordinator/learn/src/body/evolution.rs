@@ -53,6 +53,92 @@ pub struct EvolutionSettings {
     /// The evolution spends at most this many evaluations: it ends after the last
     /// generation that fits (0: no bound but `body_generations`).
     pub max_evaluations: usize,
+    // Issue 43. Absent from evolve.toml, each means off, and is not written when off, so an
+    // evolution without them writes the files it wrote before.
+    /// The cheap rungs of a screened infancy, learned before the full one: every newborn
+    /// learns the first, the fittest `promote` of each rung's bodies the next (empty: off).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub rungs: Vec<Rung>,
+    /// The share of a rung's bodies that goes on to the next rung (`"1/3"`); with rungs only.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub promote: Option<Promote>,
+    /// The evolution simulates at most this many seconds (settling and duration of every
+    /// evaluation simulated; a cache hit costs nothing): it ends after the last generation
+    /// that fits (0: no such bound).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub max_simulated_seconds: f64,
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
+}
+
+/// One cheap rung of a screened infancy (issue 43): each body of its cohort learns
+/// `evaluations` evaluations of `duration_seconds` (after settling) each, from scratch.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Rung {
+    pub evaluations: usize,
+    pub duration_seconds: f64,
+}
+
+impl Rung {
+    /// `10x20`: 10 evaluations of 20 s.
+    pub fn parse(text: &str) -> Result<Rung, String> {
+        let bad = || format!("rung `{text}`: expected EVALUATIONSxSECONDS, e.g. 10x20 (10 evaluations of 20 s)");
+        let (n, d) = text.split_once(['x', 'X']).ok_or_else(bad)?;
+        let rung = Rung { evaluations: n.trim().parse().map_err(|_| bad())?, duration_seconds: d.trim().parse().map_err(|_| bad())? };
+        Ok(rung)
+    }
+}
+
+impl std::fmt::Display for Rung {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}x{}", self.evaluations, self.duration_seconds)
+    }
+}
+
+/// The share of a rung's bodies promoted to the next, as an exact fraction, so that the
+/// cohort sizes are integers on every machine (1/3 as a float would give 31 bodies for 10).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(try_from = "String", into = "String")]
+pub struct Promote {
+    pub numerator: u32,
+    pub denominator: u32,
+}
+
+impl Promote {
+    /// `1/3`, or `1`; refused outside (0, 1].
+    pub fn parse(text: &str) -> Result<Promote, String> {
+        let bad = |why: &str| format!("promote `{text}`: {why}");
+        let (n, d) = text.split_once('/').unwrap_or((text, "1"));
+        let (numerator, denominator): (u32, u32) = match (n.trim().parse(), d.trim().parse()) {
+            (Ok(n), Ok(d)) => (n, d),
+            _ => return Err(bad("expected a fraction such as 1/3")),
+        };
+        if numerator == 0 || denominator == 0 || numerator > denominator {
+            return Err(bad("the fraction promoted must be in (0, 1]"));
+        }
+        Ok(Promote { numerator, denominator })
+    }
+
+    /// The bodies a rung needs so that `promoted` of them go on: ⌈promoted / fraction⌉.
+    pub fn cohort(self, promoted: usize) -> usize {
+        (promoted * self.denominator as usize).div_ceil(self.numerator as usize)
+    }
+}
+
+impl TryFrom<String> for Promote {
+    type Error = String;
+    fn try_from(text: String) -> Result<Promote, String> {
+        Promote::parse(&text)
+    }
+}
+
+impl From<Promote> for String {
+    fn from(p: Promote) -> String {
+        format!("{}/{}", p.numerator, p.denominator)
+    }
 }
 
 impl Default for EvolutionSettings {
@@ -74,6 +160,9 @@ impl Default for EvolutionSettings {
             selection: Selection::Plus,
             distinct: false,
             max_evaluations: 0,
+            rungs: Vec::new(),
+            promote: None,
+            max_simulated_seconds: 0.0,
         }
     }
 }
@@ -101,7 +190,47 @@ impl EvolutionSettings {
         if self.selection_reads == Reads::Scratch && !self.scratch_infancy {
             return Err("selection_reads = \"scratch\" needs scratch_infancy = true: there is no infancy from scratch to read".into());
         }
+        for (k, rung) in self.rungs.iter().enumerate() {
+            if rung.evaluations == 0 {
+                return Err(format!("rung {} ({rung}): a rung needs at least 1 evaluation", k + 1));
+            }
+            if !(rung.duration_seconds.is_finite() && rung.duration_seconds > 0.0) {
+                return Err(format!("rung {} ({rung}): its duration must be a positive number of seconds", k + 1));
+            }
+        }
+        match (self.rungs.is_empty(), self.promote) {
+            (false, None) => return Err("rungs need promote, the share of each rung's bodies that goes on (e.g. \"1/3\")".into()),
+            (true, Some(p)) => return Err(format!("promote {} needs rungs: without them every newborn learns the full infancy", String::from(p))),
+            _ => {}
+        }
+        if !(self.max_simulated_seconds.is_finite() && self.max_simulated_seconds >= 0.0) {
+            return Err(format!("max_simulated_seconds {} must be a number of seconds, 0 for no bound", self.max_simulated_seconds));
+        }
         self.operators.validate().map_err(|e| format!("operators: {e}"))
+    }
+
+    /// Whether newborns learn in rungs (issue 43).
+    pub fn screened(&self) -> bool {
+        !self.rungs.is_empty()
+    }
+
+    /// The bodies that learn each rung, the full infancy last, so that `finishing` finish it:
+    /// `[finishing]` without rungs.
+    pub fn cohorts(&self, finishing: usize) -> Vec<usize> {
+        let mut sizes = vec![finishing];
+        if let Some(promote) = self.promote {
+            for _ in &self.rungs {
+                sizes.push(promote.cohort(*sizes.last().expect("not empty")));
+            }
+        }
+        sizes.reverse();
+        sizes
+    }
+
+    /// The newborns of a generation: enough for `bodies` (generation 0) or `offspring` to
+    /// finish the full infancy.
+    pub fn newborns(&self, generation: u32) -> usize {
+        self.cohorts(if generation == 0 { self.bodies } else { self.offspring })[0]
     }
 }
 
@@ -120,6 +249,9 @@ pub struct BodyRecord {
     pub learned: Option<Learned>,
     /// Every infancy it learned, in the order learned.
     pub infancies: Vec<Infancy>,
+    /// What it learned in each cheap rung it reached (issue 43), the first rung first; a
+    /// body that did not finish the last has no `learned` and no infancies.
+    pub rungs: Vec<Learned>,
 }
 
 impl BodyRecord {
@@ -147,9 +279,10 @@ impl BodyEvolution {
     /// Generation 0: `settings.bodies` random bodies.
     pub fn new(settings: &EvolutionSettings, geometry: &Geometry, seed: u64) -> Result<BodyEvolution, CannotVary> {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let mut bodies = Vec::with_capacity(settings.bodies);
+        let count = settings.newborns(0);
+        let mut bodies = Vec::with_capacity(count);
         let mut living = std::collections::HashSet::new();
-        for id in 0..settings.bodies as u32 {
+        for id in 0..count as u32 {
             let mut tree = settings.operators.random(geometry, &mut rng)?;
             for _ in 1..settings.operators.attempts {
                 if !settings.distinct || living.insert(key_of(&tree, settings, geometry)) {
@@ -157,9 +290,9 @@ impl BodyEvolution {
                 }
                 tree = settings.operators.random(geometry, &mut rng)?;
             }
-            bodies.push(BodyRecord { id, generation: 0, parents: [None, None], variation: Variation::Random, tree, learned: None, infancies: Vec::new() });
+            bodies.push(BodyRecord { id, generation: 0, parents: [None, None], variation: Variation::Random, tree, learned: None, infancies: Vec::new(), rungs: Vec::new() });
         }
-        let newborns = (0..settings.bodies as u32).collect();
+        let newborns = (0..count as u32).collect();
         Ok(BodyEvolution { generation: 0, bodies, population: Vec::new(), newborns, rng })
     }
 
@@ -180,9 +313,39 @@ impl BodyEvolution {
         body.learned = summary(&body.infancies, settings.selection_reads, settings.aggregate, settings.quantile);
     }
 
-    /// Whether every newborn has learned.
-    pub fn all_learned(&self) -> bool {
-        self.newborns.iter().all(|&id| self.body(id).learned.is_some())
+    /// Records what body `id` learned in cheap rung `rung` (the rungs in order).
+    pub fn rung_learned(&mut self, id: u32, rung: usize, learned: Learned) {
+        let body = &mut self.bodies[id as usize];
+        assert_eq!(body.rungs.len(), rung, "body {id} learns its rungs in order");
+        body.rungs.push(learned);
+    }
+
+    /// The newborns that learn rung `rung` this generation, rung `settings.rungs.len()` being
+    /// the full infancy: every newborn learns the first; each later rung's are the fittest
+    /// of the rung before by its fitness, as many as `settings.cohorts` says (fewer if fewer
+    /// have a fitness), the older (lower id) first among equals. Each rung before `rung`
+    /// must have been learned.
+    pub fn cohort(&self, rung: usize, settings: &EvolutionSettings) -> Vec<u32> {
+        let sizes = settings.cohorts(if self.generation == 0 { settings.bodies } else { settings.offspring });
+        let mut cohort = self.newborns.clone();
+        for (k, &size) in sizes.iter().enumerate().take(rung + 1).skip(1) {
+            let fitness = |id: u32| self.body(id).rungs[k - 1].fitness;
+            let mut ranked: Vec<(u32, f64)> = cohort.iter().filter_map(|&id| fitness(id).map(|f| (id, f))).collect();
+            ranked.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+            cohort = ranked.into_iter().take(size).map(|(id, _)| id).collect();
+            cohort.sort_unstable();
+        }
+        cohort
+    }
+
+    /// The newborns that learn the full infancy this generation: all of them without rungs.
+    pub fn finalists(&self, settings: &EvolutionSettings) -> Vec<u32> {
+        if settings.screened() { self.cohort(settings.rungs.len(), settings) } else { self.newborns.clone() }
+    }
+
+    /// Whether every newborn that learns the full infancy has learned.
+    pub fn all_learned(&self, settings: &EvolutionSettings) -> bool {
+        self.finalists(settings).iter().all(|&id| self.body(id).learned.is_some())
     }
 
     /// The infancies body `id` learns this generation, as (index, from scratch): a newborn's
@@ -213,9 +376,10 @@ impl BodyEvolution {
         under.into_iter().take(best).collect()
     }
 
-    /// The infancy runs of this generation: newborns and re-measured survivors.
+    /// The infancy runs of this generation: the newborns that learn the full infancy and the
+    /// re-measured survivors (with rungs, once the cheap rungs are learned).
     pub fn infancy_runs(&self, settings: &EvolutionSettings, lamarckian: bool) -> usize {
-        self.newborns.iter().chain(&self.remeasured(settings)).map(|&id| self.planned(id, settings, lamarckian).len()).sum()
+        self.finalists(settings).iter().chain(&self.remeasured(settings)).map(|&id| self.planned(id, settings, lamarckian).len()).sum()
     }
 
     /// The survivors of the population and the newborns ([`Selection`]), fittest first, the
@@ -244,9 +408,10 @@ impl BodyEvolution {
             return Err(format!("no body of generation {} or before has a fitness: every evaluation was invalid, so there is nothing to breed from", self.generation));
         }
         self.generation += 1;
-        let mut newborns = Vec::with_capacity(settings.offspring);
+        let count = settings.newborns(self.generation);
+        let mut newborns = Vec::with_capacity(count);
         let mut living: std::collections::HashSet<LayoutKey> = if settings.distinct { self.population.iter().map(|&id| self.key(id, settings, geometry)).collect() } else { Default::default() };
-        for _ in 0..settings.offspring {
+        for _ in 0..count {
             let mut tries = 0;
             let (tree, parents, variation) = loop {
                 let child = self.child(settings, geometry)?;
@@ -261,7 +426,7 @@ impl BodyEvolution {
                 }
             };
             let id = self.bodies.len() as u32;
-            self.bodies.push(BodyRecord { id, generation: self.generation, parents, variation, tree, learned: None, infancies: Vec::new() });
+            self.bodies.push(BodyRecord { id, generation: self.generation, parents, variation, tree, learned: None, infancies: Vec::new(), rungs: Vec::new() });
             newborns.push(id);
         }
         self.newborns = newborns;
@@ -322,7 +487,7 @@ mod tests {
         for (id, f) in [(0, Some(1.0)), (1, None), (2, Some(0.5))] {
             e.learned(id, 0, false, learned(f), &settings);
         }
-        assert!(e.all_learned());
+        assert!(e.all_learned(&settings));
         e.select(&settings);
         assert_eq!(e.population, vec![0, 2], "the body with no fitness is left out");
         e.breed(&settings, &geometry).unwrap();

@@ -15,7 +15,7 @@ mod selection;
 mod tree;
 
 pub use descriptors::Descriptors;
-pub use evolution::{BodyEvolution, BodyRecord, EvolutionSettings};
+pub use evolution::{BodyEvolution, BodyRecord, EvolutionSettings, Promote, Rung};
 pub use infancy::{Aggregate, Infancy, Learned, Reads, by_name, quantile};
 pub use inherit::{Carried, inheritance, map_controller};
 pub use operators::{BodyOperators, CannotVary, Variation};
