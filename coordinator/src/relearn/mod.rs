@@ -74,7 +74,11 @@ pub fn gather(sources: &[Source], profile: &SimProfile, folder: &Path) -> anyhow
             Source::Evolution { group, dir, top } => {
                 let (config, state) = crate::evolve::read(dir)?;
                 let state = state.with_context(|| format!("{}: the evolution has no finished generation", dir.display()))?;
-                if let Some(difference) = crate::run::config_difference(&config.profile, profile)? {
+                // The duration may differ (a cheap rung's fidelity, issue 43): it changes how
+                // long a body walks, not the body.
+                let mut evolved = config.profile.clone();
+                evolved.timing.duration_seconds = profile.timing.duration_seconds;
+                if let Some(difference) = crate::run::config_difference(&evolved, profile)? {
                     bail!("{}: its sim profile differs from this relearning's ({difference}): bodies are compared under one profile", dir.display());
                 }
                 let stem = dir.file_name().map_or("evolution".into(), |n| n.to_string_lossy().into_owned());
