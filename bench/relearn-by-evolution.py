@@ -16,36 +16,7 @@ import itertools
 import statistics
 import sys
 
-
-def ranks(values):
-    order = sorted(range(len(values)), key=lambda i: values[i])
-    r = [0.0] * len(values)
-    i = 0
-    while i < len(order):
-        j = i
-        while j + 1 < len(order) and values[order[j + 1]] == values[order[i]]:
-            j += 1
-        for k in range(i, j + 1):
-            r[order[k]] = (i + j) / 2 + 1
-        i = j + 1
-    return r
-
-
-def mann_whitney_exact(a, b):
-    """U of a, and the two-sided p by enumerating every split of the pooled ranks."""
-    pooled = ranks(a + b)
-    u = sum(pooled[: len(a)]) - len(a) * (len(a) + 1) / 2
-    centre = len(a) * len(b) / 2
-    splits = list(itertools.combinations(range(len(pooled)), len(a)))
-    extreme = sum(abs(sum(pooled[i] for i in s) - len(a) * (len(a) + 1) / 2 - centre) >= abs(u - centre) - 1e-9 for s in splits)
-    return u, extreme / len(splits)
-
-
-def spearman(x, y):
-    rx, ry = ranks(x), ranks(y)
-    mx, my = statistics.mean(rx), statistics.mean(ry)
-    cov = sum((a - mx) * (b - my) for a, b in zip(rx, ry))
-    return cov / (sum((a - mx) ** 2 for a in rx) * sum((b - my) ** 2 for b in ry)) ** 0.5
+from stats import mann_whitney_exact, spearman
 
 
 if len(sys.argv) != 2:

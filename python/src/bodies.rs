@@ -50,10 +50,13 @@ pub struct BodyLimits {
 
 #[pymethods]
 impl BodyLimits {
+    /// Limits beyond what the simulator is meant for (100 modules, 48 hinges) raise
+    /// ValueError, naming the bound.
     #[new]
     #[pyo3(signature = (max_modules = 33, max_hinges = 16))]
-    fn new(max_modules: usize, max_hinges: usize) -> BodyLimits {
-        BodyLimits { max_modules, max_hinges }
+    fn new(max_modules: usize, max_hinges: usize) -> PyResult<BodyLimits> {
+        learn::body::BodyLimits { max_modules, max_hinges }.validate().map_err(pyo3::exceptions::PyValueError::new_err)?;
+        Ok(BodyLimits { max_modules, max_hinges })
     }
 
     fn __repr__(&self) -> String {

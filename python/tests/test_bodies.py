@@ -104,6 +104,11 @@ def test_bad_input_is_refused_with_what_and_where(tmp_path):
         dirloco.Controller.load(broken, body)
     with pytest.raises(dirloco.BodyError, match="body limits"):
         dirloco.random_body(1, dirloco.BodyLimits(max_modules=1))
+    # Limits past what the simulator is meant for are refused at once, with the bound.
+    with pytest.raises(ValueError, match="at most 100 modules and 48 hinges"):
+        dirloco.BodyLimits(10**6, 10**6)
+    with pytest.raises(ValueError, match="max_modules 1000"):
+        dirloco.BodyLimits(1000, 16)
     with pytest.raises(dirloco.EvaluationError, match=r"target_deg NaN: expected degrees in \[-360, 360\]"):
         dirloco.simulate(body, dirloco.Controller.random(body, 1), target_deg=float("nan"))
     with pytest.raises(dirloco.EvaluationError, match="sim profile"):

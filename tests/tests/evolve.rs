@@ -1,5 +1,6 @@
 //! `coordinator evolve`: a small body evolution is the same with 1 and 3 workers and after
-//! kill -9 and --resume, with issue 34's options off and on; a bad evolve config is refused
+//! kill -9 and --resume, with issue 34's options off and on and issue 43's rungs; a bad
+//! evolve config is refused
 //! with its key named; `coordinator relearn` learns bodies again, resumably.
 
 use harness::*;
@@ -271,6 +272,7 @@ fn a_bad_evolve_config_is_refused_with_its_key_named() {
         (&["--set", "evolution.bogus=1"][..], "no setting `bogus`"),
         (&["--set", "evolution.crossover_rate=2"][..], "crossover_rate 2 must be in [0, 1]"),
         (&["--set", "evolution.operators.limits.max_hinges=0"][..], "max_hinges 0"),
+        (&["--set", "evolution.operators.limits.max_modules=1000000"][..], "at most 100 modules and 48 hinges"),
         (&["--set", "colour.red=1"][..], "experiment., profile. or evolution."),
         (&["--inheritance", "lamarckian", "--learner", "hyperneat", "--set", "experiment.evolution.tournament_size=0"][..], "tournament_size"),
         (&["--target", "400"][..], "targets [20.0, 400.0]: expected"),
@@ -281,6 +283,15 @@ fn a_bad_evolve_config_is_refused_with_its_key_named() {
         (&["--remeasure-best", "2"][..], "remeasure_best 2 needs remeasure_cap"),
         (&["--infancies", "0"][..], "infancies must be at least 1"),
         (&["--max-evaluations", "30"][..], "evolution.max_evaluations 30: generation 0 alone needs 40"),
+        (&["--rung", "0x2"][..], "rung 1 (0x2): a rung needs at least 1 evaluation"),
+        (&["--rung", "5x0.5"][..], "rung 1 (5x0.5) lasts 0.5 s, under the settling time (1 s)"),
+        (&["--rung", "5"][..], "expected EVALUATIONSxSECONDS"),
+        (&["--rung", "5x2", "--promote", "3/2"][..], "the fraction promoted must be in (0, 1]"),
+        (&["--rung", "5x2", "--promote", "0"][..], "the fraction promoted must be in (0, 1]"),
+        (&["--promote", "1/2"][..], "promote 1/2 needs rungs"),
+        (&["--rung", "5x2", "--inheritance", "lamarckian"][..], "rungs are for Darwinian evolutions"),
+        (&["--rung", "5x2", "--max-simulated-hours", "0.01"][..], "max_simulated_seconds 36: generation 0 alone may simulate"),
+        (&["--max-simulated-hours=-1"][..], "--max-simulated-hours -1"),
     ] {
         let mut p = evolve(&dir, "bad", "1", extra);
         let status = p.wait(Duration::from_secs(60)).unwrap();
@@ -288,4 +299,66 @@ fn a_bad_evolve_config_is_refused_with_its_key_named() {
         assert!(p.log_text().contains(says), "{extra:?}: {}", p.log_text());
         assert!(!dir.join("bad/evolve.toml").exists(), "{extra:?}: nothing written");
     }
+}
+
+/// Issue 43: a screened infancy (every newborn learns 5 evaluations of 2 s, the fitter half
+/// of them the full 10 of 4 s) under a simulated-time budget: the same with 1 and 3 workers
+/// and after kill -9 inside a generation's rung and a resume that names none of the options.
+#[test]
+fn a_screened_evolution_is_the_same_with_any_workers_and_after_kill_and_resume() {
+    let dir = scratch("evolve-screened");
+    // A generation after the first simulates at most 6 x 5 x 3 s + 3 x 10 x 5 s = 240 s.
+    let budget_seconds = 850.0;
+    let hours = format!("{}", budget_seconds / 3600.0);
+    let options = ["--rung", "5x2", "--promote", "1/2", "--max-simulated-hours", hours.as_str()];
+    evolve(&dir, "one", "1", &options).wait_success(Duration::from_secs(600));
+    let one = dir.join("one");
+    let config = read(&one.join("evolve.toml"));
+    assert!(config.contains("promote = \"1/2\"") && config.contains("[[evolution.rungs]]"), "{config}");
+    let generations = read(&one.join("generations.csv"));
+    let header = generations.lines().next().unwrap();
+    let rows: Vec<Vec<&str>> = generations.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    // 8 random bodies learn the rung so that 4 finish; then 6 newborns so that 3 do.
+    assert_eq!(rows[0][column(header, "rung_bodies")], "8;4", "{generations}");
+    assert!(rows.iter().skip(1).all(|r| r[column(header, "rung_bodies")] == "6;3"), "{generations}");
+    assert!(rows.len() < 4, "the budget ends it before --body-generations 4: {generations}");
+    // The simulated seconds are what the infancies simulated, and the evolution ended after
+    // the last generation that fits.
+    let spent = |r: &Vec<&str>| r[column(header, "simulated_seconds")].parse::<f64>().unwrap();
+    let mut simulated = 0.0;
+    for entry in std::fs::read_dir(one.join("infancy")).unwrap() {
+        let run = entry.unwrap().path();
+        let text = read(&run.join("generations.csv"));
+        let simulations: f64 = text.lines().last().unwrap().split(',').nth(column(text.lines().next().unwrap(), "simulations")).unwrap().parse().unwrap();
+        let seconds = if run.to_string_lossy().ends_with("_r0") { 3.0 } else { 5.0 };
+        simulated += simulations * seconds;
+    }
+    let last = spent(rows.last().unwrap());
+    assert_eq!(last, simulated, "{generations}");
+    assert!(last + 240.0 > budget_seconds && spent(&rows[rows.len() - 2]) + 240.0 <= budget_seconds, "{generations}");
+    // bodies.csv: a newborn that stopped at the rung has its rung's fitness and no other.
+    let bodies = read(&one.join("bodies.csv"));
+    let header = bodies.lines().next().unwrap();
+    let (fitness, rung, rung_fitness, survived) = (column(header, "fitness"), column(header, "rung"), column(header, "rung_fitness"), column(header, "survived"));
+    let stopped: Vec<Vec<&str>> = bodies.lines().skip(1).map(|l| l.split(',').collect::<Vec<&str>>()).filter(|c| c[rung] == "0").collect();
+    assert_eq!(stopped.len(), 4 + 3 * (rows.len() - 1), "{bodies}");
+    assert!(stopped.iter().all(|c| c[fitness].is_empty() && c[survived] == "false" && c[rung_fitness].parse::<f64>().is_ok()), "{bodies}");
+    assert!(bodies.lines().skip(1).filter(|l| l.split(',').nth(rung) == Some("1")).all(|l| !l.split(',').nth(fitness).unwrap().is_empty()));
+    assert!(one.join("infancy/b00000_t20_r0").is_dir());
+    let runs = std::fs::read_dir(one.join("infancy")).unwrap().count();
+
+    evolve(&dir, "three", "3", &options).wait_success(Duration::from_secs(600));
+    assert_same_evolution(&one, &dir.join("three"), runs);
+
+    // Killed inside generation 1's rung (a newborn's rung run has checkpointed a batch).
+    let cut = evolve(&dir, "cut", "2", &options);
+    let rung_run = dir.join("cut/infancy/b00008_t20_r0/generations.csv");
+    wait_for("a rung of generation 1 to begin", Duration::from_secs(600), || lines(&rung_run) >= 2);
+    cut.signal(libc::SIGKILL);
+    drop(cut);
+    evolve(&dir, "cut", "2", &["--resume"]).wait_success(Duration::from_secs(600));
+    assert_same_evolution(&one, &dir.join("cut"), runs);
+    let mut changed = evolve(&dir, "cut", "2", &["--resume", "--promote", "1/3"]);
+    assert!(!changed.wait(Duration::from_secs(60)).unwrap().success());
+    assert!(changed.log_text().contains("promote: stored \"1/2\", now \"1/3\""), "{}", changed.log_text());
 }

@@ -557,4 +557,52 @@ mod tests {
         assert_eq!(best, 159);
         assert!((at.state.body(best).score() - 1.274).abs() < 5e-4, "{}", at.state.body(best).score());
     }
+
+    /// Issue 34's committed evolutions: evolution.bin of version 2 reads (no rungs, nothing
+    /// simulated counted), and evolve.toml, read and written again, is the same text, so a
+    /// resume leaves it as it was.
+    #[test]
+    fn a_committed_evolution_of_version_2_still_reads_and_its_config_writes_the_same() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/results/evolution_robust/robust_s1");
+        let at = folder::Checkpoint::read(&dir).unwrap().unwrap();
+        assert!(at.finished);
+        assert_eq!((at.state.generation, at.evaluations, at.simulated_seconds), (10, 7500, 0.0));
+        assert!(at.state.bodies.iter().all(|b| b.rungs.is_empty()));
+        assert!(at.state.population.iter().any(|&id| at.state.body(id).infancies.len() > 1), "re-measured survivors keep their infancies");
+        let text = std::fs::read_to_string(dir.join("evolve.toml")).unwrap();
+        let config = read_config(&dir).unwrap();
+        assert!(!config.evolution.screened());
+        assert_eq!(toml::to_string(&config).unwrap(), text);
+    }
+
+    #[test]
+    fn a_generation_costs_its_rungs_and_full_infancies_at_most() {
+        let mut config = EvolveConfig {
+            seed: 1,
+            targets: vec![20.0, -20.0],
+            infancy_evaluations: 50,
+            inheritance: Inheritance::Darwinian,
+            inherited_samples: 3,
+            evolution: Default::default(),
+            experiment: Default::default(),
+            profile: Default::default(),
+            evaluation: Default::default(),
+        };
+        assert_eq!(config.evaluation_seconds(60.0), 61.0, "settling (1 s) and the duration");
+        // Plain: 20 bodies, then 10 newborns and 3 re-measured survivors, on two targets.
+        assert_eq!(config.cost(0, 0), Cost { evaluations: 2000, simulated_seconds: 2000.0 * 61.0 });
+        assert_eq!(config.next_cost(3).evaluations, 13 * 2 * 50);
+        config.evolution.rungs = vec![learn::body::Rung { evaluations: 10, duration_seconds: 20.0 }];
+        config.evolution.promote = Some(learn::body::Promote { numerator: 1, denominator: 3 });
+        config.validate().unwrap();
+        // Screened: 30 newborns learn 10 evaluations of 21 s, 10 of them the full 50 of 61 s.
+        assert_eq!(config.next_cost(0), Cost { evaluations: 2 * (300 + 500), simulated_seconds: 2.0 * (300.0 * 21.0 + 500.0 * 61.0) });
+        assert_ne!(config.rung_seed(3, 0, 0), config.infancy_seed(3, 0));
+        assert_ne!(config.rung_seed(3, 0, 0), config.rung_seed(3, 0, 1));
+        config.evolution.rungs[0].duration_seconds = 0.5;
+        assert!(format!("{:#}", config.validate().unwrap_err()).contains("under the settling time (1 s)"));
+        config.evolution.rungs[0].duration_seconds = 20.0;
+        config.inheritance = Inheritance::Lamarckian;
+        assert!(format!("{:#}", config.validate().unwrap_err()).contains("rungs are for Darwinian evolutions"));
+    }
 }

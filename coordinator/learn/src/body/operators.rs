@@ -80,6 +80,7 @@ impl BodyOperators {
         if l.max_modules < 2 || l.max_hinges < 1 {
             return Err(format!("a body needs room for the core and a hinge: max_modules {} (at least 2), max_hinges {} (at least 1)", l.max_modules, l.max_hinges));
         }
+        l.validate()?;
         if !(self.min_modules >= 2 && self.min_modules <= l.max_modules) {
             return Err(format!("min_modules {} must be in [2, max_modules = {}]", self.min_modules, l.max_modules));
         }

@@ -151,6 +151,30 @@ impl Default for BodyLimits {
     }
 }
 
+impl BodyLimits {
+    /// The most modules a body may be allowed: three times the largest hand-made robot (33).
+    /// The simulator and the learners are meant for the paper's modular robots; past this a
+    /// body's growth alone takes seconds (551 modules: 0.37 s, 2,557: 23 s, issue 43) and
+    /// each hinge is a dimension of the learner.
+    pub const MOST_MODULES: usize = 100;
+    /// The most hinges a body may be allowed: three times the most of a hand-made robot (16).
+    pub const MOST_HINGES: usize = 48;
+
+    /// Refuses limits beyond what the simulator is meant for, naming the bound.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.max_modules > Self::MOST_MODULES || self.max_hinges > Self::MOST_HINGES {
+            return Err(format!(
+                "max_modules {} and max_hinges {}: the simulator is meant for bodies of at most {} modules and {} hinges (three times the largest hand-made robot)",
+                self.max_modules,
+                self.max_hinges,
+                Self::MOST_MODULES,
+                Self::MOST_HINGES
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// Why a tree is not a body evolution may keep.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum Unfit {
