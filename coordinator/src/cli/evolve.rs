@@ -88,8 +88,12 @@ pub(super) struct EvolveArgs {
     /// At most this many hours simulated in all (settling and duration of every evaluation
     /// simulated; a cache hit costs nothing): the evolution ends after the last generation
     /// that fits. Deterministic, unlike CPU time [default: no bound].
-    #[arg(long)]
+    #[arg(long, conflicts_with = "max_simulated_seconds")]
     max_simulated_hours: Option<f64>,
+    /// --max-simulated-hours in seconds, for an exact bound (122000: 2,000 evaluations of
+    /// 60 s and 1 s of settling).
+    #[arg(long)]
+    max_simulated_seconds: Option<f64>,
     /// What a newborn's learner starts from: darwinian, from scratch (only the body is
     /// inherited); lamarckian, from what its fitter parent learned: the parent's best
     /// controllers on the same target, mapped onto the child's hinges by their places in the
@@ -246,6 +250,12 @@ fn evolution_settings(args: &EvolveArgs) -> anyhow::Result<EvolutionSettings> {
             bail!("--max-simulated-hours {hours}: expected a number of hours, 0 for no bound");
         }
         e.max_simulated_seconds = hours * 3600.0;
+    }
+    if let Some(seconds) = args.max_simulated_seconds {
+        if !(seconds.is_finite() && seconds >= 0.0) {
+            bail!("--max-simulated-seconds {seconds}: expected a number of seconds, 0 for no bound");
+        }
+        e.max_simulated_seconds = seconds;
     }
     Ok(e)
 }

@@ -16,7 +16,7 @@ resume() { [[ -f $1 ]] && echo --resume || true; }
 job() {
     # shellcheck disable=SC2086 # the options are words
     "$coordinator" evolve --target 20 --bodies 10 --offspring 5 --body-generations 100 \
-        --set evolution.max_simulated_seconds=122000 \
+        --max-simulated-seconds 122000 \
         --infancy-evaluations 50 --learner bo --seed 1 --local-workers 1 ${options[$1]} \
         --out "$here/$1" $(resume "$here/$1/evolve.toml") >> "$here/$1.log" 2>&1
 }
