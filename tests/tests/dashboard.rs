@@ -1,6 +1,7 @@
 //! The dashboard (`--dashboard ADDR`, `coordinator dashboard DIR`): a real headless Chromium
 //! watches a short run's page change without a reload; the overview of a 225-run suite
-//! folder renders with no failed resource; and a path outside the folder, a malformed
+//! folder renders with no failed resource; issue 34's committed folder shows every evolution on
+//! one chart and each relearning's groups with their intervals; and a path outside the folder, a malformed
 //! request and a missing token are refused with the right status.
 //!
 //! Chromium is driven over its DevTools protocol (a page with an open event stream never
@@ -260,6 +261,38 @@ fn a_225_run_suites_overview_renders_without_a_failed_resource() {
     assert!(page.problems.is_empty(), "{:?}", page.problems);
     // A figure for BENCHMARKS.md, not a pass condition (timed tests race under load).
     eprintln!("the overview of 225 runs rendered {} ms after the tab opened", loaded.as_millis());
+    drop(server);
+}
+
+/// Issue 43: on docs/results/evolution_robust as committed, the chart of the folder's
+/// evolutions draws all 15 (it drew the first seven), and each of its three relearnings shows
+/// its groups, means and intervals as relearn.md has them.
+#[test]
+#[ignore = "needs Chromium (apt install chromium); .ci/run runs it with -- --ignored"]
+fn a_folder_of_evolutions_and_relearnings_shows_them_all() {
+    let dir = scratch("dashboard-evolutions");
+    let folder = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/results/evolution_robust");
+    let args: Vec<String> = vec!["dashboard".into(), folder.display().to_string(), "--bind".into(), "127.0.0.1:0".into()];
+    let server = Proc::start("dashboard", &bin("coordinator"), &args, &dir.join("dashboard.log"));
+    let url = dashboard_url(&server);
+    let browser = Browser::start(&dir);
+    let mut page = browser.open(&format!("{url}#evolution=plain_s1"));
+    page.wait_until("the folder's evolutions on one chart", Duration::from_secs(120), "document.querySelectorAll('#evolutions-chart text.legend').length > 0");
+    assert_eq!(page.eval("document.querySelectorAll('#evolutions tr').length"), json!(16), "15 evolutions and a header");
+    assert_eq!(page.eval("document.querySelectorAll('#evolutions-chart text.legend').length"), json!(15));
+    assert_eq!(page.eval("document.querySelectorAll('#evolutions-chart polyline').length"), json!(15));
+    for name in ["plain_s1", "robust_s3", "other_s1", "pilot/d_plain"] {
+        let shown = page.eval(&format!("[...document.querySelectorAll('#evolutions-chart text.legend')].some((t) => t.textContent.startsWith('{name}'))"));
+        assert_eq!(shown, json!(true), "{name} on the chart");
+    }
+    page.wait_until("the relearnings", Duration::from_secs(60), "document.querySelectorAll('#relearnings .relearning').length === 3");
+    let rows = page.eval("[...document.querySelectorAll('#relearnings .relearning')].find((r) => r.querySelector('h3').textContent.endsWith(': relearn')).querySelector('table').innerText");
+    let rows = rows.as_str().unwrap_or_default().to_string();
+    for row in ["plain\t9\t0.513\t0.323 – 0.704\t0.518", "handmade\t9\t0.699\t0.527 – 0.871\t0.741", "random\t20\t0.091"] {
+        assert!(rows.contains(row), "{row:?} in {rows}");
+    }
+    assert!(page.number("document.querySelector('#relearnings .relearning svg').dataset.points") > 0.0, "the groups' figure is drawn");
+    assert!(page.problems.is_empty(), "{:?}", page.problems);
     drop(server);
 }
 

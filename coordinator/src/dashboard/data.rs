@@ -29,6 +29,8 @@ struct Found {
     /// A run's folder, its name, and its config if a suite plans it.
     runs: Vec<(PathBuf, String, Option<RunConfig>)>,
     evolutions: Vec<(PathBuf, String)>,
+    /// Relearnings (`coordinator relearn`): their runs are among `runs` too.
+    relearnings: Vec<(PathBuf, String)>,
     /// Folders that could not be read (a damaged `suite.toml`), with the reason.
     damaged: Vec<(String, String)>,
 }
@@ -62,6 +64,9 @@ fn walk(dir: &Path, prefix: &str, depth: usize, found: &mut Found) {
         if crate::evolve::is_evolution(&sub) {
             found.evolutions.push((sub, format!("{prefix}{name}")));
         } else {
+            if crate::relearn::is_relearning(&sub) {
+                found.relearnings.push((sub.clone(), format!("{prefix}{name}")));
+            }
             walk(&sub, &format!("{prefix}{name}/"), depth + 1, found);
         }
     }
@@ -99,8 +104,26 @@ pub fn overview(root: &Path) -> anyhow::Result<Value> {
     let mut runs: Vec<Value> = found.runs.into_iter().map(|(folder, name, planned)| run_row(&folder, name.clone(), planned).unwrap_or_else(|e| damaged_run(&folder, &name, e))).collect();
     runs.extend(found.damaged.into_iter().map(|(name, why)| damaged(&name, why)));
     let evolutions: Vec<Value> = found.evolutions.into_iter().map(|(folder, name)| evolution_row(&folder, name.clone()).unwrap_or_else(|e| damaged(&name, reason(&folder, &e)))).collect();
+    let relearnings: Vec<Value> = found.relearnings.into_iter().map(|(folder, name)| relearning_row(&folder, name.clone()).unwrap_or_else(|e| damaged(&name, reason(&folder, &e)))).collect();
     let folder = root.file_name().map_or(String::new(), |n| n.to_string_lossy().into_owned());
-    Ok(json!({ "folder": folder, "kind": kind, "runs": runs, "evolutions": evolutions }))
+    Ok(json!({ "folder": folder, "kind": kind, "runs": runs, "evolutions": evolutions, "relearnings": relearnings }))
+}
+
+/// A relearning's comparison, as its relearn.md tabulates it: each group's bodies, the mean
+/// of their means with its 95% interval, the median, and every body's mean.
+fn relearning_row(folder: &Path, name: String) -> anyhow::Result<Value> {
+    use crate::report::relearn::{groups, mean_interval, results};
+    let config = crate::relearn::read_config(folder)?;
+    let results = results(folder, &config)?;
+    let done: usize = results.iter().map(|r| r.fitness.len()).sum();
+    let groups: Vec<Value> = groups(&results)
+        .into_iter()
+        .map(|(group, means)| {
+            let (mean, half) = mean_interval(&means);
+            json!({ "group": group, "bodies": means.len(), "mean": number(mean), "low": number(mean - half), "high": number(mean + half), "median": number(protocol::stats::median(means.clone())), "means": means.iter().map(|&m| number(m)).collect::<Vec<_>>() })
+        })
+        .collect();
+    Ok(json!({ "name": name, "done": done, "planned": config.bodies.len() * config.seeds.len(), "seeds": config.seeds, "evaluations": config.infancy_evaluations, "groups": groups }))
 }
 
 /// A damaged run's row keeps what its name tells (robot, target, seed) for the grid.

@@ -112,19 +112,24 @@ function chart(svg, series, axes) {
   series.forEach((s, k) => {
     const colour = s.colour || COLOURS[k % COLOURS.length];
     const y = Y(s.right ? yt2 : yt);
+    // Past the seven colours a series is told apart by its dashes.
+    const dashed = s.dashed || (!s.colour && Math.floor(k / COLOURS.length) % 2 === 1);
     const pts = s.points.filter(finite);
     if (s.dots) {
       for (const p of pts) svg.appendChild(svgEl('circle', { cx: X(p[0]), cy: y(p[1]), r: 3, fill: colour }));
     } else {
       const line = svgEl('polyline', { points: pts.map((p) => `${X(p[0])},${y(p[1])}`).join(' '), fill: 'none', stroke: colour, 'stroke-width': 2 });
-      if (s.dashed) line.setAttribute('stroke-dasharray', '4 3');
+      if (dashed) line.setAttribute('stroke-dasharray', '4 3');
       svg.appendChild(line);
     }
   });
   // The legends after every line: each one's halo then lies over all the lines, not under the next.
+  let row = 0;
   series.forEach((s, k) => {
+    if (s.legend === false) return;
     const colour = s.colour || COLOURS[k % COLOURS.length];
-    svg.appendChild(svgEl('text', { x: L + 8, y: T + 12 + 13 * k, fill: colour, class: 'legend' })).textContent = s.name + (s.right ? ' (right axis)' : '');
+    const dashed = !s.colour && Math.floor(k / COLOURS.length) % 2 === 1 ? ' (dashed)' : '';
+    svg.appendChild(svgEl('text', { x: L + 8, y: T + 12 + 13 * row++, fill: colour, class: 'legend' })).textContent = s.name + (s.right ? ' (right axis)' : '') + (s.dots ? '' : dashed);
   });
 }
 
@@ -241,6 +246,41 @@ function renderOverview() {
       cells: e.state === 'damaged' ? [e.name || o.folder, '', '', 'damaged', e.reason, '', '', ''] : [e.name || o.folder, e.learner, e.inheritance, e.state, `${e.done} / ${e.planned}`, fmt(e.best_fitness), fmt(e.mean_fitness), e.evaluations],
     })),
     (e) => choose({ kind: 'evolution', name: e.name }));
+  renderRelearnings(o.relearnings || []);
+}
+
+// Each relearning's comparison, as its relearn.md has it: per group the mean of the bodies'
+// means with its 95% interval, and every body's mean as a dot beside it.
+function renderRelearnings(relearnings) {
+  const boxes = relearnings.map((r) => {
+    const box = el('div', { class: 'relearning' });
+    box.appendChild(el('h3', {}, `bodies learned again: ${r.name || overview.folder}`));
+    if (r.state === 'damaged') {
+      box.appendChild(el('p', { class: 'error' }, r.reason));
+      return box;
+    }
+    box.appendChild(el('p', {}, `${r.done} of ${r.planned} runs finished · ${r.evaluations} evaluations a run · seeds ${r.seeds.join(', ')}`));
+    const t = el('table', { class: 'relearn-groups' });
+    table(t, ['group', 'bodies', 'mean of the bodies', '95% interval', 'median'],
+      r.groups.map((g) => ({ cells: [g.group, g.bodies, fmt(g.mean), `${fmt(g.low)} – ${fmt(g.high)}`, fmt(g.median)] })));
+    box.appendChild(t);
+    const fig = el('figure');
+    fig.appendChild(el('figcaption', {}, 'each group: its bodies\' means (dots) and the mean with its 95% interval (line), by group number'));
+    const svg = svgEl('svg', {});
+    fig.appendChild(svg);
+    box.appendChild(fig);
+    const series = [];
+    r.groups.forEach((g, k) => {
+      const colour = COLOURS[k % COLOURS.length];
+      const x = k + 1;
+      series.push({ name: `${x}: ${g.group} (${g.bodies})`, colour, points: [[x, g.low], [x, g.high]] });
+      series.push({ name: '', colour, dots: true, legend: false, points: g.means.map((m) => [x + 0.15, m]) });
+      series.push({ name: '', colour, dots: true, legend: false, points: [[x, g.mean]] });
+    });
+    chart(svg, series.filter((s) => s.points.every((p) => p[1] !== null)), { x: 'group', y: 'best fitness re-learned', integerX: true });
+    return box;
+  });
+  $('relearnings').replaceChildren(...boxes);
 }
 
 async function renderRun(name) {
@@ -321,7 +361,7 @@ async function renderEvolution(name) {
   $('lineage').replaceChildren(...e.lineage.map((l) => el('li', {}, `b${String(l.id).padStart(5, '0')}, born in generation ${l.generation} (${l.made}): ${fmt(l.fitness)}`)));
   $('bodies').replaceChildren(...e.bodies.map(drawBody));
   // Every evolution of the folder on one budget axis: the same evaluations, which found more?
-  const all = overview.evolutions.filter((o) => o.state !== 'damaged').slice(0, COLOURS.length);
+  const all = overview.evolutions.filter((o) => o.state !== 'damaged');
   $('evolutions-figure').hidden = all.length < 2;
   if (all.length > 1) {
     const series = [];
