@@ -122,22 +122,56 @@ struct Curve {
     points: Vec<(f64, f64, f64)>,
     wall_seconds: f64,
     best_body: Option<u32>,
+    /// Newborns made, and those that learned the full infancy (all of them without rungs).
+    born: usize,
+    fully_learned: usize,
+    simulated_seconds: f64,
 }
 
 fn read_curve(dir: &Path, name: &str) -> anyhow::Result<Curve> {
     let config = crate::evolve::read_config(dir)?;
     let generations = Table::read(&dir.join("generations.csv"))?;
     let (e, best, mean, wall, body) = (generations.require("evaluations")?, generations.require("best_fitness")?, generations.require("mean_fitness")?, generations.require("wall_seconds")?, generations.require("best_body")?);
+    let newborns = generations.require("newborns")?;
+    // Issue 43's columns, with rungs or a simulated-time budget only.
+    let (simulated, rungs) = (generations.column(&["simulated_seconds"]), generations.column(&["rung_bodies"]));
     let mut points = Vec::new();
-    let (mut wall_seconds, mut best_body) = (0.0, None);
+    let (mut wall_seconds, mut best_body, mut born, mut fully_learned, mut simulated_seconds) = (0.0, None, 0, 0, None);
     for row in 0..generations.len() {
         if let (Some(b), Some(m)) = (generations.optional_number(row, best)?, generations.optional_number(row, mean)?) {
             points.push((generations.number(row, e)?, b, m));
         }
         wall_seconds = generations.number(row, wall)?;
         best_body = generations.optional_number(row, body)?.map(|b| b as u32);
+        let made = generations.number(row, newborns)? as usize;
+        born += made;
+        fully_learned += match rungs {
+            Some(c) => generations.text(row, c).rsplit(';').next().and_then(|n| n.parse().ok()).with_context(|| format!("{}: row {row}'s rung_bodies", dir.display()))?,
+            None => made,
+        };
+        if let Some(c) = simulated {
+            simulated_seconds = Some(generations.number(row, c)?);
+        }
     }
-    Ok(Curve { name: name.to_string(), inheritance: config.inheritance, seed: config.seed, points, wall_seconds, best_body })
+    let simulated_seconds = match simulated_seconds {
+        Some(s) => s,
+        None => simulated_by_infancies(dir, &config)?,
+    };
+    Ok(Curve { name: name.to_string(), inheritance: config.inheritance, seed: config.seed, points, wall_seconds, best_body, born, fully_learned, simulated_seconds })
+}
+
+/// The seconds an evolution without issue 43's column simulated: each infancy run's
+/// simulations (its generations.csv) times its evaluations' settling and duration.
+fn simulated_by_infancies(dir: &Path, config: &crate::evolve::EvolveConfig) -> anyhow::Result<f64> {
+    let seconds = config.evaluation_seconds(config.profile.timing.duration_seconds);
+    let mut total = 0.0;
+    for name in super::runs::subfolders(&dir.join("infancy"), |f| f.is_dir())? {
+        let Some(t) = Table::read_either(&dir.join("infancy").join(&name).join("generations.csv"))? else { continue };
+        if let (Some(c), false) = (t.column(&["simulations"]), t.is_empty()) {
+            total += t.number(t.len() - 1, c)? * seconds;
+        }
+    }
+    Ok(total)
 }
 
 /// The mean of `values`, or NaN for none.
@@ -158,19 +192,22 @@ pub fn compare(dir: &Path) -> anyhow::Result<(std::path::PathBuf, usize)> {
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     png_and_svg!(out, "evolutions", (1400, 560), evolutions_chart(&curves));
     let mut md = String::from(
-        "| evolution | inheritance | seed | generations | evaluations | wall (h) | best, first 3 | best, last 3 | mean, first 3 | mean, last 3 | best body |\n|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| evolution | inheritance | seed | generations | evaluations | simulated (h) | bodies born | fully learned | wall (h) | best, first 3 | best, last 3 | mean, first 3 | mean, last 3 | best body |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for c in &curves {
         let n = c.points.len();
         let first = &c.points[..n.min(3)];
         let last = &c.points[n.saturating_sub(3)..];
         md += &format!(
-            "| {} | {:?} | {} | {} | {} | {:.2} | {:.3} | {:.3} | {:.3} | {:.3} | {} |\n",
+            "| {} | {:?} | {} | {} | {} | {:.1} | {} | {} | {:.2} | {:.3} | {:.3} | {:.3} | {:.3} | {} |\n",
             c.name,
             c.inheritance,
             c.seed,
             n,
             c.points.last().map_or(0.0, |p| p.0),
+            c.simulated_seconds / 3600.0,
+            c.born,
+            c.fully_learned,
             c.wall_seconds / 3600.0,
             mean(first.iter().map(|p| p.1)),
             mean(last.iter().map(|p| p.1)),
@@ -179,7 +216,7 @@ pub fn compare(dir: &Path) -> anyhow::Result<(std::path::PathBuf, usize)> {
             c.best_body.map_or_else(|| "-".to_string(), |b| format!("b{b:05}")),
         );
     }
-    md += "\nFirst 3 and last 3: the mean over those generations of the population's best and mean learned fitness (`generations.csv`).\n";
+    md += "\nFirst 3 and last 3: the mean over those generations of the population's best and mean learned fitness (`generations.csv`). Simulated: settling and duration of every evaluation simulated (a cache hit is none). Bodies born: every newborn; fully learned: those that learned the full infancy (with rungs, the rest stopped at a cheap rung).\n";
     protocol::files::write_atomic(&out.join("evolutions.md"), &md).with_context(|| format!("writing {}", out.join("evolutions.md").display()))?;
     Ok((out, curves.len()))
 }
