@@ -34,3 +34,24 @@ def spearman(x, y):
     mx, my = statistics.mean(rx), statistics.mean(ry)
     cov = sum((a - mx) * (b - my) for a, b in zip(rx, ry))
     return cov / (sum((a - mx) ** 2 for a in rx) * sum((b - my) ** 2 for b in ry)) ** 0.5
+
+
+def mann_whitney_normal(a, b):
+    """U of a, and the two-sided p of the normal approximation with the tie correction and a
+    continuity correction of 1/2: what coordinator report's relearn.md gives
+    (coordinator/src/report/ranks.rs), for groups too large to enumerate."""
+    import math
+
+    n1, n2 = len(a), len(b)
+    pooled = ranks(a + b)
+    u = sum(pooled[:n1]) - n1 * (n1 + 1) / 2
+    n = n1 + n2
+    counts = {}
+    for v in a + b:
+        counts[v] = counts.get(v, 0) + 1
+    ties = sum(t ** 3 - t for t in counts.values())
+    var = n1 * n2 / 12 * ((n + 1) - ties / (n * (n - 1)))
+    if var <= 0:
+        return u, float("nan")
+    z = max(abs(u - n1 * n2 / 2) - 0.5, 0) / math.sqrt(var)
+    return u, math.erfc(z / math.sqrt(2))
