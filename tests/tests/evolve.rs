@@ -361,4 +361,49 @@ fn a_screened_evolution_is_the_same_with_any_workers_and_after_kill_and_resume()
     let mut changed = evolve(&dir, "cut", "2", &["--resume", "--promote", "1/3"]);
     assert!(!changed.wait(Duration::from_secs(60)).unwrap().success());
     assert!(changed.log_text().contains("promote: stored \"1/2\", now \"1/3\""), "{}", changed.log_text());
+
+    // Rungs with two targets, two infancies a finalist, re-measurement and age-fitness: a rung
+    // is learned on every target, and only finalists learn infancies.
+    let combined = ["--rung", "5x2", "--promote", "1/2", "--target", "-20", "--infancies", "2", "--remeasure-cap", "3", "--selection", "age_fitness"];
+    evolve(&dir, "combined", "2", &combined).wait_success(Duration::from_secs(600));
+    let bodies = read(&dir.join("combined/bodies.csv"));
+    let header = bodies.lines().next().unwrap();
+    let (rung, infancies) = (column(header, "rung"), column(header, "infancies"));
+    for row in bodies.lines().skip(1).map(|l| l.split(',').collect::<Vec<&str>>()) {
+        let n: usize = row[infancies].parse().unwrap();
+        // Stopped at the rung: no infancy; else its two, and a re-measured survivor's third.
+        let expected = if row[rung] == "0" { 0..=0 } else { 2..=3 };
+        assert!(expected.contains(&n), "{row:?}");
+    }
+    assert!(bodies.lines().skip(1).any(|l| l.split(',').nth(infancies) == Some("3")), "a survivor was re-measured: {bodies}");
+    for target in ["20", "-20"] {
+        assert!(dir.join(format!("combined/infancy/b00000_t{target}_r0")).is_dir(), "the rung on target {target}");
+    }
+}
+
+/// Committed evolutions of issue 26 (evolution.bin version 1, its CSVs without issue 34's
+/// columns) and of issue 34 (version 2), resumed with their own commands: they are finished, so
+/// the command ends at once and leaves every file of theirs as it was.
+#[test]
+fn committed_evolutions_resume_with_their_own_command_and_stay_as_committed() {
+    let dir = scratch("evolve-committed");
+    let results = workspace().join("docs/results");
+    let common = ["--target", "20", "--bodies", "20", "--offspring", "10", "--infancy-evaluations", "50", "--learner", "bo", "--inheritance", "darwinian", "--seed", "1", "--local-workers", "1"];
+    for (committed, extra) in [("evolution/darwinian_s1", &["--body-generations", "15"][..]), ("evolution_robust/plain_s1", &["--body-generations", "100", "--max-evaluations", "8000"][..])] {
+        let from = results.join(committed);
+        let out = dir.join(committed.replace('/', "_"));
+        std::fs::create_dir_all(&out).unwrap();
+        let files = ["evolve.toml", "evolution.bin", "bodies.csv", "generations.csv"];
+        for file in files {
+            std::fs::copy(from.join(file), out.join(file)).unwrap();
+        }
+        let mut args: Vec<String> = ["evolve"].iter().chain(&common).chain(extra).map(|s| s.to_string()).collect();
+        args.extend(["--out".to_string(), out.display().to_string(), "--resume".to_string()]);
+        let mut p = Proc::start(committed, &bin("coordinator"), &args, &dir.join(format!("{}.log", committed.replace('/', "_"))));
+        p.wait_success(Duration::from_secs(120));
+        assert!(p.log_text().contains("15 generations, 8000 evaluations"), "{}", p.log_text());
+        for file in files {
+            assert!(std::fs::read(from.join(file)).unwrap() == std::fs::read(out.join(file)).unwrap(), "{committed}/{file} changed on the resume");
+        }
+    }
 }

@@ -49,6 +49,8 @@ pub(super) fn config(out: &Path, config: &EvolveConfig, resume: bool) -> anyhow:
         if let Some(difference) = crate::run::config_difference(&stored, config)? {
             bail!("cannot resume {}: the config differs from the stored one: {difference}", out.display());
         }
+        // The same config: the stored text stays (an older evolve.toml keeps its form).
+        return Ok(());
     }
     write(&path, &toml::to_string(config)?)
 }

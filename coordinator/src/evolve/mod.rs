@@ -254,7 +254,8 @@ pub fn evolve(config: &EvolveConfig, out: &Path, pool: &Pool, observer: &dyn Evo
         Some(c) => c,
         None => folder::Checkpoint::new(BodyEvolution::new(settings, geometry, config.seed)?),
     };
-    let mut csv = folder::Csvs::open(out, &at, settings)?;
+    // A finished evolution's CSVs are left as they are (an older one's keep their columns).
+    let mut csv = if at.finished { None } else { Some(folder::Csvs::open(out, &at, settings)?) };
     let started = std::time::Instant::now();
     let wall_before = at.wall_seconds;
     let targets = config.targets.len();
@@ -296,6 +297,7 @@ pub fn evolve(config: &EvolveConfig, out: &Path, pool: &Pool, observer: &dyn Evo
         e.select(settings);
         let wall_seconds = wall_before + started.elapsed().as_secs_f64();
         let spent = folder::Spent { evaluations: at.evaluations, wall_seconds, simulated_seconds: at.simulated_seconds };
+        let csv = csv.as_mut().expect("open while the evolution is not finished");
         let row = csv.generation(e, &before, spent, geometry, settings, (infancies.len(), remeasured))?;
         observer.generation(&row);
         at.wall_seconds = wall_seconds;
