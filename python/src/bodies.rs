@@ -155,6 +155,13 @@ impl Body {
         protocol::robot_file::to_json(&self.body)
     }
 
+    /// Pickling (multiprocessing, joblib, Ray): a body travels as its JSON and is read back
+    /// by `body_from_json`.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String, String))> {
+        let rebuild = py.import("dirloco._dirloco")?.getattr("body_from_json")?;
+        Ok((rebuild, (self.to_json(), format!("<pickled {}>", self.body.name))))
+    }
+
     /// Writes `to_json()` to `path` (atomically: a temporary file, then a rename).
     fn save(&self, path: std::path::PathBuf) -> PyResult<()> {
         protocol::files::write_atomic(&path, &self.to_json()).map_err(|e| pyo3::exceptions::PyOSError::new_err(format!("writing {}: {e}", path.display())))

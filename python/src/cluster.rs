@@ -230,11 +230,12 @@ impl Cluster {
     #[pyo3(signature = (batch, duration = 60.0, profile = None))]
     fn evaluate_async<'py>(&self, py: Python<'py>, batch: &Bound<'py, PyAny>, duration: Option<f64>, profile: Option<std::path::PathBuf>) -> PyResult<Bound<'py, PyAny>> {
         let (requests, targets) = requests(batch, duration, profile)?;
+        // The Future stays pending while the batch runs, so that `cancel()` works (a running
+        // Future cannot be cancelled); it is marked running only when its results are set.
         let future = py.import("concurrent.futures")?.getattr("Future")?.call0()?;
-        future.call_method0("set_running_or_notify_cancel")?;
         let (rx, cancel) = self.inner.start(requests)?;
         let pending: Py<PyAny> = future.clone().unbind();
-        // Cancelling a running Future only marks it; its callback calls the batch off.
+        // A cancelled Future runs its callbacks: this one calls the batch off.
         let on_done = pyo3::types::PyCFunction::new_closure(py, None, None, move |args, _| -> PyResult<()> {
             let f = args.get_item(0)?;
             if f.call_method0("cancelled")?.is_truthy()? {
@@ -249,7 +250,9 @@ impl Cluster {
                 let outcome = rx.recv();
                 Python::attach(|py| {
                     let future = pending.bind(py);
-                    if future.call_method0("done").and_then(|d| d.is_truthy()).unwrap_or(true) {
+                    // False if it was cancelled meanwhile: nobody waits for it. Atomic with
+                    // `cancel()` under the Future's own lock.
+                    if !future.call_method0("set_running_or_notify_cancel").and_then(|r| r.is_truthy()).unwrap_or(false) {
                         return;
                     }
                     let set = match outcome {
@@ -257,7 +260,6 @@ impl Cluster {
                         Ok(Err(e)) => future.call_method1("set_exception", (errors::evaluation(e).into_value(py),)),
                         Err(_) => future.call_method1("set_exception", (errors::EvaluationError::new_err("the batch ended without an answer").into_value(py),)),
                     };
-                    // The future was cancelled meanwhile: nobody waits for it.
                     drop(set);
                 });
             })

@@ -31,9 +31,9 @@ impl Controller {
     /// The controller a vector of the direct encoding stands for: `body.controller_size`
     /// numbers in [-1, 1], one per parameter, each scaled by its limit (per hinge w_xy,
     /// w_xo, bias_x, bias_y, bias_o, with w_yx = -w_xy; per coupled pair both directions;
-    /// see `Controller.parameter_names(body)`). As in the learners, a value outside [-1, 1]
-    /// is clamped into it; a vector of the wrong length, or with a NaN or an infinity, is
-    /// refused.
+    /// see `Controller.parameter_names(body)`). A vector of the wrong length, or with a
+    /// number outside [-1, 1] (a NaN and an infinity among them), is refused, naming the
+    /// index and the parameter.
     #[staticmethod]
     fn from_vector(body: &Body, x: PyArrayLike1<'_, f64, AllowTypeChange>) -> PyResult<Controller> {
         // Any strides (a view, a column of a matrix), copied once.
@@ -49,6 +49,9 @@ impl Controller {
         }
         if let Some(i) = x.iter().position(|v| !v.is_finite()) {
             return Err(errors::ControllerError::new_err(format!("x[{i}] ({}) is {}: every number must be finite", encoding.names()[i], x[i])));
+        }
+        if let Some(i) = x.iter().position(|v| !(-1.0..=1.0).contains(v)) {
+            return Err(errors::ControllerError::new_err(format!("x[{i}] ({}) is {}: every number must be in [-1, 1] (it is scaled by its parameter's limit)", encoding.names()[i], x[i])));
         }
         let params = encoding.decode(&encoding.from_unit(&x));
         Ok(Controller { params, robot: body.body.name.clone() })
@@ -74,6 +77,20 @@ impl Controller {
     fn load(path: std::path::PathBuf, body: &Body) -> PyResult<Controller> {
         let params = sim::controller::load(&path, &body.body, &body.layout).map_err(errors::controller)?;
         Ok(Controller { params, robot: body.body.name.clone() })
+    }
+
+    /// Unpickling: the controller of `to_json()`'s text, made for robot `robot` (a pickle
+    /// carries no body to check it against; `simulate` checks it).
+    #[staticmethod]
+    fn _from_json(text: &str, robot: String) -> PyResult<Controller> {
+        let params = serde_json::from_str(text).map_err(|e| errors::ControllerError::new_err(format!("a pickled controller for {robot}: {e}")))?;
+        Ok(Controller { params, robot })
+    }
+
+    /// Pickling (multiprocessing, joblib, Ray): a controller travels as its JSON.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String, String))> {
+        let rebuild = py.import("dirloco._dirloco")?.getattr("Controller")?.getattr("_from_json")?;
+        Ok((rebuild, (self.to_json(), self.robot.clone())))
     }
 
     /// The controller file's text.

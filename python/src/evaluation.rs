@@ -119,6 +119,14 @@ impl Evaluation {
         self.result.same_bits(&other.result)
     }
 
+    /// `==`: the same target and the same bits (`same_bits`); an Evaluation is not hashable.
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other.cast::<Evaluation>().is_ok_and(|o| {
+            let o = o.get();
+            self.target_deg.to_bits() == o.target_deg.to_bits() && self.result.same_bits(&o.result)
+        })
+    }
+
     fn __repr__(&self) -> String {
         match (&self.result.validity, self.result.fitness) {
             (Validity::Valid, Some(f)) => format!(

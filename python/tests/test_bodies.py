@@ -69,9 +69,10 @@ def test_a_controller_file_round_trips(tmp_path):
     c.save(tmp_path / "c.json")
     assert dirloco.Controller.load(tmp_path / "c.json", body).to_json() == c.to_json()
     assert c.hinges == body.hinges
-    # Lists and integer arrays are vectors too; values beyond [-1, 1] are clamped.
+    # Lists and integer arrays are vectors too; the bounds -1 and 1 are inside.
     assert dirloco.Controller.from_vector(body, [0] * body.controller_size).to_json() == dirloco.Controller.from_vector(body, np.zeros(body.controller_size)).to_json()
-    assert dirloco.Controller.from_vector(body, np.full(body.controller_size, 5.0)).to_json() == dirloco.Controller.from_vector(body, np.ones(body.controller_size)).to_json()
+    assert dirloco.Controller.from_vector(body, [1] * body.controller_size).to_json() == dirloco.Controller.from_vector(body, np.ones(body.controller_size)).to_json()
+    dirloco.Controller.from_vector(body, -np.ones(body.controller_size))
 
 
 def test_bad_input_is_refused_with_what_and_where(tmp_path):
@@ -96,6 +97,15 @@ def test_bad_input_is_refused_with_what_and_where(tmp_path):
     x[4] = np.nan
     with pytest.raises(dirloco.ControllerError, match=r"x\[4\] \(.*bias_o\) is NaN"):
         dirloco.Controller.from_vector(body, x)
+    x = np.zeros(body.controller_size)
+    x[2] = 1e9
+    with pytest.raises(dirloco.ControllerError, match=r"x\[2\] \(.*\) is 1000000000: every number must be in \[-1, 1\]"):
+        dirloco.Controller.from_vector(body, x)
+    x[2] = -1.0000001
+    with pytest.raises(dirloco.ControllerError, match=r"x\[2\]"):
+        dirloco.Controller.from_vector(body, x)
+    x[2] = -1.0
+    dirloco.Controller.from_vector(body, x)
     with pytest.raises(dirloco.ControllerError, match="does not fit robot gecko7"):
         dirloco.simulate(dirloco.robot("gecko7"), dirloco.Controller.from_vector(body, np.zeros(body.controller_size)))
     broken = tmp_path / "broken.json"
@@ -128,3 +138,31 @@ def test_a_vector_with_strides_is_a_vector():
     # A matrix is no vector: numpy's conversion says so.
     with pytest.raises(TypeError, match="dimensionality mismatch"):
         dirloco.Controller.from_vector(body, m)
+
+
+def test_bodies_controllers_and_evaluations_pickle_and_compare():
+    """multiprocessing, joblib and Ray carry objects by pickle; an Evaluation compares with ==."""
+    import multiprocessing
+    import pickle
+
+    body = dirloco.robot("spider9")
+    again = pickle.loads(pickle.dumps(body))
+    assert again == body and again.to_json() == body.to_json() and again.name == "spider9"
+    controller = dirloco.Controller.random(body, 3)
+    copy = pickle.loads(pickle.dumps(controller))
+    assert copy.to_json() == controller.to_json() and copy.hinges == controller.hinges
+    first = dirloco.simulate(body, controller, target_deg=20, duration=2.0)
+    second = dirloco.simulate(again, copy, target_deg=20, duration=2.0)
+    assert first == second and not (first != second)
+    assert first != dirloco.simulate(body, controller, target_deg=-20, duration=2.0), "another target"
+    assert first != "an evaluation"
+    with pytest.raises(TypeError):
+        hash(first)
+    # Through a process pool, as a user would parallelise on one machine.
+    with multiprocessing.get_context("spawn").Pool(1) as pool:
+        names = pool.map(_name_and_size, [body, dirloco.robot("gecko7")])
+    assert names == [("spider9", body.controller_size), ("gecko7", dirloco.robot("gecko7").controller_size)]
+
+
+def _name_and_size(body):
+    return body.name, body.controller_size

@@ -1,11 +1,13 @@
 """One evaluation equals `worker simulate` bit for bit; a batch on the cluster equals the same
 evaluations one by one, on local workers and on a `worker serve` process."""
 
+import concurrent.futures
 import json
 import os
 import socket
 import subprocess
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -88,6 +90,30 @@ def test_a_batch_on_two_local_workers_equals_one_by_one():
     assert [e.same_bits(a) for e, a in zip(later, alone[:2])] == [True, True]
     assert seen[-1] == (len(items), len(items))
     assert [e.target_deg for e in together] == [t for _, _, t in items]
+
+
+def test_cancelling_an_async_batch_calls_it_off():
+    body = dirloco.robot("spider9")
+    items = [(body, dirloco.Controller.random(body, 100 + i), 20.0) for i in range(60)]
+    with dirloco.Cluster(local_workers=1, cluster="pytest-cancel") as cluster:
+        future = cluster.evaluate_async(items, duration=20.0)
+        assert not future.running() and not future.done(), "pending while the batch runs"
+        time.sleep(0.5)
+        assert future.cancel() is True
+        assert future.cancelled()
+        with pytest.raises(concurrent.futures.CancelledError):
+            future.result(timeout=1)
+        # The batch is off: a new one is served at once, not after the 60.
+        started = time.monotonic()
+        after = cluster.evaluate(items[:1], duration=2.0)
+        assert len(after) == 1 and time.monotonic() - started < 30
+        done = cluster.status()["completed"]
+    assert done < 30, f"{done} evaluations ran: the cancelled batch went on"
+    # A batch that is not cancelled still gives its results.
+    with dirloco.Cluster(local_workers=1, cluster="pytest-cancel-2") as cluster:
+        future = cluster.evaluate_async(items[:2], duration=2.0)
+        results = future.result(timeout=120)
+        assert len(results) == 2 and future.done() and not future.cancel()
 
 
 def test_a_bad_batch_names_the_item():
