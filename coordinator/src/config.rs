@@ -31,7 +31,11 @@ mod tests {
 
     #[test]
     fn the_shipped_default_file_equals_the_built_in_defaults() {
-        let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../experiments/default.toml")).unwrap();
+        let text = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../experiments/default.toml"
+        ))
+        .unwrap();
         let file: ExperimentConfig = toml::from_str(&text).unwrap();
         assert_eq!(file, ExperimentConfig::default());
         file.validate().unwrap();
@@ -53,16 +57,24 @@ mod tests {
         assert!(files.len() > 5, "{files:?}");
         for file in files {
             let text = std::fs::read_to_string(&file).unwrap();
-            let parsed: ExperimentConfig = toml::from_str(&text).unwrap_or_else(|e| panic!("{file}: {e}"));
+            let parsed: ExperimentConfig =
+                toml::from_str(&text).unwrap_or_else(|e| panic!("{file}: {e}"));
             parsed.validate().unwrap();
             let value: toml::Value = toml::from_str(&text).unwrap();
             for section in ["evolution", "mutation", "species", "cppn", "substrate"] {
-                let keys = |v: &toml::Value| v[section].as_table().unwrap().keys().cloned().collect::<Vec<_>>();
+                let keys = |v: &toml::Value| {
+                    v[section].as_table().unwrap().keys().cloned().collect::<Vec<_>>()
+                };
                 assert_eq!(keys(&value), keys(&defaults), "{file} [{section}]");
             }
         }
-        let paper: ExperimentConfig = toml::from_str(&std::fs::read_to_string(format!("{dir}/paper-learner.toml")).unwrap()).unwrap();
-        assert_eq!((paper.mutation.weight_sigma, paper.substrate.oscillator_weights), (0.8, OscillatorWeights::Independent));
+        let paper: ExperimentConfig =
+            toml::from_str(&std::fs::read_to_string(format!("{dir}/paper-learner.toml")).unwrap())
+                .unwrap();
+        assert_eq!(
+            (paper.mutation.weight_sigma, paper.substrate.oscillator_weights),
+            (0.8, OscillatorWeights::Independent)
+        );
     }
 
     #[test]

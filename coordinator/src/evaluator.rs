@@ -4,8 +4,8 @@
 //! Zenoh workers.
 
 use protocol::{EvaluationRequest, EvaluationResult};
-use std::sync::{Arc, Condvar, Mutex};
 use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Condvar, Mutex};
 
 /// A request of a generation and its individual, its place in the generation: what
 /// `dispatch.csv` and the cluster's choice of results to check go by, so that a batch the run
@@ -19,7 +19,11 @@ pub struct Indexed<'a> {
 impl<'a> Indexed<'a> {
     /// A whole generation: request `i` is individual `i`.
     pub fn all(requests: &'a [EvaluationRequest]) -> Vec<Indexed<'a>> {
-        requests.iter().enumerate().map(|(i, request)| Indexed { individual: i as u32, request }).collect()
+        requests
+            .iter()
+            .enumerate()
+            .map(|(i, request)| Indexed { individual: i as u32, request })
+            .collect()
     }
 }
 
@@ -28,7 +32,11 @@ pub trait Evaluator {
     /// One result per request, in the order of `batch` (some of generation `generation`'s
     /// individuals). An error means the batch could not be evaluated at all (no result is made
     /// up).
-    fn evaluate(&mut self, generation: u32, batch: &[Indexed<'_>]) -> anyhow::Result<Vec<EvaluationResult>>;
+    fn evaluate(
+        &mut self,
+        generation: u32,
+        batch: &[Indexed<'_>],
+    ) -> anyhow::Result<Vec<EvaluationResult>>;
 
     /// Notes the individuals of `generation` whose results the run took from its own earlier
     /// evaluations, without a simulation (`dispatch.csv`'s `cached` rows).
@@ -66,7 +74,11 @@ impl LocalEvaluator {
 
     /// 0 threads: one per core.
     pub fn resolve(threads: usize) -> usize {
-        if threads == 0 { std::thread::available_parallelism().map_or(1, |n| n.get()) } else { threads }
+        if threads == 0 {
+            std::thread::available_parallelism().map_or(1, |n| n.get())
+        } else {
+            threads
+        }
     }
 
     pub fn threads(&self) -> usize {
@@ -111,9 +123,14 @@ pub fn evaluate_one(request: &EvaluationRequest) -> EvaluationResult {
 }
 
 impl Evaluator for LocalEvaluator {
-    fn evaluate(&mut self, _generation: u32, batch: &[Indexed<'_>]) -> anyhow::Result<Vec<EvaluationResult>> {
+    fn evaluate(
+        &mut self,
+        _generation: u32,
+        batch: &[Indexed<'_>],
+    ) -> anyhow::Result<Vec<EvaluationResult>> {
         let next = AtomicUsize::new(0);
-        let results: Vec<Mutex<Option<EvaluationResult>>> = batch.iter().map(|_| Mutex::new(None)).collect();
+        let results: Vec<Mutex<Option<EvaluationResult>>> =
+            batch.iter().map(|_| Mutex::new(None)).collect();
         std::thread::scope(|s| {
             for _ in 0..self.threads.min(batch.len()) {
                 s.spawn(|| {
@@ -126,7 +143,10 @@ impl Evaluator for LocalEvaluator {
                 });
             }
         });
-        Ok(results.into_iter().map(|m| m.into_inner().expect("unpoisoned").expect("every job ran")).collect())
+        Ok(results
+            .into_iter()
+            .map(|m| m.into_inner().expect("unpoisoned").expect("every job ran"))
+            .collect())
     }
 }
 
@@ -144,7 +164,9 @@ mod tests {
         let now = RUNNING.fetch_add(1, Ordering::SeqCst) + 1;
         MOST.fetch_max(now, Ordering::SeqCst);
         let started = std::time::Instant::now();
-        while MOST.load(Ordering::SeqCst) < 2 && started.elapsed() < std::time::Duration::from_secs(10) {
+        while MOST.load(Ordering::SeqCst) < 2
+            && started.elapsed() < std::time::Duration::from_secs(10)
+        {
             std::thread::yield_now();
         }
         RUNNING.fetch_sub(1, Ordering::SeqCst);
@@ -155,7 +177,12 @@ mod tests {
     fn runs_that_share_slots_never_simulate_more_at_once() {
         let body = protocol::robot_file::builtin("spider9").unwrap();
         let layout = protocol::Layout::new(&body, &Default::default(), Default::default()).unwrap();
-        let request = EvaluationRequest { body: body.clone(), controller: sim::controller::random(&body, &layout, 1), target_deg: 0.0, profile: Default::default() };
+        let request = EvaluationRequest {
+            body: body.clone(),
+            controller: sim::controller::random(&body, &layout, 1),
+            target_deg: 0.0,
+            profile: Default::default(),
+        };
         let batch = vec![request; 12];
         let slots = Slots::new(2);
         // Five runs at once, as five targets of one `run --in-process`.
@@ -163,9 +190,15 @@ mod tests {
             for _ in 0..5 {
                 let mut evaluator = LocalEvaluator::sharing(&slots).with_simulator(counting);
                 let batch = &batch;
-                s.spawn(move || assert_eq!(evaluator.evaluate(0, &Indexed::all(batch)).unwrap().len(), 12));
+                s.spawn(move || {
+                    assert_eq!(evaluator.evaluate(0, &Indexed::all(batch)).unwrap().len(), 12)
+                });
             }
         });
-        assert_eq!(MOST.load(Ordering::SeqCst), 2, "at most the slots' count at once, and all of them used");
+        assert_eq!(
+            MOST.load(Ordering::SeqCst),
+            2,
+            "at most the slots' count at once, and all of them used"
+        );
     }
 }

@@ -40,23 +40,46 @@ fn mutate(valid: &[u8], edits: &[(usize, u8, u8)]) -> Vec<u8> {
 
 /// A valid input, mutated, or bytes of no form at all.
 fn input(valid: Vec<u8>) -> impl Strategy<Value = Vec<u8>> {
-    prop_oneof![edits().prop_map(move |e| mutate(&valid, &e)), prop::collection::vec(any::<u8>(), 0..600)]
+    prop_oneof![
+        edits().prop_map(move |e| mutate(&valid, &e)),
+        prop::collection::vec(any::<u8>(), 0..600)
+    ]
 }
 
 fn job() -> Job {
     let body = protocol::robot_file::load("spider9").unwrap();
     // The decoder checks form, not sense: an empty controller will do.
     let controller = protocol::CpgParams { oscillators: Vec::new(), couplings: Vec::new() };
-    let id = JobId { experiment: "e".into(), run: "spider9_t20_s1".into(), generation: 2, individual: 3, attempt: 0 };
-    Job { id, request: EvaluationRequest { body, controller, target_deg: 20.0, profile: SimProfile::default() } }
+    let id = JobId {
+        experiment: "e".into(),
+        run: "spider9_t20_s1".into(),
+        generation: 2,
+        individual: 3,
+        attempt: 0,
+    };
+    Job {
+        id,
+        request: EvaluationRequest {
+            body,
+            controller,
+            target_deg: 20.0,
+            profile: SimProfile::default(),
+        },
+    }
 }
 
 fn result() -> JobResult {
-    let f = Fitness { fitness: 0.5, delta: 0.1, dist_projection: 1.0, penalty: 0.2, length_tra: 1.5 };
+    let f =
+        Fitness { fitness: 0.5, delta: 0.1, dist_projection: 1.0, penalty: 0.2, length_tra: 1.5 };
     let trajectory = vec![Sample { t: 0.0, x: 1.0, y: -2.0, z: 0.03, heading: 0.5 }; 20];
     JobResult {
         id: job().id,
-        result: EvaluationResult { trajectory, fitness: Some(f), validity: Validity::Valid, sim_seconds: 60.0 },
+        result: EvaluationResult {
+            trajectory,
+            fitness: Some(f),
+            validity: Validity::Valid,
+            sim_seconds: 60.0,
+        },
         worker: "host-1/abc".into(),
         wall_seconds: 0.3,
         cpu_seconds: 0.29,

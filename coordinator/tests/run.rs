@@ -21,7 +21,15 @@ fn small(seed: u64) -> RunConfig {
     experiment.evolution.population = 8;
     let mut profile = SimProfile::default();
     profile.timing.duration_seconds = 3.0;
-    RunConfig { robot: "gecko7".into(), target_deg: -20.0, seed, experiment, profile, evaluation: Default::default(), inherited: Default::default() }
+    RunConfig {
+        robot: "gecko7".into(),
+        target_deg: -20.0,
+        seed,
+        experiment,
+        profile,
+        evaluation: Default::default(),
+        inherited: Default::default(),
+    }
 }
 
 fn body() -> protocol::Body {
@@ -29,7 +37,8 @@ fn body() -> protocol::Body {
 }
 
 fn read(dir: &Path, file: &str) -> String {
-    std::fs::read_to_string(dir.join(file)).unwrap_or_else(|e| panic!("{}: {e}", dir.join(file).display()))
+    std::fs::read_to_string(dir.join(file))
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.join(file).display()))
 }
 
 /// generations.csv without its wall-clock column.
@@ -41,8 +50,21 @@ fn generations_without_time(dir: &Path) -> String {
 fn generations_without(dir: &Path, names: &[&str]) -> String {
     let text = read(dir, "generations.csv");
     let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
-    let drop: Vec<usize> = names.iter().map(|n| header.iter().position(|h| h == n).unwrap_or_else(|| panic!("no column {n}"))).collect();
-    text.lines().map(|l| l.split(',').enumerate().filter(|(i, _)| !drop.contains(i)).map(|(_, f)| f).collect::<Vec<_>>().join(",")).collect::<Vec<_>>().join("\n")
+    let drop: Vec<usize> = names
+        .iter()
+        .map(|n| header.iter().position(|h| h == n).unwrap_or_else(|| panic!("no column {n}")))
+        .collect();
+    text.lines()
+        .map(|l| {
+            l.split(',')
+                .enumerate()
+                .filter(|(i, _)| !drop.contains(i))
+                .map(|(_, f)| f)
+                .collect::<Vec<_>>()
+                .join(",")
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
 }
 
 /// Pins the physics to committed results: each of the nine robots' champions in
@@ -51,7 +73,10 @@ fn generations_without(dir: &Path, names: &[&str]) -> String {
 #[test]
 fn the_committed_champions_of_the_nine_robots_replay_exactly() {
     let suite = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/results/directed_suite");
-    for robot in ["spider9", "spider13", "spider17", "gecko7", "gecko12", "gecko17", "babyA", "babyB", "babyC"] {
+    for robot in [
+        "spider9", "spider13", "spider17", "gecko7", "gecko12", "gecko17", "babyA", "babyB",
+        "babyC",
+    ] {
         let dir = suite.join(format!("{robot}_t20_s1"));
         let r = replay(&dir).unwrap_or_else(|e| panic!("{}: {e:#}", dir.display()));
         assert!(r.exact(), "{}: {r:?}", dir.display());
@@ -61,16 +86,37 @@ fn the_committed_champions_of_the_nine_robots_replay_exactly() {
 #[test]
 fn a_run_writes_its_folder_and_replays_exactly() {
     let dir = scratch("folder");
-    let outcome = run(&small(1), &body(), &dir, &mut LocalEvaluator::new(2), &mut (), &AtomicBool::new(false)).unwrap();
+    let outcome = run(
+        &small(1),
+        &body(),
+        &dir,
+        &mut LocalEvaluator::new(2),
+        &mut (),
+        &AtomicBool::new(false),
+    )
+    .unwrap();
     assert!(!outcome.interrupted);
     assert_eq!(outcome.summaries.len(), 3);
     // The run writes data; the launcher draws its figures from it, as here.
-    coordinator::report::plots::draw_all(&dir, &outcome.summaries, &outcome.champions, &small(1)).unwrap();
-    for f in ["config.toml", "body.json", "generations.csv", "evaluations.csv", "best/genome.json", "best/controller.json", "best/trajectory.csv", "best/result.json"] {
+    coordinator::report::plots::draw_all(&dir, &outcome.summaries, &outcome.champions, &small(1))
+        .unwrap();
+    for f in [
+        "config.toml",
+        "body.json",
+        "generations.csv",
+        "evaluations.csv",
+        "best/genome.json",
+        "best/controller.json",
+        "best/trajectory.csv",
+        "best/result.json",
+    ] {
         assert!(dir.join(f).is_file(), "{f} missing");
     }
     let config = std::fs::read_to_string(dir.join("config.toml")).unwrap();
-    assert!(config.contains("couplings = \"common-module\""), "the coupling rule is stored: {config}");
+    assert!(
+        config.contains("couplings = \"common-module\""),
+        "the coupling rule is stored: {config}"
+    );
     // δ in radians (the fitness's unit) and in degrees (the CSVs' and figures').
     let result: serde_json::Value = serde_json::from_str(&read(&dir, "best/result.json")).unwrap();
     let (rad, deg) = (result["delta"].as_f64().unwrap(), result["delta_deg"].as_f64().unwrap());
@@ -95,8 +141,15 @@ fn a_run_writes_its_folder_and_replays_exactly() {
     assert_eq!(evaluations.lines().count(), 1 + 3 * 8);
     check_descent_and_facts(&evaluations, &generations, 8, small(1).experiment.evolution.elitism);
     // The best controller is the JSON `worker simulate --controller` reads, for this body.
-    let params: protocol::CpgParams = serde_json::from_str(&std::fs::read_to_string(dir.join("best/controller.json")).unwrap()).unwrap();
-    params.validate(&body(), &protocol::Layout::new(&body(), &Default::default(), Default::default()).unwrap()).unwrap();
+    let params: protocol::CpgParams =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("best/controller.json")).unwrap())
+            .unwrap();
+    params
+        .validate(
+            &body(),
+            &protocol::Layout::new(&body(), &Default::default(), Default::default()).unwrap(),
+        )
+        .unwrap();
     // Elitism: the best fitness never falls.
     assert!(outcome.summaries.windows(2).all(|w| w[1].best_fitness >= w[0].best_fitness));
     let r = replay(&dir).unwrap();
@@ -116,7 +169,14 @@ fn a_run_writes_its_folder_and_replays_exactly() {
     assert_eq!(d.children, 2 * (8 - elitism), "generations 1 and 2, 8 individuals but the elites");
     assert!((0.0..=1.0).contains(&d.of_movers));
     let table = coordinator::report::compare::markdown(&[w], 1);
-    assert!(table.lines().nth(2).unwrap().starts_with(&format!("| {} | 1-2 |", dir.file_name().unwrap().to_string_lossy())), "{table}");
+    assert!(
+        table
+            .lines()
+            .nth(2)
+            .unwrap()
+            .starts_with(&format!("| {} | 1-2 |", dir.file_name().unwrap().to_string_lossy())),
+        "{table}"
+    );
     let line = coordinator::report::compare::delta_line(&dir, "run".into()).unwrap();
     assert_eq!(line.points, s.iter().map(|g| (g.generation, g.mean_delta_deg)).collect::<Vec<_>>());
     assert_eq!(line.movers, s.iter().map(|g| (g.generation, g.mover_share)).collect::<Vec<_>>());
@@ -130,8 +190,14 @@ fn a_run_writes_its_folder_and_replays_exactly() {
 /// its elites, the previous generation's fittest in order; every child names parents that exist; the
 /// displacement is the length of the vector whose projection and penalty the fitness has; the
 /// share of movers is that of displacements ≥ 0.1 m.
-fn check_descent_and_facts(evaluations: &str, generations: &str, population: usize, elitism: usize) {
-    let rows: Vec<Vec<&str>> = evaluations.lines().skip(1).map(|l| l.split(',').collect()).collect();
+fn check_descent_and_facts(
+    evaluations: &str,
+    generations: &str,
+    population: usize,
+    elitism: usize,
+) {
+    let rows: Vec<Vec<&str>> =
+        evaluations.lines().skip(1).map(|l| l.split(',').collect()).collect();
     let number = |s: &str| s.parse::<f64>().unwrap();
     for (k, r) in rows.iter().enumerate() {
         let (generation, individual) = (k / population, k % population);
@@ -142,7 +208,9 @@ fn check_descent_and_facts(evaluations: &str, generations: &str, population: usi
             // Elite k is the previous generation's k-th best (the earlier of equals first).
             let previous = &rows[(generation - 1) * population..generation * population];
             let mut order: Vec<usize> = (0..population).collect();
-            order.sort_by(|&a, &b| number(previous[b][5]).total_cmp(&number(previous[a][5])).then(a.cmp(&b)));
+            order.sort_by(|&a, &b| {
+                number(previous[b][5]).total_cmp(&number(previous[a][5])).then(a.cmp(&b))
+            });
             let best = order[individual];
             assert_eq!(&r[2..5], ["elite", &best.to_string(), ""], "{r:?}");
             assert_eq!(r[5], previous[best][5], "an elite keeps its fitness");
@@ -157,26 +225,41 @@ fn check_descent_and_facts(evaluations: &str, generations: &str, population: usi
         if !mutation.is_empty() && *mutation != "none" {
             let parts: Vec<&str> = mutation.split('+').collect();
             let known = ["weights", "redraw", "connection", "node", "activation"];
-            let at: Vec<usize> = parts.iter().map(|p| known.iter().position(|k| k == p).unwrap_or_else(|| panic!("{r:?}"))).collect();
+            let at: Vec<usize> = parts
+                .iter()
+                .map(|p| known.iter().position(|k| k == p).unwrap_or_else(|| panic!("{r:?}")))
+                .collect();
             assert!(at.windows(2).all(|w| w[0] < w[1]), "{r:?}");
         }
         assert_eq!(r[12], "true", "{r:?}");
         let (projection, penalty, displacement) = (number(r[7]), number(r[8]), number(r[10]));
         let expected = projection.hypot(penalty / 0.01);
-        assert!((displacement - expected).abs() < 1e-9 * expected.max(1.0), "{r:?}: |d| {expected}");
+        assert!(
+            (displacement - expected).abs() < 1e-9 * expected.max(1.0),
+            "{r:?}: |d| {expected}"
+        );
         assert!(number(r[11]) <= body().hinges().len() as f64, "{r:?}");
     }
     for (g, line) in generations.lines().skip(1).enumerate() {
         let f: Vec<&str> = line.split(',').collect();
-        let movers = rows[g * population..(g + 1) * population].iter().filter(|r| number(r[10]) >= 0.1).count();
-        assert_eq!(number(f[8]), movers as f64 / population as f64, "mover share of generation {g}");
+        let movers = rows[g * population..(g + 1) * population]
+            .iter()
+            .filter(|r| number(r[10]) >= 0.1)
+            .count();
+        assert_eq!(
+            number(f[8]),
+            movers as f64 / population as f64,
+            "mover share of generation {g}"
+        );
     }
 }
 
 /// The cluster's own path (Zenoh, four local worker slots) with a simulator that holds back
 /// about half of the evaluations, chosen by their controller, so that results arrive in an
 /// order other than the batch's. Returns the evaluator and the cluster it needs alive.
-fn out_of_order(dispatch_log: &Path) -> (coordinator::cluster::Cluster, coordinator::cluster::ClusterEvaluator) {
+fn out_of_order(
+    dispatch_log: &Path,
+) -> (coordinator::cluster::Cluster, coordinator::cluster::ClusterEvaluator) {
     // A held-back evaluation waits until one that is not held back has finished after it
     // began, so it arrives after a job sent later; released by that signal, not by a sleep.
     // The bound only keeps four held-back jobs in the four slots from waiting for ever.
@@ -187,7 +270,9 @@ fn out_of_order(dispatch_log: &Path) -> (coordinator::cluster::Cluster, coordina
         if held {
             let guard = count.lock().unwrap();
             let seen = *guard;
-            let _ = signal.wait_timeout_while(guard, std::time::Duration::from_secs(2), |n| *n == seen).unwrap();
+            let _ = signal
+                .wait_timeout_while(guard, std::time::Duration::from_secs(2), |n| *n == seen)
+                .unwrap();
         }
         let result = sim::simulate(request);
         if !held {
@@ -201,7 +286,9 @@ fn out_of_order(dispatch_log: &Path) -> (coordinator::cluster::Cluster, coordina
         local_workers: 4,
         ..Default::default()
     };
-    let cluster = coordinator::cluster::Cluster::start_with(options, simulator, sim::fingerprint::of_build()).unwrap();
+    let cluster =
+        coordinator::cluster::Cluster::start_with(options, simulator, sim::fingerprint::of_build())
+            .unwrap();
     let evaluator = cluster.evaluator("order", Some(dispatch_log), false).unwrap();
     (cluster, evaluator)
 }
@@ -209,8 +296,10 @@ fn out_of_order(dispatch_log: &Path) -> (coordinator::cluster::Cluster, coordina
 #[test]
 fn the_same_seed_gives_the_same_run_whatever_the_threads_and_the_arrival_order() {
     let (a, b, c, d) = (scratch("det-a"), scratch("det-b"), scratch("det-c"), scratch("det-d"));
-    run(&small(4), &body(), &a, &mut LocalEvaluator::new(1), &mut (), &AtomicBool::new(false)).unwrap();
-    run(&small(4), &body(), &b, &mut LocalEvaluator::new(2), &mut (), &AtomicBool::new(false)).unwrap();
+    run(&small(4), &body(), &a, &mut LocalEvaluator::new(1), &mut (), &AtomicBool::new(false))
+        .unwrap();
+    run(&small(4), &body(), &b, &mut LocalEvaluator::new(2), &mut (), &AtomicBool::new(false))
+        .unwrap();
     let dispatch_log = scratch("det-c-dispatch.csv");
     let (cluster, mut evaluator) = out_of_order(&dispatch_log);
     run(&small(4), &body(), &c, &mut evaluator, &mut (), &AtomicBool::new(false)).unwrap();
@@ -228,16 +317,24 @@ fn the_same_seed_gives_the_same_run_whatever_the_threads_and_the_arrival_order()
         .collect();
     let log = std::fs::read_to_string(&dispatch_log).unwrap();
     let cached = log.lines().filter(|l| l.contains("\"cached\"")).count();
-    assert!(cached >= 2 * 2, "the elites of generations 1 and 2 are served from the run's results: {log}");
+    assert!(
+        cached >= 2 * 2,
+        "the elites of generations 1 and 2 are served from the run's results: {log}"
+    );
     assert_eq!(arrived.len() + cached, 3 * 8, "every evaluation arrived or was served once");
     assert!(arrived.windows(2).any(|w| w[1] < w[0]), "results arrived out of order: {arrived:?}");
-    run(&small(5), &body(), &d, &mut LocalEvaluator::new(2), &mut (), &AtomicBool::new(false)).unwrap();
+    run(&small(5), &body(), &d, &mut LocalEvaluator::new(2), &mut (), &AtomicBool::new(false))
+        .unwrap();
     assert_eq!(generations_without_time(&a), generations_without_time(&b));
     assert_eq!(generations_without_time(&a), generations_without_time(&c));
     assert_eq!(read(&a, "evaluations.csv"), read(&b, "evaluations.csv"));
     assert_eq!(read(&a, "evaluations.csv"), read(&c, "evaluations.csv"));
     assert_eq!(read(&a, "best/genome.json"), read(&c, "best/genome.json"));
-    assert_ne!(read(&a, "evaluations.csv"), read(&d, "evaluations.csv"), "another seed, another run");
+    assert_ne!(
+        read(&a, "evaluations.csv"),
+        read(&d, "evaluations.csv"),
+        "another seed, another run"
+    );
     for dir in [a, b, c, d] {
         std::fs::remove_dir_all(dir).unwrap();
     }
@@ -247,7 +344,9 @@ fn the_same_seed_gives_the_same_run_whatever_the_threads_and_the_arrival_order()
 #[test]
 fn a_stopped_run_keeps_what_is_done() {
     let dir = scratch("stop");
-    let outcome = run(&small(2), &body(), &dir, &mut LocalEvaluator::new(2), &mut (), &AtomicBool::new(true)).unwrap();
+    let outcome =
+        run(&small(2), &body(), &dir, &mut LocalEvaluator::new(2), &mut (), &AtomicBool::new(true))
+            .unwrap();
     assert!(outcome.interrupted);
     assert!(outcome.summaries.is_empty());
     assert!(dir.join("config.toml").is_file() && dir.join("generations.csv").is_file());
@@ -261,7 +360,15 @@ fn a_stopped_run_keeps_what_is_done() {
     }
     let dir2 = scratch("stop2");
     let stop = AtomicBool::new(false);
-    let outcome = run(&small(2), &body(), &dir2, &mut LocalEvaluator::new(2), &mut StopAfterOne(&stop), &stop).unwrap();
+    let outcome = run(
+        &small(2),
+        &body(),
+        &dir2,
+        &mut LocalEvaluator::new(2),
+        &mut StopAfterOne(&stop),
+        &stop,
+    )
+    .unwrap();
     assert!(outcome.interrupted);
     assert_eq!(outcome.summaries.len(), 1);
     assert!(dir2.join("best/controller.json").is_file(), "the best so far is kept");
@@ -285,33 +392,63 @@ fn a_resumed_run_equals_an_uninterrupted_one() {
     let mut config = small(6);
     config.experiment.evolution.generations = 5;
     let whole = scratch("whole");
-    run(&config, &body(), &whole, &mut LocalEvaluator::new(2), &mut (), &AtomicBool::new(false)).unwrap();
+    run(&config, &body(), &whole, &mut LocalEvaluator::new(2), &mut (), &AtomicBool::new(false))
+        .unwrap();
 
     let cut = scratch("cut");
     let stop = AtomicBool::new(false);
-    let first = run(&config, &body(), &cut, &mut LocalEvaluator::new(2), &mut StopAfter(&stop, 2), &stop).unwrap();
+    let first =
+        run(&config, &body(), &cut, &mut LocalEvaluator::new(2), &mut StopAfter(&stop, 2), &stop)
+            .unwrap();
     assert!(first.interrupted && first.summaries.len() == 2);
     // A crash after the CSVs were written but before the checkpoint: rows of a third
     // generation that the checkpoint does not know of.
     let rows = std::fs::read_to_string(cut.join("evaluations.csv")).unwrap();
     let extra: String = rows.lines().skip(1).take(3).map(|l| format!("{l}\n")).collect();
     std::fs::write(cut.join("evaluations.csv"), rows + &extra).unwrap();
-    let outcome = resume(&config, &body(), &cut, &mut LocalEvaluator::new(1), &mut (), &AtomicBool::new(false)).unwrap();
+    let outcome = resume(
+        &config,
+        &body(),
+        &cut,
+        &mut LocalEvaluator::new(1),
+        &mut (),
+        &AtomicBool::new(false),
+    )
+    .unwrap();
     assert!(!outcome.interrupted);
     assert_eq!(outcome.summaries.len(), 5, "the summaries of all generations, resumed or not");
-    for file in ["evaluations.csv", "config.toml", "best/genome.json", "best/controller.json", "best/trajectory.csv", "best/result.json"] {
+    for file in [
+        "evaluations.csv",
+        "config.toml",
+        "best/genome.json",
+        "best/controller.json",
+        "best/trajectory.csv",
+        "best/result.json",
+    ] {
         assert_eq!(read(&whole, file), read(&cut, file), "{file}");
     }
     assert_eq!(generations_without_time(&whole), generations_without_time(&cut));
     // A finished run resumes to itself.
-    resume(&config, &body(), &cut, &mut LocalEvaluator::new(1), &mut (), &AtomicBool::new(false)).unwrap();
+    resume(&config, &body(), &cut, &mut LocalEvaluator::new(1), &mut (), &AtomicBool::new(false))
+        .unwrap();
     assert_eq!(read(&whole, "evaluations.csv"), read(&cut, "evaluations.csv"));
 
     // Another config is refused, by name.
     let mut other = config.clone();
     other.experiment.mutation.weight_sigma = 0.5;
-    let err = resume(&other, &body(), &cut, &mut LocalEvaluator::new(1), &mut (), &AtomicBool::new(false)).unwrap_err();
-    let stored = format!("experiment.mutation.weight_sigma: stored {:?}, now 0.5", config.experiment.mutation.weight_sigma);
+    let err = resume(
+        &other,
+        &body(),
+        &cut,
+        &mut LocalEvaluator::new(1),
+        &mut (),
+        &AtomicBool::new(false),
+    )
+    .unwrap_err();
+    let stored = format!(
+        "experiment.mutation.weight_sigma: stored {:?}, now 0.5",
+        config.experiment.mutation.weight_sigma
+    );
     assert!(format!("{err:#}").contains(&stored), "{err:#}");
     for dir in [whole, cut] {
         std::fs::remove_dir_all(dir).unwrap();
@@ -329,12 +466,24 @@ fn a_run_stopped_under_checkpoint_version_2_resumes_exactly() {
     for f in ["body.json", "checkpoint.bin", "config.toml", "evaluations.csv", "generations.csv"] {
         std::fs::copy(fixture.join(f), cut.join(f)).unwrap();
     }
-    let outcome = resume(&config, &body(), &cut, &mut LocalEvaluator::new(2), &mut (), &AtomicBool::new(false)).unwrap();
+    let outcome = resume(
+        &config,
+        &body(),
+        &cut,
+        &mut LocalEvaluator::new(2),
+        &mut (),
+        &AtomicBool::new(false),
+    )
+    .unwrap();
     assert_eq!(outcome.summaries.len(), 6);
     let whole = scratch("v2-whole");
-    run(&config, &body(), &whole, &mut LocalEvaluator::new(2), &mut (), &AtomicBool::new(false)).unwrap();
+    run(&config, &body(), &whole, &mut LocalEvaluator::new(2), &mut (), &AtomicBool::new(false))
+        .unwrap();
     // The resumed run's cache starts empty (version 2 had none), so it simulates more.
-    assert_eq!(generations_without(&whole, &["wall_seconds", "simulations", "learner_seconds"]), generations_without(&cut, &["wall_seconds", "simulations", "learner_seconds"]));
+    assert_eq!(
+        generations_without(&whole, &["wall_seconds", "simulations", "learner_seconds"]),
+        generations_without(&cut, &["wall_seconds", "simulations", "learner_seconds"])
+    );
     for f in ["best/genome.json", "best/trajectory.csv", "best/result.json"] {
         assert_eq!(read(&whole, f), read(&cut, f), "{f}");
     }
@@ -345,7 +494,8 @@ fn a_run_stopped_under_checkpoint_version_2_resumes_exactly() {
     let population = config.experiment.evolution.population;
     let mut unrecorded = 0;
     for (k, (w, c)) in whole_rows.lines().zip(cut_rows.lines()).enumerate().skip(1) {
-        let ((w_rest, w_mutation), (c_rest, c_mutation)) = (w.rsplit_once(',').unwrap(), c.rsplit_once(',').unwrap());
+        let ((w_rest, w_mutation), (c_rest, c_mutation)) =
+            (w.rsplit_once(',').unwrap(), c.rsplit_once(',').unwrap());
         assert_eq!(w_rest, c_rest, "row {k}");
         match (k - 1) / population {
             0..=2 => assert_eq!(c_mutation, "", "row {k}"),
@@ -370,7 +520,8 @@ fn a_run_stopped_under_checkpoint_version_2_resumes_exactly() {
 /// back, every evaluation of them counted as simulated (there was no cache).
 #[test]
 fn committed_checkpoints_of_version_4_read_back() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/results/learners/spider9_t20_s1_hyperneat");
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../docs/results/learners/spider9_t20_s1_hyperneat");
     let bytes = std::fs::read(dir.join("checkpoint.bin")).unwrap();
     assert!(bytes.starts_with(b"dirloco-checkpoint/4\n"));
     let c = coordinator::run::Checkpoint::read(&dir.join("checkpoint.bin")).unwrap().unwrap();
@@ -388,14 +539,30 @@ fn the_cache_changes_nothing_but_the_simulations() {
     let mut off = on.clone();
     off.evaluation.cache = false;
     let (a, b) = (scratch("cache-on"), scratch("cache-off"));
-    let with = run(&on, &body(), &a, &mut LocalEvaluator::new(2), &mut (), &AtomicBool::new(false)).unwrap();
-    let without = run(&off, &body(), &b, &mut LocalEvaluator::new(2), &mut (), &AtomicBool::new(false)).unwrap();
-    for file in ["evaluations.csv", "best/genome.json", "best/controller.json", "best/trajectory.csv", "best/result.json"] {
+    let with = run(&on, &body(), &a, &mut LocalEvaluator::new(2), &mut (), &AtomicBool::new(false))
+        .unwrap();
+    let without =
+        run(&off, &body(), &b, &mut LocalEvaluator::new(2), &mut (), &AtomicBool::new(false))
+            .unwrap();
+    for file in [
+        "evaluations.csv",
+        "best/genome.json",
+        "best/controller.json",
+        "best/trajectory.csv",
+        "best/result.json",
+    ] {
         assert_eq!(read(&a, file), read(&b, file), "{file}");
     }
-    assert_eq!(generations_without(&a, &["wall_seconds", "simulations", "learner_seconds"]), generations_without(&b, &["wall_seconds", "simulations", "learner_seconds"]));
+    assert_eq!(
+        generations_without(&a, &["wall_seconds", "simulations", "learner_seconds"]),
+        generations_without(&b, &["wall_seconds", "simulations", "learner_seconds"])
+    );
     let (w, wo) = (with.summaries.last().unwrap(), without.summaries.last().unwrap());
-    assert_eq!((wo.evaluations, wo.simulations), (32, 32), "without the cache every evaluation is simulated");
+    assert_eq!(
+        (wo.evaluations, wo.simulations),
+        (32, 32),
+        "without the cache every evaluation is simulated"
+    );
     // At least the two elites of each generation after the first are known.
     assert!(w.evaluations == 32 && w.simulations <= 32 - 2 * 3, "{} simulations", w.simulations);
     assert_eq!(with.champions, without.champions, "champions keep their trajectories");
@@ -420,15 +587,35 @@ fn a_run_stopped_under_checkpoint_version_3_resumes_exactly() {
     for f in ["body.json", "checkpoint.bin", "config.toml", "evaluations.csv", "generations.csv"] {
         std::fs::copy(fixture.join(f), cut.join(f)).unwrap();
     }
-    let outcome = resume(&config, &body(), &cut, &mut LocalEvaluator::new(2), &mut (), &AtomicBool::new(false)).unwrap();
+    let outcome = resume(
+        &config,
+        &body(),
+        &cut,
+        &mut LocalEvaluator::new(2),
+        &mut (),
+        &AtomicBool::new(false),
+    )
+    .unwrap();
     assert_eq!(outcome.summaries.len(), 6);
     let whole = scratch("v3-whole");
-    run(&config, &body(), &whole, &mut LocalEvaluator::new(2), &mut (), &AtomicBool::new(false)).unwrap();
-    assert_eq!(generations_without(&whole, &["wall_seconds", "simulations", "learner_seconds"]), generations_without(&cut, &["wall_seconds", "simulations", "learner_seconds"]));
-    for f in ["evaluations.csv", "best/genome.json", "best/controller.json", "best/trajectory.csv", "best/result.json"] {
+    run(&config, &body(), &whole, &mut LocalEvaluator::new(2), &mut (), &AtomicBool::new(false))
+        .unwrap();
+    assert_eq!(
+        generations_without(&whole, &["wall_seconds", "simulations", "learner_seconds"]),
+        generations_without(&cut, &["wall_seconds", "simulations", "learner_seconds"])
+    );
+    for f in [
+        "evaluations.csv",
+        "best/genome.json",
+        "best/controller.json",
+        "best/trajectory.csv",
+        "best/result.json",
+    ] {
         assert_eq!(read(&whole, f), read(&cut, f), "{f}");
     }
-    assert!(std::fs::read(cut.join("checkpoint.bin")).unwrap().starts_with(b"dirloco-checkpoint/5\n"));
+    assert!(
+        std::fs::read(cut.join("checkpoint.bin")).unwrap().starts_with(b"dirloco-checkpoint/5\n")
+    );
     for dir in [whole, cut] {
         std::fs::remove_dir_all(dir).unwrap();
     }
@@ -440,15 +627,31 @@ fn random_search_runs_through_the_same_loop_resumes_exactly_and_stays_in_its_box
     config.experiment.learner = coordinator::config::LearnerName::Random;
     config.experiment.evolution.generations = 4;
     let whole = scratch("random-whole");
-    let outcome = run(&config, &body(), &whole, &mut LocalEvaluator::new(1), &mut (), &AtomicBool::new(false)).unwrap();
+    let outcome = run(
+        &config,
+        &body(),
+        &whole,
+        &mut LocalEvaluator::new(1),
+        &mut (),
+        &AtomicBool::new(false),
+    )
+    .unwrap();
     assert_eq!(outcome.summaries.len(), 4);
     assert!(read(&whole, "config.toml").contains("learner = \"random\""));
     // Cut after 2 batches, resumed on more threads: the same run.
     let cut = scratch("random-cut");
     let stop = AtomicBool::new(false);
-    run(&config, &body(), &cut, &mut LocalEvaluator::new(2), &mut StopAfter(&stop, 2), &stop).unwrap();
-    resume(&config, &body(), &cut, &mut LocalEvaluator::new(3), &mut (), &AtomicBool::new(false)).unwrap();
-    for file in ["evaluations.csv", "best/genome.json", "best/controller.json", "best/trajectory.csv", "best/result.json"] {
+    run(&config, &body(), &cut, &mut LocalEvaluator::new(2), &mut StopAfter(&stop, 2), &stop)
+        .unwrap();
+    resume(&config, &body(), &cut, &mut LocalEvaluator::new(3), &mut (), &AtomicBool::new(false))
+        .unwrap();
+    for file in [
+        "evaluations.csv",
+        "best/genome.json",
+        "best/controller.json",
+        "best/trajectory.csv",
+        "best/result.json",
+    ] {
         assert_eq!(read(&whole, file), read(&cut, file), "{file}");
     }
     assert_eq!(generations_without_time(&whole), generations_without_time(&cut));
@@ -459,23 +662,47 @@ fn random_search_runs_through_the_same_loop_resumes_exactly_and_stays_in_its_box
         let f: Vec<&str> = row.split(',').collect();
         assert_eq!((f[2], f[3], f[4], *f.last().unwrap()), ("sampled", "", "", ""), "{row}");
     }
-    assert!(generations_without_time(&whole).lines().skip(1).all(|l| l.split(',').nth(12) == Some("0")));
+    assert!(
+        generations_without_time(&whole).lines().skip(1).all(|l| l.split(',').nth(12) == Some("0"))
+    );
     // best/: the point in the direct encoding, and a controller inside the box.
-    let genotype: serde_json::Value = serde_json::from_str(&read(&whole, "best/genome.json")).unwrap();
+    let genotype: serde_json::Value =
+        serde_json::from_str(&read(&whole, "best/genome.json")).unwrap();
     assert_eq!(genotype["encoding"], "direct");
-    let params: protocol::CpgParams = serde_json::from_str(&read(&whole, "best/controller.json")).unwrap();
+    let params: protocol::CpgParams =
+        serde_json::from_str(&read(&whole, "best/controller.json")).unwrap();
     let limits = &config.experiment.direct;
     for o in &params.oscillators {
-        assert!(o.w_xy.abs() <= limits.oscillator_weight_limit && o.w_yx == -o.w_xy && o.w_xo.abs() <= limits.output_weight_limit, "{o:?}");
-        assert!([o.bias_x, o.bias_y, o.bias_o].iter().all(|b| b.abs() <= limits.bias_limit) && o.gain == 1.0, "{o:?}");
+        assert!(
+            o.w_xy.abs() <= limits.oscillator_weight_limit
+                && o.w_yx == -o.w_xy
+                && o.w_xo.abs() <= limits.output_weight_limit,
+            "{o:?}"
+        );
+        assert!(
+            [o.bias_x, o.bias_y, o.bias_o].iter().all(|b| b.abs() <= limits.bias_limit)
+                && o.gain == 1.0,
+            "{o:?}"
+        );
     }
     assert!(params.couplings.iter().all(|c| c.weight.abs() <= limits.coupling_limit));
     assert!(replay(&whole).unwrap().exact());
     // A checkpoint of one learner does not resume as another.
     let mut other = config.clone();
     other.experiment.learner = coordinator::config::LearnerName::Hyperneat;
-    let err = resume(&other, &body(), &cut, &mut LocalEvaluator::new(1), &mut (), &AtomicBool::new(false)).unwrap_err();
-    assert!(format!("{err:#}").contains("experiment.learner: stored \"random\", now \"hyperneat\""), "{err:#}");
+    let err = resume(
+        &other,
+        &body(),
+        &cut,
+        &mut LocalEvaluator::new(1),
+        &mut (),
+        &AtomicBool::new(false),
+    )
+    .unwrap_err();
+    assert!(
+        format!("{err:#}").contains("experiment.learner: stored \"random\", now \"hyperneat\""),
+        "{err:#}"
+    );
     for dir in [whole, cut] {
         std::fs::remove_dir_all(dir).unwrap();
     }
@@ -489,26 +716,197 @@ fn the_cli_refuses_bad_input_clearly() {
     let cases: Vec<(Vec<&str>, &str)> = vec![
         (vec!["run", "spider9", "--seed", "1", "--out", out], "--target"),
         (vec!["run", "nosuch", "--target", "0", "--seed", "1", "--out", out], "built-in robots"),
-        (vec!["run", "spider9", "--target", "0", "--seed", "1", "--population", "1", "--out", out], "population"),
-        (vec!["run", "spider9", "--target", "0", "--seed", "1", "--config", "/nonexistent.toml", "--out", out], "/nonexistent.toml"),
+        (
+            vec![
+                "run",
+                "spider9",
+                "--target",
+                "0",
+                "--seed",
+                "1",
+                "--population",
+                "1",
+                "--out",
+                out,
+            ],
+            "population",
+        ),
+        (
+            vec![
+                "run",
+                "spider9",
+                "--target",
+                "0",
+                "--seed",
+                "1",
+                "--config",
+                "/nonexistent.toml",
+                "--out",
+                out,
+            ],
+            "/nonexistent.toml",
+        ),
         (vec!["replay", "/nonexistent-run"], "run folder"),
-        (vec!["run", "spider9", "--target", "0", "--seed", "1", "--local-workers", "0", "--out", out], "--listen"),
-        (vec!["run", "spider9", "--target", "0", "--seed", "1", "--cluster", "a/b", "--out", out], "cluster name"),
-        (vec!["run", "spider9", "--target", "0", "--seed", "1", "--eval-timeout", "0", "--out", out], "--eval-timeout"),
-        (vec!["run", "spider9", "--target", "0", "--seed", "1", "--verify-share", "1.5", "--out", out], "--verify-share 1.5"),
+        (
+            vec![
+                "run",
+                "spider9",
+                "--target",
+                "0",
+                "--seed",
+                "1",
+                "--local-workers",
+                "0",
+                "--out",
+                out,
+            ],
+            "--listen",
+        ),
+        (
+            vec![
+                "run",
+                "spider9",
+                "--target",
+                "0",
+                "--seed",
+                "1",
+                "--cluster",
+                "a/b",
+                "--out",
+                out,
+            ],
+            "cluster name",
+        ),
+        (
+            vec![
+                "run",
+                "spider9",
+                "--target",
+                "0",
+                "--seed",
+                "1",
+                "--eval-timeout",
+                "0",
+                "--out",
+                out,
+            ],
+            "--eval-timeout",
+        ),
+        (
+            vec![
+                "run",
+                "spider9",
+                "--target",
+                "0",
+                "--seed",
+                "1",
+                "--verify-share",
+                "1.5",
+                "--out",
+                out,
+            ],
+            "--verify-share 1.5",
+        ),
         (vec!["suite", "/nonexistent.toml", "--out", out], "/nonexistent.toml"),
         (vec!["report", "/nonexistent-suite"], "/nonexistent-suite"),
         (vec!["view", "/nonexistent-run/best"], "neither a run's best/ folder nor a run folder"),
         (vec!["bench", "--jobs", "0"], "--jobs"),
         (vec!["bench", "--profile", "/nonexistent-profile.toml"], "/nonexistent-profile.toml"),
-        (vec!["run", "spider9", "--target", "0", "--set", "mutation.weight_sigma=0.2", "--out", out], "starts with experiment."),
-        (vec!["run", "spider9", "--target", "0", "--set", "experiment.mutation.sigma=0.2", "--out", out], "weight_sigma"),
-        (vec!["run", "spider9", "--target", "0", "--set", "experiment.evolution.mutation_probability=2", "--out", out], "mutation_probability"),
-        (vec!["run", "spider9", "--target", "0", "--set", "profile.servo.p_gain=fast", "--out", out], "p_gain"),
-        (vec!["run", "spider9", "--target", "0", "--learner", "annealing", "--out", out], "possible values: hyperneat, random, cmaes, nsga2, bo"),
-        (vec!["run", "spider9", "--target", "0", "--set", "experiment.direct.bias_limit=-1", "--out", out], "direct.bias_limit"),
-        (vec!["run", "spider9", "--target", "0", "--set", "experiment.cmaes.initial_sigma=0", "--out", out], "cmaes.initial_sigma"),
-        (vec!["run", "spider9", "--target", "0", "--set", "experiment.bo.gp_starts=1", "--out", out], "bo.gp_starts"),
+        (
+            vec![
+                "run",
+                "spider9",
+                "--target",
+                "0",
+                "--set",
+                "mutation.weight_sigma=0.2",
+                "--out",
+                out,
+            ],
+            "starts with experiment.",
+        ),
+        (
+            vec![
+                "run",
+                "spider9",
+                "--target",
+                "0",
+                "--set",
+                "experiment.mutation.sigma=0.2",
+                "--out",
+                out,
+            ],
+            "weight_sigma",
+        ),
+        (
+            vec![
+                "run",
+                "spider9",
+                "--target",
+                "0",
+                "--set",
+                "experiment.evolution.mutation_probability=2",
+                "--out",
+                out,
+            ],
+            "mutation_probability",
+        ),
+        (
+            vec![
+                "run",
+                "spider9",
+                "--target",
+                "0",
+                "--set",
+                "profile.servo.p_gain=fast",
+                "--out",
+                out,
+            ],
+            "p_gain",
+        ),
+        (
+            vec!["run", "spider9", "--target", "0", "--learner", "annealing", "--out", out],
+            "possible values: hyperneat, random, cmaes, nsga2, bo",
+        ),
+        (
+            vec![
+                "run",
+                "spider9",
+                "--target",
+                "0",
+                "--set",
+                "experiment.direct.bias_limit=-1",
+                "--out",
+                out,
+            ],
+            "direct.bias_limit",
+        ),
+        (
+            vec![
+                "run",
+                "spider9",
+                "--target",
+                "0",
+                "--set",
+                "experiment.cmaes.initial_sigma=0",
+                "--out",
+                out,
+            ],
+            "cmaes.initial_sigma",
+        ),
+        (
+            vec![
+                "run",
+                "spider9",
+                "--target",
+                "0",
+                "--set",
+                "experiment.bo.gp_starts=1",
+                "--out",
+                out,
+            ],
+            "bo.gp_starts",
+        ),
     ];
     for (args, needle) in cases {
         let o = Command::new(bin).args(&args).output().unwrap();
@@ -517,7 +915,22 @@ fn the_cli_refuses_bad_input_clearly() {
         assert!(err.contains(needle) && !err.contains("panicked"), "{args:?}: {err}");
     }
     let o = Command::new(bin)
-        .args(["run", "gecko7", "--target", "10", "--seed", "3", "--generations", "2", "--population", "4", "--duration", "2", "--out", out])
+        .args([
+            "run",
+            "gecko7",
+            "--target",
+            "10",
+            "--seed",
+            "3",
+            "--generations",
+            "2",
+            "--population",
+            "4",
+            "--duration",
+            "2",
+            "--out",
+            out,
+        ])
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -530,13 +943,28 @@ fn the_cli_refuses_bad_input_clearly() {
     // It writes the replay page and says where it and the figures are.
     assert!(run_dir.join("best/viewer.html").is_file());
     let said = String::from_utf8_lossy(&o.stdout);
-    assert!(said.contains(&format!("{run_folder}/best/viewer.html")) && said.contains(&format!("{run_folder}/delta.png")), "{said}");
-    let again = Command::new(bin).args(["run", "gecko7", "--target", "10", "--seed", "3", "--out", out]).output().unwrap();
+    assert!(
+        said.contains(&format!("{run_folder}/best/viewer.html"))
+            && said.contains(&format!("{run_folder}/delta.png")),
+        "{said}"
+    );
+    let again = Command::new(bin)
+        .args(["run", "gecko7", "--target", "10", "--seed", "3", "--out", out])
+        .output()
+        .unwrap();
     assert!(String::from_utf8_lossy(&again.stderr).contains("already holds a run"));
     // A run folder given as OUT is named, with the --out that continues it.
-    let inside = Command::new(bin).args(["run", "gecko7", "--target", "10", "--seed", "3", "--resume", "--out", run_folder]).output().unwrap();
+    let inside = Command::new(bin)
+        .args(["run", "gecko7", "--target", "10", "--seed", "3", "--resume", "--out", run_folder])
+        .output()
+        .unwrap();
     let err = String::from_utf8_lossy(&inside.stderr);
-    assert!(!inside.status.success() && err.contains("is itself a run folder") && err.contains(&format!("--out {out}")), "{err}");
+    assert!(
+        !inside.status.success()
+            && err.contains("is itself a run folder")
+            && err.contains(&format!("--out {out}")),
+        "{err}"
+    );
     let r = Command::new(bin).args(["replay", run_folder]).output().unwrap();
     assert!(r.status.success() && String::from_utf8_lossy(&r.stdout).contains("exactly"));
     // bench takes the sim profile of --profile.
@@ -544,19 +972,64 @@ fn the_cli_refuses_bad_input_clearly() {
     short.timing.duration_seconds = 7.0;
     let profile_file = dir.join("short-profile.toml");
     std::fs::write(&profile_file, toml::to_string(&short).unwrap()).unwrap();
-    let b = Command::new(bin).args(["bench", "--noop", "--jobs", "4", "--rounds", "1", "--local-workers", "1", "--profile"]).arg(&profile_file).output().unwrap();
-    assert!(b.status.success() && String::from_utf8_lossy(&b.stdout).contains("7 s evaluations"), "{}{}", String::from_utf8_lossy(&b.stdout), String::from_utf8_lossy(&b.stderr));
+    let b = Command::new(bin)
+        .args([
+            "bench",
+            "--noop",
+            "--jobs",
+            "4",
+            "--rounds",
+            "1",
+            "--local-workers",
+            "1",
+            "--profile",
+        ])
+        .arg(&profile_file)
+        .output()
+        .unwrap();
+    assert!(
+        b.status.success() && String::from_utf8_lossy(&b.stdout).contains("7 s evaluations"),
+        "{}{}",
+        String::from_utf8_lossy(&b.stdout),
+        String::from_utf8_lossy(&b.stderr)
+    );
     // Without --seed: seed 1, printed and stored; --set values are stored too.
     let unseeded = dir.join("unseeded");
     let o = Command::new(bin)
-        .args(["run", "gecko7", "--target", "10", "--generations", "1", "--population", "4", "--duration", "2"])
-        .args(["--set", "experiment.mutation.weight_sigma=0.25", "--set", "profile.servo.p_gain=3", "--out"])
+        .args([
+            "run",
+            "gecko7",
+            "--target",
+            "10",
+            "--generations",
+            "1",
+            "--population",
+            "4",
+            "--duration",
+            "2",
+        ])
+        .args([
+            "--set",
+            "experiment.mutation.weight_sigma=0.25",
+            "--set",
+            "profile.servo.p_gain=3",
+            "--out",
+        ])
         .arg(&unseeded)
         .output()
         .unwrap();
-    assert!(o.status.success() && String::from_utf8_lossy(&o.stderr).contains("seed 1,"), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        o.status.success() && String::from_utf8_lossy(&o.stderr).contains("seed 1,"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let stored = std::fs::read_to_string(unseeded.join("gecko7_t10_s1/config.toml")).unwrap();
-    assert!(stored.contains("seed = 1\n") && stored.contains("weight_sigma = 0.25\n") && stored.contains("p_gain = 3.0\n"), "{stored}");
+    assert!(
+        stored.contains("seed = 1\n")
+            && stored.contains("weight_sigma = 0.25\n")
+            && stored.contains("p_gain = 3.0\n"),
+        "{stored}"
+    );
     std::fs::remove_dir_all(dir).unwrap();
 }
 
@@ -570,7 +1043,8 @@ fn a_second_fitness_is_optimised_through_the_seam() {
     let mut config = small(4);
     config.experiment.learner = coordinator::config::LearnerName::Random;
     config.experiment.fitness = learn::fitness::FitnessName::Projection;
-    run(&config, &body(), &out, &mut LocalEvaluator::new(2), &mut (), &AtomicBool::new(false)).unwrap();
+    run(&config, &body(), &out, &mut LocalEvaluator::new(2), &mut (), &AtomicBool::new(false))
+        .unwrap();
     assert!(read(&out, "config.toml").contains("fitness = \"projection\""));
     let stored: RunConfig = toml::from_str(&read(&out, "config.toml")).unwrap();
     assert_eq!(stored.experiment.fitness, learn::fitness::FitnessName::Projection);
@@ -581,18 +1055,27 @@ fn a_second_fitness_is_optimised_through_the_seam() {
     let mut farthest = f64::NEG_INFINITY;
     for line in csv.lines().skip(1) {
         let fields: Vec<&str> = line.split(',').collect();
-        let (f, d): (f64, f64) = (fields[fitness].parse().unwrap(), fields[projection].parse().unwrap());
-        assert!((f - d).abs() <= 1e-9 * d.abs().max(1.0), "fitness {f} is not distProjection {d}: {line}");
+        let (f, d): (f64, f64) =
+            (fields[fitness].parse().unwrap(), fields[projection].parse().unwrap());
+        assert!(
+            (f - d).abs() <= 1e-9 * d.abs().max(1.0),
+            "fitness {f} is not distProjection {d}: {line}"
+        );
         farthest = farthest.max(f);
     }
-    let best: f64 = read(&out, "generations.csv").lines().skip(1).map(|l| l.split(',').nth(1).unwrap().parse::<f64>().unwrap()).fold(f64::NEG_INFINITY, f64::max);
+    let best: f64 = read(&out, "generations.csv")
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(1).unwrap().parse::<f64>().unwrap())
+        .fold(f64::NEG_INFINITY, f64::max);
     assert_eq!(best, farthest, "the best of the run is the farthest evaluation");
     let r = replay(&out).unwrap();
     assert!(r.exact(), "{r:?}");
     assert_eq!(r.replayed_fitness, farthest);
     // The paper's fitness at its default is not written, so configs stay as they were.
     let paper = scratch("directed");
-    run(&small(4), &body(), &paper, &mut LocalEvaluator::new(2), &mut (), &AtomicBool::new(false)).unwrap();
+    run(&small(4), &body(), &paper, &mut LocalEvaluator::new(2), &mut (), &AtomicBool::new(false))
+        .unwrap();
     assert!(!read(&paper, "config.toml").contains("fitness ="), "{}", read(&paper, "config.toml"));
     let _ = std::fs::remove_dir_all(&out);
     let _ = std::fs::remove_dir_all(&paper);

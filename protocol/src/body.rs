@@ -145,7 +145,13 @@ impl Body {
                 ));
             }
             if std::mem::replace(&mut taken[p][m.parent_slot as usize], true) {
-                return Err(err(i, BodyErrorKind::SlotTaken { slot: m.parent_slot, parent: self.modules[p].id.clone() }));
+                return Err(err(
+                    i,
+                    BodyErrorKind::SlotTaken {
+                        slot: m.parent_slot,
+                        parent: self.modules[p].id.clone(),
+                    },
+                ));
             }
             taken[i][m.slot as usize] = true;
         }
@@ -210,7 +216,14 @@ pub struct BodyError {
 impl BodyError {
     /// An error about the body as a whole.
     pub fn whole(source_name: &str, kind: BodyErrorKind) -> Self {
-        BodyError { source_name: source_name.to_string(), module: None, path: None, line: None, index: None, kind }
+        BodyError {
+            source_name: source_name.to_string(),
+            module: None,
+            path: None,
+            line: None,
+            index: None,
+            kind,
+        }
     }
 }
 
@@ -272,7 +285,8 @@ mod tests {
         }
         let empty = Body { name: "t".into(), modules: vec![] };
         assert_eq!(empty.validate().unwrap_err().kind, BodyErrorKind::NoCore);
-        let headless = Body { name: "t".into(), modules: vec![m("B", ModuleKind::FixedBrick, None, 0)] };
+        let headless =
+            Body { name: "t".into(), modules: vec![m("B", ModuleKind::FixedBrick, None, 0)] };
         assert_eq!(headless.validate().unwrap_err().kind, BodyErrorKind::NoCore);
     }
 
@@ -287,6 +301,9 @@ mod tests {
             ],
         };
         let e = body.validate().unwrap_err();
-        assert_eq!(e.to_string(), "t: module `B` (at Core/0:H/0:B): slot 0 of `H` is already taken");
+        assert_eq!(
+            e.to_string(),
+            "t: module `B` (at Core/0:H/0:B): slot 0 of `H` is already taken"
+        );
     }
 }

@@ -71,9 +71,13 @@ pub struct CpgParams {
 pub enum ControllerError {
     #[error("the controller has {found} oscillators but robot `{robot}` has {expected} hinges")]
     OscillatorCount { robot: String, expected: usize, found: usize },
-    #[error("oscillator {index} is for hinge `{found}`, but hinge {index} of the robot is `{expected}`")]
+    #[error(
+        "oscillator {index} is for hinge `{found}`, but hinge {index} of the robot is `{expected}`"
+    )]
     WrongHinge { index: usize, expected: String, found: String },
-    #[error("{what}: `{field}` is {value}, not a finite number of magnitude at most {MAX_PARAMETER:e}")]
+    #[error(
+        "{what}: `{field}` is {value}, not a finite number of magnitude at most {MAX_PARAMETER:e}"
+    )]
     BadValue { what: String, field: &'static str, value: f64 },
     #[error("coupling {from} → {to}: {why}")]
     BadCoupling { from: String, to: String, why: &'static str },
@@ -100,7 +104,11 @@ impl CpgParams {
         for (index, (o, &h)) in self.oscillators.iter().zip(&hinges).enumerate() {
             let expected = &body.modules[h].id;
             if &o.hinge != expected {
-                return Err(ControllerError::WrongHinge { index, expected: expected.clone(), found: o.hinge.clone() });
+                return Err(ControllerError::WrongHinge {
+                    index,
+                    expected: expected.clone(),
+                    found: o.hinge.clone(),
+                });
             }
             let what = || format!("oscillator {index} ({})", o.hinge);
             for (field, value) in [
@@ -115,15 +123,19 @@ impl CpgParams {
                 check(&what, field, value)?;
             }
         }
-        let index_of = |id: &str| hinges.iter().position(|&h| body.modules[h].id == id).map(|k| hinges[k]);
+        let index_of =
+            |id: &str| hinges.iter().position(|&h| body.modules[h].id == id).map(|k| hinges[k]);
         let mut seen = HashSet::new();
         for c in &self.couplings {
-            let bad = |why| ControllerError::BadCoupling { from: c.from.clone(), to: c.to.clone(), why };
+            let bad =
+                |why| ControllerError::BadCoupling { from: c.from.clone(), to: c.to.clone(), why };
             let (Some(a), Some(b)) = (index_of(&c.from), index_of(&c.to)) else {
                 return Err(bad("both ends must be hinges of the robot"));
             };
             if !layout.couplings.contains(&(a.min(b), a.max(b))) {
-                return Err(bad("these hinges are not coupled by the profile's coupling rule (docs/couplings.md)"));
+                return Err(bad(
+                    "these hinges are not coupled by the profile's coupling rule (docs/couplings.md)",
+                ));
             }
             if !seen.insert((a, b)) {
                 return Err(bad("listed twice"));

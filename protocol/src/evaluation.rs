@@ -81,7 +81,12 @@ mod tests {
     #[test]
     fn same_bits_tells_one_ulp_apart_and_a_nan_from_itself_not() {
         let sample = Sample { t: 0.0, x: 1.0, y: f64::NAN, z: 0.1, heading: 0.0 };
-        let a = EvaluationResult { trajectory: vec![sample; 3], fitness: None, validity: Validity::Invalid("NaN".into()), sim_seconds: 2.0 };
+        let a = EvaluationResult {
+            trajectory: vec![sample; 3],
+            fitness: None,
+            validity: Validity::Invalid("NaN".into()),
+            sim_seconds: 2.0,
+        };
         assert!(a.same_bits(&a.clone()) && a != a.clone());
         let mut b = a.clone();
         b.trajectory[2].x = b.trajectory[2].x.next_up();

@@ -14,7 +14,8 @@ pub fn write_atomic(path: &Path, text: &str) -> std::io::Result<()> {
 /// [`write_atomic`] for bytes.
 pub fn write_atomic_bytes(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     let tmp = path.with_extension("tmp");
-    let written = std::fs::File::create(&tmp).and_then(|mut f| f.write_all(bytes).and_then(|()| f.sync_all()));
+    let written = std::fs::File::create(&tmp)
+        .and_then(|mut f| f.write_all(bytes).and_then(|()| f.sync_all()));
     if let Err(e) = written {
         // A full disk: give back what the partial file holds; the old file stays as it was.
         let _ = std::fs::remove_file(&tmp);
@@ -43,6 +44,8 @@ pub enum ProfileFileError {
 
 /// Reads a sim profile TOML file (the form `worker profile` prints).
 pub fn load_profile(path: &Path) -> Result<SimProfile, ProfileFileError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ProfileFileError::Read { path: path.to_path_buf(), source })?;
-    toml::from_str(&text).map_err(|e| ProfileFileError::Parse { path: path.to_path_buf(), message: e.to_string() })
+    let text = std::fs::read_to_string(path)
+        .map_err(|source| ProfileFileError::Read { path: path.to_path_buf(), source })?;
+    toml::from_str(&text)
+        .map_err(|e| ProfileFileError::Parse { path: path.to_path_buf(), message: e.to_string() })
 }

@@ -26,23 +26,36 @@ pub struct Fingerprint {
 impl Fingerprint {
     /// The key chunk.
     pub fn to_chunk(&self) -> String {
-        format!("w{}_r{}_p{}_a{}_s{}", self.worker, self.rapier, self.profile, self.arch, self.source)
+        format!(
+            "w{}_r{}_p{}_a{}_s{}",
+            self.worker, self.rapier, self.profile, self.arch, self.source
+        )
     }
 
     /// Reads a key chunk; the error says what is wrong with it.
     pub fn parse_chunk(chunk: &str) -> Result<Fingerprint, String> {
         let fields: Vec<&str> = chunk.split('_').collect();
         let [w, r, p, a, s] = fields[..] else {
-            return Err(format!("the fingerprint {chunk:?} is not w<worker>_r<rapier>_p<profile>_a<arch>_s<source>"));
+            return Err(format!(
+                "the fingerprint {chunk:?} is not w<worker>_r<rapier>_p<profile>_a<arch>_s<source>"
+            ));
         };
         let field = |text: &'static str, prefix: char, value: &str| -> Result<String, String> {
-            value.strip_prefix(prefix).filter(|v| !v.is_empty()).map(str::to_string).ok_or_else(|| format!("the fingerprint {chunk:?} has no {text} ({prefix}...)"))
+            value
+                .strip_prefix(prefix)
+                .filter(|v| !v.is_empty())
+                .map(str::to_string)
+                .ok_or_else(|| format!("the fingerprint {chunk:?} has no {text} ({prefix}...)"))
         };
         let profile = field("profile version", 'p', p)?;
         Ok(Fingerprint {
             worker: field("worker version", 'w', w)?,
             rapier: field("rapier version", 'r', r)?,
-            profile: profile.parse().map_err(|_| format!("the fingerprint {chunk:?}: the profile version {profile:?} is not a number"))?,
+            profile: profile.parse().map_err(|_| {
+                format!(
+                    "the fingerprint {chunk:?}: the profile version {profile:?} is not a number"
+                )
+            })?,
             arch: field("architecture", 'a', a)?,
             source: field("source digest", 's', s)?,
         })
@@ -70,7 +83,13 @@ mod tests {
     use super::*;
 
     fn here() -> Fingerprint {
-        Fingerprint { worker: "0.1.0".into(), rapier: "0.36.1+enhanced-determinism".into(), profile: 2, arch: "x86-64".into(), source: "0123456789abcdef".into() }
+        Fingerprint {
+            worker: "0.1.0".into(),
+            rapier: "0.36.1+enhanced-determinism".into(),
+            profile: 2,
+            arch: "x86-64".into(),
+            source: "0123456789abcdef".into(),
+        }
     }
 
     #[test]
@@ -92,13 +111,29 @@ mod tests {
 
     #[test]
     fn bad_chunks_say_why_and_differences_are_named() {
-        assert!(Fingerprint::parse_chunk("w0.1.0_r0.36.1").unwrap_err().contains("w<worker>_r<rapier>"));
-        assert!(Fingerprint::parse_chunk("w0.1.0_r0.36.1_px_ax_sx").unwrap_err().contains("profile version \"x\""));
-        assert!(Fingerprint::parse_chunk("w0.1.0_q0.36.1_p2_ax_sx").unwrap_err().contains("rapier version"));
+        assert!(
+            Fingerprint::parse_chunk("w0.1.0_r0.36.1").unwrap_err().contains("w<worker>_r<rapier>")
+        );
+        assert!(
+            Fingerprint::parse_chunk("w0.1.0_r0.36.1_px_ax_sx")
+                .unwrap_err()
+                .contains("profile version \"x\"")
+        );
+        assert!(
+            Fingerprint::parse_chunk("w0.1.0_q0.36.1_p2_ax_sx")
+                .unwrap_err()
+                .contains("rapier version")
+        );
         let mut other = here();
         other.rapier = "0.36.0+enhanced-determinism".into();
         other.source = "ffff".into();
-        assert_eq!(here().differences(&other), ["rapier 0.36.0+enhanced-determinism (here 0.36.1+enhanced-determinism)", "source digest ffff (here 0123456789abcdef)"]);
+        assert_eq!(
+            here().differences(&other),
+            [
+                "rapier 0.36.0+enhanced-determinism (here 0.36.1+enhanced-determinism)",
+                "source digest ffff (here 0123456789abcdef)"
+            ]
+        );
         assert!(here().differences(&here()).is_empty());
     }
 }

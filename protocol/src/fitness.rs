@@ -52,7 +52,12 @@ pub fn angle_between(a: f64, b: f64) -> f64 {
 ///   robot's left).
 ///
 /// A path with fewer than two points is treated as no motion.
-pub fn directed_locomotion(path: &[[f64; 2]], heading: f64, target: f64, settings: &FitnessSettings) -> Fitness {
+pub fn directed_locomotion(
+    path: &[[f64; 2]],
+    heading: f64,
+    target: f64,
+    settings: &FitnessSettings,
+) -> Fitness {
     let c0 = path.first().copied().unwrap_or([0.0, 0.0]);
     let c1 = path.last().copied().unwrap_or(c0);
     let beta0 = heading + target;
@@ -63,9 +68,10 @@ pub fn directed_locomotion(path: &[[f64; 2]], heading: f64, target: f64, setting
     let dist_projection = d[0] * u[0] + d[1] * u[1];
     let off = [d[0] - dist_projection * u[0], d[1] - dist_projection * u[1]];
     let penalty = settings.penalty_factor * libm::hypot(off[0], off[1]);
-    let length_tra: f64 = path.windows(2).map(|w| libm::hypot(w[1][0] - w[0][0], w[1][1] - w[0][1])).sum();
-    let fitness =
-        dist_projection.abs() / (length_tra + settings.epsilon) * (dist_projection / (delta + 1.0) - penalty);
+    let length_tra: f64 =
+        path.windows(2).map(|w| libm::hypot(w[1][0] - w[0][0], w[1][1] - w[0][1])).sum();
+    let fitness = dist_projection.abs() / (length_tra + settings.epsilon)
+        * (dist_projection / (delta + 1.0) - penalty);
     Fitness { delta, dist_projection, penalty, length_tra, fitness }
 }
 
@@ -162,7 +168,8 @@ mod tests {
         // Walking towards +x from heading −90° is 90° to the left: target +90 matches.
         let left = directed_locomotion(&[[0.0, 0.0], [1.0, 0.0]], heading, 40f64.to_radians(), &S);
         close(left.delta, 50f64.to_radians());
-        let right = directed_locomotion(&[[0.0, 0.0], [1.0, 0.0]], heading, -40f64.to_radians(), &S);
+        let right =
+            directed_locomotion(&[[0.0, 0.0], [1.0, 0.0]], heading, -40f64.to_radians(), &S);
         close(right.delta, 130f64.to_radians());
     }
 

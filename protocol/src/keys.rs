@@ -21,7 +21,9 @@ pub fn check_chunk(what: &str, name: &str) -> Result<(), String> {
         return Err(format!("the {what} name is empty"));
     }
     match name.chars().find(|c| !(c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'))) {
-        Some(c) => Err(format!("the {what} name {name:?} contains {c:?}: use letters, digits, '-', '_' and '.'")),
+        Some(c) => Err(format!(
+            "the {what} name {name:?} contains {c:?}: use letters, digits, '-', '_' and '.'"
+        )),
         None => Ok(()),
     }
 }
@@ -32,7 +34,13 @@ pub fn workers(cluster: &str) -> String {
 }
 
 /// A worker's liveliness token.
-pub fn worker_token(cluster: &str, zid: &str, version: u16, slots: usize, fingerprint: &Fingerprint) -> String {
+pub fn worker_token(
+    cluster: &str,
+    zid: &str,
+    version: u16,
+    slots: usize,
+    fingerprint: &Fingerprint,
+) -> String {
     format!("dirloco/{cluster}/workers/{zid}/{version}/{slots}/{}", fingerprint.to_chunk())
 }
 
@@ -56,12 +64,19 @@ pub fn parse_worker_token(cluster: &str, key: &str) -> Result<WorkerToken, Strin
         [zid, version, slots, fingerprint] => (zid, version, slots, Some(fingerprint)),
         _ => return Err(format!("{key:?} is not {prefix}<zid>/<version>/<slots>/<fingerprint>")),
     };
-    let version = version.parse().map_err(|_| format!("{key:?}: the version {version:?} is not a number"))?;
+    let version =
+        version.parse().map_err(|_| format!("{key:?}: the version {version:?} is not a number"))?;
     let slots = match slots.parse::<usize>() {
         Ok(n) if (1..=4096).contains(&n) => n,
-        _ => return Err(format!("{key:?}: the slot count {slots:?} is not a number from 1 to 4096")),
+        _ => {
+            return Err(format!(
+                "{key:?}: the slot count {slots:?} is not a number from 1 to 4096"
+            ));
+        }
     };
-    let fingerprint = fingerprint.map(|f| Fingerprint::parse_chunk(f).map_err(|e| format!("{key:?}: {e}"))).transpose()?;
+    let fingerprint = fingerprint
+        .map(|f| Fingerprint::parse_chunk(f).map_err(|e| format!("{key:?}: {e}")))
+        .transpose()?;
     Ok(WorkerToken { zid: zid.to_string(), version, slots, fingerprint })
 }
 
@@ -81,16 +96,46 @@ mod tests {
 
     #[test]
     fn tokens_round_trip_and_bad_ones_say_why() {
-        let fingerprint = Fingerprint { worker: "0.1.0".into(), rapier: "0.36.1".into(), profile: 2, arch: "x86-64".into(), source: "ab".into() };
+        let fingerprint = Fingerprint {
+            worker: "0.1.0".into(),
+            rapier: "0.36.1".into(),
+            profile: 2,
+            arch: "x86-64".into(),
+            source: "ab".into(),
+        };
         let key = worker_token("lab", "a1b2", 3, 4, &fingerprint);
-        assert_eq!(parse_worker_token("lab", &key), Ok(WorkerToken { zid: "a1b2".into(), version: 3, slots: 4, fingerprint: Some(fingerprint) }));
+        assert_eq!(
+            parse_worker_token("lab", &key),
+            Ok(WorkerToken {
+                zid: "a1b2".into(),
+                version: 3,
+                slots: 4,
+                fingerprint: Some(fingerprint)
+            })
+        );
         assert!(parse_worker_token("other", &key).unwrap_err().contains("not under"));
-        assert!(parse_worker_token("lab", "dirloco/lab/workers/a1b2/1").unwrap_err().contains("<zid>/<version>/<slots>"));
+        assert!(
+            parse_worker_token("lab", "dirloco/lab/workers/a1b2/1")
+                .unwrap_err()
+                .contains("<zid>/<version>/<slots>")
+        );
         // An older worker's token still says its version, so that it can be refused by it.
         assert_eq!(parse_worker_token("lab", "dirloco/lab/workers/a1b2/2/4").unwrap().version, 2);
-        assert!(parse_worker_token("lab", "dirloco/lab/workers/a1b2/3/4/junk").unwrap_err().contains("fingerprint"));
-        assert!(parse_worker_token("lab", "dirloco/lab/workers/a1b2/x/4").unwrap_err().contains("version"));
-        assert!(parse_worker_token("lab", "dirloco/lab/workers/a1b2/1/0").unwrap_err().contains("slot count"));
+        assert!(
+            parse_worker_token("lab", "dirloco/lab/workers/a1b2/3/4/junk")
+                .unwrap_err()
+                .contains("fingerprint")
+        );
+        assert!(
+            parse_worker_token("lab", "dirloco/lab/workers/a1b2/x/4")
+                .unwrap_err()
+                .contains("version")
+        );
+        assert!(
+            parse_worker_token("lab", "dirloco/lab/workers/a1b2/1/0")
+                .unwrap_err()
+                .contains("slot count")
+        );
     }
 
     #[test]

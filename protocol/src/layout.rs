@@ -145,7 +145,9 @@ impl std::str::FromStr for CouplingRule {
     type Err = String;
 
     fn from_str(s: &str) -> Result<Self, String> {
-        CouplingRule::ALL.into_iter().find(|r| r.name() == s).ok_or_else(|| format!("{s:?} is not a coupling rule (common-module or grid-distance-2)"))
+        CouplingRule::ALL.into_iter().find(|r| r.name() == s).ok_or_else(|| {
+            format!("{s:?} is not a coupling rule (common-module or grid-distance-2)")
+        })
     }
 }
 
@@ -199,18 +201,27 @@ impl Layout {
                     if out[2].abs() > 0.5 {
                         return Err(err(BodyErrorKind::NotPlanar));
                     }
-                    let grid = [parent.grid[0] + out[0].round() as i32, parent.grid[1] + out[1].round() as i32];
+                    let grid = [
+                        parent.grid[0] + out[0].round() as i32,
+                        parent.grid[1] + out[1].round() as i32,
+                    ];
                     (rotation, origin, grid)
                 }
             };
             if let Some(other) = cells.insert(grid, i) {
-                return Err(err(BodyErrorKind::Overlap { cell: grid, other: body.modules[other].id.clone() }));
+                return Err(err(BodyErrorKind::Overlap {
+                    cell: grid,
+                    other: body.modules[other].id.clone(),
+                }));
             }
             let along = |d: f64| add(origin, mul_mv(&rotation, [d, 0.0, 0.0]));
             let (position, joint) = match m.kind {
                 ModuleKind::ActiveHinge => (
                     along(geometry.hinge_length / 2.0),
-                    Some(Joint { anchor: along(geometry.hinge_joint), axis: mul_mv(&rotation, [0.0, 1.0, 0.0]) }),
+                    Some(Joint {
+                        anchor: along(geometry.hinge_joint),
+                        axis: mul_mv(&rotation, [0.0, 1.0, 0.0]),
+                    }),
                 ),
                 _ => (origin, None),
             };

@@ -28,10 +28,10 @@ pub mod fnv;
 pub mod keys;
 pub mod layout;
 pub mod profile;
-pub mod settings;
-pub mod stats;
 pub mod revolve;
 pub mod robot_file;
+pub mod settings;
+pub mod stats;
 pub mod wire;
 
 pub use body::{Body, BodyError, BodyErrorKind, Module, ModuleKind};

@@ -4,8 +4,8 @@
 //! measured choice of rapier settings (BENCHMARKS.md, "Physics settings"). A profile travels
 //! with every evaluation request and is written into every run folder.
 
-use crate::fitness::FitnessSettings;
 use crate::body::{Body, BodyError};
+use crate::fitness::FitnessSettings;
 use crate::layout::{CouplingRule, Geometry, Layout};
 use serde::{Deserialize, Serialize};
 
@@ -227,14 +227,32 @@ impl SimProfile {
         match (self.version, self.cpg.couplings) {
             (PROFILE_VERSION, Some(_)) | (1, None) => {}
             (PROFILE_VERSION, None) => {
-                return fail(format!("cpg.couplings is missing: version {PROFILE_VERSION} names the coupling rule (\"common-module\" or \"grid-distance-2\")"));
+                return fail(format!(
+                    "cpg.couplings is missing: version {PROFILE_VERSION} names the coupling rule (\"common-module\" or \"grid-distance-2\")"
+                ));
             }
-            (1, Some(_)) => return fail(format!("cpg.couplings is a setting of version {PROFILE_VERSION}, not of version 1 (which couples by grid distance)")),
-            (v, _) => return fail(format!("version {v} is not a supported version (1 or {PROFILE_VERSION})")),
+            (1, Some(_)) => {
+                return fail(format!(
+                    "cpg.couplings is a setting of version {PROFILE_VERSION}, not of version 1 (which couples by grid distance)"
+                ));
+            }
+            (v, _) => {
+                return fail(format!(
+                    "version {v} is not a supported version (1 or {PROFILE_VERSION})"
+                ));
+            }
         }
         let p = &self.physics;
-        if p.step_hz == 0 || p.substeps == 0 || p.substeps > 64 || p.solver_iterations == 0 || p.solver_iterations > 64 {
-            return fail(format!("physics.step_hz ({}), physics.substeps ({}) and physics.solver_iterations ({}) must be positive, the last two at most 64", p.step_hz, p.substeps, p.solver_iterations));
+        if p.step_hz == 0
+            || p.substeps == 0
+            || p.substeps > 64
+            || p.solver_iterations == 0
+            || p.solver_iterations > 64
+        {
+            return fail(format!(
+                "physics.step_hz ({}), physics.substeps ({}) and physics.solver_iterations ({}) must be positive, the last two at most 64",
+                p.step_hz, p.substeps, p.solver_iterations
+            ));
         }
         if self.cpg.controller_hz == 0 || p.step_hz % self.cpg.controller_hz != 0 {
             return fail(format!(
@@ -281,10 +299,15 @@ impl SimProfile {
             }
         }
         if self.servo.range_deg >= 180.0 || self.timing.path_interval_fraction > 1.0 {
-            return fail("servo.range_deg must be below 180 and timing.path_interval_fraction at most 1".into());
+            return fail(
+                "servo.range_deg must be below 180 and timing.path_interval_fraction at most 1"
+                    .into(),
+            );
         }
         if self.timing.duration_seconds > 24.0 * 3600.0 || self.timing.settle_seconds > 3600.0 {
-            return fail("timing.duration_seconds is limited to a day and settle_seconds to an hour".into());
+            return fail(
+                "timing.duration_seconds is limited to a day and settle_seconds to an hour".into(),
+            );
         }
         if !(self.cpg.initial_x.is_finite() && self.cpg.initial_y.is_finite()) {
             return fail("cpg.initial_x and cpg.initial_y must be finite".into());
@@ -292,8 +315,16 @@ impl SimProfile {
         let g = &self.geometry;
         let dims = [g.core_size, g.brick_size, g.hinge_frame_size, g.hinge_servo_size].concat();
         let lengths = [
-            g.core_mass, g.core_slot_offset, g.brick_mass, g.brick_slot_offset, g.hinge_frame_mass,
-            g.hinge_frame_center, g.hinge_servo_mass, g.hinge_servo_center, g.hinge_joint, g.hinge_length,
+            g.core_mass,
+            g.core_slot_offset,
+            g.brick_mass,
+            g.brick_slot_offset,
+            g.hinge_frame_mass,
+            g.hinge_frame_center,
+            g.hinge_servo_mass,
+            g.hinge_servo_center,
+            g.hinge_joint,
+            g.hinge_length,
         ];
         if dims.iter().chain(&lengths).any(|v| !(v.is_finite() && *v > 0.0)) {
             return fail("every geometry size, mass and offset must be a positive number".into());

@@ -13,7 +13,8 @@ const MODULE_KEYS: &[&str] = &["id", "type", "orientation", "slot", "children", 
 /// (usually the file stem) are used in errors and as [`Body::name`].
 pub fn parse(text: &str, source_name: &str, robot_name: &str) -> Result<Body, BodyError> {
     let whole = |kind| BodyError::whole(source_name, kind);
-    let docs = MarkedYaml::load_from_str(text).map_err(|e| whole(BodyErrorKind::Yaml(e.to_string())))?;
+    let docs =
+        MarkedYaml::load_from_str(text).map_err(|e| whole(BodyErrorKind::Yaml(e.to_string())))?;
     let doc = docs.first().ok_or_else(|| whole(BodyErrorKind::MissingField("body".into())))?;
     let root = mapping_get(doc, "body").ok_or_else(|| BodyError {
         line: Some(doc.span.start.line()),
@@ -39,7 +40,13 @@ struct Parser<'a> {
 
 impl Parser<'_> {
     /// Appends `node` and then its subtree, depth-first with children sorted by slot.
-    fn module(&mut self, node: &MarkedYaml, parent: Option<usize>, parent_slot: u8, parent_path: &str) -> Result<(), BodyError> {
+    fn module(
+        &mut self,
+        node: &MarkedYaml,
+        parent: Option<usize>,
+        parent_slot: u8,
+        parent_path: &str,
+    ) -> Result<(), BodyError> {
         let line = node.span.start.line();
         let id_for_error = mapping_get(node, "id").and_then(scalar_text);
         let path = match (&id_for_error, parent) {
@@ -71,14 +78,27 @@ impl Parser<'_> {
                 ));
             }
         }
-        let id = id_for_error.clone().ok_or_else(|| err(BodyErrorKind::MissingField("id".into()), line))?;
-        let type_node = mapping_get(node, "type").ok_or_else(|| err(BodyErrorKind::MissingField("type".into()), line))?;
+        let id = id_for_error
+            .clone()
+            .ok_or_else(|| err(BodyErrorKind::MissingField("id".into()), line))?;
+        let type_node = mapping_get(node, "type")
+            .ok_or_else(|| err(BodyErrorKind::MissingField("type".into()), line))?;
         let kind = match scalar_text(type_node).as_deref() {
             Some("Core" | "CoreComponent") => ModuleKind::Core,
             Some("FixedBrick") => ModuleKind::FixedBrick,
             Some("ActiveHinge") => ModuleKind::ActiveHinge,
-            Some(other) => return Err(err(BodyErrorKind::UnknownType(other.into()), type_node.span.start.line())),
-            None => return Err(err(bad("type", "a module type name", type_node), type_node.span.start.line())),
+            Some(other) => {
+                return Err(err(
+                    BodyErrorKind::UnknownType(other.into()),
+                    type_node.span.start.line(),
+                ));
+            }
+            None => {
+                return Err(err(
+                    bad("type", "a module type name", type_node),
+                    type_node.span.start.line(),
+                ));
+            }
         };
         let orientation_deg = match mapping_get(node, "orientation") {
             None => 0,
@@ -104,7 +124,10 @@ impl Parser<'_> {
             }
             Some(_) => {
                 let c = mapping_get(node, "children").expect("matched above");
-                return Err(err(bad("children", "a mapping from slot to module", c), c.span.start.line()));
+                return Err(err(
+                    bad("children", "a mapping from slot to module", c),
+                    c.span.start.line(),
+                ));
             }
         }
         children.sort_by_key(|&(s, _)| s);
@@ -143,7 +166,11 @@ fn describe(node: &MarkedYaml) -> String {
 }
 
 fn bad(field: &str, expected: &str, node: &MarkedYaml) -> BodyErrorKind {
-    BodyErrorKind::BadField { field: field.into(), expected: expected.into(), found: describe(node) }
+    BodyErrorKind::BadField {
+        field: field.into(),
+        expected: expected.into(),
+        found: describe(node),
+    }
 }
 
 fn number(node: &MarkedYaml) -> Option<f64> {
@@ -157,7 +184,8 @@ fn number(node: &MarkedYaml) -> Option<f64> {
 
 /// Degrees, a whole multiple of 90, normalised into [0, 360).
 fn orientation(node: &MarkedYaml) -> Result<u16, BodyErrorKind> {
-    let bad_orientation = || BodyErrorKind::BadOrientation(scalar_text(node).unwrap_or_else(|| describe(node)));
+    let bad_orientation =
+        || BodyErrorKind::BadOrientation(scalar_text(node).unwrap_or_else(|| describe(node)));
     let deg = number(node).filter(|d| d.is_finite()).ok_or_else(bad_orientation)?;
     if deg % 90.0 != 0.0 {
         return Err(bad_orientation());

@@ -46,10 +46,17 @@ pub fn load(robot: &str) -> Result<Body, BodyError> {
     }
     let path = Path::new(robot);
     if !path.exists() {
-        return Err(BodyError::whole(robot, BodyErrorKind::UnknownRobot(robot.into(), builtin_names().join(", "))));
+        return Err(BodyError::whole(
+            robot,
+            BodyErrorKind::UnknownRobot(robot.into(), builtin_names().join(", ")),
+        ));
     }
-    let text = std::fs::read_to_string(path).map_err(|e| BodyError::whole(robot, BodyErrorKind::Io(e.to_string())))?;
-    let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| robot.to_string());
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| BodyError::whole(robot, BodyErrorKind::Io(e.to_string())))?;
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| robot.to_string());
     if path.extension().is_some_and(|e| e == "json") {
         let mut body = parse(&text, robot)?;
         if body.name.is_empty() {
@@ -99,7 +106,11 @@ pub fn parse(text: &str, source_name: &str) -> Result<Body, BodyError> {
     if file.format != FORMAT {
         return Err(BodyError::whole(
             source_name,
-            BodyErrorKind::BadField { field: "format".into(), expected: format!("`{FORMAT}`"), found: format!("`{}`", file.format) },
+            BodyErrorKind::BadField {
+                field: "format".into(),
+                expected: format!("`{FORMAT}`"),
+                found: format!("`{}`", file.format),
+            },
         ));
     }
     let mut modules = Vec::new();
@@ -114,7 +125,14 @@ pub fn parse(text: &str, source_name: &str) -> Result<Body, BodyError> {
 
 fn flatten(node: TreeModule, parent: Option<usize>, parent_slot: u8, out: &mut Vec<Module>) {
     let index = out.len();
-    out.push(Module { id: node.id, kind: node.kind, parent, parent_slot, slot: node.slot, orientation_deg: node.orientation });
+    out.push(Module {
+        id: node.id,
+        kind: node.kind,
+        parent,
+        parent_slot,
+        slot: node.slot,
+        orientation_deg: node.orientation,
+    });
     for (slot, child) in node.children {
         flatten(child, Some(index), slot, out);
     }
@@ -128,7 +146,13 @@ pub fn to_json(body: &Body) -> String {
             .filter(|&c| body.modules[c].parent == Some(i))
             .map(|c| (body.modules[c].parent_slot, tree(body, c)))
             .collect();
-        TreeModule { id: m.id.clone(), kind: m.kind, slot: m.slot, orientation: m.orientation_deg, children }
+        TreeModule {
+            id: m.id.clone(),
+            kind: m.kind,
+            slot: m.slot,
+            orientation: m.orientation_deg,
+            children,
+        }
     }
     let file = RobotFile { format: FORMAT.into(), name: body.name.clone(), body: tree(body, 0) };
     serde_json::to_string_pretty(&file).expect("a body always serialises") + "\n"

@@ -40,7 +40,11 @@ pub struct JobId {
 
 impl std::fmt::Display for JobId {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{}/{} g{} i{} attempt {}", self.experiment, self.run, self.generation, self.individual, self.attempt)
+        write!(
+            f,
+            "{}/{} g{} i{} attempt {}",
+            self.experiment, self.run, self.generation, self.individual, self.attempt
+        )
     }
 }
 
@@ -109,7 +113,8 @@ pub fn kind(bytes: &[u8]) -> Result<MessageKind, WireError> {
 
 /// The kind of a message and the bytes after its header, once the version is checked.
 fn header(bytes: &[u8]) -> Result<(MessageKind, &[u8]), WireError> {
-    let malformed = |e: postcard::Error| WireError::Malformed { len: bytes.len(), reason: e.to_string() };
+    let malformed =
+        |e: postcard::Error| WireError::Malformed { len: bytes.len(), reason: e.to_string() };
     let (version, rest) = postcard::take_from_bytes::<u16>(bytes).map_err(malformed)?;
     if version != PROTOCOL_VERSION {
         return Err(WireError::Version { found: version, expected: PROTOCOL_VERSION });
@@ -119,19 +124,24 @@ fn header(bytes: &[u8]) -> Result<(MessageKind, &[u8]), WireError> {
 
 /// Encodes a message with its header.
 pub fn encode<M: Message>(message: &M) -> Result<Vec<u8>, WireError> {
-    postcard::to_stdvec(&(PROTOCOL_VERSION, M::KIND, message)).map_err(|e| WireError::Encode(e.to_string()))
+    postcard::to_stdvec(&(PROTOCOL_VERSION, M::KIND, message))
+        .map_err(|e| WireError::Encode(e.to_string()))
 }
 
 /// Decodes a message, checking the version and the kind first.
 pub fn decode<M: Message>(bytes: &[u8]) -> Result<M, WireError> {
-    let malformed = |e: postcard::Error| WireError::Malformed { len: bytes.len(), reason: e.to_string() };
+    let malformed =
+        |e: postcard::Error| WireError::Malformed { len: bytes.len(), reason: e.to_string() };
     let (kind, rest) = header(bytes)?;
     if kind != M::KIND {
         return Err(WireError::Kind { found: kind, expected: M::KIND });
     }
     let (message, rest) = postcard::take_from_bytes::<M>(rest).map_err(malformed)?;
     if !rest.is_empty() {
-        return Err(WireError::Malformed { len: bytes.len(), reason: format!("{} bytes left after the message", rest.len()) });
+        return Err(WireError::Malformed {
+            len: bytes.len(),
+            reason: format!("{} bytes left after the message", rest.len()),
+        });
     }
     Ok(message)
 }
@@ -147,17 +157,32 @@ mod tests {
     fn job() -> Job {
         let body = robot_file::load("spider9").unwrap();
         let request = EvaluationRequest {
-            controller: crate::controller::CpgParams { oscillators: Vec::new(), couplings: Vec::new() },
+            controller: crate::controller::CpgParams {
+                oscillators: Vec::new(),
+                couplings: Vec::new(),
+            },
             body,
             target_deg: -20.0,
             profile: SimProfile::default(),
         };
-        let id = JobId { experiment: "e".into(), run: "spider9_t-20_s1".into(), generation: 3, individual: 7, attempt: 1 };
+        let id = JobId {
+            experiment: "e".into(),
+            run: "spider9_t-20_s1".into(),
+            generation: 3,
+            individual: 7,
+            attempt: 1,
+        };
         Job { id, request }
     }
 
     fn result() -> JobResult {
-        let f = Fitness { fitness: 0.5, delta: 0.1, dist_projection: 1.0, penalty: 0.2, length_tra: 1.5 };
+        let f = Fitness {
+            fitness: 0.5,
+            delta: 0.1,
+            dist_projection: 1.0,
+            penalty: 0.2,
+            length_tra: 1.5,
+        };
         JobResult {
             id: job().id,
             result: EvaluationResult {
@@ -193,7 +218,10 @@ mod tests {
     fn another_version_is_refused_by_name() {
         let mut bytes = encode(&job()).unwrap();
         bytes[0] = 9; // the version is the first (varint) byte
-        assert_eq!(decode::<Job>(&bytes), Err(WireError::Version { found: 9, expected: PROTOCOL_VERSION }));
+        assert_eq!(
+            decode::<Job>(&bytes),
+            Err(WireError::Version { found: 9, expected: PROTOCOL_VERSION })
+        );
     }
 
     #[test]

@@ -70,7 +70,10 @@ body:
 #[test]
 fn branches_that_meet_on_the_grid_are_coupled_by_the_grid_rule_only() {
     let body = revolve::parse(MEET, "meet.yaml", "meet").unwrap();
-    assert_eq!((grid(&body, "HA"), grid(&body, "HB"), grid(&body, "B2")), ([1, 1], [-1, 1], [0, 1]));
+    assert_eq!(
+        (grid(&body, "HA"), grid(&body, "HB"), grid(&body, "B2")),
+        ([1, 1], [-1, 1], [0, 1])
+    );
     assert_eq!(couplings(&body, CouplingRule::CommonModule), pairs(&[]));
     assert_eq!(couplings(&body, CouplingRule::GridDistance2), pairs(&[["HB", "HA"]]));
 }
@@ -110,7 +113,8 @@ fn sibling_hinges_and_tail_and_side_slots_are_coupled_through_their_common_modul
     let body = revolve::parse(SIBLINGS, "siblings.yaml", "siblings").unwrap();
     // H0 hangs below the core; B below H0, turned by its side slot, so that its slot 1 faces
     // left (H1) and its slot 3 down (H2, then H3).
-    let cells: Vec<[i32; 2]> = ["H0", "B", "H1", "H2", "H3"].iter().map(|id| grid(&body, id)).collect();
+    let cells: Vec<[i32; 2]> =
+        ["H0", "B", "H1", "H2", "H3"].iter().map(|id| grid(&body, id)).collect();
     assert_eq!(cells, [[0, -1], [0, -2], [-1, -2], [0, -3], [0, -4]]);
     // B's neighbours are H0 (its parent), H1 and H2 (its children): every pair of them. H3
     // shares its only neighbour, H2, with no other hinge; H2 and H3 are neighbours, not
@@ -126,12 +130,18 @@ fn the_common_module_rule_never_couples_what_the_grid_rule_leaves_apart() {
     for name in robot_file::builtin_names() {
         let body = robot_file::builtin(name).unwrap();
         let grid_pairs = couplings(&body, CouplingRule::GridDistance2);
-        assert!(couplings(&body, CouplingRule::CommonModule).iter().all(|p| grid_pairs.contains(p)), "{name}");
+        assert!(
+            couplings(&body, CouplingRule::CommonModule).iter().all(|p| grid_pairs.contains(p)),
+            "{name}"
+        );
     }
     for (text, name) in [(MEET, "meet"), (SIBLINGS, "siblings")] {
         let body = revolve::parse(text, "t.yaml", name).unwrap();
         let grid_pairs = couplings(&body, CouplingRule::GridDistance2);
-        assert!(couplings(&body, CouplingRule::CommonModule).iter().all(|p| grid_pairs.contains(p)), "{name}");
+        assert!(
+            couplings(&body, CouplingRule::CommonModule).iter().all(|p| grid_pairs.contains(p)),
+            "{name}"
+        );
     }
 }
 

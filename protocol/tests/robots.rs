@@ -24,13 +24,15 @@ fn every_revolve_file_equals_the_builtin_body_of_its_name() {
         }
         let name = path.file_stem().unwrap().to_string_lossy().into_owned();
         let from_file = robot_file::load(path.to_str().unwrap()).unwrap();
-        let builtin = robot_file::builtin(&name).unwrap_or_else(|| panic!("no built-in robot `{name}`"));
+        let builtin =
+            robot_file::builtin(&name).unwrap_or_else(|| panic!("no built-in robot `{name}`"));
         // Same tree, types, slots and orientations, module by module.
         assert_eq!(from_file, builtin, "{name}");
         seen.push(name);
     }
     seen.sort();
-    let mut expected: Vec<String> = robot_file::builtin_names().iter().map(|s| s.to_string()).collect();
+    let mut expected: Vec<String> =
+        robot_file::builtin_names().iter().map(|s| s.to_string()).collect();
     expected.sort();
     assert_eq!(seen, expected, "one Revolve file per built-in robot");
 }
@@ -60,7 +62,9 @@ fn hinge_and_coupling_counts_match_the_model() {
     for (name, n) in hinges {
         assert_eq!(robot_file::builtin(name).unwrap().hinges().len(), n, "{name}");
     }
-    for (name, n) in [("spider9", 10), ("gecko7", 7), ("babyA", 8), ("gecko12", 12), ("gecko17", 17)] {
+    for (name, n) in
+        [("spider9", 10), ("gecko7", 7), ("babyA", 8), ("gecko12", 12), ("gecko17", 17)]
+    {
         let body = robot_file::builtin(name).unwrap();
         let l = layout(&body);
         assert_eq!(l.couplings.len(), n, "{name}");
@@ -122,7 +126,8 @@ fn rotations_are_proper_and_orientation_accumulates() {
         let body = robot_file::builtin(name).unwrap();
         for m in layout(&body).modules {
             let r = m.rotation;
-            let det = r[0][0] * (r[1][1] * r[2][2] - r[1][2] * r[2][1]) - r[0][1] * (r[1][0] * r[2][2] - r[1][2] * r[2][0])
+            let det = r[0][0] * (r[1][1] * r[2][2] - r[1][2] * r[2][1])
+                - r[0][1] * (r[1][0] * r[2][2] - r[1][2] * r[2][0])
                 + r[0][2] * (r[1][0] * r[2][1] - r[1][1] * r[2][0]);
             assert_eq!(det, 1.0, "{name}");
         }
@@ -130,7 +135,10 @@ fn rotations_are_proper_and_orientation_accumulates() {
     // hinge 90 → brick −90: the brick is upright again (its z is world z).
     let body = robot_file::builtin("spider9").unwrap();
     let l = layout(&body);
-    assert_eq!([l.modules[2].rotation[0][2], l.modules[2].rotation[1][2], l.modules[2].rotation[2][2]], [0.0, 0.0, 1.0]);
+    assert_eq!(
+        [l.modules[2].rotation[0][2], l.modules[2].rotation[1][2], l.modules[2].rotation[2][2]],
+        [0.0, 0.0, 1.0]
+    );
 }
 
 fn parse_err(yaml: &str) -> protocol::BodyError {
@@ -161,15 +169,21 @@ fn malformed_files_name_the_file_the_module_and_the_problem() {
     let e = parse_err(&format!("{HEAD}    0:\n      id: Core\n      type: FixedBrick\n"));
     assert!(matches!(e.kind, BodyErrorKind::DuplicateId(_)), "{e}");
 
-    let e = parse_err(&format!("{HEAD}    0:\n      id: H\n      type: ActiveHinge\n      orientation: 45\n"));
+    let e = parse_err(&format!(
+        "{HEAD}    0:\n      id: H\n      type: ActiveHinge\n      orientation: 45\n"
+    ));
     assert!(matches!(e.kind, BodyErrorKind::BadOrientation(ref o) if o == "45"), "{e}");
-    let e = parse_err(&format!("{HEAD}    0:\n      id: H\n      type: ActiveHinge\n      orientation: left\n"));
+    let e = parse_err(&format!(
+        "{HEAD}    0:\n      id: H\n      type: ActiveHinge\n      orientation: left\n"
+    ));
     assert!(matches!(e.kind, BodyErrorKind::BadOrientation(_)), "{e}");
 
     // Not a tree: children must be a mapping from slot to module.
     let e = parse_err(&format!("{HEAD}    - id: H\n      type: ActiveHinge\n"));
     assert!(e.to_string().contains("mapping"), "{e}");
-    let e = parse_err(&format!("{HEAD}    0:\n      id: A\n      type: FixedBrick\n    0:\n      id: B\n      type: FixedBrick\n"));
+    let e = parse_err(&format!(
+        "{HEAD}    0:\n      id: A\n      type: FixedBrick\n    0:\n      id: B\n      type: FixedBrick\n"
+    ));
     assert!(matches!(e.kind, BodyErrorKind::Yaml(_)), "a slot listed twice: {e}");
 
     let e = parse_err("body:\n  id: Core\n  type: Core\n  orientaton: 90\n");
@@ -222,7 +236,10 @@ fn a_robot_argument_is_a_name_or_a_file() {
     std::fs::create_dir_all(&dir).unwrap();
     let file = dir.join("mine.json");
     std::fs::write(&file, robot_file::to_json(&robot_file::builtin("spider13").unwrap())).unwrap();
-    assert_eq!(robot_file::load(file.to_str().unwrap()).unwrap(), robot_file::builtin("spider13").unwrap());
+    assert_eq!(
+        robot_file::load(file.to_str().unwrap()).unwrap(),
+        robot_file::builtin("spider13").unwrap()
+    );
     std::fs::write(&file, "{\"format\": \"dirloco-body/1\", \"name\": \"x\", \"body\": {\"id\": \"Core\", \"type\": \"Wheel\"}}").unwrap();
     let e = robot_file::load(file.to_str().unwrap()).unwrap_err();
     assert!(e.to_string().contains("Wheel"), "{e}");

@@ -22,7 +22,8 @@ pub struct Body {
 impl Body {
     /// `body` laid out by the default profile; `source` names it in errors.
     pub(crate) fn new(body: protocol::Body) -> PyResult<Body> {
-        let layout = Layout::for_profile(&body, &protocol::SimProfile::default()).map_err(errors::body)?;
+        let layout =
+            Layout::for_profile(&body, &protocol::SimProfile::default()).map_err(errors::body)?;
         Ok(Body { body, layout })
     }
 
@@ -55,7 +56,9 @@ impl BodyLimits {
     #[new]
     #[pyo3(signature = (max_modules = 33, max_hinges = 16))]
     fn new(max_modules: usize, max_hinges: usize) -> PyResult<BodyLimits> {
-        learn::body::BodyLimits { max_modules, max_hinges }.validate().map_err(pyo3::exceptions::PyValueError::new_err)?;
+        learn::body::BodyLimits { max_modules, max_hinges }
+            .validate()
+            .map_err(pyo3::exceptions::PyValueError::new_err)?;
         Ok(BodyLimits { max_modules, max_hinges })
     }
 
@@ -67,14 +70,23 @@ impl BodyLimits {
 /// The body operators of `coordinator evolve` (its defaults) within `limits`, checked.
 fn operators(limits: Option<BodyLimits>) -> PyResult<BodyOperators> {
     let limits = limits.unwrap_or(BodyLimits { max_modules: 33, max_hinges: 16 });
-    let operators = BodyOperators { limits: learn::body::BodyLimits { max_modules: limits.max_modules, max_hinges: limits.max_hinges }, ..Default::default() };
-    operators.validate().map_err(|e| errors::BodyError::new_err(format!("the body limits: {e}")))?;
+    let operators = BodyOperators {
+        limits: learn::body::BodyLimits {
+            max_modules: limits.max_modules,
+            max_hinges: limits.max_hinges,
+        },
+        ..Default::default()
+    };
+    operators
+        .validate()
+        .map_err(|e| errors::BodyError::new_err(format!("the body limits: {e}")))?;
     Ok(operators)
 }
 
 /// The body `tree` grows into, named `name`, checked against the operators' limits.
 fn grown(tree: &Node, name: &str, operators: &BodyOperators) -> PyResult<Body> {
-    tree.check(&operators.limits, &Geometry::default()).map_err(|e| errors::BodyError::new_err(format!("{name}: {e}")))?;
+    tree.check(&operators.limits, &Geometry::default())
+        .map_err(|e| errors::BodyError::new_err(format!("{name}: {e}")))?;
     Body::new(tree.to_body(name))
 }
 
@@ -123,7 +135,11 @@ impl Body {
     /// of one common module (docs/couplings.md).
     #[getter]
     fn couplings(&self) -> Vec<(String, String)> {
-        self.layout.couplings.iter().map(|&(a, b)| (self.id(a).to_string(), self.id(b).to_string())).collect()
+        self.layout
+            .couplings
+            .iter()
+            .map(|&(a, b)| (self.id(a).to_string(), self.id(b).to_string()))
+            .collect()
     }
 
     /// Miras et al.'s descriptors, as `coordinator evolve` writes them in bodies.csv:
@@ -164,7 +180,9 @@ impl Body {
 
     /// Writes `to_json()` to `path` (atomically: a temporary file, then a rename).
     fn save(&self, path: std::path::PathBuf) -> PyResult<()> {
-        protocol::files::write_atomic(&path, &self.to_json()).map_err(|e| pyo3::exceptions::PyOSError::new_err(format!("writing {}: {e}", path.display())))
+        protocol::files::write_atomic(&path, &self.to_json()).map_err(|e| {
+            pyo3::exceptions::PyOSError::new_err(format!("writing {}: {e}", path.display()))
+        })
     }
 
     /// A mutant of this body, as `coordinator evolve` makes one: one of its four mutations
@@ -175,12 +193,19 @@ impl Body {
     fn mutate(&self, seed: u64, limits: Option<BodyLimits>) -> PyResult<Body> {
         let operators = operators(limits)?;
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let (tree, _) = operators.mutate(&self.tree(), &Geometry::default(), &mut rng).map_err(|e| errors::BodyError::new_err(format!("mutating {}: {e}", self.body.name)))?;
+        let (tree, _) = operators
+            .mutate(&self.tree(), &Geometry::default(), &mut rng)
+            .map_err(|e| errors::BodyError::new_err(format!("mutating {}: {e}", self.body.name)))?;
         grown(&tree, &format!("{}_m{seed}", self.body.name), &operators)
     }
 
     fn __repr__(&self) -> String {
-        format!("<dirloco.Body {} ({} modules, {} hinges)>", self.body.name, self.body.modules.len(), self.body.hinges().len())
+        format!(
+            "<dirloco.Body {} ({} modules, {} hinges)>",
+            self.body.name,
+            self.body.modules.len(),
+            self.body.hinges().len()
+        )
     }
 
     fn __len__(&self) -> usize {
@@ -194,7 +219,10 @@ impl Body {
 pub fn robot(name: &str) -> PyResult<Body> {
     match protocol::robot_file::builtin(name) {
         Some(body) => Body::new(body),
-        None => Err(errors::BodyError::new_err(format!("no built-in robot `{name}` (built-in robots: {})", protocol::robot_file::builtin_names().join(", ")))),
+        None => Err(errors::BodyError::new_err(format!(
+            "no built-in robot `{name}` (built-in robots: {})",
+            protocol::robot_file::builtin_names().join(", ")
+        ))),
     }
 }
 
@@ -231,7 +259,9 @@ pub fn body_from_json(text: &str, name: &str) -> PyResult<Body> {
 pub fn random_body(seed: u64, limits: Option<BodyLimits>) -> PyResult<Body> {
     let operators = operators(limits)?;
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let tree = operators.random(&Geometry::default(), &mut rng).map_err(|e| errors::BodyError::new_err(format!("a random body from seed {seed}: {e}")))?;
+    let tree = operators
+        .random(&Geometry::default(), &mut rng)
+        .map_err(|e| errors::BodyError::new_err(format!("a random body from seed {seed}: {e}")))?;
     grown(&tree, &format!("random_s{seed}"), &operators)
 }
 
@@ -240,11 +270,21 @@ pub fn random_body(seed: u64, limits: Option<BodyLimits>) -> PyResult<Body> {
 /// `limits`.
 #[pyfunction]
 #[pyo3(signature = (first, second, seed, limits = None))]
-pub fn crossover(first: &Body, second: &Body, seed: u64, limits: Option<BodyLimits>) -> PyResult<Body> {
+pub fn crossover(
+    first: &Body,
+    second: &Body,
+    seed: u64,
+    limits: Option<BodyLimits>,
+) -> PyResult<Body> {
     let operators = operators(limits)?;
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let tree = operators
         .crossover(&first.tree(), &second.tree(), &Geometry::default(), &mut rng)
-        .map_err(|e| errors::BodyError::new_err(format!("crossing {} with {}: {e}", first.body.name, second.body.name)))?;
+        .map_err(|e| {
+        errors::BodyError::new_err(format!(
+            "crossing {} with {}: {e}",
+            first.body.name, second.body.name
+        ))
+    })?;
     grown(&tree, &format!("{}_x_{}_s{seed}", first.body.name, second.body.name), &operators)
 }

@@ -62,7 +62,10 @@ impl Inner {
 
     /// Starts `requests` on a thread of their own: the receiver gets the results, the
     /// `Cancel` calls them off.
-    fn start(self: &Arc<Self>, requests: Vec<EvaluationRequest>) -> PyResult<(mpsc::Receiver<anyhow::Result<Vec<EvaluationResult>>>, Cancel)> {
+    fn start(
+        self: &Arc<Self>,
+        requests: Vec<EvaluationRequest>,
+    ) -> PyResult<(mpsc::Receiver<anyhow::Result<Vec<EvaluationResult>>>, Cancel)> {
         let (mut evaluator, batch) = self.evaluator()?;
         let cancel = evaluator.canceller();
         let number = self.started.fetch_add(1, Ordering::SeqCst);
@@ -77,7 +80,9 @@ impl Inner {
                 inner.free.lock().expect("the evaluators").push((evaluator, batch + 1));
                 let _ = tx.send(result);
             })
-            .map_err(|e| errors::EvaluationError::new_err(format!("starting the batch's thread: {e}")))?;
+            .map_err(|e| {
+                errors::EvaluationError::new_err(format!("starting the batch's thread: {e}"))
+            })?;
         Ok((rx, cancel))
     }
 }
@@ -100,15 +105,23 @@ fn closed() -> PyErr {
 
 /// The requests of a batch of (body, controller, target_deg) triples, each checked; an error
 /// names the triple.
-fn requests(batch: &Bound<'_, PyAny>, duration: Option<f64>, profile: Option<std::path::PathBuf>) -> PyResult<(Vec<EvaluationRequest>, Vec<f64>)> {
+fn requests(
+    batch: &Bound<'_, PyAny>,
+    duration: Option<f64>,
+    profile: Option<std::path::PathBuf>,
+) -> PyResult<(Vec<EvaluationRequest>, Vec<f64>)> {
     let profile = evaluation::profile(duration, profile)?;
     let mut requests = Vec::new();
     let mut targets = Vec::new();
     for (i, item) in batch.try_iter()?.enumerate() {
         let item = item?;
-        let (body, controller, target): (PyRef<'_, Body>, PyRef<'_, Controller>, f64) = item
-            .extract()
-            .map_err(|_| pyo3::exceptions::PyTypeError::new_err(format!("batch[{i}] is {}: expected a (Body, Controller, target_deg) triple", item.repr().map_or("?".into(), |r| r.to_string()))))?;
+        let (body, controller, target): (PyRef<'_, Body>, PyRef<'_, Controller>, f64) =
+            item.extract().map_err(|_| {
+                pyo3::exceptions::PyTypeError::new_err(format!(
+                    "batch[{i}] is {}: expected a (Body, Controller, target_deg) triple",
+                    item.repr().map_or("?".into(), |r| r.to_string())
+                ))
+            })?;
         let request = evaluation::request(&body, &controller, target, &profile).map_err(|e| {
             let py = item.py();
             PyErr::from_type(e.get_type(py), format!("batch[{i}]: {}", e.value(py)))
@@ -150,12 +163,22 @@ impl Cluster {
         let listen: Vec<String> = match listen {
             None => Vec::new(),
             Some(one) if one.is_instance_of::<PyString>() => vec![one.extract()?],
-            Some(many) => many.extract().map_err(|_| pyo3::exceptions::PyTypeError::new_err("listen: expected an endpoint such as \"tcp/0.0.0.0:7447\", or a list of them"))?,
+            Some(many) => many.extract().map_err(|_| {
+                pyo3::exceptions::PyTypeError::new_err(
+                    "listen: expected an endpoint such as \"tcp/0.0.0.0:7447\", or a list of them",
+                )
+            })?,
         };
         if !(job_timeout.is_finite() && job_timeout > 0.0) {
-            return Err(pyo3::exceptions::PyValueError::new_err(format!("job_timeout {job_timeout}: expected seconds above 0")));
+            return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                "job_timeout {job_timeout}: expected seconds above 0"
+            )));
         }
-        let local_workers = local_workers.unwrap_or(if listen.is_empty() { coordinator::evaluator::LocalEvaluator::resolve(0) } else { 0 });
+        let local_workers = local_workers.unwrap_or(if listen.is_empty() {
+            coordinator::evaluator::LocalEvaluator::resolve(0)
+        } else {
+            0
+        });
         let options = ClusterOptions {
             cluster: cluster.to_string(),
             experiment: "python".to_string(),
@@ -168,7 +191,15 @@ impl Cluster {
             verify_share,
         };
         let started = py.detach(|| cluster::Cluster::start(options)).map_err(errors::evaluation)?;
-        Ok(Cluster { inner: Arc::new(Inner { cluster: Mutex::new(Some(started)), free: Mutex::new(Vec::new()), made: AtomicUsize::new(0), running: Default::default(), started: AtomicUsize::new(0) }) })
+        Ok(Cluster {
+            inner: Arc::new(Inner {
+                cluster: Mutex::new(Some(started)),
+                free: Mutex::new(Vec::new()),
+                made: AtomicUsize::new(0),
+                running: Default::default(),
+                started: AtomicUsize::new(0),
+            }),
+        })
     }
 
     /// The cluster now, as a dict: workers, slots, busy, queued, completed, per_second,
@@ -189,7 +220,9 @@ impl Cluster {
                 return Ok(now);
             }
             if start.elapsed().as_secs_f64() > timeout {
-                return Err(pyo3::exceptions::PyTimeoutError::new_err(format!("{now} worker slots after {timeout} s, waiting for {slots}")));
+                return Err(pyo3::exceptions::PyTimeoutError::new_err(format!(
+                    "{now} worker slots after {timeout} s, waiting for {slots}"
+                )));
             }
             py.detach(|| std::thread::sleep(Duration::from_millis(50)));
             py.check_signals()?;
@@ -203,19 +236,31 @@ impl Cluster {
     /// not yet on a worker, waits for those that are, and raises KeyboardInterrupt; the
     /// cluster stays usable.
     #[pyo3(signature = (batch, duration = 60.0, profile = None, progress = None))]
-    fn evaluate(&self, py: Python<'_>, batch: &Bound<'_, PyAny>, duration: Option<f64>, profile: Option<std::path::PathBuf>, progress: Option<Bound<'_, PyAny>>) -> PyResult<Vec<Evaluation>> {
+    fn evaluate(
+        &self,
+        py: Python<'_>,
+        batch: &Bound<'_, PyAny>,
+        duration: Option<f64>,
+        profile: Option<std::path::PathBuf>,
+        progress: Option<Bound<'_, PyAny>>,
+    ) -> PyResult<Vec<Evaluation>> {
         let (requests, targets) = requests(batch, duration, profile)?;
         if requests.is_empty() {
             return Ok(Vec::new());
         }
         let total = requests.len();
         let (rx, cancel) = self.inner.start(requests)?;
-        let results = crate::interrupt::wait(py, rx, || {
-            cancel.cancel();
-        }, |_| match &progress {
-            Some(callback) => callback.call1((cancel.done(), total)).map(drop),
-            None => Ok(()),
-        })?;
+        let results = crate::interrupt::wait(
+            py,
+            rx,
+            || {
+                cancel.cancel();
+            },
+            |_| match &progress {
+                Some(callback) => callback.call1((cancel.done(), total)).map(drop),
+                None => Ok(()),
+            },
+        )?;
         let results = results.map_err(errors::evaluation)?;
         if let Some(callback) = &progress {
             callback.call1((total, total))?;
@@ -228,7 +273,13 @@ impl Cluster {
     /// at once share the workers. Cancelling the future before it finishes calls its batch
     /// off.
     #[pyo3(signature = (batch, duration = 60.0, profile = None))]
-    fn evaluate_async<'py>(&self, py: Python<'py>, batch: &Bound<'py, PyAny>, duration: Option<f64>, profile: Option<std::path::PathBuf>) -> PyResult<Bound<'py, PyAny>> {
+    fn evaluate_async<'py>(
+        &self,
+        py: Python<'py>,
+        batch: &Bound<'py, PyAny>,
+        duration: Option<f64>,
+        profile: Option<std::path::PathBuf>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let (requests, targets) = requests(batch, duration, profile)?;
         // The Future stays pending while the batch runs, so that `cancel()` works (a running
         // Future cannot be cancelled); it is marked running only when its results are set.
@@ -236,13 +287,18 @@ impl Cluster {
         let (rx, cancel) = self.inner.start(requests)?;
         let pending: Py<PyAny> = future.clone().unbind();
         // A cancelled Future runs its callbacks: this one calls the batch off.
-        let on_done = pyo3::types::PyCFunction::new_closure(py, None, None, move |args, _| -> PyResult<()> {
-            let f = args.get_item(0)?;
-            if f.call_method0("cancelled")?.is_truthy()? {
-                cancel.cancel();
-            }
-            Ok(())
-        })?;
+        let on_done = pyo3::types::PyCFunction::new_closure(
+            py,
+            None,
+            None,
+            move |args, _| -> PyResult<()> {
+                let f = args.get_item(0)?;
+                if f.call_method0("cancelled")?.is_truthy()? {
+                    cancel.cancel();
+                }
+                Ok(())
+            },
+        )?;
         future.call_method1("add_done_callback", (on_done,))?;
         std::thread::Builder::new()
             .name("dirloco-future".into())
@@ -252,18 +308,30 @@ impl Cluster {
                     let future = pending.bind(py);
                     // False if it was cancelled meanwhile: nobody waits for it. Atomic with
                     // `cancel()` under the Future's own lock.
-                    if !future.call_method0("set_running_or_notify_cancel").and_then(|r| r.is_truthy()).unwrap_or(false) {
+                    if !future
+                        .call_method0("set_running_or_notify_cancel")
+                        .and_then(|r| r.is_truthy())
+                        .unwrap_or(false)
+                    {
                         return;
                     }
                     let set = match outcome {
-                        Ok(Ok(results)) => PyList::new(py, evaluations(results, &targets)).and_then(|list| future.call_method1("set_result", (list,))),
-                        Ok(Err(e)) => future.call_method1("set_exception", (errors::evaluation(e).into_value(py),)),
-                        Err(_) => future.call_method1("set_exception", (errors::EvaluationError::new_err("the batch ended without an answer").into_value(py),)),
+                        Ok(Ok(results)) => PyList::new(py, evaluations(results, &targets))
+                            .and_then(|list| future.call_method1("set_result", (list,))),
+                        Ok(Err(e)) => future
+                            .call_method1("set_exception", (errors::evaluation(e).into_value(py),)),
+                        Err(_) => future.call_method1(
+                            "set_exception",
+                            (errors::EvaluationError::new_err("the batch ended without an answer")
+                                .into_value(py),),
+                        ),
                     };
                     drop(set);
                 });
             })
-            .map_err(|e| errors::EvaluationError::new_err(format!("starting the batch's thread: {e}")))?;
+            .map_err(|e| {
+                errors::EvaluationError::new_err(format!("starting the batch's thread: {e}"))
+            })?;
         Ok(future)
     }
 
@@ -286,7 +354,10 @@ impl Cluster {
 
     fn __repr__(&self) -> String {
         match self.inner.status() {
-            Ok(s) => format!("<dirloco.Cluster: {} workers, {} slots, {} busy, {} queued, {} done>", s.workers, s.slots, s.busy, s.queued, s.completed),
+            Ok(s) => format!(
+                "<dirloco.Cluster: {} workers, {} slots, {} busy, {} queued, {} done>",
+                s.workers, s.slots, s.busy, s.queued, s.completed
+            ),
             Err(_) => "<dirloco.Cluster: closed>".to_string(),
         }
     }

@@ -27,7 +27,9 @@ pub fn coordinator(py: Python<'_>, args: Vec<String>) -> PyResult<i32> {
         .spawn(move || {
             let _ = tx.send(::coordinator::cli::execute(argv, flag));
         })
-        .map_err(|e| errors::CommandError::new_err(format!("starting the command's thread: {e}")))?;
+        .map_err(|e| {
+            errors::CommandError::new_err(format!("starting the command's thread: {e}"))
+        })?;
     let ended = crate::interrupt::wait(py, rx, || stop.store(true, Ordering::SeqCst), |_| Ok(()))?;
     match ended.map_err(errors::command)? {
         Ended::Help(text) => {
@@ -35,7 +37,11 @@ pub fn coordinator(py: Python<'_>, args: Vec<String>) -> PyResult<i32> {
             Ok(0)
         }
         Ended::Status(0) => Ok(0),
-        Ended::Status(130) => Err(pyo3::exceptions::PyKeyboardInterrupt::new_err("the command stopped after the batch in flight; --resume (resume=True) continues")),
-        Ended::Status(code) => Err(errors::CommandError::new_err(format!("the command ended with status {code}: a run failed (its error is printed above on stderr)"))),
+        Ended::Status(130) => Err(pyo3::exceptions::PyKeyboardInterrupt::new_err(
+            "the command stopped after the batch in flight; --resume (resume=True) continues",
+        )),
+        Ended::Status(code) => Err(errors::CommandError::new_err(format!(
+            "the command ended with status {code}: a run failed (its error is printed above on stderr)"
+        ))),
     }
 }

@@ -48,10 +48,18 @@ impl Controller {
             )));
         }
         if let Some(i) = x.iter().position(|v| !v.is_finite()) {
-            return Err(errors::ControllerError::new_err(format!("x[{i}] ({}) is {}: every number must be finite", encoding.names()[i], x[i])));
+            return Err(errors::ControllerError::new_err(format!(
+                "x[{i}] ({}) is {}: every number must be finite",
+                encoding.names()[i],
+                x[i]
+            )));
         }
         if let Some(i) = x.iter().position(|v| !(-1.0..=1.0).contains(v)) {
-            return Err(errors::ControllerError::new_err(format!("x[{i}] ({}) is {}: every number must be in [-1, 1] (it is scaled by its parameter's limit)", encoding.names()[i], x[i])));
+            return Err(errors::ControllerError::new_err(format!(
+                "x[{i}] ({}) is {}: every number must be in [-1, 1] (it is scaled by its parameter's limit)",
+                encoding.names()[i],
+                x[i]
+            )));
         }
         let params = encoding.decode(&encoding.from_unit(&x));
         Ok(Controller { params, robot: body.body.name.clone() })
@@ -68,14 +76,18 @@ impl Controller {
     /// --seed SEED` evaluates.
     #[staticmethod]
     fn random(body: &Body, seed: u64) -> Controller {
-        Controller { params: sim::controller::random(&body.body, &body.layout, seed), robot: body.body.name.clone() }
+        Controller {
+            params: sim::controller::random(&body.body, &body.layout, seed),
+            robot: body.body.name.clone(),
+        }
     }
 
     /// A controller file (the JSON that `worker simulate --controller FILE` reads and a run
     /// writes as best/controller.json), checked against `body`.
     #[staticmethod]
     fn load(path: std::path::PathBuf, body: &Body) -> PyResult<Controller> {
-        let params = sim::controller::load(&path, &body.body, &body.layout).map_err(errors::controller)?;
+        let params =
+            sim::controller::load(&path, &body.body, &body.layout).map_err(errors::controller)?;
         Ok(Controller { params, robot: body.body.name.clone() })
     }
 
@@ -83,13 +95,16 @@ impl Controller {
     /// carries no body to check it against; `simulate` checks it).
     #[staticmethod]
     fn _from_json(text: &str, robot: String) -> PyResult<Controller> {
-        let params = serde_json::from_str(text).map_err(|e| errors::ControllerError::new_err(format!("a pickled controller for {robot}: {e}")))?;
+        let params = serde_json::from_str(text).map_err(|e| {
+            errors::ControllerError::new_err(format!("a pickled controller for {robot}: {e}"))
+        })?;
         Ok(Controller { params, robot })
     }
 
     /// Pickling (multiprocessing, joblib, Ray): a controller travels as its JSON.
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String, String))> {
-        let rebuild = py.import("dirloco._dirloco")?.getattr("Controller")?.getattr("_from_json")?;
+        let rebuild =
+            py.import("dirloco._dirloco")?.getattr("Controller")?.getattr("_from_json")?;
         Ok((rebuild, (self.to_json(), self.robot.clone())))
     }
 
@@ -100,7 +115,9 @@ impl Controller {
 
     /// Writes the controller file (atomically) that `worker simulate --controller` reads.
     fn save(&self, path: std::path::PathBuf) -> PyResult<()> {
-        protocol::files::write_atomic(&path, &self.to_json()).map_err(|e| pyo3::exceptions::PyOSError::new_err(format!("writing {}: {e}", path.display())))
+        protocol::files::write_atomic(&path, &self.to_json()).map_err(|e| {
+            pyo3::exceptions::PyOSError::new_err(format!("writing {}: {e}", path.display()))
+        })
     }
 
     /// The hinges it drives, in oscillator order.
@@ -110,6 +127,11 @@ impl Controller {
     }
 
     fn __repr__(&self) -> String {
-        format!("<dirloco.Controller for {} ({} oscillators, {} couplings)>", self.robot, self.params.oscillators.len(), self.params.couplings.len())
+        format!(
+            "<dirloco.Controller for {} ({} oscillators, {} couplings)>",
+            self.robot,
+            self.params.oscillators.len(),
+            self.params.couplings.len()
+        )
     }
 }

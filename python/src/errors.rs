@@ -7,10 +7,30 @@ use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 
-create_exception!(dirloco, BodyError, PyValueError, "A robot that is not a valid body: the message names the file, the module and its path from the core.");
-create_exception!(dirloco, ControllerError, PyValueError, "A controller that does not fit its body, or a vector or file that is not a controller.");
-create_exception!(dirloco, EvaluationError, PyRuntimeError, "An evaluation the simulator refused, or a batch the cluster could not evaluate.");
-create_exception!(dirloco, CommandError, PyRuntimeError, "A coordinator command (run, suite, evolve, ...) that was refused or failed: the command line's message.");
+create_exception!(
+    dirloco,
+    BodyError,
+    PyValueError,
+    "A robot that is not a valid body: the message names the file, the module and its path from the core."
+);
+create_exception!(
+    dirloco,
+    ControllerError,
+    PyValueError,
+    "A controller that does not fit its body, or a vector or file that is not a controller."
+);
+create_exception!(
+    dirloco,
+    EvaluationError,
+    PyRuntimeError,
+    "An evaluation the simulator refused, or a batch the cluster could not evaluate."
+);
+create_exception!(
+    dirloco,
+    CommandError,
+    PyRuntimeError,
+    "A coordinator command (run, suite, evolve, ...) that was refused or failed: the command line's message."
+);
 
 pub(crate) fn register(py: Python<'_>, m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("BodyError", py.get_type::<BodyError>())?;

@@ -4,14 +4,17 @@
 use crate::bodies::Body;
 use crate::controllers::Controller;
 use crate::errors;
-use numpy::{IntoPyArray, PyArray2};
 use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyArray2};
 use protocol::{EvaluationRequest, EvaluationResult, SimProfile, Validity};
 use pyo3::prelude::*;
 
 /// The sim profile of an evaluation: the default, or the TOML file `profile` (as `worker
 /// --profile` reads it), with `duration` seconds after settling if given.
-pub(crate) fn profile(duration: Option<f64>, profile: Option<std::path::PathBuf>) -> PyResult<SimProfile> {
+pub(crate) fn profile(
+    duration: Option<f64>,
+    profile: Option<std::path::PathBuf>,
+) -> PyResult<SimProfile> {
     let mut p = match profile {
         None => SimProfile::default(),
         Some(path) => protocol::files::load_profile(&path).map_err(errors::evaluation)?,
@@ -24,13 +27,30 @@ pub(crate) fn profile(duration: Option<f64>, profile: Option<std::path::PathBuf>
 }
 
 /// The request of one evaluation, its body, controller and target checked.
-pub(crate) fn request(body: &Body, controller: &Controller, target_deg: f64, profile: &SimProfile) -> PyResult<EvaluationRequest> {
+pub(crate) fn request(
+    body: &Body,
+    controller: &Controller,
+    target_deg: f64,
+    profile: &SimProfile,
+) -> PyResult<EvaluationRequest> {
     if !(target_deg.is_finite() && target_deg.abs() <= 360.0) {
-        return Err(errors::EvaluationError::new_err(format!("target_deg {target_deg}: expected degrees in [-360, 360]")));
+        return Err(errors::EvaluationError::new_err(format!(
+            "target_deg {target_deg}: expected degrees in [-360, 360]"
+        )));
     }
     let layout = protocol::Layout::for_profile(&body.body, profile).map_err(errors::body)?;
-    controller.params.validate(&body.body, &layout).map_err(|e| errors::ControllerError::new_err(format!("a controller made for {} does not fit robot {}: {e}", controller.robot, body.body.name)))?;
-    Ok(EvaluationRequest { body: body.body.clone(), controller: controller.params.clone(), target_deg, profile: profile.clone() })
+    controller.params.validate(&body.body, &layout).map_err(|e| {
+        errors::ControllerError::new_err(format!(
+            "a controller made for {} does not fit robot {}: {e}",
+            controller.robot, body.body.name
+        ))
+    })?;
+    Ok(EvaluationRequest {
+        body: body.body.clone(),
+        controller: controller.params.clone(),
+        target_deg,
+        profile: profile.clone(),
+    })
 }
 
 /// What one evaluation gave: the fitness of Eq. 1-5 and its parts, validity, and the core's
@@ -110,8 +130,11 @@ impl Evaluation {
     /// world frame) and heading (rad, CCW from +x): `worker simulate`'s trajectory.csv.
     #[getter]
     fn trajectory<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        let flat: Vec<f64> = self.result.trajectory.iter().flat_map(|s| [s.t, s.x, s.y, s.z, s.heading]).collect();
-        Array2::from_shape_vec((self.result.trajectory.len(), 5), flat).expect("five columns a sample").into_pyarray(py)
+        let flat: Vec<f64> =
+            self.result.trajectory.iter().flat_map(|s| [s.t, s.x, s.y, s.z, s.heading]).collect();
+        Array2::from_shape_vec((self.result.trajectory.len(), 5), flat)
+            .expect("five columns a sample")
+            .into_pyarray(py)
     }
 
     /// Whether two evaluations are the same bit for bit (trajectory, fitness, validity).
@@ -136,7 +159,9 @@ impl Evaluation {
                 f.delta.to_degrees(),
                 f.dist_projection
             ),
-            (Validity::Invalid(why), _) => format!("<dirloco.Evaluation target {:+}°: invalid: {why}>", self.target_deg),
+            (Validity::Invalid(why), _) => {
+                format!("<dirloco.Evaluation target {:+}°: invalid: {why}>", self.target_deg)
+            }
             (Validity::Valid, None) => "<dirloco.Evaluation without a fitness>".to_string(),
         }
     }
@@ -148,7 +173,14 @@ impl Evaluation {
 /// prints the default). The GIL is released while it simulates.
 #[pyfunction]
 #[pyo3(signature = (body, controller, target_deg = 20.0, duration = 60.0, profile = None))]
-pub fn simulate(py: Python<'_>, body: &Body, controller: &Controller, target_deg: f64, duration: Option<f64>, profile: Option<std::path::PathBuf>) -> PyResult<Evaluation> {
+pub fn simulate(
+    py: Python<'_>,
+    body: &Body,
+    controller: &Controller,
+    target_deg: f64,
+    duration: Option<f64>,
+    profile: Option<std::path::PathBuf>,
+) -> PyResult<Evaluation> {
     let profile = self::profile(duration, profile)?;
     let request = request(body, controller, target_deg, &profile)?;
     let (result, cpu) = py.detach(|| {
@@ -156,5 +188,8 @@ pub fn simulate(py: Python<'_>, body: &Body, controller: &Controller, target_deg
         let result = sim::evaluate::evaluate(&request);
         (result, start.and_then(|s| sim::cpu::thread_seconds().map(|e| e - s)))
     });
-    Ok(Evaluation { cpu_seconds: cpu, ..Evaluation::new(result.map_err(errors::evaluation)?, target_deg) })
+    Ok(Evaluation {
+        cpu_seconds: cpu,
+        ..Evaluation::new(result.map_err(errors::evaluation)?, target_deg)
+    })
 }

@@ -62,13 +62,19 @@ pub fn soak(options: &ChaosOptions, progress: &mut dyn FnMut(&str)) -> anyhow::R
     if options.workers < 2 {
         bail!("a soak needs at least 2 workers, so that one survives a disturbance");
     }
-    std::fs::create_dir_all(&options.out).with_context(|| format!("creating {}", options.out.display()))?;
+    std::fs::create_dir_all(&options.out)
+        .with_context(|| format!("creating {}", options.out.display()))?;
     let file = options.out.join("suite.toml");
     std::fs::write(&file, suite_file(options.generations))?;
     let reference = options.out.join("reference");
     let _ = std::fs::remove_dir_all(&reference);
     progress("the undisturbed reference suite, in-process");
-    let mut p = Proc::start("reference", &bin("coordinator"), &suite_args(&file, &reference, &["--in-process"]), &options.out.join("reference.log"));
+    let mut p = Proc::start(
+        "reference",
+        &bin("coordinator"),
+        &suite_args(&file, &reference, &["--in-process"]),
+        &options.out.join("reference.log"),
+    );
     if !p.wait(Duration::from_secs(1800))?.success() {
         bail!("the reference suite failed; its log:\n{}", p.log_text());
     }
@@ -80,12 +86,19 @@ pub fn soak(options: &ChaosOptions, progress: &mut dyn FnMut(&str)) -> anyhow::R
         let n = report.suites;
         let out = options.out.join(format!("suite-{n}"));
         let _ = std::fs::remove_dir_all(&out);
-        progress(&format!("suite {n} (at {:.0} s of {:.0} s)", started.elapsed().as_secs_f64(), options.duration.as_secs_f64()));
+        progress(&format!(
+            "suite {n} (at {:.0} s of {:.0} s)",
+            started.elapsed().as_secs_f64(),
+            options.duration.as_secs_f64()
+        ));
         disturbed_suite(options, &file, &out, n, &mut rng, &mut report)?;
         for run in RUNS {
             let (a, b) = (out.join(run), reference.join(run));
-            report.differences.extend(run_differences(&a, &b).into_iter().map(|d| format!("suite {n}: {d}")));
-            let (lost, twice) = evaluation_counts(&a.join("evaluations.csv"), &b.join("evaluations.csv"))?;
+            report
+                .differences
+                .extend(run_differences(&a, &b).into_iter().map(|d| format!("suite {n}: {d}")));
+            let (lost, twice) =
+                evaluation_counts(&a.join("evaluations.csv"), &b.join("evaluations.csv"))?;
             report.lost += lost;
             report.counted_twice += twice;
         }
@@ -94,7 +107,10 @@ pub fn soak(options: &ChaosOptions, progress: &mut dyn FnMut(&str)) -> anyhow::R
         for entry in std::fs::read_dir(options.out.join(format!("suite-{n}-logs")))? {
             let path = entry?.path();
             if path.file_name().is_some_and(|f| f.to_string_lossy().starts_with("coordinator-")) {
-                report.requeued += std::fs::read_to_string(&path)?.lines().filter(|l| l.contains("re-queued:")).count();
+                report.requeued += std::fs::read_to_string(&path)?
+                    .lines()
+                    .filter(|l| l.contains("re-queued:"))
+                    .count();
             }
         }
         report.suites += 1;
@@ -104,26 +120,59 @@ pub fn soak(options: &ChaosOptions, progress: &mut dyn FnMut(&str)) -> anyhow::R
 }
 
 fn suite_args(file: &Path, out: &Path, extra: &[&str]) -> Vec<String> {
-    let mut a = vec!["suite".to_string(), file.display().to_string(), "--out".into(), out.display().to_string()];
+    let mut a = vec![
+        "suite".to_string(),
+        file.display().to_string(),
+        "--out".into(),
+        out.display().to_string(),
+    ];
     a.extend(extra.iter().map(|s| s.to_string()));
     a
 }
 
 /// One suite under chaos: workers killed and restarted or paused every 1-3 s, and the
 /// coordinator killed and resumed once a third and once two thirds of the suite is done.
-fn disturbed_suite(options: &ChaosOptions, file: &Path, out: &Path, n: usize, rng: &mut ChaCha8Rng, report: &mut ChaosReport) -> anyhow::Result<()> {
+fn disturbed_suite(
+    options: &ChaosOptions,
+    file: &Path,
+    out: &Path,
+    n: usize,
+    rng: &mut ChaCha8Rng,
+    report: &mut ChaosReport,
+) -> anyhow::Result<()> {
     let port = free_port();
     let logs = options.out.join(format!("suite-{n}-logs"));
     std::fs::create_dir_all(&logs)?;
     let endpoint = format!("tcp/127.0.0.1:{port}");
     let start_worker = |k: usize, generation: usize| {
         let name = format!("w{k}-{generation}");
-        let args: Vec<String> =
-            ["serve", "--cluster", "chaos", "--name", &name, "--slots", "1", "--connect", &endpoint].iter().map(|s| s.to_string()).collect();
+        let args: Vec<String> = [
+            "serve",
+            "--cluster",
+            "chaos",
+            "--name",
+            &name,
+            "--slots",
+            "1",
+            "--connect",
+            &endpoint,
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
         Proc::start(&name, &bin("worker"), &args, &logs.join(format!("{name}.log")))
     };
     let coordinator_args = |resume: bool| {
-        let mut extra = vec!["--local-workers", "0", "--listen", &endpoint, "--cluster", "chaos", "--eval-timeout", "3"];
+        let mut extra = vec![
+            "--local-workers",
+            "0",
+            "--listen",
+            &endpoint,
+            "--cluster",
+            "chaos",
+            "--eval-timeout",
+            "3",
+        ];
         if resume {
             extra.push("--resume");
         }
@@ -134,20 +183,35 @@ fn disturbed_suite(options: &ChaosOptions, file: &Path, out: &Path, n: usize, rn
     // Paused workers and when they go on.
     let mut paused: BTreeMap<usize, Instant> = BTreeMap::new();
     let mut incarnation = 0;
-    let mut coordinator = Proc::start("coordinator", &bin("coordinator"), &coordinator_args(false), &logs.join("coordinator-0.log"));
+    let mut coordinator = Proc::start(
+        "coordinator",
+        &bin("coordinator"),
+        &coordinator_args(false),
+        &logs.join("coordinator-0.log"),
+    );
     let total = RUNS.len() * options.generations as usize;
-    let done = || RUNS.iter().map(|r| lines(&out.join(r).join("generations.csv")).saturating_sub(1)).sum::<usize>();
+    let done = || {
+        RUNS.iter()
+            .map(|r| lines(&out.join(r).join("generations.csv")).saturating_sub(1))
+            .sum::<usize>()
+    };
     let mut next_disturbance = Instant::now() + Duration::from_millis(rng.random_range(1000..3000));
     let suite_started = Instant::now();
     loop {
         if let Some(status) = coordinator.child.try_wait()? {
             if !status.success() {
-                bail!("suite {n}: the coordinator failed ({status}); its log:\n{}", coordinator.log_text());
+                bail!(
+                    "suite {n}: the coordinator failed ({status}); its log:\n{}",
+                    coordinator.log_text()
+                );
             }
             break;
         }
         if suite_started.elapsed() > Duration::from_secs(1800) {
-            bail!("suite {n} did not finish within 30 minutes; the coordinator's log:\n{}", coordinator.log_text());
+            bail!(
+                "suite {n} did not finish within 30 minutes; the coordinator's log:\n{}",
+                coordinator.log_text()
+            );
         }
         // The coordinator: killed once a third, then two thirds, of the generations are done.
         if incarnation < 2 && done() * 3 >= total * (incarnation + 1) {
@@ -155,7 +219,12 @@ fn disturbed_suite(options: &ChaosOptions, file: &Path, out: &Path, n: usize, rn
             let _ = coordinator.child.wait();
             incarnation += 1;
             report.coordinator_kills += 1;
-            coordinator = Proc::start("coordinator", &bin("coordinator"), &coordinator_args(true), &logs.join(format!("coordinator-{incarnation}.log")));
+            coordinator = Proc::start(
+                "coordinator",
+                &bin("coordinator"),
+                &coordinator_args(true),
+                &logs.join(format!("coordinator-{incarnation}.log")),
+            );
         }
         let now = Instant::now();
         paused.retain(|&k, until| {
@@ -193,7 +262,8 @@ fn disturbed_suite(options: &ChaosOptions, file: &Path, out: &Path, n: usize, rn
 /// (generation, individual) pair.
 fn evaluation_counts(disturbed: &Path, reference: &Path) -> anyhow::Result<(usize, usize)> {
     let keys = |path: &Path| -> anyhow::Result<Vec<(String, String)>> {
-        let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        let text =
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
         Ok(text
             .lines()
             .skip(1)

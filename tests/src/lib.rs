@@ -18,7 +18,8 @@ pub fn bin(name: &str) -> PathBuf {
     // target/<profile>/deps/<test> -> target/<profile>/<name>; a binary of this crate (the
     // chaos soak) sits in target/<profile>/ itself.
     let parent = exe.parent().expect("target/<profile>/deps");
-    let dir = if parent.ends_with("deps") { parent.parent().expect("target/<profile>") } else { parent };
+    let dir =
+        if parent.ends_with("deps") { parent.parent().expect("target/<profile>") } else { parent };
     let path = dir.join(name);
     assert!(
         path.exists(),
@@ -30,7 +31,10 @@ pub fn bin(name: &str) -> PathBuf {
 
 /// The workspace root (for deploy/ files).
 pub fn workspace() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("tests/ is in the workspace").to_path_buf()
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("tests/ is in the workspace")
+        .to_path_buf()
 }
 
 /// A fresh empty folder under the system temp dir.
@@ -44,13 +48,18 @@ pub fn scratch(name: &str) -> PathBuf {
 /// Debian's Chromium (or another Chromium on PATH), for the page tests.
 pub fn chromium() -> Option<PathBuf> {
     ["chromium", "chromium-browser", "google-chrome"].iter().find_map(|name| {
-        std::env::var_os("PATH").and_then(|paths| std::env::split_paths(&paths).map(|d| d.join(name)).find(|p| p.is_file()))
+        std::env::var_os("PATH").and_then(|paths| {
+            std::env::split_paths(&paths).map(|d| d.join(name)).find(|p| p.is_file())
+        })
     })
 }
 
 /// A TCP port nobody listens on now.
 pub fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0").and_then(|l| l.local_addr()).expect("a free port").port()
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .expect("a free port")
+        .port()
 }
 
 /// A child process, killed when dropped; its output goes to a log file.
@@ -93,7 +102,11 @@ impl Proc {
                 return Ok(status);
             }
             if start.elapsed() > timeout {
-                bail!("{} did not exit within {timeout:?}; its log:\n{}", self.name, self.log_text());
+                bail!(
+                    "{} did not exit within {timeout:?}; its log:\n{}",
+                    self.name,
+                    self.log_text()
+                );
             }
             std::thread::sleep(Duration::from_millis(50));
         }
@@ -102,7 +115,12 @@ impl Proc {
     /// Waits for a successful exit.
     pub fn wait_success(&mut self, timeout: Duration) {
         let status = self.wait(timeout).unwrap_or_else(|e| panic!("{e}"));
-        assert!(status.success(), "{} exited with {status}; its log:\n{}", self.name, self.log_text());
+        assert!(
+            status.success(),
+            "{} exited with {status}; its log:\n{}",
+            self.name,
+            self.log_text()
+        );
     }
 
     pub fn running(&mut self) -> bool {
@@ -125,8 +143,27 @@ impl Drop for Proc {
 /// The arguments of a short experiment every test uses: `generations` × 20 with 5 s
 /// evaluations on spider9, seed 3.
 pub fn experiment_args(generations: u32, out: &Path) -> Vec<String> {
-    let mut a: Vec<String> = ["run", "spider9", "--target", "20", "--seed", "3", "--population", "20", "--duration", "5"].iter().map(|s| s.to_string()).collect();
-    a.extend(["--generations".into(), generations.to_string(), "--out".into(), out.display().to_string()]);
+    let mut a: Vec<String> = [
+        "run",
+        "spider9",
+        "--target",
+        "20",
+        "--seed",
+        "3",
+        "--population",
+        "20",
+        "--duration",
+        "5",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    a.extend([
+        "--generations".into(),
+        generations.to_string(),
+        "--out".into(),
+        out.display().to_string(),
+    ]);
     a
 }
 
@@ -139,26 +176,54 @@ pub fn reference_run(generations: u32, dir: &Path) -> PathBuf {
     let out = dir.join(format!("reference-{generations}"));
     let mut args = experiment_args(generations, &out);
     args.extend(["--in-process".into(), "--local-workers".into(), "2".into()]);
-    let mut p = Proc::start("reference coordinator", &bin("coordinator"), &args, &dir.join(format!("reference-{generations}.log")));
+    let mut p = Proc::start(
+        "reference coordinator",
+        &bin("coordinator"),
+        &args,
+        &dir.join(format!("reference-{generations}.log")),
+    );
     p.wait_success(Duration::from_secs(300));
     out.join(RUN)
 }
 
 /// A coordinator that only serves remote workers, listening on `port`, and its run folder.
-pub fn coordinator(dir: &Path, name: &str, generations: u32, port: u16, extra: &[&str]) -> (Proc, PathBuf) {
+pub fn coordinator(
+    dir: &Path,
+    name: &str,
+    generations: u32,
+    port: u16,
+    extra: &[&str],
+) -> (Proc, PathBuf) {
     let out = dir.join(name);
     let mut args = experiment_args(generations, &out);
-    args.extend(["--local-workers".into(), "0".into(), "--listen".into(), format!("tcp/127.0.0.1:{port}"), "--cluster".into(), "test".into()]);
+    args.extend([
+        "--local-workers".into(),
+        "0".into(),
+        "--listen".into(),
+        format!("tcp/127.0.0.1:{port}"),
+        "--cluster".into(),
+        "test".into(),
+    ]);
     args.extend(extra.iter().map(|s| s.to_string()));
     (Proc::start(name, &bin("coordinator"), &args, &dir.join(format!("{name}.log"))), out.join(RUN))
 }
 
 /// A worker process serving the test cluster on `port`.
 pub fn worker(dir: &Path, name: &str, port: u16, slots: usize, extra: &[&str]) -> Proc {
-    let mut args: Vec<String> = ["serve", "--cluster", "test", "--name", name, "--slots", &slots.to_string(), "--connect", &format!("tcp/127.0.0.1:{port}")]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
+    let mut args: Vec<String> = [
+        "serve",
+        "--cluster",
+        "test",
+        "--name",
+        name,
+        "--slots",
+        &slots.to_string(),
+        "--connect",
+        &format!("tcp/127.0.0.1:{port}"),
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
     args.extend(extra.iter().map(|s| s.to_string()));
     Proc::start(name, &bin("worker"), &args, &dir.join(format!("{name}.log")))
 }
@@ -186,8 +251,18 @@ pub fn assert_same_run(a: &Path, b: &Path) {
 /// The lines of a CSV without the columns named (by its header).
 pub fn without_columns(csv: &str, names: &[&str]) -> Vec<String> {
     let header: Vec<&str> = csv.lines().next().unwrap_or_default().split(',').collect();
-    let drop: Vec<usize> = names.iter().filter_map(|n| header.iter().position(|h| h == n)).collect();
-    csv.lines().map(|l| l.split(',').enumerate().filter(|(i, _)| !drop.contains(i)).map(|(_, f)| f).collect::<Vec<_>>().join(",")).collect()
+    let drop: Vec<usize> =
+        names.iter().filter_map(|n| header.iter().position(|h| h == n)).collect();
+    csv.lines()
+        .map(|l| {
+            l.split(',')
+                .enumerate()
+                .filter(|(i, _)| !drop.contains(i))
+                .map(|(_, f)| f)
+                .collect::<Vec<_>>()
+                .join(",")
+        })
+        .collect()
 }
 
 /// The columns of `generations.csv` that are measured times, which differ between equal runs.
@@ -196,18 +271,31 @@ pub const TIMES: [&str; 2] = ["wall_seconds", "learner_seconds"];
 /// How two run folders differ: every result file must be equal byte for byte, and
 /// `generations.csv` equal but for its measured times ([`TIMES`]). Empty when they hold the same run.
 pub fn run_differences(a: &Path, b: &Path) -> Vec<String> {
-    let read = |p: &Path| std::fs::read_to_string(p).map_err(|e| format!("reading {}: {e}", p.display()));
+    let read =
+        |p: &Path| std::fs::read_to_string(p).map_err(|e| format!("reading {}: {e}", p.display()));
     let mut d = Vec::new();
-    for file in ["config.toml", "body.json", "evaluations.csv", "best/genome.json", "best/controller.json", "best/trajectory.csv", "best/result.json"] {
+    for file in [
+        "config.toml",
+        "body.json",
+        "evaluations.csv",
+        "best/genome.json",
+        "best/controller.json",
+        "best/trajectory.csv",
+        "best/result.json",
+    ] {
         match (read(&a.join(file)), read(&b.join(file))) {
             (Ok(x), Ok(y)) if x == y => {}
-            (Ok(_), Ok(_)) => d.push(format!("{file} differs between {} and {}", a.display(), b.display())),
+            (Ok(_), Ok(_)) => {
+                d.push(format!("{file} differs between {} and {}", a.display(), b.display()))
+            }
             (Err(e), _) | (_, Err(e)) => d.push(e),
         }
     }
     match (read(&a.join("generations.csv")), read(&b.join("generations.csv"))) {
         (Ok(x), Ok(y)) if without_columns(&x, &TIMES) == without_columns(&y, &TIMES) => {}
-        (Ok(_), Ok(_)) => d.push(format!("generations.csv differs between {} and {}", a.display(), b.display())),
+        (Ok(_), Ok(_)) => {
+            d.push(format!("generations.csv differs between {} and {}", a.display(), b.display()))
+        }
         (Err(e), _) | (_, Err(e)) => d.push(e),
     }
     d
@@ -249,9 +337,14 @@ pub fn dispatch(run: &Path) -> Vec<Attempt> {
 /// or served from the run's cache (`cached`) exactly once instead.
 pub fn assert_counted_once(run: &Path, generations: u32, population: u32) -> Vec<Attempt> {
     let rows = dispatch(run);
-    let mut accepted: Vec<(u32, u32)> = rows.iter().filter(|r| r.outcome == "accepted" || r.outcome == "cached").map(|r| (r.generation, r.individual)).collect();
+    let mut accepted: Vec<(u32, u32)> = rows
+        .iter()
+        .filter(|r| r.outcome == "accepted" || r.outcome == "cached")
+        .map(|r| (r.generation, r.individual))
+        .collect();
     accepted.sort();
-    let expected: Vec<(u32, u32)> = (0..generations).flat_map(|g| (0..population).map(move |i| (g, i))).collect();
+    let expected: Vec<(u32, u32)> =
+        (0..generations).flat_map(|g| (0..population).map(move |i| (g, i))).collect();
     assert_eq!(accepted, expected, "every evaluation accepted or cached exactly once");
     rows
 }
@@ -267,12 +360,25 @@ pub async fn client(endpoint: &str) -> anyhow::Result<zenoh::Session> {
 
 /// Waits until `count` workers of `cluster` hold liveliness tokens (the same signal the
 /// coordinator dispatches on); their zids.
-pub async fn wait_for_workers(session: &zenoh::Session, cluster: &str, count: usize, timeout: Duration) -> anyhow::Result<Vec<String>> {
-    let sub = session.liveliness().declare_subscriber(protocol::keys::workers(cluster)).history(true).await.map_err(|e| anyhow!("{e}"))?;
+pub async fn wait_for_workers(
+    session: &zenoh::Session,
+    cluster: &str,
+    count: usize,
+    timeout: Duration,
+) -> anyhow::Result<Vec<String>> {
+    let sub = session
+        .liveliness()
+        .declare_subscriber(protocol::keys::workers(cluster))
+        .history(true)
+        .await
+        .map_err(|e| anyhow!("{e}"))?;
     let mut alive = std::collections::BTreeSet::new();
     let deadline = tokio::time::Instant::now() + timeout;
     while alive.len() < count {
-        let sample = tokio::time::timeout_at(deadline, sub.recv_async()).await.context("waiting for worker tokens")?.map_err(|e| anyhow!("{e}"))?;
+        let sample = tokio::time::timeout_at(deadline, sub.recv_async())
+            .await
+            .context("waiting for worker tokens")?
+            .map_err(|e| anyhow!("{e}"))?;
         if let Ok(t) = protocol::keys::parse_worker_token(cluster, sample.key_expr().as_str()) {
             match sample.kind() {
                 zenoh::sample::SampleKind::Put => alive.insert(t.zid),

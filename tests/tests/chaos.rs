@@ -7,11 +7,21 @@ use std::time::Duration;
 
 #[test]
 fn two_minutes_of_chaos_lose_nothing_and_change_nothing() {
-    let options = ChaosOptions { duration: Duration::from_secs(120), workers: 4, seed: 1, out: harness::scratch("chaos"), generations: 15 };
+    let options = ChaosOptions {
+        duration: Duration::from_secs(120),
+        workers: 4,
+        seed: 1,
+        out: harness::scratch("chaos"),
+        generations: 15,
+    };
     let r = soak(&options, &mut |what| eprintln!("chaos: {what}")).unwrap();
     eprintln!("{r:?}");
     assert!(r.differences.is_empty(), "{}", r.differences.join("\n"));
     assert_eq!((r.lost, r.counted_twice), (0, 0));
-    assert_eq!(r.coordinator_kills, 2 * r.suites, "the coordinator was killed twice in every suite");
+    assert_eq!(
+        r.coordinator_kills,
+        2 * r.suites,
+        "the coordinator was killed twice in every suite"
+    );
     assert!(r.worker_kills + r.worker_pauses >= 10, "the workers were disturbed: {r:?}");
 }

@@ -35,12 +35,17 @@ fn two_processes_equal_the_in_process_run() {
     let port = free_port();
     // The worker starts first and keeps retrying until the coordinator is up.
     let w = worker(dir(), "solo", port, 1, &[]);
-    wait_for("the worker to try", RUN_TIMEOUT, || w.log_text().contains("retrying until the coordinator is up"));
+    wait_for("the worker to try", RUN_TIMEOUT, || {
+        w.log_text().contains("retrying until the coordinator is up")
+    });
     let (mut c, out) = coordinator(dir(), "two-processes", GENERATIONS, port, &[]);
     c.wait_success(RUN_TIMEOUT);
     assert_same_run(&out, &reference(GENERATIONS));
     let rows = assert_counted_once(&out, GENERATIONS, POPULATION);
-    assert!(rows.iter().filter(|r| r.outcome != "cached").all(|r| r.worker.starts_with("solo/")), "all simulated by the one worker");
+    assert!(
+        rows.iter().filter(|r| r.outcome != "cached").all(|r| r.worker.starts_with("solo/")),
+        "all simulated by the one worker"
+    );
 }
 
 #[test]
@@ -60,15 +65,21 @@ fn a_killed_worker_loses_nothing() {
     let victim = worker(dir(), "victim", port, 1, &[]);
     let _survivor = worker(dir(), "survivor", port, 1, &[]);
     // Kill -9 in the middle of a generation, once a first one is done.
-    wait_for("the first generation", RUN_TIMEOUT, || lines(&out.join("evaluations.csv")) > 1 + POPULATION as usize + 3);
+    wait_for("the first generation", RUN_TIMEOUT, || {
+        lines(&out.join("evaluations.csv")) > 1 + POPULATION as usize + 3
+    });
     victim.signal(libc::SIGKILL);
     c.wait_success(RUN_TIMEOUT);
     assert_same_run(&out, &reference(LONG));
     let rows = assert_counted_once(&out, LONG, POPULATION);
     // After the victim's last row, the survivor evaluates (counted from there, not over the
     // whole run, where its earlier rows would pass this without any taking over).
-    let last_victim = rows.iter().rposition(|r| r.worker.starts_with("victim/")).expect("the victim had work");
-    let after_kill = rows[last_victim + 1..].iter().filter(|r| r.worker.starts_with("survivor/") && r.outcome == "accepted").count();
+    let last_victim =
+        rows.iter().rposition(|r| r.worker.starts_with("victim/")).expect("the victim had work");
+    let after_kill = rows[last_victim + 1..]
+        .iter()
+        .filter(|r| r.worker.starts_with("survivor/") && r.outcome == "accepted")
+        .count();
     assert!(after_kill > 0, "the survivor took over");
 }
 
@@ -78,7 +89,9 @@ fn a_hung_worker_loses_its_jobs_at_the_deadline() {
     let (mut c, out) = coordinator(dir(), "hang", LONG, port, &["--eval-timeout", "2"]);
     let hung = worker(dir(), "hung", port, 1, &[]);
     let _healthy = worker(dir(), "healthy", port, 1, &[]);
-    wait_for("the first generation", RUN_TIMEOUT, || lines(&out.join("evaluations.csv")) > 1 + POPULATION as usize);
+    wait_for("the first generation", RUN_TIMEOUT, || {
+        lines(&out.join("evaluations.csv")) > 1 + POPULATION as usize
+    });
     // A frozen process keeps its connection: only the deadline can take its job back.
     hung.signal(libc::SIGSTOP);
     c.wait_success(RUN_TIMEOUT);
@@ -97,22 +110,35 @@ fn a_paused_worker_gets_work_again_once_it_answers() {
     let (mut c, out) = coordinator(dir(), "pause", LONG, port, &["--eval-timeout", "2"]);
     let paused = worker(dir(), "paused", port, 1, &[]);
     let _steady = worker(dir(), "steady", port, 1, &[]);
-    wait_for("the first generation", RUN_TIMEOUT, || lines(&out.join("evaluations.csv")) > 1 + POPULATION as usize);
+    wait_for("the first generation", RUN_TIMEOUT, || {
+        lines(&out.join("evaluations.csv")) > 1 + POPULATION as usize
+    });
     // Paused for less than Zenoh's 10 s lease: the worker stays connected, misses the
     // deadline, and then answers again.
     paused.signal(libc::SIGSTOP);
     // The log, not dispatch.csv, which is written out at the end of each generation.
-    wait_for("the paused worker's deadline", RUN_TIMEOUT, || c.log_text().contains("pausing a worker slot"));
+    wait_for("the paused worker's deadline", RUN_TIMEOUT, || {
+        c.log_text().contains("pausing a worker slot")
+    });
     paused.signal(libc::SIGCONT);
     c.wait_success(RUN_TIMEOUT);
     assert_same_run(&out, &reference(LONG));
     let rows = assert_counted_once(&out, LONG, POPULATION);
     // A re-queue row names the worker by its Zenoh id only. Under load the steady worker may
     // miss a 2 s deadline too, so the paused worker's own deadline row is looked for.
-    let zid = rows.iter().find_map(|r| r.worker.strip_prefix("paused/")).expect("the paused worker had work").to_string();
-    let missed = rows.iter().position(|r| r.outcome.contains("deadline") && r.worker == zid).unwrap_or_else(|| panic!("the paused worker {zid} missed no deadline: {rows:?}"));
+    let zid = rows
+        .iter()
+        .find_map(|r| r.worker.strip_prefix("paused/"))
+        .expect("the paused worker had work")
+        .to_string();
+    let missed = rows
+        .iter()
+        .position(|r| r.outcome.contains("deadline") && r.worker == zid)
+        .unwrap_or_else(|| panic!("the paused worker {zid} missed no deadline: {rows:?}"));
     assert!(
-        rows[missed + 1..].iter().any(|r| r.worker.starts_with("paused/") && r.outcome == "accepted"),
+        rows[missed + 1..]
+            .iter()
+            .any(|r| r.worker.starts_with("paused/") && r.outcome == "accepted"),
         "the paused worker got work again after its deadline"
     );
     assert!(c.log_text().contains("the worker answers again"), "{}", c.log_text());
@@ -134,14 +160,27 @@ fn a_worker_with_wrong_results_is_caught_and_the_run_stays_honest() {
     assert!(wrong[0].worker.starts_with("liar/"), "{wrong:?}");
     // After the catch, the liar's results (at most the one in flight) were redone, not kept.
     let caught = rows.iter().position(|r| r.outcome.starts_with("wrong")).unwrap();
-    let later: Vec<&Attempt> = rows[caught + 1..].iter().filter(|r| r.worker.starts_with("liar/") && r.outcome == "accepted").collect();
+    let later: Vec<&Attempt> = rows[caught + 1..]
+        .iter()
+        .filter(|r| r.worker.starts_with("liar/") && r.outcome == "accepted")
+        .collect();
     assert!(later.len() <= 1, "the quarantined liar kept getting work: {later:?}");
     for r in later {
-        assert!(rows.iter().any(|x| (x.generation, x.individual) == (r.generation, r.individual) && x.outcome.starts_with("redone")), "{r:?} was kept");
+        assert!(
+            rows.iter().any(|x| (x.generation, x.individual) == (r.generation, r.individual)
+                && x.outcome.starts_with("redone")),
+            "{r:?} was kept"
+        );
     }
-    assert!(rows.iter().any(|r| r.worker.starts_with("honest/") && r.outcome == "verified"), "the honest worker's results were checked and passed");
+    assert!(
+        rows.iter().any(|r| r.worker.starts_with("honest/") && r.outcome == "verified"),
+        "the honest worker's results were checked and passed"
+    );
     let log = c.log_text();
-    assert!(log.contains("a wrong result") && log.contains("quarantined"), "the coordinator said what happened:\n{log}");
+    assert!(
+        log.contains("a wrong result") && log.contains("quarantined"),
+        "the coordinator said what happened:\n{log}"
+    );
 }
 
 #[test]
@@ -154,7 +193,10 @@ fn a_worker_that_starts_late_joins() {
     c.wait_success(RUN_TIMEOUT);
     assert_same_run(&out, &reference(LONG));
     let rows = assert_counted_once(&out, LONG, POPULATION);
-    assert!(rows.iter().any(|r| r.worker.starts_with("late/") && r.outcome == "accepted"), "the late worker got work");
+    assert!(
+        rows.iter().any(|r| r.worker.starts_with("late/") && r.outcome == "accepted"),
+        "the late worker got work"
+    );
 }
 
 #[test]
@@ -162,7 +204,9 @@ fn workers_reconnect_to_a_restarted_coordinator() {
     let port = free_port();
     let (first, out1) = coordinator(dir(), "restart-1", LONG, port, &[]);
     let _w = worker(dir(), "faithful", port, 1, &[]);
-    wait_for("the first coordinator's first generation", RUN_TIMEOUT, || lines(&out1.join("generations.csv")) > 1);
+    wait_for("the first coordinator's first generation", RUN_TIMEOUT, || {
+        lines(&out1.join("generations.csv")) > 1
+    });
     first.signal(libc::SIGKILL);
     drop(first);
     // The same worker process, never restarted, serves the new coordinator on the same port.
@@ -170,7 +214,9 @@ fn workers_reconnect_to_a_restarted_coordinator() {
     second.wait_success(RUN_TIMEOUT);
     assert_same_run(&out2, &reference(GENERATIONS));
     let rows = assert_counted_once(&out2, GENERATIONS, POPULATION);
-    assert!(rows.iter().filter(|r| r.outcome != "cached").all(|r| r.worker.starts_with("faithful/")));
+    assert!(
+        rows.iter().filter(|r| r.outcome != "cached").all(|r| r.worker.starts_with("faithful/"))
+    );
 }
 
 #[test]
@@ -189,16 +235,44 @@ fn garbage_and_alien_messages_crash_neither_side() {
         let _t1 = s.liveliness().declare_token("dirloco/test/workers/junk").await.unwrap();
         let _t2 = s.liveliness().declare_token("dirloco/test/workers/ffff/99/4").await.unwrap();
         // Our protocol, another build: refused before it gets any job.
-        let other = protocol::Fingerprint { rapier: "0.35.0+enhanced-determinism".into(), ..sim::fingerprint::of_build() };
-        let _t4 = s.liveliness().declare_token(protocol::keys::worker_token("test", "eeee", protocol::wire::PROTOCOL_VERSION, 4, &other)).await.unwrap();
+        let other = protocol::Fingerprint {
+            rapier: "0.35.0+enhanced-determinism".into(),
+            ..sim::fingerprint::of_build()
+        };
+        let _t4 = s
+            .liveliness()
+            .declare_token(protocol::keys::worker_token(
+                "test",
+                "eeee",
+                protocol::wire::PROTOCOL_VERSION,
+                4,
+                &other,
+            ))
+            .await
+            .unwrap();
         // A worker of our version that answers garbage, then one that answers another version.
         let me = s.zid().to_string();
-        let q = s.declare_queryable(protocol::keys::worker_jobs("test", &me)).complete(true).await.unwrap();
-        let _t3 = s.liveliness().declare_token(protocol::keys::worker_token("test", &me, protocol::wire::PROTOCOL_VERSION, 2, &sim::fingerprint::of_build())).await.unwrap();
+        let q = s
+            .declare_queryable(protocol::keys::worker_jobs("test", &me))
+            .complete(true)
+            .await
+            .unwrap();
+        let _t3 = s
+            .liveliness()
+            .declare_token(protocol::keys::worker_token(
+                "test",
+                &me,
+                protocol::wire::PROTOCOL_VERSION,
+                2,
+                &sim::fingerprint::of_build(),
+            ))
+            .await
+            .unwrap();
         let liar = tokio::spawn(async move {
             let mut n = 0u32;
             while let Ok(query) = q.recv_async().await {
-                let payload: Vec<u8> = if n % 2 == 0 { vec![0xde, 0xad, 0xbe, 0xef] } else { vec![42, 0, 1, 2, 3] };
+                let payload: Vec<u8> =
+                    if n % 2 == 0 { vec![0xde, 0xad, 0xbe, 0xef] } else { vec![42, 0, 1, 2, 3] };
                 let _ = query.reply(query.key_expr().clone(), payload).await;
                 n += 1;
             }
@@ -206,7 +280,8 @@ fn garbage_and_alien_messages_crash_neither_side() {
         // Garbage, a result where a job belongs, and another version, sent to the real worker.
         let mut refusals = Vec::new();
         for payload in [vec![1u8, 2, 3], vec![], vec![1, 1, 0, 0], vec![77, 0, 9, 9, 9]] {
-            let replies = s.get(&jobs).payload(payload).timeout(Duration::from_secs(10)).await.unwrap();
+            let replies =
+                s.get(&jobs).payload(payload).timeout(Duration::from_secs(10)).await.unwrap();
             while let Ok(reply) = replies.recv_async().await {
                 match reply.result() {
                     Err(e) => refusals.push(e.payload().try_to_string().unwrap().into_owned()),
@@ -227,10 +302,24 @@ fn garbage_and_alien_messages_crash_neither_side() {
     assert_same_run(&out, &reference(LONG));
     assert_counted_once(&out, LONG, POPULATION);
     let log = c.log_text();
-    assert!(log.contains("malformed worker token") && log.contains("protocol version 99"), "the coordinator named the bad tokens:\n{log}");
-    assert!(log.contains("worker eeee is another build (rapier 0.35.0+enhanced-determinism (here 0.36.1"), "the coordinator named what differs in the other build:\n{log}");
-    assert!(!dispatch(&out).iter().any(|r| r.worker.contains("eeee")), "the other build got no job");
-    assert!(log.contains("retiring a worker slot"), "the coordinator stopped using the worker that answers garbage:\n{log}");
+    assert!(
+        log.contains("malformed worker token") && log.contains("protocol version 99"),
+        "the coordinator named the bad tokens:\n{log}"
+    );
+    assert!(
+        log.contains(
+            "worker eeee is another build (rapier 0.35.0+enhanced-determinism (here 0.36.1"
+        ),
+        "the coordinator named what differs in the other build:\n{log}"
+    );
+    assert!(
+        !dispatch(&out).iter().any(|r| r.worker.contains("eeee")),
+        "the other build got no job"
+    );
+    assert!(
+        log.contains("retiring a worker slot"),
+        "the coordinator stopped using the worker that answers garbage:\n{log}"
+    );
     rt.block_on(async {
         drop(tokens);
         liar.abort();
@@ -251,7 +340,9 @@ fn several_targets_on_the_coordinators_own_workers() {
     assert_same_run(&out.join("spider9_t20_s3"), &reference(GENERATIONS));
     let other = out.join("spider9_t-20_s3");
     assert_counted_once(&other, GENERATIONS, POPULATION);
-    assert!(std::fs::read_to_string(other.join("config.toml")).unwrap().contains("target_deg = -20.0"));
+    assert!(
+        std::fs::read_to_string(other.join("config.toml")).unwrap().contains("target_deg = -20.0")
+    );
 }
 
 #[test]
@@ -262,17 +353,23 @@ fn a_worker_stopped_by_sigterm_finishes_its_jobs_and_exits() {
     // signal comes, and its replies race the coordinator's view of its leaving.
     let mut leaving = worker(dir(), "leaving", port, 2, &["--hold-until-stop"]);
     let _staying = worker(dir(), "staying", port, 1, &[]);
-    wait_for("the leaving worker to hold two jobs", RUN_TIMEOUT, || leaving.log_text().matches("holding the result until the stop").count() == 2);
+    wait_for("the leaving worker to hold two jobs", RUN_TIMEOUT, || {
+        leaving.log_text().matches("holding the result until the stop").count() == 2
+    });
     leaving.signal(libc::SIGTERM);
     leaving.wait_success(Duration::from_secs(60));
     let log = leaving.log_text();
-    assert!(log.contains("in_progress=2") && log.contains("stopped"), "it stopped with its two jobs in progress:\n{log}");
+    assert!(
+        log.contains("in_progress=2") && log.contains("stopped"),
+        "it stopped with its two jobs in progress:\n{log}"
+    );
     c.wait_success(RUN_TIMEOUT);
     assert_same_run(&out, &reference(LONG));
     let rows = assert_counted_once(&out, LONG, POPULATION);
     // The two jobs it held were answered, and nothing it had taken was lost: every later
     // job was handed back.
-    let answered = rows.iter().filter(|r| r.worker.starts_with("leaving/") && r.outcome == "accepted").count();
+    let answered =
+        rows.iter().filter(|r| r.worker.starts_with("leaving/") && r.outcome == "accepted").count();
     assert_eq!(answered, 2, "the held jobs were answered: {rows:?}");
     let lost: Vec<&Attempt> = rows.iter().filter(|r| r.outcome.contains("no reply")).collect();
     assert!(lost.is_empty(), "jobs lost by a worker that stopped cleanly: {lost:?}");

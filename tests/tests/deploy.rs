@@ -28,27 +28,38 @@ fn start_workers_over_ssh_serves_a_run_and_stops_them() {
     let path = format!("{}:{}", fake.display(), std::env::var("PATH").unwrap_or_default());
     let script = workspace().join("deploy/start-workers.sh");
     // Whatever happens below, the detached workers must not outlive the test.
-    let _cleanup = StopOnDrop(vec![dir.join("home-alpha/dirloco-worker.pid"), dir.join("home-beta/dirloco-worker.pid")]);
+    let _cleanup = StopOnDrop(vec![
+        dir.join("home-alpha/dirloco-worker.pid"),
+        dir.join("home-beta/dirloco-worker.pid"),
+    ]);
     let start = Command::new(&script)
         .args([hosts.to_str().unwrap(), &format!("tcp/127.0.0.1:{port}"), "--cluster", "test"])
         .env("PATH", &path)
         .env("DIRLOCO_WORKER", bin("worker"))
         .output()
         .unwrap();
-    let text = String::from_utf8_lossy(&start.stdout).into_owned() + &String::from_utf8_lossy(&start.stderr);
+    let text = String::from_utf8_lossy(&start.stdout).into_owned()
+        + &String::from_utf8_lossy(&start.stderr);
     assert!(start.status.success(), "start-workers.sh failed:\n{text}");
     assert!(text.contains("alpha: started pid") && text.contains("beta: started pid"), "{text}");
     c.wait_success(Duration::from_secs(240));
     let rows = assert_counted_once(&out, 3, 20);
-    let workers: std::collections::BTreeSet<&str> = rows.iter().filter(|r| r.outcome != "cached").map(|r| r.worker.as_str()).collect();
+    let workers: std::collections::BTreeSet<&str> =
+        rows.iter().filter(|r| r.outcome != "cached").map(|r| r.worker.as_str()).collect();
     assert_eq!(workers.len(), 2, "both hosts' workers evaluated: {workers:?}");
 
-    let stop = Command::new(&script).args(["--stop", hosts.to_str().unwrap()]).env("PATH", &path).output().unwrap();
+    let stop = Command::new(&script)
+        .args(["--stop", hosts.to_str().unwrap()])
+        .env("PATH", &path)
+        .output()
+        .unwrap();
     let text = String::from_utf8_lossy(&stop.stdout).into_owned();
     assert!(stop.status.success() && text.matches("stopping").count() == 2, "{text}");
     for host in ["alpha", "beta"] {
         let log = dir.join(format!("home-{host}/dirloco-worker.log"));
-        wait_for(&format!("{host}'s worker to stop"), Duration::from_secs(30), || std::fs::read_to_string(&log).unwrap_or_default().contains("stopped"));
+        wait_for(&format!("{host}'s worker to stop"), Duration::from_secs(30), || {
+            std::fs::read_to_string(&log).unwrap_or_default().contains("stopped")
+        });
     }
 }
 
@@ -57,7 +68,12 @@ struct StopOnDrop(Vec<std::path::PathBuf>);
 
 impl Drop for StopOnDrop {
     fn drop(&mut self) {
-        for pid in self.0.iter().filter_map(|f| std::fs::read_to_string(f).ok()).filter_map(|p| p.trim().parse::<i32>().ok()) {
+        for pid in self
+            .0
+            .iter()
+            .filter_map(|f| std::fs::read_to_string(f).ok())
+            .filter_map(|p| p.trim().parse::<i32>().ok())
+        {
             // SAFETY: kill(2) on a pid this test started.
             unsafe { libc::kill(pid, libc::SIGKILL) };
         }

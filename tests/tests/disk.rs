@@ -17,7 +17,11 @@ struct SmallDisk(PathBuf);
 impl SmallDisk {
     fn mount(dir: &Path, megabytes: u32) -> SmallDisk {
         std::fs::create_dir_all(dir).unwrap();
-        let ok = Command::new("mount").args(["-t", "tmpfs", "-o", &format!("size={megabytes}M"), "tmpfs"]).arg(dir).status().is_ok_and(|s| s.success());
+        let ok = Command::new("mount")
+            .args(["-t", "tmpfs", "-o", &format!("size={megabytes}M"), "tmpfs"])
+            .arg(dir)
+            .status()
+            .is_ok_and(|s| s.success());
         assert!(ok, "mounting a tmpfs at {} failed: this test needs root", dir.display());
         SmallDisk(dir.to_path_buf())
     }
@@ -48,19 +52,30 @@ fn a_full_disk_stops_the_run_cleanly_and_resume_continues_it_exactly() {
     args.extend(["--local-workers".into(), "2".into()]);
     let mut c = Proc::start("coordinator", &bin("coordinator"), &args, &dir.join("full.log"));
     let run = out.join(RUN);
-    wait_for("two generations", Duration::from_secs(240), || lines(&run.join("generations.csv")) > 2);
+    wait_for("two generations", Duration::from_secs(240), || {
+        lines(&run.join("generations.csv")) > 2
+    });
     let filler = disk.0.join("filler");
     fill(&filler);
     let status = c.wait(Duration::from_secs(240)).unwrap();
     let log = c.log_text();
     assert!(!status.success(), "the run went on with a full disk:\n{log}");
-    assert!(log.contains("No space left on device") && log.contains("--resume") && log.contains("checkpoint"), "the error says what happened and what to do:\n{log}");
+    assert!(
+        log.contains("No space left on device")
+            && log.contains("--resume")
+            && log.contains("checkpoint"),
+        "the error says what happened and what to do:\n{log}"
+    );
     assert!(log.contains(&run.display().to_string()), "the error names the run folder:\n{log}");
-    assert!(lines(&run.join("generations.csv")) <= GENERATIONS as usize, "it stopped before the end");
+    assert!(
+        lines(&run.join("generations.csv")) <= GENERATIONS as usize,
+        "it stopped before the end"
+    );
 
     std::fs::remove_file(&filler).unwrap();
     args.push("--resume".into());
-    let mut again = Proc::start("coordinator", &bin("coordinator"), &args, &dir.join("resumed.log"));
+    let mut again =
+        Proc::start("coordinator", &bin("coordinator"), &args, &dir.join("resumed.log"));
     again.wait_success(Duration::from_secs(240));
     assert_same_run(&run, &reference);
     drop(disk);

@@ -11,8 +11,16 @@ use std::process::Command;
 fn a_coordinator_and_two_worker_hosts_over_tcp() {
     let dir = scratch("hosts");
     let bin_dir = bin("coordinator").parent().unwrap().to_path_buf();
-    let output = Command::new(workspace().join("tests/netns.sh")).arg(&bin_dir).arg(&dir).output().expect("running tests/netns.sh");
-    let text = format!("{}{}", String::from_utf8_lossy(&output.stdout), String::from_utf8_lossy(&output.stderr));
+    let output = Command::new(workspace().join("tests/netns.sh"))
+        .arg(&bin_dir)
+        .arg(&dir)
+        .output()
+        .expect("running tests/netns.sh");
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&output.stdout),
+        String::from_utf8_lossy(&output.stderr)
+    );
     // Asked for by name or by --ignored: a machine that cannot make namespaces fails it.
     assert_ne!(output.status.code(), Some(77), "cannot run here: {}", text.trim());
     assert!(output.status.success(), "tests/netns.sh failed:\n{text}");
@@ -20,6 +28,9 @@ fn a_coordinator_and_two_worker_hosts_over_tcp() {
     assert_same_run(&run, &reference_run(3, &dir));
     let rows = assert_counted_once(&run, 3, 20);
     for host in ["host0/", "host1/"] {
-        assert!(rows.iter().any(|r| r.worker.starts_with(host) && r.outcome == "accepted"), "{host} evaluated nothing");
+        assert!(
+            rows.iter().any(|r| r.worker.starts_with(host) && r.outcome == "accepted"),
+            "{host} evaluated nothing"
+        );
     }
 }

@@ -60,7 +60,12 @@ fn offending(files: &[(PathBuf, String)], words: &[&str]) -> Vec<String> {
             }
             let text = spelled_out(text);
             if let Some(w) = words.iter().find(|w| text.contains(*w)) {
-                found.push(format!("{}:{}: `{w}` in {}", path.strip_prefix(root()).unwrap_or(path).display(), n + 1, text));
+                found.push(format!(
+                    "{}:{}: `{w}` in {}",
+                    path.strip_prefix(root()).unwrap_or(path).display(),
+                    n + 1,
+                    text
+                ));
             }
         }
     }
@@ -76,16 +81,30 @@ fn only_the_simulators_physics_uses_rapier() {
     files.extend(sources("coordinator/src"));
     files.extend(sources("coordinator/learn/src"));
     let found = offending(&files, &["rapier3d::", "use rapier3d", "extern crate rapier3d"]);
-    assert!(found.is_empty(), "rapier outside worker/sim/src/physics.rs (nalgebra itself is fine):\n{}", found.join("\n"));
+    assert!(
+        found.is_empty(),
+        "rapier outside worker/sim/src/physics.rs (nalgebra itself is fine):\n{}",
+        found.join("\n")
+    );
 }
 
 #[test]
 fn the_simulator_is_a_library_with_no_network_and_no_command_line() {
-    let found = offending(&sources("worker/sim/src"), &["zenoh", "tokio", "clap", "std::net", "println!", "eprintln!", "std::process"]);
-    assert!(found.is_empty(), "the simulator library (worker/sim) serves or parses a command line:\n{}", found.join("\n"));
+    let found = offending(
+        &sources("worker/sim/src"),
+        &["zenoh", "tokio", "clap", "std::net", "println!", "eprintln!", "std::process"],
+    );
+    assert!(
+        found.is_empty(),
+        "the simulator library (worker/sim) serves or parses a command line:\n{}",
+        found.join("\n")
+    );
     let manifest = std::fs::read_to_string(root().join("worker/sim/Cargo.toml")).unwrap();
     for crate_name in ["zenoh", "tokio", "clap"] {
-        assert!(!manifest.lines().any(|l| l.starts_with(crate_name)), "worker/sim/Cargo.toml depends on {crate_name}");
+        assert!(
+            !manifest.lines().any(|l| l.starts_with(crate_name)),
+            "worker/sim/Cargo.toml depends on {crate_name}"
+        );
     }
 }
 
@@ -93,21 +112,58 @@ fn the_simulator_is_a_library_with_no_network_and_no_command_line() {
 fn the_learners_do_no_io_and_read_no_clock() {
     let files = sources("coordinator/learn/src");
     let io = [
-        "std::fs", "std::io", "std::net", "std::env", "File::", "println!", "eprintln!", "print!(", "eprint!(", "dbg!", "tracing::", "zenoh", "tokio", "Instant", "SystemTime",
+        "std::fs",
+        "std::io",
+        "std::net",
+        "std::env",
+        "File::",
+        "println!",
+        "eprintln!",
+        "print!(",
+        "eprint!(",
+        "dbg!",
+        "tracing::",
+        "zenoh",
+        "tokio",
+        "Instant",
+        "SystemTime",
         // rand 0.8's and 0.9's ways to an unseeded generator.
-        "thread_rng", "OsRng", "from_entropy", "from_os_rng", "rand::rng", "rand::random", "getrandom",
+        "thread_rng",
+        "OsRng",
+        "from_entropy",
+        "from_os_rng",
+        "rand::rng",
+        "rand::random",
+        "getrandom",
     ];
     let found = offending(&files, &io);
-    assert!(found.is_empty(), "IO, a clock or unseeded randomness in the learning code:\n{}", found.join("\n"));
+    assert!(
+        found.is_empty(),
+        "IO, a clock or unseeded randomness in the learning code:\n{}",
+        found.join("\n")
+    );
 }
 
 #[test]
 fn nothing_outside_the_learners_matches_on_which_learner_it_is() {
-    let files: Vec<(PathBuf, String)> =
-        sources("coordinator/src").into_iter().filter(|(p, _)| !p.ends_with("coordinator/src/config.rs")).collect();
-    let variants = ["LearnerName::Hyperneat", "LearnerName::Random", "LearnerName::Cmaes", "LearnerName::Nsga2", "LearnerName::Bo", "LearnerState::"];
+    let files: Vec<(PathBuf, String)> = sources("coordinator/src")
+        .into_iter()
+        .filter(|(p, _)| !p.ends_with("coordinator/src/config.rs"))
+        .collect();
+    let variants = [
+        "LearnerName::Hyperneat",
+        "LearnerName::Random",
+        "LearnerName::Cmaes",
+        "LearnerName::Nsga2",
+        "LearnerName::Bo",
+        "LearnerState::",
+    ];
     let found = offending(&files, &variants);
-    assert!(found.is_empty(), "code outside the learning crate that names a learner (a report setting or the seam should):\n{}", found.join("\n"));
+    assert!(
+        found.is_empty(),
+        "code outside the learning crate that names a learner (a report setting or the seam should):\n{}",
+        found.join("\n")
+    );
 }
 
 /// The dashboard is read-only: nothing in it writes, creates, renames or removes a file or a
@@ -118,8 +174,21 @@ fn the_dashboard_writes_nothing() {
     let files = sources("coordinator/src/dashboard");
     assert!(!files.is_empty());
     let writes = [
-        "fs::write", "File::create", "OpenOptions", "create_dir", "fs::rename", "remove_dir", "remove_file", "fs::copy", "write_all", "write_atomic",
-        "viewer::write", "files::write", "folder::write", "temp_dir", "tempfile",
+        "fs::write",
+        "File::create",
+        "OpenOptions",
+        "create_dir",
+        "fs::rename",
+        "remove_dir",
+        "remove_file",
+        "fs::copy",
+        "write_all",
+        "write_atomic",
+        "viewer::write",
+        "files::write",
+        "folder::write",
+        "temp_dir",
+        "tempfile",
     ];
     let found = offending(&files, &writes);
     assert!(found.is_empty(), "the dashboard writes:\n{}", found.join("\n"));
@@ -138,7 +207,11 @@ fn zenoh_only_in_the_server_and_the_cluster() {
     worker.retain(|(p, _)| !p.ends_with("worker/src/cli/serve.rs"));
     files.extend(worker);
     let found = offending(&files, &["zenoh::", "use zenoh"]);
-    assert!(found.is_empty(), "Zenoh outside worker/serve, worker serve and coordinator/src/cluster:\n{}", found.join("\n"));
+    assert!(
+        found.is_empty(),
+        "Zenoh outside worker/serve, worker serve and coordinator/src/cluster:\n{}",
+        found.join("\n")
+    );
 }
 
 /// The workspace's packages and the packages each depends on (normal and build dependencies;
@@ -156,7 +229,13 @@ fn dependencies() -> Vec<(String, Vec<String>)> {
         .unwrap()
         .iter()
         .map(|p| {
-            let deps = p["dependencies"].as_array().unwrap().iter().filter(|d| d["kind"] != "dev").map(|d| d["name"].as_str().unwrap().to_string()).collect();
+            let deps = p["dependencies"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .filter(|d| d["kind"] != "dev")
+                .map(|d| d["name"].as_str().unwrap().to_string())
+                .collect();
             (p["name"].as_str().unwrap().to_string(), deps)
         })
         .collect()
@@ -174,12 +253,39 @@ fn crate_rules() -> Vec<Rule> {
         (
             "dirloco-learn",
             &["dirloco-protocol"],
-            &["zenoh", "tokio", "axum", "plotters", "rapier3d", "tracing", "tracing-subscriber", "indicatif", "csv", "flate2", "ctrlc", "toml", "serde_json", "postcard"],
+            &[
+                "zenoh",
+                "tokio",
+                "axum",
+                "plotters",
+                "rapier3d",
+                "tracing",
+                "tracing-subscriber",
+                "indicatif",
+                "csv",
+                "flate2",
+                "ctrlc",
+                "toml",
+                "serde_json",
+                "postcard",
+            ],
         ),
-        ("dirloco-worker", &["dirloco-protocol", "dirloco-sim", "dirloco-serve"], &["axum", "plotters"]),
-        ("dirloco-coordinator", &["dirloco-protocol", "dirloco-sim", "dirloco-serve", "dirloco-learn"], &[]),
+        (
+            "dirloco-worker",
+            &["dirloco-protocol", "dirloco-sim", "dirloco-serve"],
+            &["axum", "plotters"],
+        ),
+        (
+            "dirloco-coordinator",
+            &["dirloco-protocol", "dirloco-sim", "dirloco-serve", "dirloco-learn"],
+            &[],
+        ),
         ("dirloco-tests", &["dirloco-protocol", "dirloco-sim", "dirloco-serve"], &[]),
-        ("dirloco-python", &["dirloco-protocol", "dirloco-sim", "dirloco-learn", "dirloco-coordinator"], &["zenoh", "tokio", "rapier3d", "axum", "plotters", "clap"]),
+        (
+            "dirloco-python",
+            &["dirloco-protocol", "dirloco-sim", "dirloco-learn", "dirloco-coordinator"],
+            &["zenoh", "tokio", "rapier3d", "axum", "plotters", "clap"],
+        ),
     ]
 }
 
@@ -212,7 +318,11 @@ fn each_crate_depends_only_on_what_its_job_needs() {
     let packages = dependencies();
     assert!(packages.len() >= 7, "{packages:?}");
     let broken = broken_rules(&packages);
-    assert!(broken.is_empty(), "crate dependencies against ARCHITECTURE.md:\n{}", broken.join("\n"));
+    assert!(
+        broken.is_empty(),
+        "crate dependencies against ARCHITECTURE.md:\n{}",
+        broken.join("\n")
+    );
 }
 
 /// The checks can fail: each finds what it looks for in a file made to break it.

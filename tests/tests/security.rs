@@ -11,14 +11,20 @@ const GENERATIONS: u32 = 3;
 
 /// Certificates and a password file for `localhost`, in `dir`.
 fn credentials(dir: &Path) {
-    let status = Command::new(workspace().join("deploy/make-certs.sh")).arg(dir).args(["localhost", "127.0.0.1"]).status().expect("running make-certs.sh");
+    let status = Command::new(workspace().join("deploy/make-certs.sh"))
+        .arg(dir)
+        .args(["localhost", "127.0.0.1"])
+        .status()
+        .expect("running make-certs.sh");
     assert!(status.success(), "deploy/make-certs.sh failed");
     std::fs::write(dir.join("users.txt"), "worker:right-password\nobserver:watching\n").unwrap();
 }
 
 /// A deploy/ config with its /etc/dirloco/ paths moved to `dir` and `edit` applied.
 fn config(dir: &Path, file: &str, name: &str, edit: &[(&str, &str)]) -> PathBuf {
-    let mut text = std::fs::read_to_string(workspace().join("deploy").join(file)).unwrap().replace("/etc/dirloco/", &format!("{}/", dir.display()));
+    let mut text = std::fs::read_to_string(workspace().join("deploy").join(file))
+        .unwrap()
+        .replace("/etc/dirloco/", &format!("{}/", dir.display()));
     for (from, to) in edit {
         assert!(text.contains(from), "{file} has no {from:?}");
         text = text.replace(from, to);
@@ -49,27 +55,58 @@ fn secured_cluster(coordinator_file: &str, cluster: &str, acl: bool) {
 
     let out = dir.join("run");
     let mut args = experiment_args(GENERATIONS, &out);
-    for a in ["--local-workers", "0", "--cluster", cluster, "--listen", &format!("tls/127.0.0.1:{port}"), "--zenoh-config", coordinator_config.to_str().unwrap()] {
+    for a in [
+        "--local-workers",
+        "0",
+        "--cluster",
+        cluster,
+        "--listen",
+        &format!("tls/127.0.0.1:{port}"),
+        "--zenoh-config",
+        coordinator_config.to_str().unwrap(),
+    ] {
         args.push(a.to_string());
     }
-    let mut coordinator = Proc::start("coordinator", &bin("coordinator"), &args, &dir.join("coordinator.log"));
+    let mut coordinator =
+        Proc::start("coordinator", &bin("coordinator"), &args, &dir.join("coordinator.log"));
 
-    let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().unwrap();
+    let rt =
+        tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().unwrap();
     // The wrong password, and plain TCP against the TLS listener, are refused at once.
     rt.block_on(async {
         assert!(open(&bad, &endpoint).await.is_err(), "a wrong password must be refused");
-        assert!(client(&format!("tcp/127.0.0.1:{port}")).await.is_err(), "plain TCP must be refused");
+        assert!(
+            client(&format!("tcp/127.0.0.1:{port}")).await.is_err(),
+            "plain TCP must be refused"
+        );
     });
     let serve = |name: &str, file: &Path| {
-        let args: Vec<String> = ["serve", "--cluster", cluster, "--name", name, "--slots", "1", "--connect", &endpoint, "--zenoh-config", file.to_str().unwrap()]
-            .iter()
-            .map(|s| s.to_string())
-            .collect();
+        let args: Vec<String> = [
+            "serve",
+            "--cluster",
+            cluster,
+            "--name",
+            name,
+            "--slots",
+            "1",
+            "--connect",
+            &endpoint,
+            "--zenoh-config",
+            file.to_str().unwrap(),
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
         Proc::start(name, &bin("worker"), &args, &dir.join(format!("{name}.log")))
     };
     let mut intruder = serve("intruder", &bad);
     // An observer (in the ACL config, one with its own login) watches the summaries.
-    let observer_file = config(&dir, "worker-tls.json5", "observer", &[("CHANGE-ME", "watching"), ("user: \"worker\"", "user: \"observer\"")]);
+    let observer_file = config(
+        &dir,
+        "worker-tls.json5",
+        "observer",
+        &[("CHANGE-ME", "watching"), ("user: \"worker\"", "user: \"observer\"")],
+    );
     let key = protocol::keys::run_generation(cluster, "**");
     let (session, subscriber, impostor) = rt.block_on(async {
         let s = open(&observer_file, &endpoint).await.expect("the observer logs in");
@@ -78,8 +115,22 @@ fn secured_cluster(coordinator_file: &str, cluster: &str, acl: bool) {
         // coordinator, so it is never sent a job (it would never answer).
         let impostor = if acl {
             let zid = s.zid().to_string();
-            let q = s.declare_queryable(protocol::keys::worker_jobs(cluster, &zid)).complete(true).await.unwrap();
-            let t = s.liveliness().declare_token(protocol::keys::worker_token(cluster, &zid, protocol::wire::PROTOCOL_VERSION, 4, &sim::fingerprint::of_build())).await.unwrap();
+            let q = s
+                .declare_queryable(protocol::keys::worker_jobs(cluster, &zid))
+                .complete(true)
+                .await
+                .unwrap();
+            let t = s
+                .liveliness()
+                .declare_token(protocol::keys::worker_token(
+                    cluster,
+                    &zid,
+                    protocol::wire::PROTOCOL_VERSION,
+                    4,
+                    &sim::fingerprint::of_build(),
+                ))
+                .await
+                .unwrap();
             Some((q, t))
         } else {
             None
@@ -90,12 +141,27 @@ fn secured_cluster(coordinator_file: &str, cluster: &str, acl: bool) {
     coordinator.wait_success(Duration::from_secs(240));
     assert_same_run(&out.join(RUN), &reference);
     let rows = assert_counted_once(&out.join(RUN), GENERATIONS, 20);
-    assert!(rows.iter().filter(|r| r.outcome != "cached").all(|r| r.worker.starts_with("trusted/")), "only the trusted worker evaluated");
+    assert!(
+        rows.iter().filter(|r| r.outcome != "cached").all(|r| r.worker.starts_with("trusted/")),
+        "only the trusted worker evaluated"
+    );
     assert!(intruder.running(), "the intruder keeps retrying, refused");
-    assert_eq!(coordinator.log_text().matches("worker joined").count(), 1, "only the trusted worker joined:\n{}", coordinator.log_text());
-    let summaries: Vec<String> = std::iter::from_fn(|| subscriber.try_recv().ok().flatten()).map(|s| s.payload().try_to_string().unwrap().into_owned()).collect();
+    assert_eq!(
+        coordinator.log_text().matches("worker joined").count(),
+        1,
+        "only the trusted worker joined:\n{}",
+        coordinator.log_text()
+    );
+    let summaries: Vec<String> = std::iter::from_fn(|| subscriber.try_recv().ok().flatten())
+        .map(|s| s.payload().try_to_string().unwrap().into_owned())
+        .collect();
     assert_eq!(summaries.len(), GENERATIONS as usize, "one summary per generation: {summaries:?}");
-    assert!(summaries[0].contains("\"generation\":0") && summaries[0].contains("\"run\":\"spider9_t20_s3\""), "{}", summaries[0]);
+    assert!(
+        summaries[0].contains("\"generation\":0")
+            && summaries[0].contains("\"run\":\"spider9_t20_s3\""),
+        "{}",
+        summaries[0]
+    );
     rt.block_on(async {
         drop(impostor);
         let _ = session.close().await;

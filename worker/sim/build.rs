@@ -6,13 +6,23 @@
 use std::path::{Path, PathBuf};
 
 fn main() {
-    let manifest = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR"));
+    let manifest =
+        PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR"));
     // worker/sim/ sits two folders below the workspace root.
-    let root = manifest.ancestors().nth(2).expect("the simulator crate sits in worker/ of the workspace").to_path_buf();
+    let root = manifest
+        .ancestors()
+        .nth(2)
+        .expect("the simulator crate sits in worker/ of the workspace")
+        .to_path_buf();
     let lock_path = root.join("Cargo.lock");
-    let lock = std::fs::read_to_string(&lock_path)
-        .unwrap_or_else(|e| panic!("the worker's fingerprint needs the workspace's Cargo.lock at {}: {e}", lock_path.display()));
-    let rapier = rapier_version(&lock).unwrap_or_else(|| panic!("{} lists no rapier3d package", lock_path.display()));
+    let lock = std::fs::read_to_string(&lock_path).unwrap_or_else(|e| {
+        panic!(
+            "the worker's fingerprint needs the workspace's Cargo.lock at {}: {e}",
+            lock_path.display()
+        )
+    });
+    let rapier = rapier_version(&lock)
+        .unwrap_or_else(|| panic!("{} lists no rapier3d package", lock_path.display()));
 
     let mut files = Vec::new();
     for dir in [manifest.join("src"), root.join("protocol/src"), root.join("vendor")] {
@@ -24,7 +34,10 @@ fn main() {
     for file in &files {
         let relative = file.strip_prefix(&root).unwrap_or(file);
         hash = fnv1a(relative.to_string_lossy().as_bytes(), hash);
-        hash = fnv1a(&std::fs::read(file).unwrap_or_else(|e| panic!("reading {}: {e}", file.display())), hash);
+        hash = fnv1a(
+            &std::fs::read(file).unwrap_or_else(|e| panic!("reading {}: {e}", file.display())),
+            hash,
+        );
     }
     hash = fnv1a(lock.as_bytes(), hash);
     println!("cargo:rerun-if-changed={}", lock_path.display());
@@ -45,7 +58,8 @@ fn rapier_version(lock: &str) -> Option<String> {
 }
 
 fn collect(dir: &Path, files: &mut Vec<PathBuf>) {
-    let entries = std::fs::read_dir(dir).unwrap_or_else(|e| panic!("reading {}: {e}", dir.display()));
+    let entries =
+        std::fs::read_dir(dir).unwrap_or_else(|e| panic!("reading {}: {e}", dir.display()));
     for entry in entries {
         let path = entry.expect("a directory entry").path();
         if path.is_dir() {

@@ -1,12 +1,13 @@
 //! Measurements behind BENCHMARKS.md: the cost of an evaluation (`worker bench`) and the
 //! convergence of its outcome in the physics step (`worker converge`).
 
-use sim::controller;
-use sim::evaluate::{Diagnostics, EvaluationError, evaluate, evaluate_fixed_targets, evaluate_with_diagnostics};
 use protocol::layout::Layout;
 use protocol::{Body, EvaluationRequest, EvaluationResult, SimProfile};
+use sim::controller;
+use sim::evaluate::{
+    Diagnostics, EvaluationError, evaluate, evaluate_fixed_targets, evaluate_with_diagnostics,
+};
 use std::time::Instant;
-
 
 /// The MuJoCo baseline (`bench/mujoco/`): where its script is and which Python runs it.
 #[derive(Clone, Debug)]
@@ -21,9 +22,14 @@ impl Mujoco {
     pub fn check(&self) -> Result<(), String> {
         let script = self.dir.join("mujoco_time.py");
         if !script.is_file() {
-            return Err(format!("{} is not there: give --mujoco-dir, the folder of mujoco_time.py and mjcf/ (bench/mujoco in the repository)", script.display()));
+            return Err(format!(
+                "{} is not there: give --mujoco-dir, the folder of mujoco_time.py and mjcf/ (bench/mujoco in the repository)",
+                script.display()
+            ));
         }
-        let out = std::process::Command::new(&self.python).args(["-c", "import mujoco, numpy; print(mujoco.__version__)"]).output();
+        let out = std::process::Command::new(&self.python)
+            .args(["-c", "import mujoco, numpy; print(mujoco.__version__)"])
+            .output();
         match out {
             Ok(o) if o.status.success() => Ok(()),
             Ok(o) => Err(format!(
@@ -45,9 +51,15 @@ impl Mujoco {
             .map_err(|e| format!("cannot run {}: {e}", self.python.display()))?;
         let text = String::from_utf8_lossy(&o.stdout);
         if !o.status.success() {
-            return Err(format!("{} {robot} failed: {}", script.display(), String::from_utf8_lossy(&o.stderr).trim()));
+            return Err(format!(
+                "{} {robot} failed: {}",
+                script.display(),
+                String::from_utf8_lossy(&o.stderr).trim()
+            ));
         }
-        text.trim().parse().map_err(|_| format!("{} {robot} printed {:?}, not seconds", script.display(), text.trim()))
+        text.trim().parse().map_err(|_| {
+            format!("{} {robot} printed {:?}, not seconds", script.display(), text.trim())
+        })
     }
 }
 
@@ -80,7 +92,11 @@ pub struct BenchRow {
 pub use protocol::stats::median;
 
 /// A request for `body` under the random controller of `seed`, walking straight ahead.
-pub fn random_request(body: &Body, profile: &SimProfile, seed: u64) -> Result<EvaluationRequest, EvaluationError> {
+pub fn random_request(
+    body: &Body,
+    profile: &SimProfile,
+    seed: u64,
+) -> Result<EvaluationRequest, EvaluationError> {
     let layout = Layout::for_profile(body, profile)?;
     Ok(EvaluationRequest {
         body: body.clone(),
@@ -91,7 +107,11 @@ pub fn random_request(body: &Body, profile: &SimProfile, seed: u64) -> Result<Ev
 }
 
 /// Times `evaluations` evaluations of random controllers (seeds 1..) of `body` on this thread.
-pub fn bench(body: &Body, profile: &SimProfile, evaluations: usize) -> Result<BenchRow, EvaluationError> {
+pub fn bench(
+    body: &Body,
+    profile: &SimProfile,
+    evaluations: usize,
+) -> Result<BenchRow, EvaluationError> {
     let mut walls = Vec::new();
     let mut cpus = Vec::new();
     let mut invalid = 0;
@@ -114,7 +134,8 @@ pub fn bench(body: &Body, profile: &SimProfile, evaluations: usize) -> Result<Be
     }
     let cpu_median = median(cpus);
     let wall_median = median(walls);
-    let simulated = profile.timing.duration_seconds + profile.settle_steps() as f64 / profile.physics.step_hz as f64;
+    let simulated = profile.timing.duration_seconds
+        + profile.settle_steps() as f64 / profile.physics.step_hz as f64;
     let per = if cpu_median.is_finite() { cpu_median } else { wall_median };
     Ok(BenchRow {
         hold_drift: hold_drift(body, profile)?,
@@ -136,7 +157,9 @@ pub fn hold_drift(body: &Body, profile: &SimProfile) -> Result<f64, EvaluationEr
     let zeros = vec![0.0; body.hinges().len()];
     let e = evaluate_fixed_targets(&request, &zeros)?;
     Ok(match (e.result.fitness, e.result.trajectory.first(), e.result.trajectory.last()) {
-        (Some(_), Some(a), Some(b)) => ((b.x - a.x).powi(2) + (b.y - a.y).powi(2) + (b.z - a.z).powi(2)).sqrt(),
+        (Some(_), Some(a), Some(b)) => {
+            ((b.x - a.x).powi(2) + (b.y - a.y).powi(2) + (b.z - a.z).powi(2)).sqrt()
+        }
         _ => f64::INFINITY,
     })
 }
@@ -168,7 +191,11 @@ pub struct ConvergeRow {
 pub const DISTANCE_FLOOR: f64 = 0.02;
 
 /// Compares `controllers` random controllers of `body` at the profile's step and at half it.
-pub fn converge(body: &Body, profile: &SimProfile, controllers: usize) -> Result<ConvergeRow, EvaluationError> {
+pub fn converge(
+    body: &Body,
+    profile: &SimProfile,
+    controllers: usize,
+) -> Result<ConvergeRow, EvaluationError> {
     let mut fine = profile.clone();
     fine.physics.step_hz *= 2;
     let mut distance_errors = Vec::new();
@@ -178,7 +205,10 @@ pub fn converge(body: &Body, profile: &SimProfile, controllers: usize) -> Result
     for seed in 1..=controllers as u64 {
         let coarse_result = evaluate(&random_request(body, profile, seed)?)?;
         let fine_result = evaluate(&random_request(body, &fine, seed)?)?;
-        match (coarse_result.fitness.and(displacement(&coarse_result)), fine_result.fitness.and(displacement(&fine_result))) {
+        match (
+            coarse_result.fitness.and(displacement(&coarse_result)),
+            fine_result.fitness.and(displacement(&fine_result)),
+        ) {
             (Some(c), Some(f)) => {
                 let (dc, df) = (c[0].hypot(c[1]), f[0].hypot(f[1]));
                 let scale = df.max(DISTANCE_FLOOR);
@@ -210,20 +240,48 @@ pub struct LearnedGait {
 /// `RUN/best/controller.json`.
 pub fn learned_gait(run: &std::path::Path) -> anyhow::Result<LearnedGait> {
     use anyhow::Context;
-    let read = |file: &str| std::fs::read_to_string(run.join(file)).with_context(|| format!("reading {}", run.join(file).display()));
-    let body = protocol::robot_file::parse(&read("body.json")?, &run.join("body.json").display().to_string())?;
-    let config: toml::Table = toml::from_str(&read("config.toml")?).with_context(|| format!("{}: not TOML", run.join("config.toml").display()))?;
-    let target_deg = config.get("target_deg").and_then(|t| t.as_float()).with_context(|| format!("{}: no target_deg", run.join("config.toml").display()))?;
+    let read = |file: &str| {
+        std::fs::read_to_string(run.join(file))
+            .with_context(|| format!("reading {}", run.join(file).display()))
+    };
+    let body = protocol::robot_file::parse(
+        &read("body.json")?,
+        &run.join("body.json").display().to_string(),
+    )?;
+    let config: toml::Table = toml::from_str(&read("config.toml")?)
+        .with_context(|| format!("{}: not TOML", run.join("config.toml").display()))?;
+    let target_deg = config
+        .get("target_deg")
+        .and_then(|t| t.as_float())
+        .with_context(|| format!("{}: no target_deg", run.join("config.toml").display()))?;
     let profile: SimProfile = config
         .get("profile")
         .cloned()
         .with_context(|| format!("{}: no [profile]", run.join("config.toml").display()))?
         .try_into()
-        .with_context(|| format!("{}: its [profile] is not one this worker reads", run.join("config.toml").display()))?;
+        .with_context(|| {
+            format!(
+                "{}: its [profile] is not one this worker reads",
+                run.join("config.toml").display()
+            )
+        })?;
     let layout = Layout::for_profile(&body, &profile)?;
     let controller = controller::load(&run.join("best/controller.json"), &body, &layout)?;
-    let name = run.iter().rev().take(2).collect::<Vec<_>>().into_iter().rev().map(|c| c.to_string_lossy()).collect::<Vec<_>>().join("/");
-    Ok(LearnedGait { name, request: EvaluationRequest { body: body.clone(), controller, target_deg, profile }, body })
+    let name = run
+        .iter()
+        .rev()
+        .take(2)
+        .collect::<Vec<_>>()
+        .into_iter()
+        .rev()
+        .map(|c| c.to_string_lossy())
+        .collect::<Vec<_>>()
+        .join("/");
+    Ok(LearnedGait {
+        name,
+        request: EvaluationRequest { body: body.clone(), controller, target_deg, profile },
+        body,
+    })
 }
 
 /// A learned gait's fitness (Eq. 5) at a step rate and at a finer one.
@@ -235,7 +293,11 @@ pub struct GaitStepRow {
 }
 
 /// Evaluates `gait` with the physics at `step_hz` and at `step_hz × factor`.
-pub fn gait_step(gait: &LearnedGait, step_hz: u32, factor: u32) -> Result<GaitStepRow, EvaluationError> {
+pub fn gait_step(
+    gait: &LearnedGait,
+    step_hz: u32,
+    factor: u32,
+) -> Result<GaitStepRow, EvaluationError> {
     let at = |hz: u32| -> Result<f64, EvaluationError> {
         let mut request = gait.request.clone();
         request.profile.physics.step_hz = hz;

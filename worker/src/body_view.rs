@@ -54,19 +54,35 @@ pub fn to_json(body: &Body, layout: &Layout) -> String {
             position: l.position.map(tidy),
             rotation: l.rotation.map(|r| r.map(tidy)),
             grid: l.grid,
-            joint: l.joint.as_ref().map(|j| JointJson { anchor: j.anchor.map(tidy), axis: j.axis.map(tidy) }),
+            joint: l
+                .joint
+                .as_ref()
+                .map(|j| JointJson { anchor: j.anchor.map(tidy), axis: j.axis.map(tidy) }),
         })
         .collect();
     let couplings = layout.couplings.iter().map(|&(a, b)| [id(a), id(b)]).collect();
-    serde_json::to_string_pretty(&BodyJson { robot: &body.name, modules, coupling_rule: layout.rule.name(), couplings }).expect("serialisable") + "\n"
+    serde_json::to_string_pretty(&BodyJson {
+        robot: &body.name,
+        modules,
+        coupling_rule: layout.rule.name(),
+        couplings,
+    })
+    .expect("serialisable")
+        + "\n"
 }
 
 /// A readable top view: the module grid (C core, B brick, hinges as `-` or `|` by the
 /// direction of their axis, `o` for a vertical axis), then a table of modules.
 pub fn top_view(body: &Body, layout: &Layout) -> String {
     let cells: Vec<[i32; 2]> = layout.modules.iter().map(|l| l.grid).collect();
-    let (xmin, xmax) = (cells.iter().map(|c| c[0]).min().unwrap_or(0), cells.iter().map(|c| c[0]).max().unwrap_or(0));
-    let (ymin, ymax) = (cells.iter().map(|c| c[1]).min().unwrap_or(0), cells.iter().map(|c| c[1]).max().unwrap_or(0));
+    let (xmin, xmax) = (
+        cells.iter().map(|c| c[0]).min().unwrap_or(0),
+        cells.iter().map(|c| c[0]).max().unwrap_or(0),
+    );
+    let (ymin, ymax) = (
+        cells.iter().map(|c| c[1]).min().unwrap_or(0),
+        cells.iter().map(|c| c[1]).max().unwrap_or(0),
+    );
     let mut out = format!(
         "{}: {} modules, {} hinges, {} couplings ({} rule). Top view, +x right, +y up; the robot faces -y (core slot 0).\n\n",
         body.name,

@@ -27,7 +27,13 @@ pub struct ResultJson<'a> {
 }
 
 impl<'a> ResultJson<'a> {
-    pub fn new(robot: &'a str, target_deg: f64, result: &'a EvaluationResult, wall_seconds: f64, seed: Option<u64>) -> Self {
+    pub fn new(
+        robot: &'a str,
+        target_deg: f64,
+        result: &'a EvaluationResult,
+        wall_seconds: f64,
+        seed: Option<u64>,
+    ) -> Self {
         let f = result.fitness;
         ResultJson {
             robot,

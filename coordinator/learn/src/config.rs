@@ -10,7 +10,9 @@ use serde::{Deserialize, Serialize};
 
 // Each learner owns its sections; they are composed here, under the keys users write.
 pub use crate::direct::config::{BoConfig, CmaesConfig, DirectConfig, Nsga2Config};
-pub use crate::hyperneat::config::{Coordinates, CppnConfig, MutationConfig, SpeciesConfig, SubstrateConfig};
+pub use crate::hyperneat::config::{
+    Coordinates, CppnConfig, MutationConfig, SpeciesConfig, SubstrateConfig,
+};
 pub use crate::learners::LearnerName;
 
 /// How a generation is selected and bred (paper Table 1).
@@ -133,7 +135,10 @@ impl ExperimentConfig {
             return Err("evolution.tournament_size must be at least 1".into());
         }
         if e.elitism >= e.population {
-            return Err(format!("evolution.elitism ({}) must be below the population ({})", e.elitism, e.population));
+            return Err(format!(
+                "evolution.elitism ({}) must be below the population ({})",
+                e.elitism, e.population
+            ));
         }
         let m = &self.mutation;
         let probabilities = [
@@ -178,7 +183,9 @@ impl ExperimentConfig {
         }
         let d = self.diagnostics.mover_displacement_m;
         if !(d.is_finite() && d >= 0.0) {
-            return Err(format!("diagnostics.mover_displacement_m must be a distance ≥ 0 in metres, not {d}"));
+            return Err(format!(
+                "diagnostics.mover_displacement_m must be a distance ≥ 0 in metres, not {d}"
+            ));
         }
         let x = &self.direct;
         for (name, v) in [
@@ -188,21 +195,35 @@ impl ExperimentConfig {
             ("direct.coupling_limit", x.coupling_limit),
         ] {
             if !(0.0..=protocol::controller::MAX_PARAMETER).contains(&v) {
-                return Err(format!("{name} must be a number from 0 to {:e}, not {v}", protocol::controller::MAX_PARAMETER));
+                return Err(format!(
+                    "{name} must be a number from 0 to {:e}, not {v}",
+                    protocol::controller::MAX_PARAMETER
+                ));
             }
         }
         let c = &self.cmaes;
         if !(c.initial_sigma.is_finite() && c.initial_sigma > 0.0) {
-            return Err(format!("cmaes.initial_sigma must be a positive number, not {}", c.initial_sigma));
+            return Err(format!(
+                "cmaes.initial_sigma must be a positive number, not {}",
+                c.initial_sigma
+            ));
         }
         if !(c.boundary_penalty.is_finite() && c.boundary_penalty >= 0.0) {
-            return Err(format!("cmaes.boundary_penalty must be a number ≥ 0, not {}", c.boundary_penalty));
+            return Err(format!(
+                "cmaes.boundary_penalty must be a number ≥ 0, not {}",
+                c.boundary_penalty
+            ));
         }
         let g = &self.nsga2;
         if !(0.0..=1.0).contains(&g.crossover_probability) {
-            return Err(format!("nsga2.crossover_probability must be a probability in [0, 1], not {}", g.crossover_probability));
+            return Err(format!(
+                "nsga2.crossover_probability must be a probability in [0, 1], not {}",
+                g.crossover_probability
+            ));
         }
-        for (name, v) in [("nsga2.crossover_eta", g.crossover_eta), ("nsga2.mutation_eta", g.mutation_eta)] {
+        for (name, v) in
+            [("nsga2.crossover_eta", g.crossover_eta), ("nsga2.mutation_eta", g.mutation_eta)]
+        {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(format!("{name} must be a number ≥ 0, not {v}"));
             }

@@ -65,7 +65,9 @@ impl FitnessName {
     /// was made in; (+∞, +∞) for an invalid evaluation.
     pub fn objectives(self, result: &EvaluationResult) -> [f64; 2] {
         match (self, result.fitness) {
-            (FitnessName::Directed | FitnessName::Projection, Some(f)) => [-f.dist_projection, f.delta.to_degrees()],
+            (FitnessName::Directed | FitnessName::Projection, Some(f)) => {
+                [-f.dist_projection, f.delta.to_degrees()]
+            }
             (_, None) => [f64::INFINITY, f64::INFINITY],
         }
     }
@@ -77,13 +79,20 @@ mod tests {
     use protocol::Validity;
 
     fn result(fitness: Option<Fitness>) -> EvaluationResult {
-        let validity = if fitness.is_some() { Validity::Valid } else { Validity::Invalid("test".into()) };
+        let validity =
+            if fitness.is_some() { Validity::Valid } else { Validity::Invalid("test".into()) };
         EvaluationResult { trajectory: vec![], fitness, validity, sim_seconds: 1.0 }
     }
 
     #[test]
     fn the_paper_fitness_changes_nothing_and_projection_reads_distance() {
-        let measured = Fitness { delta: 0.3, dist_projection: 1.25, penalty: 0.002, length_tra: 2.0, fitness: 0.42 };
+        let measured = Fitness {
+            delta: 0.3,
+            dist_projection: 1.25,
+            penalty: 0.002,
+            length_tra: 2.0,
+            fitness: 0.42,
+        };
         let r = result(Some(measured));
         assert_eq!(FitnessName::Directed.apply(r.clone()), r);
         let p = FitnessName::Projection.apply(r.clone());
@@ -103,7 +112,10 @@ mod tests {
             fitness: FitnessName,
         }
         assert_eq!(toml::to_string(&C { fitness: FitnessName::Directed }).unwrap(), "");
-        assert_eq!(toml::from_str::<C>("fitness = \"projection\"").unwrap().fitness, FitnessName::Projection);
+        assert_eq!(
+            toml::from_str::<C>("fitness = \"projection\"").unwrap().fitness,
+            FitnessName::Projection
+        );
         let err = toml::from_str::<C>("fitness = \"speed\"").unwrap_err().to_string();
         assert!(err.contains("speed") && err.contains("projection"), "{err}");
     }

@@ -6,10 +6,10 @@
 //! **Order matters:** the checkpoint stores a [`LearnerState`] by its variant's place in this
 //! list, so a new learner goes at the end and none is ever removed or moved.
 
+use crate::Learner;
 use crate::config::ExperimentConfig;
 use crate::direct::{bo, cmaes, nsga2, random};
 use crate::hyperneat;
-use crate::Learner;
 use protocol::{Body, Layout};
 use serde::{Deserialize, Serialize};
 
@@ -102,9 +102,14 @@ mod tests {
     #[test]
     fn names_are_the_configs_words_and_states_name_their_learner() {
         let words: Vec<&str> = LearnerName::ALL.iter().map(|l| l.name()).collect();
-        assert_eq!(words, ["hyperneat", "random", "cmaes", "nsga2", "bo"], "the list's order is the checkpoint's: append only");
+        assert_eq!(
+            words,
+            ["hyperneat", "random", "cmaes", "nsga2", "bo"],
+            "the list's order is the checkpoint's: append only"
+        );
         for &name in LearnerName::ALL {
-            let text = toml::to_string(&ExperimentConfig { learner: name, ..Default::default() }).unwrap();
+            let text =
+                toml::to_string(&ExperimentConfig { learner: name, ..Default::default() }).unwrap();
             assert!(text.contains(&format!("learner = \"{}\"", name.name())), "{text}");
             assert_eq!(toml::from_str::<ExperimentConfig>(&text).unwrap().learner, name);
         }

@@ -55,7 +55,13 @@ impl Origin {
 
     /// Made by the learner as `making`, from no individual of the previous batch.
     pub const fn without_parents(making: &'static str) -> Origin {
-        Origin { making, parents: [None, None], parent_fitness: f64::NAN, carried: false, mutation: None }
+        Origin {
+            making,
+            parents: [None, None],
+            parent_fitness: f64::NAN,
+            carried: false,
+            mutation: None,
+        }
     }
 }
 
@@ -91,17 +97,34 @@ pub struct Evaluated<'a> {
 impl<'a> Evaluated<'a> {
     /// The results of a whole batch, in its order.
     pub fn all(results: &'a [EvaluationResult]) -> Vec<Evaluated<'a>> {
-        results.iter().enumerate().map(|(i, result)| Evaluated { id: CandidateId(i as u32), result }).collect()
+        results
+            .iter()
+            .enumerate()
+            .map(|(i, result)| Evaluated { id: CandidateId(i as u32), result })
+            .collect()
     }
 }
 
 /// The results of a batch of `asked` candidates in the batch's order, whatever order they were
 /// told in; refused unless each candidate has exactly one (`who` names the learner).
-pub fn in_batch_order<'a>(told: &[Evaluated<'a>], asked: usize, who: &str) -> anyhow::Result<Vec<&'a EvaluationResult>> {
-    anyhow::ensure!(told.len() == asked, "{who} was told {} results for a batch of {asked}", told.len());
+pub fn in_batch_order<'a>(
+    told: &[Evaluated<'a>],
+    asked: usize,
+    who: &str,
+) -> anyhow::Result<Vec<&'a EvaluationResult>> {
+    anyhow::ensure!(
+        told.len() == asked,
+        "{who} was told {} results for a batch of {asked}",
+        told.len()
+    );
     let mut ordered: Vec<Option<&EvaluationResult>> = vec![None; asked];
     for e in told {
-        let slot = ordered.get_mut(e.id.0 as usize).ok_or_else(|| anyhow::anyhow!("{who} was told a result for candidate {}, of a batch of {asked}", e.id.0))?;
+        let slot = ordered.get_mut(e.id.0 as usize).ok_or_else(|| {
+            anyhow::anyhow!(
+                "{who} was told a result for candidate {}, of a batch of {asked}",
+                e.id.0
+            )
+        })?;
         anyhow::ensure!(slot.is_none(), "{who} was told two results for candidate {}", e.id.0);
         *slot = Some(e.result);
     }
@@ -179,7 +202,10 @@ impl Inherited {
 
     /// The CPPNs HyperNEAT starts from; refused if there are controllers.
     fn cppns(&self) -> anyhow::Result<&[Genome]> {
-        anyhow::ensure!(self.controllers.is_empty(), "HyperNEAT cannot start from inherited controllers");
+        anyhow::ensure!(
+            self.controllers.is_empty(),
+            "HyperNEAT cannot start from inherited controllers"
+        );
         Ok(&self.cppns)
     }
 }
@@ -204,8 +230,19 @@ mod tests {
     use protocol::{Fitness, Layout, Validity};
 
     fn result(fitness: f64) -> EvaluationResult {
-        let f = Fitness { fitness, delta: 0.1, dist_projection: fitness, penalty: 0.0, length_tra: 1.0 };
-        EvaluationResult { trajectory: vec![], fitness: Some(f), validity: Validity::Valid, sim_seconds: 0.0 }
+        let f = Fitness {
+            fitness,
+            delta: 0.1,
+            dist_projection: fitness,
+            penalty: 0.0,
+            length_tra: 1.0,
+        };
+        EvaluationResult {
+            trajectory: vec![],
+            fitness: Some(f),
+            validity: Validity::Valid,
+            sim_seconds: 0.0,
+        }
     }
 
     #[test]
@@ -216,8 +253,18 @@ mod tests {
         let ordered = in_batch_order(&told, 4, "test").unwrap();
         assert_eq!(ordered.iter().map(|r| r.score()).collect::<Vec<_>>(), vec![0.0, 1.0, 2.0, 3.0]);
         let twice = [told[0], told[0], told[1], told[2]];
-        assert!(in_batch_order(&twice, 4, "test").unwrap_err().to_string().contains("two results for candidate 3"));
-        assert!(in_batch_order(&told[..3], 4, "test").unwrap_err().to_string().contains("3 results for a batch of 4"));
+        assert!(
+            in_batch_order(&twice, 4, "test")
+                .unwrap_err()
+                .to_string()
+                .contains("two results for candidate 3")
+        );
+        assert!(
+            in_batch_order(&told[..3], 4, "test")
+                .unwrap_err()
+                .to_string()
+                .contains("3 results for a batch of 4")
+        );
         let stray = [Evaluated { id: CandidateId(9), result: &results[0] }];
         assert!(in_batch_order(&stray, 1, "test").unwrap_err().to_string().contains("candidate 9"));
     }
@@ -230,12 +277,18 @@ mod tests {
         let layout = Layout::new(&body, &Default::default(), Default::default()).unwrap();
         for &name in LearnerName::ALL {
             let config = ExperimentConfig { learner: name, ..ExperimentConfig::default() };
-            let (mut a, mut b) = (start(&config, &body, &layout, 3), start(&config, &body, &layout, 3));
+            let (mut a, mut b) =
+                (start(&config, &body, &layout, 3), start(&config, &body, &layout, 3));
             for _ in 0..2 {
                 let batch = a.ask(10);
                 // Debug, not ==: a parentless origin's parent fitness is NaN.
                 assert_eq!(format!("{batch:?}"), format!("{:?}", b.ask(10)), "{}", name.name());
-                let results: Vec<EvaluationResult> = batch.iter().map(|c| result(c.controller.oscillators.iter().map(|o| o.w_xo).sum::<f64>().sin())).collect();
+                let results: Vec<EvaluationResult> = batch
+                    .iter()
+                    .map(|c| {
+                        result(c.controller.oscillators.iter().map(|o| o.w_xo).sum::<f64>().sin())
+                    })
+                    .collect();
                 a.tell(&Evaluated::all(&results)).unwrap();
                 let mut reversed = Evaluated::all(&results);
                 reversed.reverse();

@@ -10,12 +10,19 @@ use std::collections::HashMap;
 const BODIES: u64 = 100_000;
 
 /// From seed `seed`: a random body, a mutant of it, and its crossover with `other`.
-fn made(ops: &BodyOperators, seed: u64, other: Option<&Node>) -> (Node, (Node, Variation), Option<Node>) {
+fn made(
+    ops: &BodyOperators,
+    seed: u64,
+    other: Option<&Node>,
+) -> (Node, (Node, Variation), Option<Node>) {
     let geometry = Geometry::default();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let body = ops.random(&geometry, &mut rng).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
-    let mutant = ops.mutate(&body, &geometry, &mut rng).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
-    let child = other.map(|o| ops.crossover(&body, o, &geometry, &mut rng).unwrap_or_else(|e| panic!("seed {seed}: {e}")));
+    let mutant =
+        ops.mutate(&body, &geometry, &mut rng).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+    let child = other.map(|o| {
+        ops.crossover(&body, o, &geometry, &mut rng).unwrap_or_else(|e| panic!("seed {seed}: {e}"))
+    });
     (body, mutant, child)
 }
 
@@ -24,7 +31,8 @@ fn made(ops: &BodyOperators, seed: u64, other: Option<&Node>) -> (Node, (Node, V
 fn assert_valid(tree: &Node, ops: &BodyOperators, what: &str) {
     let body = tree.to_body("property");
     body.validate().unwrap_or_else(|e| panic!("{what}: {e}"));
-    Layout::new(&body, &Geometry::default(), Default::default()).unwrap_or_else(|e| panic!("{what}: {e}"));
+    Layout::new(&body, &Geometry::default(), Default::default())
+        .unwrap_or_else(|e| panic!("{what}: {e}"));
     let hinges = body.hinges().len();
     assert!(hinges >= 1 && hinges <= ops.limits.max_hinges, "{what}: {hinges} hinges");
     assert!(body.modules.len() <= ops.limits.max_modules, "{what}: {} modules", body.modules.len());
@@ -49,13 +57,21 @@ fn random_bodies_mutants_and_crossovers_are_valid_and_deterministic() {
         }
         // Made again from the same seed, the same, for one in a hundred.
         if seed % 100 == 0 {
-            assert_eq!(made(&ops, seed, previous.as_ref()), (body.clone(), (mutant, variation), child), "seed {seed}");
+            assert_eq!(
+                made(&ops, seed, previous.as_ref()),
+                (body.clone(), (mutant, variation), child),
+                "seed {seed}"
+            );
         }
         *variations.entry(variation.name()).or_default() += 1;
         sizes += body.size();
         previous = Some(body);
     }
-    eprintln!("{BODIES} bodies in {:.1} s, mean size {:.2}, mutations {variations:?}, {unchanged} unchanged", started.elapsed().as_secs_f64(), sizes as f64 / BODIES as f64);
+    eprintln!(
+        "{BODIES} bodies in {:.1} s, mean size {:.2}, mutations {variations:?}, {unchanged} unchanged",
+        started.elapsed().as_secs_f64(),
+        sizes as f64 / BODIES as f64
+    );
     // Each of the four mutations is drawn.
     assert_eq!(variations.len(), 4, "{variations:?}");
     assert_eq!(unchanged, 0, "every mutation changes the body");

@@ -1,11 +1,11 @@
 //! Arguments that several commands share: shortening an experiment, where the evaluations
 //! run, and the sim profile.
 
-use anyhow::{Context, bail};
-use clap::Args;
 use crate::cluster::ClusterOptions;
 use crate::config::ExperimentConfig;
 use crate::run::pool::{self, Backend};
+use anyhow::{Context, bail};
+use clap::Args;
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -29,7 +29,11 @@ impl Shorter {
         Shorter { generations: None, population: None, duration }
     }
 
-    pub(super) fn apply(&self, experiment: &mut ExperimentConfig, profile: &mut protocol::SimProfile) {
+    pub(super) fn apply(
+        &self,
+        experiment: &mut ExperimentConfig,
+        profile: &mut protocol::SimProfile,
+    ) {
         if let Some(g) = self.generations {
             experiment.evolution.generations = g;
         }
@@ -71,12 +75,18 @@ impl LearnerArgs {
     /// shortening flags, --learner and each --set in order. A --set key that starts neither
     /// with `experiment.` nor `profile.` goes to `other` (a command's own sections), which
     /// refuses it or applies it.
-    pub(super) fn resolve(&self, shorter: &Shorter, other: &mut dyn FnMut(&str, &str) -> anyhow::Result<()>) -> anyhow::Result<(ExperimentConfig, protocol::SimProfile)> {
+    pub(super) fn resolve(
+        &self,
+        shorter: &Shorter,
+        other: &mut dyn FnMut(&str, &str) -> anyhow::Result<()>,
+    ) -> anyhow::Result<(ExperimentConfig, protocol::SimProfile)> {
         let mut experiment = match &self.config {
             None => ExperimentConfig::default(),
             Some(p) => {
-                let text = std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
-                toml::from_str(&text).with_context(|| format!("{}: not a valid experiment config", p.display()))?
+                let text = std::fs::read_to_string(p)
+                    .with_context(|| format!("reading {}", p.display()))?;
+                toml::from_str(&text)
+                    .with_context(|| format!("{}: not a valid experiment config", p.display()))?
             }
         };
         let mut sim = sim_profile(self.profile.as_deref())?;
@@ -89,8 +99,13 @@ impl LearnerArgs {
         }
         for assignment in &self.set {
             match assignment.split_once('.') {
-                Some(("experiment", rest)) => experiment = protocol::settings::set(&experiment, rest).map_err(anyhow::Error::msg)?,
-                Some(("profile", rest)) => sim = protocol::settings::set(&sim, rest).map_err(anyhow::Error::msg)?,
+                Some(("experiment", rest)) => {
+                    experiment =
+                        protocol::settings::set(&experiment, rest).map_err(anyhow::Error::msg)?
+                }
+                Some(("profile", rest)) => {
+                    sim = protocol::settings::set(&sim, rest).map_err(anyhow::Error::msg)?
+                }
                 _ => other(assignment, assignment.split_once('.').map_or("", |(_, rest)| rest))?,
             }
         }
@@ -116,9 +131,14 @@ pub(super) struct DashboardArgs {
 
 impl DashboardArgs {
     /// Starts the dashboard on `out` if asked, with the pool's live cluster.
-    pub(super) fn start(&self, out: &std::path::Path, pool: &crate::run::pool::Pool) -> anyhow::Result<Option<crate::dashboard::Dashboard>> {
+    pub(super) fn start(
+        &self,
+        out: &std::path::Path,
+        pool: &crate::run::pool::Pool,
+    ) -> anyhow::Result<Option<crate::dashboard::Dashboard>> {
         let Some(bind) = self.dashboard else { return Ok(None) };
-        let options = crate::dashboard::DashboardOptions::new(bind, self.dashboard_token_file.as_deref())?;
+        let options =
+            crate::dashboard::DashboardOptions::new(bind, self.dashboard_token_file.as_deref())?;
         std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
         let dashboard = crate::dashboard::Dashboard::start(out, options, pool.live())?;
         eprintln!("coordinator: dashboard on {}", dashboard.url());
@@ -178,10 +198,15 @@ impl ClusterArgs {
         }
         protocol::keys::check_chunk("cluster", &self.cluster).map_err(anyhow::Error::msg)?;
         if local_workers == 0 && self.listen.is_empty() && self.zenoh_config.is_none() {
-            bail!("--local-workers 0 needs --listen ENDPOINT (or a --zenoh-config that listens): no worker could reach this coordinator");
+            bail!(
+                "--local-workers 0 needs --listen ENDPOINT (or a --zenoh-config that listens): no worker could reach this coordinator"
+            );
         }
         if !(0.0..=1.0).contains(&self.verify_share) {
-            bail!("--verify-share {}: expected a share from 0 to 1 (0.02 checks one result in 50)", self.verify_share);
+            bail!(
+                "--verify-share {}: expected a share from 0 to 1 (0.02 checks one result in 50)",
+                self.verify_share
+            );
         }
         Ok(Backend::Cluster(ClusterOptions {
             cluster: self.cluster.clone(),
@@ -199,6 +224,8 @@ impl ClusterArgs {
 
 /// The sim profile of `--profile FILE`, or the default.
 pub(super) fn sim_profile(file: Option<&std::path::Path>) -> anyhow::Result<protocol::SimProfile> {
-    file.map_or_else(|| Ok(protocol::SimProfile::default()), |f| Ok(protocol::files::load_profile(f)?))
+    file.map_or_else(
+        || Ok(protocol::SimProfile::default()),
+        |f| Ok(protocol::files::load_profile(f)?),
+    )
 }
-

@@ -1,10 +1,10 @@
 //! Progress bars for runs and the cluster, and launching planned runs with them.
 
 use super::args::DashboardArgs;
-use anyhow::Context;
 use crate::cluster::ClusterStatus;
-use crate::run::{GenerationSummary, Progress, RunOutcome};
 use crate::run::pool::{self, Backend, Observer, PlannedRun};
+use crate::run::{GenerationSummary, Progress, RunOutcome};
+use anyhow::Context;
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use std::process::ExitCode;
 use std::sync::Arc;
@@ -45,7 +45,10 @@ impl Bars {
         let before: Vec<u64> = runs
             .iter()
             .map(|r| match r.resume {
-                true => crate::run::Checkpoint::read(&r.out.join(crate::run::CHECKPOINT)).ok().flatten().map_or(0, |c| c.evaluations as u64),
+                true => crate::run::Checkpoint::read(&r.out.join(crate::run::CHECKPOINT))
+                    .ok()
+                    .flatten()
+                    .map_or(0, |c| c.evaluations as u64),
                 false => 0,
             })
             .collect();
@@ -107,7 +110,11 @@ impl Progress for RunBar {
 
 impl Observer for Bars {
     fn run(&self, index: usize) -> Box<dyn Progress + '_> {
-        Box::new(RunBar { run: self.runs[index].clone(), total: self.total.clone(), done: self.before[index] })
+        Box::new(RunBar {
+            run: self.runs[index].clone(),
+            total: self.total.clone(),
+            done: self.before[index],
+        })
     }
 
     fn finished(&self, run: &PlannedRun, outcome: &RunOutcome) -> anyhow::Result<()> {
@@ -119,10 +126,17 @@ impl Observer for Bars {
         let checked = match (s.verified, s.mismatches) {
             (0, _) => String::new(),
             (v, 0) => format!("  checked {v}"),
-            (v, m) => format!("  checked {v}, WRONG {m} (workers quarantined {}, results redone {})", s.quarantined, s.redone),
+            (v, m) => format!(
+                "  checked {v}, WRONG {m} (workers quarantined {}, results redone {})",
+                s.quarantined, s.redone
+            ),
         };
         // A slot back after a missed deadline says a worker was paused (swapping, stopped).
-        let resumed = if s.resumed == 0 { String::new() } else { format!("  slots back after a pause {}", s.resumed) };
+        let resumed = if s.resumed == 0 {
+            String::new()
+        } else {
+            format!("  slots back after a pause {}", s.resumed)
+        };
         self.cluster.set_message(format!(
             "workers {} ({} slots)  busy {}  queued {}  {:.1} evaluations/s  done {}  re-queued {}  dropped {}{resumed}{checked}{waiting}",
             s.workers,
@@ -159,7 +173,9 @@ impl Stop {
             if set.swap(true, Ordering::SeqCst) {
                 std::process::exit(130);
             }
-            eprintln!("\ncoordinator: stopping after the batch in flight (Ctrl-C again to quit at once)");
+            eprintln!(
+                "\ncoordinator: stopping after the batch in flight (Ctrl-C again to quit at once)"
+            );
         })
         .context("installing the Ctrl-C handler")?;
         Ok(flag)
@@ -181,14 +197,24 @@ fn distinct<T: Ord + ToString>(values: impl Iterator<Item = T>) -> String {
 
 /// Runs every planned run at once with progress bars, prints a line per run, and says how it
 /// ended: 0 all done, 130 stopped by Ctrl-C, 2 a run failed.
-pub(super) fn launch_runs(runs: &[PlannedRun], backend: &Backend, out: &std::path::Path, dashboard: &DashboardArgs, stop: &Stop) -> anyhow::Result<ExitCode> {
+pub(super) fn launch_runs(
+    runs: &[PlannedRun],
+    backend: &Backend,
+    out: &std::path::Path,
+    dashboard: &DashboardArgs,
+    stop: &Stop,
+) -> anyhow::Result<ExitCode> {
     let stop = stop.flag()?;
     let how = match backend {
         Backend::InProcess { threads } => format!("{threads} threads in this process"),
         Backend::Cluster(o) => format!(
             "{} local worker slots{}, cluster {:?}",
             o.local_workers,
-            if o.listen.is_empty() { String::new() } else { format!(", remote workers on {}", o.listen.join(" ")) },
+            if o.listen.is_empty() {
+                String::new()
+            } else {
+                format!(", remote workers on {}", o.listen.join(" "))
+            },
             o.cluster
         ),
     };
@@ -220,7 +246,11 @@ pub(super) fn launch_runs(runs: &[PlannedRun], backend: &Backend, out: &std::pat
                 interrupted |= outcome.interrupted;
                 if let (Some(a), Some(b)) = (outcome.summaries.first(), outcome.summaries.last()) {
                     // A learner without elites (BO, CMA-ES) can end below its best batch.
-                    let ever = outcome.summaries.iter().map(|s| s.best_fitness).fold(f64::NEG_INFINITY, f64::max);
+                    let ever = outcome
+                        .summaries
+                        .iter()
+                        .map(|s| s.best_fitness)
+                        .fold(f64::NEG_INFINITY, f64::max);
                     println!(
                         "{}: generation 0 best {:.4} (δ {:.1}°), generation {} best {:.4} (δ {:.1}°, distProjection {:.3} m), best ever {ever:.4}; {} evaluations ({} simulated, the rest cached) in {:.0} s{} -> {}",
                         r.name,
@@ -265,7 +295,10 @@ mod tests {
         run.set_position(20);
         let mut bar = RunBar { run: Some(run.clone()), total: total.clone(), done: 20 };
         for (generation, evaluations) in [(4, 25), (5, 30), (9, 50)] {
-            bar.generation(&GenerationSummary { generation, evaluations, ..Default::default() }, 0.0);
+            bar.generation(
+                &GenerationSummary { generation, evaluations, ..Default::default() },
+                0.0,
+            );
         }
         assert_eq!((run.position(), total.position()), (50, 50));
     }

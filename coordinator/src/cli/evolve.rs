@@ -5,12 +5,12 @@ use super::bars::Stop;
 use crate::cluster::ClusterStatus;
 use crate::config::{EvaluationConfig, LearnerName};
 use crate::evolve::{EvolveConfig, EvolveObserver, GenerationRow, Inheritance};
-use learn::body::{Aggregate, EvolutionSettings, Promote, Reads, Rung, Selection, by_name};
-use crate::run::{GenerationSummary, Progress, RunOutcome};
 use crate::run::pool::{Observer, PlannedRun, Pool};
+use crate::run::{GenerationSummary, Progress, RunOutcome};
 use anyhow::{Context, bail};
 use clap::Args;
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
+use learn::body::{Aggregate, EvolutionSettings, Promote, Reads, Rung, Selection, by_name};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -172,7 +172,10 @@ pub(super) fn evolve(args: EvolveArgs, stop: &Stop) -> anyhow::Result<ExitCode> 
             (0, s) if s == 0.0 => String::new(),
             (0, s) => format!(" or {:.1} simulated hours, whichever ends first", s / 3600.0),
             (n, s) if s == 0.0 => format!(" or {n} evaluations, whichever ends first"),
-            (n, s) => format!(" or {n} evaluations or {:.1} simulated hours, whichever ends first", s / 3600.0),
+            (n, s) => format!(
+                " or {n} evaluations or {:.1} simulated hours, whichever ends first",
+                s / 3600.0
+            ),
         },
         infancy.learner.title(),
         config.infancy_evaluations,
@@ -202,14 +205,17 @@ pub(super) fn evolve(args: EvolveArgs, stop: &Stop) -> anyhow::Result<ExitCode> 
     let outcome = outcome?;
     // The figures are drawn from what the evolution wrote, as `coordinator report` draws them.
     if crate::evolve::read(&args.out)?.1.is_some() {
-        let figures = crate::report::evolution::write(&args.out).context("the evolution's figures")?;
-        println!("  figures: {}/fitness.png, descriptors.png, bodies.png, lineage.png", figures.display());
+        let figures =
+            crate::report::evolution::write(&args.out).context("the evolution's figures")?;
+        println!(
+            "  figures: {}/fitness.png, descriptors.png, bodies.png, lineage.png",
+            figures.display()
+        );
     }
     match outcome.best {
         Some((id, fitness)) if outcome.interrupted => println!(
             "stopped after {} generations, {} evaluations; best body so far b{id:05}, learned fitness {fitness:.4}; --resume continues",
-            outcome.generations,
-            outcome.evaluations
+            outcome.generations, outcome.evaluations
         ),
         Some((id, fitness)) => println!(
             "{} generations, {} evaluations; best body b{id:05}, learned fitness {fitness:.4} -> {}",
@@ -217,7 +223,10 @@ pub(super) fn evolve(args: EvolveArgs, stop: &Stop) -> anyhow::Result<ExitCode> 
             outcome.evaluations,
             args.out.join("best").display()
         ),
-        None => println!("{} generations, {} evaluations; no body has a fitness yet", outcome.generations, outcome.evaluations),
+        None => println!(
+            "{} generations, {} evaluations; no body has a fitness yet",
+            outcome.generations, outcome.evaluations
+        ),
     }
     Ok(if outcome.interrupted { ExitCode::from(130) } else { ExitCode::SUCCESS })
 }
@@ -226,7 +235,11 @@ pub(super) fn evolve(args: EvolveArgs, stop: &Stop) -> anyhow::Result<ExitCode> 
 /// resumes with the command that started it even where a default has changed since (the
 /// body limits, issue 34); else the defaults; then what the flags give.
 fn evolution_settings(args: &EvolveArgs) -> anyhow::Result<EvolutionSettings> {
-    let mut e = if args.resume && crate::evolve::is_evolution(&args.out) { crate::evolve::read_config(&args.out)?.evolution } else { EvolutionSettings::default() };
+    let mut e = if args.resume && crate::evolve::is_evolution(&args.out) {
+        crate::evolve::read_config(&args.out)?.evolution
+    } else {
+        EvolutionSettings::default()
+    };
     let set = |field: &mut usize, value: Option<usize>| value.into_iter().for_each(|v| *field = v);
     set(&mut e.bodies, args.bodies);
     set(&mut e.offspring, args.offspring);
@@ -244,7 +257,10 @@ fn evolution_settings(args: &EvolveArgs) -> anyhow::Result<EvolutionSettings> {
     if !args.rungs.is_empty() {
         e.rungs = args.rungs.clone();
     }
-    e.promote = args.promote.or(e.promote).or((!e.rungs.is_empty()).then_some(Promote { numerator: 1, denominator: 3 }));
+    e.promote = args
+        .promote
+        .or(e.promote)
+        .or((!e.rungs.is_empty()).then_some(Promote { numerator: 1, denominator: 3 }));
     if let Some(hours) = args.max_simulated_hours {
         if !(hours.is_finite() && hours >= 0.0) {
             bail!("--max-simulated-hours {hours}: expected a number of hours, 0 for no bound");
@@ -253,7 +269,9 @@ fn evolution_settings(args: &EvolveArgs) -> anyhow::Result<EvolutionSettings> {
     }
     if let Some(seconds) = args.max_simulated_seconds {
         if !(seconds.is_finite() && seconds >= 0.0) {
-            bail!("--max-simulated-seconds {seconds}: expected a number of seconds, 0 for no bound");
+            bail!(
+                "--max-simulated-seconds {seconds}: expected a number of seconds, 0 for no bound"
+            );
         }
         e.max_simulated_seconds = seconds;
     }
@@ -279,7 +297,10 @@ pub(super) struct RandomBodyArgs {
 
 pub(super) fn random_body(args: RandomBodyArgs) -> anyhow::Result<ExitCode> {
     use learn::body::{BodyLimits, BodyOperators, Descriptors};
-    let operators = BodyOperators { limits: BodyLimits { max_modules: args.max_modules, max_hinges: args.max_hinges }, ..Default::default() };
+    let operators = BodyOperators {
+        limits: BodyLimits { max_modules: args.max_modules, max_hinges: args.max_hinges },
+        ..Default::default()
+    };
     operators.validate().map_err(anyhow::Error::msg)?;
     let geometry = protocol::Geometry::default();
     let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(args.seed);
@@ -316,7 +337,10 @@ impl EvolveBars {
         let bar = multi.add(ProgressBar::new(generations as u64));
         bar.set_style(ProgressStyle::with_template("body generation {pos:>3}/{len} [{bar:25}] {elapsed_precise} ETA {eta_precise}  {msg}").expect("a valid template").progress_chars("=> "));
         let batches = multi.add(ProgressBar::new_spinner());
-        batches.set_style(ProgressStyle::with_template("  infancy batches done {pos}  {msg}").expect("a valid template"));
+        batches.set_style(
+            ProgressStyle::with_template("  infancy batches done {pos}  {msg}")
+                .expect("a valid template"),
+        );
         let cluster = multi.add(ProgressBar::new_spinner());
         cluster.set_style(ProgressStyle::with_template("  {msg}").expect("a valid template"));
         EvolveBars { generations: bar, batches, cluster }
@@ -347,13 +371,17 @@ impl Observer for EvolveBars {
     }
 
     fn cluster(&self, s: &ClusterStatus) {
-        self.cluster.set_message(format!("workers {} ({} slots)  busy {}  queued {}  {:.1} evaluations/s  done {}", s.workers, s.slots, s.busy, s.queued, s.per_second, s.completed));
+        self.cluster.set_message(format!(
+            "workers {} ({} slots)  busy {}  queued {}  {:.1} evaluations/s  done {}",
+            s.workers, s.slots, s.busy, s.queued, s.per_second, s.completed
+        ));
     }
 }
 
 impl EvolveObserver for EvolveBars {
     fn best(&self, best: &std::path::Path, infancy_best: &std::path::Path) -> anyhow::Result<()> {
-        crate::report::viewer::write(infancy_best, Some(&best.join("viewer.html"))).with_context(|| format!("the replay page of {}", infancy_best.display()))?;
+        crate::report::viewer::write(infancy_best, Some(&best.join("viewer.html")))
+            .with_context(|| format!("the replay page of {}", infancy_best.display()))?;
         Ok(())
     }
 

@@ -160,13 +160,26 @@ pub enum Ended {
 pub fn execute(args: Vec<String>, stop: Arc<AtomicBool>) -> anyhow::Result<Ended> {
     let cli = match Cli::try_parse_from(args) {
         Ok(cli) => cli,
-        Err(e) if matches!(e.kind(), clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion) => return Ok(Ended::Help(e.to_string())),
+        Err(e)
+            if matches!(
+                e.kind(),
+                clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion
+            ) =>
+        {
+            return Ok(Ended::Help(e.to_string()));
+        }
         Err(e) => anyhow::bail!("{}", e.render()),
     };
     logs(cli.log_format, true);
     // ExitCode hides its number; the commands return only these three.
     let code = dispatch(cli.command, &Stop::Flag(stop))?;
-    Ok(Ended::Status(if code == ExitCode::SUCCESS { 0 } else if code == ExitCode::from(130) { 130 } else { 2 }))
+    Ok(Ended::Status(if code == ExitCode::SUCCESS {
+        0
+    } else if code == ExitCode::from(130) {
+        130
+    } else {
+        2
+    }))
 }
 
 /// The coordinator's logs on stderr, as the binary sets them up (RUST_LOG, default
@@ -179,10 +192,14 @@ pub fn log_to_stderr() {
 fn logs(format: LogFormat, embedded: bool) {
     // By default the coordinator's own decisions (workers joining and leaving, slots retired,
     // jobs re-queued, invalid evaluations) and everyone's warnings.
-    let filter = tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "warn,coordinator=info".into());
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| "warn,coordinator=info".into());
     // Colours only on a terminal: a log file or journal gets plain text.
     let ansi = std::io::IsTerminal::is_terminal(&std::io::stderr());
-    let logs = tracing_subscriber::fmt().with_writer(std::io::stderr).with_ansi(ansi).with_env_filter(filter);
+    let logs = tracing_subscriber::fmt()
+        .with_writer(std::io::stderr)
+        .with_ansi(ansi)
+        .with_env_filter(filter);
     // An embedding program runs many commands in one process: the first one's logs stay.
     let set = match format {
         LogFormat::Text => logs.try_init(),

@@ -3,10 +3,10 @@
 use super::args::{ClusterArgs, DashboardArgs, LearnerArgs, Shorter};
 use super::bars::{Stop, launch_runs};
 use crate::config::{EvaluationConfig, LearnerName};
-use learn::body::BodyOperators;
 use crate::relearn::{RelearnConfig, Source, gather, parse_seeds, prepare};
 use anyhow::{Context, bail};
 use clap::Args;
+use learn::body::BodyOperators;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -79,10 +79,17 @@ pub(super) fn relearn(args: RelearnArgs, stop: &Stop) -> anyhow::Result<ExitCode
     if settings.learner.is_none() && settings.config.is_none() {
         settings.learner = Some(LearnerName::INFANCY);
     }
-    let (experiment, profile) = settings.resolve(&Shorter::duration_only(args.duration), &mut |assignment, _| bail!("`--set {assignment}`: the key starts with experiment. or profile."))?;
+    let (experiment, profile) =
+        settings.resolve(&Shorter::duration_only(args.duration), &mut |assignment, _| {
+            bail!("`--set {assignment}`: the key starts with experiment. or profile.")
+        })?;
     let mut sources = Vec::new();
     for e in &args.evolution {
-        let (group, dir) = grouped(e, |d| std::path::Path::new(d).file_name().map_or("evolution".into(), |n| n.to_string_lossy().into_owned()));
+        let (group, dir) = grouped(e, |d| {
+            std::path::Path::new(d)
+                .file_name()
+                .map_or("evolution".into(), |n| n.to_string_lossy().into_owned())
+        });
         sources.push(Source::Evolution { group, dir: PathBuf::from(dir), top: args.top });
     }
     for r in &args.robot {
@@ -90,10 +97,19 @@ pub(super) fn relearn(args: RelearnArgs, stop: &Stop) -> anyhow::Result<ExitCode
         sources.push(Source::Robot { group, robot });
     }
     if args.handmade {
-        sources.extend(protocol::robot_file::builtin_names().iter().map(|n| Source::Robot { group: "handmade".into(), robot: n.to_string() }));
+        sources.extend(
+            protocol::robot_file::builtin_names()
+                .iter()
+                .map(|n| Source::Robot { group: "handmade".into(), robot: n.to_string() }),
+        );
     }
     if args.random > 0 {
-        sources.push(Source::Random { group: "random".into(), count: args.random, seed: args.random_seed, operators: BodyOperators::default() });
+        sources.push(Source::Random {
+            group: "random".into(),
+            count: args.random,
+            seed: args.random_seed,
+            operators: BodyOperators::default(),
+        });
     }
     if sources.is_empty() {
         bail!("nothing to learn: give --evolution DIR, --robot ROBOT, --handmade or --random N");
@@ -114,13 +130,15 @@ pub(super) fn relearn(args: RelearnArgs, stop: &Stop) -> anyhow::Result<ExitCode
         evaluation: EvaluationConfig { cache: !args.no_cache },
         bodies: bodies.iter().map(|(b, _)| b.clone()).collect(),
     };
-    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
     let trees: Vec<protocol::Body> = bodies.into_iter().map(|(_, b)| b).collect();
     let runs = prepare(&config, &trees, &args.out, args.resume)?;
     let name = args.out.file_name().map_or("relearn".into(), |n| n.to_string_lossy().into_owned());
     let backend = args.cluster.backend(&name)?;
     let code = launch_runs(&runs, &backend, &args.out, &args.dashboard, stop)?;
-    let (done, planned) = crate::report::relearn::write(&args.out).context("the relearning's table")?;
+    let (done, planned) =
+        crate::report::relearn::write(&args.out).context("the relearning's table")?;
     println!("{done} of {planned} runs finished -> {}", args.out.join("relearn.md").display());
     Ok(code)
 }

@@ -2,12 +2,12 @@
 
 use super::args::{ClusterArgs, DashboardArgs, LearnerArgs, Shorter};
 use super::bars::{Stop, launch_runs};
-use anyhow::{Context, bail};
-use clap::Args;
 use crate::config::EvaluationConfig;
 use crate::run::RunConfig;
-use crate::suite::SuiteConfig;
 use crate::run::pool::{self, PlannedRun};
+use crate::suite::SuiteConfig;
+use anyhow::{Context, bail};
+use clap::Args;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -49,7 +49,18 @@ pub(super) struct RunArgs {
 }
 
 pub(super) fn run(args: RunArgs, stop: &Stop) -> anyhow::Result<ExitCode> {
-    let RunArgs { robot, target, seed, shorter, settings, out, resume, no_cache, cluster, dashboard } = args;
+    let RunArgs {
+        robot,
+        target,
+        seed,
+        shorter,
+        settings,
+        out,
+        resume,
+        no_cache,
+        cluster,
+        dashboard,
+    } = args;
     let (experiment, sim) = settings.resolve(&shorter, &mut |key, _| bail!("`--set {key}`: the key starts with experiment. or profile. (e.g. experiment.mutation.weight_sigma=0.2)"))?;
     if target.iter().any(|t| !(t.is_finite() && t.abs() <= 360.0)) {
         bail!("--target {target:?}: expected degrees in [-360, 360]");
@@ -74,7 +85,8 @@ pub(super) fn run(args: RunArgs, stop: &Stop) -> anyhow::Result<ExitCode> {
         })
         .collect();
     if out.join("config.toml").exists() {
-        let parent = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+        let parent =
+            out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
         bail!(
             "{} is itself a run folder: --out names the folder that holds the run folders (<robot>_t<target>_s<seed>/); for this run, pass --out {}",
             out.display(),
@@ -83,18 +95,25 @@ pub(super) fn run(args: RunArgs, stop: &Stop) -> anyhow::Result<ExitCode> {
     }
     for r in &runs {
         if r.out.join("config.toml").exists() && !resume {
-            bail!("{} already holds a run; add --resume to continue it, or choose another --out", r.out.display());
+            bail!(
+                "{} already holds a run; add --resume to continue it, or choose another --out",
+                r.out.display()
+            );
         }
     }
-    let experiment_name = out.file_name().map_or("experiment".into(), |n| n.to_string_lossy().into_owned());
+    let experiment_name =
+        out.file_name().map_or("experiment".into(), |n| n.to_string_lossy().into_owned());
     let backend = cluster.backend(&experiment_name)?;
 
     let code = launch_runs(&runs, &backend, &out, &dashboard, stop)?;
     // The replay page of each run's best individual, and where to look.
     for r in runs.iter().filter(|r| r.out.join("best/controller.json").is_file()) {
-        let v = crate::report::viewer::write(&r.out.join("best"), None).with_context(|| format!("the replay page of {}", r.out.display()))?;
+        let v = crate::report::viewer::write(&r.out.join("best"), None)
+            .with_context(|| format!("the replay page of {}", r.out.display()))?;
         let d = r.out.display();
-        println!("  figures: {d}/fitness.png, {d}/delta.png (Fig. 4), {d}/trajectories.png (Fig. 5)");
+        println!(
+            "  figures: {d}/fitness.png, {d}/delta.png (Fig. 4), {d}/trajectories.png (Fig. 5)"
+        );
         println!("  replay page (open it in a browser): {}", v.file.display());
     }
     Ok(code)
@@ -134,7 +153,18 @@ pub(super) struct SuiteArgs {
 }
 
 pub(super) fn suite(args: SuiteArgs, stop: &Stop) -> anyhow::Result<ExitCode> {
-    let SuiteArgs { file, out, resume, robots, targets, repeats, no_cache, shorter, cluster, dashboard } = args;
+    let SuiteArgs {
+        file,
+        out,
+        resume,
+        robots,
+        targets,
+        repeats,
+        no_cache,
+        shorter,
+        cluster,
+        dashboard,
+    } = args;
     let mut suite = SuiteConfig::load_for(&file, &out, resume)?;
     if let Some(r) = robots {
         suite.suite.robots = r;
@@ -156,7 +186,8 @@ pub(super) fn suite(args: SuiteArgs, stop: &Stop) -> anyhow::Result<ExitCode> {
     for r in &mut runs {
         r.resume = resume;
     }
-    let experiment_name = out.file_name().map_or("suite".into(), |n| n.to_string_lossy().into_owned());
+    let experiment_name =
+        out.file_name().map_or("suite".into(), |n| n.to_string_lossy().into_owned());
     let backend = cluster.backend(&experiment_name)?;
     launch_runs(&runs, &backend, &out, &dashboard, stop)
 }

@@ -2,9 +2,9 @@
 //! `replay`.
 
 use super::args::{ClusterArgs, sim_profile};
+use crate::run::pool::Backend;
 use anyhow::{Context, bail};
 use clap::Args;
-use crate::run::pool::Backend;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -26,21 +26,35 @@ pub(super) fn report(args: ReportArgs) -> anyhow::Result<ExitCode> {
     let ReportArgs { dir, reference } = args;
     if crate::relearn::is_relearning(&dir) {
         let (done, planned) = crate::report::relearn::write(&dir)?;
-        println!("a relearning, {done} of {planned} runs finished -> {0}/relearn.md, relearn.csv, relearn.png (and .svg)", dir.display());
+        println!(
+            "a relearning, {done} of {planned} runs finished -> {0}/relearn.md, relearn.csv, relearn.png (and .svg)",
+            dir.display()
+        );
         return Ok(ExitCode::SUCCESS);
     }
     if crate::evolve::is_evolution(&dir) {
         let out = crate::report::evolution::write(&dir)?;
-        println!("an evolution -> {}/{{fitness,descriptors,diversity,bodies,lineage}}.png (and .svg)", out.display());
+        println!(
+            "an evolution -> {}/{{fitness,descriptors,diversity,bodies,lineage}}.png (and .svg)",
+            out.display()
+        );
         return Ok(ExitCode::SUCCESS);
     }
     if crate::report::evolution::holds_evolutions(&dir) {
         let (out, n) = crate::report::evolution::compare(&dir)?;
-        println!("{n} evolutions -> {0}/evolutions.png (and .svg), {0}/evolutions.md", out.display());
+        println!(
+            "{n} evolutions -> {0}/evolutions.png (and .svg), {0}/evolutions.md",
+            out.display()
+        );
         return Ok(ExitCode::SUCCESS);
     }
     let r = crate::report::write(&dir, &crate::report::ReportOptions { reference })?;
-    println!("{} of {} runs complete -> {}", r.complete, r.runs, r.dir.join("index.html").display());
+    println!(
+        "{} of {} runs complete -> {}",
+        r.complete,
+        r.runs,
+        r.dir.join("index.html").display()
+    );
     for (name, done, of) in &r.partial {
         println!("  in progress or interrupted: {name} ({done}/{of} generations)");
     }
@@ -112,7 +126,16 @@ pub(super) fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
     profile.validate()?;
     let min_slots = min_slots.unwrap_or(options.local_workers.max(1));
     let (simulator, fingerprint) = sim::simulation(noop);
-    let setup = crate::cluster::bench::BenchSetup { options, simulator, fingerprint, body, profile: profile.clone(), jobs, rounds, min_slots };
+    let setup = crate::cluster::bench::BenchSetup {
+        options,
+        simulator,
+        fingerprint,
+        body,
+        profile: profile.clone(),
+        jobs,
+        rounds,
+        min_slots,
+    };
     let told = std::cell::Cell::new(false);
     let report = crate::cluster::bench::run(setup, &|slots| {
         if !told.replace(true) {
@@ -129,12 +152,19 @@ pub(super) fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
         rates.join(" "),
         report.seconds_per_evaluation * 1e6
     );
-    println!("payloads per evaluation: job {} bytes, result {} bytes (postcard, before Zenoh's framing)", report.job_bytes, report.result_bytes);
+    println!(
+        "payloads per evaluation: job {} bytes, result {} bytes (postcard, before Zenoh's framing)",
+        report.job_bytes, report.result_bytes
+    );
     println!(
         "results delivered {} for {} jobs sent ({}); duplicates dropped {}, jobs re-queued {}, replies or tokens refused {}",
         report.accepted,
         report.sent,
-        if report.accepted == report.sent && report.duplicates == 0 { "each exactly once" } else { "NOT each exactly once" },
+        if report.accepted == report.sent && report.duplicates == 0 {
+            "each exactly once"
+        } else {
+            "NOT each exactly once"
+        },
         report.duplicates,
         report.requeued,
         report.rejected
@@ -165,7 +195,10 @@ pub(super) struct CompareArgs {
 
 pub(super) fn compare(args: CompareArgs) -> anyhow::Result<ExitCode> {
     let CompareArgs { dirs, from, to, name_depth, figure } = args;
-    let windows = dirs.iter().map(|d| crate::report::compare::window(d, from, to)).collect::<anyhow::Result<Vec<_>>>()?;
+    let windows = dirs
+        .iter()
+        .map(|d| crate::report::compare::window(d, from, to))
+        .collect::<anyhow::Result<Vec<_>>>()?;
     print!("{}", crate::report::compare::markdown(&windows, name_depth));
     if let Some(made_by) = crate::report::compare::made_by_markdown(&windows, name_depth) {
         print!("\n{made_by}");
@@ -173,12 +206,26 @@ pub(super) fn compare(args: CompareArgs) -> anyhow::Result<ExitCode> {
     if let Some(figure) = figure {
         let lines = windows
             .iter()
-            .map(|w| crate::report::compare::delta_line(&w.dir, crate::report::compare::row_name(&w.dir, name_depth)))
+            .map(|w| {
+                crate::report::compare::delta_line(
+                    &w.dir,
+                    crate::report::compare::row_name(&w.dir, name_depth),
+                )
+            })
             .collect::<anyhow::Result<Vec<_>>>()?;
-        let dir = figure.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+        let dir = figure
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(std::path::Path::new("."));
         let name = figure.file_name().context("--figure needs a file name")?.to_string_lossy();
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-        crate::report::plots::delta_by_target(dir, &name, &lines, crate::report::plots::XAxis::Generation, "Mean δ of the population")?;
+        crate::report::plots::delta_by_target(
+            dir,
+            &name,
+            &lines,
+            crate::report::plots::XAxis::Generation,
+            "Mean δ of the population",
+        )?;
         println!("wrote {}.png and .svg", figure.display());
     }
     Ok(ExitCode::SUCCESS)
@@ -195,7 +242,11 @@ pub(super) fn replay(args: ReplayArgs) -> anyhow::Result<ExitCode> {
     let ReplayArgs { dir } = args;
     let r = crate::run::replay(&dir)?;
     if r.exact() {
-        println!("{}: the best controller reproduces fitness {} exactly, trajectory identical", dir.display(), r.stored_fitness);
+        println!(
+            "{}: the best controller reproduces fitness {} exactly, trajectory identical",
+            dir.display(),
+            r.stored_fitness
+        );
         Ok(ExitCode::SUCCESS)
     } else {
         println!(
@@ -225,14 +276,21 @@ pub(super) struct DashboardServeArgs {
     token_file: Option<PathBuf>,
 }
 
-pub(super) fn dashboard(args: DashboardServeArgs, stop: &super::bars::Stop) -> anyhow::Result<ExitCode> {
+pub(super) fn dashboard(
+    args: DashboardServeArgs,
+    stop: &super::bars::Stop,
+) -> anyhow::Result<ExitCode> {
     if !args.dir.is_dir() {
         anyhow::bail!("{} is not a folder", args.dir.display());
     }
     let options = crate::dashboard::DashboardOptions::new(args.bind, args.token_file.as_deref())?;
     let stop = stop.flag()?;
     let page = crate::dashboard::Dashboard::start(&args.dir, options, None)?;
-    eprintln!("coordinator: dashboard on {} (of {}; Ctrl-C stops it)", page.url(), args.dir.display());
+    eprintln!(
+        "coordinator: dashboard on {} (of {}; Ctrl-C stops it)",
+        page.url(),
+        args.dir.display()
+    );
     while !stop.load(std::sync::atomic::Ordering::SeqCst) {
         std::thread::sleep(std::time::Duration::from_millis(200));
     }

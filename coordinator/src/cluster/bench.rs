@@ -6,8 +6,8 @@ use crate::evaluator::{Evaluator, Indexed};
 use anyhow::bail;
 use protocol::wire::{self, Job, JobId, JobResult};
 use protocol::{Body, EvaluationRequest, Layout, SimProfile};
-use std::time::{Duration, Instant};
 use sim::Simulator;
+use std::time::{Duration, Instant};
 
 /// What to measure.
 pub struct BenchSetup {
@@ -57,11 +57,19 @@ pub fn run(setup: BenchSetup, waiting: &dyn Fn(usize)) -> anyhow::Result<BenchRe
             profile: setup.profile.clone(),
         })
         .collect();
-    let cluster = Cluster::start_with(setup.options.clone(), setup.simulator.clone(), setup.fingerprint.clone())?;
+    let cluster = Cluster::start_with(
+        setup.options.clone(),
+        setup.simulator.clone(),
+        setup.fingerprint.clone(),
+    )?;
     let started = Instant::now();
     while cluster.status().slots < setup.min_slots {
         if started.elapsed() > Duration::from_secs(300) {
-            bail!("only {} of {} worker slots connected within 300 s", cluster.status().slots, setup.min_slots);
+            bail!(
+                "only {} of {} worker slots connected within 300 s",
+                cluster.status().slots,
+                setup.min_slots
+            );
         }
         waiting(cluster.status().slots);
         std::thread::sleep(Duration::from_millis(200));
@@ -77,9 +85,21 @@ pub fn run(setup: BenchSetup, waiting: &dyn Fn(usize)) -> anyhow::Result<BenchRe
     }
     let status = cluster.status();
     cluster.shutdown();
-    let id = JobId { experiment: "bench".into(), run: "bench".into(), generation: 0, individual: 0, attempt: 0 };
+    let id = JobId {
+        experiment: "bench".into(),
+        run: "bench".into(),
+        generation: 0,
+        individual: 0,
+        attempt: 0,
+    };
     let job_bytes = wire::encode(&Job { id: id.clone(), request: requests[0].clone() })?.len();
-    let result = JobResult { id, result: first.expect("at least one round"), worker: "host-12345/0123456789abcdef0123456789abcdef".into(), wall_seconds: 0.0, cpu_seconds: 0.0 };
+    let result = JobResult {
+        id,
+        result: first.expect("at least one round"),
+        worker: "host-12345/0123456789abcdef0123456789abcdef".into(),
+        wall_seconds: 0.0,
+        cpu_seconds: 0.0,
+    };
     let result_bytes = wire::encode(&result)?.len();
     let median = protocol::stats::median(rates.clone());
     Ok(BenchReport {

@@ -12,8 +12,8 @@
 use super::queue::{Delivery, PendingJob, Shared};
 use crate::evaluator::{Evaluator, Indexed};
 use anyhow::{anyhow, bail};
-use protocol::fnv::{FNV_OFFSET, fnv1a};
 use protocol::EvaluationResult;
+use protocol::fnv::{FNV_OFFSET, fnv1a};
 use std::collections::HashMap;
 use std::io::Write;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -80,7 +80,11 @@ struct Arrival {
 }
 
 impl Evaluator for ClusterEvaluator {
-    fn evaluate(&mut self, generation: u32, batch: &[Indexed<'_>]) -> anyhow::Result<Vec<EvaluationResult>> {
+    fn evaluate(
+        &mut self,
+        generation: u32,
+        batch: &[Indexed<'_>],
+    ) -> anyhow::Result<Vec<EvaluationResult>> {
         let (tx, rx) = mpsc::channel();
         {
             let mut state = self.shared.state.lock().expect("cluster state");
@@ -104,7 +108,8 @@ impl Evaluator for ClusterEvaluator {
         drop(tx);
         self.shared.wake.notify_waiters();
         // Deliveries name the individual; its result goes to its place in `batch`.
-        let place: HashMap<u32, usize> = batch.iter().enumerate().map(|(i, job)| (job.individual, i)).collect();
+        let place: HashMap<u32, usize> =
+            batch.iter().enumerate().map(|(i, job)| (job.individual, i)).collect();
         let mut results: Vec<Option<Arrival>> = (0..batch.len()).map(|_| None).collect();
         let mut missing = batch.len();
         while missing > 0 {
@@ -114,23 +119,50 @@ impl Evaluator for ClusterEvaluator {
             })?;
             match delivery {
                 Delivery::Result { individual, attempt, zid, result } => {
-                    let Some(&i) = place.get(&individual) else { bail!("a result for individual {individual} of generation {generation}, which was not asked for") };
+                    let Some(&i) = place.get(&individual) else {
+                        bail!(
+                            "a result for individual {individual} of generation {generation}, which was not asked for"
+                        )
+                    };
                     let slot = &mut results[i];
                     if slot.is_some() {
                         self.shared.state.lock().expect("cluster state").stats.duplicates += 1;
                         continue;
                     }
-                    self.log_row(generation, individual, attempt, &result.worker, "accepted", result.wall_seconds, result.cpu_seconds)?;
-                    *slot = Some(Arrival { result: result.result, zid, worker: result.worker, attempt });
+                    self.log_row(
+                        generation,
+                        individual,
+                        attempt,
+                        &result.worker,
+                        "accepted",
+                        result.wall_seconds,
+                        result.cpu_seconds,
+                    )?;
+                    *slot = Some(Arrival {
+                        result: result.result,
+                        zid,
+                        worker: result.worker,
+                        attempt,
+                    });
                     missing -= 1;
                     self.accepted.fetch_add(1, Ordering::SeqCst);
                 }
                 Delivery::Retry { individual, attempt, worker, reason } => {
                     tracing::warn!(generation, individual, attempt, %worker, "re-queued: {reason}");
-                    self.log_row(generation, individual, attempt, &worker, &format!("requeued: {reason}"), f64::NAN, f64::NAN)?;
+                    self.log_row(
+                        generation,
+                        individual,
+                        attempt,
+                        &worker,
+                        &format!("requeued: {reason}"),
+                        f64::NAN,
+                        f64::NAN,
+                    )?;
                 }
                 Delivery::Failed { individual, reason } => {
-                    bail!("the evaluation of generation {generation}, individual {individual} failed: {reason}");
+                    bail!(
+                        "the evaluation of generation {generation}, individual {individual} failed: {reason}"
+                    );
                 }
             }
         }
@@ -173,18 +205,29 @@ impl ClusterEvaluator {
     pub fn canceller(&mut self) -> Cancel {
         self.cancelled = Arc::new(AtomicBool::new(false));
         self.accepted = Arc::new(AtomicUsize::new(0));
-        Cancel { shared: self.shared.clone(), run: self.run, cancelled: self.cancelled.clone(), accepted: self.accepted.clone() }
+        Cancel {
+            shared: self.shared.clone(),
+            run: self.run,
+            cancelled: self.cancelled.clone(),
+            accepted: self.accepted.clone(),
+        }
     }
 
     /// Checks the remote results of a batch (see the module's doc) and returns the batch's
     /// results as an honest cluster gives them.
-    fn check(&mut self, generation: u32, batch: &[Indexed<'_>], arrivals: Vec<Arrival>) -> anyhow::Result<Vec<EvaluationResult>> {
+    fn check(
+        &mut self,
+        generation: u32,
+        batch: &[Indexed<'_>],
+        arrivals: Vec<Arrival>,
+    ) -> anyhow::Result<Vec<EvaluationResult>> {
         let (run, share) = {
             let state = self.shared.state.lock().expect("cluster state");
             (state.runs[self.run].name.clone(), self.shared.options.verify_share)
         };
         let n = arrivals.len();
-        let mut trusted: Vec<bool> = arrivals.iter().map(|a| a.zid == self.shared.local_zid).collect();
+        let mut trusted: Vec<bool> =
+            arrivals.iter().map(|a| a.zid == self.shared.local_zid).collect();
         let mut results: Vec<EvaluationResult> = Vec::with_capacity(n);
         let mut from = Vec::with_capacity(n);
         for a in arrivals {
@@ -193,15 +236,23 @@ impl ClusterEvaluator {
         }
         // Results of a worker quarantined meanwhile (by this run or another) are redone.
         for i in 0..n {
-            if !trusted[i] && self.shared.state.lock().expect("cluster state").quarantined.contains(&from[i].0) {
+            if !trusted[i]
+                && self.shared.state.lock().expect("cluster state").quarantined.contains(&from[i].0)
+            {
                 self.redo(generation, &from[i], &batch[i], &mut results[i])?;
                 trusted[i] = true;
             }
         }
-        let mut todo: Vec<usize> = (0..n).filter(|&i| !trusted[i] && sampled(&run, generation, batch[i].individual as usize, share)).collect();
+        let mut todo: Vec<usize> = (0..n)
+            .filter(|&i| {
+                !trusted[i] && sampled(&run, generation, batch[i].individual as usize, share)
+            })
+            .collect();
         loop {
             let best = (0..n).max_by(|&a, &b| results[a].score().total_cmp(&results[b].score()));
-            if let Some(b) = best.filter(|&b| !trusted[b] && results[b].score() > self.best && !todo.contains(&b)) {
+            if let Some(b) = best
+                .filter(|&b| !trusted[b] && results[b].score() > self.best && !todo.contains(&b))
+            {
                 todo.push(b);
             }
             if todo.is_empty() {
@@ -226,7 +277,15 @@ impl ClusterEvaluator {
                 }
                 let (zid, worker, attempt) = &from[i];
                 if same {
-                    self.log_row(generation, batch[i].individual, *attempt, worker, "verified", seconds, seconds)?;
+                    self.log_row(
+                        generation,
+                        batch[i].individual,
+                        *attempt,
+                        worker,
+                        "verified",
+                        seconds,
+                        seconds,
+                    )?;
                     continue;
                 }
                 tracing::error!(
@@ -234,7 +293,15 @@ impl ClusterEvaluator {
                     "a wrong result: fitness {} where this build gives {}; the worker is quarantined and its other results of the batch are redone here",
                     results[i].score(), own.score()
                 );
-                self.log_row(generation, batch[i].individual, *attempt, worker, "wrong: replaced by this build's result, worker quarantined", seconds, seconds)?;
+                self.log_row(
+                    generation,
+                    batch[i].individual,
+                    *attempt,
+                    worker,
+                    "wrong: replaced by this build's result, worker quarantined",
+                    seconds,
+                    seconds,
+                )?;
                 results[i] = own;
                 self.shared.wake.notify_waiters();
                 for j in 0..n {
@@ -245,32 +312,65 @@ impl ClusterEvaluator {
                 }
             }
         }
-        let batch_best = results.iter().map(EvaluationResult::score).fold(f64::NEG_INFINITY, f64::max);
+        let batch_best =
+            results.iter().map(EvaluationResult::score).fold(f64::NEG_INFINITY, f64::max);
         self.best = self.best.max(batch_best);
         Ok(results)
     }
 
     /// Replaces an unchecked result of a quarantined worker by this build's.
-    fn redo(&mut self, generation: u32, from: &(String, String, u32), job: &Indexed<'_>, result: &mut EvaluationResult) -> anyhow::Result<()> {
+    fn redo(
+        &mut self,
+        generation: u32,
+        from: &(String, String, u32),
+        job: &Indexed<'_>,
+        result: &mut EvaluationResult,
+    ) -> anyhow::Result<()> {
         let t = Instant::now();
         *result = (self.shared.simulator)(job.request);
         let seconds = t.elapsed().as_secs_f64();
         self.shared.state.lock().expect("cluster state").stats.redone += 1;
-        self.log_row(generation, job.individual, from.2, &from.1, "redone here: its worker is quarantined", seconds, seconds)
+        self.log_row(
+            generation,
+            job.individual,
+            from.2,
+            &from.1,
+            "redone here: its worker is quarantined",
+            seconds,
+            seconds,
+        )
     }
 
     #[allow(clippy::too_many_arguments)]
-    fn log_row(&mut self, generation: u32, individual: u32, attempt: u32, worker: &str, outcome: &str, wall: f64, cpu: f64) -> anyhow::Result<()> {
+    fn log_row(
+        &mut self,
+        generation: u32,
+        individual: u32,
+        attempt: u32,
+        worker: &str,
+        outcome: &str,
+        wall: f64,
+        cpu: f64,
+    ) -> anyhow::Result<()> {
         if let Some(log) = &mut self.log {
             let outcome = outcome.replace('"', "'");
-            let (wall, cpu) = if wall.is_nan() { (String::new(), String::new()) } else { (format!("{wall:.4}"), format!("{cpu:.4}")) };
-            writeln!(log, "{generation},{individual},{attempt},{worker},\"{outcome}\",{wall},{cpu}").map_err(|e| self.log_error(e))?;
+            let (wall, cpu) = if wall.is_nan() {
+                (String::new(), String::new())
+            } else {
+                (format!("{wall:.4}"), format!("{cpu:.4}"))
+            };
+            writeln!(
+                log,
+                "{generation},{individual},{attempt},{worker},\"{outcome}\",{wall},{cpu}"
+            )
+            .map_err(|e| self.log_error(e))?;
         }
         Ok(())
     }
 
     fn log_error(&self, e: std::io::Error) -> anyhow::Error {
-        let path = self.log_path.as_ref().map_or("dispatch.csv".to_string(), |p| p.display().to_string());
+        let path =
+            self.log_path.as_ref().map_or("dispatch.csv".to_string(), |p| p.display().to_string());
         anyhow::Error::new(e).context(format!("writing {path}"))
     }
 }
@@ -292,12 +392,21 @@ mod tests {
             sim::noop(request)
         });
         let (_, fingerprint) = sim::simulation(true);
-        let options = ClusterOptions { cluster: "test-cancel-early".into(), local_workers: 1, ..ClusterOptions::default() };
+        let options = ClusterOptions {
+            cluster: "test-cancel-early".into(),
+            local_workers: 1,
+            ..ClusterOptions::default()
+        };
         let cluster = Cluster::start_with(options, simulator, fingerprint).unwrap();
         let body = protocol::robot_file::builtin("spider9").unwrap();
         let layout = protocol::Layout::new(&body, &Default::default(), Default::default()).unwrap();
         let requests: Vec<EvaluationRequest> = (0..8)
-            .map(|i| EvaluationRequest { body: body.clone(), controller: sim::controller::random(&body, &layout, i), target_deg: 0.0, profile: Default::default() })
+            .map(|i| EvaluationRequest {
+                body: body.clone(),
+                controller: sim::controller::random(&body, &layout, i),
+                target_deg: 0.0,
+                profile: Default::default(),
+            })
             .collect();
         let mut evaluator = cluster.evaluator("early", None, false).unwrap();
 

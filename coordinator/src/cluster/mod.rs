@@ -34,12 +34,12 @@ use anyhow::{Context, anyhow, bail};
 use protocol::keys;
 use queue::{RunQueue, Shared, State, WorkerState};
 use std::collections::VecDeque;
-use workers::watch_workers;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use tokio::sync::Notify;
+use workers::watch_workers;
 use zenoh::Wait;
 
 /// The live cluster as JSON, for a dashboard inside a running coordinator: called once a
@@ -94,7 +94,9 @@ impl Default for ClusterOptions {
 /// needed) listening on `listen`, and never multicast scouting (ZENOH.md §3.2).
 pub fn router_config(listen: &[String], file: Option<&Path>) -> anyhow::Result<zenoh::Config> {
     let mut config = match file {
-        Some(path) => zenoh::Config::from_file(path).map_err(|e| anyhow!("{e}")).with_context(|| format!("reading the Zenoh config {}", path.display()))?,
+        Some(path) => zenoh::Config::from_file(path)
+            .map_err(|e| anyhow!("{e}"))
+            .with_context(|| format!("reading the Zenoh config {}", path.display()))?,
         None => {
             let mut c = zenoh::Config::default();
             serve::set(&mut c, "mode", r#""router""#)?;
@@ -117,7 +119,8 @@ pub fn plain_and_exposed(endpoint: &str) -> bool {
     // Drop the port and any #metadata: tcp/127.0.0.1:7447, tcp/[::1]:7447, tcp/localhost:7447.
     let address = address.split('#').next().unwrap_or(address);
     let host = address.rsplit_once(':').map_or(address, |(h, _)| h).trim_matches(['[', ']']);
-    let loopback = host == "localhost" || host.parse::<std::net::IpAddr>().is_ok_and(|ip| ip.is_loopback());
+    let loopback =
+        host == "localhost" || host.parse::<std::net::IpAddr>().is_ok_and(|ip| ip.is_loopback());
     !loopback
 }
 
@@ -165,7 +168,9 @@ fn status_of(shared: &Shared) -> ClusterStatus {
     s.quarantined = state.quarantined.len();
     s.queued = state.runs.iter().map(|r| r.queue.len()).sum();
     s.per_second = match (state.recent.front(), state.recent.back()) {
-        (Some(first), Some(last)) if state.recent.len() > 1 => (state.recent.len() - 1) as f64 / (*last - *first).as_secs_f64().max(1e-9),
+        (Some(first), Some(last)) if state.recent.len() > 1 => {
+            (state.recent.len() - 1) as f64 / (*last - *first).as_secs_f64().max(1e-9)
+        }
         _ => 0.0,
     };
     s
@@ -190,28 +195,44 @@ impl Cluster {
     /// As [`Cluster::start`], with the local worker and the verification running `simulator`,
     /// whose results `fingerprint` describes (benchmarks of the dispatch path use one that
     /// does nothing, and `fingerprint::of_noop`).
-    pub fn start_with(options: ClusterOptions, simulator: sim::Simulator, fingerprint: protocol::Fingerprint) -> anyhow::Result<Cluster> {
+    pub fn start_with(
+        options: ClusterOptions,
+        simulator: sim::Simulator,
+        fingerprint: protocol::Fingerprint,
+    ) -> anyhow::Result<Cluster> {
         keys::check_chunk("cluster", &options.cluster).map_err(anyhow::Error::msg)?;
-        if options.listen.is_empty() && options.local_workers == 0 && options.zenoh_config.is_none() {
-            bail!("with --local-workers 0 the coordinator needs --listen ENDPOINT, or no worker could ever reach it");
+        if options.listen.is_empty() && options.local_workers == 0 && options.zenoh_config.is_none()
+        {
+            bail!(
+                "with --local-workers 0 the coordinator needs --listen ENDPOINT, or no worker could ever reach it"
+            );
         }
         if options.max_attempts == 0 {
             bail!("max_attempts must be at least 1");
         }
         if !(0.0..=1.0).contains(&options.verify_share) {
-            bail!("the share of results to verify is {}: expected a number from 0 to 1", options.verify_share);
+            bail!(
+                "the share of results to verify is {}: expected a number from 0 to 1",
+                options.verify_share
+            );
         }
         let config = router_config(&options.listen, options.zenoh_config.as_deref())?;
-        let listening: Vec<String> = serde_json::from_str(&config.get_json("listen/endpoints").unwrap_or_default()).unwrap_or_default();
+        let listening: Vec<String> =
+            serde_json::from_str(&config.get_json("listen/endpoints").unwrap_or_default())
+                .unwrap_or_default();
         for endpoint in listening.iter().filter(|e| plain_and_exposed(e)) {
             tracing::warn!(
                 "listening on {endpoint}: plain TCP on an address other hosts can reach, so anyone who can reach the port can join as a worker or read the jobs; deploy/coordinator-tls.json5 (with --zenoh-config, and deploy/worker-tls.json5 on the workers) adds TLS and a password"
             );
         }
-        let runtime = tokio::runtime::Builder::new_multi_thread().worker_threads(2).thread_name("dirloco-cluster").enable_all().build()?;
-        let session = runtime
-            .block_on(async { zenoh::open(config).await })
-            .map_err(|e| anyhow!("opening the Zenoh session (listening on {:?}): {e}", options.listen))?;
+        let runtime = tokio::runtime::Builder::new_multi_thread()
+            .worker_threads(2)
+            .thread_name("dirloco-cluster")
+            .enable_all()
+            .build()?;
+        let session = runtime.block_on(async { zenoh::open(config).await }).map_err(|e| {
+            anyhow!("opening the Zenoh session (listening on {:?}): {e}", options.listen)
+        })?;
         let shared = Arc::new(Shared {
             options: options.clone(),
             state: Mutex::new(State::default()),
@@ -221,7 +242,13 @@ impl Cluster {
             fingerprint: fingerprint.clone(),
         });
         let subscriber = runtime
-            .block_on(async { session.liveliness().declare_subscriber(keys::workers(&options.cluster)).history(true).await })
+            .block_on(async {
+                session
+                    .liveliness()
+                    .declare_subscriber(keys::workers(&options.cluster))
+                    .history(true)
+                    .await
+            })
             .map_err(|e| anyhow!("watching for workers: {e}"))?;
         runtime.spawn(watch_workers(session.clone(), shared.clone(), subscriber));
 
@@ -241,9 +268,10 @@ impl Cluster {
             };
             // The local worker shares this session: the same keys and messages as a remote
             // one, without a port to pick.
-            local_done = Some(runtime.spawn(serve::serve(session.clone(), serve_options, async move {
-                let _ = rx.await;
-            })));
+            local_done =
+                Some(runtime.spawn(serve::serve(session.clone(), serve_options, async move {
+                    let _ = rx.await;
+                })));
             local_stop = Some(tx);
         }
         Ok(Cluster { runtime, session, shared, local_stop, local_done })
@@ -260,22 +288,44 @@ impl Cluster {
 
     /// An evaluator for one run; its jobs are named `run` and it writes every attempt to
     /// `dispatch_log` (CSV) if given, after what the file holds if `append`.
-    pub fn evaluator(&self, run: &str, dispatch_log: Option<&Path>, append: bool) -> anyhow::Result<ClusterEvaluator> {
+    pub fn evaluator(
+        &self,
+        run: &str,
+        dispatch_log: Option<&Path>,
+        append: bool,
+    ) -> anyhow::Result<ClusterEvaluator> {
         keys::check_chunk("run", run).map_err(anyhow::Error::msg)?;
         let log = match dispatch_log {
             None => None,
-            Some(path) if append && path.exists() => {
-                Some(std::io::BufWriter::new(std::fs::OpenOptions::new().append(true).open(path).with_context(|| format!("opening {}", path.display()))?))
-            }
+            Some(path) if append && path.exists() => Some(std::io::BufWriter::new(
+                std::fs::OpenOptions::new()
+                    .append(true)
+                    .open(path)
+                    .with_context(|| format!("opening {}", path.display()))?,
+            )),
             Some(path) => {
-                let mut f = std::io::BufWriter::new(std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?);
-                writeln!(f, "generation,individual,attempt,worker,outcome,wall_seconds,cpu_seconds")?;
+                let mut f = std::io::BufWriter::new(
+                    std::fs::File::create(path)
+                        .with_context(|| format!("creating {}", path.display()))?,
+                );
+                writeln!(
+                    f,
+                    "generation,individual,attempt,worker,outcome,wall_seconds,cpu_seconds"
+                )?;
                 Some(f)
             }
         };
         let mut state = self.shared.state.lock().expect("cluster state");
         state.runs.push(RunQueue { name: run.to_string(), queue: VecDeque::new() });
-        Ok(ClusterEvaluator { shared: self.shared.clone(), run: state.runs.len() - 1, log, log_path: dispatch_log.map(Path::to_path_buf), best: f64::NEG_INFINITY, cancelled: Default::default(), accepted: Default::default() })
+        Ok(ClusterEvaluator {
+            shared: self.shared.clone(),
+            run: state.runs.len() - 1,
+            log,
+            log_path: dispatch_log.map(Path::to_path_buf),
+            best: f64::NEG_INFINITY,
+            cancelled: Default::default(),
+            accepted: Default::default(),
+        })
     }
 
     /// The cluster now.
@@ -314,7 +364,9 @@ impl Cluster {
         self.shared.wake.notify_waiters();
         self.stop_local();
         let session = self.session.clone();
-        let _ = self.runtime.block_on(async { tokio::time::timeout(Duration::from_secs(10), session.close()).await });
+        let _ = self.runtime.block_on(async {
+            tokio::time::timeout(Duration::from_secs(10), session.close()).await
+        });
     }
 }
 
@@ -324,17 +376,30 @@ mod tests {
 
     #[test]
     fn plain_tcp_beyond_loopback_is_named() {
-        for exposed in ["tcp/0.0.0.0:7447", "tcp/10.0.0.5:7447", "tcp/[::]:7447", "tcp/lab-head:7447"] {
+        for exposed in
+            ["tcp/0.0.0.0:7447", "tcp/10.0.0.5:7447", "tcp/[::]:7447", "tcp/lab-head:7447"]
+        {
             assert!(plain_and_exposed(exposed), "{exposed}");
         }
-        for safe in ["tcp/127.0.0.1:7447", "tcp/[::1]:7447", "tcp/localhost:7447", "tls/0.0.0.0:7447", "quic/10.0.0.5:7447"] {
+        for safe in [
+            "tcp/127.0.0.1:7447",
+            "tcp/[::1]:7447",
+            "tcp/localhost:7447",
+            "tls/0.0.0.0:7447",
+            "quic/10.0.0.5:7447",
+        ] {
             assert!(!plain_and_exposed(safe), "{safe}");
         }
     }
 
     #[test]
     fn the_checked_share_is_reproducible_and_about_its_size() {
-        let picks = |run: &str, share: f64| (0..50u32).flat_map(|g| (0..20).map(move |i| (g, i))).filter(|&(g, i)| dispatch::sampled(run, g, i, share)).collect::<Vec<_>>();
+        let picks = |run: &str, share: f64| {
+            (0..50u32)
+                .flat_map(|g| (0..20).map(move |i| (g, i)))
+                .filter(|&(g, i)| dispatch::sampled(run, g, i, share))
+                .collect::<Vec<_>>()
+        };
         let a = picks("spider9_t20_s1", 0.02);
         assert_eq!(a, picks("spider9_t20_s1", 0.02));
         assert_ne!(a, picks("spider9_t20_s2", 0.02));

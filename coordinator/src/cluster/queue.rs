@@ -66,9 +66,22 @@ pub(super) struct PendingJob {
 /// What a batch hears from the dispatch tasks.
 pub(super) enum Delivery {
     /// `zid`: the worker the job was sent to (not what the reply says of itself).
-    Result { individual: u32, attempt: u32, zid: String, result: Box<JobResult> },
-    Retry { individual: u32, attempt: u32, worker: String, reason: String },
-    Failed { individual: u32, reason: String },
+    Result {
+        individual: u32,
+        attempt: u32,
+        zid: String,
+        result: Box<JobResult>,
+    },
+    Retry {
+        individual: u32,
+        attempt: u32,
+        worker: String,
+        reason: String,
+    },
+    Failed {
+        individual: u32,
+        reason: String,
+    },
 }
 
 /// Why an attempt did not produce a result.
@@ -95,12 +108,26 @@ impl Failure {
 }
 
 /// Puts a failed job back at the front of its run's queue, or fails it for good.
-pub(super) fn requeue(state: &mut State, mut job: PendingJob, zid: &str, failure: &Failure, max: u32) {
+pub(super) fn requeue(
+    state: &mut State,
+    mut job: PendingJob,
+    zid: &str,
+    failure: &Failure,
+    max: u32,
+) {
     let reason = failure.reason();
-    let _ = job.deliver.send(Delivery::Retry { individual: job.individual, attempt: job.attempt, worker: zid.to_string(), reason: reason.clone() });
+    let _ = job.deliver.send(Delivery::Retry {
+        individual: job.individual,
+        attempt: job.attempt,
+        worker: zid.to_string(),
+        reason: reason.clone(),
+    });
     job.attempt += 1;
     if job.attempt >= max && !matches!(failure, Failure::HandedBack) {
-        let _ = job.deliver.send(Delivery::Failed { individual: job.individual, reason: format!("{max} attempts failed; the last: {reason}") });
+        let _ = job.deliver.send(Delivery::Failed {
+            individual: job.individual,
+            reason: format!("{max} attempts failed; the last: {reason}"),
+        });
         return;
     }
     let run = job.run;
@@ -116,7 +143,8 @@ pub(super) async fn next_job(shared: &Shared, zid: &str, epoch: u64) -> Option<P
         notified.as_mut().enable();
         {
             let mut state = shared.state.lock().expect("cluster state");
-            let current = state.workers.get(zid).is_some_and(|w| w.alive && w.epoch == epoch) && !state.quarantined.contains(zid);
+            let current = state.workers.get(zid).is_some_and(|w| w.alive && w.epoch == epoch)
+                && !state.quarantined.contains(zid);
             if state.closing || !current {
                 return None;
             }
@@ -159,11 +187,20 @@ mod tests {
         // Run 0 queues 4 jobs, run 1 two, run 2 none, run 3 three.
         for (run, n) in [4, 2, 0, 3].into_iter().enumerate() {
             let queue = (0..n)
-                .map(|i| PendingJob { run, generation: 0, individual: i, attempt: 0, request: request.clone(), deliver: tx.clone() })
+                .map(|i| PendingJob {
+                    run,
+                    generation: 0,
+                    individual: i,
+                    attempt: 0,
+                    request: request.clone(),
+                    deliver: tx.clone(),
+                })
                 .collect();
             state.runs.push(RunQueue { name: format!("r{run}"), queue });
         }
-        let order: Vec<(usize, u32)> = std::iter::from_fn(|| pop_round_robin(&mut state)).map(|j| (j.run, j.individual)).collect();
+        let order: Vec<(usize, u32)> = std::iter::from_fn(|| pop_round_robin(&mut state))
+            .map(|j| (j.run, j.individual))
+            .collect();
         assert_eq!(order, [(0, 0), (1, 0), (3, 0), (0, 1), (1, 1), (3, 1), (0, 2), (3, 2), (0, 3)]);
     }
 }

@@ -1,8 +1,8 @@
 //! The workers: followed by their liveliness tokens, one dispatch task per slot, and one
 //! attempt of one job.
 
-use super::queue::{Failure, PendingJob, Shared, WorkerState, next_job, requeue};
 use super::queue::Delivery;
+use super::queue::{Failure, PendingJob, Shared, WorkerState, next_job, requeue};
 use protocol::keys;
 use protocol::wire::{self, Job, JobId, JobResult, PROTOCOL_VERSION};
 use std::sync::Arc;
@@ -15,7 +15,9 @@ use zenoh::sample::SampleKind;
 pub(super) async fn watch_workers(
     session: zenoh::Session,
     shared: Arc<Shared>,
-    subscriber: zenoh::pubsub::Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>,
+    subscriber: zenoh::pubsub::Subscriber<
+        zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>,
+    >,
 ) {
     let cluster = shared.options.cluster.clone();
     while let Ok(sample) = subscriber.recv_async().await {
@@ -26,7 +28,14 @@ pub(super) async fn watch_workers(
                 false => continue,
             },
             Ok(t) => {
-                reject_once(&shared, &key, &format!("worker {} speaks protocol version {}, this coordinator {PROTOCOL_VERSION}: ignored", t.zid, t.version));
+                reject_once(
+                    &shared,
+                    &key,
+                    &format!(
+                        "worker {} speaks protocol version {}, this coordinator {PROTOCOL_VERSION}: ignored",
+                        t.zid, t.version
+                    ),
+                );
                 continue;
             }
             Err(e) => {
@@ -35,7 +44,12 @@ pub(super) async fn watch_workers(
             }
         };
         let mut state = shared.state.lock().expect("cluster state");
-        let worker = state.workers.entry(token.zid.clone()).or_insert(WorkerState { slots: token.slots, alive: false, epoch: 0, busy: 0 });
+        let worker = state.workers.entry(token.zid.clone()).or_insert(WorkerState {
+            slots: token.slots,
+            alive: false,
+            epoch: 0,
+            busy: 0,
+        });
         worker.epoch += 1;
         let epoch = worker.epoch;
         match sample.kind() {
@@ -70,9 +84,17 @@ pub(super) enum Admission {
 
 /// The rule: a worker's build fingerprint must equal this coordinator's (or mixed builds be
 /// allowed), and it must not be quarantined.
-pub(super) fn admission(own: &protocol::Fingerprint, token: &keys::WorkerToken, allow_mixed_builds: bool, quarantined: bool) -> Admission {
+pub(super) fn admission(
+    own: &protocol::Fingerprint,
+    token: &keys::WorkerToken,
+    allow_mixed_builds: bool,
+    quarantined: bool,
+) -> Admission {
     let Some(theirs) = &token.fingerprint else {
-        return Admission::Refuse(format!("worker {}: its token has no build fingerprint: ignored", token.zid));
+        return Admission::Refuse(format!(
+            "worker {}: its token has no build fingerprint: ignored",
+            token.zid
+        ));
     };
     if quarantined {
         return Admission::Quarantined;
@@ -83,9 +105,15 @@ pub(super) fn admission(own: &protocol::Fingerprint, token: &keys::WorkerToken, 
     }
     let what = differences.join(", ");
     if allow_mixed_builds {
-        Admission::AdmitWarned(format!("worker {} is another build ({what}): given work, as --allow-mixed-builds says; results checked against this build's are its only guard", token.zid))
+        Admission::AdmitWarned(format!(
+            "worker {} is another build ({what}): given work, as --allow-mixed-builds says; results checked against this build's are its only guard",
+            token.zid
+        ))
     } else {
-        Admission::Refuse(format!("worker {} is another build ({what}): ignored, as its results may differ from this build's; --allow-mixed-builds gives it work anyway", token.zid))
+        Admission::Refuse(format!(
+            "worker {} is another build ({what}): ignored, as its results may differ from this build's; --allow-mixed-builds gives it work anyway",
+            token.zid
+        ))
     }
 }
 
@@ -120,7 +148,12 @@ pub(super) fn reject_once(shared: &Shared, key: &str, message: &str) {
 }
 
 /// Declares the querier for a worker's key and starts one task per slot.
-pub(super) async fn open_slots(session: zenoh::Session, shared: Arc<Shared>, token: keys::WorkerToken, epoch: u64) {
+pub(super) async fn open_slots(
+    session: zenoh::Session,
+    shared: Arc<Shared>,
+    token: keys::WorkerToken,
+    epoch: u64,
+) {
     let key = keys::worker_jobs(&shared.options.cluster, &token.zid);
     let querier = match session
         .declare_querier(key.clone())
@@ -155,7 +188,12 @@ pub(super) async fn open_slots(session: zenoh::Session, shared: Arc<Shared>, tok
 }
 
 /// One worker slot: takes jobs and sends them to the worker until it leaves or fails.
-pub(super) async fn slot(shared: Arc<Shared>, querier: Arc<zenoh::query::Querier<'static>>, zid: String, epoch: u64) {
+pub(super) async fn slot(
+    shared: Arc<Shared>,
+    querier: Arc<zenoh::query::Querier<'static>>,
+    zid: String,
+    epoch: u64,
+) {
     let mut empties = 0u32;
     while let Some(job) = next_job(&shared, &zid, epoch).await {
         let outcome = attempt(&shared, &querier, &job).await;
@@ -170,7 +208,12 @@ pub(super) async fn slot(shared: Arc<Shared>, querier: Arc<zenoh::query::Querier
                 Ok(result) => {
                     state.stats.completed += 1;
                     state.recent.push_back(Instant::now());
-                    let _ = job.deliver.send(Delivery::Result { individual: job.individual, attempt: job.attempt, zid: zid.clone(), result: Box::new(result) });
+                    let _ = job.deliver.send(Delivery::Result {
+                        individual: job.individual,
+                        attempt: job.attempt,
+                        zid: zid.clone(),
+                        result: Box::new(result),
+                    });
                     (None, worker_alive)
                 }
                 Err(failure) => {
@@ -189,7 +232,14 @@ pub(super) async fn slot(shared: Arc<Shared>, querier: Arc<zenoh::query::Querier
             // The worker is stopping: send it nothing more, on any of its slots, without
             // waiting for its token's Delete (it hands back whatever arrives meanwhile).
             Failure::HandedBack => {
-                if let Some(w) = shared.state.lock().expect("cluster state").workers.get_mut(&zid).filter(|w| w.epoch == epoch) {
+                if let Some(w) = shared
+                    .state
+                    .lock()
+                    .expect("cluster state")
+                    .workers
+                    .get_mut(&zid)
+                    .filter(|w| w.epoch == epoch)
+                {
                     w.alive = false;
                 }
                 return;
@@ -222,7 +272,12 @@ pub(super) async fn slot(shared: Arc<Shared>, querier: Arc<zenoh::query::Querier
 
 /// Probes a worker, with a growing pause between probes, until it answers (true) or leaves,
 /// is quarantined or the cluster closes (false).
-async fn wait_until_it_answers(shared: &Shared, querier: &zenoh::query::Querier<'static>, zid: &str, epoch: u64) -> bool {
+async fn wait_until_it_answers(
+    shared: &Shared,
+    querier: &zenoh::query::Querier<'static>,
+    zid: &str,
+    epoch: u64,
+) -> bool {
     let mut pause = Duration::from_millis(500);
     loop {
         tokio::time::sleep(pause).await;
@@ -236,7 +291,10 @@ async fn wait_until_it_answers(shared: &Shared, querier: &zenoh::query::Querier<
         let Ok(bytes) = wire::encode(&wire::Probe) else { return false };
         if let Ok(replies) = querier.get().payload(bytes).await {
             while let Ok(reply) = replies.recv_async().await {
-                if reply.result().is_ok_and(|s| wire::decode::<wire::Probe>(&s.payload().to_bytes()).is_ok()) {
+                if reply
+                    .result()
+                    .is_ok_and(|s| wire::decode::<wire::Probe>(&s.payload().to_bytes()).is_ok())
+                {
                     return true;
                 }
             }
@@ -246,7 +304,11 @@ async fn wait_until_it_answers(shared: &Shared, querier: &zenoh::query::Querier<
 }
 
 /// Sends one job and reads what comes back.
-async fn attempt(shared: &Shared, querier: &zenoh::query::Querier<'static>, job: &PendingJob) -> Result<JobResult, Failure> {
+async fn attempt(
+    shared: &Shared,
+    querier: &zenoh::query::Querier<'static>,
+    job: &PendingJob,
+) -> Result<JobResult, Failure> {
     let id = {
         let state = shared.state.lock().expect("cluster state");
         JobId {
@@ -257,8 +319,13 @@ async fn attempt(shared: &Shared, querier: &zenoh::query::Querier<'static>, job:
             attempt: job.attempt,
         }
     };
-    let bytes = wire::encode(&Job { id: id.clone(), request: (*job.request).clone() }).map_err(|e| Failure::Bad(e.to_string()))?;
-    let replies = querier.get().payload(bytes).await.map_err(|e| Failure::Bad(format!("the get failed: {e}")))?;
+    let bytes = wire::encode(&Job { id: id.clone(), request: (*job.request).clone() })
+        .map_err(|e| Failure::Bad(e.to_string()))?;
+    let replies = querier
+        .get()
+        .payload(bytes)
+        .await
+        .map_err(|e| Failure::Bad(format!("the get failed: {e}")))?;
     let mut outcome = Err(Failure::Empty);
     while let Ok(reply) = replies.recv_async().await {
         match reply.result() {
@@ -266,8 +333,15 @@ async fn attempt(shared: &Shared, querier: &zenoh::query::Querier<'static>, job:
                 let decoded = wire::decode::<JobResult>(&sample.payload().to_bytes());
                 match decoded {
                     Ok(result) if result.id == id && outcome.is_err() => outcome = Ok(result),
-                    Ok(result) if result.id == id => shared.state.lock().expect("cluster state").stats.duplicates += 1,
-                    Ok(result) => outcome = Err(Failure::Bad(format!("asked for {id}, the worker answered {}", result.id))),
+                    Ok(result) if result.id == id => {
+                        shared.state.lock().expect("cluster state").stats.duplicates += 1
+                    }
+                    Ok(result) => {
+                        outcome = Err(Failure::Bad(format!(
+                            "asked for {id}, the worker answered {}",
+                            result.id
+                        )))
+                    }
                     Err(e) => {
                         shared.state.lock().expect("cluster state").stats.rejected += 1;
                         tracing::error!(job = %id, "refused a reply: {e}");
@@ -276,7 +350,11 @@ async fn attempt(shared: &Shared, querier: &zenoh::query::Querier<'static>, job:
                 }
             }
             Err(error) => {
-                let text = error.payload().try_to_string().map(|s| s.into_owned()).unwrap_or_else(|_| "a binary error".into());
+                let text = error
+                    .payload()
+                    .try_to_string()
+                    .map(|s| s.into_owned())
+                    .unwrap_or_else(|_| "a binary error".into());
                 if outcome.is_err() {
                     outcome = Err(match text.as_str() {
                         serve::SHUTTING_DOWN => Failure::HandedBack,
@@ -297,15 +375,28 @@ mod tests {
     #[test]
     fn only_the_same_build_gets_work_unless_mixed_builds_are_allowed() {
         let own = sim::fingerprint::of_build();
-        let token = |fingerprint: Option<protocol::Fingerprint>| keys::WorkerToken { zid: "ab12".into(), version: 3, slots: 2, fingerprint };
+        let token = |fingerprint: Option<protocol::Fingerprint>| keys::WorkerToken {
+            zid: "ab12".into(),
+            version: 3,
+            slots: 2,
+            fingerprint,
+        };
         let other = protocol::Fingerprint { source: "0000000000000000".into(), ..own.clone() };
         assert_eq!(admission(&own, &token(Some(own.clone())), false, false), Admission::Admit);
         match admission(&own, &token(Some(other.clone())), false, false) {
-            Admission::Refuse(e) => assert!(e.contains("another build (source digest 0000000000000000") && e.contains("--allow-mixed-builds"), "{e}"),
+            Admission::Refuse(e) => assert!(
+                e.contains("another build (source digest 0000000000000000")
+                    && e.contains("--allow-mixed-builds"),
+                "{e}"
+            ),
             a => panic!("{a:?}"),
         }
-        assert!(matches!(admission(&own, &token(Some(other)), true, false), Admission::AdmitWarned(w) if w.contains("given work")));
-        assert!(matches!(admission(&own, &token(None), true, false), Admission::Refuse(e) if e.contains("no build fingerprint")));
+        assert!(
+            matches!(admission(&own, &token(Some(other)), true, false), Admission::AdmitWarned(w) if w.contains("given work"))
+        );
+        assert!(
+            matches!(admission(&own, &token(None), true, false), Admission::Refuse(e) if e.contains("no build fingerprint"))
+        );
         assert_eq!(admission(&own, &token(Some(own.clone())), false, true), Admission::Quarantined);
     }
 }

@@ -52,13 +52,19 @@ fn find(root: &Path) -> Found {
 
 fn walk(dir: &Path, prefix: &str, depth: usize, found: &mut Found) {
     match run_names(dir) {
-        Ok(names) => found.runs.extend(names.into_iter().map(|(name, planned)| (dir.join(&name), format!("{prefix}{name}"), planned))),
+        Ok(names) => found.runs.extend(
+            names
+                .into_iter()
+                .map(|(name, planned)| (dir.join(&name), format!("{prefix}{name}"), planned)),
+        ),
         Err(e) => found.damaged.push((prefix.trim_end_matches('/').to_string(), reason(dir, &e))),
     }
     if depth >= DEPTH {
         return;
     }
-    let Ok(names) = subfolders(dir, |f| f.is_dir() && !f.join("config.toml").is_file()) else { return };
+    let Ok(names) = subfolders(dir, |f| f.is_dir() && !f.join("config.toml").is_file()) else {
+        return;
+    };
     for name in names.into_iter().filter(|n| !n.starts_with('.')) {
         let sub = dir.join(&name);
         if crate::evolve::is_evolution(&sub) {
@@ -101,12 +107,35 @@ pub fn overview(root: &Path) -> anyhow::Result<Value> {
         "folder"
     };
     let found = find(root);
-    let mut runs: Vec<Value> = found.runs.into_iter().map(|(folder, name, planned)| run_row(&folder, name.clone(), planned).unwrap_or_else(|e| damaged_run(&folder, &name, e))).collect();
+    let mut runs: Vec<Value> = found
+        .runs
+        .into_iter()
+        .map(|(folder, name, planned)| {
+            run_row(&folder, name.clone(), planned)
+                .unwrap_or_else(|e| damaged_run(&folder, &name, e))
+        })
+        .collect();
     runs.extend(found.damaged.into_iter().map(|(name, why)| damaged(&name, why)));
-    let evolutions: Vec<Value> = found.evolutions.into_iter().map(|(folder, name)| evolution_row(&folder, name.clone()).unwrap_or_else(|e| damaged(&name, reason(&folder, &e)))).collect();
-    let relearnings: Vec<Value> = found.relearnings.into_iter().map(|(folder, name)| relearning_row(&folder, name.clone()).unwrap_or_else(|e| damaged(&name, reason(&folder, &e)))).collect();
+    let evolutions: Vec<Value> = found
+        .evolutions
+        .into_iter()
+        .map(|(folder, name)| {
+            evolution_row(&folder, name.clone())
+                .unwrap_or_else(|e| damaged(&name, reason(&folder, &e)))
+        })
+        .collect();
+    let relearnings: Vec<Value> = found
+        .relearnings
+        .into_iter()
+        .map(|(folder, name)| {
+            relearning_row(&folder, name.clone())
+                .unwrap_or_else(|e| damaged(&name, reason(&folder, &e)))
+        })
+        .collect();
     let folder = root.file_name().map_or(String::new(), |n| n.to_string_lossy().into_owned());
-    Ok(json!({ "folder": folder, "kind": kind, "runs": runs, "evolutions": evolutions, "relearnings": relearnings }))
+    Ok(
+        json!({ "folder": folder, "kind": kind, "runs": runs, "evolutions": evolutions, "relearnings": relearnings }),
+    )
 }
 
 /// A relearning's comparison, as its relearn.md tabulates it: each group's bodies, the mean
@@ -123,13 +152,18 @@ fn relearning_row(folder: &Path, name: String) -> anyhow::Result<Value> {
             json!({ "group": group, "bodies": means.len(), "mean": number(mean), "low": number(mean - half), "high": number(mean + half), "median": number(protocol::stats::median(means.clone())), "means": means.iter().map(|&m| number(m)).collect::<Vec<_>>() })
         })
         .collect();
-    Ok(json!({ "name": name, "done": done, "planned": config.bodies.len() * config.seeds.len(), "seeds": config.seeds, "evaluations": config.infancy_evaluations, "groups": groups }))
+    Ok(
+        json!({ "name": name, "done": done, "planned": config.bodies.len() * config.seeds.len(), "seeds": config.seeds, "evaluations": config.infancy_evaluations, "groups": groups }),
+    )
 }
 
 /// A damaged run's row keeps what its name tells (robot, target, seed) for the grid.
 fn damaged_run(folder: &Path, name: &str, e: anyhow::Error) -> Value {
     let mut row = damaged(name, reason(folder, &e));
-    if let Some(config) = std::fs::read_to_string(folder.join("config.toml")).ok().and_then(|t| toml::from_str::<RunConfig>(&t).ok()) {
+    if let Some(config) = std::fs::read_to_string(folder.join("config.toml"))
+        .ok()
+        .and_then(|t| toml::from_str::<RunConfig>(&t).ok())
+    {
         row["robot"] = json!(config.robot);
         row["target"] = json!(config.target_deg);
         row["seed"] = json!(config.seed.to_string());
@@ -140,7 +174,10 @@ fn damaged_run(folder: &Path, name: &str, e: anyhow::Error) -> Value {
 
 /// The newest modification of `files` in `dir`, if any exists.
 fn modified(dir: &Path, files: &[&str]) -> Option<SystemTime> {
-    files.iter().filter_map(|f| std::fs::metadata(dir.join(f)).and_then(|m| m.modified()).ok()).max()
+    files
+        .iter()
+        .filter_map(|f| std::fs::metadata(dir.join(f)).and_then(|m| m.modified()).ok())
+        .max()
 }
 
 fn recently(time: Option<SystemTime>) -> bool {
@@ -170,7 +207,10 @@ fn curves(folder: &Path, columns: &[&str]) -> anyhow::Result<serde_json::Map<Str
     let mut curves = serde_json::Map::new();
     if let Some(t) = generations(folder)? {
         for &c in columns {
-            curves.insert(c.to_string(), Value::Array(column(&t, c).into_iter().map(number).collect()));
+            curves.insert(
+                c.to_string(),
+                Value::Array(column(&t, c).into_iter().map(number).collect()),
+            );
         }
     }
     Ok(curves)
@@ -178,7 +218,9 @@ fn curves(folder: &Path, columns: &[&str]) -> anyhow::Result<serde_json::Map<Str
 
 fn run_row(folder: &Path, name: String, planned: Option<RunConfig>) -> anyhow::Result<Value> {
     let stored = match std::fs::read_to_string(folder.join("config.toml")) {
-        Ok(text) => Some(toml::from_str::<RunConfig>(&text).map_err(|e| anyhow::anyhow!("config.toml: {e}"))?),
+        Ok(text) => Some(
+            toml::from_str::<RunConfig>(&text).map_err(|e| anyhow::anyhow!("config.toml: {e}"))?,
+        ),
         Err(_) => None,
     };
     let Some(config) = stored.or(planned) else { anyhow::bail!("no config.toml") };
@@ -189,7 +231,9 @@ fn run_row(folder: &Path, name: String, planned: Option<RunConfig>) -> anyhow::R
     let (done, best, delta, evaluations, eta) = match &table {
         Some(t) if !t.is_empty() => {
             let best = column(t, "best_fitness");
-            let at = (0..best.len()).max_by(|&a, &b| best[a].total_cmp(&best[b]).then(b.cmp(&a))).unwrap_or(0);
+            let at = (0..best.len())
+                .max_by(|&a, &b| best[a].total_cmp(&best[b]).then(b.cmp(&a)))
+                .unwrap_or(0);
             let (wall, spent) = (column(t, "wall_seconds"), column(t, "evaluations"));
             let done = t.len();
             let eta = wall[done - 1] / spent[done - 1] * (budget as f64 - spent[done - 1]).max(0.0);
@@ -224,12 +268,35 @@ fn run_row(folder: &Path, name: String, planned: Option<RunConfig>) -> anyhow::R
 
 /// One run: its curves per generation, its front, and which figures it has.
 pub fn run(folder: &Path) -> anyhow::Result<Value> {
-    let config: RunConfig = toml::from_str(&std::fs::read_to_string(folder.join("config.toml"))?).map_err(|e| anyhow::anyhow!("{}: {e}", folder.join("config.toml").display()))?;
-    let curves = curves(folder, &["generation", "best_fitness", "mean_fitness", "best_delta_deg", "mean_delta_deg", "mover_share", "evaluations", "simulations", "wall_seconds", "species"])?;
+    let config: RunConfig =
+        toml::from_str(&std::fs::read_to_string(folder.join("config.toml"))?)
+            .map_err(|e| anyhow::anyhow!("{}: {e}", folder.join("config.toml").display()))?;
+    let curves = curves(
+        folder,
+        &[
+            "generation",
+            "best_fitness",
+            "mean_fitness",
+            "best_delta_deg",
+            "mean_delta_deg",
+            "mover_share",
+            "evaluations",
+            "simulations",
+            "wall_seconds",
+            "species",
+        ],
+    )?;
     // The Pareto front in (distProjection, δ) of the evaluations so far, as the report draws
     // it (NSGA-II's objectives; any learner's evaluations have a front).
-    let points: Vec<(f64, f64)> = crate::report::objectives_of(folder)?.unwrap_or_default().into_iter().map(|(d, a, _)| (d, a)).collect();
-    let front: Vec<Value> = crate::report::curves::front(&points).into_iter().map(|(d, a)| json!([number(d), number(a)])).collect();
+    let points: Vec<(f64, f64)> = crate::report::objectives_of(folder)?
+        .unwrap_or_default()
+        .into_iter()
+        .map(|(d, a, _)| (d, a))
+        .collect();
+    let front: Vec<Value> = crate::report::curves::front(&points)
+        .into_iter()
+        .map(|(d, a)| json!([number(d), number(a)]))
+        .collect();
     let has = |f: &str| folder.join(f).is_file();
     Ok(json!({
         "robot": config.robot,
@@ -250,13 +317,20 @@ fn evolution_row(folder: &Path, name: String) -> anyhow::Result<Value> {
     let (done, best, mean, evaluations) = match generations(folder)? {
         Some(t) if !t.is_empty() => {
             let n = t.len();
-            (n, column(&t, "best_fitness")[n - 1], column(&t, "mean_fitness")[n - 1], column(&t, "evaluations")[n - 1])
+            (
+                n,
+                column(&t, "best_fitness")[n - 1],
+                column(&t, "mean_fitness")[n - 1],
+                column(&t, "evaluations")[n - 1],
+            )
         }
         _ => (0, f64::NAN, f64::NAN, 0.0),
     };
     let state = if done >= total as usize {
         "finished"
-    } else if recently(modified(folder, &["generations.csv", "evolution.bin"])) || recently(newest_infancy(folder)) {
+    } else if recently(modified(folder, &["generations.csv", "evolution.bin"]))
+        || recently(newest_infancy(folder))
+    {
         "running"
     } else {
         "stopped"
@@ -282,19 +356,29 @@ const NEWEST_INFANCIES: usize = 40;
 fn newest_infancy(folder: &Path) -> Option<SystemTime> {
     let infancy = folder.join("infancy");
     let names = subfolders(&infancy, |_| true).ok()?;
-    names.iter().rev().take(NEWEST_INFANCIES).filter_map(|n| modified(&infancy.join(n), &["evaluations.csv", "generations.csv"])).max()
+    names
+        .iter()
+        .rev()
+        .take(NEWEST_INFANCIES)
+        .filter_map(|n| modified(&infancy.join(n), &["evaluations.csv", "generations.csv"]))
+        .max()
 }
 
 /// A body evolution: its curves, the current population's bodies (their modules by grid
 /// cell, for drawing from above), the lineage of the best, and its newborns' infancies.
 pub fn evolution(folder: &Path) -> anyhow::Result<Value> {
     let (config, state) = crate::evolve::read(folder)?;
-    let curves = curves(folder, &["generation", "best_fitness", "mean_fitness", "evaluations", "wall_seconds"])?;
-    let (mut bodies, mut lineage, mut newborns, mut replay) = (Vec::new(), Vec::new(), Vec::new(), None);
+    let curves = curves(
+        folder,
+        &["generation", "best_fitness", "mean_fitness", "evaluations", "wall_seconds"],
+    )?;
+    let (mut bodies, mut lineage, mut newborns, mut replay) =
+        (Vec::new(), Vec::new(), Vec::new(), None);
     if let Some(e) = &state {
         for &id in &e.population {
             let cells = crate::report::evolution::cells(e, id, &config.profile.geometry)?;
-            let cells: Vec<Value> = cells.iter().map(|(g, kind)| json!([g[0], g[1], format!("{kind:?}")])).collect();
+            let cells: Vec<Value> =
+                cells.iter().map(|(g, kind)| json!([g[0], g[1], format!("{kind:?}")])).collect();
             bodies.push(json!({ "id": id, "fitness": number(e.body(id).score()), "cells": cells }));
         }
         if let Some(&best) = e.population.first()
@@ -302,7 +386,9 @@ pub fn evolution(folder: &Path) -> anyhow::Result<Value> {
         {
             // The best body's first infancy, whose best gait the page can replay.
             let (name, run) = crate::evolve::infancy_folder(folder, best, target);
-            if run.join("best/controller.json").is_file() || run.join(crate::run::CHECKPOINT).is_file() {
+            if run.join("best/controller.json").is_file()
+                || run.join(crate::run::CHECKPOINT).is_file()
+            {
                 replay = Some(json!({ "run": format!("infancy/{name}") }));
             }
         }
@@ -312,7 +398,10 @@ pub fn evolution(folder: &Path) -> anyhow::Result<Value> {
         for &id in &e.newborns {
             for &target in &config.targets {
                 let (_, run) = crate::evolve::infancy_folder(folder, id, target);
-                let spent = generations(&run).ok().flatten().map_or(0.0, |t| column(&t, "evaluations").last().copied().unwrap_or(0.0));
+                let spent = generations(&run)
+                    .ok()
+                    .flatten()
+                    .map_or(0.0, |t| column(&t, "evaluations").last().copied().unwrap_or(0.0));
                 newborns.push(json!({ "id": id, "target": target, "evaluations": spent }));
             }
         }
@@ -337,7 +426,9 @@ fn run_folders(folder: &Path) -> Vec<PathBuf> {
     let mut runs: Vec<PathBuf> = found.runs.into_iter().map(|(f, _, _)| f).collect();
     for (evolution, _) in found.evolutions {
         let infancy = evolution.join("infancy");
-        runs.extend(subfolders(&infancy, |_| true).unwrap_or_default().into_iter().map(|n| infancy.join(n)));
+        runs.extend(
+            subfolders(&infancy, |_| true).unwrap_or_default().into_iter().map(|n| infancy.join(n)),
+        );
     }
     runs.retain(|r| r.join("dispatch.csv").is_file() || r.join("dispatch.csv.gz").is_file());
     runs
@@ -361,7 +452,11 @@ pub fn cluster(folder: &Path) -> anyhow::Result<Value> {
     for run in &runs {
         // A committed run may keep it only compressed.
         let Ok(Some(t)) = Table::read_either(&run.join("dispatch.csv")) else { continue };
-        let (Some(w), Some(o), Some(s)) = (t.column(&["worker"]), t.column(&["outcome"]), t.column(&["wall_seconds"])) else { continue };
+        let (Some(w), Some(o), Some(s)) =
+            (t.column(&["worker"]), t.column(&["outcome"]), t.column(&["wall_seconds"]))
+        else {
+            continue;
+        };
         for r in 0..t.len() {
             let outcome = t.text(r, o);
             if outcome == "cached" {
@@ -423,8 +518,19 @@ impl Watch {
         }
         let mut hash = protocol::fnv::FNV_OFFSET;
         for f in &self.files {
-            let (len, time) = std::fs::metadata(f).map_or((0, 0), |m| (m.len(), m.modified().ok().and_then(|t| t.duration_since(SystemTime::UNIX_EPOCH).ok()).map_or(0, |d| d.as_nanos() as u64)));
-            hash = protocol::fnv::fnv1a(&time.to_le_bytes(), protocol::fnv::fnv1a(&len.to_le_bytes(), hash));
+            let (len, time) = std::fs::metadata(f).map_or((0, 0), |m| {
+                (
+                    m.len(),
+                    m.modified()
+                        .ok()
+                        .and_then(|t| t.duration_since(SystemTime::UNIX_EPOCH).ok())
+                        .map_or(0, |d| d.as_nanos() as u64),
+                )
+            });
+            hash = protocol::fnv::fnv1a(
+                &time.to_le_bytes(),
+                protocol::fnv::fnv1a(&len.to_le_bytes(), hash),
+            );
         }
         protocol::fnv::fnv1a(&(self.files.len() as u64).to_le_bytes(), hash)
     }

@@ -64,7 +64,14 @@ impl DashboardOptions {
     /// beyond loopback without one.
     pub fn new(bind: SocketAddr, token_file: Option<&Path>) -> anyhow::Result<DashboardOptions> {
         let token = match token_file {
-            Some(path) => Some(std::fs::read_to_string(path).map_err(|e| anyhow::anyhow!("reading the dashboard token {}: {e}", path.display()))?.trim().to_string()),
+            Some(path) => Some(
+                std::fs::read_to_string(path)
+                    .map_err(|e| {
+                        anyhow::anyhow!("reading the dashboard token {}: {e}", path.display())
+                    })?
+                    .trim()
+                    .to_string(),
+            ),
             None => std::env::var(TOKEN_VARIABLE).ok().map(|t| t.trim().to_string()),
         };
         let token = token.filter(|t| !t.is_empty());
@@ -120,19 +127,38 @@ fn add_cpu(cpu: &AtomicU64, seconds: f64) {
 
 impl Dashboard {
     /// Serves `root` (a run, a suite, an evolution, or a folder of them) on its own thread.
-    pub fn start(root: &Path, options: DashboardOptions, live: Option<Live>) -> anyhow::Result<Dashboard> {
-        let root = root.canonicalize().map_err(|e| anyhow::anyhow!("the dashboard's folder {}: {e}", root.display()))?;
+    pub fn start(
+        root: &Path,
+        options: DashboardOptions,
+        live: Option<Live>,
+    ) -> anyhow::Result<Dashboard> {
+        let root = root
+            .canonicalize()
+            .map_err(|e| anyhow::anyhow!("the dashboard's folder {}: {e}", root.display()))?;
         // Bound here, so that a port in use is an error now and port 0 is known at once.
-        let listener = std::net::TcpListener::bind(options.bind).map_err(|e| anyhow::anyhow!("the dashboard cannot listen on {}: {e}", options.bind))?;
+        let listener = std::net::TcpListener::bind(options.bind)
+            .map_err(|e| anyhow::anyhow!("the dashboard cannot listen on {}: {e}", options.bind))?;
         listener.set_nonblocking(true)?;
         let addr = listener.local_addr()?;
-        let host = if addr.ip().is_unspecified() { "127.0.0.1".to_string() } else { addr.ip().to_string() };
-        let host = if addr.is_ipv6() && !addr.ip().is_unspecified() { format!("[{host}]") } else { host };
+        let host = if addr.ip().is_unspecified() {
+            "127.0.0.1".to_string()
+        } else {
+            addr.ip().to_string()
+        };
+        let host =
+            if addr.is_ipv6() && !addr.ip().is_unspecified() { format!("[{host}]") } else { host };
         let url = match &options.token {
             Some(_) => format!("http://{host}:{}/?token=<the token>", addr.port()),
             None => format!("http://{host}:{}/", addr.port()),
         };
-        let hosts = addr.ip().is_loopback().then(|| Arc::new(vec!["localhost".to_string(), "127.0.0.1".to_string(), "[::1]".to_string(), host.to_ascii_lowercase()]));
+        let hosts = addr.ip().is_loopback().then(|| {
+            Arc::new(vec![
+                "localhost".to_string(),
+                "127.0.0.1".to_string(),
+                "[::1]".to_string(),
+                host.to_ascii_lowercase(),
+            ])
+        });
         let cpu = Arc::new(AtomicU64::new(0));
         let shared = Shared {
             root: Arc::new(root),
@@ -147,28 +173,33 @@ impl Dashboard {
         };
         let thread_cpu = cpu.clone();
         let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
-        let thread = std::thread::Builder::new().name("dirloco-dashboard".into()).spawn(move || {
-            // One thread: the dashboard must cost the run next to nothing.
-            let runtime = match tokio::runtime::Builder::new_current_thread().thread_name("dirloco-dashboard").enable_all().build() {
-                Ok(r) => r,
-                Err(e) => return tracing::error!("the dashboard's runtime: {e}"),
-            };
-            runtime.block_on(async move {
-                let listener = match tokio::net::TcpListener::from_std(listener) {
-                    Ok(l) => l,
-                    Err(e) => return tracing::error!("the dashboard's listener: {e}"),
+        let thread =
+            std::thread::Builder::new().name("dirloco-dashboard".into()).spawn(move || {
+                // One thread: the dashboard must cost the run next to nothing.
+                let runtime = match tokio::runtime::Builder::new_current_thread()
+                    .thread_name("dirloco-dashboard")
+                    .enable_all()
+                    .build()
+                {
+                    Ok(r) => r,
+                    Err(e) => return tracing::error!("the dashboard's runtime: {e}"),
                 };
-                tokio::spawn(watch_folder(shared.clone()));
-                // Not a graceful shutdown: a page left open holds its event stream for ever,
-                // and the run that served it must not wait for it.
-                tokio::select! {
-                    () = serve(listener, router(shared)) => {}
-                    _ = stopped => {}
-                }
-            });
-            runtime.shutdown_timeout(Duration::from_secs(1));
-            add_cpu(&thread_cpu, sim::cpu::thread_seconds().unwrap_or(0.0));
-        })?;
+                runtime.block_on(async move {
+                    let listener = match tokio::net::TcpListener::from_std(listener) {
+                        Ok(l) => l,
+                        Err(e) => return tracing::error!("the dashboard's listener: {e}"),
+                    };
+                    tokio::spawn(watch_folder(shared.clone()));
+                    // Not a graceful shutdown: a page left open holds its event stream for ever,
+                    // and the run that served it must not wait for it.
+                    tokio::select! {
+                        () = serve(listener, router(shared)) => {}
+                        _ = stopped => {}
+                    }
+                });
+                runtime.shutdown_timeout(Duration::from_secs(1));
+                add_cpu(&thread_cpu, sim::cpu::thread_seconds().unwrap_or(0.0));
+            })?;
         let process_at_start = sim::cpu::process_seconds().unwrap_or(0.0);
         Ok(Dashboard { addr, url, stop: Some(stop), thread: Some(thread), cpu, process_at_start })
     }
@@ -195,7 +226,10 @@ impl Drop for Dashboard {
         // What the dashboard cost beside the work it watched (BENCHMARKS.md quotes it).
         let process = sim::cpu::process_seconds().unwrap_or(0.0) - self.process_at_start;
         let own = self.cpu_seconds();
-        tracing::info!("the dashboard used {own:.3} s of CPU, {:.2}% of this process's {process:.1} s while it served", 100.0 * own / process.max(1e-9));
+        tracing::info!(
+            "the dashboard used {own:.3} s of CPU, {:.2}% of this process's {process:.1} s while it served",
+            100.0 * own / process.max(1e-9)
+        );
     }
 }
 
@@ -222,7 +256,9 @@ async fn serve(listener: tokio::net::TcpListener, router: Router) {
         tokio::spawn(async move {
             let _permit = permit;
             let mut http = hyper::server::conn::http1::Builder::new();
-            http.timer(hyper_util::rt::TokioTimer::new()).header_read_timeout(HEAD_TIMEOUT).max_buf_size(64 * 1024);
+            http.timer(hyper_util::rt::TokioTimer::new())
+                .header_read_timeout(HEAD_TIMEOUT)
+                .max_buf_size(64 * 1024);
             // A client that goes away or times out ends its connection: nothing to report.
             let _ = http.serve_connection(hyper_util::rt::TokioIo::new(stream), service).await;
         });
@@ -231,8 +267,13 @@ async fn serve(listener: tokio::net::TcpListener, router: Router) {
 
 /// A clear answer to a connection beyond the limit, then closed.
 async fn refuse(stream: tokio::net::TcpStream) {
-    let body = format!("the dashboard serves at most {MAX_CONNECTIONS} connections at once; try again later\n");
-    let answer = format!("HTTP/1.1 503 Service Unavailable\r\ncontent-type: text/plain; charset=utf-8\r\ncontent-length: {}\r\nretry-after: 5\r\nconnection: close\r\n\r\n{body}", body.len());
+    let body = format!(
+        "the dashboard serves at most {MAX_CONNECTIONS} connections at once; try again later\n"
+    );
+    let answer = format!(
+        "HTTP/1.1 503 Service Unavailable\r\ncontent-type: text/plain; charset=utf-8\r\ncontent-length: {}\r\nretry-after: 5\r\nconnection: close\r\n\r\n{body}",
+        body.len()
+    );
     // One write: a new socket's buffer holds these 200 bytes, and a client that reads
     // nothing gets no more of the server's time.
     if let Ok(Ok(())) = tokio::time::timeout(Duration::from_secs(1), stream.writable()).await {
@@ -252,8 +293,17 @@ async fn watch_folder(shared: Shared) {
         }
         ticks += 1;
         let watch = watch.clone();
-        let Ok(version) = blocking(&shared, move || watch.lock().unwrap_or_else(|p| p.into_inner()).version()).await else { continue };
-        let live = if ticks % 3 == 0 { shared.live.as_ref().map(|l| Arc::<str>::from(l().to_string())) } else { None };
+        let Ok(version) =
+            blocking(&shared, move || watch.lock().unwrap_or_else(|p| p.into_inner()).version())
+                .await
+        else {
+            continue;
+        };
+        let live = if ticks % 3 == 0 {
+            shared.live.as_ref().map(|l| Arc::<str>::from(l().to_string()))
+        } else {
+            None
+        };
         shared.signal.send_if_modified(|s| {
             let changed = s.version != version;
             s.version = version;
@@ -289,7 +339,12 @@ fn asset(text: &'static str, kind: &'static str) -> Response {
 
 fn refusal(status: StatusCode, text: impl Into<String>) -> Response {
     // Closed after: a refused client does not keep a connection.
-    (status, [(header::CONTENT_TYPE, "text/plain; charset=utf-8"), (header::CONNECTION, "close")], text.into()).into_response()
+    (
+        status,
+        [(header::CONTENT_TYPE, "text/plain; charset=utf-8"), (header::CONNECTION, "close")],
+        text.into(),
+    )
+        .into_response()
 }
 
 /// The page's own policy: its script, style and the folder's images, from here only.
@@ -302,23 +357,31 @@ const FILE_POLICY: &str = "sandbox allow-scripts; default-src 'none'; script-src
 /// answer, refusals included, leaves with the security headers.
 async fn guard(State(shared): State<Shared>, request: Request, next: Next) -> Response {
     let path = request.uri().path().to_string();
-    let mut response = match admit(&shared, request.headers(), request.uri().query().unwrap_or(""), &path) {
-        Ok(from_query) => {
-            let mut response = next.run(request).await;
-            // The first load's token becomes a cookie, so the address bar can drop it and the
-            // page's requests (assets, event stream, replay) carry it without a query.
-            if let (true, Some(token)) = (from_query, &shared.token) {
-                let value = percent_encoding::utf8_percent_encode(token, percent_encoding::NON_ALPHANUMERIC);
-                if let Ok(v) = HeaderValue::from_str(&format!("{}={value}; Path=/; HttpOnly; SameSite=Strict", shared.cookie)) {
-                    response.headers_mut().insert(header::SET_COOKIE, v);
+    let mut response =
+        match admit(&shared, request.headers(), request.uri().query().unwrap_or(""), &path) {
+            Ok(from_query) => {
+                let mut response = next.run(request).await;
+                // The first load's token becomes a cookie, so the address bar can drop it and the
+                // page's requests (assets, event stream, replay) carry it without a query.
+                if let (true, Some(token)) = (from_query, &shared.token) {
+                    let value = percent_encoding::utf8_percent_encode(
+                        token,
+                        percent_encoding::NON_ALPHANUMERIC,
+                    );
+                    if let Ok(v) = HeaderValue::from_str(&format!(
+                        "{}={value}; Path=/; HttpOnly; SameSite=Strict",
+                        shared.cookie
+                    )) {
+                        response.headers_mut().insert(header::SET_COOKIE, v);
+                    }
                 }
+                response
             }
-            response
-        }
-        Err(refused) => refused,
-    };
+            Err(refused) => refused,
+        };
     let headers = response.headers_mut();
-    let policy = if path == "/viewer" || path.starts_with("/files/") { FILE_POLICY } else { PAGE_POLICY };
+    let policy =
+        if path == "/viewer" || path.starts_with("/files/") { FILE_POLICY } else { PAGE_POLICY };
     headers.insert(header::CONTENT_SECURITY_POLICY, HeaderValue::from_static(policy));
     headers.insert(header::X_CONTENT_TYPE_OPTIONS, HeaderValue::from_static("nosniff"));
     headers.insert(header::REFERRER_POLICY, HeaderValue::from_static("no-referrer"));
@@ -333,19 +396,35 @@ fn admit(shared: &Shared, headers: &HeaderMap, query: &str, path: &str) -> Resul
         let host = headers.get(header::HOST).and_then(|h| h.to_str().ok()).map(host_name);
         if !host.is_some_and(|h| hosts.iter().any(|k| *k == h)) {
             // DNS rebinding: a page of another site that made its name point here.
-            return Err(refusal(StatusCode::MISDIRECTED_REQUEST, "this dashboard listens on loopback and answers only to localhost, 127.0.0.1 and [::1]: open it by one of those names\n"));
+            return Err(refusal(
+                StatusCode::MISDIRECTED_REQUEST,
+                "this dashboard listens on loopback and answers only to localhost, 127.0.0.1 and [::1]: open it by one of those names\n",
+            ));
         }
     }
     // A browser says where a request comes from; another site may only link to the page.
     let site = headers.get("sec-fetch-site").and_then(|h| h.to_str().ok()).unwrap_or("");
-    let navigation = headers.get("sec-fetch-mode").and_then(|h| h.to_str().ok()) == Some("navigate");
+    let navigation =
+        headers.get("sec-fetch-mode").and_then(|h| h.to_str().ok()) == Some("navigate");
     if site == "cross-site" && !(path == "/" && navigation) {
-        return Err(refusal(StatusCode::FORBIDDEN, "a request from another site is refused: open the dashboard's page itself\n"));
+        return Err(refusal(
+            StatusCode::FORBIDDEN,
+            "a request from another site is refused: open the dashboard's page itself\n",
+        ));
     }
     let Some(token) = &shared.token else { return Ok(false) };
-    let bearer = headers.get(header::AUTHORIZATION).and_then(|v| v.to_str().ok()).and_then(|v| v.strip_prefix("Bearer ")).map(|t| t.as_bytes().to_vec());
+    let bearer = headers
+        .get(header::AUTHORIZATION)
+        .and_then(|v| v.to_str().ok())
+        .and_then(|v| v.strip_prefix("Bearer "))
+        .map(|t| t.as_bytes().to_vec());
     let in_query = query.split('&').find_map(|kv| kv.strip_prefix("token=")).map(decoded);
-    let in_cookie = headers.get_all(header::COOKIE).iter().filter_map(|v| v.to_str().ok()).flat_map(|v| v.split(';')).find_map(|c| c.trim().strip_prefix(&*shared.cookie)?.strip_prefix('=').map(decoded));
+    let in_cookie = headers
+        .get_all(header::COOKIE)
+        .iter()
+        .filter_map(|v| v.to_str().ok())
+        .flat_map(|v| v.split(';'))
+        .find_map(|c| c.trim().strip_prefix(&*shared.cookie)?.strip_prefix('=').map(decoded));
     let from_query = bearer.is_none() && in_query.is_some();
     let given = bearer.or(in_query).or(in_cookie).unwrap_or_default();
     if same(&given, token.as_bytes()) {
@@ -390,7 +469,10 @@ pub fn inside(root: &Path, relative: &str) -> Option<PathBuf> {
 
 /// Whether `relative` names a place below a folder: only plain names, no `..`, no root.
 fn plain(relative: &str) -> bool {
-    !relative.contains('\0') && Path::new(relative).components().all(|c| matches!(c, Component::Normal(_) | Component::CurDir))
+    !relative.contains('\0')
+        && Path::new(relative)
+            .components()
+            .all(|c| matches!(c, Component::Normal(_) | Component::CurDir))
 }
 
 type Params = Query<HashMap<String, String>>;
@@ -401,19 +483,30 @@ fn named(shared: &Shared, params: &HashMap<String, String>) -> Result<PathBuf, R
     if name.is_empty() {
         return Ok(shared.root.to_path_buf());
     }
-    inside(&shared.root, name).filter(|p| p.is_dir()).ok_or_else(|| refusal(StatusCode::NOT_FOUND, format!("no folder {name} in the dashboard's folder\n")))
+    inside(&shared.root, name).filter(|p| p.is_dir()).ok_or_else(|| {
+        refusal(StatusCode::NOT_FOUND, format!("no folder {name} in the dashboard's folder\n"))
+    })
 }
 
 fn json(root: &Path, result: anyhow::Result<serde_json::Value>) -> Response {
     match result {
-        Ok(v) => ([(header::CONTENT_TYPE, "application/json"), (header::CACHE_CONTROL, "no-cache")], v.to_string()).into_response(),
-        Err(e) => refusal(StatusCode::UNPROCESSABLE_ENTITY, data::relative_to(root, &format!("{e:#}\n"))),
+        Ok(v) => (
+            [(header::CONTENT_TYPE, "application/json"), (header::CACHE_CONTROL, "no-cache")],
+            v.to_string(),
+        )
+            .into_response(),
+        Err(e) => {
+            refusal(StatusCode::UNPROCESSABLE_ENTITY, data::relative_to(root, &format!("{e:#}\n")))
+        }
     }
 }
 
 /// Runs blocking reads of the folder off the server's one thread of async work, counting
 /// their CPU time.
-async fn blocking<T: Send + 'static>(shared: &Shared, work: impl FnOnce() -> T + Send + 'static) -> Result<T, Response> {
+async fn blocking<T: Send + 'static>(
+    shared: &Shared,
+    work: impl FnOnce() -> T + Send + 'static,
+) -> Result<T, Response> {
     let cpu = shared.cpu.clone();
     let timed = move || {
         let start = sim::cpu::thread_seconds().unwrap_or(0.0);
@@ -421,12 +514,18 @@ async fn blocking<T: Send + 'static>(shared: &Shared, work: impl FnOnce() -> T +
         add_cpu(&cpu, sim::cpu::thread_seconds().unwrap_or(0.0) - start);
         out
     };
-    tokio::task::spawn_blocking(timed).await.map_err(|e| refusal(StatusCode::INTERNAL_SERVER_ERROR, format!("{e}\n")))
+    tokio::task::spawn_blocking(timed)
+        .await
+        .map_err(|e| refusal(StatusCode::INTERNAL_SERVER_ERROR, format!("{e}\n")))
 }
 
 /// `work` on the folder the request's `name` names, off the server's thread; 404 for a name
 /// that is no folder inside the root.
-async fn in_folder(shared: &Shared, params: &HashMap<String, String>, work: impl FnOnce(PathBuf) -> anyhow::Result<serde_json::Value> + Send + 'static) -> Response {
+async fn in_folder(
+    shared: &Shared,
+    params: &HashMap<String, String>,
+    work: impl FnOnce(PathBuf) -> anyhow::Result<serde_json::Value> + Send + 'static,
+) -> Response {
     match named(shared, params) {
         Ok(folder) => {
             let root = shared.root.clone();
@@ -478,7 +577,11 @@ type Stamp = Vec<(u64, SystemTime)>;
 fn stamp(folder: &Path) -> Stamp {
     ["best/controller.json", "best/trajectory.csv", crate::run::CHECKPOINT]
         .iter()
-        .map(|f| std::fs::metadata(folder.join(f)).map_or((0, SystemTime::UNIX_EPOCH), |m| (m.len(), m.modified().unwrap_or(SystemTime::UNIX_EPOCH))))
+        .map(|f| {
+            std::fs::metadata(folder.join(f)).map_or((0, SystemTime::UNIX_EPOCH), |m| {
+                (m.len(), m.modified().unwrap_or(SystemTime::UNIX_EPOCH))
+            })
+        })
         .collect()
 }
 
@@ -505,27 +608,51 @@ async fn viewer(State(shared): State<Shared>, Query(params): Params) -> Response
         Ok(f) => f,
         Err(r) => return r,
     };
-    let html = |text: Arc<str>| ([(header::CONTENT_TYPE, "text/html; charset=utf-8"), (header::CACHE_CONTROL, "no-cache")], text.to_string()).into_response();
+    let html = |text: Arc<str>| {
+        (
+            [
+                (header::CONTENT_TYPE, "text/html; charset=utf-8"),
+                (header::CACHE_CONTROL, "no-cache"),
+            ],
+            text.to_string(),
+        )
+            .into_response()
+    };
     // Like every file served, only if it lies inside the folder (no link out).
-    let written = folder.strip_prefix(&*shared.root).ok().and_then(|name| inside(&shared.root, &name.join("best/viewer.html").to_string_lossy()));
+    let written = folder
+        .strip_prefix(&*shared.root)
+        .ok()
+        .and_then(|name| inside(&shared.root, &name.join("best/viewer.html").to_string_lossy()));
     if let Some(f) = written
         && let Ok(made) = tokio::fs::read_to_string(f).await
     {
         return html(Arc::from(made));
     }
     let looked = folder.clone();
-    let Ok(now) = blocking(&shared, move || stamp(&looked)).await else { return refusal(StatusCode::INTERNAL_SERVER_ERROR, "the replay's files could not be read\n") };
+    let Ok(now) = blocking(&shared, move || stamp(&looked)).await else {
+        return refusal(
+            StatusCode::INTERNAL_SERVER_ERROR,
+            "the replay's files could not be read\n",
+        );
+    };
     if let Some(kept) = shared.replays.get(&folder, &now) {
         return html(kept);
     }
     let replays = &shared.replays;
     if replays.waiting.fetch_add(1, Ordering::SeqCst) >= REPLAYS_WAITING {
         replays.waiting.fetch_sub(1, Ordering::SeqCst);
-        return refusal(StatusCode::SERVICE_UNAVAILABLE, format!("{REPLAYS_WAITING} replays are waiting to be made (each simulates a run again): try again in a minute\n"));
+        return refusal(
+            StatusCode::SERVICE_UNAVAILABLE,
+            format!(
+                "{REPLAYS_WAITING} replays are waiting to be made (each simulates a run again): try again in a minute\n"
+            ),
+        );
     }
     let permit = replays.making.acquire().await;
     replays.waiting.fetch_sub(1, Ordering::SeqCst);
-    let Ok(_permit) = permit else { return refusal(StatusCode::SERVICE_UNAVAILABLE, "the dashboard is stopping\n") };
+    let Ok(_permit) = permit else {
+        return refusal(StatusCode::SERVICE_UNAVAILABLE, "the dashboard is stopping\n");
+    };
     // Another request may have made it while this one waited.
     if let Some(kept) = replays.get(&folder, &now) {
         return html(kept);
@@ -537,18 +664,25 @@ async fn viewer(State(shared): State<Shared>, Query(params): Params) -> Response
             replays.keep(folder, now, text.clone());
             html(text)
         }
-        Ok(Err(e)) => refusal(StatusCode::NOT_FOUND, data::relative_to(&shared.root, &format!("no replay of this run: {e:#}\n"))),
+        Ok(Err(e)) => refusal(
+            StatusCode::NOT_FOUND,
+            data::relative_to(&shared.root, &format!("no replay of this run: {e:#}\n")),
+        ),
         Err(r) => r,
     }
 }
 
-async fn file(State(shared): State<Shared>, axum::extract::Path(path): axum::extract::Path<String>) -> Response {
+async fn file(
+    State(shared): State<Shared>,
+    axum::extract::Path(path): axum::extract::Path<String>,
+) -> Response {
     // The checks touch the disk (canonicalize, lstat): off the server's thread, as reads are.
     let (root, asked) = (shared.root.clone(), path.clone());
     let Ok(found) = blocking(&shared, move || {
         let found = inside(&root, &asked);
         // Outside (by `..`, an absolute path or a link out): refused; inside but absent: missing.
-        let outside = !plain(&asked) || (found.is_none() && std::fs::symlink_metadata(root.join(&asked)).is_ok());
+        let outside = !plain(&asked)
+            || (found.is_none() && std::fs::symlink_metadata(root.join(&asked)).is_ok());
         (outside, found.filter(|f| f.is_file()))
     })
     .await
@@ -556,7 +690,12 @@ async fn file(State(shared): State<Shared>, axum::extract::Path(path): axum::ext
         return refusal(StatusCode::INTERNAL_SERVER_ERROR, "the file could not be looked up\n");
     };
     let found = match found {
-        (true, _) => return refusal(StatusCode::FORBIDDEN, "only files inside the dashboard's folder are served\n"),
+        (true, _) => {
+            return refusal(
+                StatusCode::FORBIDDEN,
+                "only files inside the dashboard's folder are served\n",
+            );
+        }
         (false, None) => return refusal(StatusCode::NOT_FOUND, format!("no file {path}\n")),
         (false, Some(found)) => found,
     };
@@ -569,7 +708,14 @@ async fn file(State(shared): State<Shared>, axum::extract::Path(path): axum::ext
         _ => "application/octet-stream",
     };
     match tokio::fs::read(&found).await {
-        Ok(bytes) => ([(header::CONTENT_TYPE, HeaderValue::from_static(kind)), (header::CACHE_CONTROL, HeaderValue::from_static("no-cache"))], bytes).into_response(),
+        Ok(bytes) => (
+            [
+                (header::CONTENT_TYPE, HeaderValue::from_static(kind)),
+                (header::CACHE_CONTROL, HeaderValue::from_static("no-cache")),
+            ],
+            bytes,
+        )
+            .into_response(),
         Err(e) => refusal(StatusCode::NOT_FOUND, format!("{path}: {e}\n")),
     }
 }
@@ -578,7 +724,12 @@ async fn file(State(shared): State<Shared>, axum::extract::Path(path): axum::ext
 /// with a live cluster `cluster` about once a second; at most [`MAX_STREAMS`] at once.
 async fn events(State(shared): State<Shared>) -> Response {
     let Ok(permit) = shared.streams.clone().try_acquire_owned() else {
-        return refusal(StatusCode::SERVICE_UNAVAILABLE, format!("the dashboard serves at most {MAX_STREAMS} open pages at once: close one and reload\n"));
+        return refusal(
+            StatusCode::SERVICE_UNAVAILABLE,
+            format!(
+                "the dashboard serves at most {MAX_STREAMS} open pages at once: close one and reload\n"
+            ),
+        );
     };
     struct Listening {
         signal: watch::Receiver<Signal>,
@@ -586,14 +737,24 @@ async fn events(State(shared): State<Shared>) -> Response {
         live_seq: u64,
         _permit: tokio::sync::OwnedSemaphorePermit,
     }
-    let start = Listening { signal: shared.signal.subscribe(), version: None, live_seq: 0, _permit: permit };
+    let start = Listening {
+        signal: shared.signal.subscribe(),
+        version: None,
+        live_seq: 0,
+        _permit: permit,
+    };
     let stream = futures_util::stream::unfold(start, |mut l| async move {
         loop {
             let now = l.signal.borrow_and_update().clone();
             // The first event is always a change: the page's first fetch waits for it.
             if l.version != Some(now.version) {
                 l.version = Some(now.version);
-                return Some((Ok::<Event, std::convert::Infallible>(Event::default().event("change").data(now.version.to_string())), l));
+                return Some((
+                    Ok::<Event, std::convert::Infallible>(
+                        Event::default().event("change").data(now.version.to_string()),
+                    ),
+                    l,
+                ));
             }
             if let Some(live) = now.live.filter(|_| now.live_seq != l.live_seq) {
                 l.live_seq = now.live_seq;
@@ -616,7 +777,9 @@ mod tests {
         std::fs::write(root.join("run/best/a.csv"), "x").unwrap();
         let root = root.canonicalize().unwrap();
         assert_eq!(inside(&root, "run/best/a.csv"), Some(root.join("run/best/a.csv")));
-        for bad in ["../etc/passwd", "run/../../x", "/etc/passwd", "run/best/a.csv\0", "run/missing.csv"] {
+        for bad in
+            ["../etc/passwd", "run/../../x", "/etc/passwd", "run/best/a.csv\0", "run/missing.csv"]
+        {
             assert_eq!(inside(&root, bad), None, "{bad}");
         }
         #[cfg(unix)]
@@ -632,7 +795,10 @@ mod tests {
         let exposed: SocketAddr = "0.0.0.0:0".parse().unwrap();
         let file = std::env::temp_dir().join(format!("dirloco-token-{}", std::process::id()));
         std::fs::write(&file, " s3cret\n").unwrap();
-        assert_eq!(DashboardOptions::new(exposed, Some(&file)).unwrap().token.as_deref(), Some("s3cret"));
+        assert_eq!(
+            DashboardOptions::new(exposed, Some(&file)).unwrap().token.as_deref(),
+            Some("s3cret")
+        );
         std::fs::write(&file, "\n").unwrap();
         if std::env::var(TOKEN_VARIABLE).is_err() {
             let refused = DashboardOptions::new(exposed, Some(&file)).unwrap_err().to_string();
@@ -653,13 +819,27 @@ mod tests {
 
     #[test]
     fn a_host_is_named_without_its_port() {
-        for (host, name) in [("localhost:8080", "localhost"), ("LOCALHOST", "localhost"), ("127.0.0.1:1", "127.0.0.1"), ("[::1]:8080", "[::1]"), ("[::1]", "[::1]"), ("attacker.example", "attacker.example"), ("localhost.attacker.example:80", "localhost.attacker.example")] {
+        for (host, name) in [
+            ("localhost:8080", "localhost"),
+            ("LOCALHOST", "localhost"),
+            ("127.0.0.1:1", "127.0.0.1"),
+            ("[::1]:8080", "[::1]"),
+            ("[::1]", "[::1]"),
+            ("attacker.example", "attacker.example"),
+            ("localhost.attacker.example:80", "localhost.attacker.example"),
+        ] {
             assert_eq!(host_name(host), name, "{host}");
         }
     }
 
     #[test]
     fn a_paths_prefix_is_cut_from_errors() {
-        assert_eq!(data::relative_to(Path::new("/home/u/runs"), "reading /home/u/runs/a/generations.csv: bad"), "reading a/generations.csv: bad");
+        assert_eq!(
+            data::relative_to(
+                Path::new("/home/u/runs"),
+                "reading /home/u/runs/a/generations.csv: bad"
+            ),
+            "reading a/generations.csv: bad"
+        );
     }
 }

@@ -1,9 +1,9 @@
 //! An evolution's files: its config, checkpoint, CSVs and best body.
 
 use super::{EvolveConfig, descriptors, infancy_folder};
-use learn::body::{BodyEvolution, EvolutionSettings};
 use crate::run::folder::{open, write};
 use anyhow::{Context, bail};
+use learn::body::{BodyEvolution, EvolutionSettings};
 use serde::{Deserialize, Serialize};
 use std::io::Write;
 use std::path::Path;
@@ -33,8 +33,11 @@ const GENERATIONS_RUNGS: &str = ",simulated_seconds,rung_bodies";
 /// An evolution folder's `evolve.toml`, without decoding its checkpoint.
 pub fn read_config(out: &Path) -> anyhow::Result<EvolveConfig> {
     let path = out.join(CONFIG);
-    let text = std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
-    toml::from_str(&text).with_context(|| format!("{} is not an evolve config this coordinator reads", path.display()))
+    let text =
+        std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
+    toml::from_str(&text).with_context(|| {
+        format!("{} is not an evolve config this coordinator reads", path.display())
+    })
 }
 
 /// Writes `evolve.toml`; on a resume, refuses a config that differs from the stored one, and
@@ -43,11 +46,17 @@ pub(super) fn config(out: &Path, config: &EvolveConfig, resume: bool) -> anyhow:
     let path = out.join(CONFIG);
     if path.is_file() {
         if !resume {
-            bail!("{} already holds an evolution; add --resume to continue it, or choose another --out", out.display());
+            bail!(
+                "{} already holds an evolution; add --resume to continue it, or choose another --out",
+                out.display()
+            );
         }
         let stored = read_config(out)?;
         if let Some(difference) = crate::run::config_difference(&stored, config)? {
-            bail!("cannot resume {}: the config differs from the stored one: {difference}", out.display());
+            bail!(
+                "cannot resume {}: the config differs from the stored one: {difference}",
+                out.display()
+            );
         }
         // The same config: the stored text stays (an older evolve.toml keeps its form).
         return Ok(());
@@ -92,7 +101,14 @@ struct CheckpointV1 {
 
 impl Checkpoint {
     pub fn new(state: BodyEvolution) -> Checkpoint {
-        Checkpoint { state, rows: (0, 0), evaluations: 0, wall_seconds: 0.0, finished: false, simulated_seconds: 0.0 }
+        Checkpoint {
+            state,
+            rows: (0, 0),
+            evaluations: 0,
+            wall_seconds: 0.0,
+            finished: false,
+            simulated_seconds: 0.0,
+        }
     }
 
     pub fn read(out: &Path) -> anyhow::Result<Option<Checkpoint>> {
@@ -108,18 +124,38 @@ impl Checkpoint {
         }
         if let Some(body) = bytes.strip_prefix(MAGIC_V2) {
             let v2: CheckpointV2 = postcard::from_bytes(body).with_context(damaged)?;
-            return Ok(Some(Checkpoint { state: v2.state.into(), rows: v2.rows, evaluations: v2.evaluations, wall_seconds: v2.wall_seconds, finished: v2.finished, simulated_seconds: 0.0 }));
+            return Ok(Some(Checkpoint {
+                state: v2.state.into(),
+                rows: v2.rows,
+                evaluations: v2.evaluations,
+                wall_seconds: v2.wall_seconds,
+                finished: v2.finished,
+                simulated_seconds: 0.0,
+            }));
         }
-        let body = bytes.strip_prefix(MAGIC_V1).with_context(|| format!("{} is not an evolution checkpoint this coordinator reads (version 1, 2 or 3)", path.display()))?;
+        let body = bytes.strip_prefix(MAGIC_V1).with_context(|| {
+            format!(
+                "{} is not an evolution checkpoint this coordinator reads (version 1, 2 or 3)",
+                path.display()
+            )
+        })?;
         let v1: CheckpointV1 = postcard::from_bytes(body).with_context(damaged)?;
-        Ok(Some(Checkpoint { state: v1.state.into(), rows: v1.rows, evaluations: v1.evaluations, wall_seconds: v1.wall_seconds, finished: v1.finished, simulated_seconds: 0.0 }))
+        Ok(Some(Checkpoint {
+            state: v1.state.into(),
+            rows: v1.rows,
+            evaluations: v1.evaluations,
+            wall_seconds: v1.wall_seconds,
+            finished: v1.finished,
+            simulated_seconds: 0.0,
+        }))
     }
 
     pub fn write(&self, out: &Path) -> anyhow::Result<()> {
         let mut bytes = MAGIC.to_vec();
         bytes.extend(postcard::to_stdvec(self).context("encoding the evolution checkpoint")?);
         let path = out.join(CHECKPOINT);
-        protocol::files::write_atomic_bytes(&path, &bytes).with_context(|| format!("writing {}", path.display()))
+        protocol::files::write_atomic_bytes(&path, &bytes)
+            .with_context(|| format!("writing {}", path.display()))
     }
 }
 
@@ -176,7 +212,8 @@ impl Csvs {
         let rungs = settings.screened();
         let simulated = rungs || settings.max_simulated_seconds > 0.0;
         let bodies = format!("{BODIES_HEADER}{}", if rungs { BODIES_RUNGS } else { "" });
-        let generations = format!("{GENERATIONS_HEADER}{}", if simulated { GENERATIONS_RUNGS } else { "" });
+        let generations =
+            format!("{GENERATIONS_HEADER}{}", if simulated { GENERATIONS_RUNGS } else { "" });
         Ok(Csvs {
             bodies: open(&out.join("bodies.csv"), &bodies, at.rows.0)?,
             generations: open(&out.join("generations.csv"), &generations, at.rows.1)?,
@@ -193,22 +230,49 @@ impl Csvs {
 
     /// The rows of a generation just selected: every body of the population before it (`before`)
     /// and every newborn, whether it survived; and the generation's summary.
-    pub fn generation(&mut self, e: &BodyEvolution, before: &[u32], spent: Spent, geometry: &protocol::Geometry, settings: &EvolutionSettings, (infancies, remeasured): (usize, usize)) -> anyhow::Result<GenerationRow> {
+    pub fn generation(
+        &mut self,
+        e: &BodyEvolution,
+        before: &[u32],
+        spent: Spent,
+        geometry: &protocol::Geometry,
+        settings: &EvolutionSettings,
+        (infancies, remeasured): (usize, usize),
+    ) -> anyhow::Result<GenerationRow> {
         let writing = |file: &str| format!("writing {}", self.out.join(file).display());
         for &id in before.iter().chain(&e.newborns) {
             let b = e.body(id);
             let d = descriptors(e, id, geometry, settings)?;
             let parent = |p: Option<u32>| p.map_or(String::new(), |p| p.to_string());
             // A newborn that stopped at a cheap rung has no infancy: its row has no fitness.
-            let unlearned = learn::body::Learned { fitness: None, delta_deg: f64::NAN, dist_projection: f64::NAN, gain: f64::NAN, evaluations: 0 };
+            let unlearned = learn::body::Learned {
+                fitness: None,
+                delta_deg: f64::NAN,
+                dist_projection: f64::NAN,
+                gain: f64::NAN,
+                evaluations: 0,
+            };
             let l = match b.learned {
                 Some(l) => l,
                 None if self.rungs => unlearned,
                 None => bail!("body {id} of generation {} has not learned", e.generation),
             };
-            let list = |scratch: bool| b.infancies.iter().filter(|i| i.scratch == scratch).map(|i| i.learned.fitness.map_or(String::new(), |f| f.to_string())).collect::<Vec<_>>().join(";");
-            let read: Vec<f64> = b.infancies.iter().filter(|i| settings.selection_reads.reads(i)).filter_map(|i| i.learned.fitness).collect();
-            let spread = read.iter().copied().fold(f64::NEG_INFINITY, f64::max) - read.iter().copied().fold(f64::INFINITY, f64::min);
+            let list = |scratch: bool| {
+                b.infancies
+                    .iter()
+                    .filter(|i| i.scratch == scratch)
+                    .map(|i| i.learned.fitness.map_or(String::new(), |f| f.to_string()))
+                    .collect::<Vec<_>>()
+                    .join(";")
+            };
+            let read: Vec<f64> = b
+                .infancies
+                .iter()
+                .filter(|i| settings.selection_reads.reads(i))
+                .filter_map(|i| i.learned.fitness)
+                .collect();
+            let spread = read.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+                - read.iter().copied().fold(f64::INFINITY, f64::min);
             let row = format!(
                 "{},{id},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
                 e.generation,
@@ -236,8 +300,17 @@ impl Csvs {
                 number(spread)
             );
             let row = if self.rungs {
-                let rung = if b.learned.is_some() { settings.rungs.len() } else { b.rungs.len().saturating_sub(1) };
-                let fitness = b.rungs.iter().map(|r| r.fitness.map_or(String::new(), |f| f.to_string())).collect::<Vec<_>>().join(";");
+                let rung = if b.learned.is_some() {
+                    settings.rungs.len()
+                } else {
+                    b.rungs.len().saturating_sub(1)
+                };
+                let fitness = b
+                    .rungs
+                    .iter()
+                    .map(|r| r.fitness.map_or(String::new(), |f| f.to_string()))
+                    .collect::<Vec<_>>()
+                    .join(";");
                 let evaluations: usize = b.rungs.iter().map(|r| r.evaluations).sum();
                 format!("{},{rung},{fitness},{evaluations}\n", row.trim_end())
             } else {
@@ -251,11 +324,19 @@ impl Csvs {
         let row = GenerationRow {
             generation: e.generation,
             best_fitness: fitness.first().copied().unwrap_or(f64::NAN),
-            mean_fitness: if fitness.is_empty() { f64::NAN } else { fitness.iter().sum::<f64>() / fitness.len() as f64 },
+            mean_fitness: if fitness.is_empty() {
+                f64::NAN
+            } else {
+                fitness.iter().sum::<f64>() / fitness.len() as f64
+            },
             best_body: e.population.first().copied(),
             population: e.population.len(),
             newborns: e.newborns.len(),
-            newborns_without_fitness: e.newborns.iter().filter(|&&id| e.body(id).learned.is_some_and(|l| l.fitness.is_none())).count(),
+            newborns_without_fitness: e
+                .newborns
+                .iter()
+                .filter(|&&id| e.body(id).learned.is_some_and(|l| l.fitness.is_none()))
+                .count(),
             evaluations: spent.evaluations,
             wall_seconds: spent.wall_seconds,
             distinct_layouts: e.distinct_layouts(settings, geometry),
@@ -280,12 +361,16 @@ impl Csvs {
             row.remeasured
         );
         let line = if self.simulated {
-            let bodies = row.rung_bodies.iter().map(|n| n.to_string()).collect::<Vec<_>>().join(";");
+            let bodies =
+                row.rung_bodies.iter().map(|n| n.to_string()).collect::<Vec<_>>().join(";");
             format!("{},{},{bodies}\n", line.trim_end(), row.simulated_seconds)
         } else {
             line
         };
-        self.generations.write_all(line.as_bytes()).and_then(|()| self.generations.flush()).with_context(|| writing("generations.csv"))?;
+        self.generations
+            .write_all(line.as_bytes())
+            .and_then(|()| self.generations.flush())
+            .with_context(|| writing("generations.csv"))?;
         self.rows.1 += 1;
         Ok(row)
     }
@@ -293,7 +378,12 @@ impl Csvs {
 
 /// `best/`: the best body as a robot file (`body.json`); the folder of its infancy's champion
 /// on the first target, if it has one (the replay page is drawn from it).
-pub(super) fn write_best(out: &Path, config: &EvolveConfig, e: &BodyEvolution, id: u32) -> anyhow::Result<Option<std::path::PathBuf>> {
+pub(super) fn write_best(
+    out: &Path,
+    config: &EvolveConfig,
+    e: &BodyEvolution,
+    id: u32,
+) -> anyhow::Result<Option<std::path::PathBuf>> {
     let dir = out.join("best");
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     let body = e.body(id).tree.to_body(&format!("b{id:05}"));

@@ -17,11 +17,11 @@
 mod folder;
 
 use crate::config::{EvaluationConfig, ExperimentConfig};
-use learn::body::{BodyEvolution, Descriptors, EvolutionSettings, Learned, Reads};
-use learn::Inherited;
-use crate::run::{RunConfig, RunOutcome};
 use crate::run::pool::{Observer, PlannedRun, Pool, key_safe};
+use crate::run::{RunConfig, RunOutcome};
 use anyhow::{Context, bail};
+use learn::Inherited;
+use learn::body::{BodyEvolution, Descriptors, EvolutionSettings, Learned, Reads};
 use protocol::SimProfile;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -73,34 +73,68 @@ fn default_inherited_samples() -> usize {
 impl EvolveConfig {
     pub fn validate(&self) -> anyhow::Result<()> {
         self.evolution.validate().map_err(anyhow::Error::msg).context("evolution")?;
-        if self.targets.is_empty() || self.targets.iter().any(|t| !(t.is_finite() && t.abs() <= 360.0)) {
-            bail!("targets {:?}: expected at least one angle in degrees in [-360, 360]", self.targets);
+        if self.targets.is_empty()
+            || self.targets.iter().any(|t| !(t.is_finite() && t.abs() <= 360.0))
+        {
+            bail!(
+                "targets {:?}: expected at least one angle in degrees in [-360, 360]",
+                self.targets
+            );
         }
         if self.infancy_evaluations == 0 {
             bail!("infancy_evaluations must be at least 1");
         }
         let e = &self.evolution;
-        if self.inheritance == Inheritance::Darwinian && (e.scratch_infancy || e.selection_reads != Reads::Inherited) {
-            bail!("evolution.scratch_infancy and evolution.selection_reads are for Lamarckian evolutions: a Darwinian body learns every infancy from scratch");
+        if self.inheritance == Inheritance::Darwinian
+            && (e.scratch_infancy || e.selection_reads != Reads::Inherited)
+        {
+            bail!(
+                "evolution.scratch_infancy and evolution.selection_reads are for Lamarckian evolutions: a Darwinian body learns every infancy from scratch"
+            );
         }
         let settle = self.profile.settle_steps() as f64 / f64::from(self.profile.physics.step_hz);
         for (k, rung) in e.rungs.iter().enumerate() {
             if rung.duration_seconds < settle {
-                bail!("evolution.rungs: rung {} ({rung}) lasts {} s, under the settling time ({settle} s): a shorter evaluation measures the fall, not the gait", k + 1, rung.duration_seconds);
+                bail!(
+                    "evolution.rungs: rung {} ({rung}) lasts {} s, under the settling time ({settle} s): a shorter evaluation measures the fall, not the gait",
+                    k + 1,
+                    rung.duration_seconds
+                );
             }
-            infancy_experiment(&self.experiment, rung.evaluations).validate().map_err(anyhow::Error::msg).with_context(|| format!("rung {} ({rung})'s experiment config", k + 1))?;
+            infancy_experiment(&self.experiment, rung.evaluations)
+                .validate()
+                .map_err(anyhow::Error::msg)
+                .with_context(|| format!("rung {} ({rung})'s experiment config", k + 1))?;
         }
         if e.screened() && self.lamarckian() {
-            bail!("evolution.rungs with --inheritance lamarckian: a cheap rung would measure the parent's inherited gait rather than the newborn's body; rungs are for Darwinian evolutions");
+            bail!(
+                "evolution.rungs with --inheritance lamarckian: a cheap rung would measure the parent's inherited gait rather than the newborn's body; rungs are for Darwinian evolutions"
+            );
         }
         let first = self.cost(0, 0);
         if e.max_evaluations > 0 && first.evaluations > e.max_evaluations {
-            bail!("evolution.max_evaluations {}: generation 0 alone needs {} ({} bodies x {} infancies x {} targets x {} evaluations{})", e.max_evaluations, first.evaluations, e.bodies, self.newborn_infancies(), self.targets.len(), self.infancy_evaluations, if e.screened() { ", and the rungs before" } else { "" });
+            bail!(
+                "evolution.max_evaluations {}: generation 0 alone needs {} ({} bodies x {} infancies x {} targets x {} evaluations{})",
+                e.max_evaluations,
+                first.evaluations,
+                e.bodies,
+                self.newborn_infancies(),
+                self.targets.len(),
+                self.infancy_evaluations,
+                if e.screened() { ", and the rungs before" } else { "" }
+            );
         }
         if e.max_simulated_seconds > 0.0 && first.simulated_seconds > e.max_simulated_seconds {
-            bail!("evolution.max_simulated_seconds {}: generation 0 alone may simulate {} s", e.max_simulated_seconds, first.simulated_seconds);
+            bail!(
+                "evolution.max_simulated_seconds {}: generation 0 alone may simulate {} s",
+                e.max_simulated_seconds,
+                first.simulated_seconds
+            );
         }
-        self.infancy_experiment().validate().map_err(anyhow::Error::msg).context("the infancy's experiment config")?;
+        self.infancy_experiment()
+            .validate()
+            .map_err(anyhow::Error::msg)
+            .context("the infancy's experiment config")?;
         self.profile.validate()?;
         Ok(())
     }
@@ -116,7 +150,10 @@ impl EvolveConfig {
     /// run, the same on every machine.
     pub fn infancy_seed(&self, id: u32, t: usize) -> u64 {
         use protocol::fnv::{FNV_OFFSET, fnv1a};
-        fnv1a(&(t as u64).to_le_bytes(), fnv1a(&id.to_le_bytes(), fnv1a(&self.seed.to_le_bytes(), FNV_OFFSET)))
+        fnv1a(
+            &(t as u64).to_le_bytes(),
+            fnv1a(&id.to_le_bytes(), fnv1a(&self.seed.to_le_bytes(), FNV_OFFSET)),
+        )
     }
 
     /// The seed of body `id`'s infancy `index` on target `t`: infancy 0's is
@@ -130,7 +167,10 @@ impl EvolveConfig {
 
     /// The infancies a newborn learns.
     fn newborn_infancies(&self) -> usize {
-        self.evolution.infancies + usize::from(self.inheritance == Inheritance::Lamarckian && self.evolution.scratch_infancy)
+        self.evolution.infancies
+            + usize::from(
+                self.inheritance == Inheritance::Lamarckian && self.evolution.scratch_infancy,
+            )
     }
 
     /// The most a generation spends: its newborns' rungs and full infancies (generation 0:
@@ -143,11 +183,15 @@ impl EvolveConfig {
         let mut cost = Cost { evaluations: 0, simulated_seconds: 0.0 };
         for (rung, &bodies) in e.rungs.iter().zip(&sizes) {
             cost.evaluations += bodies * targets * rung.evaluations;
-            cost.simulated_seconds += (bodies * targets * rung.evaluations) as f64 * self.evaluation_seconds(rung.duration_seconds);
+            cost.simulated_seconds += (bodies * targets * rung.evaluations) as f64
+                * self.evaluation_seconds(rung.duration_seconds);
         }
-        let full = (sizes[sizes.len() - 1] * self.newborn_infancies() + remeasured) * targets * self.infancy_evaluations;
+        let full = (sizes[sizes.len() - 1] * self.newborn_infancies() + remeasured)
+            * targets
+            * self.infancy_evaluations;
         cost.evaluations += full;
-        cost.simulated_seconds += full as f64 * self.evaluation_seconds(self.profile.timing.duration_seconds);
+        cost.simulated_seconds +=
+            full as f64 * self.evaluation_seconds(self.profile.timing.duration_seconds);
         cost
     }
 
@@ -161,7 +205,8 @@ impl EvolveConfig {
     pub fn evaluation_seconds(&self, duration: f64) -> f64 {
         let mut profile = self.profile.clone();
         profile.timing.duration_seconds = duration;
-        (profile.settle_steps() + profile.duration_steps()) as f64 / f64::from(profile.physics.step_hz)
+        (profile.settle_steps() + profile.duration_steps()) as f64
+            / f64::from(profile.physics.step_hz)
     }
 
     /// The seed of body `id`'s cheap rung `rung` on target `t`: apart from every infancy's.
@@ -186,7 +231,8 @@ struct Cost {
 /// population that divides it and is at most the config's.
 pub fn infancy_experiment(experiment: &ExperimentConfig, n: usize) -> ExperimentConfig {
     let mut experiment = experiment.clone();
-    let population = (1..=experiment.evolution.population.min(n)).rev().find(|p| n % p == 0).unwrap_or(1);
+    let population =
+        (1..=experiment.evolution.population.min(n)).rev().find(|p| n % p == 0).unwrap_or(1);
     experiment.evolution.population = population;
     experiment.evolution.generations = (n / population) as u32;
     experiment
@@ -244,7 +290,14 @@ pub fn rung_folder(out: &Path, id: u32, target: f64, rung: usize) -> (String, Pa
 }
 
 /// Runs (or, with `resume`, continues) the evolution of `config` in `out` on `pool`.
-pub fn evolve(config: &EvolveConfig, out: &Path, pool: &Pool, observer: &dyn EvolveObserver, stop: &AtomicBool, resume: bool) -> anyhow::Result<EvolveOutcome> {
+pub fn evolve(
+    config: &EvolveConfig,
+    out: &Path,
+    pool: &Pool,
+    observer: &dyn EvolveObserver,
+    stop: &AtomicBool,
+    resume: bool,
+) -> anyhow::Result<EvolveOutcome> {
     config.validate()?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     folder::config(out, config, resume)?;
@@ -268,7 +321,12 @@ pub fn evolve(config: &EvolveConfig, out: &Path, pool: &Pool, observer: &dyn Evo
             let cohort = e.cohort(rung, settings);
             let runs = plan_rung(config, out, e, rung, &cohort);
             let Some(outcomes) = learn_all(pool, &runs, observer, stop, e.generation)? else {
-                return Ok(EvolveOutcome { generations: at.state.generation, best: best(&at.state), evaluations: at.evaluations, interrupted: true });
+                return Ok(EvolveOutcome {
+                    generations: at.state.generation,
+                    best: best(&at.state),
+                    evaluations: at.evaluations,
+                    interrupted: true,
+                });
             };
             let seconds = config.evaluation_seconds(settings.rungs[rung].duration_seconds);
             for (k, &id) in cohort.iter().enumerate() {
@@ -283,7 +341,12 @@ pub fn evolve(config: &EvolveConfig, out: &Path, pool: &Pool, observer: &dyn Evo
         let remeasured = e.remeasured(settings).len();
         let runs = plan(config, out, e, &infancies)?;
         let Some(outcomes) = learn_all(pool, &runs, observer, stop, e.generation)? else {
-            return Ok(EvolveOutcome { generations: at.state.generation, best: best(&at.state), evaluations: at.evaluations, interrupted: true });
+            return Ok(EvolveOutcome {
+                generations: at.state.generation,
+                best: best(&at.state),
+                evaluations: at.evaluations,
+                interrupted: true,
+            });
         };
         let seconds = config.evaluation_seconds(config.profile.timing.duration_seconds);
         for (k, &(id, index, scratch)) in infancies.iter().enumerate() {
@@ -296,9 +359,14 @@ pub fn evolve(config: &EvolveConfig, out: &Path, pool: &Pool, observer: &dyn Evo
         let before: Vec<u32> = e.population.clone();
         e.select(settings);
         let wall_seconds = wall_before + started.elapsed().as_secs_f64();
-        let spent = folder::Spent { evaluations: at.evaluations, wall_seconds, simulated_seconds: at.simulated_seconds };
+        let spent = folder::Spent {
+            evaluations: at.evaluations,
+            wall_seconds,
+            simulated_seconds: at.simulated_seconds,
+        };
         let csv = csv.as_mut().expect("open while the evolution is not finished");
-        let row = csv.generation(e, &before, spent, geometry, settings, (infancies.len(), remeasured))?;
+        let row =
+            csv.generation(e, &before, spent, geometry, settings, (infancies.len(), remeasured))?;
         observer.generation(&row);
         at.wall_seconds = wall_seconds;
         // The next generation's newborns and re-measured survivors, at most.
@@ -321,12 +389,23 @@ pub fn evolve(config: &EvolveConfig, out: &Path, pool: &Pool, observer: &dyn Evo
             observer.best(&out.join("best"), &infancy_best)?;
         }
     }
-    Ok(EvolveOutcome { generations: at.state.generation + 1, best: best(&at.state), evaluations: at.evaluations, interrupted: false })
+    Ok(EvolveOutcome {
+        generations: at.state.generation + 1,
+        best: best(&at.state),
+        evaluations: at.evaluations,
+        interrupted: false,
+    })
 }
 
 /// Runs `runs` on the pool: their outcomes in order, or None if the evolution was stopped
 /// (the runs checkpoint themselves; the generation's checkpoint is the one before).
-fn learn_all(pool: &Pool, runs: &[PlannedRun], observer: &dyn EvolveObserver, stop: &AtomicBool, generation: u32) -> anyhow::Result<Option<Vec<RunOutcome>>> {
+fn learn_all(
+    pool: &Pool,
+    runs: &[PlannedRun],
+    observer: &dyn EvolveObserver,
+    stop: &AtomicBool,
+    generation: u32,
+) -> anyhow::Result<Option<Vec<RunOutcome>>> {
     let outcomes = pool.run_all(runs, observer, stop)?;
     let mut failed = Vec::new();
     let mut interrupted = stop.load(Ordering::SeqCst);
@@ -337,7 +416,11 @@ fn learn_all(pool: &Pool, runs: &[PlannedRun], observer: &dyn EvolveObserver, st
         }
     }
     if !failed.is_empty() {
-        bail!("generation {generation}: {} infancy run(s) failed; the checkpoint of the generation before is intact, and --resume continues:\n  {}", failed.len(), failed.join("\n  "));
+        bail!(
+            "generation {generation}: {} infancy run(s) failed; the checkpoint of the generation before is intact, and --resume continues:\n  {}",
+            failed.len(),
+            failed.join("\n  ")
+        );
     }
     if interrupted {
         return Ok(None);
@@ -356,7 +439,6 @@ pub fn read(out: &Path) -> anyhow::Result<(EvolveConfig, Option<BodyEvolution>)>
     Ok((read_config(out)?, folder::Checkpoint::read(out)?.map(|c| c.state)))
 }
 
-
 /// Whether `dir` holds an evolution.
 pub fn is_evolution(dir: &Path) -> bool {
     dir.join(folder::CONFIG).is_file()
@@ -371,13 +453,27 @@ fn best(e: &BodyEvolution) -> Option<(u32, f64)> {
 /// re-measured survivor's.
 fn planned(config: &EvolveConfig, e: &BodyEvolution) -> Vec<(u32, u32, bool)> {
     let settings = &config.evolution;
-    let bodies = e.finalists(settings).iter().chain(&e.remeasured(settings)).copied().collect::<Vec<u32>>();
-    bodies.into_iter().flat_map(|id| e.planned(id, settings, config.lamarckian()).into_iter().map(move |(index, scratch)| (id, index, scratch))).collect()
+    let bodies =
+        e.finalists(settings).iter().chain(&e.remeasured(settings)).copied().collect::<Vec<u32>>();
+    bodies
+        .into_iter()
+        .flat_map(|id| {
+            e.planned(id, settings, config.lamarckian())
+                .into_iter()
+                .map(move |(index, scratch)| (id, index, scratch))
+        })
+        .collect()
 }
 
 /// One run per body of `cohort` and target for cheap rung `rung`: from scratch, with the
 /// rung's budget and duration, its own seed and folder ([`rung_folder`]).
-fn plan_rung(config: &EvolveConfig, out: &Path, e: &BodyEvolution, rung: usize, cohort: &[u32]) -> Vec<PlannedRun> {
+fn plan_rung(
+    config: &EvolveConfig,
+    out: &Path,
+    e: &BodyEvolution,
+    rung: usize,
+    cohort: &[u32],
+) -> Vec<PlannedRun> {
     let r = config.evolution.rungs[rung];
     let experiment = infancy_experiment(&config.experiment, r.evaluations);
     let mut profile = config.profile.clone();
@@ -396,14 +492,25 @@ fn plan_rung(config: &EvolveConfig, out: &Path, e: &BodyEvolution, rung: usize, 
                 evaluation: config.evaluation.clone(),
                 inherited: Inherited::default(),
             };
-            runs.push(PlannedRun { name, config: run, body: body.clone(), out: folder, resume: true });
+            runs.push(PlannedRun {
+                name,
+                config: run,
+                body: body.clone(),
+                out: folder,
+                resume: true,
+            });
         }
     }
     runs
 }
 
 /// One run per infancy and target, resumed where its folder has one.
-fn plan(config: &EvolveConfig, out: &Path, e: &BodyEvolution, infancies: &[(u32, u32, bool)]) -> anyhow::Result<Vec<PlannedRun>> {
+fn plan(
+    config: &EvolveConfig,
+    out: &Path,
+    e: &BodyEvolution,
+    infancies: &[(u32, u32, bool)],
+) -> anyhow::Result<Vec<PlannedRun>> {
     let experiment = config.infancy_experiment();
     let mut runs = Vec::with_capacity(infancies.len() * config.targets.len());
     for &(id, index, scratch) in infancies {
@@ -412,7 +519,9 @@ fn plan(config: &EvolveConfig, out: &Path, e: &BodyEvolution, infancies: &[(u32,
             let (name, folder) = infancy_folder_of(out, id, target, index);
             let seed = config.infancy_seed_of(id, t, index);
             let inherited = match (config.inheritance, e.body(id).parents[0], scratch) {
-                (Inheritance::Lamarckian, Some(parent), false) => inherit(config, out, e, parent, &body, seed, t)?,
+                (Inheritance::Lamarckian, Some(parent), false) => {
+                    inherit(config, out, e, parent, &body, seed, t)?
+                }
                 _ => Inherited::default(),
             };
             let run = RunConfig {
@@ -425,7 +534,13 @@ fn plan(config: &EvolveConfig, out: &Path, e: &BodyEvolution, infancies: &[(u32,
                 inherited,
             };
             // A run never started resumes as a fresh one.
-            runs.push(PlannedRun { name, config: run, body: body.clone(), out: folder, resume: true });
+            runs.push(PlannedRun {
+                name,
+                config: run,
+                body: body.clone(),
+                out: folder,
+                resume: true,
+            });
         }
     }
     Ok(runs)
@@ -436,28 +551,60 @@ fn plan(config: &EvolveConfig, out: &Path, e: &BodyEvolution, infancies: &[(u32,
 /// the fresh values of a mapped controller are drawn from a generator seeded from the
 /// child's infancy seed). Of a parent's inherited infancies, the one that learned the most
 /// (the first of equals; infancy 0 when there is one).
-fn inherit(config: &EvolveConfig, out: &Path, e: &BodyEvolution, parent: u32, body: &protocol::Body, seed: u64, t: usize) -> anyhow::Result<Inherited> {
+fn inherit(
+    config: &EvolveConfig,
+    out: &Path,
+    e: &BodyEvolution,
+    parent: u32,
+    body: &protocol::Body,
+    seed: u64,
+    t: usize,
+) -> anyhow::Result<Inherited> {
     let fitness = |i: &learn::body::Infancy| i.learned.fitness.unwrap_or(f64::NEG_INFINITY);
-    let best = e.body(parent).infancies.iter().filter(|i| !i.scratch).fold(None, |b: Option<&learn::body::Infancy>, i| match b {
-        Some(b) if fitness(b) >= fitness(i) => Some(b),
-        _ => Some(i),
-    });
+    let best = e.body(parent).infancies.iter().filter(|i| !i.scratch).fold(
+        None,
+        |b: Option<&learn::body::Infancy>, i| match b {
+            Some(b) if fitness(b) >= fitness(i) => Some(b),
+            _ => Some(i),
+        },
+    );
     let index = best.map_or(0, |i| i.index);
     let (_, folder) = infancy_folder_of(out, parent, config.targets[t], index);
     let checkpoint = crate::run::Checkpoint::read(&folder.join(crate::run::CHECKPOINT))?
-        .with_context(|| format!("{}: the parent's infancy has no checkpoint to inherit from", folder.display()))?;
-    let best: Vec<_> = checkpoint.champions.iter().take(config.inherited_samples).map(|c| (&c.genotype, &c.controller)).collect();
+        .with_context(|| {
+            format!("{}: the parent's infancy has no checkpoint to inherit from", folder.display())
+        })?;
+    let best: Vec<_> = checkpoint
+        .champions
+        .iter()
+        .take(config.inherited_samples)
+        .map(|c| (&c.genotype, &c.controller))
+        .collect();
     let layout = protocol::Layout::for_profile(body, &config.profile)?;
-    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(seed.rotate_left(17));
-    learn::body::inheritance(&checkpoint.learner, &best, body, &layout, &config.experiment.direct, &mut rng)
-        .map_err(|why| anyhow::anyhow!("{}: {why}", folder.display()))
+    let mut rng =
+        <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(seed.rotate_left(17));
+    learn::body::inheritance(
+        &checkpoint.learner,
+        &best,
+        body,
+        &layout,
+        &config.experiment.direct,
+        &mut rng,
+    )
+    .map_err(|why| anyhow::anyhow!("{}: {why}", folder.display()))
 }
 
 /// What a body learned over its targets' runs: the means of the best valid fitness, its δ
 /// and distProjection, and the gain over the first batch; no fitness if a target had no
 /// valid evaluation.
 fn learned_of(runs: &[RunOutcome]) -> Learned {
-    let mut sum = Learned { fitness: Some(0.0), delta_deg: 0.0, dist_projection: 0.0, gain: 0.0, evaluations: 0 };
+    let mut sum = Learned {
+        fitness: Some(0.0),
+        delta_deg: 0.0,
+        dist_projection: 0.0,
+        gain: 0.0,
+        evaluations: 0,
+    };
     for run in runs {
         sum.evaluations += run.summaries.last().map_or(0, |s| s.evaluations);
         match run.champions.first().and_then(|c| c.result.fitness) {
@@ -472,35 +619,80 @@ fn learned_of(runs: &[RunOutcome]) -> Learned {
     }
     let n = runs.len() as f64;
     match sum.fitness {
-        None => Learned { fitness: None, delta_deg: f64::NAN, dist_projection: f64::NAN, gain: f64::NAN, evaluations: sum.evaluations },
-        Some(f) => Learned { fitness: Some(f / n), delta_deg: sum.delta_deg / n, dist_projection: sum.dist_projection / n, gain: sum.gain / n, evaluations: sum.evaluations },
+        None => Learned {
+            fitness: None,
+            delta_deg: f64::NAN,
+            dist_projection: f64::NAN,
+            gain: f64::NAN,
+            evaluations: sum.evaluations,
+        },
+        Some(f) => Learned {
+            fitness: Some(f / n),
+            delta_deg: sum.delta_deg / n,
+            dist_projection: sum.dist_projection / n,
+            gain: sum.gain / n,
+            evaluations: sum.evaluations,
+        },
     }
 }
 
 /// A body's descriptors (its tree was checked when it was made, so it lays out).
-fn descriptors(e: &BodyEvolution, id: u32, geometry: &protocol::Geometry, settings: &EvolutionSettings) -> anyhow::Result<Descriptors> {
+fn descriptors(
+    e: &BodyEvolution,
+    id: u32,
+    geometry: &protocol::Geometry,
+    settings: &EvolutionSettings,
+) -> anyhow::Result<Descriptors> {
     let tree = &e.body(id).tree;
-    let layout = tree.check(&settings.operators.limits, geometry).map_err(|why| anyhow::anyhow!("body {id}: {why}"))?;
+    let layout = tree
+        .check(&settings.operators.limits, geometry)
+        .map_err(|why| anyhow::anyhow!("body {id}: {why}"))?;
     Ok(Descriptors::of(tree, &layout))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use learn::Genotype;
     use crate::run::{Champion, GenerationSummary};
+    use learn::Genotype;
     use protocol::{CpgParams, EvaluationResult, Fitness, Validity};
 
     fn outcome(fitness: Option<f64>, first_batch_best: f64) -> RunOutcome {
         let result = EvaluationResult {
             trajectory: vec![],
-            fitness: fitness.map(|f| Fitness { fitness: f, delta: 0.5, dist_projection: 2.0 * f, penalty: 0.0, length_tra: 1.0 }),
-            validity: if fitness.is_some() { Validity::Valid } else { Validity::Invalid("physics out of bounds".into()) },
+            fitness: fitness.map(|f| Fitness {
+                fitness: f,
+                delta: 0.5,
+                dist_projection: 2.0 * f,
+                penalty: 0.0,
+                length_tra: 1.0,
+            }),
+            validity: if fitness.is_some() {
+                Validity::Valid
+            } else {
+                Validity::Invalid("physics out of bounds".into())
+            },
             sim_seconds: 1.0,
         };
-        let champion = Champion { generation: 0, individual: 0, genotype: Genotype::Direct(vec![]), controller: CpgParams { oscillators: vec![], couplings: vec![] }, result };
-        let summary = |best_fitness: f64, evaluations| GenerationSummary { best_fitness, evaluations, simulations: evaluations, ..Default::default() };
-        RunOutcome { summaries: vec![summary(first_batch_best, 5), summary(0.0, 10)], champions: vec![champion], interrupted: false, learner_stopped: None }
+        let champion = Champion {
+            generation: 0,
+            individual: 0,
+            genotype: Genotype::Direct(vec![]),
+            controller: CpgParams { oscillators: vec![], couplings: vec![] },
+            result,
+        };
+        let summary = |best_fitness: f64, evaluations| GenerationSummary {
+            best_fitness,
+            evaluations,
+            simulations: evaluations,
+            ..Default::default()
+        };
+        RunOutcome {
+            summaries: vec![summary(first_batch_best, 5), summary(0.0, 10)],
+            champions: vec![champion],
+            interrupted: false,
+            learner_stopped: None,
+        }
     }
 
     #[test]
@@ -510,7 +702,10 @@ mod tests {
         assert_eq!((l.gain, l.evaluations), (0.15000000000000002, 20));
         assert_eq!(l.delta_deg, 0.5f64.to_degrees());
         let l = learned_of(&[outcome(Some(0.4), 0.1), outcome(None, f64::NAN)]);
-        assert_eq!(l.fitness, None, "a target with no valid evaluation leaves the body without fitness");
+        assert_eq!(
+            l.fitness, None,
+            "a target with no valid evaluation leaves the body without fitness"
+        );
         assert!(l.gain.is_nan() && l.delta_deg.is_nan());
     }
 
@@ -540,10 +735,21 @@ mod tests {
     /// read, each body's learned fitness its infancy 0.
     #[test]
     fn a_committed_evolution_of_version_1_still_reads() {
-        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/results/evolution/lamarckian_s1");
+        let dir =
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/results/evolution/lamarckian_s1");
         let config = read_config(&dir).unwrap();
-        assert_eq!(config.evolution.operators.limits, learn::body::BodyLimits { max_modules: 20, max_hinges: 10 });
-        assert_eq!((config.evolution.infancies, config.evolution.remeasure_cap, config.evolution.selection), (1, 0, learn::body::Selection::Plus));
+        assert_eq!(
+            config.evolution.operators.limits,
+            learn::body::BodyLimits { max_modules: 20, max_hinges: 10 }
+        );
+        assert_eq!(
+            (
+                config.evolution.infancies,
+                config.evolution.remeasure_cap,
+                config.evolution.selection
+            ),
+            (1, 0, learn::body::Selection::Plus)
+        );
         let at = folder::Checkpoint::read(&dir).unwrap().unwrap();
         assert!(at.finished);
         assert_eq!((at.state.generation, at.evaluations), (14, 8000));
@@ -557,7 +763,11 @@ mod tests {
         // The first of the final population is the best body RESULTS.md names (b00159, 1.274).
         let best = at.state.population[0];
         assert_eq!(best, 159);
-        assert!((at.state.body(best).score() - 1.274).abs() < 5e-4, "{}", at.state.body(best).score());
+        assert!(
+            (at.state.body(best).score() - 1.274).abs() < 5e-4,
+            "{}",
+            at.state.body(best).score()
+        );
     }
 
     /// Issue 34's committed evolutions: evolution.bin of version 2 reads (no rungs, nothing
@@ -565,12 +775,16 @@ mod tests {
     /// resume leaves it as it was.
     #[test]
     fn a_committed_evolution_of_version_2_still_reads_and_its_config_writes_the_same() {
-        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/results/evolution_robust/robust_s1");
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../docs/results/evolution_robust/robust_s1");
         let at = folder::Checkpoint::read(&dir).unwrap().unwrap();
         assert!(at.finished);
         assert_eq!((at.state.generation, at.evaluations, at.simulated_seconds), (10, 7500, 0.0));
         assert!(at.state.bodies.iter().all(|b| b.rungs.is_empty()));
-        assert!(at.state.population.iter().any(|&id| at.state.body(id).infancies.len() > 1), "re-measured survivors keep their infancies");
+        assert!(
+            at.state.population.iter().any(|&id| at.state.body(id).infancies.len() > 1),
+            "re-measured survivors keep their infancies"
+        );
         let text = std::fs::read_to_string(dir.join("evolve.toml")).unwrap();
         let config = read_config(&dir).unwrap();
         assert!(!config.evolution.screened());
@@ -594,17 +808,30 @@ mod tests {
         // Plain: 20 bodies, then 10 newborns and 3 re-measured survivors, on two targets.
         assert_eq!(config.cost(0, 0), Cost { evaluations: 2000, simulated_seconds: 2000.0 * 61.0 });
         assert_eq!(config.next_cost(3).evaluations, 13 * 2 * 50);
-        config.evolution.rungs = vec![learn::body::Rung { evaluations: 10, duration_seconds: 20.0 }];
+        config.evolution.rungs =
+            vec![learn::body::Rung { evaluations: 10, duration_seconds: 20.0 }];
         config.evolution.promote = Some(learn::body::Promote { numerator: 1, denominator: 3 });
         config.validate().unwrap();
         // Screened: 30 newborns learn 10 evaluations of 21 s, 10 of them the full 50 of 61 s.
-        assert_eq!(config.next_cost(0), Cost { evaluations: 2 * (300 + 500), simulated_seconds: 2.0 * (300.0 * 21.0 + 500.0 * 61.0) });
+        assert_eq!(
+            config.next_cost(0),
+            Cost {
+                evaluations: 2 * (300 + 500),
+                simulated_seconds: 2.0 * (300.0 * 21.0 + 500.0 * 61.0)
+            }
+        );
         assert_ne!(config.rung_seed(3, 0, 0), config.infancy_seed(3, 0));
         assert_ne!(config.rung_seed(3, 0, 0), config.rung_seed(3, 0, 1));
         config.evolution.rungs[0].duration_seconds = 0.5;
-        assert!(format!("{:#}", config.validate().unwrap_err()).contains("under the settling time (1 s)"));
+        assert!(
+            format!("{:#}", config.validate().unwrap_err())
+                .contains("under the settling time (1 s)")
+        );
         config.evolution.rungs[0].duration_seconds = 20.0;
         config.inheritance = Inheritance::Lamarckian;
-        assert!(format!("{:#}", config.validate().unwrap_err()).contains("rungs are for Darwinian evolutions"));
+        assert!(
+            format!("{:#}", config.validate().unwrap_err())
+                .contains("rungs are for Darwinian evolutions")
+        );
     }
 }

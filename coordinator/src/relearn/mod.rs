@@ -9,10 +9,10 @@
 //! `relearn.md`, `relearn.csv`, `relearn.png` from the report.
 
 use crate::config::{EvaluationConfig, ExperimentConfig};
-use learn::body::{BodyOperators, LayoutKey};
 use crate::run::RunConfig;
 use crate::run::pool::{PlannedRun, key_safe};
 use anyhow::{Context, bail};
+use learn::body::{BodyOperators, LayoutKey};
 use protocol::{Body, SimProfile};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -67,21 +67,32 @@ pub enum Source {
 /// The bodies of `sources`, in order, with their trees: an evolution's must have been
 /// learned with `profile` (its geometry decides the body), and no two names may repeat. An
 /// evolution's source is recorded relative to `out`, the relearning's folder.
-pub fn gather(sources: &[Source], profile: &SimProfile, folder: &Path) -> anyhow::Result<Vec<(RelearnBody, Body)>> {
+pub fn gather(
+    sources: &[Source],
+    profile: &SimProfile,
+    folder: &Path,
+) -> anyhow::Result<Vec<(RelearnBody, Body)>> {
     let mut out: Vec<(RelearnBody, Body)> = Vec::new();
     for source in sources {
         match source {
             Source::Evolution { group, dir, top } => {
                 let (config, state) = crate::evolve::read(dir)?;
-                let state = state.with_context(|| format!("{}: the evolution has no finished generation", dir.display()))?;
+                let state = state.with_context(|| {
+                    format!("{}: the evolution has no finished generation", dir.display())
+                })?;
                 // The duration may differ (a cheap rung's fidelity, issue 43): it changes how
                 // long a body walks, not the body.
                 let mut evolved = config.profile.clone();
                 evolved.timing.duration_seconds = profile.timing.duration_seconds;
                 if let Some(difference) = crate::run::config_difference(&evolved, profile)? {
-                    bail!("{}: its sim profile differs from this relearning's ({difference}): bodies are compared under one profile", dir.display());
+                    bail!(
+                        "{}: its sim profile differs from this relearning's ({difference}): bodies are compared under one profile",
+                        dir.display()
+                    );
                 }
-                let stem = dir.file_name().map_or("evolution".into(), |n| n.to_string_lossy().into_owned());
+                let stem = dir
+                    .file_name()
+                    .map_or("evolution".into(), |n| n.to_string_lossy().into_owned());
                 let from = relative(dir, folder);
                 let mut seen = std::collections::HashSet::new();
                 for &id in &state.population {
@@ -89,20 +100,40 @@ pub fn gather(sources: &[Source], profile: &SimProfile, folder: &Path) -> anyhow
                         break;
                     }
                     let record = state.body(id);
-                    let layout = record.tree.check(&config.evolution.operators.limits, &config.profile.geometry).map_err(|e| anyhow::anyhow!("{}: body {id}: {e}", dir.display()))?;
+                    let layout = record
+                        .tree
+                        .check(&config.evolution.operators.limits, &config.profile.geometry)
+                        .map_err(|e| anyhow::anyhow!("{}: body {id}: {e}", dir.display()))?;
                     if !seen.insert(LayoutKey::of(&record.tree, &layout)) {
                         continue;
                     }
                     let name = key_safe(&format!("{stem}_b{id:05}"));
                     let body = record.tree.to_body(&name);
                     let evolved_fitness = Some(record.score()).filter(|f| f.is_finite());
-                    out.push((RelearnBody { group: group.clone(), name, source: format!("{}:b{id:05}", from.display()), evolved_fitness }, body));
+                    out.push((
+                        RelearnBody {
+                            group: group.clone(),
+                            name,
+                            source: format!("{}:b{id:05}", from.display()),
+                            evolved_fitness,
+                        },
+                        body,
+                    ));
                 }
             }
             Source::Robot { group, robot } => {
-                let mut body = protocol::robot_file::load(robot).with_context(|| format!("robot {robot}"))?;
+                let mut body =
+                    protocol::robot_file::load(robot).with_context(|| format!("robot {robot}"))?;
                 body.name = key_safe(&body.name);
-                out.push((RelearnBody { group: group.clone(), name: body.name.clone(), source: robot.clone(), evolved_fitness: None }, body));
+                out.push((
+                    RelearnBody {
+                        group: group.clone(),
+                        name: body.name.clone(),
+                        source: robot.clone(),
+                        evolved_fitness: None,
+                    },
+                    body,
+                ));
             }
             Source::Random { group, count, seed, operators } => {
                 let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(*seed);
@@ -111,15 +142,27 @@ pub fn gather(sources: &[Source], profile: &SimProfile, folder: &Path) -> anyhow
                 while made < *count {
                     tries += 1;
                     if tries > 1000 * count {
-                        bail!("{tries} random bodies gave only {made} distinct layouts, not {count}: the body limits leave too few");
+                        bail!(
+                            "{tries} random bodies gave only {made} distinct layouts, not {count}: the body limits leave too few"
+                        );
                     }
                     let tree = operators.random(&profile.geometry, &mut rng)?;
-                    let layout = tree.check(&operators.limits, &profile.geometry).map_err(|e| anyhow::anyhow!("a random body: {e}"))?;
+                    let layout = tree
+                        .check(&operators.limits, &profile.geometry)
+                        .map_err(|e| anyhow::anyhow!("a random body: {e}"))?;
                     if !seen.insert(LayoutKey::of(&tree, &layout)) {
                         continue;
                     }
                     let name = format!("random{seed}_{made:02}");
-                    out.push((RelearnBody { group: group.clone(), name: name.clone(), source: format!("random body {made} of seed {seed}"), evolved_fitness: None }, tree.to_body(&name)));
+                    out.push((
+                        RelearnBody {
+                            group: group.clone(),
+                            name: name.clone(),
+                            source: format!("random body {made} of seed {seed}"),
+                            evolved_fitness: None,
+                        },
+                        tree.to_body(&name),
+                    ));
                     made += 1;
                 }
             }
@@ -127,7 +170,11 @@ pub fn gather(sources: &[Source], profile: &SimProfile, folder: &Path) -> anyhow
     }
     let mut names = std::collections::HashSet::new();
     if let Some((b, _)) = out.iter().find(|(b, _)| !names.insert(b.name.clone())) {
-        bail!("the body name {} comes twice ({}): give the robots distinct names", b.name, b.source);
+        bail!(
+            "the body name {} comes twice ({}): give the robots distinct names",
+            b.name,
+            b.source
+        );
     }
     Ok(out)
 }
@@ -153,11 +200,19 @@ pub fn run_folder(out: &Path, body: &str, seed: u64) -> PathBuf {
 /// Writes `relearn.toml` and the bodies (on a resume, refuses a config or a body that
 /// differs from the stored one; without it, a folder that holds a relearning), and plans a
 /// run per body and seed, each resumed where its folder has one.
-pub fn prepare(config: &RelearnConfig, bodies: &[Body], out: &Path, resume: bool) -> anyhow::Result<Vec<PlannedRun>> {
+pub fn prepare(
+    config: &RelearnConfig,
+    bodies: &[Body],
+    out: &Path,
+    resume: bool,
+) -> anyhow::Result<Vec<PlannedRun>> {
     let path = out.join(CONFIG);
     if path.is_file() {
         if !resume {
-            bail!("{} already holds a relearning; add --resume to continue it, or choose another --out", out.display());
+            bail!(
+                "{} already holds a relearning; add --resume to continue it, or choose another --out",
+                out.display()
+            );
         }
         let stored = read_config(out)?;
         // A source is where a body came from, not what is learned (bodies/ holds that, and is
@@ -170,15 +225,28 @@ pub fn prepare(config: &RelearnConfig, bodies: &[Body], out: &Path, resume: bool
             }
         }
         if let Some(difference) = crate::run::config_difference(&stored, &same_sources)? {
-            bail!("cannot resume {}: the relearning differs from the stored one: {difference}", out.display());
+            bail!(
+                "cannot resume {}: the relearning differs from the stored one: {difference}",
+                out.display()
+            );
         }
     }
-    std::fs::create_dir_all(out.join("bodies")).with_context(|| format!("creating {}", out.join("bodies").display()))?;
+    std::fs::create_dir_all(out.join("bodies"))
+        .with_context(|| format!("creating {}", out.join("bodies").display()))?;
     for body in bodies {
         let file = out.join("bodies").join(format!("{}.json", body.name));
         let json = protocol::robot_file::to_json(body);
-        if resume && file.is_file() && std::fs::read_to_string(&file).with_context(|| format!("reading {}", file.display()))? != json {
-            bail!("cannot resume {}: {} differs from the body this relearning would learn", out.display(), file.display());
+        if resume
+            && file.is_file()
+            && std::fs::read_to_string(&file)
+                .with_context(|| format!("reading {}", file.display()))?
+                != json
+        {
+            bail!(
+                "cannot resume {}: {} differs from the body this relearning would learn",
+                out.display(),
+                file.display()
+            );
         }
         crate::run::folder::write(&file, &json)?;
     }
@@ -197,7 +265,13 @@ pub fn prepare(config: &RelearnConfig, bodies: &[Body], out: &Path, resume: bool
                 evaluation: config.evaluation.clone(),
                 inherited: Default::default(),
             };
-            runs.push(PlannedRun { name: run_name(&body.name, seed), config: run, body: body.clone(), out: run_folder(out, &body.name, seed), resume: true });
+            runs.push(PlannedRun {
+                name: run_name(&body.name, seed),
+                config: run,
+                body: body.clone(),
+                out: run_folder(out, &body.name, seed),
+                resume: true,
+            });
         }
     }
     Ok(runs)
@@ -206,8 +280,11 @@ pub fn prepare(config: &RelearnConfig, bodies: &[Body], out: &Path, resume: bool
 /// A relearning folder's `relearn.toml`.
 pub fn read_config(out: &Path) -> anyhow::Result<RelearnConfig> {
     let path = out.join(CONFIG);
-    let text = std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
-    toml::from_str(&text).with_context(|| format!("{} is not a relearn config this coordinator reads", path.display()))
+    let text =
+        std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
+    toml::from_str(&text).with_context(|| {
+        format!("{} is not a relearn config this coordinator reads", path.display())
+    })
 }
 
 /// Whether `dir` holds a relearning.
@@ -219,7 +296,8 @@ pub fn is_relearning(dir: &Path) -> bool {
 pub fn parse_seeds(text: &str) -> Result<Vec<u64>, String> {
     let mut seeds = Vec::new();
     for part in text.split(',') {
-        let number = |s: &str| s.trim().parse::<u64>().map_err(|e| format!("seed `{s}` in `{text}`: {e}"));
+        let number =
+            |s: &str| s.trim().parse::<u64>().map_err(|e| format!("seed `{s}` in `{text}`: {e}"));
         match part.split_once('-') {
             Some((a, b)) => {
                 let (a, b) = (number(a)?, number(b)?);
@@ -255,14 +333,36 @@ mod tests {
     #[test]
     fn the_handmade_robots_and_random_bodies_gather_with_distinct_names() {
         let profile = SimProfile::default();
-        let mut sources: Vec<Source> = protocol::robot_file::builtin_names().iter().map(|n| Source::Robot { group: "handmade".into(), robot: n.to_string() }).collect();
-        sources.push(Source::Random { group: "random".into(), count: 20, seed: 1, operators: BodyOperators::default() });
+        let mut sources: Vec<Source> = protocol::robot_file::builtin_names()
+            .iter()
+            .map(|n| Source::Robot { group: "handmade".into(), robot: n.to_string() })
+            .collect();
+        sources.push(Source::Random {
+            group: "random".into(),
+            count: 20,
+            seed: 1,
+            operators: BodyOperators::default(),
+        });
         let bodies = gather(&sources, &profile, Path::new(".")).unwrap();
         assert_eq!(bodies.len(), 29);
-        let random: Vec<&Body> = bodies.iter().filter(|(b, _)| b.group == "random").map(|(_, b)| b).collect();
-        assert!(random.iter().all(|b| Node::of_body(b).check(&Default::default(), &profile.geometry).is_ok()));
-        assert_eq!(gather(&sources, &profile, Path::new(".")).unwrap(), bodies, "the same from the same seed");
+        let random: Vec<&Body> =
+            bodies.iter().filter(|(b, _)| b.group == "random").map(|(_, b)| b).collect();
+        assert!(
+            random
+                .iter()
+                .all(|b| Node::of_body(b).check(&Default::default(), &profile.geometry).is_ok())
+        );
+        assert_eq!(
+            gather(&sources, &profile, Path::new(".")).unwrap(),
+            bodies,
+            "the same from the same seed"
+        );
         sources.push(Source::Robot { group: "again".into(), robot: "spider9".into() });
-        assert!(gather(&sources, &profile, Path::new(".")).unwrap_err().to_string().contains("spider9 comes twice"));
+        assert!(
+            gather(&sources, &profile, Path::new("."))
+                .unwrap_err()
+                .to_string()
+                .contains("spider9 comes twice")
+        );
     }
 }

@@ -43,13 +43,18 @@ fn size_classes(dir: &Path, runs: &[RunState]) -> anyhow::Result<Vec<(String, us
         let path = dir.join(&r.name).join("body.json");
         let body = match std::fs::read_to_string(&path) {
             Ok(text) => protocol::robot_file::parse(&text, &path.display().to_string())?,
-            Err(_) => protocol::robot_file::load(&r.robot).with_context(|| format!("the body of {}", r.name))?,
+            Err(_) => protocol::robot_file::load(&r.robot)
+                .with_context(|| format!("the body of {}", r.name))?,
         };
         robots.push((r.robot.clone(), body.modules.len()));
     }
     robots.sort_by(|a, b| a.1.cmp(&b.1).then_with(|| a.0.cmp(&b.0)));
     let n = robots.len();
-    Ok(robots.into_iter().enumerate().map(|(k, (name, modules))| (name, modules, k * 3 / n.max(1))).collect())
+    Ok(robots
+        .into_iter()
+        .enumerate()
+        .map(|(k, (name, modules))| (name, modules, k * 3 / n.max(1)))
+        .collect())
 }
 
 fn facts(runs: &[RunState], classes: &[(String, usize, usize)]) -> Vec<RunFacts> {
@@ -78,15 +83,22 @@ fn window_mean(values: &[f64], from: usize) -> f64 {
 }
 
 /// Writes `claims.md` into `out`, when the runs span at least three robots.
-pub(super) fn write(dir: &Path, out: &Path, runs: &[RunState], learners: &[LearnerName]) -> anyhow::Result<bool> {
+pub(super) fn write(
+    dir: &Path,
+    out: &Path,
+    runs: &[RunState],
+    learners: &[LearnerName],
+) -> anyhow::Result<bool> {
     let classes = size_classes(dir, runs)?;
     if classes.len() < 3 {
         return Ok(false);
     }
     let facts = facts(runs, &classes);
-    let mut s = String::from("# The paper's claims, measured\n\nSize classes, by module count in thirds:");
+    let mut s =
+        String::from("# The paper's claims, measured\n\nSize classes, by module count in thirds:");
     for (k, size) in SIZES.iter().enumerate() {
-        let members: Vec<String> = classes.iter().filter(|c| c.2 == k).map(|(n, m, _)| format!("{n} ({m})")).collect();
+        let members: Vec<String> =
+            classes.iter().filter(|c| c.2 == k).map(|(n, m, _)| format!("{n} ({m})")).collect();
         let _ = write!(s, " {size}: {};", members.join(", "));
     }
     s.pop();
@@ -112,18 +124,27 @@ fn delta_fall(facts: &[RunFacts], learners: &[LearnerName]) -> String {
     for learner in learners {
         let mut cases: Vec<Vec<&RunFacts>> = Vec::new();
         for f in facts.iter().filter(|f| f.learner == *learner) {
-            match cases.iter_mut().find(|c| c[0].robot == f.robot && c[0].target_deg == f.target_deg) {
+            match cases
+                .iter_mut()
+                .find(|c| c[0].robot == f.robot && c[0].target_deg == f.target_deg)
+            {
                 Some(c) => c.push(f),
                 None => cases.push(vec![f]),
             }
         }
-        let curves: Vec<Vec<f64>> = cases.iter().map(|c| case_curve(c)).filter(|c| c.len() >= 2 * WINDOW).collect();
+        let curves: Vec<Vec<f64>> =
+            cases.iter().map(|c| case_curve(c)).filter(|c| c.len() >= 2 * WINDOW).collect();
         if curves.is_empty() {
             continue;
         }
-        let (mut fell, mut still, mut firsts, mut lasts, mut shares, mut halves) = (0, 0, vec![], vec![], vec![], vec![]);
+        let (mut fell, mut still, mut firsts, mut lasts, mut shares, mut halves) =
+            (0, 0, vec![], vec![], vec![], vec![]);
         for c in &curves {
-            let (a, m, z) = (window_mean(c, 0), window_mean(c, c.len() / 2 - WINDOW), window_mean(c, c.len() - WINDOW));
+            let (a, m, z) = (
+                window_mean(c, 0),
+                window_mean(c, c.len() / 2 - WINDOW),
+                window_mean(c, c.len() - WINDOW),
+            );
             firsts.push(a);
             lasts.push(z);
             still += usize::from(z < m);
@@ -131,12 +152,25 @@ fn delta_fall(facts: &[RunFacts], learners: &[LearnerName]) -> String {
                 fell += 1;
                 shares.push((a - m) / (a - z));
                 let target = a - (a - z) / 2.0;
-                halves.extend((0..=c.len() - WINDOW).find(|&g| window_mean(c, g) <= target).map(|g| g as f64));
+                halves.extend(
+                    (0..=c.len() - WINDOW).find(|&g| window_mean(c, g) <= target).map(|g| g as f64),
+                );
             }
         }
-        let generations = (curves.iter().map(Vec::len).min().unwrap_or(0), curves.iter().map(Vec::len).max().unwrap_or(0));
-        let span = if generations.0 == generations.1 { generations.0.to_string() } else { format!("{}-{}", generations.0, generations.1) };
-        let range = |v: &[f64]| v.iter().copied().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| (lo.min(x), hi.max(x)));
+        let generations = (
+            curves.iter().map(Vec::len).min().unwrap_or(0),
+            curves.iter().map(Vec::len).max().unwrap_or(0),
+        );
+        let span = if generations.0 == generations.1 {
+            generations.0.to_string()
+        } else {
+            format!("{}-{}", generations.0, generations.1)
+        };
+        let range = |v: &[f64]| {
+            v.iter()
+                .copied()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| (lo.min(x), hi.max(x)))
+        };
         let (lo, hi) = range(&halves);
         let _ = writeln!(
             s,
@@ -171,12 +205,19 @@ fn by_size(facts: &[RunFacts], learners: &[LearnerName]) -> String {
     let measures: [(&str, fn(&RunFacts) -> f64); 4] = [
         ("best fitness", |f| f.best_fitness),
         ("best's δ (°)", |f| f.best_delta_deg),
-        ("population's mean δ, last 5 generations (°)", |f| window_mean(&f.deltas, f.deltas.len().saturating_sub(WINDOW))),
+        ("population's mean δ, last 5 generations (°)", |f| {
+            window_mean(&f.deltas, f.deltas.len().saturating_sub(WINDOW))
+        }),
         ("best's speed (m/s)", |f| f.speed),
     ];
     for learner in learners {
         for (name, measure) in measures {
-            let of = |k: usize| facts.iter().filter(move |f| f.learner == *learner && f.size == k).filter(move |f| measure(f).is_finite());
+            let of = |k: usize| {
+                facts
+                    .iter()
+                    .filter(move |f| f.learner == *learner && f.size == k)
+                    .filter(move |f| measure(f).is_finite())
+            };
             let per_run: Vec<Vec<f64>> = (0..3).map(|k| of(k).map(measure).collect()).collect();
             if per_run.iter().all(Vec::is_empty) {
                 continue;
@@ -186,13 +227,17 @@ fn by_size(facts: &[RunFacts], learners: &[LearnerName]) -> String {
                     let mut robots: Vec<&str> = of(k).map(|f| f.robot.as_str()).collect();
                     robots.sort_unstable();
                     robots.dedup();
-                    robots.iter().map(|r| super::summary::mean(of(k).filter(|f| f.robot == *r).map(measure))).collect()
+                    robots
+                        .iter()
+                        .map(|r| super::summary::mean(of(k).filter(|f| f.robot == *r).map(measure)))
+                        .collect()
                 })
                 .collect();
             let digits = if name.contains("δ") { 1 } else { 4 };
             for (unit, groups) in [("run", &per_run), ("robot", &per_robot)] {
                 let counts: Vec<String> = groups.iter().map(|g| g.len().to_string()).collect();
-                let medians: Vec<String> = groups.iter().map(|g| format!("{:.digits$}", median(g.clone()))).collect();
+                let medians: Vec<String> =
+                    groups.iter().map(|g| format!("{:.digits$}", median(g.clone()))).collect();
                 let _ = writeln!(
                     s,
                     "| {} | {name} | {unit} | {} | {} | {} | {} | {} | {} | {} |",
@@ -214,7 +259,11 @@ fn by_size(facts: &[RunFacts], learners: &[LearnerName]) -> String {
 
 /// "The trajectories follow the target directions well"; "spider9 is almost exactly on the
 /// target directions and faster than the other robots".
-fn following(facts: &[RunFacts], learners: &[LearnerName], classes: &[(String, usize, usize)]) -> String {
+fn following(
+    facts: &[RunFacts],
+    learners: &[LearnerName],
+    classes: &[(String, usize, usize)],
+) -> String {
     let mut s = String::from(
         "## \"The trajectories follow the target directions well\"; \"spider9's are almost exactly on the target directions and faster than the other robots'\"\n\nEach run's best individual: its δ, and its speed. Per robot, the median δ and the mean speed over its runs; a robot's rank is by that mean speed (1: the fastest).\n\n| learner | runs | best's δ < 10° | < 20° | median δ (°) | robots by mean speed, fastest first (m/s) | spider9: median δ (°), rank by speed |\n|---|---|---|---|---|---|---|\n",
     );
@@ -228,12 +277,21 @@ fn following(facts: &[RunFacts], learners: &[LearnerName], classes: &[(String, u
             .iter()
             .filter_map(|(robot, _, _)| {
                 let runs: Vec<&&RunFacts> = mine.iter().filter(|f| f.robot == *robot).collect();
-                (!runs.is_empty()).then(|| (robot.clone(), super::summary::mean(runs.iter().map(|f| f.speed)), median(runs.iter().map(|f| f.best_delta_deg).collect())))
+                (!runs.is_empty()).then(|| {
+                    (
+                        robot.clone(),
+                        super::summary::mean(runs.iter().map(|f| f.speed)),
+                        median(runs.iter().map(|f| f.best_delta_deg).collect()),
+                    )
+                })
             })
             .collect();
         speeds.sort_by(|a, b| b.1.total_cmp(&a.1));
         let list: Vec<String> = speeds.iter().map(|(r, v, _)| format!("{r} {v:.4}")).collect();
-        let spider9 = speeds.iter().position(|(r, _, _)| r == "spider9").map_or("–".to_string(), |k| format!("{:.1}, {} of {}", speeds[k].2, k + 1, speeds.len()));
+        let spider9 =
+            speeds.iter().position(|(r, _, _)| r == "spider9").map_or("–".to_string(), |k| {
+                format!("{:.1}, {} of {}", speeds[k].2, k + 1, speeds.len())
+            });
         let _ = writeln!(
             s,
             "| {} | {} | {} | {} | {:.1} | {} | {spider9} |",
@@ -252,8 +310,24 @@ fn following(facts: &[RunFacts], learners: &[LearnerName], classes: &[(String, u
 mod tests {
     use super::*;
 
-    fn run(robot: &str, size: usize, target_deg: f64, fitness: f64, speed: f64, deltas: Vec<f64>) -> RunFacts {
-        RunFacts { robot: robot.into(), learner: LearnerName::Hyperneat, target_deg, size, best_fitness: fitness, best_delta_deg: fitness * 10.0, speed, deltas }
+    fn run(
+        robot: &str,
+        size: usize,
+        target_deg: f64,
+        fitness: f64,
+        speed: f64,
+        deltas: Vec<f64>,
+    ) -> RunFacts {
+        RunFacts {
+            robot: robot.into(),
+            learner: LearnerName::Hyperneat,
+            target_deg,
+            size,
+            best_fitness: fitness,
+            best_delta_deg: fitness * 10.0,
+            speed,
+            deltas,
+        }
     }
 
     #[test]
@@ -261,7 +335,11 @@ mod tests {
         let gradual: Vec<f64> = (0..20).map(|g| 90.0 - 3.0 * g as f64).collect();
         let at_once: Vec<f64> = (0..20).map(|g| if g == 0 { 90.0 } else { 30.0 }).collect();
         let rising: Vec<f64> = (0..20).map(|g| 20.0 + g as f64).collect();
-        let facts = [run("a", 0, 0.0, 1.0, 0.1, gradual), run("b", 1, 0.0, 1.0, 0.1, at_once), run("c", 2, 0.0, 1.0, 0.1, rising)];
+        let facts = [
+            run("a", 0, 0.0, 1.0, 0.1, gradual),
+            run("b", 1, 0.0, 1.0, 0.1, at_once),
+            run("c", 2, 0.0, 1.0, 0.1, rising),
+        ];
         let text = delta_fall(&facts, &[LearnerName::Hyperneat]);
         let row = text.lines().find(|l| l.starts_with("| HyperNEAT")).unwrap();
         // Gradual: A = 84, M (gens 5-9) = 69, Z (15-19) = 39: share 1/3, still falling,
@@ -282,17 +360,29 @@ mod tests {
         }
         let text = by_size(&facts, &[LearnerName::Hyperneat]);
         let row = text.lines().find(|l| l.contains("| best fitness | run |")).unwrap();
-        let groups: Vec<Vec<f64>> = (0..3).map(|k| facts.iter().filter(|f| f.size == k).map(|f| f.best_fitness).collect()).collect();
+        let groups: Vec<Vec<f64>> = (0..3)
+            .map(|k| facts.iter().filter(|f| f.size == k).map(|f| f.best_fitness).collect())
+            .collect();
         let h = kruskal_wallis(&groups).unwrap();
         assert!(row.contains("| 5, 5, 5 | 3.2000 | 2.2000 | 1.2000 |"), "{row}");
         assert!(row.contains(&format!("| {:.1}, p = {} |", h.statistic, p_value(h.p))), "{row}");
-        assert!(row.contains("| 25.0, p = 0.012 |"), "small wins all 25 pairs against medium: {row}");
+        assert!(
+            row.contains("| 25.0, p = 0.012 |"),
+            "small wins all 25 pairs against medium: {row}"
+        );
         // One value per robot: 3.2, 2.2 and 1.2, one robot a class, too few to test.
         let robots = text.lines().find(|l| l.contains("| best fitness | robot |")).unwrap();
         assert!(robots.contains("| 1, 1, 1 | 3.2000 | 2.2000 | 1.2000 |"), "{robots}");
-        let classes: Vec<(String, usize, usize)> = ["spider9", "gecko12", "babyC"].iter().enumerate().map(|(k, r)| (r.to_string(), 10 * (k + 1), k)).collect();
+        let classes: Vec<(String, usize, usize)> = ["spider9", "gecko12", "babyC"]
+            .iter()
+            .enumerate()
+            .map(|(k, r)| (r.to_string(), 10 * (k + 1), k))
+            .collect();
         let text = following(&facts, &[LearnerName::Hyperneat], &classes);
         let row = text.lines().find(|l| l.starts_with("| HyperNEAT")).unwrap();
-        assert!(row.contains("| spider9 0.0300, gecko12 0.0200, babyC 0.0100 | 32.0, 1 of 3 |"), "{row}");
+        assert!(
+            row.contains("| spider9 0.0300, gecko12 0.0200, babyC 0.0100 | 32.0, 1 of 3 |"),
+            "{row}"
+        );
     }
 }

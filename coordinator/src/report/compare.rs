@@ -3,8 +3,8 @@
 //! ablation is read: whether a population walks (movers), in the target direction (mean δ),
 //! and what its champion's controller does (oscillating hinges).
 
-use crate::run::RunConfig;
 use super::table::Table;
+use crate::run::RunConfig;
 use anyhow::{Context, bail};
 use protocol::{CpgParams, Layout};
 use std::path::{Path, PathBuf};
@@ -84,8 +84,14 @@ fn descent(dir: &Path, from: u32, to: u32, threshold: f64) -> anyhow::Result<Opt
 }
 
 fn descent_of(t: &Table, from: u32, to: u32, threshold: f64) -> anyhow::Result<Option<Descent>> {
-    let (generation, individual, origin, parent, displacement, delta) =
-        (t.require("generation")?, t.require("individual")?, t.require("origin")?, t.require("parent1")?, t.require("displacement_m")?, t.require("delta_deg")?);
+    let (generation, individual, origin, parent, displacement, delta) = (
+        t.require("generation")?,
+        t.require("individual")?,
+        t.require("origin")?,
+        t.require("parent1")?,
+        t.require("displacement_m")?,
+        t.require("delta_deg")?,
+    );
     let mutation = t.column(&["mutation"]);
     struct Row<'a> {
         /// δ if it moved.
@@ -102,28 +108,48 @@ fn descent_of(t: &Table, from: u32, to: u32, threshold: f64) -> anyhow::Result<O
         let moved = t.optional_number(k, displacement)?.is_some_and(|d| d >= threshold);
         let mover_delta = if moved { t.optional_number(k, delta)? } else { None };
         let first_parent = t.optional_number(k, parent)?.map(|p| p as u32);
-        let row = Row { mover_delta, origin: t.text(k, origin), mutation: mutation.map_or("", |c| t.text(k, c)), first_parent };
+        let row = Row {
+            mover_delta,
+            origin: t.text(k, origin),
+            mutation: mutation.map_or("", |c| t.text(k, c)),
+            first_parent,
+        };
         rows.insert((t.number(k, generation)? as u32, t.number(k, individual)? as u32), row);
     }
-    let (mut children, mut of_movers, mut kept, mut of_directed, mut directed_kept, mut reversed) = (0usize, 0usize, 0usize, 0usize, 0usize, 0usize);
+    let (mut children, mut of_movers, mut kept, mut of_directed, mut directed_kept, mut reversed) =
+        (0usize, 0usize, 0usize, 0usize, 0usize, 0usize);
     let mut changes = Vec::new();
     let mut by_making = std::collections::BTreeMap::<String, MadeBy>::new();
     for (&(g, _), child) in rows.range((from.max(1), 0)..=(to, u32::MAX)) {
         let Some(p) = child.first_parent.filter(|_| child.origin != "elite") else { continue };
         children += 1;
-        let Some(parent_delta) = rows.get(&(g - 1, p)).and_then(|r| r.mover_delta) else { continue };
+        let Some(parent_delta) = rows.get(&(g - 1, p)).and_then(|r| r.mover_delta) else {
+            continue;
+        };
         of_movers += 1;
         if let Some(d) = child.mover_delta {
             kept += 1;
             changes.push((d - parent_delta).abs());
         }
         if parent_delta < DIRECTED_PARENT_DEG {
-            let (is_kept, is_reversed) = (child.mover_delta.is_some_and(|d| d < DIRECTED_CHILD_DEG), child.mover_delta.is_some_and(|d| d > 90.0));
+            let (is_kept, is_reversed) = (
+                child.mover_delta.is_some_and(|d| d < DIRECTED_CHILD_DEG),
+                child.mover_delta.is_some_and(|d| d > 90.0),
+            );
             of_directed += 1;
             directed_kept += usize::from(is_kept);
             reversed += usize::from(is_reversed);
-            let name = if child.mutation.is_empty() { child.origin.to_string() } else { format!("{} ({})", child.origin, child.mutation) };
-            let made = by_making.entry(name.clone()).or_insert(MadeBy { name, children: 0, kept: 0, reversed: 0 });
+            let name = if child.mutation.is_empty() {
+                child.origin.to_string()
+            } else {
+                format!("{} ({})", child.origin, child.mutation)
+            };
+            let made = by_making.entry(name.clone()).or_insert(MadeBy {
+                name,
+                children: 0,
+                kept: 0,
+                reversed: 0,
+            });
             made.children += 1;
             made.kept += usize::from(is_kept);
             made.reversed += usize::from(is_reversed);
@@ -132,7 +158,8 @@ fn descent_of(t: &Table, from: u32, to: u32, threshold: f64) -> anyhow::Result<O
     if children == 0 {
         return Ok(None);
     }
-    let share = |part: usize, whole: usize| if whole == 0 { f64::NAN } else { part as f64 / whole as f64 };
+    let share =
+        |part: usize, whole: usize| if whole == 0 { f64::NAN } else { part as f64 / whole as f64 };
     changes.sort_by(f64::total_cmp);
     let median = match changes.len() {
         0 => f64::NAN,
@@ -173,7 +200,11 @@ pub fn window(dir: &Path, from: u32, to: Option<u32>) -> anyhow::Result<RunWindo
             }
         }
         if picked.len() != (to - from + 1) as usize {
-            bail!("{} holds {} of generations {from}-{to}: the run is not that far yet", t.path().display(), picked.len());
+            bail!(
+                "{} holds {} of generations {from}-{to}: the run is not that far yet",
+                t.path().display(),
+                picked.len()
+            );
         }
         Ok(picked)
     };
@@ -189,28 +220,34 @@ pub fn window(dir: &Path, from: u32, to: Option<u32>) -> anyhow::Result<RunWindo
     };
     let mean_of = |names: &[&str]| mean_over(&picked, names);
     let at_to = |names: &[&str]| -> anyhow::Result<f64> {
-        let c = t.column(names).with_context(|| format!("{} has no {} column", t.path().display(), names[0]))?;
+        let c = t
+            .column(names)
+            .with_context(|| format!("{} has no {} column", t.path().display(), names[0]))?;
         t.number(*picked.last().expect("the window is not empty"), c)
     };
-    let config: RunConfig = toml::from_str(&read(dir, "config.toml")?).with_context(|| format!("{}/config.toml", dir.display()))?;
+    let config: RunConfig = toml::from_str(&read(dir, "config.toml")?)
+        .with_context(|| format!("{}/config.toml", dir.display()))?;
     let body = protocol::robot_file::parse(&read(dir, "body.json")?, "body.json")?;
     let layout = Layout::for_profile(&body, &config.profile)?;
     // A run still going has no best/ yet: its checkpoint holds the champion so far.
     let controller: CpgParams = match read(dir, "best/controller.json") {
-        Ok(text) => serde_json::from_str(&text).with_context(|| format!("{}/best/controller.json", dir.display()))?,
+        Ok(text) => serde_json::from_str(&text)
+            .with_context(|| format!("{}/best/controller.json", dir.display()))?,
         Err(e) => match crate::run::Checkpoint::read(&dir.join(crate::run::CHECKPOINT))? {
             Some(c) if !c.champions.is_empty() => c.champions[0].controller.clone(),
             _ => return Err(e),
         },
     };
     controller.validate(&body, &layout)?;
-    let oscillating = sim::oscillation::oscillating_hinges(&body, &layout, &controller, &config.profile);
+    let oscillating =
+        sim::oscillation::oscillating_hinges(&body, &layout, &controller, &config.profile);
     Ok(RunWindow {
         dir: dir.to_path_buf(),
         from,
         to,
         mover_share: mean_of(&["mover_share"])?,
-        mean_delta_deg: mean_of(&["mean_delta_deg"])?.with_context(|| format!("{} has no mean_delta_deg column", t.path().display()))?,
+        mean_delta_deg: mean_of(&["mean_delta_deg"])?
+            .with_context(|| format!("{} has no mean_delta_deg column", t.path().display()))?,
         mean_delta_deg_movers: mean_of(&["mean_delta_deg_movers"])?,
         first_mean_delta_deg: mean_over(&first, &["mean_delta_deg"])?.expect("checked above"),
         best_fitness: at_to(&["best_fitness"])?,
@@ -237,7 +274,8 @@ fn read(dir: &Path, name: &str) -> anyhow::Result<String> {
 
 /// A run's name in a table or legend: the last `depth` components of its folder.
 pub fn row_name(dir: &Path, depth: usize) -> String {
-    let parts: Vec<String> = dir.components().map(|c| c.as_os_str().to_string_lossy().into_owned()).collect();
+    let parts: Vec<String> =
+        dir.components().map(|c| c.as_os_str().to_string_lossy().into_owned()).collect();
     parts[parts.len().saturating_sub(depth.max(1))..].join("/")
 }
 
@@ -245,7 +283,9 @@ pub fn row_name(dir: &Path, depth: usize) -> String {
 /// its folder.
 pub fn markdown(windows: &[RunWindow], depth: usize) -> String {
     // n/a: the CSV predates the column, or nothing to count (no child of a mover).
-    let optional = |v: Option<f64>, scale: f64| v.filter(|v| !v.is_nan()).map_or("n/a".to_string(), |v| format!("{:.1}", v * scale));
+    let optional = |v: Option<f64>, scale: f64| {
+        v.filter(|v| !v.is_nan()).map_or("n/a".to_string(), |v| format!("{:.1}", v * scale))
+    };
     let mut t = String::from(
         "| run | generations | movers (%) | mean δ, all (°) | mean δ, movers (°) | mean δ / first generations' | best fitness (last gen) | best δ (°) | best distProjection (m) | champion's oscillating hinges | children of movers (%) | movers among them (%) | direction kept (%) | reversed (%) | median δ change (°) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
@@ -308,7 +348,13 @@ pub fn delta_line(dir: &Path, label: String) -> anyhow::Result<super::plots::Del
     let t = generations(dir)?;
     let (generation, delta) = (t.require("generation")?, t.require("mean_delta_deg")?);
     let movers = t.column(&["mover_share"]);
-    let mut line = super::plots::DeltaLine { label, points: Vec::new(), movers: Vec::new(), colour: None, thin: false };
+    let mut line = super::plots::DeltaLine {
+        label,
+        points: Vec::new(),
+        movers: Vec::new(),
+        colour: None,
+        thin: false,
+    };
     for k in 0..t.len() {
         let g = t.number(k, generation)? as u32;
         line.points.push((g, t.number(k, delta)?));
@@ -342,7 +388,8 @@ mod tests {
         // |25 − 10|, |40 − 10|, |44 − 50|, |120 − 10| → 6, 15, 30, 110.
         assert_eq!(d.median_delta_change_deg, 22.5);
         assert_eq!(descent_of(&t, 0, 0, 0.1).unwrap(), None, "generation 0 has no parents");
-        let made: Vec<(&str, usize, usize, usize)> = d.by_making.iter().map(|m| (m.name.as_str(), m.children, m.kept, m.reversed)).collect();
+        let made: Vec<(&str, usize, usize, usize)> =
+            d.by_making.iter().map(|m| (m.name.as_str(), m.children, m.kept, m.reversed)).collect();
         assert_eq!(made, [("crossover", 1, 0, 0), ("mutant", 2, 1, 1)]);
     }
 
@@ -353,7 +400,11 @@ mod tests {
                    1,0,mutant,0,,11,0.4,weights\n1,1,mutant,0,,170,0.4,weights+node\n1,2,mutant,1,,15,0.4,weights\n1,3,clone,1,,12,0.5,\n";
         let t = Table::parse(csv.as_bytes(), Path::new("e.csv")).unwrap();
         let d = descent_of(&t, 1, 1, 0.1).unwrap().unwrap();
-        let made: Vec<(&str, usize, usize, usize)> = d.by_making.iter().map(|m| (m.name.as_str(), m.children, m.kept, m.reversed)).collect();
-        assert_eq!(made, [("clone", 1, 1, 0), ("mutant (weights)", 2, 2, 0), ("mutant (weights+node)", 1, 0, 1)]);
+        let made: Vec<(&str, usize, usize, usize)> =
+            d.by_making.iter().map(|m| (m.name.as_str(), m.children, m.kept, m.reversed)).collect();
+        assert_eq!(
+            made,
+            [("clone", 1, 1, 0), ("mutant (weights)", 2, 2, 0), ("mutant (weights+node)", 1, 0, 1)]
+        );
     }
 }

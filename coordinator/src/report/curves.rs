@@ -20,7 +20,12 @@ pub struct Point {
 pub fn best_so_far(summaries: &[GenerationSummary]) -> Vec<Point> {
     let mut curve: Vec<Point> = Vec::with_capacity(summaries.len());
     for s in summaries {
-        let here = Point { evaluations: s.evaluations, fitness: s.best_fitness, delta_deg: s.best_delta_deg, dist_projection: s.best_dist_projection };
+        let here = Point {
+            evaluations: s.evaluations,
+            fitness: s.best_fitness,
+            delta_deg: s.best_delta_deg,
+            dist_projection: s.best_dist_projection,
+        };
         let best = match curve.last() {
             Some(p) if !(here.fitness > p.fitness) => Point { evaluations: s.evaluations, ..*p },
             _ if here.fitness.is_finite() => here,
@@ -55,9 +60,14 @@ pub const REFERENCE: (f64, f64) = (0.0, 180.0);
 pub fn front(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
     // NSGA-II's first front, so that the report and the learner agree on what dominates:
     // its objectives are minimised, so distProjection is negated.
-    let inside: Vec<[f64; 2]> = points.iter().filter(|&&(d, a)| d > REFERENCE.0 && a < REFERENCE.1).map(|&(d, a)| [-d, a]).collect();
+    let inside: Vec<[f64; 2]> = points
+        .iter()
+        .filter(|&&(d, a)| d > REFERENCE.0 && a < REFERENCE.1)
+        .map(|&(d, a)| [-d, a])
+        .collect();
     let first = nsga2::fronts(&inside).into_iter().next().unwrap_or_default();
-    let mut front: Vec<(f64, f64)> = first.into_iter().map(|i| (-inside[i][0], inside[i][1])).collect();
+    let mut front: Vec<(f64, f64)> =
+        first.into_iter().map(|i| (-inside[i][0], inside[i][1])).collect();
     front.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.total_cmp(&b.1)));
     front.dedup();
     front
@@ -69,7 +79,17 @@ pub fn front_with_fitness(points: &[(f64, f64, f64)]) -> Vec<(f64, f64, f64)> {
     let pairs: Vec<(f64, f64)> = points.iter().map(|&(d, a, _)| (d, a)).collect();
     front(&pairs)
         .into_iter()
-        .map(|(d, a)| (d, a, points.iter().filter(|p| (p.0, p.1) == (d, a)).map(|p| p.2).fold(f64::NEG_INFINITY, f64::max)))
+        .map(|(d, a)| {
+            (
+                d,
+                a,
+                points
+                    .iter()
+                    .filter(|p| (p.0, p.1) == (d, a))
+                    .map(|p| p.2)
+                    .fold(f64::NEG_INFINITY, f64::max),
+            )
+        })
         .collect()
 }
 
@@ -97,12 +117,27 @@ mod tests {
     use super::*;
 
     fn summary(evaluations: usize, best: f64) -> GenerationSummary {
-        GenerationSummary { best_fitness: best, best_delta_deg: best * 10.0, best_dist_projection: best, evaluations, simulations: evaluations, ..Default::default() }
+        GenerationSummary {
+            best_fitness: best,
+            best_delta_deg: best * 10.0,
+            best_dist_projection: best,
+            evaluations,
+            simulations: evaluations,
+            ..Default::default()
+        }
     }
 
     #[test]
     fn the_front_and_its_hypervolume_by_hand() {
-        let points = [(1.0, 90.0), (2.0, 100.0), (0.5, 10.0), (1.5, 95.0), (0.4, 20.0), (-1.0, 5.0), (3.0, 180.0)];
+        let points = [
+            (1.0, 90.0),
+            (2.0, 100.0),
+            (0.5, 10.0),
+            (1.5, 95.0),
+            (0.4, 20.0),
+            (-1.0, 5.0),
+            (3.0, 180.0),
+        ];
         let f = front(&points);
         assert_eq!(f, [(2.0, 100.0), (1.5, 95.0), (1.0, 90.0), (0.5, 10.0)]);
         // Strips: 2·(180−100) + 1.5·(100−95) + 1·(95−90) + 0.5·(90−10).
@@ -117,14 +152,21 @@ mod tests {
         let front = front_with_fitness(&points);
         assert_eq!(front, [(1.2, 40.0, 0.5), (0.3, 5.0, 0.2)]);
         assert_eq!(best_on_front(&front), Some(0.5));
-        assert_eq!(best_on_front(&front_with_fitness(&[(-1.0, 10.0, 0.3)])), None, "behind the reference point");
+        assert_eq!(
+            best_on_front(&front_with_fitness(&[(-1.0, 10.0, 0.3)])),
+            None,
+            "behind the reference point"
+        );
     }
 
     #[test]
     fn the_best_so_far_never_falls_and_keeps_its_own_components() {
         let s = [summary(20, f64::NAN), summary(40, 0.5), summary(60, 0.3), summary(80, 0.9)];
         let c = best_so_far(&s);
-        assert_eq!(c.iter().map(|p| (p.evaluations, p.fitness)).collect::<Vec<_>>(), [(40, 0.5), (60, 0.5), (80, 0.9)]);
+        assert_eq!(
+            c.iter().map(|p| (p.evaluations, p.fitness)).collect::<Vec<_>>(),
+            [(40, 0.5), (60, 0.5), (80, 0.9)]
+        );
         assert_eq!(c[1].delta_deg, 5.0, "the components of the best, not of batch 60's best");
         assert_eq!(at(&c, 70).map(|p| p.fitness), Some(0.5));
         assert_eq!(at(&c, 80).map(|p| p.fitness), Some(0.9));

@@ -94,11 +94,13 @@ mod tests {
     #[test]
     fn kruskal_wallis_of_three_separate_groups() {
         // Ranks 1-3, 4-6, 7-9: H = 12/90 · (36 + 225 + 576)/3 − 30 = 7.2, p = e^−3.6.
-        let t = kruskal_wallis(&[vec![1.0, 2.0, 3.0], vec![4.0, 5.0, 6.0], vec![7.0, 8.0, 9.0]]).unwrap();
+        let t = kruskal_wallis(&[vec![1.0, 2.0, 3.0], vec![4.0, 5.0, 6.0], vec![7.0, 8.0, 9.0]])
+            .unwrap();
         assert!((t.statistic - 7.2).abs() < 1e-12, "{t:?}");
         assert!((t.p - (-3.6f64).exp()).abs() < 1e-12, "{t:?}");
         // The same values mixed across groups: no difference at all.
-        let t = kruskal_wallis(&[vec![1.0, 5.0, 9.0], vec![2.0, 6.0, 7.0], vec![3.0, 4.0, 8.0]]).unwrap();
+        let t = kruskal_wallis(&[vec![1.0, 5.0, 9.0], vec![2.0, 6.0, 7.0], vec![3.0, 4.0, 8.0]])
+            .unwrap();
         assert!(t.statistic.abs() < 1e-12 && (t.p - 1.0).abs() < 1e-12, "{t:?}");
         assert_eq!(kruskal_wallis(&[vec![1.0, 1.0], vec![1.0]]), None, "no spread");
         assert_eq!(kruskal_wallis(&[vec![1.0, 2.0], vec![]]), None, "one group");

@@ -27,8 +27,9 @@ pub struct BodyResult {
 /// 95% interval is all this needs, and a table of 30 numbers is smaller than a statistics
 /// dependency.
 const T975: [f64; 30] = [
-    12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060,
-    2.056, 2.052, 2.048, 2.045, 2.042,
+    12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160,
+    2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056,
+    2.052, 2.048, 2.045, 2.042,
 ];
 
 /// The mean and the half-width of its 95% t interval (NaN with fewer than two values).
@@ -56,7 +57,12 @@ fn best_of(run: &Path, budget: usize) -> anyhow::Result<Option<f64>> {
     }
     let mut top = f64::NEG_INFINITY;
     for row in 0..table.len() {
-        top = top.max(table.optional_number(row, best)?.filter(|f| f.is_finite()).unwrap_or(f64::NEG_INFINITY));
+        top = top.max(
+            table
+                .optional_number(row, best)?
+                .filter(|f| f.is_finite())
+                .unwrap_or(f64::NEG_INFINITY),
+        );
     }
     Ok(Some(top).filter(|f| f.is_finite()))
 }
@@ -67,11 +73,18 @@ pub fn results(dir: &Path, config: &RelearnConfig) -> anyhow::Result<Vec<BodyRes
     for body in &config.bodies {
         let mut fitness = Vec::new();
         for &seed in &config.seeds {
-            if let Some(f) = best_of(&run_folder(dir, &body.name, seed), config.infancy_evaluations)? {
+            if let Some(f) =
+                best_of(&run_folder(dir, &body.name, seed), config.infancy_evaluations)?
+            {
                 fitness.push((seed, f));
             }
         }
-        out.push(BodyResult { group: body.group.clone(), name: body.name.clone(), evolved_fitness: body.evolved_fitness, fitness });
+        out.push(BodyResult {
+            group: body.group.clone(),
+            name: body.name.clone(),
+            evolved_fitness: body.evolved_fitness,
+            fitness,
+        });
     }
     Ok(out)
 }
@@ -119,11 +132,24 @@ pub fn write(dir: &Path) -> anyhow::Result<(usize, usize)> {
     for (g, v) in &groups {
         let (m, h) = mean_interval(v);
         let median = protocol::stats::median(v.clone());
-        let (lo, hi) = v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
-        writeln!(md, "| {g} | {} | {} | {} – {} | {} | {} | {} |", v.len(), number(m), number(m - h), number(m + h), number(median), number(lo), number(hi))?;
+        let (lo, hi) =
+            v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+        writeln!(
+            md,
+            "| {g} | {} | {} | {} – {} | {} | {} | {} |",
+            v.len(),
+            number(m),
+            number(m - h),
+            number(m + h),
+            number(median),
+            number(lo),
+            number(hi)
+        )?;
     }
     if groups.len() > 1 {
-        md.push_str("\n## Between groups\n\n| group | against | U | p (two-sided) |\n|---|---|---|---|\n");
+        md.push_str(
+            "\n## Between groups\n\n| group | against | U | p (two-sided) |\n|---|---|---|---|\n",
+        );
         for (i, (a, va)) in groups.iter().enumerate() {
             for (b, vb) in &groups[i + 1..] {
                 match mann_whitney(va, vb) {
@@ -138,21 +164,46 @@ pub fn write(dir: &Path) -> anyhow::Result<(usize, usize)> {
     for r in &results {
         let values: Vec<f64> = r.fitness.iter().map(|f| f.1).collect();
         let (m, h) = mean_interval(&values);
-        let per_seed = r.fitness.iter().map(|(s, f)| format!("{f:.3} (s{s})")).collect::<Vec<_>>().join(", ");
-        writeln!(md, "| {} | {} | {} | {} | {} | {} – {} |", r.group, r.name, r.evolved_fitness.map_or("–".into(), number), per_seed, number(m), number(m - h), number(m + h))?;
+        let per_seed =
+            r.fitness.iter().map(|(s, f)| format!("{f:.3} (s{s})")).collect::<Vec<_>>().join(", ");
+        writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} – {} |",
+            r.group,
+            r.name,
+            r.evolved_fitness.map_or("–".into(), number),
+            per_seed,
+            number(m),
+            number(m - h),
+            number(m + h)
+        )?;
         for (s, f) in &r.fitness {
-            writeln!(csv, "{},{},{s},{f},{}", r.group, r.name, r.evolved_fitness.map_or(String::new(), |f| f.to_string()))?;
+            writeln!(
+                csv,
+                "{},{},{s},{f},{}",
+                r.group,
+                r.name,
+                r.evolved_fitness.map_or(String::new(), |f| f.to_string())
+            )?;
         }
     }
     crate::run::folder::write(&dir.join("relearn.md"), &md)?;
     crate::run::folder::write(&dir.join("relearn.csv"), &csv)?;
-    let title = format!("learned again from scratch, target {:+}°, {} evaluations", config.target, config.infancy_evaluations);
+    let title = format!(
+        "learned again from scratch, target {:+}°, {} evaluations",
+        config.target, config.infancy_evaluations
+    );
     png_and_svg!(dir, "relearn", (900, 560), figure(&results, &groups, &title));
     Ok((done, planned))
 }
 
 /// Per group, each body's seeds (small, pale) and its mean (large), and the group's mean.
-fn figure<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, results: &[BodyResult], groups: &[(String, Vec<f64>)], title: &str) -> DrawResult
+fn figure<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    results: &[BodyResult],
+    groups: &[(String, Vec<f64>)],
+    title: &str,
+) -> DrawResult
 where
     DB::ErrorType: 'static,
 {
@@ -160,26 +211,47 @@ where
     let all = results.iter().flat_map(|r| r.fitness.iter().map(|f| f.1));
     let hi = all.fold(0.1f64, f64::max) * 1.05;
     let names: Vec<String> = groups.iter().map(|g| g.0.clone()).collect();
-    let mut chart = ChartBuilder::on(area).caption(title, ("sans-serif", 20)).margin(15).x_label_area_size(40).y_label_area_size(60).build_cartesian_2d(-0.5..(names.len() as f64 - 0.5), 0.0..hi)?;
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(-0.5..(names.len() as f64 - 0.5), 0.0..hi)?;
     chart
         .configure_mesh()
         .disable_x_mesh()
         .x_labels(names.len().max(1))
-        .x_label_formatter(&|x| names.get(x.round() as usize).filter(|_| (x - x.round()).abs() < 1e-6).cloned().unwrap_or_default())
+        .x_label_formatter(&|x| {
+            names
+                .get(x.round() as usize)
+                .filter(|_| (x - x.round()).abs() < 1e-6)
+                .cloned()
+                .unwrap_or_default()
+        })
         .y_desc("best fitness")
         .label_style(("sans-serif", 14))
         .draw()?;
     for (g, (group, means)) in groups.iter().enumerate() {
         let colour = super::plots::LINE_COLOURS[g % super::plots::LINE_COLOURS.len()];
-        let bodies: Vec<&BodyResult> = results.iter().filter(|r| r.group == *group && !r.fitness.is_empty()).collect();
+        let bodies: Vec<&BodyResult> =
+            results.iter().filter(|r| r.group == *group && !r.fitness.is_empty()).collect();
         for (k, r) in bodies.iter().enumerate() {
             // Bodies spread across their group's column, so that each can be told apart.
             let x = g as f64 + 0.6 * ((k as f64 + 0.5) / bodies.len() as f64 - 0.5);
-            chart.draw_series(r.fitness.iter().map(|f| Circle::new((x, f.1), 2, colour.mix(0.35).filled())))?;
-            chart.draw_series(std::iter::once(Circle::new((x, mean(&r.fitness.iter().map(|f| f.1).collect::<Vec<_>>())), 5, colour.filled())))?;
+            chart.draw_series(
+                r.fitness.iter().map(|f| Circle::new((x, f.1), 2, colour.mix(0.35).filled())),
+            )?;
+            chart.draw_series(std::iter::once(Circle::new(
+                (x, mean(&r.fitness.iter().map(|f| f.1).collect::<Vec<_>>())),
+                5,
+                colour.filled(),
+            )))?;
         }
         let m = mean(means);
-        chart.draw_series(std::iter::once(PathElement::new([(g as f64 - 0.35, m), (g as f64 + 0.35, m)], BLACK.stroke_width(2))))?;
+        chart.draw_series(std::iter::once(PathElement::new(
+            [(g as f64 - 0.35, m), (g as f64 + 0.35, m)],
+            BLACK.stroke_width(2),
+        )))?;
     }
     area.present()?;
     Ok(())
@@ -201,8 +273,17 @@ mod tests {
 
     #[test]
     fn groups_are_of_body_means_in_order_of_appearance() {
-        let r = |group: &str, name: &str, f: &[f64]| BodyResult { group: group.into(), name: name.into(), evolved_fitness: None, fitness: f.iter().enumerate().map(|(i, &v)| (i as u64, v)).collect() };
-        let results = [r("b", "x", &[1.0, 3.0]), r("a", "y", &[0.5]), r("b", "z", &[4.0]), r("a", "w", &[])];
-        assert_eq!(groups(&results), vec![("b".to_string(), vec![2.0, 4.0]), ("a".to_string(), vec![0.5])]);
+        let r = |group: &str, name: &str, f: &[f64]| BodyResult {
+            group: group.into(),
+            name: name.into(),
+            evolved_fitness: None,
+            fitness: f.iter().enumerate().map(|(i, &v)| (i as u64, v)).collect(),
+        };
+        let results =
+            [r("b", "x", &[1.0, 3.0]), r("a", "y", &[0.5]), r("b", "z", &[4.0]), r("a", "w", &[])];
+        assert_eq!(
+            groups(&results),
+            vec![("b".to_string(), vec![2.0, 4.0]), ("a".to_string(), vec![0.5])]
+        );
     }
 }

@@ -31,7 +31,13 @@ impl RunState {
 
     /// Its best fitness so far, from its checkpoint's summaries; None before a valid one.
     pub(super) fn final_best(&self) -> Option<f64> {
-        self.checkpoint.as_ref()?.summaries.iter().map(|s| s.best_fitness).filter(|f| f.is_finite()).max_by(f64::total_cmp)
+        self.checkpoint
+            .as_ref()?
+            .summaries
+            .iter()
+            .map(|s| s.best_fitness)
+            .filter(|f| f.is_finite())
+            .max_by(f64::total_cmp)
     }
 }
 
@@ -63,9 +69,12 @@ pub(super) fn find_runs(dir: &Path) -> anyhow::Result<Vec<RunState>> {
     let mut runs = Vec::new();
     for (name, planned) in expected {
         let folder = dir.join(&name);
-        let stored: Option<RunConfig> = std::fs::read_to_string(folder.join("config.toml")).ok().and_then(|t| toml::from_str(&t).ok());
+        let stored: Option<RunConfig> = std::fs::read_to_string(folder.join("config.toml"))
+            .ok()
+            .and_then(|t| toml::from_str(&t).ok());
         let Some(config) = stored.or(planned) else { continue };
-        let checkpoint = Checkpoint::read(&folder.join(crate::run::CHECKPOINT)).with_context(|| format!("run {name}"))?;
+        let checkpoint = Checkpoint::read(&folder.join(crate::run::CHECKPOINT))
+            .with_context(|| format!("run {name}"))?;
         let generations = config.experiment.evolution.generations;
         runs.push(RunState {
             name,
@@ -89,18 +98,26 @@ pub(crate) fn run_names(dir: &Path) -> anyhow::Result<Vec<(String, Option<RunCon
         let suite = SuiteConfig::load(&dir.join(SUITE_FILE))?;
         let mut planned = Vec::new();
         for cell in suite.cells() {
-            let robot_name = protocol::robot_file::builtin(cell.robot).map_or_else(|| robot_stem(cell.robot), |b| b.name.clone());
+            let robot_name = protocol::robot_file::builtin(cell.robot)
+                .map_or_else(|| robot_stem(cell.robot), |b| b.name.clone());
             planned.push((cell.name(&robot_name), Some(suite.run_config(&robot_name, &cell))));
         }
         return Ok(planned);
     }
-    Ok(subfolders(dir, |f| f.join("config.toml").is_file())?.into_iter().map(|n| (n, None)).collect())
+    Ok(subfolders(dir, |f| f.join("config.toml").is_file())?
+        .into_iter()
+        .map(|n| (n, None))
+        .collect())
 }
 
 /// The names of `dir`'s sub-folders that `keep` accepts, sorted.
 pub(crate) fn subfolders(dir: &Path, keep: impl Fn(&Path) -> bool) -> anyhow::Result<Vec<String>> {
     let entries = std::fs::read_dir(dir).with_context(|| format!("reading {}", dir.display()))?;
-    let mut names: Vec<String> = entries.filter_map(|e| e.ok()).filter(|e| keep(&e.path())).map(|e| e.file_name().to_string_lossy().into_owned()).collect();
+    let mut names: Vec<String> = entries
+        .filter_map(|e| e.ok())
+        .filter(|e| keep(&e.path()))
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
     names.sort();
     Ok(names)
 }

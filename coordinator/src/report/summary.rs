@@ -14,7 +14,11 @@ pub fn mean(values: impl IntoIterator<Item = f64>) -> f64 {
 fn mean_sd(values: &[f64]) -> (f64, f64) {
     let n = values.len() as f64;
     let mean = mean(values.iter().copied());
-    let var = if values.len() > 1 { values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0) } else { 0.0 };
+    let var = if values.len() > 1 {
+        values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0)
+    } else {
+        0.0
+    };
     (mean, var.sqrt())
 }
 
@@ -30,7 +34,13 @@ pub(super) struct Best {
 impl Best {
     pub(super) fn of(c: &Champion, duration_seconds: f64) -> Best {
         let f = c.result.fitness.expect("champions are valid");
-        Best { fitness: f.fitness, delta_deg: f.delta.to_degrees(), dist_projection: f.dist_projection, speed: f.dist_projection / duration_seconds, length_tra: f.length_tra }
+        Best {
+            fitness: f.fitness,
+            delta_deg: f.delta.to_degrees(),
+            dist_projection: f.dist_projection,
+            speed: f.dist_projection / duration_seconds,
+            length_tra: f.length_tra,
+        }
     }
 }
 
@@ -51,7 +61,12 @@ pub(super) const COLUMNS: [(&str, fn(&Best) -> f64, usize); 5] = [
 ];
 
 fn stats(row: &TableRow) -> Vec<Option<(f64, f64)>> {
-    COLUMNS.iter().map(|(_, f, _)| (!row.bests.is_empty()).then(|| mean_sd(&row.bests.iter().map(f).collect::<Vec<_>>()))).collect()
+    COLUMNS
+        .iter()
+        .map(|(_, f, _)| {
+            (!row.bests.is_empty()).then(|| mean_sd(&row.bests.iter().map(f).collect::<Vec<_>>()))
+        })
+        .collect()
 }
 
 /// The row's columns as "mean ± sd" at each column's precision, "value (n = 1)" for a single
@@ -70,7 +85,9 @@ pub(super) fn formatted(row: &TableRow) -> Vec<String> {
 }
 
 pub(super) fn table_csv(rows: &[TableRow]) -> String {
-    let mut s = String::from("robot,target_deg,runs,of,best_fitness_mean,best_fitness_sd,delta_deg_mean,delta_deg_sd,dist_projection_mean,dist_projection_sd,speed_mean,speed_sd,length_tra_mean,length_tra_sd\n");
+    let mut s = String::from(
+        "robot,target_deg,runs,of,best_fitness_mean,best_fitness_sd,delta_deg_mean,delta_deg_sd,dist_projection_mean,dist_projection_sd,speed_mean,speed_sd,length_tra_mean,length_tra_sd\n",
+    );
     for r in rows {
         let _ = write!(s, "{},{},{},{}", r.robot, r.target, r.bests.len(), r.of);
         for st in stats(r) {

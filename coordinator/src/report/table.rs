@@ -32,9 +32,11 @@ impl Table {
         if !packed.is_file() {
             return Ok(None);
         }
-        let file = std::fs::File::open(&packed).with_context(|| format!("reading {}", packed.display()))?;
+        let file = std::fs::File::open(&packed)
+            .with_context(|| format!("reading {}", packed.display()))?;
         let mut text = Vec::new();
-        std::io::Read::read_to_end(&mut flate2::read::GzDecoder::new(file), &mut text).with_context(|| format!("decompressing {}", packed.display()))?;
+        std::io::Read::read_to_end(&mut flate2::read::GzDecoder::new(file), &mut text)
+            .with_context(|| format!("decompressing {}", packed.display()))?;
         Table::parse(&text, &packed).map(Some)
     }
 
@@ -42,8 +44,12 @@ impl Table {
     /// fields (a row cut short by a crash is an error, not a silent gap).
     pub fn parse(text: &[u8], path: &Path) -> anyhow::Result<Table> {
         let mut reader = csv::ReaderBuilder::new().from_reader(text);
-        let header = reader.headers().with_context(|| format!("{}: no header row", path.display()))?.clone();
-        let rows = reader.records().collect::<Result<Vec<_>, _>>().with_context(|| format!("reading {}", path.display()))?;
+        let header =
+            reader.headers().with_context(|| format!("{}: no header row", path.display()))?.clone();
+        let rows = reader
+            .records()
+            .collect::<Result<Vec<_>, _>>()
+            .with_context(|| format!("reading {}", path.display()))?;
         Ok(Table { path: path.to_path_buf(), header, rows })
     }
 
@@ -67,7 +73,8 @@ impl Table {
 
     /// The column `name`, or an error saying the file lacks it.
     pub fn require(&self, name: &str) -> anyhow::Result<usize> {
-        self.column(&[name]).with_context(|| format!("{} has no {name} column", self.path.display()))
+        self.column(&[name])
+            .with_context(|| format!("{} has no {name} column", self.path.display()))
     }
 
     /// Row `row`'s field in column `column`, as written.
@@ -79,13 +86,24 @@ impl Table {
     /// error naming the file and line.
     pub fn number(&self, row: usize, column: usize) -> anyhow::Result<f64> {
         let v = self.text(row, column);
-        v.parse().with_context(|| format!("{} line {}, column {}: {v:?} is not a number", self.path.display(), self.line(row), &self.header[column]))
+        v.parse().with_context(|| {
+            format!(
+                "{} line {}, column {}: {v:?} is not a number",
+                self.path.display(),
+                self.line(row),
+                &self.header[column]
+            )
+        })
     }
 
     /// Like [`Table::number`], but an empty field is `None` (a missing value, e.g. the
     /// parents of a generation-0 individual).
     pub fn optional_number(&self, row: usize, column: usize) -> anyhow::Result<Option<f64>> {
-        if self.text(row, column).is_empty() { Ok(None) } else { self.number(row, column).map(Some) }
+        if self.text(row, column).is_empty() {
+            Ok(None)
+        } else {
+            self.number(row, column).map(Some)
+        }
     }
 
     /// The file's line number of data row `row` (the header is line 1).

@@ -31,7 +31,8 @@ pub struct Page {
 pub fn write(best: &Path, out: Option<&Path>) -> anyhow::Result<View> {
     let page = page(best)?;
     let file = out.map_or_else(|| page.best.join("viewer.html"), Path::to_path_buf);
-    protocol::files::write_atomic(&file, &page.html).with_context(|| format!("writing {}", file.display()))?;
+    protocol::files::write_atomic(&file, &page.html)
+        .with_context(|| format!("writing {}", file.display()))?;
     Ok(View { file, frames: page.frames, parts: page.parts })
 }
 
@@ -46,14 +47,21 @@ pub fn page(best: &Path) -> anyhow::Result<Page> {
     } else if best.join(crate::run::CHECKPOINT).is_file() {
         (best.join("best"), StoredBest::so_far(best)?)
     } else {
-        bail!("{} is neither a run's best/ folder nor a run folder (no controller.json, no checkpoint)", best.display());
+        bail!(
+            "{} is neither a run's best/ folder nor a run folder (no controller.json, no checkpoint)",
+            best.display()
+        );
     };
     let config = &stored.config;
     let (result, recording) = sim::evaluate::evaluate_recording(&stored.request)?;
     if !stored.matches(&result.trajectory) {
-        bail!("re-simulating best/controller.json does not reproduce best/trajectory.csv: was the run made by another build?");
+        bail!(
+            "re-simulating best/controller.json does not reproduce best/trajectory.csv: was the run made by another build?"
+        );
     }
-    let Some(f) = result.fitness else { bail!("the stored best controller gives an invalid result") };
+    let Some(f) = result.fitness else {
+        bail!("the stored best controller gives an invalid result")
+    };
     let heading = result.trajectory.first().map_or(0.0, |s| s.heading);
     let round = |v: f64| (v * 1e5).round() / 1e5;
     let frames: Vec<serde_json::Value> = recording

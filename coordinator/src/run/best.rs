@@ -1,12 +1,12 @@
 //! A run's best individuals: the champions kept while it learns, `best/` written from them,
 //! and read back for `replay` and the viewer.
 
-use learn::Genotype;
+use super::folder::write;
 use crate::run::{Batch, RunConfig};
 use anyhow::{Context, bail};
+use learn::Genotype;
 use protocol::{CpgParams, EvaluationRequest, EvaluationResult, Sample};
 use serde::{Deserialize, Serialize};
-use super::folder::write;
 use std::path::{Path, PathBuf};
 
 /// An individual worth keeping: one of the best seen so far.
@@ -29,7 +29,9 @@ impl Champion {
 /// come back every generation with the same result, so a genotype already kept is skipped.
 pub(super) fn keep_champions(champions: &mut Vec<Champion>, g: &Batch) {
     for (i, candidate) in g.candidates.iter().enumerate() {
-        if g.results[i].fitness.is_none() || champions.iter().any(|c| c.genotype == candidate.genotype) {
+        if g.results[i].fitness.is_none()
+            || champions.iter().any(|c| c.genotype == candidate.genotype)
+        {
             continue;
         }
         champions.push(Champion {
@@ -40,7 +42,11 @@ pub(super) fn keep_champions(champions: &mut Vec<Champion>, g: &Batch) {
             result: g.results[i].clone(),
         });
     }
-    champions.sort_by(|a, b| b.fitness().total_cmp(&a.fitness()).then((a.generation, a.individual).cmp(&(b.generation, b.individual))));
+    champions.sort_by(|a, b| {
+        b.fitness()
+            .total_cmp(&a.fitness())
+            .then((a.generation, a.individual).cmp(&(b.generation, b.individual)))
+    });
     champions.truncate(3);
 }
 
@@ -51,7 +57,9 @@ pub(super) fn write_best(dir: &Path, best: &Champion) -> anyhow::Result<()> {
     std::fs::create_dir_all(dir)?;
     let genotype = match &best.genotype {
         Genotype::Cppn(genome) => serde_json::to_string_pretty(genome)?,
-        Genotype::Direct(values) => serde_json::to_string_pretty(&serde_json::json!({"encoding": "direct", "values": values}))?,
+        Genotype::Direct(values) => serde_json::to_string_pretty(
+            &serde_json::json!({"encoding": "direct", "values": values}),
+        )?,
     };
     write(&dir.join("genome.json"), &(genotype + "\n"))?;
     write(&dir.join("controller.json"), &(serde_json::to_string_pretty(&best.controller)? + "\n"))?;
@@ -81,7 +89,8 @@ pub struct Replay {
 
 impl Replay {
     pub fn exact(&self) -> bool {
-        self.stored_fitness.to_bits() == self.replayed_fitness.to_bits() && self.trajectory_identical
+        self.stored_fitness.to_bits() == self.replayed_fitness.to_bits()
+            && self.trajectory_identical
     }
 }
 
@@ -101,19 +110,39 @@ impl StoredBest {
         let read = |name: &str| read_in(dir, name);
         let config: RunConfig = toml::from_str(&read("config.toml")?).context("config.toml")?;
         let body = protocol::robot_file::parse(&read("body.json")?, "body.json")?;
-        let controller: CpgParams = serde_json::from_str(&read("best/controller.json")?).context("best/controller.json")?;
-        let request = EvaluationRequest { body, controller, target_deg: config.target_deg, profile: config.profile.clone() };
+        let controller: CpgParams =
+            serde_json::from_str(&read("best/controller.json")?).context("best/controller.json")?;
+        let request = EvaluationRequest {
+            body,
+            controller,
+            target_deg: config.target_deg,
+            profile: config.profile.clone(),
+        };
         Ok(StoredBest { config, request, trajectory_csv: read("best/trajectory.csv")? })
     }
 
     /// The best so far of a run still learning, from its checkpoint (its first champion).
     pub fn so_far(dir: &Path) -> anyhow::Result<StoredBest> {
-        let config: RunConfig = toml::from_str(&read_in(dir, "config.toml")?).context("config.toml")?;
+        let config: RunConfig =
+            toml::from_str(&read_in(dir, "config.toml")?).context("config.toml")?;
         let body = protocol::robot_file::parse(&read_in(dir, "body.json")?, "body.json")?;
-        let checkpoint = super::Checkpoint::read(&dir.join(super::CHECKPOINT))?.with_context(|| format!("{}: no checkpoint yet", dir.display()))?;
-        let best = checkpoint.champions.first().with_context(|| format!("{}: no valid evaluation yet", dir.display()))?;
-        let request = EvaluationRequest { body, controller: best.controller.clone(), target_deg: config.target_deg, profile: config.profile.clone() };
-        Ok(StoredBest { config, request, trajectory_csv: protocol::files::trajectory_csv(&best.result.trajectory) })
+        let checkpoint = super::Checkpoint::read(&dir.join(super::CHECKPOINT))?
+            .with_context(|| format!("{}: no checkpoint yet", dir.display()))?;
+        let best = checkpoint
+            .champions
+            .first()
+            .with_context(|| format!("{}: no valid evaluation yet", dir.display()))?;
+        let request = EvaluationRequest {
+            body,
+            controller: best.controller.clone(),
+            target_deg: config.target_deg,
+            profile: config.profile.clone(),
+        };
+        Ok(StoredBest {
+            config,
+            request,
+            trajectory_csv: protocol::files::trajectory_csv(&best.result.trajectory),
+        })
     }
 
     /// Whether `trajectory` is the stored one, bit for bit.
@@ -124,18 +153,25 @@ impl StoredBest {
 
 fn read_in(dir: &Path, name: &str) -> anyhow::Result<String> {
     let p: PathBuf = dir.join(name);
-    std::fs::read_to_string(&p).with_context(|| format!("reading {} (is {} a run folder?)", p.display(), dir.display()))
+    std::fs::read_to_string(&p)
+        .with_context(|| format!("reading {} (is {} a run folder?)", p.display(), dir.display()))
 }
 
 /// Re-evaluates the stored best controller of the run in `dir`.
 pub fn replay(dir: &Path) -> anyhow::Result<Replay> {
     let best = StoredBest::read(dir)?;
-    let stored: serde_json::Value = serde_json::from_str(&read_in(dir, "best/result.json")?).context("best/result.json")?;
-    let Some(bits) = stored["fitness_bits"].as_str().and_then(|b| u64::from_str_radix(b, 16).ok()) else {
+    let stored: serde_json::Value =
+        serde_json::from_str(&read_in(dir, "best/result.json")?).context("best/result.json")?;
+    let Some(bits) = stored["fitness_bits"].as_str().and_then(|b| u64::from_str_radix(b, 16).ok())
+    else {
         bail!("best/result.json has no fitness_bits");
     };
     let result = best.config.experiment.fitness.apply(sim::evaluate::evaluate(&best.request)?);
-    Ok(Replay { stored_fitness: f64::from_bits(bits), replayed_fitness: result.score(), trajectory_identical: best.matches(&result.trajectory) })
+    Ok(Replay {
+        stored_fitness: f64::from_bits(bits),
+        replayed_fitness: result.score(),
+        trajectory_identical: best.matches(&result.trajectory),
+    })
 }
 
 /// The core's trajectory from T0, for figures.

@@ -26,7 +26,12 @@ pub struct Known {
 impl Known {
     /// The result as the learner and the CSVs see it, without the trajectory.
     pub fn result(&self) -> EvaluationResult {
-        EvaluationResult { trajectory: Vec::new(), fitness: self.fitness, validity: self.validity.clone(), sim_seconds: self.sim_seconds }
+        EvaluationResult {
+            trajectory: Vec::new(),
+            fitness: self.fitness,
+            validity: self.validity.clone(),
+            sim_seconds: self.sim_seconds,
+        }
     }
 }
 
@@ -49,7 +54,12 @@ impl ResultCache {
     }
 
     pub fn insert(&mut self, key: Key, result: &EvaluationResult, facts: EvaluationFacts) {
-        let known = Known { fitness: result.fitness, validity: result.validity.clone(), sim_seconds: result.sim_seconds, facts };
+        let known = Known {
+            fitness: result.fitness,
+            validity: result.validity.clone(),
+            sim_seconds: result.sim_seconds,
+            facts,
+        };
         self.known.insert(key, known);
     }
 
@@ -66,7 +76,12 @@ mod tests {
     fn a_key_tells_apart_one_bit_of_the_controller_and_the_target() {
         let body = protocol::robot_file::builtin("spider9").unwrap();
         let layout = protocol::Layout::new(&body, &Default::default(), Default::default()).unwrap();
-        let request = EvaluationRequest { body: body.clone(), controller: sim::controller::random(&body, &layout, 3), target_deg: 20.0, profile: Default::default() };
+        let request = EvaluationRequest {
+            body: body.clone(),
+            controller: sim::controller::random(&body, &layout, 3),
+            target_deg: 20.0,
+            profile: Default::default(),
+        };
         let key = ResultCache::key(&request);
         assert_eq!(key, ResultCache::key(&request.clone()));
         let mut other = request.clone();

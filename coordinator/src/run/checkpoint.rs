@@ -1,11 +1,11 @@
 //! The checkpoint: everything a run needs to continue exactly where it stopped.
 
-use learn::LearnerState;
-use learn::legacy::{GenotypeV3, StateV2, StateV3};
 use crate::run::cache::ResultCache;
 use crate::run::summary::GenerationSummaryV4;
 use crate::run::{Champion, GenerationSummary};
 use anyhow::{Context, bail};
+use learn::LearnerState;
+use learn::legacy::{GenotypeV3, StateV2, StateV3};
 use protocol::{CpgParams, EvaluationResult};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -57,7 +57,15 @@ impl From<CheckpointV4> for Checkpoint {
         let summaries = c.summaries.into_iter().map(GenerationSummary::from).collect();
         // The cache starts empty: it fills again from the next batch, and serves only what it
         // holds, so the run goes on exactly as it would have.
-        Checkpoint { done: c.done, learner: c.learner, summaries, champions: c.champions, evaluations: c.evaluations, wall_seconds: c.wall_seconds, cache: ResultCache::default() }
+        Checkpoint {
+            done: c.done,
+            learner: c.learner,
+            summaries,
+            champions: c.champions,
+            evaluations: c.evaluations,
+            wall_seconds: c.wall_seconds,
+            cache: ResultCache::default(),
+        }
     }
 }
 
@@ -65,7 +73,8 @@ impl Checkpoint {
     pub(super) fn write(&self, path: &Path) -> anyhow::Result<()> {
         let mut bytes = CHECKPOINT_MAGIC.to_vec();
         bytes.extend(postcard::to_stdvec(self).context("encoding the checkpoint")?);
-        protocol::files::write_atomic_bytes(path, &bytes).with_context(|| format!("writing {}", path.display()))
+        protocol::files::write_atomic_bytes(path, &bytes)
+            .with_context(|| format!("writing {}", path.display()))
     }
 
     /// Reads a checkpoint; None if there is none.
@@ -84,14 +93,19 @@ impl Checkpoint {
             return Ok(Some(old.into()));
         }
         if let Some(body) = bytes.strip_prefix(CHECKPOINT_MAGIC_V3) {
-            let old: LearnerV3Checkpoint<StateV3> = postcard::from_bytes(body).with_context(damaged)?;
+            let old: LearnerV3Checkpoint<StateV3> =
+                postcard::from_bytes(body).with_context(damaged)?;
             return Ok(Some(old.into()));
         }
         if let Some(body) = bytes.strip_prefix(CHECKPOINT_MAGIC_V2) {
-            let old: LearnerV3Checkpoint<StateV2> = postcard::from_bytes(body).with_context(damaged)?;
+            let old: LearnerV3Checkpoint<StateV2> =
+                postcard::from_bytes(body).with_context(damaged)?;
             return Ok(Some(old.map_population(StateV3::from).into()));
         }
-        bail!("{} is not a dirloco checkpoint of a version this coordinator reads (2 to 5)", path.display())
+        bail!(
+            "{} is not a dirloco checkpoint of a version this coordinator reads (2 to 5)",
+            path.display()
+        )
     }
 }
 
@@ -110,7 +124,14 @@ struct LearnerV3Checkpoint<P> {
 impl<P> LearnerV3Checkpoint<P> {
     fn map_population<Q>(self, f: impl FnOnce(P) -> Q) -> LearnerV3Checkpoint<Q> {
         let population = f(self.population);
-        LearnerV3Checkpoint { done: self.done, population, summaries: self.summaries, champions: self.champions, evaluations: self.evaluations, wall_seconds: self.wall_seconds }
+        LearnerV3Checkpoint {
+            done: self.done,
+            population,
+            summaries: self.summaries,
+            champions: self.champions,
+            evaluations: self.evaluations,
+            wall_seconds: self.wall_seconds,
+        }
     }
 }
 
@@ -123,7 +144,13 @@ impl From<LearnerV3Checkpoint<StateV3>> for Checkpoint {
             champions: c
                 .champions
                 .into_iter()
-                .map(|g| Champion { generation: g.generation, individual: g.individual, genotype: g.genome.into(), controller: g.controller, result: g.result })
+                .map(|g| Champion {
+                    generation: g.generation,
+                    individual: g.individual,
+                    genotype: g.genome.into(),
+                    controller: g.controller,
+                    result: g.result,
+                })
                 .collect(),
             evaluations: c.evaluations,
             wall_seconds: c.wall_seconds,

@@ -9,7 +9,8 @@ use std::path::Path;
 pub(super) fn evaluation_row(g: &Batch, i: usize, facts: &EvaluationFacts) -> String {
     let (r, origin) = (&g.results[i], &g.candidates[i].origin);
     let parent = |p: Option<u32>| p.map_or(String::new(), |p| p.to_string());
-    let descent = format!("{},{},{}", origin.making, parent(origin.parents[0]), parent(origin.parents[1]));
+    let descent =
+        format!("{},{},{}", origin.making, parent(origin.parents[0]), parent(origin.parents[1]));
     let mutation = origin.mutation.as_deref().unwrap_or_default();
     let reason = match &r.validity {
         Validity::Valid => String::new(),
@@ -27,7 +28,10 @@ pub(super) fn evaluation_row(g: &Batch, i: usize, facts: &EvaluationFacts) -> St
             facts.displacement,
             facts.oscillating_hinges
         ),
-        None => format!("{generation},{i},{descent},,,,,,,{},false,{reason},{mutation}\n", facts.oscillating_hinges),
+        None => format!(
+            "{generation},{i},{descent},,,,,,,{},false,{reason},{mutation}\n",
+            facts.oscillating_hinges
+        ),
     }
 }
 
@@ -38,23 +42,38 @@ pub(crate) fn write(path: &Path, text: &str) -> anyhow::Result<()> {
 /// Opens a CSV for appending after its header and its first `keep` rows (a fresh file when
 /// `keep` is 0); a file with fewer rows than that is damaged. Rows under an older header,
 /// one that `header` extends by columns at the end, get those columns empty.
-pub(crate) fn open(path: &Path, header: &str, keep: usize) -> anyhow::Result<std::io::BufWriter<std::fs::File>> {
+pub(crate) fn open(
+    path: &Path,
+    header: &str,
+    keep: usize,
+) -> anyhow::Result<std::io::BufWriter<std::fs::File>> {
     let mut text = format!("{header}\n");
     if keep > 0 {
-        let old = std::fs::read_to_string(path).with_context(|| format!("reading {} to resume", path.display()))?;
+        let old = std::fs::read_to_string(path)
+            .with_context(|| format!("reading {} to resume", path.display()))?;
         let old_header = old.lines().next().unwrap_or_default();
         let padding = match header.strip_prefix(old_header) {
             Some("") => String::new(),
             Some(added) if added.starts_with(',') => ",".repeat(added.matches(',').count()),
-            _ => bail!("{} has the columns `{old_header}`, which this coordinator does not continue: the run folder is damaged or from another version", path.display()),
+            _ => bail!(
+                "{} has the columns `{old_header}`, which this coordinator does not continue: the run folder is damaged or from another version",
+                path.display()
+            ),
         };
         let rows: Vec<&str> = old.lines().skip(1).take(keep).collect();
         if rows.len() < keep {
-            bail!("{} has {} rows, the checkpoint expects {keep}: the run folder is damaged", path.display(), rows.len());
+            bail!(
+                "{} has {} rows, the checkpoint expects {keep}: the run folder is damaged",
+                path.display(),
+                rows.len()
+            );
         }
         text.extend(rows.iter().flat_map(|r| [*r, padding.as_str(), "\n"]));
     }
     write(path, &text)?;
-    let f = std::fs::OpenOptions::new().append(true).open(path).with_context(|| format!("opening {}", path.display()))?;
+    let f = std::fs::OpenOptions::new()
+        .append(true)
+        .open(path)
+        .with_context(|| format!("opening {}", path.display()))?;
     Ok(std::io::BufWriter::new(f))
 }

@@ -12,8 +12,8 @@
 mod best;
 mod cache;
 mod checkpoint;
-pub mod pool;
 pub(crate) mod folder;
+pub mod pool;
 mod sources;
 mod summary;
 
@@ -25,9 +25,11 @@ pub use summary::{EvaluationFacts, GenerationSummary};
 
 use crate::config::{EvaluationConfig, ExperimentConfig};
 use crate::evaluator::Evaluator;
-use learn::{Candidate, Evaluated, Inherited, Learner, Told};
 use anyhow::{Context, bail};
-use protocol::{Body, CpgParams, EvaluationRequest, EvaluationResult, Layout, SimProfile, Validity};
+use learn::{Candidate, Evaluated, Inherited, Learner, Told};
+use protocol::{
+    Body, CpgParams, EvaluationRequest, EvaluationResult, Layout, SimProfile, Validity,
+};
 use serde::{Deserialize, Serialize};
 use std::io::Write;
 use std::path::Path;
@@ -71,7 +73,9 @@ pub struct Batch {
 impl Batch {
     /// The index of the fittest individual (the first of equals).
     pub fn best(&self) -> usize {
-        (0..self.fitness.len()).max_by(|&a, &b| learn::by_fitness(&self.fitness, a, b)).expect("a non-empty batch")
+        (0..self.fitness.len())
+            .max_by(|&a, &b| learn::by_fitness(&self.fitness, a, b))
+            .expect("a non-empty batch")
     }
 }
 
@@ -125,9 +129,14 @@ pub fn resume(
     };
     // Read as a config first, so that a key added since (whose absence means what the code did
     // then, CouplingWeights::absent) is filled in rather than counted as a difference.
-    let stored: RunConfig = toml::from_str(&stored_text).with_context(|| format!("{} is not a run config this coordinator reads", stored_path.display()))?;
+    let stored: RunConfig = toml::from_str(&stored_text).with_context(|| {
+        format!("{} is not a run config this coordinator reads", stored_path.display())
+    })?;
     if let Some(difference) = config_difference(&stored, config)? {
-        bail!("cannot resume {}: the config differs from the stored one: {difference}", out.display());
+        bail!(
+            "cannot resume {}: the config differs from the stored one: {difference}",
+            out.display()
+        );
     }
     let checkpoint = Checkpoint::read(&out.join(CHECKPOINT))?;
     drive(config, body, out, evaluator, progress, stop, checkpoint)
@@ -140,7 +149,11 @@ pub fn config_difference<T: Serialize>(stored: &T, given: &T) -> anyhow::Result<
     Ok(first_difference(&serde_json::to_value(stored)?, &serde_json::to_value(given)?, ""))
 }
 
-fn first_difference(stored: &serde_json::Value, given: &serde_json::Value, path: &str) -> Option<String> {
+fn first_difference(
+    stored: &serde_json::Value,
+    given: &serde_json::Value,
+    path: &str,
+) -> Option<String> {
     use serde_json::Value::Object;
     match (stored, given) {
         (Object(a), Object(b)) => {
@@ -152,7 +165,9 @@ fn first_difference(stored: &serde_json::Value, given: &serde_json::Value, path:
                 match (a.get(k), b.get(k)) {
                     (Some(x), Some(y)) => first_difference(x, y, &key),
                     (Some(x), None) => Some(format!("{key}: stored {x}, now absent")),
-                    (None, Some(y)) => Some(format!("{key}: absent from the stored config, now {y}")),
+                    (None, Some(y)) => {
+                        Some(format!("{key}: absent from the stored config, now {y}"))
+                    }
                     (None, None) => None,
                 }
             })
@@ -184,7 +199,15 @@ fn drive(
             learner.inherit(&config.inherited).context("the inheritance")?;
             (learner, Vec::new(), Vec::new(), 0, 0, 0.0, ResultCache::default())
         }
-        Some(c) => (learn::restore(c.learner, &config.experiment, body, &layout)?, c.summaries, c.champions, c.evaluations, c.done, c.wall_seconds, c.cache),
+        Some(c) => (
+            learn::restore(c.learner, &config.experiment, body, &layout)?,
+            c.summaries,
+            c.champions,
+            c.evaluations,
+            c.done,
+            c.wall_seconds,
+            c.cache,
+        ),
     };
     let done = Done { learner, summaries, champions, evaluations, first, wall_before, cache };
     learn(config, body, &layout, out, evaluator, progress, stop, done)
@@ -217,17 +240,26 @@ fn learn(
     stop: &AtomicBool,
     done: Done,
 ) -> anyhow::Result<RunOutcome> {
-    let Done { mut learner, mut summaries, mut champions, mut evaluations, first, wall_before, mut cache } = done;
+    let Done {
+        mut learner,
+        mut summaries,
+        mut champions,
+        mut evaluations,
+        first,
+        wall_before,
+        mut cache,
+    } = done;
     // Columns are only ever added at the end, so that a run resumed from an older version
     // keeps its rows (padded with empty fields).
-    const EVALUATION_HEADER: &str =
-        "generation,individual,origin,parent1,parent2,fitness,delta_deg,dist_projection_m,penalty,length_tra_m,displacement_m,oscillating_hinges,valid,reason,mutation";
+    const EVALUATION_HEADER: &str = "generation,individual,origin,parent1,parent2,fitness,delta_deg,dist_projection_m,penalty,length_tra_m,displacement_m,oscillating_hinges,valid,reason,mutation";
     let mut simulations = summaries.last().map_or(0, |s: &GenerationSummary| s.simulations);
     let caching = config.evaluation.cache;
     // Rows written after the checkpoint (a crash between the CSVs and the checkpoint) go: the
     // batch is evaluated again, with the same result.
-    let mut generations_csv = folder::open(&out.join("generations.csv"), summary::GENERATION_HEADER, first as usize)?;
-    let mut evaluations_csv = folder::open(&out.join("evaluations.csv"), EVALUATION_HEADER, evaluations)?;
+    let mut generations_csv =
+        folder::open(&out.join("generations.csv"), summary::GENERATION_HEADER, first as usize)?;
+    let mut evaluations_csv =
+        folder::open(&out.join("evaluations.csv"), EVALUATION_HEADER, evaluations)?;
 
     let started = std::time::Instant::now();
     let budget = config.experiment.budget();
@@ -251,10 +283,19 @@ fn learn(
         for warning in learner.take_warnings() {
             tracing::warn!(run = %out.display(), generation = number, "{warning}");
         }
-        anyhow::ensure!(!candidates.is_empty(), "the learner proposed an empty batch with {} evaluations left", budget - evaluations);
+        anyhow::ensure!(
+            !candidates.is_empty(),
+            "the learner proposed an empty batch with {} evaluations left",
+            budget - evaluations
+        );
         let requests: Vec<EvaluationRequest> = candidates
             .iter()
-            .map(|c| EvaluationRequest { body: body.clone(), controller: c.controller.clone(), target_deg: config.target_deg, profile: config.profile.clone() })
+            .map(|c| EvaluationRequest {
+                body: body.clone(),
+                controller: c.controller.clone(),
+                target_deg: config.target_deg,
+                profile: config.profile.clone(),
+            })
             .collect();
         // A full disk or a folder gone read-only (here or in the evaluator's dispatch.csv)
         // stops the run, with the checkpoint of the generation before intact (it is replaced
@@ -266,32 +307,60 @@ fn learn(
                 if number == 0 { "no generation".to_string() } else { format!("generation {}", number - 1) }
             ))
         };
-        let facts_of = |result: &EvaluationResult, controller: &CpgParams| EvaluationFacts::of(result, controller, body, layout, config);
-        let (results, facts, simulated) = sources::evaluate(number, &candidates, &requests, caching.then_some(&mut cache), &champions, evaluator, facts_of).map_err(stopped)?;
+        let facts_of = |result: &EvaluationResult, controller: &CpgParams| {
+            EvaluationFacts::of(result, controller, body, layout, config)
+        };
+        let (results, facts, simulated) = sources::evaluate(
+            number,
+            &candidates,
+            &requests,
+            caching.then_some(&mut cache),
+            &champions,
+            evaluator,
+            facts_of,
+        )
+        .map_err(stopped)?;
         simulations += simulated;
         // The run's fitness from the measures every worker returns (learn::fitness); the
         // cache keeps the measures.
-        let results: Vec<EvaluationResult> = results.into_iter().map(|r| config.experiment.fitness.apply(r)).collect();
+        let results: Vec<EvaluationResult> =
+            results.into_iter().map(|r| config.experiment.fitness.apply(r)).collect();
         let telling = std::time::Instant::now();
         let told = learner.tell(&Evaluated::all(&results))?;
         learner_seconds += telling.elapsed().as_secs_f64();
-        let batch = Batch { number, fitness: results.iter().map(EvaluationResult::score).collect(), candidates, results, told };
+        let batch = Batch {
+            number,
+            fitness: results.iter().map(EvaluationResult::score).collect(),
+            candidates,
+            results,
+            told,
+        };
         evaluations += batch.results.len();
         let evaluations_path = out.join("evaluations.csv");
         let generations_path = out.join("generations.csv");
         let writing = |path: &Path| format!("writing {}", path.display());
         for i in 0..batch.results.len() {
-            evaluations_csv.write_all(folder::evaluation_row(&batch, i, &facts[i]).as_bytes()).with_context(|| writing(&evaluations_path)).map_err(stopped)?;
+            evaluations_csv
+                .write_all(folder::evaluation_row(&batch, i, &facts[i]).as_bytes())
+                .with_context(|| writing(&evaluations_path))
+                .map_err(stopped)?;
             if let Validity::Invalid(why) = &batch.results[i].validity {
                 tracing::info!(run = %out.display(), generation = number, individual = i, "invalid evaluation: {why}");
             }
         }
         let wall_seconds = wall_before + started.elapsed().as_secs_f64();
         let summary = GenerationSummary::of(&batch, &facts, evaluations, simulations, wall_seconds);
-        generations_csv.write_all(summary.csv_row(learner_seconds).as_bytes()).and_then(|()| generations_csv.flush()).with_context(|| writing(&generations_path)).map_err(stopped)?;
+        generations_csv
+            .write_all(summary.csv_row(learner_seconds).as_bytes())
+            .and_then(|()| generations_csv.flush())
+            .with_context(|| writing(&generations_path))
+            .map_err(stopped)?;
         evaluations_csv.flush().with_context(|| writing(&evaluations_path)).map_err(stopped)?;
         best::keep_champions(&mut champions, &batch);
-        anyhow::ensure!(champions.iter().all(|c| !c.result.trajectory.is_empty()), "a champion of generation {number} has no trajectory: a cached result was kept without its simulation's");
+        anyhow::ensure!(
+            champions.iter().all(|c| !c.result.trajectory.is_empty()),
+            "a champion of generation {number} has no trajectory: a cached result was kept without its simulation's"
+        );
         Checkpoint {
             done: number + 1,
             learner: learner.state(),
@@ -301,9 +370,10 @@ fn learn(
             wall_seconds,
             cache: cache.clone(),
         }
-            .write(&out.join(CHECKPOINT))
-            .map_err(stopped)?;
-        progress.generation(&summary, champions.first().map_or(f64::NEG_INFINITY, Champion::fitness));
+        .write(&out.join(CHECKPOINT))
+        .map_err(stopped)?;
+        progress
+            .generation(&summary, champions.first().map_or(f64::NEG_INFINITY, Champion::fitness));
         summaries.push(summary);
         number += 1;
     }
@@ -333,7 +403,11 @@ mod tests {
             (0..2)
                 .map(|i| Candidate {
                     genotype: Genotype::Direct(vec![]),
-                    controller: sim::controller::random(&self.body, &self.layout, u64::from(self.told * 2 + i)),
+                    controller: sim::controller::random(
+                        &self.body,
+                        &self.layout,
+                        u64::from(self.told * 2 + i),
+                    ),
                     origin: Origin::SAMPLED,
                 })
                 .collect()
@@ -354,21 +428,54 @@ mod tests {
     #[test]
     fn a_learner_that_stops_ends_the_run_before_its_budget() {
         let body = protocol::robot_file::builtin("gecko7").unwrap();
-        let mut config = RunConfig { robot: "gecko7".into(), target_deg: 0.0, seed: 1, experiment: ExperimentConfig::default(), profile: SimProfile::default(), evaluation: Default::default(), inherited: Inherited::default() };
+        let mut config = RunConfig {
+            robot: "gecko7".into(),
+            target_deg: 0.0,
+            seed: 1,
+            experiment: ExperimentConfig::default(),
+            profile: SimProfile::default(),
+            evaluation: Default::default(),
+            inherited: Inherited::default(),
+        };
         config.profile.timing.duration_seconds = 1.0;
         let layout = Layout::for_profile(&body, &config.profile).unwrap();
         let out = std::env::temp_dir().join(format!("dirloco-tiring-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&out);
         std::fs::create_dir_all(&out).unwrap();
-        let random = ExperimentConfig { learner: crate::config::LearnerName::Random, ..ExperimentConfig::default() };
+        let random = ExperimentConfig {
+            learner: crate::config::LearnerName::Random,
+            ..ExperimentConfig::default()
+        };
         let state = learn::start(&random, &body, &layout, 1).state();
-        let learner = Box::new(Tiring { body: body.clone(), layout: layout.clone(), told: 0, state });
-        let done = Done { learner, summaries: Vec::new(), champions: Vec::new(), evaluations: 0, first: 0, wall_before: 0.0, cache: ResultCache::default() };
-        let outcome = learn(&config, &body, &layout, &out, &mut LocalEvaluator::new(1), &mut (), &AtomicBool::new(false), done).unwrap();
+        let learner =
+            Box::new(Tiring { body: body.clone(), layout: layout.clone(), told: 0, state });
+        let done = Done {
+            learner,
+            summaries: Vec::new(),
+            champions: Vec::new(),
+            evaluations: 0,
+            first: 0,
+            wall_before: 0.0,
+            cache: ResultCache::default(),
+        };
+        let outcome = learn(
+            &config,
+            &body,
+            &layout,
+            &out,
+            &mut LocalEvaluator::new(1),
+            &mut (),
+            &AtomicBool::new(false),
+            done,
+        )
+        .unwrap();
         assert_eq!(outcome.summaries.len(), 2, "two batches, then the learner stopped");
         assert_eq!(outcome.learner_stopped.as_deref(), Some("tired after two batches"));
         assert!(!outcome.interrupted);
-        assert_eq!(std::fs::read_to_string(out.join("evaluations.csv")).unwrap().lines().count(), 1 + 4);
+        assert_eq!(
+            std::fs::read_to_string(out.join("evaluations.csv")).unwrap().lines().count(),
+            1 + 4
+        );
         assert!(out.join("best").join("controller.json").exists(), "the champion is written");
         std::fs::remove_dir_all(&out).unwrap();
     }
@@ -378,20 +485,53 @@ mod tests {
         // An infancy's seed is a hash, any u64; TOML integers are i64, and the resume check once
         // refused half the infancies of an evolution with "u64 value was too large".
         let body = protocol::robot_file::builtin("gecko7").unwrap();
-        let mut config = RunConfig { robot: "gecko7".into(), target_deg: 0.0, seed: u64::MAX, experiment: ExperimentConfig::default(), profile: SimProfile::default(), evaluation: Default::default(), inherited: Inherited::default() };
+        let mut config = RunConfig {
+            robot: "gecko7".into(),
+            target_deg: 0.0,
+            seed: u64::MAX,
+            experiment: ExperimentConfig::default(),
+            profile: SimProfile::default(),
+            evaluation: Default::default(),
+            inherited: Inherited::default(),
+        };
         config.experiment.learner = crate::config::LearnerName::Random;
         config.experiment.evolution.population = 3;
         config.experiment.evolution.generations = 1;
         config.profile.timing.duration_seconds = 0.5;
         let out = std::env::temp_dir().join(format!("dirloco-big-seed-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&out);
-        let first = run(&config, &body, &out, &mut LocalEvaluator::new(1), &mut (), &AtomicBool::new(false)).unwrap();
-        let again = resume(&config, &body, &out, &mut LocalEvaluator::new(1), &mut (), &AtomicBool::new(false)).unwrap();
+        let first = run(
+            &config,
+            &body,
+            &out,
+            &mut LocalEvaluator::new(1),
+            &mut (),
+            &AtomicBool::new(false),
+        )
+        .unwrap();
+        let again = resume(
+            &config,
+            &body,
+            &out,
+            &mut LocalEvaluator::new(1),
+            &mut (),
+            &AtomicBool::new(false),
+        )
+        .unwrap();
         assert_eq!(first.summaries.len(), again.summaries.len());
-        let stored: RunConfig = toml::from_str(&std::fs::read_to_string(out.join("config.toml")).unwrap()).unwrap();
+        let stored: RunConfig =
+            toml::from_str(&std::fs::read_to_string(out.join("config.toml")).unwrap()).unwrap();
         assert_eq!(stored.seed, u64::MAX);
         let other = RunConfig { seed: 1, ..config.clone() };
-        let err = resume(&other, &body, &out, &mut LocalEvaluator::new(1), &mut (), &AtomicBool::new(false)).unwrap_err();
+        let err = resume(
+            &other,
+            &body,
+            &out,
+            &mut LocalEvaluator::new(1),
+            &mut (),
+            &AtomicBool::new(false),
+        )
+        .unwrap_err();
         assert!(format!("{err:#}").contains("seed: stored 18446744073709551615, now 1"), "{err:#}");
         std::fs::remove_dir_all(&out).unwrap();
     }
@@ -400,21 +540,36 @@ mod tests {
     /// hold, and an unknown key is still refused beside it.
     #[test]
     fn the_inheritance_keeps_its_keys_and_unknown_keys_are_refused() {
-        let base = RunConfig { robot: "gecko7".into(), target_deg: 20.0, seed: 3, experiment: ExperimentConfig::default(), profile: SimProfile::default(), evaluation: Default::default(), inherited: Inherited::default() };
+        let base = RunConfig {
+            robot: "gecko7".into(),
+            target_deg: 20.0,
+            seed: 3,
+            experiment: ExperimentConfig::default(),
+            profile: SimProfile::default(),
+            evaluation: Default::default(),
+            inherited: Inherited::default(),
+        };
         let text = toml::to_string(&base).unwrap();
         assert!(!text.contains("inherited"), "an empty inheritance is not written");
         assert_eq!(toml::from_str::<RunConfig>(&text).unwrap(), base);
-        let err = toml::from_str::<RunConfig>(&format!("colour = 1\n{text}")).unwrap_err().to_string();
+        let err =
+            toml::from_str::<RunConfig>(&format!("colour = 1\n{text}")).unwrap_err().to_string();
         assert!(err.contains("colour"), "{err}");
         // A Lamarckian newborn's config, as evolutions before the seam wrote it.
         let body = protocol::robot_file::builtin("gecko7").unwrap();
         let layout = Layout::new(&body, &Default::default(), Default::default()).unwrap();
         let controller = sim::controller::random(&body, &layout, 5);
         let mut old = toml::Value::try_from(&base).unwrap();
-        old.as_table_mut().unwrap().insert("inherited".into(), toml::Value::try_from(vec![controller.clone()]).unwrap());
+        old.as_table_mut()
+            .unwrap()
+            .insert("inherited".into(), toml::Value::try_from(vec![controller.clone()]).unwrap());
         let read: RunConfig = toml::from_str(&toml::to_string(&old).unwrap()).unwrap();
         assert!(!read.inherited.is_empty());
         let again = toml::to_string(&read).unwrap();
-        assert_eq!(toml::from_str::<toml::Value>(&again).unwrap(), old, "written back with the same keys");
+        assert_eq!(
+            toml::from_str::<toml::Value>(&again).unwrap(),
+            old,
+            "written back with the same keys"
+        );
     }
 }

@@ -35,7 +35,10 @@ pub fn run_name(robot: &str, target_deg: f64, seed: u64) -> String {
 
 /// `name` with every character a Zenoh key chunk cannot hold replaced by `_`.
 pub fn key_safe(name: &str) -> String {
-    let safe: String = name.chars().map(|c| if c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.') { c } else { '_' }).collect();
+    let safe: String = name
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.') { c } else { '_' })
+        .collect();
     if safe.is_empty() { "_".into() } else { safe }
 }
 
@@ -97,22 +100,40 @@ pub struct Pool {
 impl Pool {
     pub fn start(backend: &Backend) -> anyhow::Result<Pool> {
         Ok(match backend {
-            Backend::InProcess { threads } => Pool { cluster: None, slots: Some(crate::evaluator::Slots::new(LocalEvaluator::resolve(*threads))) },
-            Backend::Cluster(options) => Pool { cluster: Some(Cluster::start(options.clone()).context("starting the evaluation cluster")?), slots: None },
+            Backend::InProcess { threads } => Pool {
+                cluster: None,
+                slots: Some(crate::evaluator::Slots::new(LocalEvaluator::resolve(*threads))),
+            },
+            Backend::Cluster(options) => Pool {
+                cluster: Some(
+                    Cluster::start(options.clone()).context("starting the evaluation cluster")?,
+                ),
+                slots: None,
+            },
         })
     }
 
     /// Runs every planned run to its end (or until `stop`), all at once, on this pool. One
     /// result per run, in order; a run that fails does not stop the others.
-    pub fn run_all(&self, runs: &[PlannedRun], observer: &dyn Observer, stop: &AtomicBool) -> anyhow::Result<Vec<anyhow::Result<RunOutcome>>> {
+    pub fn run_all(
+        &self,
+        runs: &[PlannedRun],
+        observer: &dyn Observer,
+        stop: &AtomicBool,
+    ) -> anyhow::Result<Vec<anyhow::Result<RunOutcome>>> {
         let mut evaluators: Vec<Box<dyn Evaluator + Send>> = Vec::new();
         for run in runs {
-            std::fs::create_dir_all(&run.out).with_context(|| format!("creating {}", run.out.display()))?;
+            std::fs::create_dir_all(&run.out)
+                .with_context(|| format!("creating {}", run.out.display()))?;
             if run.resume {
                 prune_dispatch_log(&run.out)?;
             }
             evaluators.push(match (&self.cluster, &self.slots) {
-                (Some(c), _) => Box::new(c.evaluator(&run.name, Some(&run.out.join("dispatch.csv")), run.resume)?),
+                (Some(c), _) => Box::new(c.evaluator(
+                    &run.name,
+                    Some(&run.out.join("dispatch.csv")),
+                    run.resume,
+                )?),
                 // In process, every run's simulations take turns in one pool of slots, however
                 // many runs there are.
                 (None, Some(slots)) => Box::new(LocalEvaluator::sharing(slots)),
@@ -144,15 +165,27 @@ impl Pool {
                             None => inner,
                         };
                         let go = if run.resume { crate::run::resume } else { crate::run::run };
-                        let outcome = go(&run.config, &run.body, &run.out, evaluator.as_mut(), progress.as_mut(), stop).with_context(|| format!("run {}", run.name))?;
+                        let outcome = go(
+                            &run.config,
+                            &run.body,
+                            &run.out,
+                            evaluator.as_mut(),
+                            progress.as_mut(),
+                            stop,
+                        )
+                        .with_context(|| format!("run {}", run.name))?;
                         // The run writes data; what is drawn from it (figures) is the observer's.
                         observer.finished(run, &outcome)?;
                         Ok(outcome)
                     })
                 })
                 .collect();
-            let outcomes: Vec<anyhow::Result<RunOutcome>> =
-                handles.into_iter().map(|h| h.join().unwrap_or_else(|_| Err(anyhow::anyhow!("a run's thread panicked")))).collect();
+            let outcomes: Vec<anyhow::Result<RunOutcome>> = handles
+                .into_iter()
+                .map(|h| {
+                    h.join().unwrap_or_else(|_| Err(anyhow::anyhow!("a run's thread panicked")))
+                })
+                .collect();
             done.store(true, Ordering::SeqCst);
             outcomes
         });
@@ -176,12 +209,21 @@ impl Pool {
 fn prune_dispatch_log(out: &std::path::Path) -> anyhow::Result<()> {
     let path = out.join("dispatch.csv");
     let Ok(text) = std::fs::read_to_string(&path) else { return Ok(()) };
-    let done = crate::run::Checkpoint::read(&out.join(crate::run::CHECKPOINT))?.map_or(0, |c| c.done);
+    let done =
+        crate::run::Checkpoint::read(&out.join(crate::run::CHECKPOINT))?.map_or(0, |c| c.done);
     let kept: String = text
         .lines()
         .enumerate()
-        .filter(|(i, line)| *i == 0 || line.split(',').next().and_then(|g| g.parse::<u32>().ok()).is_some_and(|g| g < done))
+        .filter(|(i, line)| {
+            *i == 0
+                || line
+                    .split(',')
+                    .next()
+                    .and_then(|g| g.parse::<u32>().ok())
+                    .is_some_and(|g| g < done)
+        })
         .map(|(_, line)| format!("{line}\n"))
         .collect();
-    protocol::files::write_atomic(&path, &kept).with_context(|| format!("writing {}", path.display()))
+    protocol::files::write_atomic(&path, &kept)
+        .with_context(|| format!("writing {}", path.display()))
 }

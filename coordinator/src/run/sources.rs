@@ -37,7 +37,8 @@ pub(super) fn evaluate(
     evaluator: &mut dyn Evaluator,
     facts_of: impl Fn(&EvaluationResult, &CpgParams) -> EvaluationFacts,
 ) -> anyhow::Result<(Vec<EvaluationResult>, Vec<EvaluationFacts>, usize)> {
-    let keys: Vec<cache::Key> = if cache.is_some() { requests.iter().map(ResultCache::key).collect() } else { Vec::new() };
+    let keys: Vec<cache::Key> =
+        if cache.is_some() { requests.iter().map(ResultCache::key).collect() } else { Vec::new() };
     let mut sources = Vec::with_capacity(requests.len());
     let mut to_simulate: Vec<Indexed> = Vec::new();
     let mut served = Vec::new();
@@ -64,8 +65,17 @@ pub(super) fn evaluate(
         }
         sources.push(source);
     }
-    let simulated = if to_simulate.is_empty() { Vec::new() } else { evaluator.evaluate(number, &to_simulate)? };
-    anyhow::ensure!(simulated.len() == to_simulate.len(), "the evaluator returned {} results for {} requests", simulated.len(), to_simulate.len());
+    let simulated = if to_simulate.is_empty() {
+        Vec::new()
+    } else {
+        evaluator.evaluate(number, &to_simulate)?
+    };
+    anyhow::ensure!(
+        simulated.len() == to_simulate.len(),
+        "the evaluator returned {} results for {} requests",
+        simulated.len(),
+        to_simulate.len()
+    );
     if !served.is_empty() {
         evaluator.served_from_cache(number, &served)?;
     }
@@ -85,7 +95,9 @@ pub(super) fn evaluate(
             // earlier champion of the same controller (it ties it, and earlier ones win
             // ties), whose result it then takes, trajectory and all.
             Source::Cached(known) => {
-                let champion = champions.iter().find(|c| same_controller(&c.controller, &candidates[i].controller));
+                let champion = champions
+                    .iter()
+                    .find(|c| same_controller(&c.controller, &candidates[i].controller));
                 (champion.map_or_else(|| known.result(), |c| c.result.clone()), known.facts)
             }
         };

@@ -97,13 +97,20 @@ pub struct EvaluationFacts {
 impl EvaluationFacts {
     /// The facts of a simulated evaluation of `params` (from its trajectory, so not of a
     /// result served from the cache, which has none).
-    pub fn of(r: &EvaluationResult, params: &CpgParams, body: &Body, layout: &Layout, config: &RunConfig) -> EvaluationFacts {
+    pub fn of(
+        r: &EvaluationResult,
+        params: &CpgParams,
+        body: &Body,
+        layout: &Layout,
+        config: &RunConfig,
+    ) -> EvaluationFacts {
         let threshold = config.experiment.diagnostics.mover_displacement_m;
         let displacement = match (r.fitness, r.trajectory.first(), r.trajectory.last()) {
             (Some(_), Some(a), Some(b)) => (b.x - a.x).hypot(b.y - a.y),
             _ => f64::NAN,
         };
-        let oscillating_hinges = sim::oscillation::oscillating_hinges(body, layout, params, &config.profile);
+        let oscillating_hinges =
+            sim::oscillation::oscillating_hinges(body, layout, params, &config.profile);
         EvaluationFacts { displacement, mover: displacement >= threshold, oscillating_hinges }
     }
 }
@@ -111,17 +118,35 @@ impl EvaluationFacts {
 impl GenerationSummary {
     /// Summarises a generation. Means and the median are over valid evaluations; the best is
     /// the fittest individual (NaN figures if none was valid).
-    pub fn of(g: &Batch, facts: &[EvaluationFacts], evaluations: usize, simulations: usize, wall_seconds: f64) -> Self {
-        let valid: Vec<&protocol::Fitness> = g.results.iter().filter_map(|r| r.fitness.as_ref()).collect();
+    pub fn of(
+        g: &Batch,
+        facts: &[EvaluationFacts],
+        evaluations: usize,
+        simulations: usize,
+        wall_seconds: f64,
+    ) -> Self {
+        let valid: Vec<&protocol::Fitness> =
+            g.results.iter().filter_map(|r| r.fitness.as_ref()).collect();
         let mut fit: Vec<f64> = valid.iter().map(|f| f.fitness).collect();
         fit.sort_by(f64::total_cmp);
         let median = protocol::stats::median(fit.clone());
         let best = g.results[g.best()].fitness;
-        let movers: Vec<&protocol::Fitness> = g.results.iter().zip(facts).filter(|(_, f)| f.mover).filter_map(|(r, _)| r.fitness.as_ref()).collect();
-        let gains = g.results.iter().zip(g.candidates.iter().map(|c| &c.origin)).filter(|(_, o)| !o.carried).filter_map(|(r, o)| {
-            let child = r.fitness?.fitness;
-            o.parent_fitness.is_finite().then(|| child - o.parent_fitness)
-        });
+        let movers: Vec<&protocol::Fitness> = g
+            .results
+            .iter()
+            .zip(facts)
+            .filter(|(_, f)| f.mover)
+            .filter_map(|(r, _)| r.fitness.as_ref())
+            .collect();
+        let gains = g
+            .results
+            .iter()
+            .zip(g.candidates.iter().map(|c| &c.origin))
+            .filter(|(_, o)| !o.carried)
+            .filter_map(|(r, o)| {
+                let child = r.fitness?.fitness;
+                o.parent_fitness.is_finite().then(|| child - o.parent_fitness)
+            });
         GenerationSummary {
             generation: g.number,
             best_fitness: best.map_or(f64::NAN, |f| f.fitness),
@@ -131,7 +156,8 @@ impl GenerationSummary {
             mean_delta_deg: mean(valid.iter().map(|f| f.delta.to_degrees())),
             best_dist_projection: best.map_or(f64::NAN, |f| f.dist_projection),
             best_length_tra: best.map_or(f64::NAN, |f| f.length_tra),
-            mover_share: facts.iter().filter(|f| f.mover).count() as f64 / facts.len().max(1) as f64,
+            mover_share: facts.iter().filter(|f| f.mover).count() as f64
+                / facts.len().max(1) as f64,
             mean_delta_deg_movers: mean(movers.iter().map(|f| f.delta.to_degrees())),
             mean_child_minus_parent: mean(gains),
             mean_oscillating_hinges: mean(facts.iter().map(|f| f.oscillating_hinges as f64)),

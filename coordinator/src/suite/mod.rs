@@ -1,7 +1,6 @@
 //! A suite: the grid of robots × targets × repeats (seeds) of the paper's experiment, every
 //! run in its own folder under the suite's, all learning at once over one worker pool.
 
-
 use crate::config::{EvaluationConfig, ExperimentConfig, LearnerName};
 use crate::run::{PlannedRun, RunConfig};
 use anyhow::{Context, bail};
@@ -77,7 +76,10 @@ impl Seeds {
         use protocol::fnv::{FNV_OFFSET, fnv1a};
         match self {
             Seeds::Shared => repeat_seed,
-            Seeds::PerCase => fnv1a(&repeat_seed.to_le_bytes(), fnv1a(&target.to_bits().to_le_bytes(), fnv1a(robot_name.as_bytes(), FNV_OFFSET))),
+            Seeds::PerCase => fnv1a(
+                &repeat_seed.to_le_bytes(),
+                fnv1a(&target.to_bits().to_le_bytes(), fnv1a(robot_name.as_bytes(), FNV_OFFSET)),
+            ),
         }
     }
 }
@@ -102,7 +104,8 @@ pub const SUITE_FILE: &str = "suite.toml";
 impl SuiteConfig {
     /// Reads a suite file; errors name the file.
     pub fn load(path: &Path) -> anyhow::Result<SuiteConfig> {
-        let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        let text =
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
         SuiteConfig::parse(&text, &path.display().to_string())
     }
 
@@ -110,27 +113,35 @@ impl SuiteConfig {
     /// say how runs are seeded, a suite being resumed keeps what its stored suite.toml says
     /// (`shared` if it predates the key) and a new suite gets `per_case`.
     pub fn load_for(path: &Path, out: &Path, resume: bool) -> anyhow::Result<SuiteConfig> {
-        let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        let text =
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
         let mut config = SuiteConfig::parse(&text, &path.display().to_string())?;
         let table: toml::Table = toml::from_str(&text)?;
         let given = table.get("suite").and_then(|s| s.get("seeds")).is_some();
         if !given {
             let stored = out.join(SUITE_FILE);
-            config.suite.seeds = if resume && stored.is_file() { SuiteConfig::load(&stored)?.suite.seeds } else { Seeds::PerCase };
+            config.suite.seeds = if resume && stored.is_file() {
+                SuiteConfig::load(&stored)?.suite.seeds
+            } else {
+                Seeds::PerCase
+            };
         }
         Ok(config)
     }
 
     /// Reads a suite file's text; errors name `source`.
     pub fn parse(text: &str, source: &str) -> anyhow::Result<SuiteConfig> {
-        let mut table: toml::Table = toml::from_str(text).with_context(|| format!("{source}: not valid TOML"))?;
+        let mut table: toml::Table =
+            toml::from_str(text).with_context(|| format!("{source}: not valid TOML"))?;
         // A [profile] table may give only the settings it changes: lay it over the default.
         if let Some(given) = table.remove("profile") {
             let mut profile = toml::Value::try_from(SimProfile::default())?;
             overlay(&mut profile, given);
             table.insert("profile".into(), profile);
         }
-        toml::Value::Table(table).try_into().with_context(|| format!("{source}: not a valid suite file"))
+        toml::Value::Table(table)
+            .try_into()
+            .with_context(|| format!("{source}: not a valid suite file"))
     }
 
     /// Checks the grid, the learner config and the profile.
@@ -151,7 +162,11 @@ impl SuiteConfig {
     /// learner.
     pub fn cells(&self) -> Vec<Cell<'_>> {
         let g = &self.suite;
-        let learners: Vec<Option<LearnerName>> = if g.learners.is_empty() { vec![None] } else { g.learners.iter().copied().map(Some).collect() };
+        let learners: Vec<Option<LearnerName>> = if g.learners.is_empty() {
+            vec![None]
+        } else {
+            g.learners.iter().copied().map(Some).collect()
+        };
         let mut cells = Vec::new();
         for robot in &g.robots {
             for &target in &g.targets {
@@ -172,7 +187,15 @@ impl SuiteConfig {
             experiment.learner = l;
         }
         let seed = self.suite.seeds.of(robot_name, cell.target, cell.seed);
-        RunConfig { robot: robot_name.to_string(), target_deg: cell.target, seed, experiment, profile: self.profile.clone(), evaluation: self.evaluation.clone(), inherited: Default::default() }
+        RunConfig {
+            robot: robot_name.to_string(),
+            target_deg: cell.target,
+            seed,
+            experiment,
+            profile: self.profile.clone(),
+            evaluation: self.evaluation.clone(),
+            inherited: Default::default(),
+        }
     }
 
     /// Every run of the grid, in [`SuiteConfig::cells`] order, each in
@@ -181,7 +204,8 @@ impl SuiteConfig {
         let mut bodies: Vec<(&str, protocol::Body)> = Vec::new();
         for robot in &self.suite.robots {
             let body = load_robot(robot, base)?;
-            protocol::Layout::for_profile(&body, &self.profile).with_context(|| format!("robot {robot}"))?;
+            protocol::Layout::for_profile(&body, &self.profile)
+                .with_context(|| format!("robot {robot}"))?;
             bodies.push((robot, body));
         }
         let mut runs = Vec::new();
@@ -189,12 +213,21 @@ impl SuiteConfig {
             let body = &bodies.iter().find(|(r, _)| *r == cell.robot).expect("loaded above").1;
             let name = cell.name(&body.name);
             let config = self.run_config(&body.name, &cell);
-            runs.push(PlannedRun { out: out.join(&name), name, config, body: body.clone(), resume: false });
+            runs.push(PlannedRun {
+                out: out.join(&name),
+                name,
+                config,
+                body: body.clone(),
+                resume: false,
+            });
         }
         let mut names: Vec<&str> = runs.iter().map(|r| r.name.as_str()).collect();
         names.sort();
         if let Some(w) = names.windows(2).find(|w| w[0] == w[1]) {
-            bail!("two runs of the suite would share the folder {}: a robot or target is listed twice", w[0]);
+            bail!(
+                "two runs of the suite would share the folder {}: a robot or target is listed twice",
+                w[0]
+            );
         }
         Ok(runs)
     }
@@ -235,16 +268,25 @@ pub fn prepare(config: &SuiteConfig, out: &Path, resume: bool) -> anyhow::Result
         Ok(stored) if resume => {
             // Read as a suite first, so that a key added since (whose absence means what the
             // code did then) is filled in rather than counted as a difference.
-            let stored: SuiteConfig = toml::from_str(&stored).with_context(|| format!("{} is not a suite file this coordinator reads", path.display()))?;
+            let stored: SuiteConfig = toml::from_str(&stored).with_context(|| {
+                format!("{} is not a suite file this coordinator reads", path.display())
+            })?;
             if let Some(d) = crate::run::config_difference(&stored, config)? {
-                bail!("cannot resume {}: the suite config differs from the stored one: {d}", out.display());
+                bail!(
+                    "cannot resume {}: the suite config differs from the stored one: {d}",
+                    out.display()
+                );
             }
             Ok(())
         }
-        Ok(_) => bail!("{} already holds a suite: add --resume to continue it, or choose another --out", out.display()),
+        Ok(_) => bail!(
+            "{} already holds a suite: add --resume to continue it, or choose another --out",
+            out.display()
+        ),
         Err(_) => {
             std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-            protocol::files::write_atomic(&path, &text).with_context(|| format!("writing {}", path.display()))
+            protocol::files::write_atomic(&path, &text)
+                .with_context(|| format!("writing {}", path.display()))
         }
     }
 }
@@ -254,7 +296,11 @@ mod tests {
     use super::*;
 
     fn load(text: &str) -> anyhow::Result<SuiteConfig> {
-        let path = std::env::temp_dir().join(format!("dirloco-suite-test-{}-{}.toml", std::process::id(), text.len()));
+        let path = std::env::temp_dir().join(format!(
+            "dirloco-suite-test-{}-{}.toml",
+            std::process::id(),
+            text.len()
+        ));
         std::fs::write(&path, text).unwrap();
         let r = SuiteConfig::load(&path);
         std::fs::remove_file(&path).unwrap();
@@ -263,7 +309,10 @@ mod tests {
 
     #[test]
     fn the_paper_file_is_the_papers_grid() {
-        let paper = SuiteConfig::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../experiments/paper.toml")).unwrap();
+        let paper = SuiteConfig::load(
+            &Path::new(env!("CARGO_MANIFEST_DIR")).join("../experiments/paper.toml"),
+        )
+        .unwrap();
         paper.validate().unwrap();
         assert_eq!(paper.suite.robots.len(), 9);
         assert_eq!(paper.suite.targets, [-40.0, -20.0, 0.0, 20.0, 40.0]);
@@ -275,15 +324,24 @@ mod tests {
         assert_eq!(runs[0].out, Path::new("/x/spider9_t-40_s1"));
 
         // Issue 9's acceptance suite: the same robots at +20°, 100 generations, the default learner.
-        let directed = SuiteConfig::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../experiments/directed-suite.toml")).unwrap();
+        let directed = SuiteConfig::load(
+            &Path::new(env!("CARGO_MANIFEST_DIR")).join("../experiments/directed-suite.toml"),
+        )
+        .unwrap();
         directed.validate().unwrap();
-        assert_eq!((directed.suite.robots.clone(), directed.suite.targets.clone(), directed.suite.repeats), (paper.suite.robots.clone(), vec![20.0], 1));
+        assert_eq!(
+            (directed.suite.robots.clone(), directed.suite.targets.clone(), directed.suite.repeats),
+            (paper.suite.robots.clone(), vec![20.0], 1)
+        );
         assert_eq!(directed.experiment.evolution.generations, 100);
         assert_eq!(directed.experiment.substrate, ExperimentConfig::default().substrate);
         assert_eq!(directed.plan(Path::new("/x"), Path::new(".")).unwrap().len(), 9);
 
         // Issue 10's comparison: 3 robots × 2 seeds × 5 learners, 1000 evaluations each.
-        let learners = SuiteConfig::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../experiments/learners.toml")).unwrap();
+        let learners = SuiteConfig::load(
+            &Path::new(env!("CARGO_MANIFEST_DIR")).join("../experiments/learners.toml"),
+        )
+        .unwrap();
         learners.validate().unwrap();
         let runs = learners.plan(Path::new("/x"), Path::new(".")).unwrap();
         assert_eq!(runs.len(), 30);
@@ -296,7 +354,15 @@ mod tests {
         let s = load("[suite]\nrobots = [\"gecko7\"]\ntargets = [0.0, 20.0]\nrepeats = 2\nlearners = [\"hyperneat\", \"cmaes\"]\n").unwrap();
         let runs = s.plan(Path::new("/x"), Path::new(".")).unwrap();
         let names: Vec<&str> = runs.iter().map(|r| r.name.as_str()).collect();
-        assert_eq!(names[..4], ["gecko7_t0_s1_hyperneat", "gecko7_t0_s1_cmaes", "gecko7_t0_s2_hyperneat", "gecko7_t0_s2_cmaes"]);
+        assert_eq!(
+            names[..4],
+            [
+                "gecko7_t0_s1_hyperneat",
+                "gecko7_t0_s1_cmaes",
+                "gecko7_t0_s2_hyperneat",
+                "gecko7_t0_s2_cmaes"
+            ]
+        );
         assert_eq!(runs.len(), 8);
         assert_eq!(runs[1].config.experiment.learner, LearnerName::Cmaes);
         assert_eq!(runs[0].config.experiment.learner, LearnerName::Hyperneat);
@@ -310,11 +376,13 @@ mod tests {
     fn a_suite_stored_before_a_key_was_added_resumes() {
         let dir = std::env::temp_dir().join(format!("dirloco-suite-old-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
-        let config = load("[suite]\nrobots = [\"gecko7\"]\ntargets = [0.0]\nrepeats = 1\n").unwrap();
+        let config =
+            load("[suite]\nrobots = [\"gecko7\"]\ntargets = [0.0]\nrepeats = 1\n").unwrap();
         prepare(&config, &dir, false).unwrap();
         // The stored file of an older coordinator: without the learner's keys.
         let path = dir.join(SUITE_FILE);
-        let mut old: toml::Table = toml::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        let mut old: toml::Table =
+            toml::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
         let experiment = old["experiment"].as_table_mut().unwrap();
         for key in ["learner", "direct", "cmaes", "nsga2", "bo"] {
             experiment.remove(key).unwrap();
@@ -323,7 +391,10 @@ mod tests {
         prepare(&config, &dir, true).unwrap();
         let mut other = config.clone();
         other.experiment.evolution.generations = 7;
-        assert!(format!("{:#}", prepare(&other, &dir, true).unwrap_err()).contains("experiment.evolution.generations"));
+        assert!(
+            format!("{:#}", prepare(&other, &dir, true).unwrap_err())
+                .contains("experiment.evolution.generations")
+        );
         std::fs::remove_dir_all(dir).unwrap();
     }
 
@@ -338,10 +409,18 @@ mod tests {
         let fresh = SuiteConfig::load_for(&file, &out, false).unwrap();
         assert_eq!(fresh.suite.seeds, Seeds::PerCase);
         let runs = fresh.plan(&out, &dir).unwrap();
-        let seed = |name: &str| runs.iter().find(|r| r.name == name).unwrap_or_else(|| panic!("{name}")).config.seed;
+        let seed = |name: &str| {
+            runs.iter().find(|r| r.name == name).unwrap_or_else(|| panic!("{name}")).config.seed
+        };
         // Every learner of a case the same seed; every case its own; the names as before.
         assert_eq!(seed("gecko7_t0_s1_bo"), seed("gecko7_t0_s1_cmaes"));
-        let cases = ["gecko7_t0_s1_bo", "gecko7_t20_s1_bo", "gecko7_t0_s2_bo", "spider9_t0_s1_bo", "spider9_t20_s2_bo"];
+        let cases = [
+            "gecko7_t0_s1_bo",
+            "gecko7_t20_s1_bo",
+            "gecko7_t0_s2_bo",
+            "spider9_t0_s1_bo",
+            "spider9_t20_s2_bo",
+        ];
         let mut seeds: Vec<u64> = cases.iter().map(|c| seed(c)).collect();
         seeds.sort_unstable();
         seeds.dedup();
@@ -358,7 +437,11 @@ mod tests {
         let runs = old.plan(&out, &dir).unwrap();
         assert!(runs.iter().all(|r| r.config.seed == if r.name.contains("_s1") { 1 } else { 2 }));
         // A file that says it wins, and a resume that changes it is refused.
-        std::fs::write(&file, "[suite]\nrobots = [\"gecko7\"]\ntargets = [0.0]\nrepeats = 1\nseeds = \"per_case\"\n").unwrap();
+        std::fs::write(
+            &file,
+            "[suite]\nrobots = [\"gecko7\"]\ntargets = [0.0]\nrepeats = 1\nseeds = \"per_case\"\n",
+        )
+        .unwrap();
         let given = SuiteConfig::load_for(&file, &out, true).unwrap();
         assert_eq!(given.suite.seeds, Seeds::PerCase);
         assert!(format!("{:#}", prepare(&given, &out, true).unwrap_err()).contains("suite."));
@@ -378,11 +461,22 @@ mod tests {
     fn bad_suites_say_what_is_wrong() {
         let err = |text: &str| format!("{:#}", load(text).and_then(|s| s.validate()).unwrap_err());
         assert!(err("[suite]\nrobots = []\ntargets = [0.0]\nrepeats = 1\n").contains("empty"));
-        assert!(err("[suite]\nrobots = [\"spider9\"]\ntargets = [400.0]\nrepeats = 1\n").contains("400"));
-        assert!(err("[suite]\nrobots = [\"spider9\"]\ntargets = [0.0]\nrepeats = 1\ncolour = 3\n").contains("colour"));
+        assert!(
+            err("[suite]\nrobots = [\"spider9\"]\ntargets = [400.0]\nrepeats = 1\n")
+                .contains("400")
+        );
+        assert!(
+            err("[suite]\nrobots = [\"spider9\"]\ntargets = [0.0]\nrepeats = 1\ncolour = 3\n")
+                .contains("colour")
+        );
         assert!(err("[suite]\nrobots = [\"spider9\"]\ntargets = [0.0]\nrepeats = 1\n[profile.timing]\nduration_secs = 5\n").contains("duration_secs"));
         assert!(err("[suite]\nrobots = [\"spider9\"]\ntargets = [0.0]\nrepeats = 1\nlearners = [\"bo2\"]\n").contains("bo2"));
-        let twice = load("[suite]\nrobots = [\"spider9\", \"spider9\"]\ntargets = [0.0]\nrepeats = 1\n").unwrap();
-        assert!(format!("{:#}", twice.plan(Path::new("/x"), Path::new(".")).unwrap_err()).contains("listed twice"));
+        let twice =
+            load("[suite]\nrobots = [\"spider9\", \"spider9\"]\ntargets = [0.0]\nrepeats = 1\n")
+                .unwrap();
+        assert!(
+            format!("{:#}", twice.plan(Path::new("/x"), Path::new(".")).unwrap_err())
+                .contains("listed twice")
+        );
     }
 }

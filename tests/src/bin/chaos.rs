@@ -44,19 +44,39 @@ fn main() -> ExitCode {
         out: cli.out.unwrap_or_else(|| harness::scratch("chaos")),
         generations: cli.generations,
     };
-    eprintln!("chaos: {} worker processes, suites of 2 runs × {} generations, for {} min -> {}", options.workers, options.generations, cli.minutes, options.out.display());
+    eprintln!(
+        "chaos: {} worker processes, suites of 2 runs × {} generations, for {} min -> {}",
+        options.workers,
+        options.generations,
+        cli.minutes,
+        options.out.display()
+    );
     match harness::chaos::soak(&options, &mut |what| eprintln!("chaos: {what}")) {
         Ok(r) => {
-            println!("| suites | seconds | worker kills | worker pauses | coordinator kills | jobs re-queued | evaluations lost | counted twice | runs differing |");
+            println!(
+                "| suites | seconds | worker kills | worker pauses | coordinator kills | jobs re-queued | evaluations lost | counted twice | runs differing |"
+            );
             println!("|---|---|---|---|---|---|---|---|---|");
             println!(
                 "| {} | {:.0} | {} | {} | {} | {} | {} | {} | {} |",
-                r.suites, r.seconds, r.worker_kills, r.worker_pauses, r.coordinator_kills, r.requeued, r.lost, r.counted_twice, r.differences.len()
+                r.suites,
+                r.seconds,
+                r.worker_kills,
+                r.worker_pauses,
+                r.coordinator_kills,
+                r.requeued,
+                r.lost,
+                r.counted_twice,
+                r.differences.len()
             );
             for d in &r.differences {
                 println!("  {d}");
             }
-            if r.lost == 0 && r.counted_twice == 0 && r.differences.is_empty() { ExitCode::SUCCESS } else { ExitCode::FAILURE }
+            if r.lost == 0 && r.counted_twice == 0 && r.differences.is_empty() {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::FAILURE
+            }
         }
         Err(e) => {
             eprintln!("chaos: {e:#}");

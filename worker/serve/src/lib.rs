@@ -82,7 +82,9 @@ pub struct ServeStats {
 
 /// A worker name that tells hosts and processes apart: `host-pid`.
 pub fn default_name() -> String {
-    let host = std::fs::read_to_string("/proc/sys/kernel/hostname").map(|h| h.trim().to_string()).unwrap_or_default();
+    let host = std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .map(|h| h.trim().to_string())
+        .unwrap_or_default();
     let host = if host.is_empty() { "worker".to_string() } else { host };
     format!("{host}-{}", std::process::id())
 }
@@ -92,7 +94,9 @@ pub fn default_name() -> String {
 /// scouting, which would join whatever answers on the LAN (ZENOH.md §3.2).
 pub fn client_config(connect: &[String], file: Option<&Path>) -> anyhow::Result<zenoh::Config> {
     let mut config = match file {
-        Some(path) => zenoh::Config::from_file(path).map_err(|e| anyhow!("{e}")).with_context(|| format!("reading the Zenoh config {}", path.display()))?,
+        Some(path) => zenoh::Config::from_file(path)
+            .map_err(|e| anyhow!("{e}"))
+            .with_context(|| format!("reading the Zenoh config {}", path.display()))?,
         None => {
             let mut c = zenoh::Config::default();
             set(&mut c, "mode", r#""client""#)?;
@@ -107,14 +111,18 @@ pub fn client_config(connect: &[String], file: Option<&Path>) -> anyhow::Result<
     }
     let endpoints = config.get_json("connect/endpoints").unwrap_or_default();
     if endpoints.trim() == "[]" || endpoints.is_empty() {
-        bail!("no coordinator to connect to: give --connect tcp/HOST:PORT (or connect/endpoints in the Zenoh config)");
+        bail!(
+            "no coordinator to connect to: give --connect tcp/HOST:PORT (or connect/endpoints in the Zenoh config)"
+        );
     }
     Ok(config)
 }
 
 /// Sets one Zenoh config key, saying which one failed.
 pub fn set(config: &mut zenoh::Config, key: &str, json5: &str) -> anyhow::Result<()> {
-    config.insert_json5(key, json5).map_err(|e| anyhow!("the Zenoh config key {key} = {json5}: {e}"))
+    config
+        .insert_json5(key, json5)
+        .map_err(|e| anyhow!("the Zenoh config key {key} = {json5}: {e}"))
 }
 
 /// Serves jobs on `session` until `shutdown` resolves, then stops cleanly.
@@ -125,16 +133,34 @@ pub fn set(config: &mut zenoh::Config, key: &str, json5: &str) -> anyhow::Result
 /// a coordinator goes on sending to a slot until it has seen the token go, so a job can
 /// arrive just after the stop. So the worker keeps reading its queryable, handing back what
 /// arrives, until its running jobs have answered and `linger` has passed with nothing new.
-pub async fn serve(session: zenoh::Session, options: ServeOptions, shutdown: impl Future<Output = ()>) -> anyhow::Result<ServeStats> {
+pub async fn serve(
+    session: zenoh::Session,
+    options: ServeOptions,
+    shutdown: impl Future<Output = ()>,
+) -> anyhow::Result<ServeStats> {
     keys::check_chunk("cluster", &options.cluster).map_err(anyhow::Error::msg)?;
     if options.slots == 0 {
         bail!("a worker needs at least one slot");
     }
     let zid = session.zid().to_string();
     let jobs_key = keys::worker_jobs(&options.cluster, &zid);
-    let queryable = session.declare_queryable(&jobs_key).complete(true).await.map_err(|e| anyhow!("declaring {jobs_key}: {e}"))?;
-    let token_key = keys::worker_token(&options.cluster, &zid, PROTOCOL_VERSION, options.slots, &options.fingerprint);
-    let token = session.liveliness().declare_token(&token_key).await.map_err(|e| anyhow!("declaring {token_key}: {e}"))?;
+    let queryable = session
+        .declare_queryable(&jobs_key)
+        .complete(true)
+        .await
+        .map_err(|e| anyhow!("declaring {jobs_key}: {e}"))?;
+    let token_key = keys::worker_token(
+        &options.cluster,
+        &zid,
+        PROTOCOL_VERSION,
+        options.slots,
+        &options.fingerprint,
+    );
+    let token = session
+        .liveliness()
+        .declare_token(&token_key)
+        .await
+        .map_err(|e| anyhow!("declaring {token_key}: {e}"))?;
     tracing::info!(worker = %options.name, %zid, slots = options.slots, cluster = %options.cluster, "serving");
 
     let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
@@ -307,4 +333,3 @@ fn run_job(job: Job, simulator: &Simulator, worker_id: &str) -> JobResult {
         cpu_seconds: sim::cpu::thread_seconds().unwrap_or(f64::NAN) - cpu,
     }
 }
-

@@ -68,7 +68,11 @@ pub fn bang_bang(body: &Body, layout: &Layout, seed: u64) -> CpgParams {
     let mut couplings = Vec::new();
     for &(a, b) in &layout.couplings {
         for (from, to) in [(a, b), (b, a)] {
-            couplings.push(Coupling { from: body.modules[from].id.clone(), to: body.modules[to].id.clone(), weight: rng.random_range(-3.0..3.0) });
+            couplings.push(Coupling {
+                from: body.modules[from].id.clone(),
+                to: body.modules[to].id.clone(),
+                weight: rng.random_range(-3.0..3.0),
+            });
         }
     }
     CpgParams { oscillators, couplings }
@@ -83,11 +87,20 @@ pub fn perturbed(params: &CpgParams, relative: f64, seed: u64) -> CpgParams {
         // Box-Muller: one standard normal from two uniforms in (0, 1].
         let (u, w): (f64, f64) = (1.0 - rng.random::<f64>(), rng.random());
         let n = (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * w).cos();
-        (v * (1.0 + relative * n)).clamp(-protocol::controller::MAX_PARAMETER, protocol::controller::MAX_PARAMETER)
+        (v * (1.0 + relative * n))
+            .clamp(-protocol::controller::MAX_PARAMETER, protocol::controller::MAX_PARAMETER)
     };
     let mut p = params.clone();
     for o in &mut p.oscillators {
-        for v in [&mut o.w_xy, &mut o.w_yx, &mut o.w_xo, &mut o.bias_x, &mut o.bias_y, &mut o.bias_o, &mut o.gain] {
+        for v in [
+            &mut o.w_xy,
+            &mut o.w_yx,
+            &mut o.w_xo,
+            &mut o.bias_x,
+            &mut o.bias_y,
+            &mut o.bias_o,
+            &mut o.gain,
+        ] {
             *v = scale(*v);
         }
     }
@@ -110,15 +123,30 @@ pub enum ControllerFileError {
 
 /// Reads a controller file (the JSON form documented in `protocol::controller`) and checks it
 /// fits the body.
-pub fn load(path: &std::path::Path, body: &Body, layout: &Layout) -> Result<CpgParams, ControllerFileError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ControllerFileError::Read { path: path.display().to_string(), source })?;
+pub fn load(
+    path: &std::path::Path,
+    body: &Body,
+    layout: &Layout,
+) -> Result<CpgParams, ControllerFileError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|source| ControllerFileError::Read { path: path.display().to_string(), source })?;
     parse(&text, &path.display().to_string(), body, layout)
 }
 
 /// Reads a controller file's text; errors name `file`.
-pub fn parse(text: &str, file: &str, body: &Body, layout: &Layout) -> Result<CpgParams, ControllerFileError> {
-    let params: CpgParams = serde_json::from_str(text).map_err(|source| ControllerFileError::Parse { file: file.to_string(), source })?;
-    params.validate(body, layout).map_err(|source| ControllerFileError::Misfit { file: file.to_string(), robot: body.name.clone(), source })?;
+pub fn parse(
+    text: &str,
+    file: &str,
+    body: &Body,
+    layout: &Layout,
+) -> Result<CpgParams, ControllerFileError> {
+    let params: CpgParams = serde_json::from_str(text)
+        .map_err(|source| ControllerFileError::Parse { file: file.to_string(), source })?;
+    params.validate(body, layout).map_err(|source| ControllerFileError::Misfit {
+        file: file.to_string(),
+        robot: body.name.clone(),
+        source,
+    })?;
     Ok(params)
 }
 

@@ -8,10 +8,10 @@
 //! by at most e^8, and the state is clipped to ± the saturation after every substep, so a
 //! diverging network (same-sign weights) saturates instead of overflowing.
 
+use nalgebra::DMatrix;
 use protocol::layout::Layout;
 use protocol::profile::CpgSettings;
 use protocol::{Body, CpgParams};
-use nalgebra::DMatrix;
 
 /// The augmented system matrix [[A, b], [0, 0]] of ds/dt = A·s + b, s = (x_1..x_n, y_1..y_n):
 /// (2n + 1) × (2n + 1), the biases in the last column.
@@ -40,7 +40,8 @@ pub fn system_matrix(body: &Body, params: &CpgParams) -> DMatrix<f64> {
 pub fn eigenvalues(body: &Body, params: &CpgParams) -> Vec<(f64, f64)> {
     let n = params.oscillators.len();
     let a = system_matrix(body, params).view((0, 0), (2 * n, 2 * n)).into_owned();
-    let mut values: Vec<(f64, f64)> = a.complex_eigenvalues().iter().map(|z| (z.re, z.im)).collect();
+    let mut values: Vec<(f64, f64)> =
+        a.complex_eigenvalues().iter().map(|z| (z.re, z.im)).collect();
     values.sort_by(|p, q| q.0.total_cmp(&p.0).then(q.1.total_cmp(&p.1)));
     values
 }
@@ -63,12 +64,20 @@ pub struct Cpg {
 impl Cpg {
     /// Builds the network of `params` (already validated against `body`) for a controller
     /// step of `dt` seconds.
-    pub fn new(body: &Body, layout: &Layout, params: &CpgParams, settings: &CpgSettings, dt: f64) -> Cpg {
+    pub fn new(
+        body: &Body,
+        layout: &Layout,
+        params: &CpgParams,
+        settings: &CpgSettings,
+        dt: f64,
+    ) -> Cpg {
         let n = params.oscillators.len();
         let a = system_matrix(body, params);
         debug_assert!(params.validate(body, layout).is_ok());
         // ‖A‖₁·h ≤ 8 per substep keeps e^{A·h} finite for any valid parameters.
-        let norm = (0..2 * n + 1).map(|j| a.column(j).iter().map(|v| v.abs()).sum::<f64>()).fold(0.0, f64::max);
+        let norm = (0..2 * n + 1)
+            .map(|j| a.column(j).iter().map(|v| v.abs()).sum::<f64>())
+            .fold(0.0, f64::max);
         let substeps = ((norm * dt / 8.0).ceil() as usize).max(1);
         let h = dt / substeps as f64;
         let m = (a * h).exp();
@@ -97,7 +106,8 @@ impl Cpg {
                     v += self.phi[(r, c)] * self.state[c];
                 }
                 // Clipping also maps a NaN to the bound's sign-less value rather than letting it out.
-                self.scratch[r] = if v.is_nan() { 0.0 } else { v.clamp(-self.saturation, self.saturation) };
+                self.scratch[r] =
+                    if v.is_nan() { 0.0 } else { v.clamp(-self.saturation, self.saturation) };
             }
             std::mem::swap(&mut self.state, &mut self.scratch);
         }
@@ -179,7 +189,10 @@ mod tests {
             // At the original's 8 Hz controller rate, and finer.
             for dt in [0.125, 0.01] {
                 let got = measured_angular_frequency(w_xy, w_yx, dt, 300.0);
-                assert!((got / expected - 1.0).abs() < 0.01, "w=({w_xy},{w_yx}) dt={dt}: {got} vs {expected}");
+                assert!(
+                    (got / expected - 1.0).abs() < 0.01,
+                    "w=({w_xy},{w_yx}) dt={dt}: {got} vs {expected}"
+                );
             }
         }
     }
@@ -187,7 +200,8 @@ mod tests {
     #[test]
     fn oscillation_is_bounded_and_keeps_its_amplitude() {
         let (body, layout, params) = single(1.0, -1.0);
-        let mut cpg = Cpg::new(&body, &layout, &params, &protocol::SimProfile::default().cpg, 0.125);
+        let mut cpg =
+            Cpg::new(&body, &layout, &params, &protocol::SimProfile::default().cpg, 0.125);
         for _ in 0..8 * 600 {
             cpg.step();
         }
@@ -200,7 +214,8 @@ mod tests {
         // Equal weights would decay: the default start (√2/2, −√2/2) is their decaying eigenvector.
         for (w_xy, w_yx) in [(1.0, 2.0), (-2.0, -3.0), (1e4, 5e3)] {
             let (body, layout, params) = single(w_xy, w_yx);
-            let mut cpg = Cpg::new(&body, &layout, &params, &protocol::SimProfile::default().cpg, 0.125);
+            let mut cpg =
+                Cpg::new(&body, &layout, &params, &protocol::SimProfile::default().cpg, 0.125);
             for _ in 0..8 * 60 {
                 cpg.step();
                 let (x, y) = cpg.oscillator(0);
@@ -220,17 +235,35 @@ mod tests {
         let hinges = body.hinges();
         let id = |k: usize| body.modules[hinges[k]].id.clone();
         let (a, b) = layout.couplings[0];
-        let (ka, kb) = (hinges.iter().position(|&h| h == a).unwrap(), hinges.iter().position(|&h| h == b).unwrap());
+        let (ka, kb) = (
+            hinges.iter().position(|&h| h == a).unwrap(),
+            hinges.iter().position(|&h| h == b).unwrap(),
+        );
         let oscillators = (0..hinges.len())
-            .map(|k| Oscillator { hinge: id(k), w_xy: 0.0, w_yx: 0.0, w_xo: 1.0, bias_x: 0.0, bias_y: 0.0, bias_o: 0.0, gain: 1.0 })
+            .map(|k| Oscillator {
+                hinge: id(k),
+                w_xy: 0.0,
+                w_yx: 0.0,
+                w_xo: 1.0,
+                bias_x: 0.0,
+                bias_y: 0.0,
+                bias_o: 0.0,
+                gain: 1.0,
+            })
             .collect();
-        let params = CpgParams { oscillators, couplings: vec![Coupling { from: id(ka), to: id(kb), weight: 1.0 }] };
+        let params = CpgParams {
+            oscillators,
+            couplings: vec![Coupling { from: id(ka), to: id(kb), weight: 1.0 }],
+        };
         params.validate(&body, &layout).unwrap();
-        let mut cpg = Cpg::new(&body, &layout, &params, &protocol::SimProfile::default().cpg, 0.125);
+        let mut cpg =
+            Cpg::new(&body, &layout, &params, &protocol::SimProfile::default().cpg, 0.125);
         let x0 = cpg.oscillator(kb).0;
         cpg.step();
         // dx_b/dt = x_a = √2/2 held constant: x_b grows by √2/2 · 0.125; x_a is unchanged.
-        assert!((cpg.oscillator(kb).0 - x0 - std::f64::consts::FRAC_1_SQRT_2 * 0.125).abs() < 1e-12);
+        assert!(
+            (cpg.oscillator(kb).0 - x0 - std::f64::consts::FRAC_1_SQRT_2 * 0.125).abs() < 1e-12
+        );
         assert_eq!(cpg.oscillator(ka).0, x0);
     }
 }

@@ -68,24 +68,37 @@ pub fn evaluate(request: &EvaluationRequest) -> Result<EvaluationResult, Evaluat
 
 /// Runs one evaluation and records every box's pose at each sample; the result is the same
 /// as [`evaluate`]'s.
-pub fn evaluate_recording(request: &EvaluationRequest) -> Result<(EvaluationResult, Recording), EvaluationError> {
+pub fn evaluate_recording(
+    request: &EvaluationRequest,
+) -> Result<(EvaluationResult, Recording), EvaluationError> {
     let mut recording = Recording { parts: Vec::new(), frames: Vec::new() };
     let e = run(request, None, false, Some(&mut recording))?;
     Ok((e.result, recording))
 }
 
 /// Runs one evaluation and reports its diagnostics; `record_angles` keeps every hinge angle.
-pub fn evaluate_with_diagnostics(request: &EvaluationRequest, record_angles: bool) -> Result<Evaluation, EvaluationError> {
+pub fn evaluate_with_diagnostics(
+    request: &EvaluationRequest,
+    record_angles: bool,
+) -> Result<Evaluation, EvaluationError> {
     run(request, None, record_angles, None)
 }
 
 /// Runs an evaluation in which every hinge is commanded to a fixed target (rad) instead of
 /// following the CPG: the servo's step response, for tests.
-pub fn evaluate_fixed_targets(request: &EvaluationRequest, targets: &[f64]) -> Result<Evaluation, EvaluationError> {
+pub fn evaluate_fixed_targets(
+    request: &EvaluationRequest,
+    targets: &[f64],
+) -> Result<Evaluation, EvaluationError> {
     run(request, Some(targets), true, None)
 }
 
-fn run(request: &EvaluationRequest, fixed: Option<&[f64]>, record_angles: bool, mut recording: Option<&mut Recording>) -> Result<Evaluation, EvaluationError> {
+fn run(
+    request: &EvaluationRequest,
+    fixed: Option<&[f64]>,
+    record_angles: bool,
+    mut recording: Option<&mut Recording>,
+) -> Result<Evaluation, EvaluationError> {
     let profile = &request.profile;
     profile.validate()?;
     request.body.validate()?;
@@ -102,7 +115,8 @@ fn run(request: &EvaluationRequest, fixed: Option<&[f64]>, record_angles: bool, 
     let per_sample = profile.steps_per_sample() as u64;
     let step_dt = 1.0 / profile.physics.step_hz as f64;
     let hinges = world.hinge_count();
-    let mut diagnostics = Diagnostics { min_up_z: 1.0, hinge_angles: vec![Vec::new(); hinges], ..Default::default() };
+    let mut diagnostics =
+        Diagnostics { min_up_z: 1.0, hinge_angles: vec![Vec::new(); hinges], ..Default::default() };
 
     // Settling: every servo holds 0, so the robot comes to rest on the ground before T0.
     let settle = profile.settle_steps();
@@ -114,7 +128,9 @@ fn run(request: &EvaluationRequest, fixed: Option<&[f64]>, record_angles: bool, 
             }
         }
         world.step();
-        if let Some(reason) = failure(&world, profile, -((settle - k - 1) as f64) * step_dt, &mut diagnostics) {
+        if let Some(reason) =
+            failure(&world, profile, -((settle - k - 1) as f64) * step_dt, &mut diagnostics)
+        {
             return Ok(invalid(Vec::new(), reason, 0.0, diagnostics));
         }
     }
@@ -125,7 +141,8 @@ fn run(request: &EvaluationRequest, fixed: Option<&[f64]>, record_angles: bool, 
     let path_steps = profile.path_steps();
     let mut next_path = 0;
     let mut path = Vec::with_capacity(path_steps.len());
-    let mut trajectory = Vec::with_capacity((profile.duration_steps() / per_sample) as usize + path_steps.len() + 1);
+    let mut trajectory =
+        Vec::with_capacity((profile.duration_steps() / per_sample) as usize + path_steps.len() + 1);
     let start = world.core_pose();
     let total = profile.duration_steps();
     for k in 0..=total {
@@ -134,7 +151,13 @@ fn run(request: &EvaluationRequest, fixed: Option<&[f64]>, record_angles: bool, 
         if k % per_sample == 0 || on_path {
             let pose = world.core_pose();
             let t = k as f64 * step_dt;
-            trajectory.push(Sample { t, x: pose.position[0], y: pose.position[1], z: pose.position[2], heading: pose.heading });
+            trajectory.push(Sample {
+                t,
+                x: pose.position[0],
+                y: pose.position[1],
+                z: pose.position[2],
+                heading: pose.heading,
+            });
             if let Some(r) = recording.as_deref_mut().filter(|_| k % per_sample == 0) {
                 r.frames.push(Frame { t, poses: world.part_poses() });
             }
@@ -169,7 +192,12 @@ fn run(request: &EvaluationRequest, fixed: Option<&[f64]>, record_angles: bool, 
         }
     }
 
-    let score = fitness::directed_locomotion(&path, start.heading, request.target_deg.to_radians(), &profile.fitness);
+    let score = fitness::directed_locomotion(
+        &path,
+        start.heading,
+        request.target_deg.to_radians(),
+        &profile.fitness,
+    );
     let result = EvaluationResult {
         trajectory,
         fitness: Some(score),
@@ -180,7 +208,12 @@ fn run(request: &EvaluationRequest, fixed: Option<&[f64]>, record_angles: bool, 
 }
 
 /// Why the simulation has gone wrong after the step that ended at `t`, if it has.
-fn failure(world: &RobotWorld, profile: &protocol::SimProfile, t: f64, diagnostics: &mut Diagnostics) -> Option<String> {
+fn failure(
+    world: &RobotWorld,
+    profile: &protocol::SimProfile,
+    t: f64,
+    diagnostics: &mut Diagnostics,
+) -> Option<String> {
     if world.quarantined() {
         return Some(format!("the physics produced a non-finite state (NaN) at t = {t:.3} s"));
     }
@@ -205,10 +238,20 @@ fn failure(world: &RobotWorld, profile: &protocol::SimProfile, t: f64, diagnosti
     None
 }
 
-fn invalid(trajectory: Vec<Sample>, reason: String, sim_seconds: f64, diagnostics: Diagnostics) -> Evaluation {
+fn invalid(
+    trajectory: Vec<Sample>,
+    reason: String,
+    sim_seconds: f64,
+    diagnostics: Diagnostics,
+) -> Evaluation {
     tracing::warn!(%reason, "invalid evaluation");
     Evaluation {
-        result: EvaluationResult { trajectory, fitness: None, validity: Validity::Invalid(reason), sim_seconds },
+        result: EvaluationResult {
+            trajectory,
+            fitness: None,
+            validity: Validity::Invalid(reason),
+            sim_seconds,
+        },
         diagnostics,
     }
 }

@@ -29,13 +29,21 @@ mod tests {
 
     #[test]
     fn the_fingerprint_names_the_rapier_the_workspace_builds() {
-        let manifest = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../Cargo.toml")).unwrap();
+        let manifest =
+            std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../Cargo.toml"))
+                .unwrap();
         let table: toml::Table = toml::from_str(&manifest).unwrap();
         let rapier = &table["workspace"]["dependencies"]["rapier3d"];
-        let features: Vec<&str> = rapier["features"].as_array().unwrap().iter().map(|f| f.as_str().unwrap()).collect();
+        let features: Vec<&str> =
+            rapier["features"].as_array().unwrap().iter().map(|f| f.as_str().unwrap()).collect();
         assert_eq!(features.join("+"), RAPIER_FEATURES);
         let f = of_build();
-        assert!(f.rapier.starts_with(rapier["version"].as_str().unwrap()), "{} against {}", f.rapier, rapier["version"]);
+        assert!(
+            f.rapier.starts_with(rapier["version"].as_str().unwrap()),
+            "{} against {}",
+            f.rapier,
+            rapier["version"]
+        );
         assert_eq!(f.source.len(), 16);
         assert_eq!(Fingerprint::parse_chunk(&f.to_chunk()), Ok(f.clone()));
         assert_ne!(of_noop(), f);

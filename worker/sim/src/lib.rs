@@ -48,11 +48,18 @@ pub fn simulate(request: &EvaluationRequest) -> EvaluationResult {
 /// a result as large as a real one (a trajectory of the same length, all zeros).
 pub fn noop(request: &EvaluationRequest) -> EvaluationResult {
     let t = &request.profile.timing;
-    let samples = (t.duration_seconds * t.sample_hz as f64) as usize + 1 + request.profile.path_steps().len();
+    let samples =
+        (t.duration_seconds * t.sample_hz as f64) as usize + 1 + request.profile.path_steps().len();
     let zero = protocol::Sample { t: 0.0, x: 0.0, y: 0.0, z: 0.0, heading: 0.0 };
     EvaluationResult {
         trajectory: vec![zero; samples],
-        fitness: Some(protocol::Fitness { delta: 0.0, dist_projection: 0.0, penalty: 0.0, length_tra: 0.0, fitness: 0.0 }),
+        fitness: Some(protocol::Fitness {
+            delta: 0.0,
+            dist_projection: 0.0,
+            penalty: 0.0,
+            length_tra: 0.0,
+            fitness: 0.0,
+        }),
         validity: Validity::Valid,
         sim_seconds: t.duration_seconds,
     }
@@ -68,4 +75,3 @@ pub fn simulation(no_op: bool) -> (Simulator, protocol::Fingerprint) {
         (Arc::new(simulate), crate::fingerprint::of_build())
     }
 }
-

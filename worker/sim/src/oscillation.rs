@@ -83,22 +83,47 @@ impl CpgReport {
 
 /// Runs the CPG of `params` (validated against `body`) for the profile's evaluation time and
 /// classifies every hinge's commanded motion.
-pub fn analyse(body: &Body, layout: &Layout, params: &CpgParams, profile: &SimProfile) -> CpgReport {
+pub fn analyse(
+    body: &Body,
+    layout: &Layout,
+    params: &CpgParams,
+    profile: &SimProfile,
+) -> CpgReport {
     let (hinges, final_max_state) = hinge_commands(body, layout, params, profile);
-    CpgReport { hinges, eigenvalues: cpg::eigenvalues(body, params), final_max_state, saturation: profile.cpg.saturation }
+    CpgReport {
+        hinges,
+        eigenvalues: cpg::eigenvalues(body, params),
+        final_max_state,
+        saturation: profile.cpg.saturation,
+    }
 }
 
 /// How many hinges of `params` oscillate: [`analyse`]'s count, without the eigenvalues (the run
 /// loop asks this of every evaluation).
-pub fn oscillating_hinges(body: &Body, layout: &Layout, params: &CpgParams, profile: &SimProfile) -> usize {
-    hinge_commands(body, layout, params, profile).0.iter().filter(|h| h.motion == HingeMotion::Oscillating).count()
+pub fn oscillating_hinges(
+    body: &Body,
+    layout: &Layout,
+    params: &CpgParams,
+    profile: &SimProfile,
+) -> usize {
+    hinge_commands(body, layout, params, profile)
+        .0
+        .iter()
+        .filter(|h| h.motion == HingeMotion::Oscillating)
+        .count()
 }
 
 /// Every hinge's commanded motion, and the states' largest magnitude at the end.
-fn hinge_commands(body: &Body, layout: &Layout, params: &CpgParams, profile: &SimProfile) -> (Vec<HingeCommand>, f64) {
+fn hinge_commands(
+    body: &Body,
+    layout: &Layout,
+    params: &CpgParams,
+    profile: &SimProfile,
+) -> (Vec<HingeCommand>, f64) {
     let dt = 1.0 / profile.cpg.controller_hz as f64;
     let mut cpg = Cpg::new(body, layout, params, &profile.cpg, dt);
-    let updates = (profile.timing.duration_seconds * profile.cpg.controller_hz as f64).round() as usize;
+    let updates =
+        (profile.timing.duration_seconds * profile.cpg.controller_hz as f64).round() as usize;
     let n = cpg.len();
     let mut commands: Vec<Vec<f64>> = vec![Vec::with_capacity(updates / 2 + 1); n];
     // As in an evaluation: the targets of update u are read before the CPG advances.
@@ -112,17 +137,32 @@ fn hinge_commands(body: &Body, layout: &Layout, params: &CpgParams, profile: &Si
     }
     let range = profile.servo.range_deg;
     let seconds = commands.first().map_or(0.0, |c| c.len() as f64 * dt);
-    let hinges = params.oscillators.iter().zip(&commands).map(|(o, c)| classify(&o.hinge, c, range, seconds)).collect();
-    let final_max_state = (0..n).map(|i| cpg.oscillator(i)).fold(0.0_f64, |m, (x, y)| m.max(x.abs()).max(y.abs()));
+    let hinges = params
+        .oscillators
+        .iter()
+        .zip(&commands)
+        .map(|(o, c)| classify(&o.hinge, c, range, seconds))
+        .collect();
+    let final_max_state =
+        (0..n).map(|i| cpg.oscillator(i)).fold(0.0_f64, |m, (x, y)| m.max(x.abs()).max(y.abs()));
     (hinges, final_max_state)
 }
 
 /// Classifies one hinge's commanded angles (degrees), sampled over `seconds`.
 fn classify(hinge: &str, angles: &[f64], range: f64, seconds: f64) -> HingeCommand {
     if angles.is_empty() {
-        return HingeCommand { hinge: hinge.to_string(), motion: HingeMotion::Still, amplitude_deg: 0.0, mean_deg: 0.0, frequency_hz: 0.0, at_limit_share: 0.0 };
+        return HingeCommand {
+            hinge: hinge.to_string(),
+            motion: HingeMotion::Still,
+            amplitude_deg: 0.0,
+            mean_deg: 0.0,
+            frequency_hz: 0.0,
+            at_limit_share: 0.0,
+        };
     }
-    let (lo, hi) = angles.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &a| (lo.min(a), hi.max(a)));
+    let (lo, hi) = angles
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &a| (lo.min(a), hi.max(a)));
     let amplitude = (hi - lo) / 2.0;
     let middle = (hi + lo) / 2.0;
     let mut crossings = 0;
@@ -136,7 +176,9 @@ fn classify(hinge: &str, angles: &[f64], range: f64, seconds: f64) -> HingeComma
             side = s;
         }
     }
-    let near = |limit: f64| angles.iter().filter(|&&a| (a - limit).abs() < 1e-9).count() as f64 / angles.len() as f64;
+    let near = |limit: f64| {
+        angles.iter().filter(|&&a| (a - limit).abs() < 1e-9).count() as f64 / angles.len() as f64
+    };
     let at_limit_share = near(range).max(near(-range));
     let motion = if at_limit_share >= PINNED_SHARE {
         HingeMotion::Pinned
@@ -163,10 +205,24 @@ mod tests {
     use protocol::Oscillator;
 
     fn one_hinge(w_xy: f64, w_yx: f64, gain: f64, bias_o: f64) -> (Body, Layout, CpgParams) {
-        let body = protocol::revolve::parse("body: {id: Core, type: Core, children: {0: {id: H, type: ActiveHinge}}}", "t.yaml", "t").unwrap();
+        let body = protocol::revolve::parse(
+            "body: {id: Core, type: Core, children: {0: {id: H, type: ActiveHinge}}}",
+            "t.yaml",
+            "t",
+        )
+        .unwrap();
         let layout = Layout::new(&body, &Default::default(), Default::default()).unwrap();
         let params = CpgParams {
-            oscillators: vec![Oscillator { hinge: "H".into(), w_xy, w_yx, w_xo: 1.0, bias_x: 0.0, bias_y: 0.0, bias_o, gain }],
+            oscillators: vec![Oscillator {
+                hinge: "H".into(),
+                w_xy,
+                w_yx,
+                w_xo: 1.0,
+                bias_x: 0.0,
+                bias_y: 0.0,
+                bias_o,
+                gain,
+            }],
             couplings: vec![],
         };
         (body, layout, params)
@@ -203,7 +259,11 @@ mod tests {
     #[test]
     fn a_small_or_offset_command_is_not_an_oscillation() {
         assert_eq!(motion(1.0, -1.0, 0.05, 0.0).motion, HingeMotion::Still, "±2.25°");
-        assert_eq!(motion(1.0, -1.0, 1.0, 5.0).motion, HingeMotion::Pinned, "the bias holds it at +45°");
+        assert_eq!(
+            motion(1.0, -1.0, 1.0, 5.0).motion,
+            HingeMotion::Pinned,
+            "the bias holds it at +45°"
+        );
         assert_eq!(motion(0.0, 0.0, 1.0, 0.0).motion, HingeMotion::Still, "a constant command");
     }
 

@@ -20,7 +20,12 @@ const ROBOT: Group = Group::GROUP_2;
 /// How a hinge is reached in the world.
 enum Hinge {
     Multibody(MultibodyJointHandle),
-    Impulse { handle: ImpulseJointHandle, parent: RigidBodyHandle, child: RigidBodyHandle, joint: RevoluteJoint },
+    Impulse {
+        handle: ImpulseJointHandle,
+        parent: RigidBodyHandle,
+        child: RigidBodyHandle,
+        joint: RevoluteJoint,
+    },
 }
 
 /// The core's state, in the world frame (f64 for the trajectory and fitness).
@@ -106,11 +111,24 @@ impl Boxes {
                     far_segment[i] = child;
                     joints.push((i, seg, child));
                     // The frame is on the slot-0 side: on the parent's segment when the hinge attaches by slot 0.
-                    let (frame_seg, servo_seg) = if m.slot == 0 { (seg, child) } else { (child, seg) };
+                    let (frame_seg, servo_seg) =
+                        if m.slot == 0 { (seg, child) } else { (child, seg) };
                     let frame = layout.along_hinge(i, g.hinge_frame_center);
                     let servo = layout.along_hinge(i, g.hinge_servo_center);
-                    boxes.push((frame_seg, frame, l.rotation, g.hinge_frame_size, g.hinge_frame_mass));
-                    boxes.push((servo_seg, servo, l.rotation, g.hinge_servo_size, g.hinge_servo_mass));
+                    boxes.push((
+                        frame_seg,
+                        frame,
+                        l.rotation,
+                        g.hinge_frame_size,
+                        g.hinge_frame_mass,
+                    ));
+                    boxes.push((
+                        servo_seg,
+                        servo,
+                        l.rotation,
+                        g.hinge_servo_size,
+                        g.hinge_servo_mass,
+                    ));
                     box_parts.push((i, PartKind::HingeFrame));
                     box_parts.push((i, PartKind::HingeServo));
                 }
@@ -164,14 +182,25 @@ impl RobotWorld {
         let mut parts = Vec::with_capacity(boxes.len());
         for ((seg, centre, rotation, size, mass), &(module, kind)) in boxes.iter().zip(&box_parts) {
             let o = segment_origin[*seg];
-            let local = GVec3::new((centre[0] - o[0]) as f32, (centre[1] - o[1]) as f32, (centre[2] - o[2]) as f32);
-            let collider = ColliderBuilder::cuboid(size[0] as f32 / 2.0, size[1] as f32 / 2.0, size[2] as f32 / 2.0)
-                .position(Pose::from_parts(local, quat(rotation)))
-                .mass(*mass as f32)
-                .friction(p.friction as f32)
-                .collision_groups(robot_groups);
+            let local = GVec3::new(
+                (centre[0] - o[0]) as f32,
+                (centre[1] - o[1]) as f32,
+                (centre[2] - o[2]) as f32,
+            );
+            let collider = ColliderBuilder::cuboid(
+                size[0] as f32 / 2.0,
+                size[1] as f32 / 2.0,
+                size[2] as f32 / 2.0,
+            )
+            .position(Pose::from_parts(local, quat(rotation)))
+            .mass(*mass as f32)
+            .friction(p.friction as f32)
+            .collision_groups(robot_groups);
             let handle = world.insert_collider(collider, Some(segments[*seg]));
-            parts.push((handle, Part { module, kind, half_extents: [size[0] / 2.0, size[1] / 2.0, size[2] / 2.0] }));
+            parts.push((
+                handle,
+                Part { module, kind, half_extents: [size[0] / 2.0, size[1] / 2.0, size[2] / 2.0] },
+            ));
         }
 
         let range = profile.servo.range_deg.to_radians() as f32;
@@ -179,9 +208,14 @@ impl RobotWorld {
             .iter()
             .map(|&(i, parent, child)| {
                 let joint = layout.modules[i].joint.as_ref().expect("hinges have joints");
-                let axis = GVec3::new(joint.axis[0] as f32, joint.axis[1] as f32, joint.axis[2] as f32);
+                let axis =
+                    GVec3::new(joint.axis[0] as f32, joint.axis[1] as f32, joint.axis[2] as f32);
                 let rel = |o: Vec3| {
-                    GVec3::new((joint.anchor[0] - o[0]) as f32, (joint.anchor[1] - o[1]) as f32, (joint.anchor[2] - o[2]) as f32)
+                    GVec3::new(
+                        (joint.anchor[0] - o[0]) as f32,
+                        (joint.anchor[1] - o[1]) as f32,
+                        (joint.anchor[2] - o[2]) as f32,
+                    )
                 };
                 let revolute = RevoluteJointBuilder::new(axis)
                     .local_anchor1(rel(segment_origin[parent]))
@@ -195,7 +229,9 @@ impl RobotWorld {
                 let (b1, b2) = (segments[parent], segments[child]);
                 match p.joints {
                     JointModel::Multibody => Hinge::Multibody(
-                        world.insert_multibody_joint(b1, b2, revolute).expect("segments form a tree, parents first"),
+                        world
+                            .insert_multibody_joint(b1, b2, revolute)
+                            .expect("segments form a tree, parents first"),
                     ),
                     JointModel::Impulse => Hinge::Impulse {
                         handle: world.insert_impulse_joint(b1, b2, revolute),
@@ -212,7 +248,8 @@ impl RobotWorld {
             mb.set_self_contacts_enabled(p.self_collisions);
             // rapier damps every free angular DoF by 0.1 by default, the root's too, which would
             // resist the core tipping in world space (RAPIER.md §2.4). Only hinges are damped here.
-            let hinge_dofs: Vec<usize> = mb.links().filter(|l| !l.is_root()).map(|l| l.assembly_id()).collect();
+            let hinge_dofs: Vec<usize> =
+                mb.links().filter(|l| !l.is_root()).map(|l| l.assembly_id()).collect();
             let damping = mb.damping_mut();
             damping.fill(0.0);
             for &k in &hinge_dofs {
@@ -223,7 +260,14 @@ impl RobotWorld {
             }
         }
         let core = segments[0];
-        RobotWorld { world, core, segments, hinges, velocity_stiffness: profile.servo.velocity_stiffness as f32, parts }
+        RobotWorld {
+            world,
+            core,
+            segments,
+            hinges,
+            velocity_stiffness: profile.servo.velocity_stiffness as f32,
+            parts,
+        }
     }
 
     /// The robot's boxes, in the order of [`RobotWorld::part_poses`].
@@ -259,7 +303,11 @@ impl RobotWorld {
         match &self.hinges[i] {
             Hinge::Multibody(h) => {
                 let (mb, link) = self.world.multibody_joints.get_mut(*h).expect("hinge exists");
-                mb.link_mut(link).expect("hinge link").joint.data.set_motor_velocity(JointAxis::AngX, speed as f32, k);
+                mb.link_mut(link).expect("hinge link").joint.data.set_motor_velocity(
+                    JointAxis::AngX,
+                    speed as f32,
+                    k,
+                );
             }
             Hinge::Impulse { handle, .. } => {
                 let j = self.world.impulse_joints.get_mut(*handle, true).expect("hinge exists");
@@ -275,9 +323,9 @@ impl RobotWorld {
                 let (mb, link) = self.world.multibody_joints.get(*h).expect("hinge exists");
                 mb.link(link).expect("hinge link").joint().coords()[3] as f64
             }
-            Hinge::Impulse { parent, child, joint, .. } => {
-                joint.angle(self.world.bodies[*parent].rotation(), self.world.bodies[*child].rotation()) as f64
-            }
+            Hinge::Impulse { parent, child, joint, .. } => joint
+                .angle(self.world.bodies[*parent].rotation(), self.world.bodies[*child].rotation())
+                as f64,
         }
     }
 
@@ -328,12 +376,15 @@ impl RobotWorld {
                 Hinge::Multibody(h) => {
                     let (mb, link) = self.world.multibody_joints.get(*h).expect("hinge exists");
                     let l = mb.link(link).expect("hinge link");
-                    let parent = mb.link(l.parent_id().expect("a hinge has a parent")).expect("parent link");
+                    let parent =
+                        mb.link(l.parent_id().expect("a hinge has a parent")).expect("parent link");
                     (parent.rigid_body_handle(), l.rigid_body_handle(), l.joint.data)
                 }
-                Hinge::Impulse { handle, parent, child, .. } => {
-                    (*parent, *child, self.world.impulse_joints.get(*handle).expect("hinge exists").data)
-                }
+                Hinge::Impulse { handle, parent, child, .. } => (
+                    *parent,
+                    *child,
+                    self.world.impulse_joints.get(*handle).expect("hinge exists").data,
+                ),
             };
             let a1 = self.world.bodies[b1].position() * data.local_frame1.translation;
             let a2 = self.world.bodies[b2].position() * data.local_frame2.translation;

@@ -18,7 +18,13 @@ pub fn commanded_speed(target: f64, angle: f64, servo: &ServoSettings) -> f64 {
 /// The angle an ideal servo of this law reaches after `updates` controller periods of `dt`
 /// seconds, from `start` towards a constant `target`, if neither limit binds: the error
 /// shrinks by the factor (1 − P·dt) per update.
-pub fn predicted_angle(start: f64, target: f64, updates: u32, dt: f64, servo: &ServoSettings) -> f64 {
+pub fn predicted_angle(
+    start: f64,
+    target: f64,
+    updates: u32,
+    dt: f64,
+    servo: &ServoSettings,
+) -> f64 {
     target + (start - target) * (1.0 - servo.p_gain * dt).powi(updates as i32)
 }
 

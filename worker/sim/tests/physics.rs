@@ -7,7 +7,12 @@ use sim::{controller, servo};
 fn request(name: &str, seed: u64) -> EvaluationRequest {
     let body = robot_file::builtin(name).unwrap();
     let layout = Layout::new(&body, &Default::default(), Default::default()).unwrap();
-    EvaluationRequest { controller: controller::random(&body, &layout, seed), body, target_deg: 0.0, profile: SimProfile::default() }
+    EvaluationRequest {
+        controller: controller::random(&body, &layout, seed),
+        body,
+        target_deg: 0.0,
+        profile: SimProfile::default(),
+    }
 }
 
 #[test]
@@ -19,10 +24,17 @@ fn holding_zero_the_core_stays_put_and_upright() {
         let t = &e.result.trajectory;
         let (a, b) = (t.first().unwrap(), t.last().unwrap());
         let moved = ((b.x - a.x).powi(2) + (b.y - a.y).powi(2) + (b.z - a.z).powi(2)).sqrt();
-        eprintln!("{name}: moved {:.2e} m, min up {:.4}, z0 {:.5}", moved, e.diagnostics.min_up_z, a.z);
+        eprintln!(
+            "{name}: moved {:.2e} m, min up {:.4}, z0 {:.5}",
+            moved, e.diagnostics.min_up_z, a.z
+        );
         assert!(e.result.fitness.is_some(), "{name}: {:?}", e.result.validity);
         assert!(moved < 1e-3, "{name}: the core moved {moved} m holding still");
-        assert!(e.diagnostics.min_up_z > 0.9, "{name}: the core tilted to up_z {}", e.diagnostics.min_up_z);
+        assert!(
+            e.diagnostics.min_up_z > 0.9,
+            "{name}: the core tilted to up_z {}",
+            e.diagnostics.min_up_z
+        );
     }
 }
 
@@ -102,9 +114,21 @@ fn a_hinge_stepped_to_a_target_follows_the_servo_law() {
                 let worst = angles
                     .iter()
                     .enumerate()
-                    .map(|(k, a)| (a - servo::predicted_angle(start, target, k as u32, dt, &req.profile.servo)).abs())
+                    .map(|(k, a)| {
+                        (a - servo::predicted_angle(
+                            start,
+                            target,
+                            k as u32,
+                            dt,
+                            &req.profile.servo,
+                        ))
+                        .abs()
+                    })
                     .fold(0.0, f64::max);
-                assert!(worst < 0.02, "{name} hinge {i} to {target:+}: {worst:.4} rad off the servo law");
+                assert!(
+                    worst < 0.02,
+                    "{name} hinge {i} to {target:+}: {worst:.4} rad off the servo law"
+                );
                 // After 4 s the error has shrunk to (1 − 0.1125)^32 ≈ 2% of the step.
                 assert!((angles[angles.len() - 1] - target).abs() < 0.03, "{name} hinge {i}");
                 worst_overall = worst_overall.max(worst);
@@ -131,7 +155,8 @@ fn on_every_robot(each: impl Fn(&str) + Sync) {
 /// explosion (the core below 2 m/s and 0.15 m), and the whole 60 s simulated.
 fn evaluate_sanely(name: &str, seed: u64, req: &EvaluationRequest) -> sim::evaluate::Evaluation {
     let e = evaluate_with_diagnostics(req, false).unwrap();
-    let f = e.result.fitness.unwrap_or_else(|| panic!("{name} seed {seed}: {:?}", e.result.validity));
+    let f =
+        e.result.fitness.unwrap_or_else(|| panic!("{name} seed {seed}: {:?}", e.result.validity));
     for v in [f.fitness, f.delta, f.dist_projection, f.penalty, f.length_tra] {
         assert!(v.is_finite(), "{name} seed {seed}: {f:?}");
     }
@@ -152,7 +177,10 @@ fn fifty_random_controllers_per_robot_stay_sane() {
             worst_angle = worst_angle.max(e.diagnostics.max_hinge_angle);
         }
         eprintln!("{name}: largest hinge angle {:.4} rad", worst_angle);
-        assert!(worst_angle < 45f64.to_radians() + 0.02, "{name}: a hinge reached {worst_angle} rad");
+        assert!(
+            worst_angle < 45f64.to_radians() + 0.02,
+            "{name}: a hinge reached {worst_angle} rad"
+        );
     });
 }
 
@@ -164,9 +192,19 @@ fn twenty_bang_bang_controllers_per_robot_stay_sane() {
     on_every_robot(|name| {
         let body = robot_file::builtin(name).unwrap();
         let layout = Layout::new(&body, &Default::default(), Default::default()).unwrap();
-        let (mut worst_angle, mut fastest, mut at_limit, mut amplitude): (f64, f64, Vec<f64>, Vec<f64>) = (0.0, 0.0, Vec::new(), Vec::new());
+        let (mut worst_angle, mut fastest, mut at_limit, mut amplitude): (
+            f64,
+            f64,
+            Vec<f64>,
+            Vec<f64>,
+        ) = (0.0, 0.0, Vec::new(), Vec::new());
         for seed in 1..=20 {
-            let req = EvaluationRequest { controller: controller::bang_bang(&body, &layout, seed), body: body.clone(), target_deg: 0.0, profile: SimProfile::default() };
+            let req = EvaluationRequest {
+                controller: controller::bang_bang(&body, &layout, seed),
+                body: body.clone(),
+                target_deg: 0.0,
+                profile: SimProfile::default(),
+            };
             let report = sim::oscillation::analyse(&body, &layout, &req.controller, &req.profile);
             at_limit.extend(report.hinges.iter().map(|h| h.at_limit_share));
             amplitude.extend(report.hinges.iter().map(|h| h.amplitude_deg));
@@ -179,11 +217,19 @@ fn twenty_bang_bang_controllers_per_robot_stay_sane() {
             v[v.len() / 2]
         };
         let (at_limit, amplitude) = (median(at_limit), median(amplitude));
-        eprintln!("{name}: largest hinge angle {worst_angle:.4} rad, fastest core {fastest:.3} m/s, median command amplitude {amplitude:.1}°, median share of the time at the nearer-held limit {at_limit:.2}");
+        eprintln!(
+            "{name}: largest hinge angle {worst_angle:.4} rad, fastest core {fastest:.3} m/s, median command amplitude {amplitude:.1}°, median share of the time at the nearer-held limit {at_limit:.2}"
+        );
         // Bang-bang: a full swing, and most of the time at one limit or the other
         // (the larger of the two shares is then about a half).
-        assert!(amplitude >= 44.9 && at_limit >= 0.35, "{name}: the controllers are not bang-bang (median amplitude {amplitude}°, at a limit {at_limit})");
-        assert!(worst_angle < 45f64.to_radians() + 0.02, "{name}: a hinge reached {worst_angle} rad");
+        assert!(
+            amplitude >= 44.9 && at_limit >= 0.35,
+            "{name}: the controllers are not bang-bang (median amplitude {amplitude}°, at a limit {at_limit})"
+        );
+        assert!(
+            worst_angle < 45f64.to_radians() + 0.02,
+            "{name}: a hinge reached {worst_angle} rad"
+        );
     });
 }
 
@@ -195,11 +241,19 @@ fn evaluations_are_bit_identical() {
         let a = evaluate(&req).unwrap();
         let b = evaluate(&req).unwrap();
         let bits = |r: &protocol::EvaluationResult| -> Vec<u64> {
-            r.trajectory.iter().flat_map(|s| [s.t, s.x, s.y, s.z, s.heading]).map(f64::to_bits).collect()
+            r.trajectory
+                .iter()
+                .flat_map(|s| [s.t, s.x, s.y, s.z, s.heading])
+                .map(f64::to_bits)
+                .collect()
         };
         assert_eq!(bits(&a), bits(&b), "{name}");
         assert_eq!(a.fitness.unwrap().fitness.to_bits(), b.fitness.unwrap().fitness.to_bits());
-        assert_ne!(bits(&a), bits(&evaluate(&request(name, 4)).unwrap()), "another controller differs");
+        assert_ne!(
+            bits(&a),
+            bits(&evaluate(&request(name, 4)).unwrap()),
+            "another controller differs"
+        );
     }
 }
 
@@ -268,7 +322,12 @@ fn legs_swung_into_each_other_collide() {
     let mut profile = SimProfile::default();
     profile.timing.duration_seconds = 12.0;
     profile.servo.range_deg = 80.0;
-    let request = EvaluationRequest { controller: controller::random(&body, &layout, 1), body, target_deg: 0.0, profile };
+    let request = EvaluationRequest {
+        controller: controller::random(&body, &layout, 1),
+        body,
+        target_deg: 0.0,
+        profile,
+    };
     let swing = |self_collisions: bool, a: f64, b: f64| {
         let mut r = request.clone();
         r.profile.physics.self_collisions = self_collisions;
@@ -281,7 +340,10 @@ fn legs_swung_into_each_other_collide() {
     let mut blocked = 0;
     for (a, b) in [(q, q), (q, -q), (-q, q), (-q, -q)] {
         let (fa, fb) = swing(false, a, b);
-        assert!((fa - a).abs() < 0.03 && (fb - b).abs() < 0.03, "without self-collisions every swing completes");
+        assert!(
+            (fa - a).abs() < 0.03 && (fb - b).abs() < 0.03,
+            "without self-collisions every swing completes"
+        );
         let (fa, fb) = swing(true, a, b);
         if (fa - a).abs() > 0.1 || (fb - b).abs() > 0.1 {
             blocked += 1;

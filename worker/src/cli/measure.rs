@@ -2,11 +2,11 @@
 //! size changes results.
 
 use super::ProfileArgs;
+use crate::bench;
 use anyhow::{Context, bail};
 use clap::Args;
 use protocol::SimProfile;
 use std::path::PathBuf;
-use crate::bench;
 
 // `worker bench`: see its help.
 #[derive(Args)]
@@ -34,18 +34,37 @@ pub(super) fn bench(args: BenchArgs) -> anyhow::Result<()> {
     let profile = profile.build()?;
     let mujoco_dir = mujoco_dir.unwrap_or_else(|| {
         let here = PathBuf::from("bench/mujoco");
-        if here.is_dir() { here } else { PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../bench/mujoco")) }
+        if here.is_dir() {
+            here
+        } else {
+            PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../bench/mujoco"))
+        }
     });
     let mujoco = mujoco_python.map(|python| bench::Mujoco { python, dir: mujoco_dir });
     if let Some(m) = &mujoco {
         m.check().map_err(anyhow::Error::msg).context("--mujoco-python")?;
     }
     println!("{}", profile_summary(&profile));
-    println!("one core, {evaluations} random controllers per robot; CPU and wall are medians per evaluation");
-    let mujoco_head = if mujoco.is_some() { format!(" {:>10} {:>8}", "MuJoCo s", "ratio") } else { String::new() };
+    println!(
+        "one core, {evaluations} random controllers per robot; CPU and wall are medians per evaluation"
+    );
+    let mujoco_head = if mujoco.is_some() {
+        format!(" {:>10} {:>8}", "MuJoCo s", "ratio")
+    } else {
+        String::new()
+    };
     println!(
         "{:<9} {:>6} {:>8} {:>8} {:>9} {:>8} {:>10} {:>8} {:>9} {:>10}{mujoco_head}",
-        "robot", "hinges", "cpu s", "wall s", "RT factor", "invalid", "joint gap", "min up", "max v m/s", "hold drift"
+        "robot",
+        "hinges",
+        "cpu s",
+        "wall s",
+        "RT factor",
+        "invalid",
+        "joint gap",
+        "min up",
+        "max v m/s",
+        "hold drift"
     );
     let mut ratios = Vec::new();
     for name in robots_or_all(robots) {
@@ -61,8 +80,16 @@ pub(super) fn bench(args: BenchArgs) -> anyhow::Result<()> {
         };
         println!(
             "{:<9} {:>6} {:>8.3} {:>8.3} {:>9.0} {:>8} {:>10.1e} {:>8.3} {:>9.3} {:>8.1e} m{mujoco_cells}",
-            r.robot, r.hinges, r.cpu_median, r.wall_median, r.real_time_factor, r.invalid,
-            r.worst.max_joint_gap, r.worst.min_up_z, r.worst.max_speed, r.hold_drift
+            r.robot,
+            r.hinges,
+            r.cpu_median,
+            r.wall_median,
+            r.real_time_factor,
+            r.invalid,
+            r.worst.max_joint_gap,
+            r.worst.min_up_z,
+            r.worst.max_speed,
+            r.hold_drift
         );
     }
     match mujoco {
@@ -71,7 +98,9 @@ pub(super) fn bench(args: BenchArgs) -> anyhow::Result<()> {
             bench::geometric_mean(&ratios),
             ratios.iter().copied().fold(f64::INFINITY, f64::min)
         ),
-        None => println!("(--mujoco-python PYTHON adds MuJoCo's time for each robot and the ratio)"),
+        None => {
+            println!("(--mujoco-python PYTHON adds MuJoCo's time for each robot and the ratio)")
+        }
     }
     Ok(())
 }
@@ -98,7 +127,10 @@ pub(super) fn converge(args: ConvergeArgs) -> anyhow::Result<()> {
         profile.physics.step_hz * 2,
         bench::DISTANCE_FLOOR
     );
-    println!("{:<9} {:>14} {:>14} {:>12} {:>8}", "robot", "distance err", "vector err", "distance m", "invalid");
+    println!(
+        "{:<9} {:>14} {:>14} {:>12} {:>8}",
+        "robot", "distance err", "vector err", "distance m", "invalid"
+    );
     let mut all = Vec::new();
     for name in robots_or_all(robots) {
         let body = protocol::robot_file::load(&name)?;
@@ -137,12 +169,16 @@ pub(super) fn step_check(args: StepCheckArgs) -> anyhow::Result<()> {
     if factor < 2 {
         bail!("--factor {factor}: the reference must be finer, at least 2");
     }
-    println!("each run's best controller at {step_hz} Hz and at {} Hz (its own profile otherwise); fitness (Eq. 5)", step_hz * factor);
+    println!(
+        "each run's best controller at {step_hz} Hz and at {} Hz (its own profile otherwise); fitness (Eq. 5)",
+        step_hz * factor
+    );
     println!("{:<48} {:>10} {:>10} {:>9}", "run", "coarse", "fine", "error");
     let (mut coarse, mut fine, mut errors) = (Vec::new(), Vec::new(), Vec::new());
     for run in &runs {
         let gait = bench::learned_gait(run)?;
-        let r = bench::gait_step(&gait, step_hz, factor).with_context(|| format!("{}", run.display()))?;
+        let r = bench::gait_step(&gait, step_hz, factor)
+            .with_context(|| format!("{}", run.display()))?;
         let error = (r.coarse - r.fine).abs() / r.fine.abs().max(0.05);
         println!("{:<48} {:>10.4} {:>10.4} {:>8.1}%", r.name, r.coarse, r.fine, 100.0 * error);
         coarse.push(r.coarse);
@@ -161,7 +197,11 @@ pub(super) fn step_check(args: StepCheckArgs) -> anyhow::Result<()> {
 }
 
 fn robots_or_all(robots: Vec<String>) -> Vec<String> {
-    if robots.is_empty() { protocol::robot_file::builtin_names().into_iter().map(String::from).collect() } else { robots }
+    if robots.is_empty() {
+        protocol::robot_file::builtin_names().into_iter().map(String::from).collect()
+    } else {
+        robots
+    }
 }
 
 fn profile_summary(p: &SimProfile) -> String {

@@ -38,9 +38,11 @@ pub(super) struct ServeArgs {
 }
 
 pub(super) fn serve(args: ServeArgs) -> anyhow::Result<()> {
-    let ServeArgs { connect, slots, cluster, zenoh_config, name, noop, hold_until_stop, lie_every } = args;
+    let ServeArgs { connect, slots, cluster, zenoh_config, name, noop, hold_until_stop, lie_every } =
+        args;
     protocol::keys::check_chunk("cluster", &cluster).map_err(anyhow::Error::msg)?;
-    let slots = slots.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let slots =
+        slots.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     if slots == 0 {
         bail!("--slots must be at least 1");
     }
@@ -61,12 +63,15 @@ pub(super) fn serve(args: ServeArgs) -> anyhow::Result<()> {
     };
     // Zenoh needs the multi-thread runtime; two threads drive the network side, the
     // simulations run on blocking threads.
-    let runtime = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build()?;
+    let runtime =
+        tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build()?;
     let endpoints = config.get_json("connect/endpoints").unwrap_or_default();
     runtime.block_on(async move {
         // open() returns once connected: it retries while the coordinator is down.
         tracing::info!("connecting to {endpoints} (retrying until the coordinator is up)");
-        let session = zenoh::open(config).await.map_err(|e| anyhow::anyhow!("opening the Zenoh session: {e}"))?;
+        let session = zenoh::open(config)
+            .await
+            .map_err(|e| anyhow::anyhow!("opening the Zenoh session: {e}"))?;
         serve::serve(session.clone(), options, stop_signal()).await?;
         let _ = session.close().await;
         anyhow::Ok(())

@@ -2,13 +2,13 @@
 //! controller at a time.
 
 use super::ProfileArgs;
+use crate::{body_view, output};
 use anyhow::{Context, bail};
 use clap::Args;
 use protocol::{EvaluationRequest, Layout, SimProfile, Validity};
 use sim::{controller, evaluate, oscillation};
 use std::path::PathBuf;
 use std::time::Instant;
-use crate::{body_view, output};
 
 // `worker body`: see its help.
 #[derive(Args)]
@@ -31,7 +31,8 @@ pub(super) fn body(args: BodyArgs) -> anyhow::Result<()> {
     let BodyArgs { robot, json, couplings } = args;
     let body = protocol::robot_file::load(&robot)?;
     let layout = Layout::new(&body, &protocol::Geometry::default(), couplings)?;
-    let text = if json { body_view::to_json(&body, &layout) } else { body_view::top_view(&body, &layout) };
+    let text =
+        if json { body_view::to_json(&body, &layout) } else { body_view::top_view(&body, &layout) };
     print!("{text}");
     Ok(())
 }
@@ -71,8 +72,11 @@ pub(super) fn simulate(args: SimulateArgs) -> anyhow::Result<()> {
     output::write_atomic(&out.join("trajectory.csv"), &output::trajectory_csv(&result.trajectory))
         .with_context(|| format!("writing {}", out.join("trajectory.csv").display()))?;
     let summary = output::ResultJson::new(&request.body.name, target, &result, wall, seed);
-    output::write_atomic(&out.join("result.json"), &(serde_json::to_string_pretty(&summary)? + "\n"))
-        .with_context(|| format!("writing {}", out.join("result.json").display()))?;
+    output::write_atomic(
+        &out.join("result.json"),
+        &(serde_json::to_string_pretty(&summary)? + "\n"),
+    )
+    .with_context(|| format!("writing {}", out.join("result.json").display()))?;
     match (&result.validity, result.fitness) {
         (Validity::Valid, Some(f)) => println!(
             "{} target {target:+}°: fitness {:.5}, δ {:.1}°, distProjection {:.4} m, lengthTra {:.4} m, penalty {:.5}; {:.0} s simulated in {wall:.2} s -> {}",
@@ -165,8 +169,17 @@ pub(super) fn perturb(args: PerturbArgs) -> anyhow::Result<()> {
     let mut deltas = Vec::new();
     println!("probe,seed,fitness,delta_deg,dist_projection_m");
     for k in 0..=probes {
-        let params = if k == 0 { original.clone() } else { controller::perturbed(&original, relative, seed + k - 1) };
-        let request = EvaluationRequest { body: body.clone(), controller: params, target_deg: target, profile: profile.clone() };
+        let params = if k == 0 {
+            original.clone()
+        } else {
+            controller::perturbed(&original, relative, seed + k - 1)
+        };
+        let request = EvaluationRequest {
+            body: body.clone(),
+            controller: params,
+            target_deg: target,
+            profile: profile.clone(),
+        };
         let result = evaluate::evaluate(&request)?;
         let name = if k == 0 { "original".to_string() } else { (seed + k - 1).to_string() };
         match result.fitness {
@@ -221,8 +234,17 @@ pub(super) fn convert(args: ConvertArgs) -> anyhow::Result<()> {
 
 /// The controller a `--controller` flag names: `random` (drawn from `seed`, which is returned)
 /// or a controller file.
-fn controller_from(source: &str, seed: u64, body: &protocol::Body, layout: &Layout) -> anyhow::Result<(protocol::CpgParams, Option<u64>)> {
-    if source == "random" { Ok((controller::random(body, layout, seed), Some(seed))) } else { Ok((controller::load(source.as_ref(), body, layout)?, None)) }
+fn controller_from(
+    source: &str,
+    seed: u64,
+    body: &protocol::Body,
+    layout: &Layout,
+) -> anyhow::Result<(protocol::CpgParams, Option<u64>)> {
+    if source == "random" {
+        Ok((controller::random(body, layout, seed), Some(seed)))
+    } else {
+        Ok((controller::load(source.as_ref(), body, layout)?, None))
+    }
 }
 
 /// `worker cpg`'s table.
@@ -235,9 +257,20 @@ fn oscillation_table(robot: &str, report: &oscillation::CpgReport, profile: &Sim
         oscillation::MIN_AMPLITUDE_DEG,
         100.0 * oscillation::PINNED_SHARE
     );
-    t += &format!("{:<14} {:<12} {:>9} {:>8} {:>9} {:>9}\n", "hinge", "motion", "amp (deg)", "mean", "freq (Hz)", "at limit");
+    t += &format!(
+        "{:<14} {:<12} {:>9} {:>8} {:>9} {:>9}\n",
+        "hinge", "motion", "amp (deg)", "mean", "freq (Hz)", "at limit"
+    );
     for h in &report.hinges {
-        t += &format!("{:<14} {:<12} {:>9.1} {:>8.1} {:>9.3} {:>8.0}%\n", h.hinge, h.motion.name(), h.amplitude_deg, h.mean_deg, h.frequency_hz, 100.0 * h.at_limit_share);
+        t += &format!(
+            "{:<14} {:<12} {:>9.1} {:>8.1} {:>9.3} {:>8.0}%\n",
+            h.hinge,
+            h.motion.name(),
+            h.amplitude_deg,
+            h.mean_deg,
+            h.frequency_hz,
+            100.0 * h.at_limit_share
+        );
     }
     let growing = report.eigenvalues.iter().filter(|e| e.0 > 1e-9).count();
     t += &format!(

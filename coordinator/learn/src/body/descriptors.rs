@@ -26,13 +26,19 @@ pub struct Descriptors {
 
 impl Descriptors {
     pub fn of(tree: &Node, layout: &Layout) -> Descriptors {
-        let cells: std::collections::HashSet<[i32; 2]> = layout.modules.iter().map(|m| m.grid).collect();
+        let cells: std::collections::HashSet<[i32; 2]> =
+            layout.modules.iter().map(|m| m.grid).collect();
         let (xs, ys) = (cells.iter().map(|c| c[0]), cells.iter().map(|c| c[1]));
         let width = (xs.clone().max().unwrap_or(0) - xs.min().unwrap_or(0) + 1) as f64;
         let height = (ys.clone().max().unwrap_or(0) - ys.min().unwrap_or(0) + 1) as f64;
         let mirrored = |mirror: fn([i32; 2]) -> [i32; 2], on_axis: fn([i32; 2]) -> bool| {
             let off: Vec<&[i32; 2]> = cells.iter().filter(|&&c| !on_axis(c)).collect();
-            if off.is_empty() { 1.0 } else { off.iter().filter(|&&&c| cells.contains(&mirror(c))).count() as f64 / off.len() as f64 }
+            if off.is_empty() {
+                1.0
+            } else {
+                off.iter().filter(|&&&c| cells.contains(&mirror(c))).count() as f64
+                    / off.len() as f64
+            }
         };
         let across_x = mirrored(|[x, y]| [x, -y], |c| c[1] == 0);
         let across_y = mirrored(|[x, y]| [-x, y], |c| c[0] == 0);
@@ -40,7 +46,12 @@ impl Descriptors {
             modules: tree.size(),
             hinges: tree.hinges(),
             limbs: tree.children.len(),
-            extremities: tree.paths().iter().skip(1).filter(|p| tree.get(p).is_some_and(|n| n.children.is_empty())).count(),
+            extremities: tree
+                .paths()
+                .iter()
+                .skip(1)
+                .filter(|p| tree.get(p).is_some_and(|n| n.children.is_empty()))
+                .count(),
             symmetry: across_x.max(across_y),
             coverage: cells.len() as f64 / (width * height),
             proportion: width.min(height) / width.max(height),
@@ -81,6 +92,9 @@ mod tests {
         let body = tree.to_body("t");
         let layout = Layout::new(&body, &Geometry::default(), Default::default()).unwrap();
         let d = Descriptors::of(&tree, &layout);
-        assert_eq!((d.modules, d.limbs, d.extremities, d.coverage, d.proportion, d.symmetry), (2, 1, 1, 1.0, 0.5, 1.0));
+        assert_eq!(
+            (d.modules, d.limbs, d.extremities, d.coverage, d.proportion, d.symmetry),
+            (2, 1, 1, 1.0, 0.5, 1.0)
+        );
     }
 }

@@ -85,9 +85,16 @@ pub struct Rung {
 impl Rung {
     /// `10x20`: 10 evaluations of 20 s.
     pub fn parse(text: &str) -> Result<Rung, String> {
-        let bad = || format!("rung `{text}`: expected EVALUATIONSxSECONDS, e.g. 10x20 (10 evaluations of 20 s)");
+        let bad = || {
+            format!(
+                "rung `{text}`: expected EVALUATIONSxSECONDS, e.g. 10x20 (10 evaluations of 20 s)"
+            )
+        };
         let (n, d) = text.split_once(['x', 'X']).ok_or_else(bad)?;
-        let rung = Rung { evaluations: n.trim().parse().map_err(|_| bad())?, duration_seconds: d.trim().parse().map_err(|_| bad())? };
+        let rung = Rung {
+            evaluations: n.trim().parse().map_err(|_| bad())?,
+            duration_seconds: d.trim().parse().map_err(|_| bad())?,
+        };
         Ok(rung)
     }
 }
@@ -169,7 +176,8 @@ impl Default for EvolutionSettings {
 
 impl EvolutionSettings {
     pub fn validate(&self) -> Result<(), String> {
-        if self.bodies < 1 || self.offspring < 1 || self.body_generations < 1 || self.tournament < 1 {
+        if self.bodies < 1 || self.offspring < 1 || self.body_generations < 1 || self.tournament < 1
+        {
             return Err(format!(
                 "bodies ({}), offspring ({}), body_generations ({}) and tournament ({}) must each be at least 1",
                 self.bodies, self.offspring, self.body_generations, self.tournament
@@ -185,7 +193,10 @@ impl EvolutionSettings {
             return Err(format!("quantile {} must be in [0, 1]", self.quantile));
         }
         if self.remeasure_cap == 0 && self.remeasure_best > 0 {
-            return Err(format!("remeasure_best {} needs remeasure_cap, the most infancies a body is measured by", self.remeasure_best));
+            return Err(format!(
+                "remeasure_best {} needs remeasure_cap, the most infancies a body is measured by",
+                self.remeasure_best
+            ));
         }
         if self.selection_reads == Reads::Scratch && !self.scratch_infancy {
             return Err("selection_reads = \"scratch\" needs scratch_infancy = true: there is no infancy from scratch to read".into());
@@ -195,16 +206,30 @@ impl EvolutionSettings {
                 return Err(format!("rung {} ({rung}): a rung needs at least 1 evaluation", k + 1));
             }
             if !(rung.duration_seconds.is_finite() && rung.duration_seconds > 0.0) {
-                return Err(format!("rung {} ({rung}): its duration must be a positive number of seconds", k + 1));
+                return Err(format!(
+                    "rung {} ({rung}): its duration must be a positive number of seconds",
+                    k + 1
+                ));
             }
         }
         match (self.rungs.is_empty(), self.promote) {
-            (false, None) => return Err("rungs need promote, the share of each rung's bodies that goes on (e.g. \"1/3\")".into()),
-            (true, Some(p)) => return Err(format!("promote {} needs rungs: without them every newborn learns the full infancy", String::from(p))),
+            (false, None) => return Err(
+                "rungs need promote, the share of each rung's bodies that goes on (e.g. \"1/3\")"
+                    .into(),
+            ),
+            (true, Some(p)) => {
+                return Err(format!(
+                    "promote {} needs rungs: without them every newborn learns the full infancy",
+                    String::from(p)
+                ));
+            }
             _ => {}
         }
         if !(self.max_simulated_seconds.is_finite() && self.max_simulated_seconds >= 0.0) {
-            return Err(format!("max_simulated_seconds {} must be a number of seconds, 0 for no bound", self.max_simulated_seconds));
+            return Err(format!(
+                "max_simulated_seconds {} must be a number of seconds, 0 for no bound",
+                self.max_simulated_seconds
+            ));
         }
         self.operators.validate().map_err(|e| format!("operators: {e}"))
     }
@@ -277,7 +302,11 @@ pub struct BodyEvolution {
 
 impl BodyEvolution {
     /// Generation 0: `settings.bodies` random bodies.
-    pub fn new(settings: &EvolutionSettings, geometry: &Geometry, seed: u64) -> Result<BodyEvolution, CannotVary> {
+    pub fn new(
+        settings: &EvolutionSettings,
+        geometry: &Geometry,
+        seed: u64,
+    ) -> Result<BodyEvolution, CannotVary> {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let count = settings.newborns(0);
         let mut bodies = Vec::with_capacity(count);
@@ -290,14 +319,29 @@ impl BodyEvolution {
                 }
                 tree = settings.operators.random(geometry, &mut rng)?;
             }
-            bodies.push(BodyRecord { id, generation: 0, parents: [None, None], variation: Variation::Random, tree, learned: None, infancies: Vec::new(), rungs: Vec::new() });
+            bodies.push(BodyRecord {
+                id,
+                generation: 0,
+                parents: [None, None],
+                variation: Variation::Random,
+                tree,
+                learned: None,
+                infancies: Vec::new(),
+                rungs: Vec::new(),
+            });
         }
         let newborns = (0..count as u32).collect();
         Ok(BodyEvolution { generation: 0, bodies, population: Vec::new(), newborns, rng })
     }
 
     /// The state from its parts (an older checkpoint's, [`super::legacy`]).
-    pub(super) fn from_parts(generation: u32, bodies: Vec<BodyRecord>, population: Vec<u32>, newborns: Vec<u32>, rng: ChaCha8Rng) -> BodyEvolution {
+    pub(super) fn from_parts(
+        generation: u32,
+        bodies: Vec<BodyRecord>,
+        population: Vec<u32>,
+        newborns: Vec<u32>,
+        rng: ChaCha8Rng,
+    ) -> BodyEvolution {
         BodyEvolution { generation, bodies, population, newborns, rng }
     }
 
@@ -306,11 +350,23 @@ impl BodyEvolution {
     }
 
     /// Records an infancy of body `id` in this generation, and what selection now reads.
-    pub fn learned(&mut self, id: u32, index: u32, scratch: bool, learned: Learned, settings: &EvolutionSettings) {
+    pub fn learned(
+        &mut self,
+        id: u32,
+        index: u32,
+        scratch: bool,
+        learned: Learned,
+        settings: &EvolutionSettings,
+    ) {
         let generation = self.generation;
         let body = &mut self.bodies[id as usize];
         body.infancies.push(Infancy { index, scratch, generation, learned });
-        body.learned = summary(&body.infancies, settings.selection_reads, settings.aggregate, settings.quantile);
+        body.learned = summary(
+            &body.infancies,
+            settings.selection_reads,
+            settings.aggregate,
+            settings.quantile,
+        );
     }
 
     /// Records what body `id` learned in cheap rung `rung` (the rungs in order).
@@ -326,11 +382,16 @@ impl BodyEvolution {
     /// have a fitness), the older (lower id) first among equals. Each rung before `rung`
     /// must have been learned.
     pub fn cohort(&self, rung: usize, settings: &EvolutionSettings) -> Vec<u32> {
-        let sizes = settings.cohorts(if self.generation == 0 { settings.bodies } else { settings.offspring });
+        let sizes = settings.cohorts(if self.generation == 0 {
+            settings.bodies
+        } else {
+            settings.offspring
+        });
         let mut cohort = self.newborns.clone();
         for (k, &size) in sizes.iter().enumerate().take(rung + 1).skip(1) {
             let fitness = |id: u32| self.body(id).rungs[k - 1].fitness;
-            let mut ranked: Vec<(u32, f64)> = cohort.iter().filter_map(|&id| fitness(id).map(|f| (id, f))).collect();
+            let mut ranked: Vec<(u32, f64)> =
+                cohort.iter().filter_map(|&id| fitness(id).map(|f| (id, f))).collect();
             ranked.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
             cohort = ranked.into_iter().take(size).map(|(id, _)| id).collect();
             cohort.sort_unstable();
@@ -340,7 +401,11 @@ impl BodyEvolution {
 
     /// The newborns that learn the full infancy this generation: all of them without rungs.
     pub fn finalists(&self, settings: &EvolutionSettings) -> Vec<u32> {
-        if settings.screened() { self.cohort(settings.rungs.len(), settings) } else { self.newborns.clone() }
+        if settings.screened() {
+            self.cohort(settings.rungs.len(), settings)
+        } else {
+            self.newborns.clone()
+        }
     }
 
     /// Whether every newborn that learns the full infancy has learned.
@@ -351,10 +416,16 @@ impl BodyEvolution {
     /// The infancies body `id` learns this generation, as (index, from scratch): a newborn's
     /// `infancies` (and, Lamarckian with `scratch_infancy`, one from scratch), a survivor
     /// chosen by [`BodyEvolution::remeasured`] one of the kind selection reads.
-    pub fn planned(&self, id: u32, settings: &EvolutionSettings, lamarckian: bool) -> Vec<(u32, bool)> {
+    pub fn planned(
+        &self,
+        id: u32,
+        settings: &EvolutionSettings,
+        lamarckian: bool,
+    ) -> Vec<(u32, bool)> {
         let next = self.body(id).infancies.len() as u32;
         if self.newborns.contains(&id) {
-            let mut plan: Vec<(u32, bool)> = (0..settings.infancies as u32).map(|i| (i, false)).collect();
+            let mut plan: Vec<(u32, bool)> =
+                (0..settings.infancies as u32).map(|i| (i, false)).collect();
             if lamarckian && settings.scratch_infancy {
                 plan.push((settings.infancies as u32, true));
             }
@@ -370,8 +441,15 @@ impl BodyEvolution {
         if settings.remeasure_cap == 0 {
             return Vec::new();
         }
-        let reads = |id: u32| self.body(id).infancies.iter().filter(|i| settings.selection_reads.reads(i)).count();
-        let under: Vec<u32> = self.population.iter().copied().filter(|&id| reads(id) < settings.remeasure_cap).collect();
+        let reads = |id: u32| {
+            self.body(id).infancies.iter().filter(|i| settings.selection_reads.reads(i)).count()
+        };
+        let under: Vec<u32> = self
+            .population
+            .iter()
+            .copied()
+            .filter(|&id| reads(id) < settings.remeasure_cap)
+            .collect();
         let best = if settings.remeasure_best == 0 { under.len() } else { settings.remeasure_best };
         under.into_iter().take(best).collect()
     }
@@ -379,7 +457,11 @@ impl BodyEvolution {
     /// The infancy runs of this generation: the newborns that learn the full infancy and the
     /// re-measured survivors (with rungs, once the cheap rungs are learned).
     pub fn infancy_runs(&self, settings: &EvolutionSettings, lamarckian: bool) -> usize {
-        self.finalists(settings).iter().chain(&self.remeasured(settings)).map(|&id| self.planned(id, settings, lamarckian).len()).sum()
+        self.finalists(settings)
+            .iter()
+            .chain(&self.remeasured(settings))
+            .map(|&id| self.planned(id, settings, lamarckian).len())
+            .sum()
     }
 
     /// The survivors of the population and the newborns ([`Selection`]), fittest first, the
@@ -389,7 +471,11 @@ impl BodyEvolution {
             .population
             .iter()
             .chain(&self.newborns)
-            .map(|&id| Contender { id, fitness: self.body(id).score(), age: self.generation - self.body(id).generation })
+            .map(|&id| Contender {
+                id,
+                fitness: self.body(id).score(),
+                age: self.generation - self.body(id).generation,
+            })
             .filter(|c| c.fitness > f64::NEG_INFINITY)
             .collect();
         self.population = survivors(settings.selection, pool, settings.bodies);
@@ -397,20 +483,38 @@ impl BodyEvolution {
 
     /// The fittest of `tournament` draws from the population.
     fn tournament(&mut self, size: usize) -> u32 {
-        let draws: Vec<u32> = (0..size).map(|_| self.population[self.rng.random_range(0..self.population.len())]).collect();
-        *draws.iter().max_by(|&&a, &&b| self.body(a).score().total_cmp(&self.body(b).score()).then(b.cmp(&a))).expect("a tournament of at least one")
+        let draws: Vec<u32> = (0..size)
+            .map(|_| self.population[self.rng.random_range(0..self.population.len())])
+            .collect();
+        *draws
+            .iter()
+            .max_by(|&&a, &&b| {
+                self.body(a).score().total_cmp(&self.body(b).score()).then(b.cmp(&a))
+            })
+            .expect("a tournament of at least one")
     }
 
     /// The next generation's `settings.offspring` newborns, bred from the population; an
     /// error if the population is empty (no body has learned a fitness) or the operators fail.
-    pub fn breed(&mut self, settings: &EvolutionSettings, geometry: &Geometry) -> Result<(), String> {
+    pub fn breed(
+        &mut self,
+        settings: &EvolutionSettings,
+        geometry: &Geometry,
+    ) -> Result<(), String> {
         if self.population.is_empty() {
-            return Err(format!("no body of generation {} or before has a fitness: every evaluation was invalid, so there is nothing to breed from", self.generation));
+            return Err(format!(
+                "no body of generation {} or before has a fitness: every evaluation was invalid, so there is nothing to breed from",
+                self.generation
+            ));
         }
         self.generation += 1;
         let count = settings.newborns(self.generation);
         let mut newborns = Vec::with_capacity(count);
-        let mut living: std::collections::HashSet<LayoutKey> = if settings.distinct { self.population.iter().map(|&id| self.key(id, settings, geometry)).collect() } else { Default::default() };
+        let mut living: std::collections::HashSet<LayoutKey> = if settings.distinct {
+            self.population.iter().map(|&id| self.key(id, settings, geometry)).collect()
+        } else {
+            Default::default()
+        };
         for _ in 0..count {
             let mut tries = 0;
             let (tree, parents, variation) = loop {
@@ -426,7 +530,16 @@ impl BodyEvolution {
                 }
             };
             let id = self.bodies.len() as u32;
-            self.bodies.push(BodyRecord { id, generation: self.generation, parents, variation, tree, learned: None, infancies: Vec::new(), rungs: Vec::new() });
+            self.bodies.push(BodyRecord {
+                id,
+                generation: self.generation,
+                parents,
+                variation,
+                tree,
+                learned: None,
+                infancies: Vec::new(),
+                rungs: Vec::new(),
+            });
             newborns.push(id);
         }
         self.newborns = newborns;
@@ -443,22 +556,44 @@ impl BodyEvolution {
     }
 
     /// The distinct layouts among the bodies `ids`.
-    pub fn distinct_among(&self, ids: &[u32], settings: &EvolutionSettings, geometry: &Geometry) -> usize {
-        ids.iter().map(|&id| self.key(id, settings, geometry)).collect::<std::collections::HashSet<_>>().len()
+    pub fn distinct_among(
+        &self,
+        ids: &[u32],
+        settings: &EvolutionSettings,
+        geometry: &Geometry,
+    ) -> usize {
+        ids.iter()
+            .map(|&id| self.key(id, settings, geometry))
+            .collect::<std::collections::HashSet<_>>()
+            .len()
     }
 
     /// One child: a tournament's parent mutated, or two parents crossed.
-    fn child(&mut self, settings: &EvolutionSettings, geometry: &Geometry) -> Result<(Node, [Option<u32>; 2], Variation), String> {
+    fn child(
+        &mut self,
+        settings: &EvolutionSettings,
+        geometry: &Geometry,
+    ) -> Result<(Node, [Option<u32>; 2], Variation), String> {
         let first = self.tournament(settings.tournament);
         let (tree, parents, variation) = if self.rng.random_bool(settings.crossover_rate) {
             let second = self.tournament(settings.tournament);
-            let (a, b) = if self.body(second).score() > self.body(first).score() { (second, first) } else { (first, second) };
+            let (a, b) = if self.body(second).score() > self.body(first).score() {
+                (second, first)
+            } else {
+                (first, second)
+            };
             let (ta, tb) = (self.body(a).tree.clone(), self.body(b).tree.clone());
-            let tree = settings.operators.crossover(&ta, &tb, geometry, &mut self.rng).map_err(|e| e.to_string())?;
+            let tree = settings
+                .operators
+                .crossover(&ta, &tb, geometry, &mut self.rng)
+                .map_err(|e| e.to_string())?;
             (tree, [Some(a), Some(b)], Variation::Crossover)
         } else {
             let parent = self.body(first).tree.clone();
-            let (tree, variation) = settings.operators.mutate(&parent, geometry, &mut self.rng).map_err(|e| e.to_string())?;
+            let (tree, variation) = settings
+                .operators
+                .mutate(&parent, geometry, &mut self.rng)
+                .map_err(|e| e.to_string())?;
             (tree, [Some(first), None], variation)
         };
         Ok((tree, parents, variation))
@@ -467,7 +602,9 @@ impl BodyEvolution {
 
 /// The layout key of a tree the operators made (so it lays out).
 fn key_of(tree: &Node, settings: &EvolutionSettings, geometry: &Geometry) -> LayoutKey {
-    let layout = tree.check(&settings.operators.limits, geometry).expect("the operators make only bodies that pass the check");
+    let layout = tree
+        .check(&settings.operators.limits, geometry)
+        .expect("the operators make only bodies that pass the check");
     LayoutKey::of(tree, &layout)
 }
 
@@ -492,7 +629,9 @@ mod tests {
         assert_eq!(e.population, vec![0, 2], "the body with no fitness is left out");
         e.breed(&settings, &geometry).unwrap();
         assert_eq!((e.generation, e.newborns.clone()), (1, vec![3, 4]));
-        assert!(e.newborns.iter().all(|&id| e.body(id).parents[0].is_some_and(|p| p == 0 || p == 2)));
+        assert!(
+            e.newborns.iter().all(|&id| e.body(id).parents[0].is_some_and(|p| p == 0 || p == 2))
+        );
         e.learned(3, 0, false, learned(Some(2.0)), &settings);
         e.learned(4, 0, false, learned(Some(0.5)), &settings);
         e.select(&settings);
@@ -506,12 +645,22 @@ mod tests {
         e.learned(0, 0, false, learned(None), &settings);
         e.learned(1, 0, false, learned(None), &settings);
         e.select(&settings);
-        assert!(e.breed(&settings, &Geometry::default()).unwrap_err().contains("every evaluation was invalid"));
+        assert!(
+            e.breed(&settings, &Geometry::default())
+                .unwrap_err()
+                .contains("every evaluation was invalid")
+        );
     }
 
     #[test]
     fn survivors_learn_again_up_to_the_cap_the_fittest_first() {
-        let settings = EvolutionSettings { bodies: 3, offspring: 2, remeasure_cap: 2, remeasure_best: 2, ..Default::default() };
+        let settings = EvolutionSettings {
+            bodies: 3,
+            offspring: 2,
+            remeasure_cap: 2,
+            remeasure_best: 2,
+            ..Default::default()
+        };
         let geometry = Geometry::default();
         let mut e = BodyEvolution::new(&settings, &geometry, 5).unwrap();
         assert!(e.remeasured(&settings).is_empty(), "generation 0 has no survivors");
@@ -534,8 +683,12 @@ mod tests {
         assert_eq!(e.population, vec![1, 2, 0]);
         e.breed(&settings, &geometry).unwrap();
         assert_eq!(e.remeasured(&settings), vec![0], "1 and 2 are at the cap");
-        let lamarckian = EvolutionSettings { scratch_infancy: true, infancies: 2, ..settings.clone() };
-        assert_eq!(e.planned(e.newborns[0], &lamarckian, true), vec![(0, false), (1, false), (2, true)]);
+        let lamarckian =
+            EvolutionSettings { scratch_infancy: true, infancies: 2, ..settings.clone() };
+        assert_eq!(
+            e.planned(e.newborns[0], &lamarckian, true),
+            vec![(0, false), (1, false), (2, true)]
+        );
         assert_eq!(e.planned(e.newborns[0], &lamarckian, false), vec![(0, false), (1, false)]);
     }
 
@@ -553,18 +706,32 @@ mod tests {
             }
             e.select(&settings);
             e.breed(&settings, &geometry).unwrap();
-            let mut living: std::collections::HashSet<LayoutKey> = e.population.iter().map(|&id| e.key(id, &settings, &geometry)).collect();
-            let first: std::collections::HashSet<LayoutKey> = (0..6).map(|id| e.key(id, &settings, &geometry)).collect();
-            let repeats = e.newborns.iter().filter(|&&id| !living.insert(e.key(id, &settings, &geometry))).count();
+            let mut living: std::collections::HashSet<LayoutKey> =
+                e.population.iter().map(|&id| e.key(id, &settings, &geometry)).collect();
+            let first: std::collections::HashSet<LayoutKey> =
+                (0..6).map(|id| e.key(id, &settings, &geometry)).collect();
+            let repeats = e
+                .newborns
+                .iter()
+                .filter(|&&id| !living.insert(e.key(id, &settings, &geometry)))
+                .count();
             (first.len(), repeats)
         };
         assert!(count(false).1 > 0, "without the check some newborn repeats a living layout");
-        assert_eq!(count(true), (6, 0), "each random body and each of the 12 newborns is unlike every living one");
+        assert_eq!(
+            count(true),
+            (6, 0),
+            "each random body and each of the 12 newborns is unlike every living one"
+        );
     }
 
     #[test]
     fn rungs_promote_an_exact_fraction_the_fittest_first() {
-        assert_eq!(Promote::parse("1/3").unwrap().cohort(10), 30, "not 31, as 10 / (1.0 / 3.0) would round up to");
+        assert_eq!(
+            Promote::parse("1/3").unwrap().cohort(10),
+            30,
+            "not 31, as 10 / (1.0 / 3.0) would round up to"
+        );
         assert_eq!(Promote::parse("1/2").unwrap().cohort(3), 6);
         assert_eq!(Promote::parse("2/3").unwrap().cohort(5), 8);
         assert_eq!(Promote::parse("1").unwrap().cohort(7), 7);
@@ -574,8 +741,17 @@ mod tests {
         assert_eq!(Rung::parse("10x20").unwrap(), Rung { evaluations: 10, duration_seconds: 20.0 });
         assert!(Rung::parse("10").unwrap_err().contains("EVALUATIONSxSECONDS"));
 
-        let rungs = vec![Rung { evaluations: 2, duration_seconds: 5.0 }, Rung { evaluations: 4, duration_seconds: 10.0 }];
-        let settings = EvolutionSettings { bodies: 2, offspring: 2, rungs, promote: Some(Promote::parse("1/2").unwrap()), ..Default::default() };
+        let rungs = vec![
+            Rung { evaluations: 2, duration_seconds: 5.0 },
+            Rung { evaluations: 4, duration_seconds: 10.0 },
+        ];
+        let settings = EvolutionSettings {
+            bodies: 2,
+            offspring: 2,
+            rungs,
+            promote: Some(Promote::parse("1/2").unwrap()),
+            ..Default::default()
+        };
         settings.validate().unwrap();
         assert_eq!(settings.cohorts(2), vec![8, 4, 2]);
         let geometry = Geometry::default();
@@ -583,10 +759,23 @@ mod tests {
         assert_eq!(e.newborns, (0..8).collect::<Vec<u32>>(), "enough random bodies that μ finish");
         assert_eq!(e.cohort(0, &settings), e.newborns);
         // Rung 0: body 6 has no fitness; 3 and 5 tie.
-        for (id, f) in [(0, Some(0.1)), (1, Some(0.5)), (2, Some(0.2)), (3, Some(0.4)), (4, Some(0.0)), (5, Some(0.4)), (6, None), (7, Some(0.3))] {
+        for (id, f) in [
+            (0, Some(0.1)),
+            (1, Some(0.5)),
+            (2, Some(0.2)),
+            (3, Some(0.4)),
+            (4, Some(0.0)),
+            (5, Some(0.4)),
+            (6, None),
+            (7, Some(0.3)),
+        ] {
             e.rung_learned(id, 0, learned(f));
         }
-        assert_eq!(e.cohort(1, &settings), vec![1, 3, 5, 7], "the fittest half, of equals the older");
+        assert_eq!(
+            e.cohort(1, &settings),
+            vec![1, 3, 5, 7],
+            "the fittest half, of equals the older"
+        );
         for (id, f) in [(1, Some(0.1)), (3, None), (5, None), (7, Some(0.2))] {
             e.rung_learned(id, 1, learned(f));
         }
@@ -604,11 +793,18 @@ mod tests {
         // Refused by name.
         let mut bad = settings.clone();
         bad.rungs[1].evaluations = 0;
-        assert!(bad.validate().unwrap_err().contains("rung 2 (0x10): a rung needs at least 1 evaluation"));
+        assert!(
+            bad.validate()
+                .unwrap_err()
+                .contains("rung 2 (0x10): a rung needs at least 1 evaluation")
+        );
         let mut bad = settings.clone();
         bad.promote = None;
         assert!(bad.validate().unwrap_err().contains("rungs need promote"));
-        let bad = EvolutionSettings { promote: Some(Promote::parse("1/3").unwrap()), ..Default::default() };
+        let bad = EvolutionSettings {
+            promote: Some(Promote::parse("1/3").unwrap()),
+            ..Default::default()
+        };
         assert!(bad.validate().unwrap_err().contains("promote 1/3 needs rungs"));
     }
 

@@ -62,7 +62,8 @@ pub enum Reads {
 /// A setting's value by its name in evolve.toml (`"mean"`, `"age_fitness"` …), for the
 /// command line's flags: one spelling for both.
 pub fn by_name<T: serde::de::DeserializeOwned>(name: &str) -> Result<T, String> {
-    T::deserialize(serde::de::value::StrDeserializer::<serde::de::value::Error>::new(name)).map_err(|e| e.to_string())
+    T::deserialize(serde::de::value::StrDeserializer::<serde::de::value::Error>::new(name))
+        .map_err(|e| e.to_string())
 }
 
 impl Reads {
@@ -89,14 +90,26 @@ pub fn quantile(values: &[f64], q: f64) -> f64 {
 /// and the means of their δ, distProjection and gain; evaluations count every infancy.
 /// No fitness if none is read or a read one has none (a target never valid). A single
 /// infancy gives exactly its own values.
-pub fn summary(infancies: &[Infancy], reads: Reads, aggregate: Aggregate, q: f64) -> Option<Learned> {
+pub fn summary(
+    infancies: &[Infancy],
+    reads: Reads,
+    aggregate: Aggregate,
+    q: f64,
+) -> Option<Learned> {
     if infancies.is_empty() {
         return None;
     }
     let evaluations = infancies.iter().map(|i| i.learned.evaluations).sum();
-    let read: Vec<&Learned> = infancies.iter().filter(|i| reads.reads(i)).map(|i| &i.learned).collect();
+    let read: Vec<&Learned> =
+        infancies.iter().filter(|i| reads.reads(i)).map(|i| &i.learned).collect();
     let fitness: Option<Vec<f64>> = read.iter().map(|l| l.fitness).collect();
-    let none = Learned { fitness: None, delta_deg: f64::NAN, dist_projection: f64::NAN, gain: f64::NAN, evaluations };
+    let none = Learned {
+        fitness: None,
+        delta_deg: f64::NAN,
+        dist_projection: f64::NAN,
+        gain: f64::NAN,
+        evaluations,
+    };
     let Some(fitness) = fitness.filter(|f| !f.is_empty()) else { return Some(none) };
     if let [one] = read.as_slice() {
         return Some(Learned { evaluations, ..**one });
@@ -107,7 +120,13 @@ pub fn summary(infancies: &[Infancy], reads: Reads, aggregate: Aggregate, q: f64
         Aggregate::Mean => fitness.iter().sum::<f64>() / n,
         Aggregate::Quantile => quantile(&fitness, q),
     };
-    Some(Learned { fitness: Some(aggregate), delta_deg: mean(|l| l.delta_deg), dist_projection: mean(|l| l.dist_projection), gain: mean(|l| l.gain), evaluations })
+    Some(Learned {
+        fitness: Some(aggregate),
+        delta_deg: mean(|l| l.delta_deg),
+        dist_projection: mean(|l| l.dist_projection),
+        gain: mean(|l| l.gain),
+        evaluations,
+    })
 }
 
 #[cfg(test)]
@@ -115,7 +134,18 @@ mod tests {
     use super::*;
 
     fn infancy(index: u32, scratch: bool, fitness: Option<f64>) -> Infancy {
-        Infancy { index, scratch, generation: 0, learned: Learned { fitness, delta_deg: index as f64, dist_projection: 1.0, gain: 0.5, evaluations: 50 } }
+        Infancy {
+            index,
+            scratch,
+            generation: 0,
+            learned: Learned {
+                fitness,
+                delta_deg: index as f64,
+                dist_projection: 1.0,
+                gain: 0.5,
+                evaluations: 50,
+            },
+        }
     }
 
     #[test]
@@ -130,14 +160,28 @@ mod tests {
     #[test]
     fn one_infancy_is_itself_and_several_are_aggregated() {
         let one = [infancy(0, false, Some(0.3))];
-        assert_eq!(summary(&one, Reads::Inherited, Aggregate::Quantile, 0.25), Some(one[0].learned));
-        let three = [infancy(0, false, Some(0.9)), infancy(1, false, Some(0.1)), infancy(2, true, Some(0.2))];
+        assert_eq!(
+            summary(&one, Reads::Inherited, Aggregate::Quantile, 0.25),
+            Some(one[0].learned)
+        );
+        let three = [
+            infancy(0, false, Some(0.9)),
+            infancy(1, false, Some(0.1)),
+            infancy(2, true, Some(0.2)),
+        ];
         let mean = summary(&three, Reads::Inherited, Aggregate::Mean, 0.25).unwrap();
         assert_eq!((mean.fitness, mean.delta_deg, mean.evaluations), (Some(0.5), 0.5, 150));
         let low = summary(&three, Reads::Inherited, Aggregate::Quantile, 0.25).unwrap();
         assert!((low.fitness.unwrap() - 0.3).abs() < 1e-12, "{low:?}");
-        assert_eq!(summary(&three, Reads::Scratch, Aggregate::Mean, 0.25).unwrap().fitness, Some(0.2));
-        assert!((summary(&three, Reads::All, Aggregate::Mean, 0.25).unwrap().fitness.unwrap() - 0.4).abs() < 1e-12);
+        assert_eq!(
+            summary(&three, Reads::Scratch, Aggregate::Mean, 0.25).unwrap().fitness,
+            Some(0.2)
+        );
+        assert!(
+            (summary(&three, Reads::All, Aggregate::Mean, 0.25).unwrap().fitness.unwrap() - 0.4)
+                .abs()
+                < 1e-12
+        );
     }
 
     #[test]
@@ -145,7 +189,11 @@ mod tests {
         let two = [infancy(0, false, Some(0.9)), infancy(1, false, None)];
         let s = summary(&two, Reads::Inherited, Aggregate::Mean, 0.25).unwrap();
         assert_eq!((s.fitness, s.evaluations), (None, 100));
-        assert_eq!(summary(&two, Reads::Scratch, Aggregate::Mean, 0.25).unwrap().fitness, None, "no scratch infancy is read");
+        assert_eq!(
+            summary(&two, Reads::Scratch, Aggregate::Mean, 0.25).unwrap().fitness,
+            None,
+            "no scratch infancy is read"
+        );
         assert_eq!(summary(&[], Reads::Inherited, Aggregate::Mean, 0.25), None);
     }
 }

@@ -31,7 +31,13 @@ pub struct Carried {
 }
 
 /// `parent` mapped onto the child's `body`; the fresh values are drawn from `rng`.
-pub fn map_controller(parent: &CpgParams, body: &Body, layout: &Layout, direct: &DirectConfig, rng: &mut ChaCha8Rng) -> (CpgParams, Carried) {
+pub fn map_controller(
+    parent: &CpgParams,
+    body: &Body,
+    layout: &Layout,
+    direct: &DirectConfig,
+    rng: &mut ChaCha8Rng,
+) -> (CpgParams, Carried) {
     let encoding = Encoding::new(body, layout, direct);
     let mut child = encoding.decode(&encoding.sample(rng));
     let mut carried = Carried::default();
@@ -61,7 +67,14 @@ pub fn map_controller(parent: &CpgParams, body: &Body, layout: &Layout, direct: 
 /// direct encoding, those controllers mapped onto the child ([`map_controller`], fresh
 /// values from `rng`); for HyperNEAT, the best's CPPNs, then the generation the parent's
 /// learner had bred next.
-pub fn inheritance(parent: &LearnerState, best: &[(&Genotype, &CpgParams)], body: &Body, layout: &Layout, direct: &DirectConfig, rng: &mut ChaCha8Rng) -> Result<Inherited, String> {
+pub fn inheritance(
+    parent: &LearnerState,
+    best: &[(&Genotype, &CpgParams)],
+    body: &Body,
+    layout: &Layout,
+    direct: &DirectConfig,
+    rng: &mut ChaCha8Rng,
+) -> Result<Inherited, String> {
     if let LearnerState::HyperNeat(population) = parent {
         let mut cppns = Vec::with_capacity(best.len() + population.genomes.len());
         for (genotype, _) in best {
@@ -73,7 +86,8 @@ pub fn inheritance(parent: &LearnerState, best: &[(&Genotype, &CpgParams)], body
         cppns.extend(population.genomes.iter().cloned());
         return Ok(Inherited { controllers: Vec::new(), cppns });
     }
-    let controllers = best.iter().map(|(_, c)| map_controller(c, body, layout, direct, rng).0).collect();
+    let controllers =
+        best.iter().map(|(_, c)| map_controller(c, body, layout, direct, rng).0).collect();
     Ok(Inherited { controllers, cppns: Vec::new() })
 }
 
@@ -105,7 +119,10 @@ mod tests {
         let ids: Vec<&str> = mapped.oscillators.iter().map(|o| o.hinge.as_str()).collect();
         assert_eq!(ids, ["H1", "H2"]);
         assert_eq!(mapped.oscillators[1], learned.oscillators[0], "H2 is the parent's H2");
-        assert_ne!(mapped.oscillators[0].w_xy, learned.oscillators[1].w_xy, "H1 is new: drawn, not the parent's H3");
+        assert_ne!(
+            mapped.oscillators[0].w_xy, learned.oscillators[1].w_xy,
+            "H1 is new: drawn, not the parent's H3"
+        );
         assert_eq!((carried.hinges, carried.fresh_hinges), (1, 1));
         // The parent's H2-H3 coupling has no counterpart; the child's H1-H2 pair is new.
         assert_eq!(carried.couplings, 0);
@@ -113,8 +130,20 @@ mod tests {
         // And the child's encoding takes the mapped controller back (up to the rounding of
         // the box's units).
         let child_encoding = Encoding::new(&cb, &layout(&cb), &direct);
-        let back = child_encoding.decode(&child_encoding.from_unit(&child_encoding.unit_of(&mapped).unwrap()));
-        let values = |c: &CpgParams| -> Vec<f64> { c.oscillators.iter().flat_map(|o| [o.w_xy, o.w_yx, o.w_xo, o.bias_x, o.bias_y, o.bias_o]).chain(c.couplings.iter().map(|c| c.weight)).collect() };
-        assert!(values(&back).iter().zip(values(&mapped)).all(|(a, b)| (a - b).abs() <= 1e-12 * b.abs().max(1.0)));
+        let back = child_encoding
+            .decode(&child_encoding.from_unit(&child_encoding.unit_of(&mapped).unwrap()));
+        let values = |c: &CpgParams| -> Vec<f64> {
+            c.oscillators
+                .iter()
+                .flat_map(|o| [o.w_xy, o.w_yx, o.w_xo, o.bias_x, o.bias_y, o.bias_o])
+                .chain(c.couplings.iter().map(|c| c.weight))
+                .collect()
+        };
+        assert!(
+            values(&back)
+                .iter()
+                .zip(values(&mapped))
+                .all(|(a, b)| (a - b).abs() <= 1e-12 * b.abs().max(1.0))
+        );
     }
 }

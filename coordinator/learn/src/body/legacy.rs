@@ -3,8 +3,8 @@
 //! 2, before issue 43 (no rungs).
 
 use super::evolution::{BodyEvolution, BodyRecord};
-use super::infancy::Learned;
 use super::infancy::Infancy;
+use super::infancy::Learned;
 use super::operators::Variation;
 use super::tree::Node;
 use rand_chacha::ChaCha8Rng;
@@ -38,7 +38,16 @@ impl From<BodyEvolutionV1> for BodyEvolution {
             .bodies
             .into_iter()
             .map(|b| BodyRecord {
-                infancies: b.learned.iter().map(|&learned| Infancy { index: 0, scratch: false, generation: b.generation, learned }).collect(),
+                infancies: b
+                    .learned
+                    .iter()
+                    .map(|&learned| Infancy {
+                        index: 0,
+                        scratch: false,
+                        generation: b.generation,
+                        learned,
+                    })
+                    .collect(),
                 id: b.id,
                 generation: b.generation,
                 parents: b.parents,
@@ -80,7 +89,16 @@ impl From<BodyEvolutionV2> for BodyEvolution {
         let bodies = v2
             .bodies
             .into_iter()
-            .map(|b| BodyRecord { id: b.id, generation: b.generation, parents: b.parents, variation: b.variation, tree: b.tree, learned: b.learned, infancies: b.infancies, rungs: Vec::new() })
+            .map(|b| BodyRecord {
+                id: b.id,
+                generation: b.generation,
+                parents: b.parents,
+                variation: b.variation,
+                tree: b.tree,
+                learned: b.learned,
+                infancies: b.infancies,
+                rungs: Vec::new(),
+            })
             .collect();
         BodyEvolution::from_parts(v2.generation, bodies, v2.population, v2.newborns, v2.rng)
     }

@@ -28,7 +28,13 @@ pub struct BodyOperators {
 
 impl Default for BodyOperators {
     fn default() -> Self {
-        BodyOperators { limits: BodyLimits::default(), hinge_share: 0.5, min_modules: 4, max_added: 3, attempts: 100 }
+        BodyOperators {
+            limits: BodyLimits::default(),
+            hinge_share: 0.5,
+            min_modules: 4,
+            max_added: 3,
+            attempts: 100,
+        }
     }
 }
 
@@ -49,7 +55,8 @@ pub enum Variation {
 }
 
 impl Variation {
-    pub const MUTATIONS: [Variation; 4] = [Variation::AddSubtree, Variation::RemoveSubtree, Variation::SwapKind, Variation::Rotate];
+    pub const MUTATIONS: [Variation; 4] =
+        [Variation::AddSubtree, Variation::RemoveSubtree, Variation::SwapKind, Variation::Rotate];
 
     pub fn name(self) -> &'static str {
         match self {
@@ -78,28 +85,47 @@ impl BodyOperators {
     pub fn validate(&self) -> Result<(), String> {
         let l = &self.limits;
         if l.max_modules < 2 || l.max_hinges < 1 {
-            return Err(format!("a body needs room for the core and a hinge: max_modules {} (at least 2), max_hinges {} (at least 1)", l.max_modules, l.max_hinges));
+            return Err(format!(
+                "a body needs room for the core and a hinge: max_modules {} (at least 2), max_hinges {} (at least 1)",
+                l.max_modules, l.max_hinges
+            ));
         }
         l.validate()?;
         if !(self.min_modules >= 2 && self.min_modules <= l.max_modules) {
-            return Err(format!("min_modules {} must be in [2, max_modules = {}]", self.min_modules, l.max_modules));
+            return Err(format!(
+                "min_modules {} must be in [2, max_modules = {}]",
+                self.min_modules, l.max_modules
+            ));
         }
         if !(self.hinge_share > 0.0 && self.hinge_share <= 1.0) {
             return Err(format!("hinge_share {} must be in (0, 1]", self.hinge_share));
         }
         if self.max_added < 1 || self.attempts < 1 {
-            return Err(format!("max_added ({}) and attempts ({}) must be at least 1", self.max_added, self.attempts));
+            return Err(format!(
+                "max_added ({}) and attempts ({}) must be at least 1",
+                self.max_added, self.attempts
+            ));
         }
         Ok(())
     }
 
     fn module(&self, rng: &mut ChaCha8Rng) -> Node {
-        let kind = if rng.random_bool(self.hinge_share) { ModuleKind::ActiveHinge } else { ModuleKind::FixedBrick };
+        let kind = if rng.random_bool(self.hinge_share) {
+            ModuleKind::ActiveHinge
+        } else {
+            ModuleKind::FixedBrick
+        };
         Node::leaf(kind, *ORIENTATIONS.choose(rng).expect("four"))
     }
 
     /// Tries `attempt` until it gives a body that passes the check.
-    fn retry(&self, operator: &'static str, geometry: &Geometry, rng: &mut ChaCha8Rng, mut attempt: impl FnMut(&mut ChaCha8Rng) -> Option<Node>) -> Result<Node, CannotVary> {
+    fn retry(
+        &self,
+        operator: &'static str,
+        geometry: &Geometry,
+        rng: &mut ChaCha8Rng,
+        mut attempt: impl FnMut(&mut ChaCha8Rng) -> Option<Node>,
+    ) -> Result<Node, CannotVary> {
         let mut last = "no candidate".to_string();
         for _ in 0..self.attempts {
             match attempt(rng) {
@@ -151,7 +177,12 @@ impl BodyOperators {
     }
 
     /// One mutation of `parent`, of a kind drawn uniformly: what it made, and which kind.
-    pub fn mutate(&self, parent: &Node, geometry: &Geometry, rng: &mut ChaCha8Rng) -> Result<(Node, Variation), CannotVary> {
+    pub fn mutate(
+        &self,
+        parent: &Node,
+        geometry: &Geometry,
+        rng: &mut ChaCha8Rng,
+    ) -> Result<(Node, Variation), CannotVary> {
         let mut kind = Variation::Random;
         let child = self.retry("mutation", geometry, rng, |rng| {
             kind = *Variation::MUTATIONS.choose(rng).expect("four");
@@ -176,11 +207,16 @@ impl BodyOperators {
                         .iter()
                         .filter(|p| {
                             let n = tree.get(p).expect("a path of the tree");
-                            n.kind == ModuleKind::ActiveHinge || n.children.iter().all(|(s, _)| *s < 2 && *s != n.slot)
+                            n.kind == ModuleKind::ActiveHinge
+                                || n.children.iter().all(|(s, _)| *s < 2 && *s != n.slot)
                         })
                         .collect();
                     let node = tree.get_mut(swappable.choose(rng)?).expect("a path of the tree");
-                    node.kind = if node.kind == ModuleKind::ActiveHinge { ModuleKind::FixedBrick } else { ModuleKind::ActiveHinge };
+                    node.kind = if node.kind == ModuleKind::ActiveHinge {
+                        ModuleKind::FixedBrick
+                    } else {
+                        ModuleKind::ActiveHinge
+                    };
                     Some(tree)
                 }
                 Variation::Rotate => {
@@ -197,7 +233,13 @@ impl BodyOperators {
 
     /// The first parent with one of its subtrees (not the core) replaced by one of the
     /// second's, attached at the same slot.
-    pub fn crossover(&self, first: &Node, second: &Node, geometry: &Geometry, rng: &mut ChaCha8Rng) -> Result<Node, CannotVary> {
+    pub fn crossover(
+        &self,
+        first: &Node,
+        second: &Node,
+        geometry: &Geometry,
+        rng: &mut ChaCha8Rng,
+    ) -> Result<Node, CannotVary> {
         let here: Vec<Path> = first.paths().into_iter().skip(1).collect();
         let there: Vec<Path> = second.paths().into_iter().skip(1).collect();
         self.retry("crossover", geometry, rng, |rng| {
@@ -221,17 +263,31 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(1);
         for _ in 0..200 {
             let tree = ops.random(&Geometry::default(), &mut rng).unwrap();
-            assert!(tree.size() >= 2 && tree.size() <= ops.limits.max_modules && tree.hinges() >= 1 && tree.hinges() <= ops.limits.max_hinges);
+            assert!(
+                tree.size() >= 2
+                    && tree.size() <= ops.limits.max_modules
+                    && tree.hinges() >= 1
+                    && tree.hinges() <= ops.limits.max_hinges
+            );
         }
     }
 
     #[test]
     fn an_operator_that_cannot_says_so() {
         // Room for the core and one module, which is nearly never a hinge: no body has one.
-        let ops = BodyOperators { min_modules: 2, limits: BodyLimits { max_modules: 2, max_hinges: 1 }, hinge_share: 1e-9, attempts: 5, ..Default::default() };
+        let ops = BodyOperators {
+            min_modules: 2,
+            limits: BodyLimits { max_modules: 2, max_hinges: 1 },
+            hinge_share: 1e-9,
+            attempts: 5,
+            ..Default::default()
+        };
         let mut rng = ChaCha8Rng::seed_from_u64(1);
         let e = ops.random(&Geometry::default(), &mut rng).unwrap_err();
         assert_eq!(e.operator, "random body");
-        assert!(e.to_string().contains("no valid body in 5 tries (the last: no active hinge"), "{e}");
+        assert!(
+            e.to_string().contains("no valid body in 5 tries (the last: no active hinge"),
+            "{e}"
+        );
     }
 }

@@ -40,8 +40,15 @@ pub fn survivors(selection: Selection, mut pool: Vec<Contender>, mu: usize) -> V
             let mut kept: Vec<Contender> = Vec::with_capacity(mu);
             let mut left = pool;
             while kept.len() < mu && !left.is_empty() {
-                let dominated = |c: &Contender| left.iter().any(|d| d.fitness >= c.fitness && d.age <= c.age && (d.fitness > c.fitness || d.age < c.age));
-                let (front, rest): (Vec<Contender>, Vec<Contender>) = left.iter().copied().partition(|c| !dominated(c));
+                let dominated = |c: &Contender| {
+                    left.iter().any(|d| {
+                        d.fitness >= c.fitness
+                            && d.age <= c.age
+                            && (d.fitness > c.fitness || d.age < c.age)
+                    })
+                };
+                let (front, rest): (Vec<Contender>, Vec<Contender>) =
+                    left.iter().copied().partition(|c| !dominated(c));
                 kept.extend(front.into_iter().take(mu - kept.len()));
                 left = rest;
             }
@@ -72,7 +79,11 @@ mod tests {
         // then {4, 1}: 4 is dominated by 2, 1 by 3.
         let pool = vec![c(0, 1.0, 5), c(1, 0.2, 0), c(2, 0.6, 1), c(3, 0.4, 0), c(4, 0.5, 4)];
         assert_eq!(survivors(Selection::AgeFitness, pool.clone(), 3), vec![0, 2, 3]);
-        assert_eq!(survivors(Selection::Plus, pool.clone(), 3), vec![0, 2, 4], "plus keeps the old 0.5 over the newborn 0.4");
+        assert_eq!(
+            survivors(Selection::Plus, pool.clone(), 3),
+            vec![0, 2, 4],
+            "plus keeps the old 0.5 over the newborn 0.4"
+        );
         // Of the second front, the fitter is taken first when it is cut.
         assert_eq!(survivors(Selection::AgeFitness, pool.clone(), 4), vec![0, 2, 4, 3]);
         assert_eq!(survivors(Selection::AgeFitness, pool, 9).len(), 5);
@@ -83,6 +94,10 @@ mod tests {
         let pool = vec![c(0, 0.5, 2), c(1, 0.5, 2), c(2, 0.1, 3)];
         assert_eq!(survivors(Selection::AgeFitness, pool, 2), vec![0, 1]);
         let pool = vec![c(0, 0.5, 2), c(1, 0.5, 1), c(2, 0.1, 0)];
-        assert_eq!(survivors(Selection::AgeFitness, pool, 2), vec![1, 2], "1 dominates 0; 2 is the youngest");
+        assert_eq!(
+            survivors(Selection::AgeFitness, pool, 2),
+            vec![1, 2],
+            "1 dominates 0; 2 is the youngest"
+        );
     }
 }

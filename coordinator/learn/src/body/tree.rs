@@ -34,7 +34,8 @@ impl Node {
 
     /// The number of hinges in this subtree.
     pub fn hinges(&self) -> usize {
-        usize::from(self.kind == ModuleKind::ActiveHinge) + self.children.iter().map(|(_, c)| c.hinges()).sum::<usize>()
+        usize::from(self.kind == ModuleKind::ActiveHinge)
+            + self.children.iter().map(|(_, c)| c.hinges()).sum::<usize>()
     }
 
     /// Every module's path, depth first, children in slot order: the body's module order.
@@ -56,25 +57,40 @@ impl Node {
     pub fn get(&self, path: &[u8]) -> Option<&Node> {
         match path.split_first() {
             None => Some(self),
-            Some((slot, rest)) => self.children.iter().find(|(s, _)| s == slot).and_then(|(_, c)| c.get(rest)),
+            Some((slot, rest)) => {
+                self.children.iter().find(|(s, _)| s == slot).and_then(|(_, c)| c.get(rest))
+            }
         }
     }
 
     pub fn get_mut(&mut self, path: &[u8]) -> Option<&mut Node> {
         match path.split_first() {
             None => Some(self),
-            Some((slot, rest)) => self.children.iter_mut().find(|(s, _)| s == slot).and_then(|(_, c)| c.get_mut(rest)),
+            Some((slot, rest)) => {
+                self.children.iter_mut().find(|(s, _)| s == slot).and_then(|(_, c)| c.get_mut(rest))
+            }
         }
     }
 
     /// The slots of this module a child may take: not the one it attaches with, not taken.
     pub fn free_slots(&self, is_core: bool) -> Vec<u8> {
-        (0..self.kind.slot_count()).filter(|&s| (is_core || s != self.slot) && self.children.iter().all(|(t, _)| *t != s)).collect()
+        (0..self.kind.slot_count())
+            .filter(|&s| (is_core || s != self.slot) && self.children.iter().all(|(t, _)| *t != s))
+            .collect()
     }
 
     /// Every free slot of the tree, as (module path, slot), in module order.
     pub fn all_free_slots(&self) -> Vec<(Path, u8)> {
-        self.paths().into_iter().flat_map(|p| self.get(&p).expect("a path of the tree").free_slots(p.is_empty()).into_iter().map(move |s| (p.clone(), s))).collect()
+        self.paths()
+            .into_iter()
+            .flat_map(|p| {
+                self.get(&p)
+                    .expect("a path of the tree")
+                    .free_slots(p.is_empty())
+                    .into_iter()
+                    .map(move |s| (p.clone(), s))
+            })
+            .collect()
     }
 
     /// Attaches `child` at `slot` of the module at `path`, keeping the slot order.
@@ -96,7 +112,10 @@ impl Node {
     pub fn of_body(body: &Body) -> Node {
         fn build(body: &Body, i: usize) -> Node {
             let m = &body.modules[i];
-            let mut children: Vec<(u8, Node)> = (i + 1..body.modules.len()).filter(|&j| body.modules[j].parent == Some(i)).map(|j| (body.modules[j].parent_slot, build(body, j))).collect();
+            let mut children: Vec<(u8, Node)> = (i + 1..body.modules.len())
+                .filter(|&j| body.modules[j].parent == Some(i))
+                .map(|j| (body.modules[j].parent_slot, build(body, j)))
+                .collect();
             children.sort_by_key(|(s, _)| *s);
             Node { kind: m.kind, slot: m.slot, orientation_deg: m.orientation_deg, children }
         }
@@ -111,14 +130,27 @@ impl Node {
         Body { name: name.to_string(), modules }
     }
 
-    fn push_modules(&self, parent: Option<usize>, parent_slot: u8, path: &mut String, out: &mut Vec<Module>) {
+    fn push_modules(
+        &self,
+        parent: Option<usize>,
+        parent_slot: u8,
+        path: &mut String,
+        out: &mut Vec<Module>,
+    ) {
         let id = match (parent, self.kind) {
             (None, _) => "Core".to_string(),
             (Some(_), ModuleKind::ActiveHinge) => format!("H{path}"),
             (Some(_), _) => format!("B{path}"),
         };
         let index = out.len();
-        out.push(Module { id, kind: self.kind, parent, parent_slot, slot: self.slot, orientation_deg: self.orientation_deg });
+        out.push(Module {
+            id,
+            kind: self.kind,
+            parent,
+            parent_slot,
+            slot: self.slot,
+            orientation_deg: self.orientation_deg,
+        });
         for (slot, child) in &self.children {
             let before = path.len();
             if !path.is_empty() {
@@ -247,11 +279,19 @@ mod tests {
             let grown = tree.to_body(name);
             assert_eq!(grown.modules.len(), body.modules.len(), "{name}");
             for (a, b) in grown.modules.iter().zip(&body.modules) {
-                assert_eq!((a.kind, a.parent, a.parent_slot, a.slot, a.orientation_deg), (b.kind, b.parent, b.parent_slot, b.slot, b.orientation_deg), "{name}");
+                assert_eq!(
+                    (a.kind, a.parent, a.parent_slot, a.slot, a.orientation_deg),
+                    (b.kind, b.parent, b.parent_slot, b.slot, b.orientation_deg),
+                    "{name}"
+                );
             }
             assert_eq!(Node::of_body(&grown), tree);
             let layout = Layout::new(&body, &Geometry::default(), Default::default()).unwrap();
-            assert_eq!(Layout::new(&grown, &Geometry::default(), Default::default()).unwrap().modules, layout.modules, "{name}");
+            assert_eq!(
+                Layout::new(&grown, &Geometry::default(), Default::default()).unwrap().modules,
+                layout.modules,
+                "{name}"
+            );
         }
     }
 
@@ -265,10 +305,16 @@ mod tests {
         let ids: Vec<&str> = body.modules.iter().map(|m| m.id.as_str()).collect();
         assert_eq!(ids, ["Core", "B0", "H2", "B2_1"]);
         assert_eq!(tree.paths(), vec![vec![], vec![0], vec![2], vec![2, 1]]);
-        assert!(tree.get(&[2]).unwrap().free_slots(false).is_empty(), "a hinge has one slot for a child");
+        assert!(
+            tree.get(&[2]).unwrap().free_slots(false).is_empty(),
+            "a hinge has one slot for a child"
+        );
         assert_eq!(tree.get(&[]).unwrap().free_slots(true), vec![1, 3]);
         assert_eq!(tree.detach(&[2]).size(), 2);
-        assert_eq!(tree.check(&BodyLimits::default(), &Geometry::default()).unwrap_err(), Unfit::NoHinge);
+        assert_eq!(
+            tree.check(&BodyLimits::default(), &Geometry::default()).unwrap_err(),
+            Unfit::NoHinge
+        );
     }
 
     #[test]
@@ -280,12 +326,21 @@ mod tests {
             }
         }
         let smaller = BodyLimits { max_modules: 32, ..Default::default() };
-        assert!(protocol::robot_file::builtin_names().iter().any(|n| Node::of_body(&protocol::robot_file::builtin(n).unwrap()).check(&smaller, &Geometry::default()).is_err()), "the limits are the least that admit all nine");
+        assert!(
+            protocol::robot_file::builtin_names().iter().any(|n| Node::of_body(
+                &protocol::robot_file::builtin(n).unwrap()
+            )
+            .check(&smaller, &Geometry::default())
+            .is_err()),
+            "the limits are the least that admit all nine"
+        );
     }
 
     #[test]
     fn a_layout_key_ignores_a_leaf_bricks_turn_but_not_a_hinges_or_a_mirror() {
-        let key = |t: &Node| LayoutKey::of(t, &t.check(&BodyLimits::default(), &Geometry::default()).unwrap());
+        let key = |t: &Node| {
+            LayoutKey::of(t, &t.check(&BodyLimits::default(), &Geometry::default()).unwrap())
+        };
         let mut a = Node::leaf(ModuleKind::Core, 0);
         a.attach(&[], 2, Node::leaf(ModuleKind::ActiveHinge, 0));
         a.attach(&[2], 1, Node::leaf(ModuleKind::FixedBrick, 0));

@@ -18,8 +18,10 @@
 //! same however long the run. `coordinator/examples/bo_cost.rs` measures a step.
 
 use super::Encoding;
-use crate::{Candidate, Evaluated, Inherited, Learner, LearnerState, Origin, Told, gaussian, in_batch_order};
 use crate::config::ExperimentConfig;
+use crate::{
+    Candidate, Evaluated, Inherited, Learner, LearnerState, Origin, Told, gaussian, in_batch_order,
+};
 use egobox_gp::correlation_models::SquaredExponentialCorr;
 use egobox_gp::mean_models::ConstantMean;
 use egobox_gp::{GaussianProcess, ThetaTuning};
@@ -85,7 +87,17 @@ pub fn expected_improvement(mean: f64, variance: f64, best: f64) -> f64 {
 
 impl Bo {
     pub fn new(config: &ExperimentConfig, body: &Body, layout: &Layout, seed: u64) -> Bo {
-        Bo::restore(BoState { rng: ChaCha8Rng::seed_from_u64(seed), points: Vec::new(), fitness: Vec::new(), asked: Vec::new() }, config, body, layout)
+        Bo::restore(
+            BoState {
+                rng: ChaCha8Rng::seed_from_u64(seed),
+                points: Vec::new(),
+                fitness: Vec::new(),
+                asked: Vec::new(),
+            },
+            config,
+            body,
+            layout,
+        )
     }
 
     pub fn restore(state: BoState, config: &ExperimentConfig, body: &Body, layout: &Layout) -> Bo {
@@ -110,28 +122,57 @@ impl Bo {
     /// The data as the GP sees it: the `max_points` fittest evaluations (the earlier of
     /// equals), invalid ones at the worst valid fitness.
     fn data(&self) -> (Array2<f64>, Array1<f64>) {
-        let worst = self.state.fitness.iter().copied().filter(|f| f.is_finite()).fold(f64::INFINITY, f64::min);
+        let worst = self
+            .state
+            .fitness
+            .iter()
+            .copied()
+            .filter(|f| f.is_finite())
+            .fold(f64::INFINITY, f64::min);
         let worst = if worst.is_finite() { worst } else { 0.0 };
         let mut kept: Vec<usize> = (0..self.state.points.len()).collect();
-        kept.sort_by(|&a, &b| self.state.fitness[b].total_cmp(&self.state.fitness[a]).then(a.cmp(&b)));
+        kept.sort_by(|&a, &b| {
+            self.state.fitness[b].total_cmp(&self.state.fitness[a]).then(a.cmp(&b))
+        });
         kept.truncate(self.max_points);
         kept.sort_unstable();
-        let x = Array2::from_shape_fn((kept.len(), self.encoding.dimension()), |(i, j)| self.state.points[kept[i]][j]);
-        let y = Array1::from_iter(kept.iter().map(|&i| self.state.fitness[i]).map(|f| if f.is_finite() { f } else { worst }));
+        let x = Array2::from_shape_fn((kept.len(), self.encoding.dimension()), |(i, j)| {
+            self.state.points[kept[i]][j]
+        });
+        let y = Array1::from_iter(
+            kept.iter()
+                .map(|&i| self.state.fitness[i])
+                .map(|f| if f.is_finite() { f } else { worst }),
+        );
         (x, y)
     }
 
-    fn fit(&self, x: &Array2<f64>, y: &Array1<f64>, theta: Option<&Array1<f64>>) -> anyhow::Result<Kriging> {
+    fn fit(
+        &self,
+        x: &Array2<f64>,
+        y: &Array1<f64>,
+        theta: Option<&Array1<f64>>,
+    ) -> anyhow::Result<Kriging> {
         let kpls = self.kpls_dim.min(self.encoding.dimension());
-        let mut params = Kriging::params(ConstantMean::default(), SquaredExponentialCorr::default()).kpls_dim(Some(kpls)).n_start(self.gp_starts);
+        let mut params =
+            Kriging::params(ConstantMean::default(), SquaredExponentialCorr::default())
+                .kpls_dim(Some(kpls))
+                .n_start(self.gp_starts);
         if let Some(theta) = theta {
             params = params.theta_tuning(ThetaTuning::Fixed(theta.clone()));
         }
-        params.fit(&Dataset::new(x.clone(), y.clone())).map_err(|e| anyhow::anyhow!("fitting the GP to {} points: {e}", x.nrows()))
+        params
+            .fit(&Dataset::new(x.clone(), y.clone()))
+            .map_err(|e| anyhow::anyhow!("fitting the GP to {} points: {e}", x.nrows()))
     }
 
     /// The point of highest expected improvement under `gp` among fresh candidates.
-    fn best_candidate(&mut self, gp: &Kriging, x: &Array2<f64>, y: &Array1<f64>) -> anyhow::Result<Vec<f64>> {
+    fn best_candidate(
+        &mut self,
+        gp: &Kriging,
+        x: &Array2<f64>,
+        y: &Array1<f64>,
+    ) -> anyhow::Result<Vec<f64>> {
         let d = self.encoding.dimension();
         let best = y.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         // Local steps from the five best points seen, then uniform draws.
@@ -141,14 +182,19 @@ impl Bo {
         let mut pool: Vec<Vec<f64>> = Vec::with_capacity(self.candidates);
         for k in 0..local {
             let centre = x.row(order[k % order.len().min(5)]);
-            pool.push((0..d).map(|j| (centre[j] + gaussian(&mut self.state.rng, 0.1)).clamp(-1.0, 1.0)).collect());
+            pool.push(
+                (0..d)
+                    .map(|j| (centre[j] + gaussian(&mut self.state.rng, 0.1)).clamp(-1.0, 1.0))
+                    .collect(),
+            );
         }
         while pool.len() < self.candidates {
             let u = self.uniform();
             pool.push(u);
         }
         let grid = Array2::from_shape_fn((pool.len(), d), |(i, j)| pool[i][j]);
-        let (mean, variance) = gp.predict_valvar(&grid).map_err(|e| anyhow::anyhow!("the GP's prediction: {e}"))?;
+        let (mean, variance) =
+            gp.predict_valvar(&grid).map_err(|e| anyhow::anyhow!("the GP's prediction: {e}"))?;
         let mut chosen = 0;
         let mut top = f64::NEG_INFINITY;
         for i in 0..pool.len() {
@@ -200,7 +246,9 @@ impl Learner for Bo {
             match self.propose(q) {
                 Ok(p) => p,
                 Err(e) => {
-                    self.warnings.push(format!("Bayesian optimisation proposes uniform draws this batch: {e:#}"));
+                    self.warnings.push(format!(
+                        "Bayesian optimisation proposes uniform draws this batch: {e:#}"
+                    ));
                     (0..q).map(|_| self.uniform()).collect()
                 }
             }
@@ -212,7 +260,11 @@ impl Learner for Bo {
 
     fn tell(&mut self, told: &[Evaluated<'_>]) -> anyhow::Result<Told> {
         let asked = std::mem::take(&mut self.state.asked);
-        anyhow::ensure!(!asked.is_empty(), "Bayesian optimisation was told {} results without being asked", told.len());
+        anyhow::ensure!(
+            !asked.is_empty(),
+            "Bayesian optimisation was told {} results without being asked",
+            told.len()
+        );
         let results = in_batch_order(told, asked.len(), "Bayesian optimisation")?;
         for (point, r) in asked.into_iter().zip(results) {
             self.state.points.push(point);
@@ -226,7 +278,11 @@ impl Learner for Bo {
     }
 
     fn inherit(&mut self, inherited: &Inherited) -> anyhow::Result<()> {
-        self.first = self.encoding.first_points(inherited.controllers("Bayesian optimisation")?, self.batch, "Bayesian optimisation")?;
+        self.first = self.encoding.first_points(
+            inherited.controllers("Bayesian optimisation")?,
+            self.batch,
+            "Bayesian optimisation",
+        )?;
         Ok(())
     }
 
@@ -261,7 +317,12 @@ mod tests {
         let mut bo = Bo::new(&config, &body, &layout, 3);
         let first = bo.ask(usize::MAX);
         assert!(bo.take_warnings().is_empty(), "the first batch is uniform by design");
-        let invalid = EvaluationResult { trajectory: vec![], fitness: None, validity: Validity::Invalid("test".into()), sim_seconds: 0.0 };
+        let invalid = EvaluationResult {
+            trajectory: vec![],
+            fitness: None,
+            validity: Validity::Invalid("test".into()),
+            sim_seconds: 0.0,
+        };
         bo.tell(&Evaluated::all(&vec![invalid; first.len()])).unwrap();
         let second = bo.ask(usize::MAX);
         assert_eq!(second.len(), first.len());
@@ -286,8 +347,19 @@ mod tests {
             -p.iter().zip(limits).take(3).map(|(v, l)| (v / l - 0.3).powi(2)).sum::<f64>()
         };
         let result = |f: f64| {
-            let fit = Fitness { delta: 0.0, dist_projection: f, penalty: 0.0, length_tra: 1.0, fitness: f };
-            EvaluationResult { trajectory: vec![], fitness: Some(fit), validity: Validity::Valid, sim_seconds: 0.0 }
+            let fit = Fitness {
+                delta: 0.0,
+                dist_projection: f,
+                penalty: 0.0,
+                length_tra: 1.0,
+                fitness: f,
+            };
+            EvaluationResult {
+                trajectory: vec![],
+                fitness: Some(fit),
+                validity: Validity::Valid,
+                sim_seconds: 0.0,
+            }
         };
         let mut first = f64::NEG_INFINITY;
         let mut best = f64::NEG_INFINITY;
@@ -300,16 +372,33 @@ mod tests {
                 first = scores.iter().copied().fold(f64::NEG_INFINITY, f64::max);
             }
             best = scores.iter().copied().fold(best, f64::max);
-            a.tell(&Evaluated::all(&scores.iter().map(|&s| result(s)).collect::<Vec<_>>())).unwrap();
+            a.tell(&Evaluated::all(&scores.iter().map(|&s| result(s)).collect::<Vec<_>>()))
+                .unwrap();
             if step == 4 {
                 let bytes = postcard::to_stdvec(&a.state()).unwrap();
-                let LearnerState::Bo(state) = postcard::from_bytes(&bytes).unwrap() else { panic!("a BO state") };
+                let LearnerState::Bo(state) = postcard::from_bytes(&bytes).unwrap() else {
+                    panic!("a BO state")
+                };
                 let mut b = Bo::restore(state, &config, &body, &layout);
-                let mut c = Bo::restore(match a.state() { LearnerState::Bo(s) => s, _ => unreachable!() }, &config, &body, &layout);
+                let mut c = Bo::restore(
+                    match a.state() {
+                        LearnerState::Bo(s) => s,
+                        _ => unreachable!(),
+                    },
+                    &config,
+                    &body,
+                    &layout,
+                );
                 let (x, y) = (b.ask(usize::MAX), c.ask(usize::MAX));
-                assert!(x.iter().map(|c| &c.genotype).eq(y.iter().map(|c| &c.genotype)), "a restored BO proposes other points");
+                assert!(
+                    x.iter().map(|c| &c.genotype).eq(y.iter().map(|c| &c.genotype)),
+                    "a restored BO proposes other points"
+                );
             }
         }
-        assert!(best > first + 0.2 && best > -0.15, "first batch's best {first}, best after 40 evaluations {best}");
+        assert!(
+            best > first + 0.2 && best > -0.15,
+            "first batch's best {first}, best after 40 evaluations {best}"
+        );
     }
 }

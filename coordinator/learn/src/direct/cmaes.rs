@@ -14,8 +14,10 @@
 //! only: negative fitness needs no shift and an invalid evaluation (−∞) ranks last.
 
 use super::Encoding;
-use crate::{Candidate, Evaluated, Inherited, Learner, LearnerState, Origin, Told, gaussian, in_batch_order};
 use crate::config::ExperimentConfig;
+use crate::{
+    Candidate, Evaluated, Inherited, Learner, LearnerState, Origin, Told, gaussian, in_batch_order,
+};
 use nalgebra::{DMatrix, DVector};
 use protocol::{Body, Layout};
 use rand::SeedableRng;
@@ -60,7 +62,9 @@ impl Constants {
     fn new(n: usize, lambda: usize) -> Constants {
         let nf = n as f64;
         let mu = lambda / 2;
-        let raw: Vec<f64> = (1..=mu).map(|i| libm::log((lambda as f64 + 1.0) / 2.0) - libm::log(i as f64)).collect();
+        let raw: Vec<f64> = (1..=mu)
+            .map(|i| libm::log((lambda as f64 + 1.0) / 2.0) - libm::log(i as f64))
+            .collect();
         let sum: f64 = raw.iter().sum();
         let weights: Vec<f64> = raw.iter().map(|w| w / sum).collect();
         let mu_eff = 1.0 / weights.iter().map(|w| w * w).sum::<f64>();
@@ -68,7 +72,8 @@ impl Constants {
         let d_sigma = 1.0 + 2.0 * (((mu_eff - 1.0) / (nf + 1.0)).sqrt() - 1.0).max(0.0) + c_sigma;
         let c_c = (4.0 + mu_eff / nf) / (nf + 4.0 + 2.0 * mu_eff / nf);
         let c_1 = 2.0 / ((nf + 1.3).powi(2) + mu_eff);
-        let c_mu = (1.0 - c_1).min(2.0 * (mu_eff - 2.0 + 1.0 / mu_eff) / ((nf + 2.0).powi(2) + mu_eff));
+        let c_mu =
+            (1.0 - c_1).min(2.0 * (mu_eff - 2.0 + 1.0 / mu_eff) / ((nf + 2.0).powi(2) + mu_eff));
         let chi_n = nf.sqrt() * (1.0 - 1.0 / (4.0 * nf) + 1.0 / (21.0 * nf * nf));
         Constants { n, lambda, weights, mu_eff, c_sigma, d_sigma, c_c, c_1, c_mu, chi_n }
     }
@@ -103,10 +108,21 @@ impl Cmaes {
         Cmaes::restore(state, config, body, layout)
     }
 
-    pub fn restore(state: CmaState, config: &ExperimentConfig, body: &Body, layout: &Layout) -> Cmaes {
+    pub fn restore(
+        state: CmaState,
+        config: &ExperimentConfig,
+        body: &Body,
+        layout: &Layout,
+    ) -> Cmaes {
         let encoding = Encoding::new(body, layout, &config.direct);
         let constants = Constants::new(encoding.dimension(), config.evolution.population);
-        Cmaes { state, encoding, constants, boundary_penalty: config.cmaes.boundary_penalty, first: Vec::new() }
+        Cmaes {
+            state,
+            encoding,
+            constants,
+            boundary_penalty: config.cmaes.boundary_penalty,
+            first: Vec::new(),
+        }
     }
 
     fn covariance(&self) -> DMatrix<f64> {
@@ -148,20 +164,32 @@ impl Learner for Cmaes {
         let k = &self.constants;
         let n = k.n;
         let asked = std::mem::take(&mut self.state.asked);
-        anyhow::ensure!(!asked.is_empty(), "CMA-ES was told {} results without being asked", told.len());
+        anyhow::ensure!(
+            !asked.is_empty(),
+            "CMA-ES was told {} results without being asked",
+            told.len()
+        );
         let results = in_batch_order(told, asked.len(), "CMA-ES")?;
         // Rank by fitness less the distance outside the box; the earlier of equals first.
         let ranked: Vec<f64> = results
             .iter()
             .zip(&asked)
-            .map(|(r, y)| r.score() - self.boundary_penalty * y.iter().map(|v| (v - v.clamp(-1.0, 1.0)).powi(2)).sum::<f64>())
+            .map(|(r, y)| {
+                r.score()
+                    - self.boundary_penalty
+                        * y.iter().map(|v| (v - v.clamp(-1.0, 1.0)).powi(2)).sum::<f64>()
+            })
             .collect();
         let mut order: Vec<usize> = (0..asked.len()).collect();
         order.sort_by(|&a, &b| ranked[b].total_cmp(&ranked[a]).then(a.cmp(&b)));
 
         let old_mean = DVector::from_column_slice(&self.state.mean);
         let sigma = self.state.sigma;
-        let steps: Vec<DVector<f64>> = order.iter().take(k.weights.len()).map(|&i| (DVector::from_column_slice(&asked[i]) - &old_mean) / sigma).collect();
+        let steps: Vec<DVector<f64>> = order
+            .iter()
+            .take(k.weights.len())
+            .map(|&i| (DVector::from_column_slice(&asked[i]) - &old_mean) / sigma)
+            .collect();
         let step = steps.iter().zip(&k.weights).fold(DVector::zeros(n), |acc, (s, w)| acc + s * *w);
         let mean = &old_mean + &step * sigma;
 
@@ -169,14 +197,22 @@ impl Learner for Cmaes {
         let (b, d) = decompose(&c);
         let d_inv = d.map(|v| if v > 0.0 { 1.0 / v } else { 0.0 });
         let c_inv_sqrt = &b * DMatrix::from_diagonal(&d_inv) * b.transpose();
-        let path_sigma = DVector::from_column_slice(&self.state.path_sigma) * (1.0 - k.c_sigma) + &c_inv_sqrt * &step * (k.c_sigma * (2.0 - k.c_sigma) * k.mu_eff).sqrt();
+        let path_sigma = DVector::from_column_slice(&self.state.path_sigma) * (1.0 - k.c_sigma)
+            + &c_inv_sqrt * &step * (k.c_sigma * (2.0 - k.c_sigma) * k.mu_eff).sqrt();
         let generation = self.state.generation + 1;
         let norm = path_sigma.norm();
-        let h_sigma = norm / (1.0 - (1.0 - k.c_sigma).powi(2 * generation as i32)).sqrt() < (1.4 + 2.0 / (n as f64 + 1.0)) * k.chi_n;
+        let h_sigma = norm / (1.0 - (1.0 - k.c_sigma).powi(2 * generation as i32)).sqrt()
+            < (1.4 + 2.0 / (n as f64 + 1.0)) * k.chi_n;
         let h = if h_sigma { 1.0 } else { 0.0 };
-        let path_c = DVector::from_column_slice(&self.state.path_c) * (1.0 - k.c_c) + &step * (h * (k.c_c * (2.0 - k.c_c) * k.mu_eff).sqrt());
-        let rank_mu = steps.iter().zip(&k.weights).fold(DMatrix::zeros(n, n), |acc, (s, w)| acc + s * s.transpose() * *w);
-        let covariance = &c * (1.0 - k.c_1 - k.c_mu) + (&path_c * path_c.transpose() + &c * ((1.0 - h) * k.c_c * (2.0 - k.c_c))) * k.c_1 + rank_mu * k.c_mu;
+        let path_c = DVector::from_column_slice(&self.state.path_c) * (1.0 - k.c_c)
+            + &step * (h * (k.c_c * (2.0 - k.c_c) * k.mu_eff).sqrt());
+        let rank_mu = steps
+            .iter()
+            .zip(&k.weights)
+            .fold(DMatrix::zeros(n, n), |acc, (s, w)| acc + s * s.transpose() * *w);
+        let covariance = &c * (1.0 - k.c_1 - k.c_mu)
+            + (&path_c * path_c.transpose() + &c * ((1.0 - h) * k.c_c * (2.0 - k.c_c))) * k.c_1
+            + rank_mu * k.c_mu;
         // Symmetric by construction, up to rounding: keep it exactly so.
         let covariance = (&covariance + covariance.transpose()) * 0.5;
         let sigma = sigma * libm::exp((k.c_sigma / k.d_sigma) * (norm / k.chi_n - 1.0));
@@ -196,7 +232,11 @@ impl Learner for Cmaes {
     }
 
     fn inherit(&mut self, inherited: &Inherited) -> anyhow::Result<()> {
-        self.first = self.encoding.first_points(inherited.controllers("CMA-ES")?, self.constants.lambda, "CMA-ES")?;
+        self.first = self.encoding.first_points(
+            inherited.controllers("CMA-ES")?,
+            self.constants.lambda,
+            "CMA-ES",
+        )?;
         Ok(())
     }
 }
@@ -208,8 +248,19 @@ mod tests {
     use protocol::{EvaluationResult, Fitness, Validity};
 
     fn result(fitness: f64) -> EvaluationResult {
-        let f = Fitness { delta: 0.0, dist_projection: fitness, penalty: 0.0, length_tra: 1.0, fitness };
-        EvaluationResult { trajectory: vec![], fitness: Some(f), validity: Validity::Valid, sim_seconds: 0.0 }
+        let f = Fitness {
+            delta: 0.0,
+            dist_projection: fitness,
+            penalty: 0.0,
+            length_tra: 1.0,
+            fitness,
+        };
+        EvaluationResult {
+            trajectory: vec![],
+            fitness: Some(f),
+            validity: Validity::Valid,
+            sim_seconds: 0.0,
+        }
     }
 
     /// On a smooth landscape, CMA-ES must converge, as a check of the updates: fitness is
@@ -233,7 +284,9 @@ mod tests {
             let limits = cmaes.encoding.limits();
             let scores: Vec<f64> = batch.iter().map(|c| score(c, &limits)).collect();
             best = scores.iter().copied().fold(best, f64::max);
-            cmaes.tell(&Evaluated::all(&scores.iter().map(|&s| result(s)).collect::<Vec<_>>())).unwrap();
+            cmaes
+                .tell(&Evaluated::all(&scores.iter().map(|&s| result(s)).collect::<Vec<_>>()))
+                .unwrap();
         }
         assert!(best > -1e-6, "best {best} after 8000 evaluations in {n} dimensions");
         assert!(cmaes.state.sigma < 0.01, "σ {}", cmaes.state.sigma);
@@ -246,18 +299,25 @@ mod tests {
         let mut config = ExperimentConfig::default();
         config.cmaes.initial_sigma = 2.0; // most samples fall outside the box
         let mut a = Cmaes::new(&config, &body, &layout, 9);
-        let told = |c: &[Candidate]| c.iter().map(|c| result(c.controller.oscillators[0].w_xo)).collect::<Vec<_>>();
+        let told = |c: &[Candidate]| {
+            c.iter().map(|c| result(c.controller.oscillators[0].w_xo)).collect::<Vec<_>>()
+        };
         for _ in 0..3 {
             let batch = a.ask(usize::MAX);
             a.tell(&Evaluated::all(&told(&batch))).unwrap();
         }
         let bytes = postcard::to_stdvec(&a.state()).unwrap();
-        let LearnerState::Cmaes(state) = postcard::from_bytes(&bytes).unwrap() else { panic!("a CMA-ES state") };
+        let LearnerState::Cmaes(state) = postcard::from_bytes(&bytes).unwrap() else {
+            panic!("a CMA-ES state")
+        };
         let mut b = Cmaes::restore(state, &config, &body, &layout);
         for _ in 0..3 {
             let (x, y) = (a.ask(usize::MAX), b.ask(usize::MAX));
             // (Candidates hold a NaN parent fitness, so they are compared by genotype.)
-            assert!(x.iter().map(|c| &c.genotype).eq(y.iter().map(|c| &c.genotype)), "the restored learner asks for other samples");
+            assert!(
+                x.iter().map(|c| &c.genotype).eq(y.iter().map(|c| &c.genotype)),
+                "the restored learner asks for other samples"
+            );
             for c in &x {
                 let Genotype::Direct(p) = &c.genotype else { unreachable!() };
                 assert!(p.iter().zip(a.encoding.limits()).all(|(v, l)| v.abs() <= l));

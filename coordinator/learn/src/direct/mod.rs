@@ -15,8 +15,8 @@ pub mod config;
 pub mod nsga2;
 pub mod random;
 
-use crate::{Candidate, Genotype, Origin};
 use crate::config::{CouplingWeights, DirectConfig, OscillatorWeights};
+use crate::{Candidate, Genotype, Origin};
 use protocol::layout::Layout;
 use protocol::{Body, Coupling, CpgParams, Oscillator};
 use rand::Rng;
@@ -35,7 +35,8 @@ pub struct Encoding {
 impl Encoding {
     pub fn new(body: &Body, layout: &Layout, config: &DirectConfig) -> Encoding {
         let hinges = body.hinges();
-        let index = |m: usize| hinges.iter().position(|&h| h == m).expect("couplings are between hinges");
+        let index =
+            |m: usize| hinges.iter().position(|&h| h == m).expect("couplings are between hinges");
         Encoding {
             hinges: hinges.iter().map(|&h| body.modules[h].id.clone()).collect(),
             couplings: layout.couplings.iter().map(|&(a, b)| (index(a), index(b))).collect(),
@@ -58,7 +59,8 @@ impl Encoding {
 
     /// The number of parameters.
     pub fn dimension(&self) -> usize {
-        self.hinges.len() * self.per_hinge() + self.couplings.len() * if self.free_backward() { 2 } else { 1 }
+        self.hinges.len() * self.per_hinge()
+            + self.couplings.len() * if self.free_backward() { 2 } else { 1 }
     }
 
     /// Each parameter's name, `HINGE.w_xy` or `FROM->TO`, in vector order.
@@ -85,9 +87,22 @@ impl Encoding {
     pub fn limits(&self) -> Vec<f64> {
         let c = &self.config;
         let hinge: Vec<f64> = if self.free_w_yx() {
-            vec![c.oscillator_weight_limit, c.oscillator_weight_limit, c.output_weight_limit, c.bias_limit, c.bias_limit, c.bias_limit]
+            vec![
+                c.oscillator_weight_limit,
+                c.oscillator_weight_limit,
+                c.output_weight_limit,
+                c.bias_limit,
+                c.bias_limit,
+                c.bias_limit,
+            ]
         } else {
-            vec![c.oscillator_weight_limit, c.output_weight_limit, c.bias_limit, c.bias_limit, c.bias_limit]
+            vec![
+                c.oscillator_weight_limit,
+                c.output_weight_limit,
+                c.bias_limit,
+                c.bias_limit,
+                c.bias_limit,
+            ]
         };
         let mut limits: Vec<f64> = self.hinges.iter().flat_map(|_| hinge.iter().copied()).collect();
         limits.resize(self.dimension(), c.coupling_limit);
@@ -113,13 +128,30 @@ impl Encoding {
 
     /// The candidates of unit-box `points`: the first `inherited` of them inherited controllers
     /// ([`Origin::INHERITED`]), the rest made as `origin` says.
-    pub fn unit_candidates(&self, points: &[Vec<f64>], inherited: usize, origin: &Origin) -> Vec<Candidate> {
-        points.iter().enumerate().map(|(i, y)| self.candidate(self.from_unit(y), if i < inherited { Origin::INHERITED } else { origin.clone() })).collect()
+    pub fn unit_candidates(
+        &self,
+        points: &[Vec<f64>],
+        inherited: usize,
+        origin: &Origin,
+    ) -> Vec<Candidate> {
+        points
+            .iter()
+            .enumerate()
+            .map(|(i, y)| {
+                self.candidate(
+                    self.from_unit(y),
+                    if i < inherited { Origin::INHERITED } else { origin.clone() },
+                )
+            })
+            .collect()
     }
 
     /// A point drawn uniformly from the box.
     pub fn sample(&self, rng: &mut ChaCha8Rng) -> Vec<f64> {
-        self.limits().into_iter().map(|l| if l > 0.0 { rng.random_range(-l..=l) } else { 0.0 }).collect()
+        self.limits()
+            .into_iter()
+            .map(|l| if l > 0.0 { rng.random_range(-l..=l) } else { 0.0 })
+            .collect()
     }
 
     /// The point of `controller` in the unit box, each parameter found by name (the hinge's
@@ -128,7 +160,9 @@ impl Encoding {
     pub fn unit_of(&self, controller: &CpgParams) -> anyhow::Result<Vec<f64>> {
         let mut point = Vec::with_capacity(self.dimension());
         for h in &self.hinges {
-            let o = controller.oscillators.iter().find(|o| &o.hinge == h).ok_or_else(|| anyhow::anyhow!("the controller has no oscillator for hinge `{h}`"))?;
+            let o = controller.oscillators.iter().find(|o| &o.hinge == h).ok_or_else(|| {
+                anyhow::anyhow!("the controller has no oscillator for hinge `{h}`")
+            })?;
             point.push(o.w_xy);
             if self.free_w_yx() {
                 point.push(o.w_yx);
@@ -138,20 +172,38 @@ impl Encoding {
         for &(a, b) in &self.couplings {
             let weight = |from: usize, to: usize| {
                 let (from, to) = (&self.hinges[from], &self.hinges[to]);
-                controller.couplings.iter().find(|c| &c.from == from && &c.to == to).map(|c| c.weight).ok_or_else(|| anyhow::anyhow!("the controller has no coupling {from} -> {to}"))
+                controller
+                    .couplings
+                    .iter()
+                    .find(|c| &c.from == from && &c.to == to)
+                    .map(|c| c.weight)
+                    .ok_or_else(|| anyhow::anyhow!("the controller has no coupling {from} -> {to}"))
             };
             point.push(weight(a, b)?);
             if self.free_backward() {
                 point.push(weight(b, a)?);
             }
         }
-        Ok(point.iter().zip(self.limits()).map(|(v, l)| if l > 0.0 { (v / l).clamp(-1.0, 1.0) } else { 0.0 }).collect())
+        Ok(point
+            .iter()
+            .zip(self.limits())
+            .map(|(v, l)| if l > 0.0 { (v / l).clamp(-1.0, 1.0) } else { 0.0 })
+            .collect())
     }
 
     /// The unit-box points of controllers to evaluate first, refused if more than `batch`
     /// (the learner's first batch must hold them all, so that a checkpoint never has to).
-    pub fn first_points(&self, controllers: &[CpgParams], batch: usize, who: &str) -> anyhow::Result<Vec<Vec<f64>>> {
-        anyhow::ensure!(controllers.len() <= batch, "{who} takes at most its first batch, {batch}, of controllers to evaluate first, not {}", controllers.len());
+    pub fn first_points(
+        &self,
+        controllers: &[CpgParams],
+        batch: usize,
+        who: &str,
+    ) -> anyhow::Result<Vec<Vec<f64>>> {
+        anyhow::ensure!(
+            controllers.len() <= batch,
+            "{who} takes at most its first batch, {batch}, of controllers to evaluate first, not {}",
+            controllers.len()
+        );
         controllers.iter().map(|c| self.unit_of(c)).collect()
     }
 
@@ -161,7 +213,8 @@ impl Encoding {
     /// If `point` does not have [`Encoding::dimension`] values: learners make their points.
     pub fn decode(&self, point: &[f64]) -> CpgParams {
         assert_eq!(point.len(), self.dimension(), "a point of the direct encoding");
-        let clamped: Vec<f64> = point.iter().zip(self.limits()).map(|(v, l)| v.clamp(-l, l)).collect();
+        let clamped: Vec<f64> =
+            point.iter().zip(self.limits()).map(|(v, l)| v.clamp(-l, l)).collect();
         let mut values = clamped.into_iter();
         let mut next = || values.next().expect("as many values as the dimension");
         let oscillators = self
@@ -170,7 +223,16 @@ impl Encoding {
             .map(|h| {
                 let w_xy = next();
                 let w_yx = if self.free_w_yx() { next() } else { -w_xy };
-                Oscillator { hinge: h.clone(), w_xy, w_yx, w_xo: next(), bias_x: next(), bias_y: next(), bias_o: next(), gain: 1.0 }
+                Oscillator {
+                    hinge: h.clone(),
+                    w_xy,
+                    w_yx,
+                    w_xo: next(),
+                    bias_x: next(),
+                    bias_y: next(),
+                    bias_o: next(),
+                    gain: 1.0,
+                }
             })
             .collect();
         let mut couplings = Vec::with_capacity(2 * self.couplings.len());
@@ -178,7 +240,11 @@ impl Encoding {
             let forward = next();
             let backward = if self.free_backward() { next() } else { -forward };
             for (from, to, weight) in [(a, b, forward), (b, a, backward)] {
-                couplings.push(Coupling { from: self.hinges[from].clone(), to: self.hinges[to].clone(), weight });
+                couplings.push(Coupling {
+                    from: self.hinges[from].clone(),
+                    to: self.hinges[to].clone(),
+                    weight,
+                });
             }
         }
         CpgParams { oscillators, couplings }
@@ -198,7 +264,11 @@ mod tests {
             let layout = Layout::new(&body, &Default::default(), Default::default()).unwrap();
             for config in [
                 DirectConfig::default(),
-                DirectConfig { oscillator_weights: OscillatorWeights::Independent, coupling_weights: CouplingWeights::Antisymmetric, ..Default::default() },
+                DirectConfig {
+                    oscillator_weights: OscillatorWeights::Independent,
+                    coupling_weights: CouplingWeights::Antisymmetric,
+                    ..Default::default()
+                },
             ] {
                 let e = Encoding::new(&body, &layout, &config);
                 assert_eq!(e.names().len(), e.dimension());
@@ -212,7 +282,8 @@ mod tests {
                 assert!(params.oscillators.iter().all(|o| o.gain == 1.0));
                 // The first hinge's values, in the documented order.
                 let o = &params.oscillators[0];
-                let first: Vec<f64> = if config.oscillator_weights == OscillatorWeights::Independent {
+                let first: Vec<f64> = if config.oscillator_weights == OscillatorWeights::Independent
+                {
                     vec![o.w_xy, o.w_yx, o.w_xo, o.bias_x, o.bias_y, o.bias_o]
                 } else {
                     assert_eq!(o.w_yx, -o.w_xy);
@@ -232,7 +303,10 @@ mod tests {
         let layout = Layout::new(&body, &Default::default(), Default::default()).unwrap();
         let e = Encoding::new(&body, &layout, &DirectConfig::default());
         let params = e.decode(&vec![1e9; e.dimension()]);
-        assert_eq!((params.oscillators[0].w_xy, params.oscillators[0].w_xo, params.couplings[0].weight), (4.0, 2.0, 1.0));
+        assert_eq!(
+            (params.oscillators[0].w_xy, params.oscillators[0].w_xo, params.couplings[0].weight),
+            (4.0, 2.0, 1.0)
+        );
         // spider9: 8 hinges × 5 + 10 pairs × 2.
         assert_eq!(e.dimension(), 60);
     }

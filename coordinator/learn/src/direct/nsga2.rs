@@ -10,9 +10,11 @@
 //! draws. An invalid evaluation is dominated by every valid one.
 
 use super::Encoding;
-use crate::{Candidate, Evaluated, Groups, Inherited, Learner, LearnerState, Origin, Told, in_batch_order};
 use crate::config::ExperimentConfig;
 use crate::fitness::FitnessName;
+use crate::{
+    Candidate, Evaluated, Groups, Inherited, Learner, LearnerState, Origin, Told, in_batch_order,
+};
 use protocol::{Body, Layout};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -92,7 +94,10 @@ fn crowding(points: &[[f64; 2]], front: &[usize]) -> Vec<f64> {
     for m in 0..2 {
         let mut order: Vec<usize> = (0..front.len()).collect();
         order.sort_by(|&a, &b| points[front[a]][m].total_cmp(&points[front[b]][m]).then(a.cmp(&b)));
-        let (lo, hi) = (points[front[order[0]]][m], points[front[*order.last().expect("a front has a member")]][m]);
+        let (lo, hi) = (
+            points[front[order[0]]][m],
+            points[front[*order.last().expect("a front has a member")]][m],
+        );
         distance[order[0]] = f64::INFINITY;
         distance[*order.last().expect("a front has a member")] = f64::INFINITY;
         let span = hi - lo;
@@ -100,7 +105,8 @@ fn crowding(points: &[[f64; 2]], front: &[usize]) -> Vec<f64> {
             continue;
         }
         for k in 1..order.len().saturating_sub(1) {
-            distance[order[k]] += (points[front[order[k + 1]]][m] - points[front[order[k - 1]]][m]) / span;
+            distance[order[k]] +=
+                (points[front[order[k + 1]]][m] - points[front[order[k - 1]]][m]) / span;
         }
     }
     distance
@@ -108,10 +114,24 @@ fn crowding(points: &[[f64; 2]], front: &[usize]) -> Vec<f64> {
 
 impl Nsga2 {
     pub fn new(config: &ExperimentConfig, body: &Body, layout: &Layout, seed: u64) -> Nsga2 {
-        Nsga2::restore(Nsga2State { rng: ChaCha8Rng::seed_from_u64(seed), parents: Vec::new(), asked: Vec::new() }, config, body, layout)
+        Nsga2::restore(
+            Nsga2State {
+                rng: ChaCha8Rng::seed_from_u64(seed),
+                parents: Vec::new(),
+                asked: Vec::new(),
+            },
+            config,
+            body,
+            layout,
+        )
     }
 
-    pub fn restore(state: Nsga2State, config: &ExperimentConfig, body: &Body, layout: &Layout) -> Nsga2 {
+    pub fn restore(
+        state: Nsga2State,
+        config: &ExperimentConfig,
+        body: &Body,
+        layout: &Layout,
+    ) -> Nsga2 {
         let encoding = Encoding::new(body, layout, &config.direct);
         let c = &config.nsga2;
         Nsga2 {
@@ -141,7 +161,9 @@ impl Nsga2 {
     fn tournament(&mut self, ranks: &[(usize, f64)]) -> usize {
         let n = ranks.len();
         let (a, b) = (self.state.rng.random_range(0..n), self.state.rng.random_range(0..n));
-        let better = |x: usize, y: usize| ranks[x].0 < ranks[y].0 || (ranks[x].0 == ranks[y].0 && ranks[x].1 > ranks[y].1);
+        let better = |x: usize, y: usize| {
+            ranks[x].0 < ranks[y].0 || (ranks[x].0 == ranks[y].0 && ranks[x].1 > ranks[y].1)
+        };
         if better(b, a) { b } else { a }
     }
 
@@ -157,7 +179,11 @@ impl Nsga2 {
                 continue;
             }
             let u: f64 = self.state.rng.random();
-            let beta = if u <= 0.5 { libm::pow(2.0 * u, 1.0 / (eta + 1.0)) } else { libm::pow(1.0 / (2.0 * (1.0 - u)), 1.0 / (eta + 1.0)) };
+            let beta = if u <= 0.5 {
+                libm::pow(2.0 * u, 1.0 / (eta + 1.0))
+            } else {
+                libm::pow(1.0 / (2.0 * (1.0 - u)), 1.0 / (eta + 1.0))
+            };
             let (p, q) = (x[i], y[i]);
             x[i] = (0.5 * ((1.0 + beta) * p + (1.0 - beta) * q)).clamp(-1.0, 1.0);
             y[i] = (0.5 * ((1.0 - beta) * p + (1.0 + beta) * q)).clamp(-1.0, 1.0);
@@ -174,7 +200,11 @@ impl Nsga2 {
                 continue;
             }
             let u: f64 = self.state.rng.random();
-            let delta = if u < 0.5 { libm::pow(2.0 * u, 1.0 / (eta + 1.0)) - 1.0 } else { 1.0 - libm::pow(2.0 * (1.0 - u), 1.0 / (eta + 1.0)) };
+            let delta = if u < 0.5 {
+                libm::pow(2.0 * u, 1.0 / (eta + 1.0)) - 1.0
+            } else {
+                1.0 - libm::pow(2.0 * (1.0 - u), 1.0 / (eta + 1.0))
+            };
             *v = (*v + 2.0 * delta).clamp(-1.0, 1.0);
         }
     }
@@ -187,14 +217,16 @@ impl Learner for Nsga2 {
         let inherited = self.first.len();
         let (points, origin) = if self.state.parents.is_empty() {
             let first = std::mem::take(&mut self.first);
-            let drawn: Vec<Vec<f64>> = (first.len()..n).map(|_| self.encoding.sample_unit(&mut self.state.rng)).collect();
+            let drawn: Vec<Vec<f64>> =
+                (first.len()..n).map(|_| self.encoding.sample_unit(&mut self.state.rng)).collect();
             (first.into_iter().chain(drawn).collect(), Origin::SAMPLED)
         } else {
             let ranks = self.ranks();
             let mut points: Vec<Vec<f64>> = Vec::with_capacity(n + 1);
             while points.len() < n {
                 let (a, b) = (self.tournament(&ranks), self.tournament(&ranks));
-                let (pa, pb) = (self.state.parents[a].point.clone(), self.state.parents[b].point.clone());
+                let (pa, pb) =
+                    (self.state.parents[a].point.clone(), self.state.parents[b].point.clone());
                 let (mut x, mut y) = self.crossover(&pa, &pb);
                 self.mutate(&mut x);
                 self.mutate(&mut y);
@@ -211,10 +243,19 @@ impl Learner for Nsga2 {
 
     fn tell(&mut self, told: &[Evaluated<'_>]) -> anyhow::Result<Told> {
         let asked = std::mem::take(&mut self.state.asked);
-        anyhow::ensure!(!asked.is_empty(), "NSGA-II was told {} results without being asked", told.len());
+        anyhow::ensure!(
+            !asked.is_empty(),
+            "NSGA-II was told {} results without being asked",
+            told.len()
+        );
         let results = in_batch_order(told, asked.len(), "NSGA-II")?;
         let mut all = std::mem::take(&mut self.state.parents);
-        all.extend(asked.into_iter().zip(results).map(|(point, r)| Member { point, objectives: self.fitness.objectives(r) }));
+        all.extend(
+            asked
+                .into_iter()
+                .zip(results)
+                .map(|(point, r)| Member { point, objectives: self.fitness.objectives(r) }),
+        );
         let points: Vec<[f64; 2]> = all.iter().map(|m| m.objectives).collect();
         let mut keep: Vec<usize> = Vec::with_capacity(self.population);
         let sorted = fronts(&points);
@@ -226,7 +267,9 @@ impl Learner for Nsga2 {
             }
             let distance = crowding(&points, &front);
             let mut order: Vec<usize> = (0..front.len()).collect();
-            order.sort_by(|&a, &b| distance[b].total_cmp(&distance[a]).then(front[a].cmp(&front[b])));
+            order.sort_by(|&a, &b| {
+                distance[b].total_cmp(&distance[a]).then(front[a].cmp(&front[b]))
+            });
             keep.extend(order.into_iter().take(self.population - keep.len()).map(|k| front[k]));
             break;
         }
@@ -240,7 +283,11 @@ impl Learner for Nsga2 {
     }
 
     fn inherit(&mut self, inherited: &Inherited) -> anyhow::Result<()> {
-        self.first = self.encoding.first_points(inherited.controllers("NSGA-II")?, self.population, "NSGA-II")?;
+        self.first = self.encoding.first_points(
+            inherited.controllers("NSGA-II")?,
+            self.population,
+            "NSGA-II",
+        )?;
         Ok(())
     }
 }
@@ -253,7 +300,14 @@ mod tests {
 
     #[test]
     fn fronts_and_crowding_are_those_of_the_definition() {
-        let p = [[0.0, 3.0], [1.0, 1.0], [3.0, 0.0], [2.0, 2.0], [4.0, 4.0], [f64::INFINITY, f64::INFINITY]];
+        let p = [
+            [0.0, 3.0],
+            [1.0, 1.0],
+            [3.0, 0.0],
+            [2.0, 2.0],
+            [4.0, 4.0],
+            [f64::INFINITY, f64::INFINITY],
+        ];
         assert_eq!(fronts(&p), vec![vec![0, 1, 2], vec![3], vec![4], vec![5]]);
         let d = crowding(&p, &[0, 1, 2]);
         assert_eq!((d[0], d[2]), (f64::INFINITY, f64::INFINITY));
@@ -272,31 +326,54 @@ mod tests {
         let result = |c: &Candidate, limits: &[f64]| {
             let Genotype::Direct(p) = &c.genotype else { unreachable!() };
             let (x0, x1) = (p[0] / limits[0], p[1] / limits[1]);
-            let f = Fitness { delta: (x0 * x0 + x1 * x1).to_radians(), dist_projection: x0, penalty: 0.0, length_tra: 1.0, fitness: 0.0 };
-            EvaluationResult { trajectory: vec![], fitness: Some(f), validity: Validity::Valid, sim_seconds: 0.0 }
+            let f = Fitness {
+                delta: (x0 * x0 + x1 * x1).to_radians(),
+                dist_projection: x0,
+                penalty: 0.0,
+                length_tra: 1.0,
+                fitness: 0.0,
+            };
+            EvaluationResult {
+                trajectory: vec![],
+                fitness: Some(f),
+                validity: Validity::Valid,
+                sim_seconds: 0.0,
+            }
         };
         for g in 0..100 {
             let batch = a.ask(usize::MAX);
             assert_eq!(batch.len(), 20);
-            assert!(batch.iter().all(|c| c.origin.making == if g == 0 { "sampled" } else { "bred" }));
+            assert!(
+                batch.iter().all(|c| c.origin.making == if g == 0 { "sampled" } else { "bred" })
+            );
             let limits = a.encoding.limits();
             for c in &batch {
                 let Genotype::Direct(p) = &c.genotype else { unreachable!() };
-                assert!(p.iter().zip(&limits).all(|(v, l)| v.abs() <= *l), "a candidate outside the box");
+                assert!(
+                    p.iter().zip(&limits).all(|(v, l)| v.abs() <= *l),
+                    "a candidate outside the box"
+                );
             }
-            a.tell(&Evaluated::all(&batch.iter().map(|c| result(c, &limits)).collect::<Vec<_>>())).unwrap();
+            a.tell(&Evaluated::all(&batch.iter().map(|c| result(c, &limits)).collect::<Vec<_>>()))
+                .unwrap();
             if g == 30 {
                 let bytes = postcard::to_stdvec(&a.state()).unwrap();
-                let LearnerState::Nsga2(state) = postcard::from_bytes(&bytes).unwrap() else { panic!("an NSGA-II state") };
+                let LearnerState::Nsga2(state) = postcard::from_bytes(&bytes).unwrap() else {
+                    panic!("an NSGA-II state")
+                };
                 let mut b = Nsga2::restore(state, &config, &body, &layout);
                 let (x, y) = (a.ask(usize::MAX), b.ask(usize::MAX));
                 assert!(x.iter().map(|c| &c.genotype).eq(y.iter().map(|c| &c.genotype)));
-                a.tell(&Evaluated::all(&x.iter().map(|c| result(c, &limits)).collect::<Vec<_>>())).unwrap();
+                a.tell(&Evaluated::all(&x.iter().map(|c| result(c, &limits)).collect::<Vec<_>>()))
+                    .unwrap();
             }
         }
         let x0: Vec<f64> = a.state.parents.iter().map(|m| m.point[0]).collect();
         let x1 = a.state.parents.iter().map(|m| m.point[1].abs()).sum::<f64>() / 20.0;
-        let (lo, hi) = (x0.iter().copied().fold(f64::INFINITY, f64::min), x0.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+        let (lo, hi) = (
+            x0.iter().copied().fold(f64::INFINITY, f64::min),
+            x0.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        );
         assert!(hi > 0.98, "the front's far end: x0 {hi}");
         assert!(lo < 0.1, "the front spreads back to x0 = 0: {lo}");
         // Uniform draws have a mean |x1| of 0.5.

@@ -2,8 +2,8 @@
 //! of every result. The baseline a learner must beat to have learned anything.
 
 use super::Encoding;
-use crate::{Candidate, Evaluated, Inherited, Learner, LearnerState, Origin, Told, in_batch_order};
 use crate::config::ExperimentConfig;
+use crate::{Candidate, Evaluated, Inherited, Learner, LearnerState, Origin, Told, in_batch_order};
 use protocol::{Body, Layout};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -27,11 +27,26 @@ pub struct RandomSearch {
 
 impl RandomSearch {
     pub fn new(config: &ExperimentConfig, body: &Body, layout: &Layout, seed: u64) -> RandomSearch {
-        RandomSearch::restore(RandomState { rng: ChaCha8Rng::seed_from_u64(seed), asked: 0 }, config, body, layout)
+        RandomSearch::restore(
+            RandomState { rng: ChaCha8Rng::seed_from_u64(seed), asked: 0 },
+            config,
+            body,
+            layout,
+        )
     }
 
-    pub fn restore(state: RandomState, config: &ExperimentConfig, body: &Body, layout: &Layout) -> RandomSearch {
-        RandomSearch { state, encoding: Encoding::new(body, layout, &config.direct), batch: config.evolution.population, first: Vec::new() }
+    pub fn restore(
+        state: RandomState,
+        config: &ExperimentConfig,
+        body: &Body,
+        layout: &Layout,
+    ) -> RandomSearch {
+        RandomSearch {
+            state,
+            encoding: Encoding::new(body, layout, &config.direct),
+            batch: config.evolution.population,
+            first: Vec::new(),
+        }
     }
 }
 
@@ -60,7 +75,11 @@ impl Learner for RandomSearch {
     }
 
     fn inherit(&mut self, inherited: &Inherited) -> anyhow::Result<()> {
-        self.first = self.encoding.first_points(inherited.controllers("random search")?, self.batch, "random search")?;
+        self.first = self.encoding.first_points(
+            inherited.controllers("random search")?,
+            self.batch,
+            "random search",
+        )?;
         Ok(())
     }
 }

@@ -29,8 +29,14 @@ impl Activation {
     }
 
     /// Every activation, in a fixed order.
-    pub const ALL: [Activation; 6] =
-        [Activation::Sigmoid, Activation::Tanh, Activation::Sine, Activation::Gaussian, Activation::Abs, Activation::Linear];
+    pub const ALL: [Activation; 6] = [
+        Activation::Sigmoid,
+        Activation::Tanh,
+        Activation::Sine,
+        Activation::Gaussian,
+        Activation::Abs,
+        Activation::Linear,
+    ];
 }
 
 #[cfg(test)]

@@ -22,13 +22,20 @@ impl Cppn {
     /// Builds the network of `genome`. An acyclic network is evaluated once in topological order;
     /// one with cycles is relaxed `recurrent_passes` times.
     pub fn new(genome: &Genome, recurrent_passes: u32) -> Cppn {
-        let slot = |id: u32| genome.nodes.binary_search_by_key(&id, |n| n.id).expect("connections join existing nodes");
-        let mut nodes: Vec<(Activation, Vec<(usize, f64)>)> = genome.nodes.iter().map(|n| (n.activation, Vec::new())).collect();
+        let slot = |id: u32| {
+            genome
+                .nodes
+                .binary_search_by_key(&id, |n| n.id)
+                .expect("connections join existing nodes")
+        };
+        let mut nodes: Vec<(Activation, Vec<(usize, f64)>)> =
+            genome.nodes.iter().map(|n| (n.activation, Vec::new())).collect();
         for c in genome.connections.iter().filter(|c| c.enabled) {
             nodes[slot(c.to)].1.push((slot(c.from), c.weight));
         }
-        let computed: Vec<usize> =
-            (0..genome.nodes.len()).filter(|&i| matches!(genome.nodes[i].kind, NodeKind::Hidden | NodeKind::Output)).collect();
+        let computed: Vec<usize> = (0..genome.nodes.len())
+            .filter(|&i| matches!(genome.nodes[i].kind, NodeKind::Hidden | NodeKind::Output))
+            .collect();
         // Kahn's algorithm over the computed nodes.
         let mut order = Vec::with_capacity(computed.len());
         let mut done = vec![false; nodes.len()];
@@ -93,15 +100,40 @@ mod tests {
     #[test]
     fn a_hand_built_cppn_computes_what_it_should() {
         // out0 = 2·in0 − in5 + 0.5·bias; h = sin(in1); out1 = 3·h; out2 = gaussian-free: only the bias.
-        let mut nodes: Vec<NodeGene> = (0..6).map(|id| NodeGene { id, kind: NodeKind::Input, activation: Activation::Linear }).collect();
+        let mut nodes: Vec<NodeGene> = (0..6)
+            .map(|id| NodeGene { id, kind: NodeKind::Input, activation: Activation::Linear })
+            .collect();
         nodes.push(NodeGene { id: 6, kind: NodeKind::Bias, activation: Activation::Linear });
         for k in 0..3 {
-            nodes.push(NodeGene { id: 7 + k, kind: NodeKind::Output, activation: Activation::Linear });
+            nodes.push(NodeGene {
+                id: 7 + k,
+                kind: NodeKind::Output,
+                activation: Activation::Linear,
+            });
         }
         nodes.push(NodeGene { id: 10, kind: NodeKind::Hidden, activation: Activation::Sine });
-        let c = |innovation, from, to, weight| ConnectionGene { innovation, from, to, weight, enabled: true };
-        let mut connections = vec![c(0, 0, 7, 2.0), c(1, 5, 7, -1.0), c(2, 6, 7, 0.5), c(3, 1, 10, 1.0), c(4, 10, 8, 3.0), c(5, 6, 9, -0.25)];
-        connections.push(ConnectionGene { innovation: 6, from: 2, to: 9, weight: 100.0, enabled: false });
+        let c = |innovation, from, to, weight| ConnectionGene {
+            innovation,
+            from,
+            to,
+            weight,
+            enabled: true,
+        };
+        let mut connections = vec![
+            c(0, 0, 7, 2.0),
+            c(1, 5, 7, -1.0),
+            c(2, 6, 7, 0.5),
+            c(3, 1, 10, 1.0),
+            c(4, 10, 8, 3.0),
+            c(5, 6, 9, -0.25),
+        ];
+        connections.push(ConnectionGene {
+            innovation: 6,
+            from: 2,
+            to: 9,
+            weight: 100.0,
+            enabled: false,
+        });
         let cppn = Cppn::new(&Genome { nodes, connections }, 3);
         let out = cppn.query([1.0, 0.5, 7.0, 0.0, 0.0, 2.0]);
         assert_eq!(out[0], 2.0 - 2.0 + 0.5);

@@ -53,7 +53,12 @@ pub struct Descent {
 }
 
 impl Descent {
-    pub const INITIAL: Descent = Descent { making: Making::Initial, parents: [None, None], parent_fitness: f64::NAN, mutation: None };
+    pub const INITIAL: Descent = Descent {
+        making: Making::Initial,
+        parents: [None, None],
+        parent_fitness: f64::NAN,
+        mutation: None,
+    };
     pub const INHERITED: Descent = Descent { making: Making::Inherited, ..Descent::INITIAL };
 
     /// The seam's origin: a mutant whose mutation was not recorded says `unrecorded`.
@@ -63,6 +68,12 @@ impl Descent {
             (None, Making::Mutant | Making::CrossoverMutant) => Some("unrecorded".to_string()),
             (None, _) => None,
         };
-        Origin { making: self.making.name(), parents: self.parents, parent_fitness: self.parent_fitness, carried: self.making == Making::Elite, mutation }
+        Origin {
+            making: self.making.name(),
+            parents: self.parents,
+            parent_fitness: self.parent_fitness,
+            carried: self.making == Making::Elite,
+            mutation,
+        }
     }
 }

@@ -4,8 +4,8 @@
 //! bias, 7-9 are the outputs (weight, bias, gain); hidden nodes are numbered from 10.
 
 use super::activation::Activation;
-use crate::config::{CppnConfig, MutationConfig, SpeciesConfig};
 use super::innovation::Innovations;
+use crate::config::{CppnConfig, MutationConfig, SpeciesConfig};
 use crate::gaussian;
 use rand::Rng;
 use rand::seq::IndexedRandom;
@@ -93,17 +93,23 @@ impl Mutation {
 
 /// A fresh weight: N(0, initial σ), within the weight limit.
 fn fresh_weight(rng: &mut ChaCha8Rng, mutation: &MutationConfig) -> f64 {
-    gaussian(rng, mutation.initial_weight_sigma).clamp(-mutation.weight_limit, mutation.weight_limit)
+    gaussian(rng, mutation.initial_weight_sigma)
+        .clamp(-mutation.weight_limit, mutation.weight_limit)
 }
 
 impl Genome {
     /// The minimal genome: every input and the bias connected to every output, with random
     /// weights. Innovation of input i → output k is i·3 + k, the same in every genome.
     pub fn initial(rng: &mut ChaCha8Rng, mutation: &MutationConfig) -> Genome {
-        let mut nodes: Vec<NodeGene> =
-            (0..INPUTS).map(|id| NodeGene { id, kind: NodeKind::Input, activation: Activation::Linear }).collect();
+        let mut nodes: Vec<NodeGene> = (0..INPUTS)
+            .map(|id| NodeGene { id, kind: NodeKind::Input, activation: Activation::Linear })
+            .collect();
         nodes.push(NodeGene { id: BIAS, kind: NodeKind::Bias, activation: Activation::Linear });
-        nodes.extend((0..OUTPUTS).map(|k| NodeGene { id: FIRST_OUTPUT + k, kind: NodeKind::Output, activation: Activation::Linear }));
+        nodes.extend((0..OUTPUTS).map(|k| NodeGene {
+            id: FIRST_OUTPUT + k,
+            kind: NodeKind::Output,
+            activation: Activation::Linear,
+        }));
         let mut connections = Vec::new();
         for from in 0..=BIAS {
             for k in 0..OUTPUTS {
@@ -135,7 +141,9 @@ impl Genome {
                 return Err(format!("node {id} should be {kind:?}"));
             }
         }
-        if let Some(n) = self.nodes.iter().find(|n| n.id >= FIRST_HIDDEN && n.kind != NodeKind::Hidden) {
+        if let Some(n) =
+            self.nodes.iter().find(|n| n.id >= FIRST_HIDDEN && n.kind != NodeKind::Hidden)
+        {
             return Err(format!("node {} should be Hidden", n.id));
         }
         if !self.connections.windows(2).all(|w| w[0].innovation < w[1].innovation) {
@@ -143,8 +151,15 @@ impl Genome {
         }
         for c in &self.connections {
             let into = self.node(c.to).map(|n| n.kind);
-            if self.node(c.from).is_none() || into.is_none() || matches!(into, Some(NodeKind::Input | NodeKind::Bias)) || !c.weight.is_finite() {
-                return Err(format!("connection {} ({} -> {}, weight {}) joins no valid nodes or has no finite weight", c.innovation, c.from, c.to, c.weight));
+            if self.node(c.from).is_none()
+                || into.is_none()
+                || matches!(into, Some(NodeKind::Input | NodeKind::Bias))
+                || !c.weight.is_finite()
+            {
+                return Err(format!(
+                    "connection {} ({} -> {}, weight {}) joins no valid nodes or has no finite weight",
+                    c.innovation, c.from, c.to, c.weight
+                ));
             }
         }
         Ok(())
@@ -192,14 +207,21 @@ impl Genome {
 
     /// Mutates in place: weights always, and each structural or activation mutation with its
     /// probability. Returns what changed.
-    pub fn mutate(&mut self, rng: &mut ChaCha8Rng, innovations: &mut Innovations, mutation: &MutationConfig, cppn: &CppnConfig) -> Mutation {
+    pub fn mutate(
+        &mut self,
+        rng: &mut ChaCha8Rng,
+        innovations: &mut Innovations,
+        mutation: &MutationConfig,
+        cppn: &CppnConfig,
+    ) -> Mutation {
         let mut done = Mutation::default();
         for c in &mut self.connections {
             let r: f64 = rng.random();
             if r < mutation.weight_replace_probability {
                 c.weight = gaussian(rng, mutation.initial_weight_sigma);
                 done.redrawn += 1;
-            } else if r < mutation.weight_replace_probability + mutation.weight_perturb_probability {
+            } else if r < mutation.weight_replace_probability + mutation.weight_perturb_probability
+            {
                 c.weight += gaussian(rng, mutation.weight_sigma);
                 done.perturbed += 1;
             }
@@ -212,7 +234,8 @@ impl Genome {
             done.node_added = self.add_node(rng, innovations, cppn);
         }
         if rng.random_bool(mutation.activation_probability) {
-            let hidden: Vec<usize> = (0..self.nodes.len()).filter(|&i| self.nodes[i].kind == NodeKind::Hidden).collect();
+            let hidden: Vec<usize> =
+                (0..self.nodes.len()).filter(|&i| self.nodes[i].kind == NodeKind::Hidden).collect();
             if let Some(&i) = hidden.choose(rng) {
                 let activation = *cppn.hidden_activations.choose(rng).expect("validated non-empty");
                 done.activation_changed = activation != self.nodes[i].activation;
@@ -224,13 +247,30 @@ impl Genome {
 
     /// Adds a connection between two unconnected nodes, never into an input or the bias, and
     /// never closing a cycle unless the config allows it. Gives up after a few tries.
-    pub fn add_connection(&mut self, rng: &mut ChaCha8Rng, innovations: &mut Innovations, mutation: &MutationConfig, cppn: &CppnConfig) -> bool {
-        let sources: Vec<u32> =
-            self.nodes.iter().filter(|n| cppn.allow_recurrent || n.kind != NodeKind::Output).map(|n| n.id).collect();
-        let targets: Vec<u32> =
-            self.nodes.iter().filter(|n| matches!(n.kind, NodeKind::Hidden | NodeKind::Output)).map(|n| n.id).collect();
+    pub fn add_connection(
+        &mut self,
+        rng: &mut ChaCha8Rng,
+        innovations: &mut Innovations,
+        mutation: &MutationConfig,
+        cppn: &CppnConfig,
+    ) -> bool {
+        let sources: Vec<u32> = self
+            .nodes
+            .iter()
+            .filter(|n| cppn.allow_recurrent || n.kind != NodeKind::Output)
+            .map(|n| n.id)
+            .collect();
+        let targets: Vec<u32> = self
+            .nodes
+            .iter()
+            .filter(|n| matches!(n.kind, NodeKind::Hidden | NodeKind::Output))
+            .map(|n| n.id)
+            .collect();
         for _ in 0..20 {
-            let (&from, &to) = (sources.choose(rng).expect("inputs exist"), targets.choose(rng).expect("outputs exist"));
+            let (&from, &to) = (
+                sources.choose(rng).expect("inputs exist"),
+                targets.choose(rng).expect("outputs exist"),
+            );
             if self.connections.iter().any(|c| c.from == from && c.to == to) {
                 continue;
             }
@@ -241,7 +281,13 @@ impl Genome {
             if self.connections.iter().any(|c| c.innovation == innovation) {
                 continue;
             }
-            self.insert_connection(ConnectionGene { innovation, from, to, weight: fresh_weight(rng, mutation), enabled: true });
+            self.insert_connection(ConnectionGene {
+                innovation,
+                from,
+                to,
+                weight: fresh_weight(rng, mutation),
+                enabled: true,
+            });
             return true;
         }
         false
@@ -249,8 +295,14 @@ impl Genome {
 
     /// Splits a random enabled connection a → b into a → new → b: the old one is disabled, the
     /// first new one weighs 1 and the second the old weight.
-    pub fn add_node(&mut self, rng: &mut ChaCha8Rng, innovations: &mut Innovations, cppn: &CppnConfig) -> bool {
-        let enabled: Vec<usize> = (0..self.connections.len()).filter(|&i| self.connections[i].enabled).collect();
+    pub fn add_node(
+        &mut self,
+        rng: &mut ChaCha8Rng,
+        innovations: &mut Innovations,
+        cppn: &CppnConfig,
+    ) -> bool {
+        let enabled: Vec<usize> =
+            (0..self.connections.len()).filter(|&i| self.connections[i].enabled).collect();
         let Some(&i) = enabled.choose(rng) else { return false };
         let old = self.connections[i].clone();
         let (node, in_innovation, out_innovation) = innovations.split(old.innovation);
@@ -260,8 +312,20 @@ impl Genome {
         let activation = *cppn.hidden_activations.choose(rng).expect("validated non-empty");
         self.connections[i].enabled = false;
         self.insert_node(NodeGene { id: node, kind: NodeKind::Hidden, activation });
-        self.insert_connection(ConnectionGene { innovation: in_innovation, from: old.from, to: node, weight: 1.0, enabled: true });
-        self.insert_connection(ConnectionGene { innovation: out_innovation, from: node, to: old.to, weight: old.weight, enabled: true });
+        self.insert_connection(ConnectionGene {
+            innovation: in_innovation,
+            from: old.from,
+            to: node,
+            weight: 1.0,
+            enabled: true,
+        });
+        self.insert_connection(ConnectionGene {
+            innovation: out_innovation,
+            from: node,
+            to: old.to,
+            weight: old.weight,
+            enabled: true,
+        });
         true
     }
 
@@ -303,7 +367,8 @@ impl Genome {
         let max_a = a.last().map_or(0, |c| c.innovation);
         let max_b = b.last().map_or(0, |c| c.innovation);
         let (mut i, mut j) = (0, 0);
-        let (mut disjoint, mut excess, mut matching, mut weight_diff) = (0usize, 0usize, 0usize, 0.0f64);
+        let (mut disjoint, mut excess, mut matching, mut weight_diff) =
+            (0usize, 0usize, 0usize, 0.0f64);
         while i < a.len() || j < b.len() {
             match (a.get(i), b.get(j)) {
                 (Some(x), Some(y)) if x.innovation == y.innovation => {
@@ -313,11 +378,19 @@ impl Genome {
                     j += 1;
                 }
                 (Some(x), Some(y)) if x.innovation < y.innovation => {
-                    if x.innovation > max_b { excess += 1 } else { disjoint += 1 }
+                    if x.innovation > max_b {
+                        excess += 1
+                    } else {
+                        disjoint += 1
+                    }
                     i += 1;
                 }
                 (Some(_), Some(y)) => {
-                    if y.innovation > max_a { excess += 1 } else { disjoint += 1 }
+                    if y.innovation > max_a {
+                        excess += 1
+                    } else {
+                        disjoint += 1
+                    }
                     j += 1;
                 }
                 (Some(_), None) => {
@@ -333,7 +406,9 @@ impl Genome {
         }
         let n = a.len().max(b.len()).max(1) as f64;
         let w = if matching > 0 { weight_diff / matching as f64 } else { 0.0 };
-        species.excess_coefficient * excess as f64 / n + species.disjoint_coefficient * disjoint as f64 / n + species.weight_coefficient * w
+        species.excess_coefficient * excess as f64 / n
+            + species.disjoint_coefficient * disjoint as f64 / n
+            + species.weight_coefficient * w
     }
 }
 
@@ -359,7 +434,9 @@ mod tests {
         let b = Genome::initial(&mut rng, &MutationConfig::default());
         assert_eq!(a.nodes.len(), 10);
         assert_eq!(a.connections.len() as u32, INITIAL_CONNECTIONS);
-        let inn = |g: &Genome| g.connections.iter().map(|c| (c.innovation, c.from, c.to)).collect::<Vec<_>>();
+        let inn = |g: &Genome| {
+            g.connections.iter().map(|c| (c.innovation, c.from, c.to)).collect::<Vec<_>>()
+        };
         assert_eq!(inn(&a), inn(&b));
         assert_ne!(a.connections[0].weight, b.connections[0].weight);
     }
@@ -367,10 +444,26 @@ mod tests {
     #[test]
     fn compatibility_distance_on_a_hand_example() {
         // a: innovations 1 2 3 5 (max 5); b: 1 2 4 6 7 (max 7).
-        let a = bare(vec![conn(1, 0, 7, 1.0), conn(2, 1, 7, 2.0), conn(3, 2, 7, 0.0), conn(5, 3, 7, 0.0)]);
-        let b = bare(vec![conn(1, 0, 7, 1.5), conn(2, 1, 7, 1.0), conn(4, 2, 8, 0.0), conn(6, 3, 8, 0.0), conn(7, 4, 8, 0.0)]);
+        let a = bare(vec![
+            conn(1, 0, 7, 1.0),
+            conn(2, 1, 7, 2.0),
+            conn(3, 2, 7, 0.0),
+            conn(5, 3, 7, 0.0),
+        ]);
+        let b = bare(vec![
+            conn(1, 0, 7, 1.5),
+            conn(2, 1, 7, 1.0),
+            conn(4, 2, 8, 0.0),
+            conn(6, 3, 8, 0.0),
+            conn(7, 4, 8, 0.0),
+        ]);
         // Matching 1, 2 (mean |Δw| = (0.5 + 1.0) / 2 = 0.75); disjoint 3, 4, 5; excess 6, 7; N = 5.
-        let s = SpeciesConfig { excess_coefficient: 1.0, disjoint_coefficient: 2.0, weight_coefficient: 0.4, ..Default::default() };
+        let s = SpeciesConfig {
+            excess_coefficient: 1.0,
+            disjoint_coefficient: 2.0,
+            weight_coefficient: 0.4,
+            ..Default::default()
+        };
         let expected = 1.0 * 2.0 / 5.0 + 2.0 * 3.0 / 5.0 + 0.4 * 0.75;
         assert!((a.distance(&b, &s) - expected).abs() < 1e-12);
         assert!((b.distance(&a, &s) - expected).abs() < 1e-12);
@@ -379,8 +472,18 @@ mod tests {
 
     #[test]
     fn crossover_aligns_by_innovation_and_takes_the_fitter_parents_extra_genes() {
-        let fitter = bare(vec![conn(1, 0, 7, 1.0), conn(2, 1, 7, 1.0), conn(5, 3, 7, 1.0), conn(9, 4, 7, 1.0)]);
-        let other = bare(vec![conn(1, 0, 7, -1.0), conn(3, 2, 7, -1.0), conn(5, 3, 7, -1.0), conn(12, 5, 7, -1.0)]);
+        let fitter = bare(vec![
+            conn(1, 0, 7, 1.0),
+            conn(2, 1, 7, 1.0),
+            conn(5, 3, 7, 1.0),
+            conn(9, 4, 7, 1.0),
+        ]);
+        let other = bare(vec![
+            conn(1, 0, 7, -1.0),
+            conn(3, 2, 7, -1.0),
+            conn(5, 3, 7, -1.0),
+            conn(12, 5, 7, -1.0),
+        ]);
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         let mut from_other = 0;
         for _ in 0..200 {
@@ -430,7 +533,13 @@ mod tests {
         let old = disabled[0].clone();
         let into = g.connections.iter().find(|c| c.to == FIRST_HIDDEN).unwrap();
         let out = g.connections.iter().find(|c| c.from == FIRST_HIDDEN).unwrap();
-        assert_eq!((into.from, into.weight, out.to, out.weight), (old.from, 1.0, old.to, old.weight));
-        assert_eq!((into.innovation, out.innovation), (INITIAL_CONNECTIONS, INITIAL_CONNECTIONS + 1));
+        assert_eq!(
+            (into.from, into.weight, out.to, out.weight),
+            (old.from, 1.0, old.to, old.weight)
+        );
+        assert_eq!(
+            (into.innovation, out.innovation),
+            (INITIAL_CONNECTIONS, INITIAL_CONNECTIONS + 1)
+        );
     }
 }

@@ -12,10 +12,12 @@ pub mod population;
 pub mod species;
 pub mod substrate;
 
-use crate::{Candidate, Evaluated, Genotype, Groups, Inherited, Learner, LearnerState, Told, in_batch_order};
-use crate::config::ExperimentConfig;
 use self::population::Population;
 use self::substrate::Substrate;
+use crate::config::ExperimentConfig;
+use crate::{
+    Candidate, Evaluated, Genotype, Groups, Inherited, Learner, LearnerState, Told, in_batch_order,
+};
 use protocol::{Body, Layout};
 
 pub struct HyperNeat {
@@ -29,7 +31,12 @@ impl HyperNeat {
     }
 
     /// The learner of a stored population, which holds no config: it is the run's.
-    pub fn restore(mut population: Population, config: &ExperimentConfig, body: &Body, layout: &Layout) -> HyperNeat {
+    pub fn restore(
+        mut population: Population,
+        config: &ExperimentConfig,
+        body: &Body,
+        layout: &Layout,
+    ) -> HyperNeat {
         population.config = config.clone();
         HyperNeat { population, substrate: Substrate::new(body, layout, &config.substrate) }
     }
@@ -43,7 +50,11 @@ impl Learner for HyperNeat {
             .into_iter()
             .zip(&p.genomes)
             .zip(&p.origins)
-            .map(|((controller, genome), origin)| Candidate { genotype: Genotype::Cppn(genome.clone()), controller, origin: origin.origin() })
+            .map(|((controller, genome), origin)| Candidate {
+                genotype: Genotype::Cppn(genome.clone()),
+                controller,
+                origin: origin.origin(),
+            })
             .collect()
     }
 
@@ -78,9 +89,14 @@ mod tests {
         let mut other = config.clone();
         other.cmaes.initial_sigma = 0.7;
         other.diagnostics.mover_displacement_m = 0.3;
-        let bytes = |c: &ExperimentConfig| postcard::to_stdvec(&HyperNeat::new(c, &body, &layout, 4).state()).unwrap();
+        let bytes = |c: &ExperimentConfig| {
+            postcard::to_stdvec(&HyperNeat::new(c, &body, &layout, 4).state()).unwrap()
+        };
         assert_eq!(bytes(&config), bytes(&other));
-        let LearnerState::HyperNeat(population) = postcard::from_bytes(&bytes(&other)).unwrap() else { panic!("a population") };
+        let LearnerState::HyperNeat(population) = postcard::from_bytes(&bytes(&other)).unwrap()
+        else {
+            panic!("a population")
+        };
         assert_eq!(HyperNeat::restore(population, &other, &body, &layout).population.config, other);
     }
 }

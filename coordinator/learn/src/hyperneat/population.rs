@@ -9,14 +9,14 @@
 //! Selection uses ranks and tournaments only, so negative fitness (common in directed
 //! locomotion) needs no shifting. Everything random comes from one seeded generator.
 
-use crate::config::ExperimentConfig;
 use super::cppn::Cppn;
+use super::descent::{Descent, Making};
 use super::genome::{FIRST_HIDDEN, Genome, INITIAL_CONNECTIONS};
 use super::innovation::Innovations;
-use super::descent::{Descent, Making};
-use crate::by_fitness;
 use super::species::Speciation;
 use super::substrate::Substrate;
+use crate::by_fitness;
+use crate::config::ExperimentConfig;
 use protocol::CpgParams;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -43,7 +43,9 @@ impl Population {
     /// The initial population of minimal genomes, from `seed`.
     pub fn new(config: ExperimentConfig, seed: u64) -> Population {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let genomes: Vec<Genome> = (0..config.evolution.population).map(|_| Genome::initial(&mut rng, &config.mutation)).collect();
+        let genomes: Vec<Genome> = (0..config.evolution.population)
+            .map(|_| Genome::initial(&mut rng, &config.mutation))
+            .collect();
         let speciation = Speciation::new(&config.species);
         Population {
             origins: vec![Descent::INITIAL; genomes.len()],
@@ -88,7 +90,10 @@ impl Population {
 
     /// Each genome's CPG parameters on `substrate`.
     pub fn cpg_params(&self, substrate: &Substrate) -> Vec<CpgParams> {
-        self.genomes.iter().map(|g| substrate.cpg_params(&Cppn::new(g, self.config.cppn.recurrent_passes))).collect()
+        self.genomes
+            .iter()
+            .map(|g| substrate.cpg_params(&Cppn::new(g, self.config.cppn.recurrent_passes)))
+            .collect()
     }
 
     /// Sorts the evaluated generation into species and breeds the next one from its fitness
@@ -119,18 +124,33 @@ impl Population {
             .iter()
             .rev()
             .take(e.elitism)
-            .map(|&i| (self.genomes[i].clone(), Descent { making: Making::Elite, parents: [Some(i as u32), None], parent_fitness: fitness[i], mutation: None }))
+            .map(|&i| {
+                (
+                    self.genomes[i].clone(),
+                    Descent {
+                        making: Making::Elite,
+                        parents: [Some(i as u32), None],
+                        parent_fitness: fitness[i],
+                        mutation: None,
+                    },
+                )
+            })
             .unzip();
 
         // Offspring per species in proportion to mean rank, by largest remainder.
         let species = &self.speciation.species;
-        let scores: Vec<f64> = species.iter().map(|s| s.members.iter().map(|&i| rank[i]).sum::<f64>() / s.members.len() as f64).collect();
+        let scores: Vec<f64> = species
+            .iter()
+            .map(|s| s.members.iter().map(|&i| rank[i]).sum::<f64>() / s.members.len() as f64)
+            .collect();
         let total: f64 = scores.iter().sum();
         let to_breed = n - next.len();
         let exact: Vec<f64> = scores.iter().map(|s| s / total * to_breed as f64).collect();
         let mut counts: Vec<usize> = exact.iter().map(|x| x.floor() as usize).collect();
         let mut by_remainder: Vec<usize> = (0..species.len()).collect();
-        by_remainder.sort_by(|&a, &b| (exact[b] - exact[b].floor()).total_cmp(&(exact[a] - exact[a].floor())).then(a.cmp(&b)));
+        by_remainder.sort_by(|&a, &b| {
+            (exact[b] - exact[b].floor()).total_cmp(&(exact[a] - exact[a].floor())).then(a.cmp(&b))
+        });
         let mut short = to_breed - counts.iter().sum::<usize>();
         for &s in by_remainder.iter().cycle() {
             if short == 0 {
@@ -143,15 +163,33 @@ impl Population {
         for (s, &count) in species.iter().zip(&counts) {
             for _ in 0..count {
                 let first = tournament(&mut self.rng, &s.members, fitness, e.tournament_size);
-                let (mut child, parents) = if s.members.len() >= 2 && self.rng.random_bool(e.crossover_probability) {
+                let (mut child, parents) = if s.members.len() >= 2
+                    && self.rng.random_bool(e.crossover_probability)
+                {
                     let second = tournament(&mut self.rng, &s.members, fitness, e.tournament_size);
-                    let (fitter, other) = if fitness[second].total_cmp(&fitness[first]).is_gt() { (second, first) } else { (first, second) };
-                    (Genome::crossover(&self.genomes[fitter], &self.genomes[other], &mut self.rng), [fitter, other])
+                    let (fitter, other) = if fitness[second].total_cmp(&fitness[first]).is_gt() {
+                        (second, first)
+                    } else {
+                        (first, second)
+                    };
+                    (
+                        Genome::crossover(
+                            &self.genomes[fitter],
+                            &self.genomes[other],
+                            &mut self.rng,
+                        ),
+                        [fitter, other],
+                    )
                 } else {
                     (self.genomes[first].clone(), [first, first])
                 };
                 let mutation = self.rng.random_bool(e.mutation_probability).then(|| {
-                    child.mutate(&mut self.rng, &mut self.innovations, &self.config.mutation, &self.config.cppn)
+                    child.mutate(
+                        &mut self.rng,
+                        &mut self.innovations,
+                        &self.config.mutation,
+                        &self.config.cppn,
+                    )
                 });
                 let crossed = parents[0] != parents[1];
                 let making = match (crossed, mutation.is_some()) {
@@ -161,7 +199,12 @@ impl Population {
                     (true, true) => Making::CrossoverMutant,
                 };
                 let second = if crossed { Some(parents[1] as u32) } else { None };
-                origins.push(Descent { making, parents: [Some(parents[0] as u32), second], parent_fitness: fitness[parents[0]], mutation });
+                origins.push(Descent {
+                    making,
+                    parents: [Some(parents[0] as u32), second],
+                    parent_fitness: fitness[parents[0]],
+                    mutation,
+                });
                 next.push(child);
             }
         }
@@ -178,7 +221,10 @@ impl Population {
 /// predates `ExperimentConfig::learner` and `direct` (every run was HyperNEAT's).
 pub mod legacy {
     use super::*;
-    use crate::config::{CouplingWeights, Coordinates, CppnConfig, DiagnosticsConfig, EvolutionConfig, LearnerName, MutationConfig, OscillatorWeights, SpeciesConfig, SubstrateConfig};
+    use crate::config::{
+        Coordinates, CouplingWeights, CppnConfig, DiagnosticsConfig, EvolutionConfig, LearnerName,
+        MutationConfig, OscillatorWeights, SpeciesConfig, SubstrateConfig,
+    };
 
     #[derive(Deserialize)]
     pub struct SubstrateConfigV2 {
@@ -213,7 +259,14 @@ pub mod legacy {
                 oscillator_weights: c.substrate.oscillator_weights,
                 coupling_weights: CouplingWeights::Independent,
             };
-            ExperimentConfigV3 { evolution: c.evolution, mutation: c.mutation, species: c.species, cppn: c.cppn, substrate, diagnostics: c.diagnostics }
+            ExperimentConfigV3 {
+                evolution: c.evolution,
+                mutation: c.mutation,
+                species: c.species,
+                cppn: c.cppn,
+                substrate,
+                diagnostics: c.diagnostics,
+            }
         }
     }
 
@@ -271,7 +324,12 @@ pub mod legacy {
             let origins = p
                 .origins
                 .into_iter()
-                .map(|o| Descent { making: o.making, parents: o.parents, parent_fitness: o.parent_fitness, mutation: None })
+                .map(|o| Descent {
+                    making: o.making,
+                    parents: o.parents,
+                    parent_fitness: o.parent_fitness,
+                    mutation: None,
+                })
                 .collect();
             PopulationV3 {
                 config: p.config.into(),
@@ -321,8 +379,8 @@ fn tournament(rng: &mut ChaCha8Rng, members: &[usize], fitness: &[f64], size: us
 
 #[cfg(test)]
 mod tests {
-    use super::*;
     use super::super::genome::FIRST_OUTPUT;
+    use super::*;
     use protocol::Layout;
 
     /// Scores a controller by how close its first oscillator's w_xy is to 3: a landscape the
@@ -356,7 +414,8 @@ mod tests {
     #[test]
     fn selection_improves_negative_fitness() {
         let h = run(3, 60);
-        let best = |g: &(Vec<Genome>, Vec<f64>)| g.1.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let best =
+            |g: &(Vec<Genome>, Vec<f64>)| g.1.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         let first = best(&h[0]);
         let last = best(h.last().unwrap());
         assert!(last > first, "{first} -> {last}");
@@ -374,28 +433,50 @@ mod tests {
         let config = ExperimentConfig::default();
         let mut parent = Population::new(config.clone(), 1);
         let body = protocol::robot_file::builtin("spider9").unwrap();
-        let substrate = Substrate::new(&body, &Layout::new(&body, &Default::default(), Default::default()).unwrap(), &Default::default());
+        let substrate = Substrate::new(
+            &body,
+            &Layout::new(&body, &Default::default(), Default::default()).unwrap(),
+            &Default::default(),
+        );
         for _ in 0..30 {
             let fitness: Vec<f64> = parent.cpg_params(&substrate).iter().map(toy).collect();
             parent.select_and_breed(&fitness);
         }
-        let grown: Vec<usize> = (0..20).filter(|&i| parent.genomes[i].next_numbers() != (INITIAL_CONNECTIONS, FIRST_HIDDEN)).collect();
+        let grown: Vec<usize> = (0..20)
+            .filter(|&i| parent.genomes[i].next_numbers() != (INITIAL_CONNECTIONS, FIRST_HIDDEN))
+            .collect();
         assert!(grown.len() >= 2, "thirty generations add genes");
         let (a, b) = (grown[0], grown[1]);
-        let inherited = [parent.genomes[a].clone(), parent.genomes[a].clone(), parent.genomes[b].clone()];
+        let inherited =
+            [parent.genomes[a].clone(), parent.genomes[a].clone(), parent.genomes[b].clone()];
         let mut child = Population::new(config.clone(), 2);
         let fresh = Population::new(config.clone(), 2);
         assert_eq!(child.inherit(&inherited), Ok(2));
         assert_eq!(child.genomes[..2], [inherited[0].clone(), inherited[2].clone()]);
-        assert_eq!(child.genomes[2..], fresh.genomes[2..], "the rest are the child's own initial genomes");
-        assert_eq!(child.origins[..3].iter().map(|o| o.making).collect::<Vec<_>>(), [Making::Inherited, Making::Inherited, Making::Initial]);
-        let highest = inherited.iter().map(Genome::next_numbers).fold((0, 0), |a, b| (a.0.max(b.0), a.1.max(b.1)));
+        assert_eq!(
+            child.genomes[2..],
+            fresh.genomes[2..],
+            "the rest are the child's own initial genomes"
+        );
+        assert_eq!(
+            child.origins[..3].iter().map(|o| o.making).collect::<Vec<_>>(),
+            [Making::Inherited, Making::Inherited, Making::Initial]
+        );
+        let highest = inherited
+            .iter()
+            .map(Genome::next_numbers)
+            .fold((0, 0), |a, b| (a.0.max(b.0), a.1.max(b.1)));
         let (n, i, _) = child.innovations.split(u32::MAX);
-        assert!(i >= highest.0.max(INITIAL_CONNECTIONS) && n >= highest.1.max(FIRST_HIDDEN), "{i} {n} after {highest:?}");
+        assert!(
+            i >= highest.0.max(INITIAL_CONNECTIONS) && n >= highest.1.max(FIRST_HIDDEN),
+            "{i} {n} after {highest:?}"
+        );
         // A population takes inherited CPPNs only at its start, and only well-formed ones.
         let mut broken = inherited[0].clone();
         broken.nodes.retain(|n| n.id != FIRST_OUTPUT);
-        let message = Population::new(config.clone(), 2).inherit(&[inherited[0].clone(), broken]).unwrap_err();
+        let message = Population::new(config.clone(), 2)
+            .inherit(&[inherited[0].clone(), broken])
+            .unwrap_err();
         assert!(message.contains("inherited CPPN 1: node 7 should be Output"), "{message}");
         let mut late = Population::new(config, 2);
         late.select_and_breed(&vec![0.0; 20]);

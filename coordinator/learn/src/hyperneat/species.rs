@@ -2,8 +2,8 @@
 //! The threshold adapts each generation towards a target number of species, which suits a
 //! population as small as the paper's 20.
 
-use crate::config::SpeciesConfig;
 use super::genome::Genome;
+use crate::config::SpeciesConfig;
 use serde::{Deserialize, Serialize};
 
 /// One species: its id, representative and the indices of this generation's members.
@@ -35,10 +35,18 @@ impl Speciation {
             s.members.clear();
         }
         for (i, g) in genomes.iter().enumerate() {
-            match self.species.iter_mut().find(|s| s.representative.distance(g, config) < self.threshold) {
+            match self
+                .species
+                .iter_mut()
+                .find(|s| s.representative.distance(g, config) < self.threshold)
+            {
                 Some(s) => s.members.push(i),
                 None => {
-                    self.species.push(Species { id: self.next_id, representative: g.clone(), members: vec![i] });
+                    self.species.push(Species {
+                        id: self.next_id,
+                        representative: g.clone(),
+                        members: vec![i],
+                    });
                     self.next_id += 1;
                 }
             }
@@ -55,7 +63,11 @@ impl Speciation {
     /// Makes each species' best member (by `fitness`) its representative for the next generation.
     pub fn choose_representatives(&mut self, genomes: &[Genome], fitness: &[f64]) {
         for s in &mut self.species {
-            let best = *s.members.iter().max_by(|&&a, &&b| crate::by_fitness(fitness, a, b)).expect("non-empty");
+            let best = *s
+                .members
+                .iter()
+                .max_by(|&&a, &&b| crate::by_fitness(fitness, a, b))
+                .expect("non-empty");
             s.representative = genomes[best].clone();
         }
     }
@@ -72,9 +84,18 @@ mod tests {
         // A structurally diverse population: genome k has undergone k mutations.
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2);
         // The paper learner's weight mutation (σ 0.8, redraws), so weights differ too.
-        let m = MutationConfig { add_node_probability: 0.5, add_connection_probability: 0.5, weight_sigma: 0.8, weight_replace_probability: 0.1, ..Default::default() };
+        let m = MutationConfig {
+            add_node_probability: 0.5,
+            add_connection_probability: 0.5,
+            weight_sigma: 0.8,
+            weight_replace_probability: 0.1,
+            ..Default::default()
+        };
         let c = Default::default();
-        let mut innovations = crate::hyperneat::innovation::Innovations::new(crate::hyperneat::genome::INITIAL_CONNECTIONS, crate::hyperneat::genome::FIRST_HIDDEN);
+        let mut innovations = crate::hyperneat::innovation::Innovations::new(
+            crate::hyperneat::genome::INITIAL_CONNECTIONS,
+            crate::hyperneat::genome::FIRST_HIDDEN,
+        );
         let genomes: Vec<Genome> = (0..20)
             .map(|k| {
                 let mut g = Genome::initial(&mut rng, &m);
@@ -84,7 +105,13 @@ mod tests {
                 g
             })
             .collect();
-        let config = SpeciesConfig { target_species: 4, initial_threshold: 3.0, threshold_step: 0.1, min_threshold: 0.1, ..Default::default() };
+        let config = SpeciesConfig {
+            target_species: 4,
+            initial_threshold: 3.0,
+            threshold_step: 0.1,
+            min_threshold: 0.1,
+            ..Default::default()
+        };
         let mut s = Speciation::new(&config);
         s.speciate(&genomes, &config);
         assert!(s.species.len() < 4, "a wide threshold makes few species");
