@@ -3,7 +3,7 @@
 learned the full infancy; with rungs the others stopped at a cheap rung), the seconds simulated
 and the CPU seconds the simulations took (the workers' `cpu_seconds` of every accepted
 evaluation in the infancies' dispatch.csv, or dispatch.csv.gz), and from them bodies born and
-fully learned per CPU-hour. Compare evolutions that ran side by side on one machine.
+fully learned per CPU-hour; of a running evolution, the generations that have ended. Compare evolutions that ran side by side on one machine.
 
   python3 bench/bodies-per-cpu-hour.py EVOLUTION [EVOLUTION ...]
 """
@@ -12,6 +12,7 @@ import csv
 import gzip
 import os
 import sys
+import tomllib
 
 
 def rows(path):
@@ -32,9 +33,14 @@ def evolution(folder):
         simulated = float(generations[-1]["simulated_seconds"])
     else:
         learned, simulated = born, None
+    # Only the infancies of the generations ended (bodies.csv has their bodies): a running
+    # evolution's newborns are not counted yet.
+    ended = {int(b["id"]) for b in rows(os.path.join(folder, "bodies.csv"))}
     cpu, missing, sims = 0.0, 0, 0
     infancy = os.path.join(folder, "infancy")
     for run in sorted(os.listdir(infancy)):
+        if int(run[1:].split("_")[0]) not in ended:
+            continue
         dispatch = rows(os.path.join(infancy, run, "dispatch.csv"))
         if dispatch is None:
             missing += 1
@@ -42,6 +48,11 @@ def evolution(folder):
         accepted = [d for d in dispatch if d["outcome"] == "accepted"]
         cpu += sum(float(d["cpu_seconds"]) for d in accepted)
         sims += len(accepted)
+    if simulated is None and not missing:
+        # Without rungs every evaluation lasts the profile's settling and duration.
+        with open(os.path.join(folder, "evolve.toml"), "rb") as f:
+            timing = tomllib.load(f)["profile"]["timing"]
+        simulated = sims * (timing["settle_seconds"] + timing["duration_seconds"])
     return {"generations": len(generations), "born": born, "learned": learned, "simulated": simulated, "cpu": cpu, "missing": missing, "sims": sims}
 
 
