@@ -709,11 +709,11 @@ mod tests {
         assert!(l.gain.is_nan() && l.delta_deg.is_nan());
     }
 
-    #[test]
-    fn the_infancy_budget_is_exact() {
-        let mut config = EvolveConfig {
+    /// A Darwinian evolution of 50-evaluation infancies on `targets`, the rest defaults.
+    fn config(targets: &[f64]) -> EvolveConfig {
+        EvolveConfig {
             seed: 1,
-            targets: vec![20.0],
+            targets: targets.to_vec(),
             infancy_evaluations: 50,
             inheritance: Inheritance::Darwinian,
             inherited_samples: 3,
@@ -721,7 +721,12 @@ mod tests {
             experiment: Default::default(),
             profile: Default::default(),
             evaluation: Default::default(),
-        };
+        }
+    }
+
+    #[test]
+    fn the_infancy_budget_is_exact() {
+        let mut config = config(&[20.0]);
         let e = config.infancy_experiment();
         assert_eq!((e.evolution.population, e.evolution.generations, e.budget()), (10, 5, 50));
         config.infancy_evaluations = 60;
@@ -793,17 +798,7 @@ mod tests {
 
     #[test]
     fn a_generation_costs_its_rungs_and_full_infancies_at_most() {
-        let mut config = EvolveConfig {
-            seed: 1,
-            targets: vec![20.0, -20.0],
-            infancy_evaluations: 50,
-            inheritance: Inheritance::Darwinian,
-            inherited_samples: 3,
-            evolution: Default::default(),
-            experiment: Default::default(),
-            profile: Default::default(),
-            evaluation: Default::default(),
-        };
+        let mut config = config(&[20.0, -20.0]);
         assert_eq!(config.evaluation_seconds(60.0), 61.0, "settling (1 s) and the duration");
         // Plain: 20 bodies, then 10 newborns and 3 re-measured survivors, on two targets.
         assert_eq!(config.cost(0, 0), Cost { evaluations: 2000, simulated_seconds: 2000.0 * 61.0 });
