@@ -265,7 +265,7 @@ fn out_of_order(
     // The bound only keeps four held-back jobs in the four slots from waiting for ever.
     let finished = std::sync::Arc::new((std::sync::Mutex::new(0u64), std::sync::Condvar::new()));
     let simulator: sim::Simulator = std::sync::Arc::new(move |request: &EvaluationRequest| {
-        let held = request.controller.oscillators[0].w_xy.to_bits().count_ones() % 2 == 0;
+        let held = request.controller.oscillators[0].w_xy.to_bits().count_ones().is_multiple_of(2);
         let (count, signal) = &*finished;
         if held {
             let guard = count.lock().unwrap();

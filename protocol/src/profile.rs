@@ -254,13 +254,13 @@ impl SimProfile {
                 p.step_hz, p.substeps, p.solver_iterations
             ));
         }
-        if self.cpg.controller_hz == 0 || p.step_hz % self.cpg.controller_hz != 0 {
+        if self.cpg.controller_hz == 0 || !p.step_hz.is_multiple_of(self.cpg.controller_hz) {
             return fail(format!(
                 "physics.step_hz ({}) must be a multiple of cpg.controller_hz ({})",
                 p.step_hz, self.cpg.controller_hz
             ));
         }
-        if self.timing.sample_hz < 10 || p.step_hz % self.timing.sample_hz != 0 {
+        if self.timing.sample_hz < 10 || !p.step_hz.is_multiple_of(self.timing.sample_hz) {
             return fail(format!(
                 "timing.sample_hz ({}) must be at least 10 and divide physics.step_hz ({})",
                 self.timing.sample_hz, p.step_hz
@@ -372,8 +372,7 @@ mod tests {
         let mut p = SimProfile::default();
         p.servo.max_torque = f64::NAN;
         assert!(p.validate().unwrap_err().to_string().contains("servo.max_torque"));
-        let mut p = SimProfile::default();
-        p.version = 99;
+        let p = SimProfile { version: 99, ..SimProfile::default() };
         assert!(p.validate().is_err());
         let mut p = SimProfile::default();
         p.cpg.couplings = None;

@@ -271,8 +271,11 @@ fn garbage_and_alien_messages_crash_neither_side() {
         let liar = tokio::spawn(async move {
             let mut n = 0u32;
             while let Ok(query) = q.recv_async().await {
-                let payload: Vec<u8> =
-                    if n % 2 == 0 { vec![0xde, 0xad, 0xbe, 0xef] } else { vec![42, 0, 1, 2, 3] };
+                let payload: Vec<u8> = if n.is_multiple_of(2) {
+                    vec![0xde, 0xad, 0xbe, 0xef]
+                } else {
+                    vec![42, 0, 1, 2, 3]
+                };
                 let _ = query.reply(query.key_expr().clone(), payload).await;
                 n += 1;
             }

@@ -41,7 +41,7 @@ fn spelled_out(line: &str) -> String {
     let inside = rest.split('}').next().unwrap_or_default();
     let mut out = line.to_string();
     for name in inside.split(',') {
-        let name = name.trim().split_whitespace().next().unwrap_or_default();
+        let name = name.split_whitespace().next().unwrap_or_default();
         if !name.is_empty() {
             out.push_str(&format!(" {root}::{name}"));
         }

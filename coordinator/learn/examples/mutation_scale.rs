@@ -19,12 +19,14 @@ fn main() {
     let s = Substrate::new(&body, &layout, &sub);
     for sigma in [0.8, 0.2, 0.05, 0.02] {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
-        let mut m = MutationConfig::default();
-        m.weight_sigma = sigma;
-        m.weight_replace_probability = 0.0;
-        m.add_connection_probability = 0.0;
-        m.add_node_probability = 0.0;
-        m.activation_probability = 0.0;
+        let m = MutationConfig {
+            weight_sigma: sigma,
+            weight_replace_probability: 0.0,
+            add_connection_probability: 0.0,
+            add_node_probability: 0.0,
+            activation_probability: 0.0,
+            ..MutationConfig::default()
+        };
         let mut rel = Vec::new();
         for _ in 0..200 {
             let g = Genome::initial(&mut rng, &m);

@@ -169,9 +169,9 @@ pub(super) fn evolve(args: EvolveArgs, stop: &Stop) -> anyhow::Result<ExitCode> 
         config.evolution.offspring,
         config.evolution.body_generations,
         match (config.evolution.max_evaluations, config.evolution.max_simulated_seconds) {
-            (0, s) if s == 0.0 => String::new(),
+            (0, 0.0) => String::new(),
             (0, s) => format!(" or {:.1} simulated hours, whichever ends first", s / 3600.0),
-            (n, s) if s == 0.0 => format!(" or {n} evaluations, whichever ends first"),
+            (n, 0.0) => format!(" or {n} evaluations, whichever ends first"),
             (n, s) => format!(
                 " or {n} evaluations or {:.1} simulated hours, whichever ends first",
                 s / 3600.0

@@ -170,17 +170,17 @@ pub(super) async fn open_slots(
     };
     // The token is declared after the queryable, so it should be routable already; wait for
     // the matching status anyway rather than lose the first jobs (ZENOH.md §1.5).
-    if !querier.matching_status().await.is_ok_and(|m| m.matching()) {
-        if let Ok(listener) = querier.matching_listener().await {
-            let _ = tokio::time::timeout(Duration::from_secs(5), async {
-                while let Ok(status) = listener.recv_async().await {
-                    if status.matching() {
-                        break;
-                    }
+    if !querier.matching_status().await.is_ok_and(|m| m.matching())
+        && let Ok(listener) = querier.matching_listener().await
+    {
+        let _ = tokio::time::timeout(Duration::from_secs(5), async {
+            while let Ok(status) = listener.recv_async().await {
+                if status.matching() {
+                    break;
                 }
-            })
-            .await;
-        }
+            }
+        })
+        .await;
     }
     for _ in 0..token.slots {
         tokio::spawn(slot(shared.clone(), querier.clone(), token.zid.clone(), epoch));

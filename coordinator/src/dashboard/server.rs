@@ -299,7 +299,7 @@ async fn watch_folder(shared: Shared) {
         else {
             continue;
         };
-        let live = if ticks % 3 == 0 {
+        let live = if ticks.is_multiple_of(3) {
             shared.live.as_ref().map(|l| Arc::<str>::from(l().to_string()))
         } else {
             None
@@ -394,7 +394,7 @@ async fn guard(State(shared): State<Shared>, request: Request, next: Next) -> Re
 fn admit(shared: &Shared, headers: &HeaderMap, query: &str, path: &str) -> Result<bool, Response> {
     if let Some(hosts) = &shared.hosts {
         let host = headers.get(header::HOST).and_then(|h| h.to_str().ok()).map(host_name);
-        if !host.is_some_and(|h| hosts.iter().any(|k| *k == h)) {
+        if !host.is_some_and(|h| hosts.contains(&h)) {
             // DNS rebinding: a page of another site that made its name point here.
             return Err(refusal(
                 StatusCode::MISDIRECTED_REQUEST,

@@ -231,8 +231,10 @@ struct Cost {
 /// population that divides it and is at most the config's.
 pub fn infancy_experiment(experiment: &ExperimentConfig, n: usize) -> ExperimentConfig {
     let mut experiment = experiment.clone();
-    let population =
-        (1..=experiment.evolution.population.min(n)).rev().find(|p| n % p == 0).unwrap_or(1);
+    let population = (1..=experiment.evolution.population.min(n))
+        .rev()
+        .find(|p| n.is_multiple_of(*p))
+        .unwrap_or(1);
     experiment.evolution.population = population;
     experiment.evolution.generations = (n / population) as u32;
     experiment
@@ -384,10 +386,10 @@ pub fn evolve(
         at.rows = csv.rows();
         at.write(out)?;
     }
-    if let Some((id, _)) = best(&at.state) {
-        if let Some(infancy_best) = folder::write_best(out, config, &at.state, id)? {
-            observer.best(&out.join("best"), &infancy_best)?;
-        }
+    if let Some((id, _)) = best(&at.state)
+        && let Some(infancy_best) = folder::write_best(out, config, &at.state, id)?
+    {
+        observer.best(&out.join("best"), &infancy_best)?;
     }
     Ok(EvolveOutcome {
         generations: at.state.generation + 1,

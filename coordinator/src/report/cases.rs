@@ -41,19 +41,18 @@ fn batch_costs(run: &Path, batches: usize) -> anyhow::Result<Option<Vec<BatchCos
         // Rows of a batch after the checkpoint's last (a run stopped mid-batch) are left out.
         if let (Some(batch), Some(seconds)) =
             (costs.get_mut(g), dispatch.optional_number(row, cpu)?)
+            && seconds > 0.0
         {
-            if seconds > 0.0 {
-                batch.simulations.push(seconds);
-            }
+            batch.simulations.push(seconds);
         }
     }
-    if let Some(generations) = Table::read_either(&run.join("generations.csv"))? {
-        if let Some(learner) = generations.column(&["learner_seconds"]) {
-            let generation = generations.require("generation")?;
-            for row in 0..generations.len() {
-                if let Some(batch) = costs.get_mut(generations.number(row, generation)? as usize) {
-                    batch.learner_seconds = generations.optional_number(row, learner)?;
-                }
+    if let Some(generations) = Table::read_either(&run.join("generations.csv"))?
+        && let Some(learner) = generations.column(&["learner_seconds"])
+    {
+        let generation = generations.require("generation")?;
+        for row in 0..generations.len() {
+            if let Some(batch) = costs.get_mut(generations.number(row, generation)? as usize) {
+                batch.learner_seconds = generations.optional_number(row, learner)?;
             }
         }
     }
@@ -97,13 +96,10 @@ pub fn makespan(runs: &[Vec<BatchCost>], cores: usize) -> Schedule {
     let mut release: Vec<f64> =
         runs.iter().map(|b| b.first().map_or(0.0, |b| b.learner_seconds.unwrap_or(0.0))).collect();
     let mut end = 0.0_f64;
-    loop {
-        let Some(run) = (0..runs.len())
-            .filter(|&r| next[r] < runs[r].len())
-            .min_by(|&a, &b| release[a].total_cmp(&release[b]))
-        else {
-            break;
-        };
+    while let Some(run) = (0..runs.len())
+        .filter(|&r| next[r] < runs[r].len())
+        .min_by(|&a, &b| release[a].total_cmp(&release[b]))
+    {
         let batch = &runs[run][next[run]];
         let mut batch_end = release[run];
         for &seconds in &batch.simulations {

@@ -10,6 +10,9 @@
 use super::ranks::{Test, kruskal_wallis, mann_whitney};
 use super::runs::RunState;
 use crate::config::LearnerName;
+
+/// A claim's measure: its name and its value per run.
+type Measure = (&'static str, fn(&RunFacts) -> f64);
 use anyhow::Context;
 use protocol::stats::median;
 use std::fmt::Write as _;
@@ -202,7 +205,7 @@ fn by_size(facts: &[RunFacts], learners: &[LearnerName]) -> String {
     let mut s = String::from(
         "## By robot size: \"small robots have the highest fitness\", \"the medium and large reach significantly lower values\", \"small robots have higher δ\", \"larger robots control their direction more precisely\", \"small robots have the better trajectories, especially in terms of speed\"\n\nPer run (the five targets, and for BO its two seeds): its best individual's fitness, δ and speed (distProjection over the evaluation's duration), and the population's mean δ over its last 5 generations. The median per size class; the Kruskal-Wallis H test across the three classes, and the two-sided Mann-Whitney U test (normal approximation, ties and continuity corrected) of small against medium and against large (U is small's: of its pairs with the other class, those small wins).\n\nThe unit of each row is said: *run* counts every run as a replicate, *robot* each robot once (the mean of its runs). A robot's runs share its body, and in suites made before issue 34 their seeds as well (its targets start from the same generation 0), so they are not independent: the per-run p-values are too small. The per-robot rows count what is independent, but with 3 robots a class they have little power: 3 against 3 cannot give a two-sided p below 0.08, so a per-robot row that misses 0.05 does not refute the claim.\n\n| learner | measure | unit | per class | small | medium | large | Kruskal-Wallis H | small vs medium: U | small vs large: U |\n|---|---|---|---|---|---|---|---|---|---|\n",
     );
-    let measures: [(&str, fn(&RunFacts) -> f64); 4] = [
+    let measures: [Measure; 4] = [
         ("best fitness", |f| f.best_fitness),
         ("best's δ (°)", |f| f.best_delta_deg),
         ("population's mean δ, last 5 generations (°)", |f| {

@@ -27,7 +27,11 @@ pub fn best_so_far(summaries: &[GenerationSummary]) -> Vec<Point> {
             dist_projection: s.best_dist_projection,
         };
         let best = match curve.last() {
-            Some(p) if !(here.fitness > p.fitness) => Point { evaluations: s.evaluations, ..*p },
+            Some(p)
+                if here.fitness.partial_cmp(&p.fitness) != Some(std::cmp::Ordering::Greater) =>
+            {
+                Point { evaluations: s.evaluations, ..*p }
+            }
             _ if here.fitness.is_finite() => here,
             _ => continue,
         };

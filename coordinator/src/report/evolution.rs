@@ -15,6 +15,12 @@ use plotters::prelude::*;
 use protocol::{Geometry, Layout, ModuleKind};
 use std::path::Path;
 
+/// A labelled line of a chart: its name and its (x, y) points.
+type Series = (String, Vec<(f64, f64)>);
+
+/// A body drawn from above: its label and its modules' grid cells.
+type Drawn = (String, Vec<([i32; 2], ModuleKind)>);
+
 /// Per generation, the mean of a column over the bodies that survived it.
 fn per_generation(bodies: &Table, column: &str) -> anyhow::Result<Vec<(f64, f64)>> {
     let (g, c, survived) =
@@ -77,12 +83,11 @@ pub fn write(dir: &Path) -> anyhow::Result<std::path::PathBuf> {
         (900, 560),
         lines_chart(&lines, "body generation", "learned fitness", &title)
     );
-    let counts: Vec<(String, Vec<(f64, f64)>)> =
-        [("modules", "modules"), ("hinges", "hinges"), ("limbs", "limbs")]
-            .iter()
-            .map(|(label, c)| Ok((label.to_string(), per_generation(&bodies, c)?)))
-            .collect::<anyhow::Result<_>>()?;
-    let shares: Vec<(String, Vec<(f64, f64)>)> =
+    let counts: Vec<Series> = [("modules", "modules"), ("hinges", "hinges"), ("limbs", "limbs")]
+        .iter()
+        .map(|(label, c)| Ok((label.to_string(), per_generation(&bodies, c)?)))
+        .collect::<anyhow::Result<_>>()?;
+    let shares: Vec<Series> =
         [("symmetry", "symmetry"), ("coverage", "coverage"), ("proportion", "proportion")]
             .iter()
             .map(|(label, c)| Ok((label.to_string(), per_generation(&bodies, c)?)))
@@ -91,7 +96,7 @@ pub fn write(dir: &Path) -> anyhow::Result<std::path::PathBuf> {
     let diversity = diversity(&bodies, &state, &config)?;
     png_and_svg!(out, "diversity", (1200, 480), diversity_charts(&diversity, &title));
     let best: Vec<u32> = state.population.iter().take(6).copied().collect();
-    let drawn: Vec<(String, Vec<([i32; 2], ModuleKind)>)> = best
+    let drawn: Vec<Drawn> = best
         .iter()
         .map(|&id| Ok((label(&state, id), cells(&state, id, &config.profile.geometry)?)))
         .collect::<anyhow::Result<_>>()?;
@@ -123,7 +128,7 @@ fn diversity(
     bodies: &Table,
     state: &BodyEvolution,
     config: &crate::evolve::EvolveConfig,
-) -> anyhow::Result<(Vec<(String, Vec<(f64, f64)>)>, Vec<(String, Vec<(f64, f64)>)>)> {
+) -> anyhow::Result<(Vec<Series>, Vec<Series>)> {
     let (g, id, survived) =
         (bodies.require("generation")?, bodies.require("id")?, bodies.require("survived")?);
     let mut survivors: std::collections::BTreeMap<u64, Vec<u32>> = Default::default();
@@ -163,7 +168,7 @@ fn diversity(
 
 fn diversity_charts<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
-    (counts, spreads): &(Vec<(String, Vec<(f64, f64)>)>, Vec<(String, Vec<(f64, f64)>)>),
+    (counts, spreads): &(Vec<Series>, Vec<Series>),
     title: &str,
 ) -> DrawResult
 where
@@ -349,7 +354,7 @@ where
     for (panel, (what, pick)) in
         [(&left, ("best of the population", 1)), (&right, ("mean of the population", 2))]
     {
-        let lines: Vec<(String, Vec<(f64, f64)>)> = curves
+        let lines: Vec<Series> = curves
             .iter()
             .map(|c| {
                 (
@@ -489,7 +494,7 @@ where
 
 fn bodies_from_above<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
-    bodies: &[(String, Vec<([i32; 2], ModuleKind)>)],
+    bodies: &[Drawn],
     title: &str,
 ) -> DrawResult
 where

@@ -9,6 +9,9 @@ use crate::config::LearnerName;
 use std::fmt::Write as _;
 use std::path::Path;
 
+/// The mean fitness, δ and distProjection of the best so far.
+type Mark = (f64, f64, f64);
+
 /// The best-so-far curve of each run of `group` that has a checkpoint.
 fn curves_of(group: &[&RunState]) -> Vec<Vec<curves::Point>> {
     group
@@ -53,7 +56,7 @@ pub(super) struct LearnerRow {
     runs: usize,
     /// At a quarter, half and all of the budget: (evaluations, mean fitness, δ, distProjection
     /// of the best so far), None where no run has got that far.
-    marks: Vec<(usize, Option<(f64, f64, f64)>)>,
+    marks: Vec<(usize, Option<Mark>)>,
     /// Evaluations to reach 50% and 90% of the reference learner's final best (mean over its
     /// runs): per run, None for a run that never does; the whole None without its runs.
     to_reach: Option<[Vec<Option<usize>>; 2]>,

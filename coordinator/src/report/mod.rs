@@ -258,7 +258,7 @@ fn robot_section(
     let several = learners.len() > 1;
     let learner_index =
         |l: LearnerName| learners.iter().position(|&m| m == l).expect("listed by write");
-    let mine: Vec<&RunState> = runs.iter().filter(|r| &r.robot == robot).collect();
+    let mine: Vec<&RunState> = runs.iter().filter(|r| r.robot == robot).collect();
     let mut by_target: BTreeMap<i64, Vec<&RunState>> = BTreeMap::new();
     let mut by_cell: BTreeMap<(i64, usize), Vec<&RunState>> = BTreeMap::new();
     for r in &mine {

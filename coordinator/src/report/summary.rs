@@ -52,7 +52,10 @@ pub(super) struct TableRow {
     pub(super) of: usize,
 }
 
-pub(super) const COLUMNS: [(&str, fn(&Best) -> f64, usize); 5] = [
+/// A column of the summary: its title, its value and its decimals.
+pub(super) type Column = (&'static str, fn(&Best) -> f64, usize);
+
+pub(super) const COLUMNS: [Column; 5] = [
     ("best fitness", |b| b.fitness, 4),
     ("δ (°)", |b| b.delta_deg, 1),
     ("distProjection (m)", |b| b.dist_projection, 3),

@@ -339,12 +339,12 @@ fn learn(
         let evaluations_path = out.join("evaluations.csv");
         let generations_path = out.join("generations.csv");
         let writing = |path: &Path| format!("writing {}", path.display());
-        for i in 0..batch.results.len() {
+        for (i, (result, facts)) in batch.results.iter().zip(&facts).enumerate() {
             evaluations_csv
-                .write_all(folder::evaluation_row(&batch, i, &facts[i]).as_bytes())
+                .write_all(folder::evaluation_row(&batch, i, facts).as_bytes())
                 .with_context(|| writing(&evaluations_path))
                 .map_err(stopped)?;
-            if let Validity::Invalid(why) = &batch.results[i].validity {
+            if let Validity::Invalid(why) = &result.validity {
                 tracing::info!(run = %out.display(), generation = number, individual = i, "invalid evaluation: {why}");
             }
         }

@@ -145,7 +145,7 @@ impl GenerationSummary {
             .filter(|(_, o)| !o.carried)
             .filter_map(|(r, o)| {
                 let child = r.fitness?.fitness;
-                o.parent_fitness.is_finite().then(|| child - o.parent_fitness)
+                o.parent_fitness.is_finite().then_some(child - o.parent_fitness)
             });
         GenerationSummary {
             generation: g.number,

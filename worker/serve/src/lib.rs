@@ -35,7 +35,7 @@ pub fn lying(simulator: Simulator, every: u64) -> Simulator {
     let count = AtomicU64::new(0);
     Arc::new(move |request: &EvaluationRequest| {
         let mut result = simulator(request);
-        if (count.fetch_add(1, Ordering::Relaxed) + 1) % every.max(1) == 0 {
+        if (count.fetch_add(1, Ordering::Relaxed) + 1).is_multiple_of(every.max(1)) {
             match &mut result.fitness {
                 Some(f) => f.fitness = f.fitness.next_up(),
                 None => result.sim_seconds = result.sim_seconds.next_up(),

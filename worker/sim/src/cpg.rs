@@ -184,8 +184,8 @@ mod tests {
 
     #[test]
     fn opposite_signs_oscillate_at_the_analytic_frequency() {
-        for (w_xy, w_yx) in [(1.0, -1.0), (2.5, -0.4), (-3.0, 3.0), (0.7, -6.0)] {
-            let expected = (w_xy * w_yx as f64).abs().sqrt();
+        for (w_xy, w_yx) in [(1.0_f64, -1.0_f64), (2.5, -0.4), (-3.0, 3.0), (0.7, -6.0)] {
+            let expected = (w_xy * w_yx).abs().sqrt();
             // At the original's 8 Hz controller rate, and finer.
             for dt in [0.125, 0.01] {
                 let got = measured_angular_frequency(w_xy, w_yx, dt, 300.0);

@@ -18,6 +18,9 @@ const GROUND: Group = Group::GROUP_1;
 const ROBOT: Group = Group::GROUP_2;
 
 /// How a hinge is reached in the world.
+// A robot has at most 48 hinges, built once; boxing the joint would add an indirection to every
+// step's read of it.
+#[allow(clippy::large_enum_variant)]
 enum Hinge {
     Multibody(MultibodyJointHandle),
     Impulse {

@@ -246,7 +246,10 @@ impl Node {
 /// it; a mirrored or rotated body is another robot, since targets are relative to the
 /// starting heading). Two trees with equal keys are one body to selection.
 #[derive(Clone, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub struct LayoutKey(Vec<(u8, [i32; 2], [i32; 2], [i8; 3])>);
+pub struct LayoutKey(Vec<KeyModule>);
+
+/// A module in a [`LayoutKey`]: its kind, its grid cell, its parent's cell and its hinge axis.
+type KeyModule = (u8, [i32; 2], [i32; 2], [i8; 3]);
 
 impl LayoutKey {
     pub fn of(tree: &Node, layout: &Layout) -> LayoutKey {

@@ -91,7 +91,8 @@ pub fn fronts(points: &[[f64; 2]]) -> Vec<Vec<usize>> {
 /// Each front member's crowding distance (∞ at the ends of each objective's range).
 fn crowding(points: &[[f64; 2]], front: &[usize]) -> Vec<f64> {
     let mut distance = vec![0.0; front.len()];
-    for m in 0..2 {
+    // m is the objective, an index inside each point.
+    for m in [0, 1] {
         let mut order: Vec<usize> = (0..front.len()).collect();
         order.sort_by(|&a, &b| points[front[a]][m].total_cmp(&points[front[b]][m]).then(a.cmp(&b)));
         let (lo, hi) = (

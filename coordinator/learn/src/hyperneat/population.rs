@@ -479,7 +479,7 @@ mod tests {
             .unwrap_err();
         assert!(message.contains("inherited CPPN 1: node 7 should be Output"), "{message}");
         let mut late = Population::new(config, 2);
-        late.select_and_breed(&vec![0.0; 20]);
+        late.select_and_breed(&[0.0; 20]);
         assert!(late.inherit(&inherited).is_err());
     }
 }
