@@ -109,7 +109,7 @@ pub fn run(
     progress: &mut dyn Progress,
     stop: &AtomicBool,
 ) -> anyhow::Result<RunOutcome> {
-    drive(config, body, out, evaluator, progress, stop, None)
+    drive(Job { config, body, out, evaluator, progress, stop }, None)
 }
 
 /// Continues the run in `out` from its last checkpoint (or starts it, if it never finished a
@@ -125,7 +125,7 @@ pub fn resume(
 ) -> anyhow::Result<RunOutcome> {
     let stored_path = out.join("config.toml");
     let Ok(stored_text) = std::fs::read_to_string(&stored_path) else {
-        return drive(config, body, out, evaluator, progress, stop, None);
+        return drive(Job { config, body, out, evaluator, progress, stop }, None);
     };
     // Read as a config first, so that a key added since (whose absence means what the code did
     // then, CouplingWeights::absent) is filled in rather than counted as a difference.
@@ -139,7 +139,7 @@ pub fn resume(
         );
     }
     let checkpoint = Checkpoint::read(&out.join(CHECKPOINT))?;
-    drive(config, body, out, evaluator, progress, stop, checkpoint)
+    drive(Job { config, body, out, evaluator, progress, stop }, checkpoint)
 }
 
 /// The first key where a stored and a given config differ, as `key: stored X, now Y`.
@@ -177,16 +177,19 @@ fn first_difference(
     }
 }
 
-#[allow(clippy::too_many_arguments)]
-fn drive(
-    config: &RunConfig,
-    body: &Body,
-    out: &Path,
-    evaluator: &mut dyn Evaluator,
-    progress: &mut dyn Progress,
-    stop: &AtomicBool,
-    checkpoint: Option<Checkpoint>,
-) -> anyhow::Result<RunOutcome> {
+/// What a run works with besides its state: its config and body, where it writes, who
+/// evaluates, who watches, and when to stop.
+struct Job<'a> {
+    config: &'a RunConfig,
+    body: &'a Body,
+    out: &'a Path,
+    evaluator: &'a mut dyn Evaluator,
+    progress: &'a mut dyn Progress,
+    stop: &'a AtomicBool,
+}
+
+fn drive(job: Job<'_>, checkpoint: Option<Checkpoint>) -> anyhow::Result<RunOutcome> {
+    let Job { config, body, out, .. } = job;
     config.experiment.validate().map_err(anyhow::Error::msg).context("the experiment config")?;
     config.profile.validate()?;
     let layout = Layout::for_profile(body, &config.profile)?;
@@ -210,7 +213,7 @@ fn drive(
         ),
     };
     let done = Done { learner, summaries, champions, evaluations, first, wall_before, cache };
-    learn(config, body, &layout, out, evaluator, progress, stop, done)
+    learn(job, &layout, done)
 }
 
 /// What a run has done so far: nothing, or what its checkpoint holds.
@@ -226,59 +229,89 @@ struct Done {
 
 /// The run loop: batches asked, evaluated (or served from the run's own results), told,
 /// written and checkpointed, until the budget is spent, `stop` is set or the learner stops.
-// One function, long, because it is the loop of the whole run in the order its files are
-// written in; the steps that stand alone (the CSV rows, the summary, the champions, the
-// checkpoint) live in the submodules.
-#[allow(clippy::too_many_arguments)]
-fn learn(
-    config: &RunConfig,
-    body: &Body,
-    layout: &Layout,
-    out: &Path,
-    evaluator: &mut dyn Evaluator,
-    progress: &mut dyn Progress,
-    stop: &AtomicBool,
-    done: Done,
-) -> anyhow::Result<RunOutcome> {
-    let Done {
-        mut learner,
-        mut summaries,
-        mut champions,
-        mut evaluations,
-        first,
-        wall_before,
-        mut cache,
-    } = done;
-    // Columns are only ever added at the end, so that a run resumed from an older version
-    // keeps its rows (padded with empty fields).
-    const EVALUATION_HEADER: &str = "generation,individual,origin,parent1,parent2,fitness,delta_deg,dist_projection_m,penalty,length_tra_m,displacement_m,oscillating_hinges,valid,reason,mutation";
-    let mut simulations = summaries.last().map_or(0, |s: &GenerationSummary| s.simulations);
-    let caching = config.evaluation.cache;
-    // Rows written after the checkpoint (a crash between the CSVs and the checkpoint) go: the
-    // batch is evaluated again, with the same result.
-    let mut generations_csv =
-        folder::open(&out.join("generations.csv"), summary::GENERATION_HEADER, first as usize)?;
-    let mut evaluations_csv =
-        folder::open(&out.join("evaluations.csv"), EVALUATION_HEADER, evaluations)?;
-
-    let started = std::time::Instant::now();
-    let budget = config.experiment.budget();
+fn learn(job: Job<'_>, layout: &Layout, done: Done) -> anyhow::Result<RunOutcome> {
+    let budget = job.config.experiment.budget();
+    let mut run = Running::open(job, layout, done)?;
     let mut interrupted = false;
     let mut learner_stopped = None;
-    let mut number = first;
-    while evaluations < budget {
-        if stop.load(Ordering::SeqCst) {
+    while run.done.evaluations < budget {
+        if run.job.stop.load(Ordering::SeqCst) {
             interrupted = true;
             break;
         }
-        if let Some(why) = learner.stopped() {
-            tracing::info!(run = %out.display(), generation = number, "the learner stopped with {} of {budget} evaluations spent: {why}", evaluations);
+        if let Some(why) = run.done.learner.stopped() {
+            tracing::info!(run = %run.job.out.display(), generation = run.number, "the learner stopped with {} of {budget} evaluations spent: {why}", run.done.evaluations);
             learner_stopped = Some(why);
             break;
         }
+        run.batch(budget)?;
+    }
+    let Done { summaries, champions, .. } = run.done;
+    if let Some(best) = champions.first() {
+        best::write_best(&run.job.out.join("best"), best)?;
+    }
+    Ok(RunOutcome { summaries, champions, interrupted, learner_stopped })
+}
+
+// Columns are only ever added at the end, so that a run resumed from an older version keeps
+// its rows (padded with empty fields).
+const EVALUATION_HEADER: &str = "generation,individual,origin,parent1,parent2,fitness,delta_deg,dist_projection_m,penalty,length_tra_m,displacement_m,oscillating_hinges,valid,reason,mutation";
+
+/// A run between two batches: what it has done, its open CSVs and its clock.
+struct Running<'a, 'l> {
+    job: Job<'a>,
+    layout: &'l Layout,
+    done: Done,
+    /// The next batch's number.
+    number: u32,
+    simulations: usize,
+    generations_csv: std::io::BufWriter<std::fs::File>,
+    evaluations_csv: std::io::BufWriter<std::fs::File>,
+    started: std::time::Instant,
+}
+
+impl<'a, 'l> Running<'a, 'l> {
+    fn open(job: Job<'a>, layout: &'l Layout, done: Done) -> anyhow::Result<Self> {
+        let out = job.out;
+        // Rows written after the checkpoint (a crash between the CSVs and the checkpoint) go:
+        // the batch is evaluated again, with the same result.
+        let generations_csv = folder::open(
+            &out.join("generations.csv"),
+            summary::GENERATION_HEADER,
+            done.first as usize,
+        )?;
+        let evaluations_csv =
+            folder::open(&out.join("evaluations.csv"), EVALUATION_HEADER, done.evaluations)?;
+        Ok(Running {
+            number: done.first,
+            simulations: done.summaries.last().map_or(0, |s| s.simulations),
+            job,
+            layout,
+            done,
+            generations_csv,
+            evaluations_csv,
+            started: std::time::Instant::now(),
+        })
+    }
+
+    /// One batch, from the learner's ask to the checkpoint after it; the steps that stand
+    /// alone (the CSV rows, the summary, the champions, the checkpoint) live in the submodules.
+    fn batch(&mut self, budget: usize) -> anyhow::Result<()> {
+        let Running {
+            job: Job { config, body, out, evaluator, progress, .. },
+            layout,
+            done: Done { learner, summaries, champions, evaluations, wall_before, cache, .. },
+            number,
+            simulations,
+            generations_csv,
+            evaluations_csv,
+            started,
+        } = self;
+        let (config, body, out, layout, number) = (*config, *body, *out, *layout, *number);
+        let caching = config.evaluation.cache;
         // The learner's own time (BO's proposals grow with its data), for generations.csv.
         let asking = std::time::Instant::now();
-        let candidates = learner.ask(budget - evaluations);
+        let candidates = learner.ask(budget - *evaluations);
         let mut learner_seconds = asking.elapsed().as_secs_f64();
         for warning in learner.take_warnings() {
             tracing::warn!(run = %out.display(), generation = number, "{warning}");
@@ -286,7 +319,7 @@ fn learn(
         anyhow::ensure!(
             !candidates.is_empty(),
             "the learner proposed an empty batch with {} evaluations left",
-            budget - evaluations
+            budget - *evaluations
         );
         let requests: Vec<EvaluationRequest> = candidates
             .iter()
@@ -314,13 +347,13 @@ fn learn(
             number,
             &candidates,
             &requests,
-            caching.then_some(&mut cache),
-            &champions,
-            evaluator,
+            caching.then_some(&mut *cache),
+            champions,
+            &mut **evaluator,
             facts_of,
         )
         .map_err(stopped)?;
-        simulations += simulated;
+        *simulations += simulated;
         // The run's fitness from the measures every worker returns (learn::fitness); the
         // cache keeps the measures.
         let results: Vec<EvaluationResult> =
@@ -335,7 +368,7 @@ fn learn(
             results,
             told,
         };
-        evaluations += batch.results.len();
+        *evaluations += batch.results.len();
         let evaluations_path = out.join("evaluations.csv");
         let generations_path = out.join("generations.csv");
         let writing = |path: &Path| format!("writing {}", path.display());
@@ -348,15 +381,16 @@ fn learn(
                 tracing::info!(run = %out.display(), generation = number, individual = i, "invalid evaluation: {why}");
             }
         }
-        let wall_seconds = wall_before + started.elapsed().as_secs_f64();
-        let summary = GenerationSummary::of(&batch, &facts, evaluations, simulations, wall_seconds);
+        let wall_seconds = *wall_before + started.elapsed().as_secs_f64();
+        let summary =
+            GenerationSummary::of(&batch, &facts, *evaluations, *simulations, wall_seconds);
         generations_csv
             .write_all(summary.csv_row(learner_seconds).as_bytes())
             .and_then(|()| generations_csv.flush())
             .with_context(|| writing(&generations_path))
             .map_err(stopped)?;
         evaluations_csv.flush().with_context(|| writing(&evaluations_path)).map_err(stopped)?;
-        best::keep_champions(&mut champions, &batch);
+        best::keep_champions(champions, &batch);
         anyhow::ensure!(
             champions.iter().all(|c| !c.result.trajectory.is_empty()),
             "a champion of generation {number} has no trajectory: a cached result was kept without its simulation's"
@@ -366,7 +400,7 @@ fn learn(
             learner: learner.state(),
             summaries: [&summaries[..], std::slice::from_ref(&summary)].concat(),
             champions: champions.clone(),
-            evaluations,
+            evaluations: *evaluations,
             wall_seconds,
             cache: cache.clone(),
         }
@@ -375,14 +409,10 @@ fn learn(
         progress
             .generation(&summary, champions.first().map_or(f64::NEG_INFINITY, Champion::fitness));
         summaries.push(summary);
-        number += 1;
+        self.number += 1;
+        Ok(())
     }
-    if let Some(best) = champions.first() {
-        best::write_best(&out.join("best"), best)?;
-    }
-    Ok(RunOutcome { summaries, champions, interrupted, learner_stopped })
 }
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -458,17 +488,15 @@ mod tests {
             wall_before: 0.0,
             cache: ResultCache::default(),
         };
-        let outcome = learn(
-            &config,
-            &body,
-            &layout,
-            &out,
-            &mut LocalEvaluator::new(1),
-            &mut (),
-            &AtomicBool::new(false),
-            done,
-        )
-        .unwrap();
+        let job = Job {
+            config: &config,
+            body: &body,
+            out: &out,
+            evaluator: &mut LocalEvaluator::new(1),
+            progress: &mut (),
+            stop: &AtomicBool::new(false),
+        };
+        let outcome = learn(job, &layout, done).unwrap();
         assert_eq!(outcome.summaries.len(), 2, "two batches, then the learner stopped");
         assert_eq!(outcome.learner_stopped.as_deref(), Some("tired after two batches"));
         assert!(!outcome.interrupted);
