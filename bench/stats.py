@@ -39,7 +39,7 @@ def spearman(x, y):
 def mann_whitney_normal(a, b):
     """U of a, and the two-sided p of the normal approximation with the tie correction and a
     continuity correction of 1/2: what coordinator report's relearn.md gives
-    (coordinator/src/report/ranks.rs), for groups too large to enumerate."""
+    (coordinator/report/src/ranks.rs), for groups too large to enumerate."""
     import math
 
     n1, n2 = len(a), len(b)

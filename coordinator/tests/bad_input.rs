@@ -3,11 +3,11 @@
 //! suite-file reader. None may panic, and every refusal must say what was refused (for files:
 //! name the file).
 
-use coordinator::suite::SuiteConfig;
 use proptest::prelude::*;
 use protocol::Layout;
 use protocol::wire::{self, Job, JobId, JobResult, Probe};
 use protocol::{EvaluationRequest, EvaluationResult, Fitness, Sample, SimProfile, Validity};
+use runs::suite::SuiteConfig;
 
 const CASES: u32 = 100_000;
 

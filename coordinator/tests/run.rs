@@ -1,10 +1,10 @@
 //! Learning runs end to end, small enough for CI: the run folder, determinism, replay and
 //! stopping.
 
-use coordinator::config::ExperimentConfig;
-use coordinator::evaluator::LocalEvaluator;
-use coordinator::run::{RunConfig, replay, resume, run};
 use protocol::{EvaluationRequest, SimProfile};
+use runs::config::ExperimentConfig;
+use runs::evaluator::LocalEvaluator;
+use runs::run::{RunConfig, replay, resume, run};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::atomic::AtomicBool;
@@ -98,8 +98,7 @@ fn a_run_writes_its_folder_and_replays_exactly() {
     assert!(!outcome.interrupted);
     assert_eq!(outcome.summaries.len(), 3);
     // The run writes data; the launcher draws its figures from it, as here.
-    coordinator::report::plots::draw_all(&dir, &outcome.summaries, &outcome.champions, &small(1))
-        .unwrap();
+    report::plots::draw_all(&dir, &outcome.summaries, &outcome.champions, &small(1)).unwrap();
     for f in [
         "config.toml",
         "body.json",
@@ -156,7 +155,7 @@ fn a_run_writes_its_folder_and_replays_exactly() {
     assert!(r.exact(), "{r:?}");
 
     // compare: the window's means are those of the CSV's rows; the champion is analysed.
-    let w = coordinator::report::compare::window(&dir, 1, None).unwrap();
+    let w = report::compare::window(&dir, 1, None).unwrap();
     assert_eq!((w.from, w.to), (1, 2));
     let s = &outcome.summaries;
     assert_eq!(w.mean_delta_deg, (s[1].mean_delta_deg + s[2].mean_delta_deg) / 2.0);
@@ -168,7 +167,7 @@ fn a_run_writes_its_folder_and_replays_exactly() {
     let elitism = small(1).experiment.evolution.elitism;
     assert_eq!(d.children, 2 * (8 - elitism), "generations 1 and 2, 8 individuals but the elites");
     assert!((0.0..=1.0).contains(&d.of_movers));
-    let table = coordinator::report::compare::markdown(&[w], 1);
+    let table = report::compare::markdown(&[w], 1);
     assert!(
         table
             .lines()
@@ -177,10 +176,10 @@ fn a_run_writes_its_folder_and_replays_exactly() {
             .starts_with(&format!("| {} | 1-2 |", dir.file_name().unwrap().to_string_lossy())),
         "{table}"
     );
-    let line = coordinator::report::compare::delta_line(&dir, "run".into()).unwrap();
+    let line = report::compare::delta_line(&dir, "run".into()).unwrap();
     assert_eq!(line.points, s.iter().map(|g| (g.generation, g.mean_delta_deg)).collect::<Vec<_>>());
     assert_eq!(line.movers, s.iter().map(|g| (g.generation, g.mover_share)).collect::<Vec<_>>());
-    let err = coordinator::report::compare::window(&dir, 2, Some(7)).unwrap_err().to_string();
+    let err = report::compare::window(&dir, 2, Some(7)).unwrap_err().to_string();
     assert!(err.contains("not that far yet"), "{err}");
     std::fs::remove_dir_all(dir).unwrap();
 }
@@ -257,9 +256,7 @@ fn check_descent_and_facts(
 /// The cluster's own path (Zenoh, four local worker slots) with a simulator that holds back
 /// about half of the evaluations, chosen by their controller, so that results arrive in an
 /// order other than the batch's. Returns the evaluator and the cluster it needs alive.
-fn out_of_order(
-    dispatch_log: &Path,
-) -> (coordinator::cluster::Cluster, coordinator::cluster::ClusterEvaluator) {
+fn out_of_order(dispatch_log: &Path) -> (cluster::Cluster, cluster::ClusterEvaluator) {
     // A held-back evaluation waits until one that is not held back has finished after it
     // began, so it arrives after a job sent later; released by that signal, not by a sleep.
     // The bound only keeps four held-back jobs in the four slots from waiting for ever.
@@ -281,14 +278,13 @@ fn out_of_order(
         }
         result
     });
-    let options = coordinator::cluster::ClusterOptions {
+    let options = cluster::ClusterOptions {
         cluster: format!("run-order-{}", std::process::id()),
         local_workers: 4,
         ..Default::default()
     };
     let cluster =
-        coordinator::cluster::Cluster::start_with(options, simulator, sim::fingerprint::of_build())
-            .unwrap();
+        cluster::Cluster::start_with(options, simulator, sim::fingerprint::of_build()).unwrap();
     let evaluator = cluster.evaluator("order", Some(dispatch_log), false).unwrap();
     (cluster, evaluator)
 }
@@ -353,8 +349,8 @@ fn a_stopped_run_keeps_what_is_done() {
 
     /// Stops after the first generation, as Ctrl-C would.
     struct StopAfterOne<'a>(&'a AtomicBool);
-    impl coordinator::run::Progress for StopAfterOne<'_> {
-        fn generation(&mut self, _: &coordinator::run::GenerationSummary, _: f64) {
+    impl runs::run::Progress for StopAfterOne<'_> {
+        fn generation(&mut self, _: &runs::run::GenerationSummary, _: f64) {
             self.0.store(true, std::sync::atomic::Ordering::SeqCst);
         }
     }
@@ -379,8 +375,8 @@ fn a_stopped_run_keeps_what_is_done() {
 
 /// Stops the run after `n` generations, as a crash or Ctrl-C would.
 struct StopAfter<'a>(&'a AtomicBool, u32);
-impl coordinator::run::Progress for StopAfter<'_> {
-    fn generation(&mut self, s: &coordinator::run::GenerationSummary, _: f64) {
+impl runs::run::Progress for StopAfter<'_> {
+    fn generation(&mut self, s: &runs::run::GenerationSummary, _: f64) {
         if s.generation + 1 >= self.1 {
             self.0.store(true, std::sync::atomic::Ordering::SeqCst);
         }
@@ -524,7 +520,7 @@ fn committed_checkpoints_of_version_4_read_back() {
         .join("../docs/results/learners/spider9_t20_s1_hyperneat");
     let bytes = std::fs::read(dir.join("checkpoint.bin")).unwrap();
     assert!(bytes.starts_with(b"dirloco-checkpoint/4\n"));
-    let c = coordinator::run::Checkpoint::read(&dir.join("checkpoint.bin")).unwrap().unwrap();
+    let c = runs::run::Checkpoint::read(&dir.join("checkpoint.bin")).unwrap().unwrap();
     assert_eq!(c.summaries.len(), c.done as usize);
     assert!(c.summaries.iter().all(|s| s.simulations == s.evaluations) && c.cache.is_empty());
     assert_eq!(c.summaries.last().unwrap().evaluations, c.evaluations);
@@ -624,7 +620,7 @@ fn a_run_stopped_under_checkpoint_version_3_resumes_exactly() {
 #[test]
 fn random_search_runs_through_the_same_loop_resumes_exactly_and_stays_in_its_box() {
     let mut config = small(7);
-    config.experiment.learner = coordinator::config::LearnerName::Random;
+    config.experiment.learner = runs::config::LearnerName::Random;
     config.experiment.evolution.generations = 4;
     let whole = scratch("random-whole");
     let outcome = run(
@@ -689,7 +685,7 @@ fn random_search_runs_through_the_same_loop_resumes_exactly_and_stays_in_its_box
     assert!(replay(&whole).unwrap().exact());
     // A checkpoint of one learner does not resume as another.
     let mut other = config.clone();
-    other.experiment.learner = coordinator::config::LearnerName::Hyperneat;
+    other.experiment.learner = runs::config::LearnerName::Hyperneat;
     let err = resume(
         &other,
         &body(),
@@ -1041,7 +1037,7 @@ fn the_cli_refuses_bad_input_clearly() {
 fn a_second_fitness_is_optimised_through_the_seam() {
     let out = scratch("projection");
     let mut config = small(4);
-    config.experiment.learner = coordinator::config::LearnerName::Random;
+    config.experiment.learner = runs::config::LearnerName::Random;
     config.experiment.fitness = learn::fitness::FitnessName::Projection;
     run(&config, &body(), &out, &mut LocalEvaluator::new(2), &mut (), &AtomicBool::new(false))
         .unwrap();

@@ -7,11 +7,11 @@ use crate::bodies::Body;
 use crate::controllers::Controller;
 use crate::errors;
 use crate::evaluation::{self, Evaluation};
-use coordinator::cluster::{self as cluster, Cancel, ClusterEvaluator, ClusterOptions};
-use coordinator::evaluator::{Evaluator, Indexed};
+use cluster::{Cancel, ClusterEvaluator, ClusterOptions};
 use protocol::{EvaluationRequest, EvaluationResult};
 use pyo3::prelude::*;
 use pyo3::types::{PyList, PyString};
+use runs::evaluator::{Evaluator, Indexed};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex, mpsc};
 use std::time::{Duration, Instant};
@@ -175,7 +175,7 @@ impl Cluster {
             )));
         }
         let local_workers = local_workers.unwrap_or(if listen.is_empty() {
-            coordinator::evaluator::LocalEvaluator::resolve(0)
+            runs::evaluator::LocalEvaluator::resolve(0)
         } else {
             0
         });

@@ -663,7 +663,7 @@ fn a_token_is_percent_decoded_becomes_a_cookie_and_opens_every_resource() {
     );
     // The page drops the token from the address bar and sends no Referer.
     assert!(
-        include_str!("../../coordinator/src/dashboard/page/app.js")
+        include_str!("../../coordinator/dashboard/src/page/app.js")
             .contains("history.replaceState")
     );
     assert_eq!(header_of(&first, "referrer-policy"), Some("no-referrer"));

@@ -7,6 +7,16 @@ fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
+/// The sources of the coordinator's crates: the command line and the libraries under it.
+const COORDINATOR_CRATES: [&str; 6] = [
+    "coordinator/src",
+    "coordinator/learn/src",
+    "coordinator/runs/src",
+    "coordinator/cluster/src",
+    "coordinator/report/src",
+    "coordinator/dashboard/src",
+];
+
 /// The `.rs` files under `dir`, with their text up to the first `#[cfg(test)]`.
 fn sources(dir: &str) -> Vec<(PathBuf, String)> {
     fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
@@ -78,8 +88,9 @@ fn only_the_simulators_physics_uses_rapier() {
     files.retain(|(p, _)| !p.ends_with("worker/sim/src/physics.rs"));
     files.extend(sources("worker/src"));
     files.extend(sources("protocol/src"));
-    files.extend(sources("coordinator/src"));
-    files.extend(sources("coordinator/learn/src"));
+    for dir in COORDINATOR_CRATES {
+        files.extend(sources(dir));
+    }
     let found = offending(&files, &["rapier3d::", "use rapier3d", "extern crate rapier3d"]);
     assert!(
         found.is_empty(),
@@ -146,9 +157,11 @@ fn the_learners_do_no_io_and_read_no_clock() {
 
 #[test]
 fn nothing_outside_the_learners_matches_on_which_learner_it_is() {
-    let files: Vec<(PathBuf, String)> = sources("coordinator/src")
-        .into_iter()
-        .filter(|(p, _)| !p.ends_with("coordinator/src/config.rs"))
+    let files: Vec<(PathBuf, String)> = COORDINATOR_CRATES[2..]
+        .iter()
+        .chain(&COORDINATOR_CRATES[..1])
+        .flat_map(|dir| sources(dir))
+        .filter(|(p, _)| !p.ends_with("coordinator/runs/src/config.rs"))
         .collect();
     let variants = [
         "LearnerName::Hyperneat",
@@ -171,7 +184,7 @@ fn nothing_outside_the_learners_matches_on_which_learner_it_is() {
 /// memory, by `viewer::page`).
 #[test]
 fn the_dashboard_writes_nothing() {
-    let files = sources("coordinator/src/dashboard");
+    let files = sources("coordinator/dashboard/src");
     assert!(!files.is_empty());
     let writes = [
         "fs::write",
@@ -194,22 +207,16 @@ fn the_dashboard_writes_nothing() {
     assert!(found.is_empty(), "the dashboard writes:\n{}", found.join("\n"));
 }
 
-/// Zenoh is spoken only where the cluster is: the server library, the worker's `serve`
-/// command, and the coordinator's `cluster/`.
+/// Inside the worker binary, Zenoh is spoken only by its `serve` command (which crates may
+/// use Zenoh at all is [`crate_rules`]'s, held by the compiler).
 #[test]
-fn zenoh_only_in_the_server_and_the_cluster() {
-    let mut files = sources("coordinator/src");
-    files.retain(|(p, _)| !p.starts_with(root().join("coordinator/src/cluster")));
-    files.extend(sources("coordinator/learn/src"));
-    files.extend(sources("protocol/src"));
-    files.extend(sources("worker/sim/src"));
+fn zenoh_in_the_worker_only_where_it_serves() {
     let mut worker = sources("worker/src");
     worker.retain(|(p, _)| !p.ends_with("worker/src/cli/serve.rs"));
-    files.extend(worker);
-    let found = offending(&files, &["zenoh::", "use zenoh"]);
+    let found = offending(&worker, &["zenoh::", "use zenoh"]);
     assert!(
         found.is_empty(),
-        "Zenoh outside worker/serve, worker serve and coordinator/src/cluster:\n{}",
+        "Zenoh in the worker outside its serve command:\n{}",
         found.join("\n")
     );
 }
@@ -276,14 +283,49 @@ fn crate_rules() -> Vec<Rule> {
             &["axum", "plotters"],
         ),
         (
+            "dirloco-runs",
+            &["dirloco-protocol", "dirloco-sim", "dirloco-learn"],
+            &["zenoh", "tokio", "axum", "hyper", "plotters", "indicatif", "rapier3d"],
+        ),
+        (
+            "dirloco-cluster",
+            &["dirloco-protocol", "dirloco-sim", "dirloco-serve", "dirloco-runs"],
+            &["axum", "hyper", "plotters", "indicatif", "clap", "rapier3d"],
+        ),
+        (
+            "dirloco-report",
+            &["dirloco-protocol", "dirloco-sim", "dirloco-learn", "dirloco-runs"],
+            &["zenoh", "tokio", "axum", "hyper", "indicatif", "clap", "rapier3d"],
+        ),
+        (
+            "dirloco-dashboard",
+            &["dirloco-protocol", "dirloco-sim", "dirloco-runs", "dirloco-report"],
+            &["zenoh", "plotters", "indicatif", "clap", "rapier3d"],
+        ),
+        (
             "dirloco-coordinator",
-            &["dirloco-protocol", "dirloco-sim", "dirloco-serve", "dirloco-learn"],
-            &[],
+            &[
+                "dirloco-protocol",
+                "dirloco-sim",
+                "dirloco-learn",
+                "dirloco-runs",
+                "dirloco-cluster",
+                "dirloco-report",
+                "dirloco-dashboard",
+            ],
+            &["zenoh", "tokio", "axum", "hyper", "plotters", "rapier3d"],
         ),
         ("dirloco-tests", &["dirloco-protocol", "dirloco-sim", "dirloco-serve"], &[]),
         (
             "dirloco-python",
-            &["dirloco-protocol", "dirloco-sim", "dirloco-learn", "dirloco-coordinator"],
+            &[
+                "dirloco-protocol",
+                "dirloco-sim",
+                "dirloco-learn",
+                "dirloco-runs",
+                "dirloco-cluster",
+                "dirloco-coordinator",
+            ],
             &["zenoh", "tokio", "rapier3d", "axum", "plotters", "clap"],
         ),
     ]
@@ -316,7 +358,7 @@ fn broken_rules(packages: &[(String, Vec<String>)]) -> Vec<String> {
 #[test]
 fn each_crate_depends_only_on_what_its_job_needs() {
     let packages = dependencies();
-    assert!(packages.len() >= 7, "{packages:?}");
+    assert!(packages.len() >= 11, "{packages:?}");
     let broken = broken_rules(&packages);
     assert!(
         broken.is_empty(),

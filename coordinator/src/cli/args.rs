@@ -1,11 +1,11 @@
 //! Arguments that several commands share: shortening an experiment, where the evaluations
 //! run, and the sim profile.
 
-use crate::cluster::ClusterOptions;
-use crate::config::ExperimentConfig;
-use crate::run::pool::{self, Backend};
 use anyhow::{Context, bail};
 use clap::Args;
+use cluster::ClusterOptions;
+use runs::config::ExperimentConfig;
+use runs::run::pool::{self, Pool};
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -52,7 +52,7 @@ pub(super) struct LearnerArgs {
     /// The learner (default: the config's `learner`, hyperneat). Every learner gets the
     /// same budget, population × generations evaluations, in batches of the population.
     #[arg(long, value_enum)]
-    pub(super) learner: Option<crate::config::LearnerName>,
+    pub(super) learner: Option<runs::config::LearnerName>,
     /// The fitness the learner optimises (default: the config's `fitness`, directed, the
     /// paper's Eq. 1-5; projection is the distance along the target only).
     #[arg(long, value_enum)]
@@ -134,13 +134,12 @@ impl DashboardArgs {
     pub(super) fn start(
         &self,
         out: &std::path::Path,
-        pool: &crate::run::pool::Pool,
-    ) -> anyhow::Result<Option<crate::dashboard::Dashboard>> {
+        pool: &runs::run::pool::Pool,
+    ) -> anyhow::Result<Option<dashboard::Dashboard>> {
         let Some(bind) = self.dashboard else { return Ok(None) };
-        let options =
-            crate::dashboard::DashboardOptions::new(bind, self.dashboard_token_file.as_deref())?;
+        let options = dashboard::DashboardOptions::new(bind, self.dashboard_token_file.as_deref())?;
         std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-        let dashboard = crate::dashboard::Dashboard::start(out, options, pool.live())?;
+        let dashboard = dashboard::Dashboard::start(out, options, pool.live())?;
         eprintln!("coordinator: dashboard on {}", dashboard.url());
         Ok(Some(dashboard))
     }
@@ -174,13 +173,35 @@ pub(super) struct ClusterArgs {
     /// bit for bit, chosen by a hash of run, generation and individual; every result that
     /// would be a run's new best is checked too. A worker with a wrong result gets no more
     /// work, and its other results of the generation are redone here. 0: new bests only.
-    #[arg(long, default_value_t = crate::cluster::DEFAULT_VERIFY_SHARE, value_name = "SHARE")]
+    #[arg(long, default_value_t = cluster::DEFAULT_VERIFY_SHARE, value_name = "SHARE")]
     verify_share: f64,
     /// Give work to workers of another build (their fingerprint: worker and rapier versions,
     /// profile version, architecture, source digest), which are refused by default because
     /// their results may differ. The checks above still apply.
     #[arg(long)]
     allow_mixed_builds: bool,
+}
+
+/// Where the evaluations are computed.
+#[derive(Clone, Debug)]
+pub(super) enum Backend {
+    /// Threads in this process, no Zenoh: `threads` simulations at once over all runs.
+    InProcess { threads: usize },
+    /// The Zenoh cluster: local and remote workers.
+    Cluster(ClusterOptions),
+}
+
+impl Backend {
+    /// Starts the evaluators (the cluster's session and local workers) that the runs share.
+    pub(super) fn start(&self) -> anyhow::Result<Pool> {
+        Ok(match self {
+            Backend::InProcess { threads } => Pool::in_process(*threads),
+            Backend::Cluster(options) => Pool::over(Box::new(
+                cluster::Cluster::start(options.clone())
+                    .context("starting the evaluation cluster")?,
+            )),
+        })
+    }
 }
 
 impl ClusterArgs {

@@ -1,11 +1,12 @@
 //! Progress bars for runs and the cluster, and launching planned runs with them.
 
+use super::args::Backend;
 use super::args::DashboardArgs;
-use crate::cluster::ClusterStatus;
-use crate::run::pool::{self, Backend, Observer, PlannedRun};
-use crate::run::{GenerationSummary, Progress, RunOutcome};
 use anyhow::Context;
+use cluster::ClusterStatus;
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
+use runs::run::pool::{Observer, PlannedRun};
+use runs::run::{GenerationSummary, Progress, RunOutcome};
 use std::process::ExitCode;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -45,7 +46,7 @@ impl Bars {
         let before: Vec<u64> = runs
             .iter()
             .map(|r| match r.resume {
-                true => crate::run::Checkpoint::read(&r.out.join(crate::run::CHECKPOINT))
+                true => runs::run::Checkpoint::read(&r.out.join(runs::run::CHECKPOINT))
                     .ok()
                     .flatten()
                     .map_or(0, |c| c.evaluations as u64),
@@ -118,7 +119,7 @@ impl Observer for Bars {
     }
 
     fn finished(&self, run: &PlannedRun, outcome: &RunOutcome) -> anyhow::Result<()> {
-        crate::report::draw_run(run, outcome)
+        report::draw_run(run, outcome)
     }
 
     fn cluster(&self, s: &ClusterStatus) {
@@ -226,7 +227,7 @@ pub(super) fn launch_runs(
         distinct(runs.iter().map(|r| r.config.seed)),
         out.display()
     );
-    let pool = pool::Pool::start(backend)?;
+    let pool = backend.start()?;
     let page = dashboard.start(out, &pool)?;
     let bars = Bars::new(runs);
     let outcomes = pool.run_all(runs, &bars, &stop);

@@ -2,15 +2,15 @@
 
 use super::args::{ClusterArgs, DashboardArgs, LearnerArgs, Shorter};
 use super::bars::Stop;
-use crate::cluster::ClusterStatus;
-use crate::config::{EvaluationConfig, LearnerName};
-use crate::evolve::{EvolveConfig, EvolveObserver, GenerationRow, Inheritance};
-use crate::run::pool::{Observer, PlannedRun, Pool};
-use crate::run::{GenerationSummary, Progress, RunOutcome};
 use anyhow::{Context, bail};
 use clap::Args;
+use cluster::ClusterStatus;
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use learn::body::{Aggregate, EvolutionSettings, Promote, Reads, Rung, Selection, by_name};
+use runs::config::{EvaluationConfig, LearnerName};
+use runs::evolve::{EvolveConfig, EvolveObserver, GenerationRow, Inheritance};
+use runs::run::pool::{Observer, PlannedRun};
+use runs::run::{GenerationSummary, Progress, RunOutcome};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -196,17 +196,16 @@ pub(super) fn evolve(args: EvolveArgs, stop: &Stop) -> anyhow::Result<ExitCode> 
         );
     }
     let bars = EvolveBars::new(config.evolution.body_generations);
-    let pool = Pool::start(&backend)?;
+    let pool = backend.start()?;
     let page = args.dashboard.start(&args.out, &pool)?;
-    let outcome = crate::evolve::evolve(&config, &args.out, &pool, &bars, &stop, args.resume);
+    let outcome = runs::evolve::evolve(&config, &args.out, &pool, &bars, &stop, args.resume);
     pool.shutdown();
     bars.finish();
     drop(page);
     let outcome = outcome?;
     // The figures are drawn from what the evolution wrote, as `coordinator report` draws them.
-    if crate::evolve::read(&args.out)?.1.is_some() {
-        let figures =
-            crate::report::evolution::write(&args.out).context("the evolution's figures")?;
+    if runs::evolve::read(&args.out)?.1.is_some() {
+        let figures = report::evolution::write(&args.out).context("the evolution's figures")?;
         println!(
             "  figures: {}/fitness.png, descriptors.png, bodies.png, lineage.png",
             figures.display()
@@ -235,8 +234,8 @@ pub(super) fn evolve(args: EvolveArgs, stop: &Stop) -> anyhow::Result<ExitCode> 
 /// resumes with the command that started it even where a default has changed since (the
 /// body limits, issue 34); else the defaults; then what the flags give.
 fn evolution_settings(args: &EvolveArgs) -> anyhow::Result<EvolutionSettings> {
-    let mut e = if args.resume && crate::evolve::is_evolution(&args.out) {
-        crate::evolve::read_config(&args.out)?.evolution
+    let mut e = if args.resume && runs::evolve::is_evolution(&args.out) {
+        runs::evolve::read_config(&args.out)?.evolution
     } else {
         EvolutionSettings::default()
     };
@@ -308,7 +307,8 @@ pub(super) fn random_body(args: RandomBodyArgs) -> anyhow::Result<ExitCode> {
     let name = args.out.file_stem().map_or("random".into(), |s| s.to_string_lossy().into_owned());
     let body = tree.to_body(&name);
     let layout = tree.check(&operators.limits, &geometry).map_err(|e| anyhow::anyhow!("{e}"))?;
-    crate::run::folder::write(&args.out, &protocol::robot_file::to_json(&body))?;
+    protocol::files::write_atomic(&args.out, &protocol::robot_file::to_json(&body))
+        .with_context(|| format!("writing {}", args.out.display()))?;
     let d = Descriptors::of(&tree, &layout);
     println!(
         "{}: {} modules, {} hinges, {} limbs, {} extremities, symmetry {:.2}, coverage {:.2}, proportion {:.2}",
@@ -367,7 +367,7 @@ impl Observer for EvolveBars {
     }
 
     fn finished(&self, run: &PlannedRun, outcome: &RunOutcome) -> anyhow::Result<()> {
-        crate::report::draw_run(run, outcome)
+        report::draw_run(run, outcome)
     }
 
     fn cluster(&self, s: &ClusterStatus) {
@@ -380,7 +380,7 @@ impl Observer for EvolveBars {
 
 impl EvolveObserver for EvolveBars {
     fn best(&self, best: &std::path::Path, infancy_best: &std::path::Path) -> anyhow::Result<()> {
-        crate::report::viewer::write(infancy_best, Some(&best.join("viewer.html")))
+        report::viewer::write(infancy_best, Some(&best.join("viewer.html")))
             .with_context(|| format!("the replay page of {}", infancy_best.display()))?;
         Ok(())
     }

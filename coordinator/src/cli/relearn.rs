@@ -2,11 +2,11 @@
 
 use super::args::{ClusterArgs, DashboardArgs, LearnerArgs, Shorter};
 use super::bars::{Stop, launch_runs};
-use crate::config::{EvaluationConfig, LearnerName};
-use crate::relearn::{RelearnConfig, Source, gather, parse_seeds, prepare};
 use anyhow::{Context, bail};
 use clap::Args;
 use learn::body::BodyOperators;
+use runs::config::{EvaluationConfig, LearnerName};
+use runs::relearn::{RelearnConfig, Source, gather, parse_seeds, prepare};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -118,7 +118,7 @@ pub(super) fn relearn(args: RelearnArgs, stop: &Stop) -> anyhow::Result<ExitCode
         bail!("--infancy-evaluations must be at least 1");
     }
     let bodies = gather(&sources, &profile, &args.out)?;
-    let experiment = crate::evolve::infancy_experiment(&experiment, args.infancy_evaluations);
+    let experiment = runs::evolve::infancy_experiment(&experiment, args.infancy_evaluations);
     experiment.validate().map_err(anyhow::Error::msg).context("the learner's config")?;
     profile.validate()?;
     let config = RelearnConfig {
@@ -137,8 +137,7 @@ pub(super) fn relearn(args: RelearnArgs, stop: &Stop) -> anyhow::Result<ExitCode
     let name = args.out.file_name().map_or("relearn".into(), |n| n.to_string_lossy().into_owned());
     let backend = args.cluster.backend(&name)?;
     let code = launch_runs(&runs, &backend, &args.out, &args.dashboard, stop)?;
-    let (done, planned) =
-        crate::report::relearn::write(&args.out).context("the relearning's table")?;
+    let (done, planned) = report::relearn::write(&args.out).context("the relearning's table")?;
     println!("{done} of {planned} runs finished -> {}", args.out.join("relearn.md").display());
     Ok(code)
 }

@@ -2,12 +2,12 @@
 
 use super::args::{ClusterArgs, DashboardArgs, LearnerArgs, Shorter};
 use super::bars::{Stop, launch_runs};
-use crate::config::EvaluationConfig;
-use crate::run::RunConfig;
-use crate::run::pool::{self, PlannedRun};
-use crate::suite::SuiteConfig;
 use anyhow::{Context, bail};
 use clap::Args;
+use runs::config::EvaluationConfig;
+use runs::run::RunConfig;
+use runs::run::pool::{self, PlannedRun};
+use runs::suite::SuiteConfig;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -108,7 +108,7 @@ pub(super) fn run(args: RunArgs, stop: &Stop) -> anyhow::Result<ExitCode> {
     let code = launch_runs(&runs, &backend, &out, &dashboard, stop)?;
     // The replay page of each run's best individual, and where to look.
     for r in runs.iter().filter(|r| r.out.join("best/controller.json").is_file()) {
-        let v = crate::report::viewer::write(&r.out.join("best"), None)
+        let v = report::viewer::write(&r.out.join("best"), None)
             .with_context(|| format!("the replay page of {}", r.out.display()))?;
         let d = r.out.display();
         println!(
@@ -182,7 +182,7 @@ pub(super) fn suite(args: SuiteArgs, stop: &Stop) -> anyhow::Result<ExitCode> {
     suite.validate().with_context(|| format!("{}", file.display()))?;
     let base = file.parent().unwrap_or(std::path::Path::new("."));
     let mut runs = suite.plan(&out, base)?;
-    crate::suite::prepare(&suite, &out, resume)?;
+    runs::suite::prepare(&suite, &out, resume)?;
     for r in &mut runs {
         r.resume = resume;
     }

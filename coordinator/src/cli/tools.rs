@@ -1,8 +1,8 @@
 //! The commands that read run folders or measure: `report`, `view`, `bench`, `compare`,
 //! `replay`.
 
+use super::args::Backend;
 use super::args::{ClusterArgs, sim_profile};
-use crate::run::pool::Backend;
 use anyhow::{Context, bail};
 use clap::Args;
 use std::path::PathBuf;
@@ -19,36 +19,36 @@ pub(super) struct ReportArgs {
     /// Where a suite compares learners: the learner whose final best the others are
     /// measured against (the evaluations each needs to reach 50% and 90% of it).
     #[arg(long, value_enum, default_value = "hyperneat")]
-    reference: crate::config::LearnerName,
+    reference: runs::config::LearnerName,
 }
 
 pub(super) fn report(args: ReportArgs) -> anyhow::Result<ExitCode> {
     let ReportArgs { dir, reference } = args;
-    if crate::relearn::is_relearning(&dir) {
-        let (done, planned) = crate::report::relearn::write(&dir)?;
+    if runs::relearn::is_relearning(&dir) {
+        let (done, planned) = report::relearn::write(&dir)?;
         println!(
             "a relearning, {done} of {planned} runs finished -> {0}/relearn.md, relearn.csv, relearn.png (and .svg)",
             dir.display()
         );
         return Ok(ExitCode::SUCCESS);
     }
-    if crate::evolve::is_evolution(&dir) {
-        let out = crate::report::evolution::write(&dir)?;
+    if runs::evolve::is_evolution(&dir) {
+        let out = report::evolution::write(&dir)?;
         println!(
             "an evolution -> {}/{{fitness,descriptors,diversity,bodies,lineage}}.png (and .svg)",
             out.display()
         );
         return Ok(ExitCode::SUCCESS);
     }
-    if crate::report::evolution::holds_evolutions(&dir) {
-        let (out, n) = crate::report::evolution::compare(&dir)?;
+    if report::evolution::holds_evolutions(&dir) {
+        let (out, n) = report::evolution::compare(&dir)?;
         println!(
             "{n} evolutions -> {0}/evolutions.png (and .svg), {0}/evolutions.md",
             out.display()
         );
         return Ok(ExitCode::SUCCESS);
     }
-    let r = crate::report::write(&dir, &crate::report::ReportOptions { reference })?;
+    let r = report::write(&dir, &report::ReportOptions { reference })?;
     println!(
         "{} of {} runs complete -> {}",
         r.complete,
@@ -76,7 +76,7 @@ pub(super) struct ViewArgs {
 
 pub(super) fn view(args: ViewArgs) -> anyhow::Result<ExitCode> {
     let ViewArgs { best, out } = args;
-    let v = crate::report::viewer::write(&best, out.as_deref())?;
+    let v = report::viewer::write(&best, out.as_deref())?;
     println!("{} frames of {} boxes -> {}", v.frames, v.parts, v.file.display());
     Ok(ExitCode::SUCCESS)
 }
@@ -126,7 +126,7 @@ pub(super) fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
     profile.validate()?;
     let min_slots = min_slots.unwrap_or(options.local_workers.max(1));
     let (simulator, fingerprint) = sim::simulation(noop);
-    let setup = crate::cluster::bench::BenchSetup {
+    let setup = cluster::bench::BenchSetup {
         options,
         simulator,
         fingerprint,
@@ -137,7 +137,7 @@ pub(super) fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
         min_slots,
     };
     let told = std::cell::Cell::new(false);
-    let report = crate::cluster::bench::run(setup, &|slots| {
+    let report = cluster::bench::run(setup, &|slots| {
         if !told.replace(true) {
             eprintln!("coordinator: waiting for {min_slots} worker slots ({slots} so far)");
         }
@@ -197,20 +197,17 @@ pub(super) fn compare(args: CompareArgs) -> anyhow::Result<ExitCode> {
     let CompareArgs { dirs, from, to, name_depth, figure } = args;
     let windows = dirs
         .iter()
-        .map(|d| crate::report::compare::window(d, from, to))
+        .map(|d| report::compare::window(d, from, to))
         .collect::<anyhow::Result<Vec<_>>>()?;
-    print!("{}", crate::report::compare::markdown(&windows, name_depth));
-    if let Some(made_by) = crate::report::compare::made_by_markdown(&windows, name_depth) {
+    print!("{}", report::compare::markdown(&windows, name_depth));
+    if let Some(made_by) = report::compare::made_by_markdown(&windows, name_depth) {
         print!("\n{made_by}");
     }
     if let Some(figure) = figure {
         let lines = windows
             .iter()
             .map(|w| {
-                crate::report::compare::delta_line(
-                    &w.dir,
-                    crate::report::compare::row_name(&w.dir, name_depth),
-                )
+                report::compare::delta_line(&w.dir, report::compare::row_name(&w.dir, name_depth))
             })
             .collect::<anyhow::Result<Vec<_>>>()?;
         let dir = figure
@@ -219,11 +216,11 @@ pub(super) fn compare(args: CompareArgs) -> anyhow::Result<ExitCode> {
             .unwrap_or(std::path::Path::new("."));
         let name = figure.file_name().context("--figure needs a file name")?.to_string_lossy();
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-        crate::report::plots::delta_by_target(
+        report::plots::delta_by_target(
             dir,
             &name,
             &lines,
-            crate::report::plots::XAxis::Generation,
+            report::plots::XAxis::Generation,
             "Mean δ of the population",
         )?;
         println!("wrote {}.png and .svg", figure.display());
@@ -240,7 +237,7 @@ pub(super) struct ReplayArgs {
 
 pub(super) fn replay(args: ReplayArgs) -> anyhow::Result<ExitCode> {
     let ReplayArgs { dir } = args;
-    let r = crate::run::replay(&dir)?;
+    let r = runs::run::replay(&dir)?;
     if r.exact() {
         println!(
             "{}: the best controller reproduces fitness {} exactly, trajectory identical",
@@ -283,9 +280,9 @@ pub(super) fn dashboard(
     if !args.dir.is_dir() {
         anyhow::bail!("{} is not a folder", args.dir.display());
     }
-    let options = crate::dashboard::DashboardOptions::new(args.bind, args.token_file.as_deref())?;
+    let options = dashboard::DashboardOptions::new(args.bind, args.token_file.as_deref())?;
     let stop = stop.flag()?;
-    let page = crate::dashboard::Dashboard::start(&args.dir, options, None)?;
+    let page = dashboard::Dashboard::start(&args.dir, options, None)?;
     eprintln!(
         "coordinator: dashboard on {} (of {}; Ctrl-C stops it)",
         page.url(),

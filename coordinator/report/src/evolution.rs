@@ -1,0 +1,559 @@
+//! `coordinator report` on an evolution folder: the learned fitness over generations (best
+//! and mean of the population), the body descriptors over generations, the diversity (distinct
+//! layouts, infancies and their spread per survivor) over generations, the best bodies seen
+//! from above, and the lineage of the best, from `bodies.csv` and the checkpoint. On a folder
+//! of evolutions, their learned fitness against the evaluations spent, side by side, and a
+//! table of each one's first and last generations.
+
+use super::plots::{DrawResult, LINE_COLOURS, png_and_svg, register_font};
+use super::summary::mean;
+use super::table::Table;
+use anyhow::Context;
+use learn::body::BodyEvolution;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use protocol::{Geometry, Layout, ModuleKind};
+use std::path::Path;
+
+/// A labelled line of a chart: its name and its (x, y) points.
+type Series = (String, Vec<(f64, f64)>);
+
+/// A body drawn from above: its label and its modules' grid cells.
+type Drawn = (String, Vec<([i32; 2], ModuleKind)>);
+
+/// Per generation, the mean of a column over the bodies that survived it.
+fn per_generation(bodies: &Table, column: &str) -> anyhow::Result<Vec<(f64, f64)>> {
+    let (g, c, survived) =
+        (bodies.require("generation")?, bodies.require(column)?, bodies.require("survived")?);
+    let mut sums: std::collections::BTreeMap<u64, (f64, usize)> = Default::default();
+    for row in 0..bodies.len() {
+        if bodies.text(row, survived) != "true" {
+            continue;
+        }
+        if let Some(v) = bodies.optional_number(row, c)? {
+            let e = sums.entry(bodies.number(row, g)? as u64).or_default();
+            *e = (e.0 + v, e.1 + 1);
+        }
+    }
+    Ok(sums.into_iter().map(|(g, (s, n))| (g as f64, s / n as f64)).collect())
+}
+
+/// Writes `DIR/report/`: `fitness`, `descriptors`, `diversity`, `bodies` and `lineage`, each
+/// PNG and SVG.
+/// Returns the report folder.
+pub fn write(dir: &Path) -> anyhow::Result<std::path::PathBuf> {
+    let (config, state) = runs::evolve::read(dir)?;
+    let state = state.with_context(|| {
+        format!("{}: no generation has ended yet, so there is nothing to report", dir.display())
+    })?;
+    let out = dir.join("report");
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    let generations = Table::read(&dir.join("generations.csv"))?;
+    let bodies = Table::read(&dir.join("bodies.csv"))?;
+    let (g, best, mean) = (
+        generations.require("generation")?,
+        generations.require("best_fitness")?,
+        generations.require("mean_fitness")?,
+    );
+    let mut best_line = Vec::new();
+    let mut mean_line = Vec::new();
+    for row in 0..generations.len() {
+        let x = generations.number(row, g)?;
+        if let (Some(b), Some(m)) =
+            (generations.optional_number(row, best)?, generations.optional_number(row, mean)?)
+        {
+            best_line.push((x, b));
+            mean_line.push((x, m));
+        }
+    }
+    let title = format!(
+        "{} bodies +{}, {} evaluations a body, seed {}",
+        config.evolution.bodies,
+        config.evolution.offspring,
+        config.infancy_evaluations,
+        config.seed
+    );
+    let lines = vec![
+        ("best of the population".to_string(), best_line),
+        ("mean of the population".to_string(), mean_line),
+    ];
+    png_and_svg!(
+        out,
+        "fitness",
+        (900, 560),
+        lines_chart(&lines, "body generation", "learned fitness", &title)
+    );
+    let counts: Vec<Series> = [("modules", "modules"), ("hinges", "hinges"), ("limbs", "limbs")]
+        .iter()
+        .map(|(label, c)| Ok((label.to_string(), per_generation(&bodies, c)?)))
+        .collect::<anyhow::Result<_>>()?;
+    let shares: Vec<Series> =
+        [("symmetry", "symmetry"), ("coverage", "coverage"), ("proportion", "proportion")]
+            .iter()
+            .map(|(label, c)| Ok((label.to_string(), per_generation(&bodies, c)?)))
+            .collect::<anyhow::Result<_>>()?;
+    png_and_svg!(out, "descriptors", (1200, 480), two_charts(&counts, &shares, &title));
+    let diversity = diversity(&bodies, &state, &config)?;
+    png_and_svg!(out, "diversity", (1200, 480), diversity_charts(&diversity, &title));
+    let best: Vec<u32> = state.population.iter().take(6).copied().collect();
+    let drawn: Vec<Drawn> = best
+        .iter()
+        .map(|&id| Ok((label(&state, id), cells(&state, id, &config.profile.geometry)?)))
+        .collect::<anyhow::Result<_>>()?;
+    png_and_svg!(
+        out,
+        "bodies",
+        (1200, 800),
+        bodies_from_above(
+            &drawn,
+            "The best bodies, from above (core dark, bricks blue, hinges orange)"
+        )
+    );
+    if let Some(&id) = state.population.first() {
+        let chain = lineage(&state, id);
+        png_and_svg!(
+            out,
+            "lineage",
+            (900, 560),
+            lineage_chart(&chain, &format!("The lineage of b{id:05}, by first parent"))
+        );
+    }
+    Ok(out)
+}
+
+/// Per generation, from the survivors' rows of bodies.csv: (the distinct layouts, the mean
+/// infancies a survivor learned) and the mean spread (greatest less least) of the infancies
+/// selection reads, where bodies.csv has it (evolutions since issue 34).
+fn diversity(
+    bodies: &Table,
+    state: &BodyEvolution,
+    config: &runs::evolve::EvolveConfig,
+) -> anyhow::Result<(Vec<Series>, Vec<Series>)> {
+    let (g, id, survived) =
+        (bodies.require("generation")?, bodies.require("id")?, bodies.require("survived")?);
+    let mut survivors: std::collections::BTreeMap<u64, Vec<u32>> = Default::default();
+    for row in 0..bodies.len() {
+        if bodies.text(row, survived) == "true" {
+            survivors
+                .entry(bodies.number(row, g)? as u64)
+                .or_default()
+                .push(bodies.number(row, id)? as u32);
+        }
+    }
+    let mut counts = vec![("distinct layouts of the survivors".to_string(), Vec::new())];
+    for (generation, ids) in &survivors {
+        if ids.iter().any(|&i| i as usize >= state.bodies.len()) {
+            anyhow::bail!(
+                "bodies.csv names a body the checkpoint does not hold in generation {generation}"
+            );
+        }
+        counts[0].1.push((
+            *generation as f64,
+            state.distinct_among(ids, &config.evolution, &config.profile.geometry) as f64,
+        ));
+    }
+    let mut spreads = Vec::new();
+    if bodies.column(&["infancies"]).is_some() {
+        counts.push((
+            "infancies a survivor learned (mean)".to_string(),
+            per_generation(bodies, "infancies")?,
+        ));
+        spreads.push((
+            "spread of a survivor's infancies (mean)".to_string(),
+            per_generation(bodies, "infancy_spread")?,
+        ));
+    }
+    Ok((counts, spreads))
+}
+
+fn diversity_charts<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    (counts, spreads): &(Vec<Series>, Vec<Series>),
+    title: &str,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let (left, right) = area.split_horizontally(area.dim_in_pixel().0 / 2);
+    lines_chart(&left, counts, "body generation", "count", title)?;
+    if spreads.is_empty() {
+        right.fill(&WHITE)?;
+        right.draw(&Text::new(
+            "one infancy a body: no spread (an evolution before issue 34)",
+            (40, 200),
+            ("sans-serif", 16),
+        ))?;
+    } else {
+        lines_chart(
+            &right,
+            spreads,
+            "body generation",
+            "learned fitness, greatest less least",
+            "",
+        )?;
+    }
+    area.present()?;
+    Ok(())
+}
+
+/// One evolution's `generations.csv`, read for the comparison.
+struct Curve {
+    name: String,
+    inheritance: runs::evolve::Inheritance,
+    seed: u64,
+    /// Per generation: (evaluations spent by its end, best, mean of the population).
+    points: Vec<(f64, f64, f64)>,
+    wall_seconds: f64,
+    best_body: Option<u32>,
+    /// Newborns made, and those that learned the full infancy (all of them without rungs).
+    born: usize,
+    fully_learned: usize,
+    simulated_seconds: f64,
+}
+
+fn read_curve(dir: &Path, name: &str) -> anyhow::Result<Curve> {
+    let config = runs::evolve::read_config(dir)?;
+    let generations = Table::read(&dir.join("generations.csv"))?;
+    let (e, best, mean, wall, body) = (
+        generations.require("evaluations")?,
+        generations.require("best_fitness")?,
+        generations.require("mean_fitness")?,
+        generations.require("wall_seconds")?,
+        generations.require("best_body")?,
+    );
+    let newborns = generations.require("newborns")?;
+    // Issue 43's columns, with rungs or a simulated-time budget only.
+    let (simulated, rungs) =
+        (generations.column(&["simulated_seconds"]), generations.column(&["rung_bodies"]));
+    let mut points = Vec::new();
+    let (mut wall_seconds, mut best_body, mut born, mut fully_learned, mut simulated_seconds) =
+        (0.0, None, 0, 0, None);
+    for row in 0..generations.len() {
+        if let (Some(b), Some(m)) =
+            (generations.optional_number(row, best)?, generations.optional_number(row, mean)?)
+        {
+            points.push((generations.number(row, e)?, b, m));
+        }
+        wall_seconds = generations.number(row, wall)?;
+        best_body = generations.optional_number(row, body)?.map(|b| b as u32);
+        let made = generations.number(row, newborns)? as usize;
+        born += made;
+        fully_learned += match rungs {
+            Some(c) => generations
+                .text(row, c)
+                .rsplit(';')
+                .next()
+                .and_then(|n| n.parse().ok())
+                .with_context(|| format!("{}: row {row}'s rung_bodies", dir.display()))?,
+            None => made,
+        };
+        if let Some(c) = simulated {
+            simulated_seconds = Some(generations.number(row, c)?);
+        }
+    }
+    let simulated_seconds = match simulated_seconds {
+        Some(s) => s,
+        None => simulated_by_infancies(dir, &config)?,
+    };
+    Ok(Curve {
+        name: name.to_string(),
+        inheritance: config.inheritance,
+        seed: config.seed,
+        points,
+        wall_seconds,
+        best_body,
+        born,
+        fully_learned,
+        simulated_seconds,
+    })
+}
+
+/// The seconds an evolution without issue 43's column simulated: each infancy run's
+/// simulations (its generations.csv) times its evaluations' settling and duration.
+fn simulated_by_infancies(dir: &Path, config: &runs::evolve::EvolveConfig) -> anyhow::Result<f64> {
+    let seconds = config.evaluation_seconds(config.profile.timing.duration_seconds);
+    let mut total = 0.0;
+    for name in super::folders::subfolders(&dir.join("infancy"), |f| f.is_dir())? {
+        let Some(t) = Table::read_either(&dir.join("infancy").join(&name).join("generations.csv"))?
+        else {
+            continue;
+        };
+        if let (Some(c), false) = (t.column(&["simulations"]), t.is_empty()) {
+            total += t.number(t.len() - 1, c)? * seconds;
+        }
+    }
+    Ok(total)
+}
+
+/// The mean of `values`, or NaN for none.
+/// Whether `dir` holds evolution folders (each with its evolve.toml).
+pub fn holds_evolutions(dir: &Path) -> bool {
+    super::folders::subfolders(dir, runs::evolve::is_evolution).is_ok_and(|names| !names.is_empty())
+}
+
+/// On a folder of evolutions, writes `DIR/report/evolutions.{png,svg}` (best and mean learned
+/// fitness of the population against the evaluations spent, one line per evolution, coloured
+/// by inheritance) and `DIR/report/evolutions.md` (per evolution, the first 3 generations
+/// against the last 3). Returns the report folder and how many evolutions it compared.
+pub fn compare(dir: &Path) -> anyhow::Result<(std::path::PathBuf, usize)> {
+    let names = super::folders::subfolders(dir, |f| {
+        runs::evolve::is_evolution(f) && f.join("generations.csv").is_file()
+    })?;
+    anyhow::ensure!(
+        !names.is_empty(),
+        "{} holds no evolution with a finished generation",
+        dir.display()
+    );
+    let curves: Vec<Curve> = names
+        .iter()
+        .map(|n| read_curve(&dir.join(n), n).with_context(|| format!("evolution {n}")))
+        .collect::<anyhow::Result<_>>()?;
+    let out = dir.join("report");
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    png_and_svg!(out, "evolutions", (1400, 560), evolutions_chart(&curves));
+    let mut md = String::from(
+        "| evolution | inheritance | seed | generations | evaluations | simulated (h) | bodies born | fully learned | wall (h) | best, first 3 | best, last 3 | mean, first 3 | mean, last 3 | best body |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for c in &curves {
+        let n = c.points.len();
+        let first = &c.points[..n.min(3)];
+        let last = &c.points[n.saturating_sub(3)..];
+        md += &format!(
+            "| {} | {:?} | {} | {} | {} | {:.1} | {} | {} | {:.2} | {:.3} | {:.3} | {:.3} | {:.3} | {} |\n",
+            c.name,
+            c.inheritance,
+            c.seed,
+            n,
+            c.points.last().map_or(0.0, |p| p.0),
+            c.simulated_seconds / 3600.0,
+            c.born,
+            c.fully_learned,
+            c.wall_seconds / 3600.0,
+            mean(first.iter().map(|p| p.1)),
+            mean(last.iter().map(|p| p.1)),
+            mean(first.iter().map(|p| p.2)),
+            mean(last.iter().map(|p| p.2)),
+            c.best_body.map_or_else(|| "-".to_string(), |b| format!("b{b:05}")),
+        );
+    }
+    md += "\nFirst 3 and last 3: the mean over those generations of the population's best and mean learned fitness (`generations.csv`). Simulated: settling and duration of every evaluation simulated (a cache hit is none). Bodies born: every newborn; fully learned: those that learned the full infancy (with rungs, the rest stopped at a cheap rung).\n";
+    protocol::files::write_atomic(&out.join("evolutions.md"), &md)
+        .with_context(|| format!("writing {}", out.join("evolutions.md").display()))?;
+    Ok((out, curves.len()))
+}
+
+fn evolutions_chart<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    curves: &[Curve],
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    area.fill(&WHITE)?;
+    let (left, right) = area.split_horizontally(area.dim_in_pixel().0 / 2);
+    for (panel, (what, pick)) in
+        [(&left, ("best of the population", 1)), (&right, ("mean of the population", 2))]
+    {
+        let lines: Vec<Series> = curves
+            .iter()
+            .map(|c| {
+                (
+                    format!("{:?} s{}", c.inheritance, c.seed).to_lowercase(),
+                    c.points.iter().map(|p| (p.0, if pick == 1 { p.1 } else { p.2 })).collect(),
+                )
+            })
+            .collect();
+        let (x0, x1, y0, y1) = bounds(&lines);
+        let mut chart = ChartBuilder::on(panel)
+            .caption(format!("Learned fitness, {what}"), ("sans-serif", 20))
+            .margin(15)
+            .x_label_area_size(40)
+            .y_label_area_size(60)
+            .build_cartesian_2d(x0..x1, y0..y1)?;
+        chart
+            .configure_mesh()
+            .x_desc("evaluations spent")
+            .y_desc("learned fitness")
+            .label_style(("sans-serif", 14))
+            .draw()?;
+        for (c, (name, points)) in curves.iter().zip(lines) {
+            // Colour by inheritance, so that the seeds of one kind read as a family.
+            let colour = LINE_COLOURS[c.inheritance as usize % LINE_COLOURS.len()];
+            let width = if c.seed % 2 == 1 { 3 } else { 1 };
+            chart
+                .draw_series(LineSeries::new(points, colour.stroke_width(width)))?
+                .label(name)
+                .legend(move |(x, y)| {
+                    PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(width))
+                });
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerRight)
+            .background_style(WHITE)
+            .border_style(BLACK)
+            .label_font(("sans-serif", 14))
+            .draw()?;
+    }
+    area.present()?;
+    Ok(())
+}
+
+fn label(e: &BodyEvolution, id: u32) -> String {
+    format!("b{id:05}: {:.3}", e.body(id).score())
+}
+
+/// A body's modules by grid cell.
+pub fn cells(
+    e: &BodyEvolution,
+    id: u32,
+    geometry: &Geometry,
+) -> anyhow::Result<Vec<([i32; 2], ModuleKind)>> {
+    let body = e.body(id).tree.to_body("drawn");
+    let layout = Layout::new(&body, geometry, Default::default())
+        .with_context(|| format!("laying out body {id}"))?;
+    Ok(layout.modules.iter().zip(&body.modules).map(|(l, m)| (l.grid, m.kind)).collect())
+}
+
+/// The first-parent chain of body `id`, oldest first: (generation born, fitness, id, how made).
+pub fn lineage(e: &BodyEvolution, id: u32) -> Vec<(f64, f64, u32, &'static str)> {
+    let mut chain = Vec::new();
+    let mut at = Some(id);
+    while let Some(id) = at {
+        let b = e.body(id);
+        chain.push((b.generation as f64, b.score(), id, b.variation.name()));
+        at = b.parents[0];
+    }
+    chain.reverse();
+    chain
+}
+
+fn bounds(lines: &[(String, Vec<(f64, f64)>)]) -> (f64, f64, f64, f64) {
+    let points = || lines.iter().flat_map(|(_, l)| l.iter()).filter(|p| p.1.is_finite());
+    let x1 = points().map(|p| p.0).fold(1.0, f64::max);
+    let (lo, hi) = points()
+        .map(|p| p.1)
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+    let (lo, hi) = if lo.is_finite() { (lo, hi) } else { (0.0, 1.0) };
+    let pad = 0.05 * (hi - lo).max(1e-6);
+    (0.0, x1, lo - pad, hi + pad)
+}
+
+fn lines_chart<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    lines: &[(String, Vec<(f64, f64)>)],
+    x: &str,
+    y: &str,
+    title: &str,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    area.fill(&WHITE)?;
+    let (x0, x1, y0, y1) = bounds(lines);
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(x0..x1, y0..y1)?;
+    chart.configure_mesh().x_desc(x).y_desc(y).label_style(("sans-serif", 14)).draw()?;
+    for (k, (name, points)) in lines.iter().enumerate() {
+        let colour = LINE_COLOURS[k % LINE_COLOURS.len()];
+        chart
+            .draw_series(LineSeries::new(points.iter().copied(), colour.stroke_width(3)))?
+            .label(name.clone())
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(3)));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerRight)
+        .background_style(WHITE)
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .draw()?;
+    area.present()?;
+    Ok(())
+}
+
+fn two_charts<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    counts: &[(String, Vec<(f64, f64)>)],
+    shares: &[(String, Vec<(f64, f64)>)],
+    title: &str,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let (left, right) = area.split_horizontally(area.dim_in_pixel().0 / 2);
+    lines_chart(&left, counts, "body generation", "mean over the population", title)?;
+    lines_chart(&right, shares, "body generation", "mean over the population", "")?;
+    area.present()?;
+    Ok(())
+}
+
+fn bodies_from_above<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    bodies: &[Drawn],
+    title: &str,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    area.fill(&WHITE)?;
+    let area = area.titled(title, ("sans-serif", 20))?;
+    let panels = area.split_evenly((2, 3));
+    for (panel, (name, cells)) in panels.iter().zip(bodies) {
+        let span = cells.iter().map(|(c, _)| c[0].abs().max(c[1].abs())).max().unwrap_or(1).max(1)
+            as f64
+            + 0.6;
+        let mut chart = ChartBuilder::on(panel)
+            .caption(name, ("sans-serif", 16))
+            .margin(10)
+            .build_cartesian_2d(-span..span, -span..span)?;
+        chart.draw_series(cells.iter().map(|([x, y], kind)| {
+            let colour = match kind {
+                ModuleKind::Core => RGBColor(60, 60, 60),
+                ModuleKind::FixedBrick => RGBColor(90, 140, 220),
+                ModuleKind::ActiveHinge => RGBColor(240, 150, 40),
+            };
+            let (x, y) = (*x as f64, *y as f64);
+            Rectangle::new([(x - 0.45, y - 0.45), (x + 0.45, y + 0.45)], colour.filled())
+        }))?;
+    }
+    Ok(())
+}
+
+fn lineage_chart<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    chain: &[(f64, f64, u32, &'static str)],
+    title: &str,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    area.fill(&WHITE)?;
+    let line = vec![(String::new(), chain.iter().map(|c| (c.0, c.1)).collect::<Vec<_>>())];
+    let (x0, x1, y0, y1) = bounds(&line);
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(x0..x1 + 0.5, y0..y1)?;
+    chart
+        .configure_mesh()
+        .x_desc("generation born")
+        .y_desc("learned fitness")
+        .label_style(("sans-serif", 14))
+        .draw()?;
+    chart
+        .draw_series(LineSeries::new(line[0].1.iter().copied(), LINE_COLOURS[0].stroke_width(2)))?;
+    chart.draw_series(chain.iter().map(|&(x, y, id, how)| {
+        EmptyElement::at((x, y))
+            + Circle::new((0, 0), 4, LINE_COLOURS[0].filled())
+            + Text::new(format!("b{id} {how}"), (6, -14), ("sans-serif", 12))
+    }))?;
+    area.present()?;
+    Ok(())
+}
