@@ -224,6 +224,32 @@ impl SimProfile {
     /// Checks every setting is usable, with a message naming the first one that is not.
     pub fn validate(&self) -> Result<(), ProfileError> {
         let fail = |s: String| Err(ProfileError(s));
+        self.validate_version()?;
+        self.validate_rates()?;
+        self.validate_values()?;
+        let g = &self.geometry;
+        let dims = [g.core_size, g.brick_size, g.hinge_frame_size, g.hinge_servo_size].concat();
+        let lengths = [
+            g.core_mass,
+            g.core_slot_offset,
+            g.brick_mass,
+            g.brick_slot_offset,
+            g.hinge_frame_mass,
+            g.hinge_frame_center,
+            g.hinge_servo_mass,
+            g.hinge_servo_center,
+            g.hinge_joint,
+            g.hinge_length,
+        ];
+        if dims.iter().chain(&lengths).any(|v| !(v.is_finite() && *v > 0.0)) {
+            return fail("every geometry size, mass and offset must be a positive number".into());
+        }
+        Ok(())
+    }
+
+    /// The version and the coupling rule it names.
+    fn validate_version(&self) -> Result<(), ProfileError> {
+        let fail = |s: String| Err(ProfileError(s));
         match (self.version, self.cpg.couplings) {
             (PROFILE_VERSION, Some(_)) | (1, None) => {}
             (PROFILE_VERSION, None) => {
@@ -242,6 +268,12 @@ impl SimProfile {
                 ));
             }
         }
+        Ok(())
+    }
+
+    /// The physics, controller and sampling rates, which must divide one another.
+    fn validate_rates(&self) -> Result<(), ProfileError> {
+        let fail = |s: String| Err(ProfileError(s));
         let p = &self.physics;
         if p.step_hz == 0
             || p.substeps == 0
@@ -266,6 +298,13 @@ impl SimProfile {
                 self.timing.sample_hz, p.step_hz
             ));
         }
+        Ok(())
+    }
+
+    /// The servo, CPG, timing, validity and fitness values and their ranges.
+    fn validate_values(&self) -> Result<(), ProfileError> {
+        let fail = |s: String| Err(ProfileError(s));
+        let p = &self.physics;
         let positive = [
             ("physics.length_unit", p.length_unit),
             ("physics.gravity", p.gravity),
@@ -311,23 +350,6 @@ impl SimProfile {
         }
         if !(self.cpg.initial_x.is_finite() && self.cpg.initial_y.is_finite()) {
             return fail("cpg.initial_x and cpg.initial_y must be finite".into());
-        }
-        let g = &self.geometry;
-        let dims = [g.core_size, g.brick_size, g.hinge_frame_size, g.hinge_servo_size].concat();
-        let lengths = [
-            g.core_mass,
-            g.core_slot_offset,
-            g.brick_mass,
-            g.brick_slot_offset,
-            g.hinge_frame_mass,
-            g.hinge_frame_center,
-            g.hinge_servo_mass,
-            g.hinge_servo_center,
-            g.hinge_joint,
-            g.hinge_length,
-        ];
-        if dims.iter().chain(&lengths).any(|v| !(v.is_finite() && *v > 0.0)) {
-            return fail("every geometry size, mass and offset must be a positive number".into());
         }
         Ok(())
     }

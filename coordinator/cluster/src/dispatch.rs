@@ -79,6 +79,14 @@ struct Arrival {
     attempt: u32,
 }
 
+/// A batch's results under check: where each came from (worker zid, its name, the attempt),
+/// and which are trusted (this build's own, or checked).
+struct Arrived {
+    results: Vec<EvaluationResult>,
+    from: Vec<(String, String, u32)>,
+    trusted: Vec<bool>,
+}
+
 impl Evaluator for ClusterEvaluator {
     fn evaluate(
         &mut self,
@@ -226,96 +234,118 @@ impl ClusterEvaluator {
             (state.runs[self.run].name.clone(), self.shared.options.verify_share)
         };
         let n = arrivals.len();
-        let mut trusted: Vec<bool> =
-            arrivals.iter().map(|a| a.zid == self.shared.local_zid).collect();
-        let mut results: Vec<EvaluationResult> = Vec::with_capacity(n);
-        let mut from = Vec::with_capacity(n);
-        for a in arrivals {
-            results.push(a.result);
-            from.push((a.zid, a.worker, a.attempt));
+        let mut a = Arrived {
+            trusted: arrivals.iter().map(|a| a.zid == self.shared.local_zid).collect(),
+            results: Vec::with_capacity(n),
+            from: Vec::with_capacity(n),
+        };
+        for arrival in arrivals {
+            a.results.push(arrival.result);
+            a.from.push((arrival.zid, arrival.worker, arrival.attempt));
         }
         // Results of a worker quarantined meanwhile (by this run or another) are redone.
-        for i in 0..n {
-            if !trusted[i]
-                && self.shared.state.lock().expect("cluster state").quarantined.contains(&from[i].0)
+        for (i, job) in batch.iter().enumerate() {
+            if !a.trusted[i]
+                && self
+                    .shared
+                    .state
+                    .lock()
+                    .expect("cluster state")
+                    .quarantined
+                    .contains(&a.from[i].0)
             {
-                self.redo(generation, &from[i], &batch[i], &mut results[i])?;
-                trusted[i] = true;
+                self.redo(generation, &a.from[i], job, &mut a.results[i])?;
+                a.trusted[i] = true;
             }
         }
         let mut todo: Vec<usize> = (0..n)
             .filter(|&i| {
-                !trusted[i] && sampled(&run, generation, batch[i].individual as usize, share)
+                !a.trusted[i] && sampled(&run, generation, batch[i].individual as usize, share)
             })
             .collect();
         loop {
-            let best = (0..n).max_by(|&a, &b| results[a].score().total_cmp(&results[b].score()));
-            if let Some(b) = best
-                .filter(|&b| !trusted[b] && results[b].score() > self.best && !todo.contains(&b))
-            {
+            let best =
+                (0..n).max_by(|&x, &y| a.results[x].score().total_cmp(&a.results[y].score()));
+            if let Some(b) = best.filter(|&b| {
+                !a.trusted[b] && a.results[b].score() > self.best && !todo.contains(&b)
+            }) {
                 todo.push(b);
             }
             if todo.is_empty() {
                 break;
             }
             for i in std::mem::take(&mut todo) {
-                if trusted[i] {
-                    continue; // redone meanwhile
-                }
-                let t = Instant::now();
-                let own = (self.shared.simulator)(batch[i].request);
-                let seconds = t.elapsed().as_secs_f64();
-                trusted[i] = true;
-                let same = own.same_bits(&results[i]);
-                {
-                    let mut state = self.shared.state.lock().expect("cluster state");
-                    state.stats.verified += 1;
-                    if !same {
-                        state.stats.mismatches += 1;
-                        state.quarantined.insert(from[i].0.clone());
-                    }
-                }
-                let (zid, worker, attempt) = &from[i];
-                if same {
-                    self.log_row(
-                        generation,
-                        batch[i].individual,
-                        *attempt,
-                        worker,
-                        "verified",
-                        seconds,
-                        seconds,
-                    )?;
-                    continue;
-                }
-                tracing::error!(
-                    run = %run, generation, individual = batch[i].individual, %worker,
-                    "a wrong result: fitness {} where this build gives {}; the worker is quarantined and its other results of the batch are redone here",
-                    results[i].score(), own.score()
-                );
-                self.log_row(
-                    generation,
-                    batch[i].individual,
-                    *attempt,
-                    worker,
-                    "wrong: replaced by this build's result, worker quarantined",
-                    seconds,
-                    seconds,
-                )?;
-                results[i] = own;
-                self.shared.wake.notify_waiters();
-                for j in 0..n {
-                    if !trusted[j] && from[j].0 == *zid {
-                        self.redo(generation, &from[j], &batch[j], &mut results[j])?;
-                        trusted[j] = true;
-                    }
+                // One redone meanwhile is trusted already.
+                if !a.trusted[i] {
+                    self.verify(&run, generation, batch, &mut a, i)?;
                 }
             }
         }
+        let results = a.results;
         let batch_best =
             results.iter().map(EvaluationResult::score).fold(f64::NEG_INFINITY, f64::max);
         self.best = self.best.max(batch_best);
         Ok(results)
+    }
+
+    /// Evaluates remote result `i` again here: the same bits, or the worker is quarantined,
+    /// the result replaced, and its worker's other unchecked results of the batch redone.
+    fn verify(
+        &mut self,
+        run: &str,
+        generation: u32,
+        batch: &[Indexed<'_>],
+        a: &mut Arrived,
+        i: usize,
+    ) -> anyhow::Result<()> {
+        let t = Instant::now();
+        let own = (self.shared.simulator)(batch[i].request);
+        let seconds = t.elapsed().as_secs_f64();
+        a.trusted[i] = true;
+        let same = own.same_bits(&a.results[i]);
+        {
+            let mut state = self.shared.state.lock().expect("cluster state");
+            state.stats.verified += 1;
+            if !same {
+                state.stats.mismatches += 1;
+                state.quarantined.insert(a.from[i].0.clone());
+            }
+        }
+        let (zid, worker, attempt) = a.from[i].clone();
+        if same {
+            return self.log_row(
+                generation,
+                batch[i].individual,
+                attempt,
+                &worker,
+                "verified",
+                seconds,
+                seconds,
+            );
+        }
+        tracing::error!(
+            run = %run, generation, individual = batch[i].individual, %worker,
+            "a wrong result: fitness {} where this build gives {}; the worker is quarantined and its other results of the batch are redone here",
+            a.results[i].score(), own.score()
+        );
+        self.log_row(
+            generation,
+            batch[i].individual,
+            attempt,
+            &worker,
+            "wrong: replaced by this build's result, worker quarantined",
+            seconds,
+            seconds,
+        )?;
+        a.results[i] = own;
+        self.shared.wake.notify_waiters();
+        for (j, job) in batch.iter().enumerate() {
+            if !a.trusted[j] && a.from[j].0 == zid {
+                self.redo(generation, &a.from[j], job, &mut a.results[j])?;
+                a.trusted[j] = true;
+            }
+        }
+        Ok(())
     }
 
     /// Replaces an unchecked result of a quarantined worker by this build's.

@@ -127,6 +127,22 @@ impl ExperimentConfig {
 
     /// Checks every value is usable, naming the first that is not.
     pub fn validate(&self) -> Result<(), String> {
+        self.validate_evolution()?;
+        let d = self.diagnostics.mover_displacement_m;
+        if !(d.is_finite() && d >= 0.0) {
+            return Err(format!(
+                "diagnostics.mover_displacement_m must be a distance ≥ 0 in metres, not {d}"
+            ));
+        }
+        self.validate_direct()?;
+        if self.cppn.hidden_activations.is_empty() {
+            return Err("cppn.hidden_activations must list at least one activation".into());
+        }
+        Ok(())
+    }
+
+    /// HyperNEAT's evolution, mutation and species settings.
+    fn validate_evolution(&self) -> Result<(), String> {
         let e = &self.evolution;
         if e.population < 2 || e.population > 100_000 {
             return Err(format!("evolution.population must be 2 to 100000, not {}", e.population));
@@ -181,12 +197,11 @@ impl ExperimentConfig {
         if s.target_species == 0 {
             return Err("species.target_species must be at least 1".into());
         }
-        let d = self.diagnostics.mover_displacement_m;
-        if !(d.is_finite() && d >= 0.0) {
-            return Err(format!(
-                "diagnostics.mover_displacement_m must be a distance ≥ 0 in metres, not {d}"
-            ));
-        }
+        Ok(())
+    }
+
+    /// The direct encoding's limits and its learners' (CMA-ES, NSGA-II, BO) settings.
+    fn validate_direct(&self) -> Result<(), String> {
         let x = &self.direct;
         for (name, v) in [
             ("direct.oscillator_weight_limit", x.oscillator_weight_limit),
@@ -240,9 +255,6 @@ impl ExperimentConfig {
         }
         if x.oscillator_weights == OscillatorWeights::Shared {
             return Err("direct.oscillator_weights must be independent or antisymmetric (shared is a substrate setting)".into());
-        }
-        if self.cppn.hidden_activations.is_empty() {
-            return Err("cppn.hidden_activations must list at least one activation".into());
         }
         Ok(())
     }

@@ -118,21 +118,8 @@ fn run(
     let mut diagnostics =
         Diagnostics { min_up_z: 1.0, hinge_angles: vec![Vec::new(); hinges], ..Default::default() };
 
-    // Settling: every servo holds 0, so the robot comes to rest on the ground before T0.
-    let settle = profile.settle_steps();
-    for k in 0..settle {
-        if k % per_control == 0 {
-            for i in 0..hinges {
-                let angle = world.hinge_angle(i);
-                world.set_hinge_speed(i, servo::commanded_speed(0.0, angle, &profile.servo));
-            }
-        }
-        world.step();
-        if let Some(reason) =
-            failure(&world, profile, -((settle - k - 1) as f64) * step_dt, &mut diagnostics)
-        {
-            return Ok(invalid(Vec::new(), reason, 0.0, diagnostics));
-        }
+    if let Some(reason) = settle(&mut world, profile, &mut diagnostics) {
+        return Ok(invalid(Vec::new(), reason, 0.0, diagnostics));
     }
 
     if let Some(r) = recording.as_deref_mut() {
@@ -172,18 +159,7 @@ fn run(
             break;
         }
         if k % per_control == 0 {
-            for i in 0..hinges {
-                let angle = world.hinge_angle(i);
-                diagnostics.max_hinge_angle = diagnostics.max_hinge_angle.max(angle.abs());
-                if record_angles {
-                    diagnostics.hinge_angles[i].push(angle);
-                }
-                let target = match fixed {
-                    Some(targets) => targets[i],
-                    None => servo::target_angle(cpg.output(i), &profile.servo),
-                };
-                world.set_hinge_speed(i, servo::commanded_speed(target, angle, &profile.servo));
-            }
+            command(&mut world, &cpg, fixed, record_angles, &mut diagnostics, profile);
             cpg.step();
         }
         world.step();
@@ -205,6 +181,57 @@ fn run(
         sim_seconds: total as f64 * step_dt,
     };
     Ok(Evaluation { result, diagnostics })
+}
+
+/// Settling: every servo holds 0, so the robot comes to rest on the ground before T0. Why it
+/// went wrong, if it did.
+fn settle(
+    world: &mut RobotWorld,
+    profile: &protocol::SimProfile,
+    diagnostics: &mut Diagnostics,
+) -> Option<String> {
+    let per_control = profile.steps_per_control() as u64;
+    let step_dt = 1.0 / profile.physics.step_hz as f64;
+    let settle = profile.settle_steps();
+    for k in 0..settle {
+        if k % per_control == 0 {
+            for i in 0..world.hinge_count() {
+                let angle = world.hinge_angle(i);
+                world.set_hinge_speed(i, servo::commanded_speed(0.0, angle, &profile.servo));
+            }
+        }
+        world.step();
+        if let Some(reason) =
+            failure(world, profile, -((settle - k - 1) as f64) * step_dt, diagnostics)
+        {
+            return Some(reason);
+        }
+    }
+    None
+}
+
+/// A control step: every servo's speed toward its target (the CPG's output, or a fixed one),
+/// the hinge angles noted.
+fn command(
+    world: &mut RobotWorld,
+    cpg: &Cpg,
+    fixed: Option<&[f64]>,
+    record_angles: bool,
+    diagnostics: &mut Diagnostics,
+    profile: &protocol::SimProfile,
+) {
+    for i in 0..world.hinge_count() {
+        let angle = world.hinge_angle(i);
+        diagnostics.max_hinge_angle = diagnostics.max_hinge_angle.max(angle.abs());
+        if record_angles {
+            diagnostics.hinge_angles[i].push(angle);
+        }
+        let target = match fixed {
+            Some(targets) => targets[i],
+            None => servo::target_angle(cpg.output(i), &profile.servo),
+        };
+        world.set_hinge_speed(i, servo::commanded_speed(target, angle, &profile.servo));
+    }
 }
 
 /// Why the simulation has gone wrong after the step that ended at `t`, if it has.

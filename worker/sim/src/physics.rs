@@ -141,11 +141,119 @@ impl Boxes {
     }
 }
 
+/// Each box as a collider of its segment, with what it is.
+fn insert_parts(
+    world: &mut PhysicsWorld,
+    b: &Boxes,
+    segments: &[RigidBodyHandle],
+    profile: &SimProfile,
+) -> Vec<(ColliderHandle, Part)> {
+    let p = &profile.physics;
+    let robot_filter = if p.self_collisions { GROUND | ROBOT } else { GROUND };
+    let robot_groups = InteractionGroups::new(ROBOT, robot_filter, InteractionTestMode::And);
+    let (boxes, box_parts, segment_origin) = (&b.boxes, &b.box_parts, &b.segment_origin);
+    let mut parts = Vec::with_capacity(boxes.len());
+    for ((seg, centre, rotation, size, mass), &(module, kind)) in boxes.iter().zip(box_parts) {
+        let o = segment_origin[*seg];
+        let local = GVec3::new(
+            (centre[0] - o[0]) as f32,
+            (centre[1] - o[1]) as f32,
+            (centre[2] - o[2]) as f32,
+        );
+        let collider = ColliderBuilder::cuboid(
+            size[0] as f32 / 2.0,
+            size[1] as f32 / 2.0,
+            size[2] as f32 / 2.0,
+        )
+        .position(Pose::from_parts(local, quat(rotation)))
+        .mass(*mass as f32)
+        .friction(p.friction as f32)
+        .collision_groups(robot_groups);
+        let handle = world.insert_collider(collider, Some(segments[*seg]));
+        parts.push((
+            handle,
+            Part { module, kind, half_extents: [size[0] / 2.0, size[1] / 2.0, size[2] / 2.0] },
+        ));
+    }
+    parts
+}
+
+/// Each hinge as a revolute joint between its parent and child segments, its servo a
+/// velocity motor within the servo's range.
+fn insert_hinges(
+    world: &mut PhysicsWorld,
+    b: &Boxes,
+    segments: &[RigidBodyHandle],
+    layout: &Layout,
+    profile: &SimProfile,
+) -> Vec<Hinge> {
+    let p = &profile.physics;
+    let (joints, segment_origin) = (&b.joints, &b.segment_origin);
+    let range = profile.servo.range_deg.to_radians() as f32;
+    joints
+        .iter()
+        .map(|&(i, parent, child)| {
+            let joint = layout.modules[i].joint.as_ref().expect("hinges have joints");
+            let axis = GVec3::new(joint.axis[0] as f32, joint.axis[1] as f32, joint.axis[2] as f32);
+            let rel = |o: Vec3| {
+                GVec3::new(
+                    (joint.anchor[0] - o[0]) as f32,
+                    (joint.anchor[1] - o[1]) as f32,
+                    (joint.anchor[2] - o[2]) as f32,
+                )
+            };
+            let revolute = RevoluteJointBuilder::new(axis)
+                .local_anchor1(rel(segment_origin[parent]))
+                .local_anchor2(rel(segment_origin[child]))
+                .contacts_enabled(false)
+                .limits([-range, range])
+                .motor_model(MotorModel::ForceBased)
+                .motor_velocity(0.0, profile.servo.velocity_stiffness as f32)
+                .motor_max_force(profile.servo.max_torque as f32)
+                .build();
+            let (b1, b2) = (segments[parent], segments[child]);
+            match p.joints {
+                JointModel::Multibody => Hinge::Multibody(
+                    world
+                        .insert_multibody_joint(b1, b2, revolute)
+                        .expect("segments form a tree, parents first"),
+                ),
+                JointModel::Impulse => Hinge::Impulse {
+                    handle: world.insert_impulse_joint(b1, b2, revolute),
+                    parent: b1,
+                    child: b2,
+                    joint: revolute,
+                },
+            }
+        })
+        .collect::<Vec<_>>()
+}
+
+/// The multibody's damping and armature: only hinges are damped.
+fn damp_hinges(world: &mut PhysicsWorld, h: MultibodyJointHandle, profile: &SimProfile) {
+    let p = &profile.physics;
+    let (mb, _) = world.multibody_joints.get_mut(h).expect("just inserted");
+    mb.set_self_contacts_enabled(p.self_collisions);
+    // rapier damps every free angular DoF by 0.1 by default, the root's too, which would
+    // resist the core tipping in world space (RAPIER.md §2.4). Only hinges are damped here.
+    let hinge_dofs: Vec<usize> =
+        mb.links().filter(|l| !l.is_root()).map(|l| l.assembly_id()).collect();
+    let damping = mb.damping_mut();
+    damping.fill(0.0);
+    for &k in &hinge_dofs {
+        damping[k] = p.hinge_damping as f32;
+    }
+    for &k in &hinge_dofs {
+        mb.armature_mut()[k] = p.hinge_armature as f32;
+    }
+}
+
 impl RobotWorld {
     /// Builds the world: the robot at rest in its layout pose, its lowest point just above the
-    /// ground, every joint at angle 0 with its motor commanding speed 0.
+    /// ground, every joint at angle 0 with its motor commanding speed 0. Bodies, colliders and
+    /// joints are inserted in one fixed order (the ground, the segments, their boxes, the
+    /// hinges): their handles, and so the simulation, depend on it.
     pub fn new(body: &Body, layout: &Layout, profile: &SimProfile) -> RobotWorld {
-        let g = &profile.geometry;
         let p = &profile.physics;
         let mut world = PhysicsWorld::new();
         world.gravity = GVec3::new(0.0, 0.0, -(p.gravity as f32));
@@ -156,8 +264,6 @@ impl RobotWorld {
         ip.length_unit = p.length_unit as f32;
 
         let ground_groups = InteractionGroups::new(GROUND, ROBOT, InteractionTestMode::And);
-        let robot_filter = if p.self_collisions { GROUND | ROBOT } else { GROUND };
-        let robot_groups = InteractionGroups::new(ROBOT, robot_filter, InteractionTestMode::And);
         let ground = world.insert_body(RigidBodyBuilder::fixed());
         world.insert_collider(
             ColliderBuilder::halfspace(Unit::new_unchecked(GVec3::Z))
@@ -166,101 +272,26 @@ impl RobotWorld {
             Some(ground),
         );
 
-        let Boxes { segment_origin, joints, boxes, box_parts } = Boxes::of(body, layout, g);
-
+        let boxes = Boxes::of(body, layout, &profile.geometry);
         // Rest on the ground: lift by the lowest box bottom, plus half a millimetre to fall.
         let lowest = boxes
+            .boxes
             .iter()
             .map(|(_, c, r, s, _)| c[2] - (0..3).map(|k| r[2][k].abs() * s[k] / 2.0).sum::<f64>())
             .fold(f64::INFINITY, f64::min);
         let lift = -lowest + 0.0005;
-
-        let segments: Vec<RigidBodyHandle> = segment_origin
+        let segments: Vec<RigidBodyHandle> = boxes
+            .segment_origin
             .iter()
             .map(|o| {
                 let at = GVec3::new(o[0] as f32, o[1] as f32, (o[2] + lift) as f32);
                 world.insert_body(RigidBodyBuilder::dynamic().translation(at).can_sleep(false))
             })
             .collect();
-        let mut parts = Vec::with_capacity(boxes.len());
-        for ((seg, centre, rotation, size, mass), &(module, kind)) in boxes.iter().zip(&box_parts) {
-            let o = segment_origin[*seg];
-            let local = GVec3::new(
-                (centre[0] - o[0]) as f32,
-                (centre[1] - o[1]) as f32,
-                (centre[2] - o[2]) as f32,
-            );
-            let collider = ColliderBuilder::cuboid(
-                size[0] as f32 / 2.0,
-                size[1] as f32 / 2.0,
-                size[2] as f32 / 2.0,
-            )
-            .position(Pose::from_parts(local, quat(rotation)))
-            .mass(*mass as f32)
-            .friction(p.friction as f32)
-            .collision_groups(robot_groups);
-            let handle = world.insert_collider(collider, Some(segments[*seg]));
-            parts.push((
-                handle,
-                Part { module, kind, half_extents: [size[0] / 2.0, size[1] / 2.0, size[2] / 2.0] },
-            ));
-        }
-
-        let range = profile.servo.range_deg.to_radians() as f32;
-        let hinges = joints
-            .iter()
-            .map(|&(i, parent, child)| {
-                let joint = layout.modules[i].joint.as_ref().expect("hinges have joints");
-                let axis =
-                    GVec3::new(joint.axis[0] as f32, joint.axis[1] as f32, joint.axis[2] as f32);
-                let rel = |o: Vec3| {
-                    GVec3::new(
-                        (joint.anchor[0] - o[0]) as f32,
-                        (joint.anchor[1] - o[1]) as f32,
-                        (joint.anchor[2] - o[2]) as f32,
-                    )
-                };
-                let revolute = RevoluteJointBuilder::new(axis)
-                    .local_anchor1(rel(segment_origin[parent]))
-                    .local_anchor2(rel(segment_origin[child]))
-                    .contacts_enabled(false)
-                    .limits([-range, range])
-                    .motor_model(MotorModel::ForceBased)
-                    .motor_velocity(0.0, profile.servo.velocity_stiffness as f32)
-                    .motor_max_force(profile.servo.max_torque as f32)
-                    .build();
-                let (b1, b2) = (segments[parent], segments[child]);
-                match p.joints {
-                    JointModel::Multibody => Hinge::Multibody(
-                        world
-                            .insert_multibody_joint(b1, b2, revolute)
-                            .expect("segments form a tree, parents first"),
-                    ),
-                    JointModel::Impulse => Hinge::Impulse {
-                        handle: world.insert_impulse_joint(b1, b2, revolute),
-                        parent: b1,
-                        child: b2,
-                        joint: revolute,
-                    },
-                }
-            })
-            .collect::<Vec<_>>();
-
+        let parts = insert_parts(&mut world, &boxes, &segments, profile);
+        let hinges = insert_hinges(&mut world, &boxes, &segments, layout, profile);
         if let Some(Hinge::Multibody(h)) = hinges.first() {
-            let (mb, _) = world.multibody_joints.get_mut(*h).expect("just inserted");
-            mb.set_self_contacts_enabled(p.self_collisions);
-            // rapier damps every free angular DoF by 0.1 by default, the root's too, which would
-            // resist the core tipping in world space (RAPIER.md §2.4). Only hinges are damped here.
-            let hinge_dofs: Vec<usize> =
-                mb.links().filter(|l| !l.is_root()).map(|l| l.assembly_id()).collect();
-            let damping = mb.damping_mut();
-            damping.fill(0.0);
-            for &k in &hinge_dofs {
-                damping[k] = p.hinge_damping as f32;
-            }
-            for &k in &hinge_dofs {
-                mb.armature_mut()[k] = p.hinge_armature as f32;
-            }
+            damp_hinges(&mut world, *h, profile);
         }
         let core = segments[0];
         RobotWorld {

@@ -13,10 +13,10 @@ use super::cppn::Cppn;
 use super::descent::{Descent, Making};
 use super::genome::{FIRST_HIDDEN, Genome, INITIAL_CONNECTIONS};
 use super::innovation::Innovations;
-use super::species::Speciation;
+use super::species::{Speciation, Species};
 use super::substrate::Substrate;
 use crate::by_fitness;
-use crate::config::ExperimentConfig;
+use crate::config::{EvolutionConfig, ExperimentConfig};
 use protocol::CpgParams;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -137,74 +137,14 @@ impl Population {
             })
             .unzip();
 
-        // Offspring per species in proportion to mean rank, by largest remainder.
-        let species = &self.speciation.species;
-        let scores: Vec<f64> = species
-            .iter()
-            .map(|s| s.members.iter().map(|&i| rank[i]).sum::<f64>() / s.members.len() as f64)
-            .collect();
-        let total: f64 = scores.iter().sum();
         let to_breed = n - next.len();
-        let exact: Vec<f64> = scores.iter().map(|s| s / total * to_breed as f64).collect();
-        let mut counts: Vec<usize> = exact.iter().map(|x| x.floor() as usize).collect();
-        let mut by_remainder: Vec<usize> = (0..species.len()).collect();
-        by_remainder.sort_by(|&a, &b| {
-            (exact[b] - exact[b].floor()).total_cmp(&(exact[a] - exact[a].floor())).then(a.cmp(&b))
-        });
-        let mut short = to_breed - counts.iter().sum::<usize>();
-        for &s in by_remainder.iter().cycle() {
-            if short == 0 {
-                break;
-            }
-            counts[s] += 1;
-            short -= 1;
-        }
-
-        for (s, &count) in species.iter().zip(&counts) {
+        let counts = offspring_counts(&self.speciation.species, &rank, to_breed);
+        for (s, &count) in counts.iter().enumerate() {
+            // A copy, since breeding draws from the population's generator and innovations.
+            let members = self.speciation.species[s].members.clone();
             for _ in 0..count {
-                let first = tournament(&mut self.rng, &s.members, fitness, e.tournament_size);
-                let (mut child, parents) = if s.members.len() >= 2
-                    && self.rng.random_bool(e.crossover_probability)
-                {
-                    let second = tournament(&mut self.rng, &s.members, fitness, e.tournament_size);
-                    let (fitter, other) = if fitness[second].total_cmp(&fitness[first]).is_gt() {
-                        (second, first)
-                    } else {
-                        (first, second)
-                    };
-                    (
-                        Genome::crossover(
-                            &self.genomes[fitter],
-                            &self.genomes[other],
-                            &mut self.rng,
-                        ),
-                        [fitter, other],
-                    )
-                } else {
-                    (self.genomes[first].clone(), [first, first])
-                };
-                let mutation = self.rng.random_bool(e.mutation_probability).then(|| {
-                    child.mutate(
-                        &mut self.rng,
-                        &mut self.innovations,
-                        &self.config.mutation,
-                        &self.config.cppn,
-                    )
-                });
-                let crossed = parents[0] != parents[1];
-                let making = match (crossed, mutation.is_some()) {
-                    (false, false) => Making::Clone,
-                    (false, true) => Making::Mutant,
-                    (true, false) => Making::Crossover,
-                    (true, true) => Making::CrossoverMutant,
-                };
-                let second = if crossed { Some(parents[1] as u32) } else { None };
-                origins.push(Descent {
-                    making,
-                    parents: [Some(parents[0] as u32), second],
-                    parent_fitness: fitness[parents[0]],
-                    mutation,
-                });
+                let (child, descent) = self.child(&members, fitness, &e);
+                origins.push(descent);
                 next.push(child);
             }
         }
@@ -213,6 +153,81 @@ impl Population {
         self.origins = origins;
         self.generation += 1;
     }
+
+    /// One child of a species' `members`: a tournament winner, crossed with a second one by
+    /// chance, mutated by chance; and its descent.
+    fn child(
+        &mut self,
+        members: &[usize],
+        fitness: &[f64],
+        e: &EvolutionConfig,
+    ) -> (Genome, Descent) {
+        let first = tournament(&mut self.rng, members, fitness, e.tournament_size);
+        let (mut child, parents) =
+            if members.len() >= 2 && self.rng.random_bool(e.crossover_probability) {
+                let second = tournament(&mut self.rng, members, fitness, e.tournament_size);
+                let (fitter, other) = if fitness[second].total_cmp(&fitness[first]).is_gt() {
+                    (second, first)
+                } else {
+                    (first, second)
+                };
+                (
+                    Genome::crossover(&self.genomes[fitter], &self.genomes[other], &mut self.rng),
+                    [fitter, other],
+                )
+            } else {
+                (self.genomes[first].clone(), [first, first])
+            };
+        let mutation = self.rng.random_bool(e.mutation_probability).then(|| {
+            child.mutate(
+                &mut self.rng,
+                &mut self.innovations,
+                &self.config.mutation,
+                &self.config.cppn,
+            )
+        });
+        let crossed = parents[0] != parents[1];
+        let making = match (crossed, mutation.is_some()) {
+            (false, false) => Making::Clone,
+            (false, true) => Making::Mutant,
+            (true, false) => Making::Crossover,
+            (true, true) => Making::CrossoverMutant,
+        };
+        let second = if crossed { Some(parents[1] as u32) } else { None };
+        let descent = Descent {
+            making,
+            parents: [Some(parents[0] as u32), second],
+            parent_fitness: fitness[parents[0]],
+            mutation,
+        };
+        (child, descent)
+    }
+}
+
+/// Offspring per species in proportion to its members' mean rank, by largest remainder:
+/// `to_breed` in all.
+fn offspring_counts(species: &[Species], rank: &[f64], to_breed: usize) -> Vec<usize> {
+    let scores: Vec<f64> = species
+        .iter()
+        .map(|s| s.members.iter().map(|&i| rank[i]).sum::<f64>() / s.members.len() as f64)
+        .collect();
+    let total: f64 = scores.iter().sum();
+    let exact: Vec<f64> = scores.iter().map(|s| s / total * to_breed as f64).collect();
+    let mut counts: Vec<usize> = exact.iter().map(|x| x.floor() as usize).collect();
+    let mut by_remainder: Vec<usize> = (0..species.len()).collect();
+    by_remainder.sort_by(|&a, &b| {
+        (exact[b] - exact[b].floor()).total_cmp(&(exact[a] - exact[a].floor())).then(a.cmp(&b))
+    });
+    let mut short = to_breed - counts.iter().sum::<usize>();
+    for &s in by_remainder.iter().cycle() {
+        if short == 0 {
+            break;
+        }
+        counts[s] += 1;
+        short -= 1;
+    }
+
+    counts
 }
 
 /// The population as versions 2 and 3 of the checkpoint stored it, so that runs stopped then

@@ -241,81 +241,7 @@ impl Csvs {
     ) -> anyhow::Result<GenerationRow> {
         let writing = |file: &str| format!("writing {}", self.out.join(file).display());
         for &id in before.iter().chain(&e.newborns) {
-            let b = e.body(id);
-            let d = descriptors(e, id, geometry, settings)?;
-            let parent = |p: Option<u32>| p.map_or(String::new(), |p| p.to_string());
-            // A newborn that stopped at a cheap rung has no infancy: its row has no fitness.
-            let unlearned = learn::body::Learned {
-                fitness: None,
-                delta_deg: f64::NAN,
-                dist_projection: f64::NAN,
-                gain: f64::NAN,
-                evaluations: 0,
-            };
-            let l = match b.learned {
-                Some(l) => l,
-                None if self.rungs => unlearned,
-                None => bail!("body {id} of generation {} has not learned", e.generation),
-            };
-            let list = |scratch: bool| {
-                b.infancies
-                    .iter()
-                    .filter(|i| i.scratch == scratch)
-                    .map(|i| i.learned.fitness.map_or(String::new(), |f| f.to_string()))
-                    .collect::<Vec<_>>()
-                    .join(";")
-            };
-            let read: Vec<f64> = b
-                .infancies
-                .iter()
-                .filter(|i| settings.selection_reads.reads(i))
-                .filter_map(|i| i.learned.fitness)
-                .collect();
-            let spread = read.iter().copied().fold(f64::NEG_INFINITY, f64::max)
-                - read.iter().copied().fold(f64::INFINITY, f64::min);
-            let row = format!(
-                "{},{id},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
-                e.generation,
-                b.generation,
-                parent(b.parents[0]),
-                parent(b.parents[1]),
-                b.variation.name(),
-                d.modules,
-                d.hinges,
-                d.limbs,
-                d.extremities,
-                d.symmetry,
-                d.coverage,
-                d.proportion,
-                l.fitness.map_or(String::new(), |f| f.to_string()),
-                number(l.delta_deg),
-                number(l.dist_projection),
-                number(l.gain),
-                l.evaluations,
-                e.population.contains(&id),
-                e.generation - b.generation,
-                b.infancies.len(),
-                list(false),
-                list(true),
-                number(spread)
-            );
-            let row = if self.rungs {
-                let rung = if b.learned.is_some() {
-                    settings.rungs.len()
-                } else {
-                    b.rungs.len().saturating_sub(1)
-                };
-                let fitness = b
-                    .rungs
-                    .iter()
-                    .map(|r| r.fitness.map_or(String::new(), |f| f.to_string()))
-                    .collect::<Vec<_>>()
-                    .join(";");
-                let evaluations: usize = b.rungs.iter().map(|r| r.evaluations).sum();
-                format!("{},{rung},{fitness},{evaluations}\n", row.trim_end())
-            } else {
-                row
-            };
+            let row = self.body_row(e, id, geometry, settings)?;
             self.bodies.write_all(row.as_bytes()).with_context(|| writing("bodies.csv"))?;
             self.rows.0 += 1;
         }
@@ -345,6 +271,103 @@ impl Csvs {
             simulated_seconds: spent.simulated_seconds,
             rung_bodies: (0..=settings.rungs.len()).map(|k| e.cohort(k, settings).len()).collect(),
         };
+        let line = self.generation_line(&row);
+        self.generations
+            .write_all(line.as_bytes())
+            .and_then(|()| self.generations.flush())
+            .with_context(|| writing("generations.csv"))?;
+        self.rows.1 += 1;
+        Ok(row)
+    }
+
+    /// Body `id`'s row of `bodies.csv` in generation `e.generation`.
+    fn body_row(
+        &self,
+        e: &BodyEvolution,
+        id: u32,
+        geometry: &protocol::Geometry,
+        settings: &EvolutionSettings,
+    ) -> anyhow::Result<String> {
+        let b = e.body(id);
+        let d = descriptors(e, id, geometry, settings)?;
+        let parent = |p: Option<u32>| p.map_or(String::new(), |p| p.to_string());
+        // A newborn that stopped at a cheap rung has no infancy: its row has no fitness.
+        let unlearned = learn::body::Learned {
+            fitness: None,
+            delta_deg: f64::NAN,
+            dist_projection: f64::NAN,
+            gain: f64::NAN,
+            evaluations: 0,
+        };
+        let l = match b.learned {
+            Some(l) => l,
+            None if self.rungs => unlearned,
+            None => bail!("body {id} of generation {} has not learned", e.generation),
+        };
+        let list = |scratch: bool| {
+            b.infancies
+                .iter()
+                .filter(|i| i.scratch == scratch)
+                .map(|i| i.learned.fitness.map_or(String::new(), |f| f.to_string()))
+                .collect::<Vec<_>>()
+                .join(";")
+        };
+        let read: Vec<f64> = b
+            .infancies
+            .iter()
+            .filter(|i| settings.selection_reads.reads(i))
+            .filter_map(|i| i.learned.fitness)
+            .collect();
+        let spread = read.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+            - read.iter().copied().fold(f64::INFINITY, f64::min);
+        let row = format!(
+            "{},{id},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            e.generation,
+            b.generation,
+            parent(b.parents[0]),
+            parent(b.parents[1]),
+            b.variation.name(),
+            d.modules,
+            d.hinges,
+            d.limbs,
+            d.extremities,
+            d.symmetry,
+            d.coverage,
+            d.proportion,
+            l.fitness.map_or(String::new(), |f| f.to_string()),
+            number(l.delta_deg),
+            number(l.dist_projection),
+            number(l.gain),
+            l.evaluations,
+            e.population.contains(&id),
+            e.generation - b.generation,
+            b.infancies.len(),
+            list(false),
+            list(true),
+            number(spread)
+        );
+        let row = if self.rungs {
+            let rung = if b.learned.is_some() {
+                settings.rungs.len()
+            } else {
+                b.rungs.len().saturating_sub(1)
+            };
+            let fitness = b
+                .rungs
+                .iter()
+                .map(|r| r.fitness.map_or(String::new(), |f| f.to_string()))
+                .collect::<Vec<_>>()
+                .join(";");
+            let evaluations: usize = b.rungs.iter().map(|r| r.evaluations).sum();
+            format!("{},{rung},{fitness},{evaluations}\n", row.trim_end())
+        } else {
+            row
+        };
+        Ok(row)
+    }
+
+    /// A generation's row of `generations.csv`.
+    fn generation_line(&self, row: &GenerationRow) -> String {
         let line = format!(
             "{},{},{},{},{},{},{},{},{},{},{},{}\n",
             row.generation,
@@ -360,19 +383,13 @@ impl Csvs {
             row.infancies,
             row.remeasured
         );
-        let line = if self.simulated {
+        if self.simulated {
             let bodies =
                 row.rung_bodies.iter().map(|n| n.to_string()).collect::<Vec<_>>().join(";");
             format!("{},{},{bodies}\n", line.trim_end(), row.simulated_seconds)
         } else {
             line
-        };
-        self.generations
-            .write_all(line.as_bytes())
-            .and_then(|()| self.generations.flush())
-            .with_context(|| writing("generations.csv"))?;
-        self.rows.1 += 1;
-        Ok(row)
+        }
     }
 }
 

@@ -316,49 +316,22 @@ pub fn evolve(
     let wall_before = at.wall_seconds;
     let targets = config.targets.len();
     while !at.finished {
-        let e = &mut at.state;
-        observer.learning(e.generation, e.newborns.len());
-        // The cheap rungs first (issue 43): each rung's cohort is chosen by the one before,
-        // so the rungs run one after the other; a resume re-reads the finished runs.
-        for rung in 0..settings.rungs.len() {
-            let cohort = e.cohort(rung, settings);
-            let runs = plan_rung(config, out, e, rung, &cohort);
-            let Some(outcomes) = learn_all(pool, &runs, observer, stop, e.generation)? else {
-                return Ok(EvolveOutcome {
-                    generations: at.state.generation,
-                    best: best(&at.state),
-                    evaluations: at.evaluations,
-                    interrupted: true,
-                });
-            };
-            let seconds = config.evaluation_seconds(settings.rungs[rung].duration_seconds);
-            for (k, &id) in cohort.iter().enumerate() {
-                let outcomes = &outcomes[k * targets..(k + 1) * targets];
-                let learned = learned_of(outcomes);
-                at.evaluations += learned.evaluations;
-                at.simulated_seconds += simulations(outcomes) as f64 * seconds;
-                e.rung_learned(id, rung, learned);
-            }
+        observer.learning(at.state.generation, at.state.newborns.len());
+        if !learn_rungs(config, out, pool, observer, stop, &mut at)? {
+            return Ok(stopped(&at));
         }
-        let infancies = planned(config, e);
-        let remeasured = e.remeasured(settings).len();
-        let runs = plan(config, out, e, &infancies)?;
-        let Some(outcomes) = learn_all(pool, &runs, observer, stop, e.generation)? else {
-            return Ok(EvolveOutcome {
-                generations: at.state.generation,
-                best: best(&at.state),
-                evaluations: at.evaluations,
-                interrupted: true,
-            });
+        let infancies = planned(config, &at.state);
+        let remeasured = at.state.remeasured(settings).len();
+        let runs = plan(config, out, &at.state, &infancies)?;
+        let Some(outcomes) = learn_all(pool, &runs, observer, stop, at.state.generation)? else {
+            return Ok(stopped(&at));
         };
         let seconds = config.evaluation_seconds(config.profile.timing.duration_seconds);
         for (k, &(id, index, scratch)) in infancies.iter().enumerate() {
-            let outcomes = &outcomes[k * targets..(k + 1) * targets];
-            let learned = learned_of(outcomes);
-            at.evaluations += learned.evaluations;
-            at.simulated_seconds += simulations(outcomes) as f64 * seconds;
-            e.learned(id, index, scratch, learned, settings);
+            let learned = spend(&mut at, &outcomes[k * targets..(k + 1) * targets], seconds);
+            at.state.learned(id, index, scratch, learned, settings);
         }
+        let e = &mut at.state;
         let before: Vec<u32> = e.population.clone();
         e.select(settings);
         let wall_seconds = wall_before + started.elapsed().as_secs_f64();
@@ -372,17 +345,10 @@ pub fn evolve(
             csv.generation(e, &before, spent, geometry, settings, (infancies.len(), remeasured))?;
         observer.generation(&row);
         at.wall_seconds = wall_seconds;
-        // The next generation's newborns and re-measured survivors, at most.
-        let remeasured = e.remeasured(settings).len();
-        let next = config.next_cost(remeasured);
-        let over = |spent: f64, next: f64, max: f64| max > 0.0 && spent + next > max;
-        if e.generation + 1 >= settings.body_generations
-            || over(at.evaluations as f64, next.evaluations as f64, settings.max_evaluations as f64)
-            || over(at.simulated_seconds, next.simulated_seconds, settings.max_simulated_seconds)
-        {
+        if last_generation(config, &at) {
             at.finished = true;
         } else {
-            e.breed(settings, geometry).map_err(anyhow::Error::msg)?;
+            at.state.breed(settings, geometry).map_err(anyhow::Error::msg)?;
         }
         at.rows = csv.rows();
         at.write(out)?;
@@ -398,6 +364,64 @@ pub fn evolve(
         evaluations: at.evaluations,
         interrupted: false,
     })
+}
+
+/// The cheap rungs of the generation in `at` (issue 43): each rung's cohort is chosen by the
+/// one before, so the rungs run one after the other; a resume re-reads the finished runs.
+/// False if the evolution was stopped.
+fn learn_rungs(
+    config: &EvolveConfig,
+    out: &Path,
+    pool: &Pool,
+    observer: &dyn EvolveObserver,
+    stop: &AtomicBool,
+    at: &mut folder::Checkpoint,
+) -> anyhow::Result<bool> {
+    let settings = &config.evolution;
+    let targets = config.targets.len();
+    for rung in 0..settings.rungs.len() {
+        let cohort = at.state.cohort(rung, settings);
+        let runs = plan_rung(config, out, &at.state, rung, &cohort);
+        let Some(outcomes) = learn_all(pool, &runs, observer, stop, at.state.generation)? else {
+            return Ok(false);
+        };
+        let seconds = config.evaluation_seconds(settings.rungs[rung].duration_seconds);
+        for (k, &id) in cohort.iter().enumerate() {
+            let learned = spend(at, &outcomes[k * targets..(k + 1) * targets], seconds);
+            at.state.rung_learned(id, rung, learned);
+        }
+    }
+    Ok(true)
+}
+
+/// What one body learned over its targets' runs (`outcomes`), counted into the evolution's
+/// evaluations and simulated seconds (`seconds` an evaluation).
+fn spend(at: &mut folder::Checkpoint, outcomes: &[RunOutcome], seconds: f64) -> Learned {
+    let learned = learned_of(outcomes);
+    at.evaluations += learned.evaluations;
+    at.simulated_seconds += simulations(outcomes) as f64 * seconds;
+    learned
+}
+
+/// An evolution stopped inside the generation in `at` (its checkpoint is the one before).
+fn stopped(at: &folder::Checkpoint) -> EvolveOutcome {
+    EvolveOutcome {
+        generations: at.state.generation,
+        best: best(&at.state),
+        evaluations: at.evaluations,
+        interrupted: true,
+    }
+}
+
+/// Whether the generation just selected is the last: the generations are done, or the next
+/// one's newborns and re-measured survivors would not fit in a budget.
+fn last_generation(config: &EvolveConfig, at: &folder::Checkpoint) -> bool {
+    let settings = &config.evolution;
+    let next = config.next_cost(at.state.remeasured(settings).len());
+    let over = |spent: f64, next: f64, max: f64| max > 0.0 && spent + next > max;
+    at.state.generation + 1 >= settings.body_generations
+        || over(at.evaluations as f64, next.evaluations as f64, settings.max_evaluations as f64)
+        || over(at.simulated_seconds, next.simulated_seconds, settings.max_simulated_seconds)
 }
 
 /// Runs `runs` on the pool: their outcomes in order, or None if the evolution was stopped

@@ -76,50 +76,7 @@ pub fn gather(
     for source in sources {
         match source {
             Source::Evolution { group, dir, top } => {
-                let (config, state) = crate::evolve::read(dir)?;
-                let state = state.with_context(|| {
-                    format!("{}: the evolution has no finished generation", dir.display())
-                })?;
-                // The duration may differ (a cheap rung's fidelity, issue 43): it changes how
-                // long a body walks, not the body.
-                let mut evolved = config.profile.clone();
-                evolved.timing.duration_seconds = profile.timing.duration_seconds;
-                if let Some(difference) = crate::run::config_difference(&evolved, profile)? {
-                    bail!(
-                        "{}: its sim profile differs from this relearning's ({difference}): bodies are compared under one profile",
-                        dir.display()
-                    );
-                }
-                let stem = dir
-                    .file_name()
-                    .map_or("evolution".into(), |n| n.to_string_lossy().into_owned());
-                let from = relative(dir, folder);
-                let mut seen = std::collections::HashSet::new();
-                for &id in &state.population {
-                    if seen.len() >= *top {
-                        break;
-                    }
-                    let record = state.body(id);
-                    let layout = record
-                        .tree
-                        .check(&config.evolution.operators.limits, &config.profile.geometry)
-                        .map_err(|e| anyhow::anyhow!("{}: body {id}: {e}", dir.display()))?;
-                    if !seen.insert(LayoutKey::of(&record.tree, &layout)) {
-                        continue;
-                    }
-                    let name = key_safe(&format!("{stem}_b{id:05}"));
-                    let body = record.tree.to_body(&name);
-                    let evolved_fitness = Some(record.score()).filter(|f| f.is_finite());
-                    out.push((
-                        RelearnBody {
-                            group: group.clone(),
-                            name,
-                            source: format!("{}:b{id:05}", from.display()),
-                            evolved_fitness,
-                        },
-                        body,
-                    ));
-                }
+                out.extend(evolved(group, dir, *top, profile, folder)?);
             }
             Source::Robot { group, robot } => {
                 let mut body =
@@ -136,35 +93,7 @@ pub fn gather(
                 ));
             }
             Source::Random { group, count, seed, operators } => {
-                let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(*seed);
-                let mut seen = std::collections::HashSet::new();
-                let (mut made, mut tries) = (0, 0);
-                while made < *count {
-                    tries += 1;
-                    if tries > 1000 * count {
-                        bail!(
-                            "{tries} random bodies gave only {made} distinct layouts, not {count}: the body limits leave too few"
-                        );
-                    }
-                    let tree = operators.random(&profile.geometry, &mut rng)?;
-                    let layout = tree
-                        .check(&operators.limits, &profile.geometry)
-                        .map_err(|e| anyhow::anyhow!("a random body: {e}"))?;
-                    if !seen.insert(LayoutKey::of(&tree, &layout)) {
-                        continue;
-                    }
-                    let name = format!("random{seed}_{made:02}");
-                    out.push((
-                        RelearnBody {
-                            group: group.clone(),
-                            name: name.clone(),
-                            source: format!("random body {made} of seed {seed}"),
-                            evolved_fitness: None,
-                        },
-                        tree.to_body(&name),
-                    ));
-                    made += 1;
-                }
+                out.extend(random(group, *count, *seed, operators, profile)?);
             }
         }
     }
@@ -175,6 +104,100 @@ pub fn gather(
             b.name,
             b.source
         );
+    }
+    Ok(out)
+}
+
+/// The `top` distinct bodies of the final population of the evolution in `dir`.
+fn evolved(
+    group: &str,
+    dir: &Path,
+    top: usize,
+    profile: &SimProfile,
+    folder: &Path,
+) -> anyhow::Result<Vec<(RelearnBody, Body)>> {
+    let mut out = Vec::new();
+    let (config, state) = crate::evolve::read(dir)?;
+    let state = state
+        .with_context(|| format!("{}: the evolution has no finished generation", dir.display()))?;
+    // The duration may differ (a cheap rung's fidelity, issue 43): it changes how
+    // long a body walks, not the body.
+    let mut evolved = config.profile.clone();
+    evolved.timing.duration_seconds = profile.timing.duration_seconds;
+    if let Some(difference) = crate::run::config_difference(&evolved, profile)? {
+        bail!(
+            "{}: its sim profile differs from this relearning's ({difference}): bodies are compared under one profile",
+            dir.display()
+        );
+    }
+    let stem = dir.file_name().map_or("evolution".into(), |n| n.to_string_lossy().into_owned());
+    let from = relative(dir, folder);
+    let mut seen = std::collections::HashSet::new();
+    for &id in &state.population {
+        if seen.len() >= top {
+            break;
+        }
+        let record = state.body(id);
+        let layout = record
+            .tree
+            .check(&config.evolution.operators.limits, &config.profile.geometry)
+            .map_err(|e| anyhow::anyhow!("{}: body {id}: {e}", dir.display()))?;
+        if !seen.insert(LayoutKey::of(&record.tree, &layout)) {
+            continue;
+        }
+        let name = key_safe(&format!("{stem}_b{id:05}"));
+        let body = record.tree.to_body(&name);
+        let evolved_fitness = Some(record.score()).filter(|f| f.is_finite());
+        out.push((
+            RelearnBody {
+                group: group.to_string(),
+                name,
+                source: format!("{}:b{id:05}", from.display()),
+                evolved_fitness,
+            },
+            body,
+        ));
+    }
+    Ok(out)
+}
+
+/// `count` random bodies of distinct layouts from `operators`, drawn from `seed`.
+fn random(
+    group: &str,
+    count: usize,
+    seed: u64,
+    operators: &BodyOperators,
+    profile: &SimProfile,
+) -> anyhow::Result<Vec<(RelearnBody, Body)>> {
+    let mut out = Vec::new();
+    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(seed);
+    let mut seen = std::collections::HashSet::new();
+    let (mut made, mut tries) = (0, 0);
+    while made < count {
+        tries += 1;
+        if tries > 1000 * count {
+            bail!(
+                "{tries} random bodies gave only {made} distinct layouts, not {count}: the body limits leave too few"
+            );
+        }
+        let tree = operators.random(&profile.geometry, &mut rng)?;
+        let layout = tree
+            .check(&operators.limits, &profile.geometry)
+            .map_err(|e| anyhow::anyhow!("a random body: {e}"))?;
+        if !seen.insert(LayoutKey::of(&tree, &layout)) {
+            continue;
+        }
+        let name = format!("random{seed}_{made:02}");
+        out.push((
+            RelearnBody {
+                group: group.to_string(),
+                name: name.clone(),
+                source: format!("random body {made} of seed {seed}"),
+                evolved_fitness: None,
+            },
+            tree.to_body(&name),
+        ));
+        made += 1;
     }
     Ok(out)
 }

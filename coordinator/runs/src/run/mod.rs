@@ -297,15 +297,37 @@ impl<'a, 'l> Running<'a, 'l> {
     /// One batch, from the learner's ask to the checkpoint after it; the steps that stand
     /// alone (the CSV rows, the summary, the champions, the checkpoint) live in the submodules.
     fn batch(&mut self, budget: usize) -> anyhow::Result<()> {
+        let (batch, facts, learner_seconds) = self.evaluate(budget)?;
+        self.record(&batch, &facts, learner_seconds)?;
+        self.number += 1;
+        Ok(())
+    }
+
+    /// A full disk or a folder gone read-only (here or in the evaluator's dispatch.csv) stops
+    /// the run, with the checkpoint of the generation before intact (it is replaced
+    /// atomically), so --resume can go on.
+    fn stopped(&self) -> impl Fn(anyhow::Error) -> anyhow::Error + Copy + 'a {
+        let (out, number) = (self.job.out, self.number);
+        move |e: anyhow::Error| {
+            e.context(format!(
+                "{}: generation {number} stopped; the checkpoint after {} is intact, and --resume continues from it (make room first if the disk is full)",
+                out.display(),
+                if number == 0 { "no generation".to_string() } else { format!("generation {}", number - 1) }
+            ))
+        }
+    }
+
+    /// The batch asked of the learner, evaluated (or served from the run's own results) and
+    /// told; with each result's facts and the learner's own seconds.
+    fn evaluate(&mut self, budget: usize) -> anyhow::Result<(Batch, Vec<EvaluationFacts>, f64)> {
+        let self_stopped = self.stopped();
         let Running {
-            job: Job { config, body, out, evaluator, progress, .. },
+            job: Job { config, body, out, evaluator, .. },
             layout,
-            done: Done { learner, summaries, champions, evaluations, wall_before, cache, .. },
+            done: Done { learner, champions, evaluations, cache, .. },
             number,
             simulations,
-            generations_csv,
-            evaluations_csv,
-            started,
+            ..
         } = self;
         let (config, body, out, layout, number) = (*config, *body, *out, *layout, *number);
         let caching = config.evaluation.cache;
@@ -330,16 +352,7 @@ impl<'a, 'l> Running<'a, 'l> {
                 profile: config.profile.clone(),
             })
             .collect();
-        // A full disk or a folder gone read-only (here or in the evaluator's dispatch.csv)
-        // stops the run, with the checkpoint of the generation before intact (it is replaced
-        // atomically), so --resume can go on.
-        let stopped = |e: anyhow::Error| {
-            e.context(format!(
-                "{}: generation {number} stopped; the checkpoint after {} is intact, and --resume continues from it (make room first if the disk is full)",
-                out.display(),
-                if number == 0 { "no generation".to_string() } else { format!("generation {}", number - 1) }
-            ))
-        };
+        let stopped = self_stopped;
         let facts_of = |result: &EvaluationResult, controller: &CpgParams| {
             EvaluationFacts::of(result, controller, body, layout, config)
         };
@@ -368,13 +381,35 @@ impl<'a, 'l> Running<'a, 'l> {
             results,
             told,
         };
+        Ok((batch, facts, learner_seconds))
+    }
+
+    /// The batch's rows, its summary, the champions and the checkpoint after it.
+    fn record(
+        &mut self,
+        batch: &Batch,
+        facts: &[EvaluationFacts],
+        learner_seconds: f64,
+    ) -> anyhow::Result<()> {
+        let stopped = self.stopped();
+        let Running {
+            job: Job { out, progress, .. },
+            done: Done { learner, summaries, champions, evaluations, wall_before, cache, .. },
+            number,
+            simulations,
+            generations_csv,
+            evaluations_csv,
+            started,
+            ..
+        } = self;
+        let (out, number) = (*out, *number);
         *evaluations += batch.results.len();
         let evaluations_path = out.join("evaluations.csv");
         let generations_path = out.join("generations.csv");
         let writing = |path: &Path| format!("writing {}", path.display());
-        for (i, (result, facts)) in batch.results.iter().zip(&facts).enumerate() {
+        for (i, (result, facts)) in batch.results.iter().zip(facts).enumerate() {
             evaluations_csv
-                .write_all(folder::evaluation_row(&batch, i, facts).as_bytes())
+                .write_all(folder::evaluation_row(batch, i, facts).as_bytes())
                 .with_context(|| writing(&evaluations_path))
                 .map_err(stopped)?;
             if let Validity::Invalid(why) = &result.validity {
@@ -382,15 +417,14 @@ impl<'a, 'l> Running<'a, 'l> {
             }
         }
         let wall_seconds = *wall_before + started.elapsed().as_secs_f64();
-        let summary =
-            GenerationSummary::of(&batch, &facts, *evaluations, *simulations, wall_seconds);
+        let summary = GenerationSummary::of(batch, facts, *evaluations, *simulations, wall_seconds);
         generations_csv
             .write_all(summary.csv_row(learner_seconds).as_bytes())
             .and_then(|()| generations_csv.flush())
             .with_context(|| writing(&generations_path))
             .map_err(stopped)?;
         evaluations_csv.flush().with_context(|| writing(&evaluations_path)).map_err(stopped)?;
-        best::keep_champions(champions, &batch);
+        best::keep_champions(champions, batch);
         anyhow::ensure!(
             champions.iter().all(|c| !c.result.trajectory.is_empty()),
             "a champion of generation {number} has no trajectory: a cached result was kept without its simulation's"
@@ -409,10 +443,10 @@ impl<'a, 'l> Running<'a, 'l> {
         progress
             .generation(&summary, champions.first().map_or(f64::NEG_INFINITY, Champion::fitness));
         summaries.push(summary);
-        self.number += 1;
         Ok(())
     }
 }
+
 #[cfg(test)]
 mod tests {
     use super::*;
