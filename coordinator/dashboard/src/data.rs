@@ -11,6 +11,13 @@ use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant, SystemTime};
 
+mod evolution;
+mod watch;
+
+pub use evolution::evolution;
+use evolution::evolution_row;
+pub use watch::Watch;
+
 /// A run whose files changed within this long is shown as running.
 const RUNNING_WITHIN: Duration = Duration::from_secs(300);
 
@@ -311,114 +318,6 @@ pub fn run(folder: &Path) -> anyhow::Result<Value> {
     }))
 }
 
-fn evolution_row(folder: &Path, name: String) -> anyhow::Result<Value> {
-    let config = runs::evolve::read_config(folder)?;
-    let total = config.evolution.body_generations;
-    let (done, best, mean, evaluations) = match generations(folder)? {
-        Some(t) if !t.is_empty() => {
-            let n = t.len();
-            (
-                n,
-                column(&t, "best_fitness")[n - 1],
-                column(&t, "mean_fitness")[n - 1],
-                column(&t, "evaluations")[n - 1],
-            )
-        }
-        _ => (0, f64::NAN, f64::NAN, 0.0),
-    };
-    let state = if done >= total as usize {
-        "finished"
-    } else if recently(modified(folder, &["generations.csv", "evolution.bin"]))
-        || recently(newest_infancy(folder))
-    {
-        "running"
-    } else {
-        "stopped"
-    };
-    Ok(json!({
-        "name": name,
-        "learner": config.experiment.learner.name(),
-        "inheritance": format!("{:?}", config.inheritance).to_lowercase(),
-        "targets": config.targets,
-        "state": state,
-        "done": done,
-        "planned": total,
-        "best_fitness": number(best),
-        "mean_fitness": number(mean),
-        "evaluations": evaluations,
-    }))
-}
-
-/// The infancies looked at for an evolution's progress: a generation's newborns and more.
-const NEWEST_INFANCIES: usize = 40;
-
-/// When the newest infancy last wrote (the evolution's own files change once a generation).
-fn newest_infancy(folder: &Path) -> Option<SystemTime> {
-    let infancy = folder.join("infancy");
-    let names = subfolders(&infancy, |_| true).ok()?;
-    names
-        .iter()
-        .rev()
-        .take(NEWEST_INFANCIES)
-        .filter_map(|n| modified(&infancy.join(n), &["evaluations.csv", "generations.csv"]))
-        .max()
-}
-
-/// A body evolution: its curves, the current population's bodies (their modules by grid
-/// cell, for drawing from above), the lineage of the best, and its newborns' infancies.
-pub fn evolution(folder: &Path) -> anyhow::Result<Value> {
-    let (config, state) = runs::evolve::read(folder)?;
-    let curves = curves(
-        folder,
-        &["generation", "best_fitness", "mean_fitness", "evaluations", "wall_seconds"],
-    )?;
-    let (mut bodies, mut lineage, mut newborns, mut replay) =
-        (Vec::new(), Vec::new(), Vec::new(), None);
-    if let Some(e) = &state {
-        for &id in &e.population {
-            let cells = report::evolution::cells(e, id, &config.profile.geometry)?;
-            let cells: Vec<Value> =
-                cells.iter().map(|(g, kind)| json!([g[0], g[1], format!("{kind:?}")])).collect();
-            bodies.push(json!({ "id": id, "fitness": number(e.body(id).score()), "cells": cells }));
-        }
-        if let Some(&best) = e.population.first()
-            && let Some(&target) = config.targets.first()
-        {
-            // The best body's first infancy, whose best gait the page can replay.
-            let (name, run) = runs::evolve::infancy_folder(folder, best, target);
-            if run.join("best/controller.json").is_file()
-                || run.join(runs::run::CHECKPOINT).is_file()
-            {
-                replay = Some(json!({ "run": format!("infancy/{name}") }));
-            }
-        }
-        if let Some(&best) = e.population.first() {
-            lineage = report::evolution::lineage(e, best).into_iter().map(|(g, f, id, how)| json!({ "generation": g, "fitness": number(f), "id": id, "made": how })).collect();
-        }
-        for &id in &e.newborns {
-            for &target in &config.targets {
-                let (_, run) = runs::evolve::infancy_folder(folder, id, target);
-                let spent = generations(&run)
-                    .ok()
-                    .flatten()
-                    .map_or(0.0, |t| column(&t, "evaluations").last().copied().unwrap_or(0.0));
-                newborns.push(json!({ "id": id, "target": target, "evaluations": spent }));
-            }
-        }
-    }
-    Ok(json!({
-        "generations": curves,
-        "planned": config.evolution.body_generations,
-        "infancy_evaluations": config.infancy_evaluations,
-        "bodies": bodies,
-        "lineage": lineage,
-        "newborns": newborns,
-        // The finished evolution's replay page, else its best body's infancy, if it can be
-        // simulated again (a committed infancy keeps no controller).
-        "replay": if folder.join("best/viewer.html").is_file() { json!({ "file": "best/viewer.html" }) } else { replay.unwrap_or(Value::Null) },
-    }))
-}
-
 /// The run folders under `folder` whose dispatch logs count: its runs wherever they are,
 /// and its evolutions' infancies; a committed run keeps its log compressed.
 fn run_folders(folder: &Path) -> Vec<PathBuf> {
@@ -488,67 +387,4 @@ pub fn cluster(folder: &Path) -> anyhow::Result<Value> {
         })
         .collect();
     Ok(json!({ "runs": runs.len(), "workers": rows, "cached": cached }))
-}
-
-/// The data files a page's view depends on, listed again every so often (a suite's folders
-/// appear as it goes); between listings only these are looked at.
-pub struct Watch {
-    root: PathBuf,
-    files: Vec<PathBuf>,
-    listed: Option<Instant>,
-}
-
-/// How often the list of watched files is made again.
-const RELIST: Duration = Duration::from_secs(10);
-
-/// Files whose change is a new generation (not those that grow with every evaluation, so the
-/// page fetches once a generation).
-const WATCHED: [&str; 4] = ["generations.csv", "bodies.csv", "evolution.bin", "config.toml"];
-
-impl Watch {
-    pub fn new(root: &Path) -> Watch {
-        Watch { root: root.to_path_buf(), files: Vec::new(), listed: None }
-    }
-
-    /// A number that changes when a watched file does (its size or time).
-    pub fn version(&mut self) -> u64 {
-        if self.listed.is_none_or(|t| t.elapsed() > RELIST) {
-            self.files = watched(&self.root);
-            self.listed = Some(Instant::now());
-        }
-        let mut hash = protocol::fnv::FNV_OFFSET;
-        for f in &self.files {
-            let (len, time) = std::fs::metadata(f).map_or((0, 0), |m| {
-                (
-                    m.len(),
-                    m.modified()
-                        .ok()
-                        .and_then(|t| t.duration_since(SystemTime::UNIX_EPOCH).ok())
-                        .map_or(0, |d| d.as_nanos() as u64),
-                )
-            });
-            hash = protocol::fnv::fnv1a(
-                &time.to_le_bytes(),
-                protocol::fnv::fnv1a(&len.to_le_bytes(), hash),
-            );
-        }
-        protocol::fnv::fnv1a(&(self.files.len() as u64).to_le_bytes(), hash)
-    }
-}
-
-/// The watched files of `root`, of its runs and evolutions (found as the overview finds
-/// them), and of each evolution's newest infancies.
-fn watched(root: &Path) -> Vec<PathBuf> {
-    let found = find(root);
-    let mut dirs: Vec<PathBuf> = vec![root.to_path_buf()];
-    dirs.extend(found.runs.into_iter().map(|(f, _, _)| f));
-    for (evolution, _) in found.evolutions {
-        let infancy = evolution.join("infancy");
-        let names = subfolders(&infancy, |_| true).unwrap_or_default();
-        dirs.extend(names.iter().rev().take(NEWEST_INFANCIES).map(|n| infancy.join(n)));
-        dirs.push(evolution);
-    }
-    dirs.sort();
-    dirs.dedup();
-    dirs.iter().flat_map(|d| WATCHED.iter().map(move |f| d.join(f))).collect()
 }

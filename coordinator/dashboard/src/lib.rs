@@ -3,7 +3,9 @@
 //! overview of every run, each run's curves, trajectories, front and replay, the learners of
 //! one case side by side, an evolution's bodies and lineage, and the cluster's workers.
 //!
-//! - `server`: the HTTP server (axum), the token, the files it may serve, the event stream;
+//! - `server`: the HTTP server (axum over hyper's connection loop), its limits and the folder's
+//!   watcher; `guard`: the token, host and origin checks, the security headers and the files it
+//!   may serve; `routes`: what each address answers, the replays and the event stream;
 //! - `data`: the JSON the page reads, from the files the runs write (so a folder on disk and
 //!   a running coordinator look the same); `page/`: the page, its script and style.
 //!
@@ -11,6 +13,9 @@
 //! kept in memory (tests/tests/invariants.rs checks the source).
 
 mod data;
+mod guard;
+mod routes;
 mod server;
 
-pub use server::{Dashboard, DashboardOptions, Live, TOKEN_VARIABLE, inside};
+pub use guard::inside;
+pub use server::{Dashboard, DashboardOptions, Live, TOKEN_VARIABLE};

@@ -40,8 +40,8 @@ pub(super) fn report(args: ReportArgs) -> anyhow::Result<ExitCode> {
         );
         return Ok(ExitCode::SUCCESS);
     }
-    if report::evolution::holds_evolutions(&dir) {
-        let (out, n) = report::evolution::compare(&dir)?;
+    if report::evolutions::holds_evolutions(&dir) {
+        let (out, n) = report::evolutions::compare(&dir)?;
         println!(
             "{n} evolutions -> {0}/evolutions.png (and .svg), {0}/evolutions.md",
             out.display()

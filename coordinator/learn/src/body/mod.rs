@@ -12,12 +12,14 @@ mod inherit;
 pub mod legacy;
 mod operators;
 mod selection;
+mod settings;
 mod tree;
 
 pub use descriptors::Descriptors;
-pub use evolution::{BodyEvolution, BodyRecord, EvolutionSettings, Promote, Rung};
+pub use evolution::{BodyEvolution, BodyRecord};
 pub use infancy::{Aggregate, Infancy, Learned, Reads, by_name, quantile};
 pub use inherit::{Carried, inheritance, map_controller};
 pub use operators::{BodyOperators, CannotVary, Variation};
 pub use selection::Selection;
+pub use settings::{EvolutionSettings, Promote, Rung};
 pub use tree::{BodyLimits, LayoutKey, Node, Path, Unfit};
