@@ -6,6 +6,8 @@
 //! they are fresh.
 
 pub mod chaos;
+pub mod dashboards;
+pub mod evolutions;
 
 use anyhow::{Context, anyhow, bail};
 use std::path::{Path, PathBuf};
