@@ -4,6 +4,8 @@
 
 use crate::errors;
 use learn::body::{BodyOperators, Descriptors, Node};
+use learn::config::DirectConfig;
+use learn::direct::Encoding;
 use protocol::{Geometry, Layout};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -25,6 +27,11 @@ impl Body {
         let layout =
             Layout::for_profile(&body, &protocol::SimProfile::default()).map_err(errors::body)?;
         Ok(Body { body, layout })
+    }
+
+    /// The body's direct encoding with the default direct config (a controller's vector).
+    pub(crate) fn encoding(&self) -> Encoding {
+        Encoding::new(&self.body, &self.layout, &DirectConfig::default())
     }
 
     fn tree(&self) -> Node {
@@ -162,7 +169,7 @@ impl Body {
     /// search space): 5 per hinge and 2 per coupled pair with the default direct config.
     #[getter]
     fn controller_size(&self) -> usize {
-        crate::controllers::encoding(self).dimension()
+        self.encoding().dimension()
     }
 
     /// The body as a robot file in this project's JSON format (`worker` and `coordinator`

@@ -4,16 +4,9 @@
 
 use crate::bodies::Body;
 use crate::errors;
-use learn::config::DirectConfig;
-use learn::direct::Encoding;
 use numpy::{AllowTypeChange, PyArrayLike1};
 use protocol::CpgParams;
 use pyo3::prelude::*;
-
-/// The direct encoding of `body` with the default direct config.
-pub(crate) fn encoding(body: &Body) -> Encoding {
-    Encoding::new(&body.body, &body.layout, &DirectConfig::default())
-}
 
 /// A CPG controller for one body: an oscillator per hinge (w_xy, w_yx, w_xo, the biases, the
 /// gain) and a weight per direction of each coupled pair. Made for a body, it is refused by
@@ -38,7 +31,7 @@ impl Controller {
     fn from_vector(body: &Body, x: PyArrayLike1<'_, f64, AllowTypeChange>) -> PyResult<Controller> {
         // Any strides (a view, a column of a matrix), copied once.
         let x: Vec<f64> = x.as_array().iter().copied().collect();
-        let encoding = encoding(body);
+        let encoding = body.encoding();
         if x.len() != encoding.dimension() {
             return Err(errors::ControllerError::new_err(format!(
                 "the vector has {} numbers, but robot {}'s controller has {} (body.controller_size)",
@@ -69,7 +62,7 @@ impl Controller {
     /// `FROM->TO`.
     #[staticmethod]
     fn parameter_names(body: &Body) -> Vec<String> {
-        encoding(body).names()
+        body.encoding().names()
     }
 
     /// A random controller from `seed`: the one `worker simulate ROBOT --controller random

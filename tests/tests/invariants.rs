@@ -1,5 +1,6 @@
 //! ARCHITECTURE.md's invariants, checked on the source tree: each test fails with the file
-//! and line that breaks one. Code under `#[cfg(test)]` is left out (tests may read files).
+//! and line that breaks one. Code under `#[cfg(test)]` is left out (tests may read files), and
+//! so are the `tests.rs` files that hold such modules.
 
 use std::path::{Path, PathBuf};
 
@@ -24,7 +25,8 @@ fn sources(dir: &str) -> Vec<(PathBuf, String)> {
             let path = entry.unwrap().path();
             if path.is_dir() {
                 walk(&path, out);
-            } else if path.extension().is_some_and(|e| e == "rs") {
+            } else if path.extension().is_some_and(|e| e == "rs") && !path.ends_with("tests.rs") {
+                // A `tests.rs` is a module under `#[cfg(test)]` (`mod tests;`), as its name says.
                 out.push(path);
             }
         }
@@ -221,6 +223,112 @@ fn zenoh_in_the_worker_only_where_it_serves() {
     );
 }
 
+/// Every crate's source folder.
+const CRATE_SOURCES: [&str; 12] = [
+    "protocol/src",
+    "worker/sim/src",
+    "worker/serve/src",
+    "worker/src",
+    "coordinator/learn/src",
+    "coordinator/runs/src",
+    "coordinator/cluster/src",
+    "coordinator/report/src",
+    "coordinator/dashboard/src",
+    "coordinator/src",
+    "python/src",
+    "tests/src",
+];
+
+/// A crate's top-level modules (the files and folders under `dir`, its root file aside) and
+/// the others each imports: a `crate::m` path, or `super::m` in a top-level file, outside
+/// comments, tests and `pub use` re-exports (a facade names what lives elsewhere).
+fn module_graph(
+    dir: &str,
+) -> std::collections::BTreeMap<String, std::collections::BTreeSet<String>> {
+    let root = root().join(dir);
+    let mut graph: std::collections::BTreeMap<String, std::collections::BTreeSet<String>> =
+        Default::default();
+    for (path, code) in sources(dir) {
+        let relative = path.strip_prefix(&root).unwrap();
+        let top = relative.components().next().unwrap().as_os_str().to_string_lossy();
+        let top = top.trim_end_matches(".rs").to_string();
+        if ["lib", "main", "mod"].contains(&top.as_str()) {
+            continue;
+        }
+        let at_top = relative.components().count() == 1;
+        let imports = graph.entry(top.clone()).or_default();
+        for line in code.lines().map(str::trim_start) {
+            if line.starts_with("//") || line.starts_with("pub use") {
+                continue;
+            }
+            let line = spelled_out(line);
+            let prefixes: &[&str] = if at_top { &["crate::", "super::"] } else { &["crate::"] };
+            for prefix in prefixes {
+                for (i, _) in line.match_indices(prefix) {
+                    let name: String = line[i + prefix.len()..]
+                        .chars()
+                        .take_while(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || *c == '_')
+                        .collect();
+                    if !name.is_empty() && name != top {
+                        imports.insert(name);
+                    }
+                }
+            }
+        }
+    }
+    let names: std::collections::BTreeSet<String> = graph.keys().cloned().collect();
+    for imports in graph.values_mut() {
+        imports.retain(|m| names.contains(m));
+    }
+    graph
+}
+
+/// A circle of `graph`, as the modules around it, if it has one.
+fn circle(
+    graph: &std::collections::BTreeMap<String, std::collections::BTreeSet<String>>,
+) -> Option<Vec<String>> {
+    fn visit(
+        graph: &std::collections::BTreeMap<String, std::collections::BTreeSet<String>>,
+        at: &str,
+        path: &mut Vec<String>,
+        done: &mut std::collections::BTreeSet<String>,
+    ) -> Option<Vec<String>> {
+        if let Some(k) = path.iter().position(|m| m == at) {
+            let mut found = path[k..].to_vec();
+            found.push(at.to_string());
+            return Some(found);
+        }
+        if !done.insert(at.to_string()) {
+            return None;
+        }
+        path.push(at.to_string());
+        for next in graph.get(at).into_iter().flatten() {
+            if let Some(found) = visit(graph, next, path, done) {
+                return Some(found);
+            }
+        }
+        path.pop();
+        None
+    }
+    let mut done = std::collections::BTreeSet::new();
+    graph.keys().find_map(|m| visit(graph, m, &mut Vec::new(), &mut done))
+}
+
+/// Inside every crate, the top-level modules import one another without a circle, so each
+/// can be read (and moved) below the ones it uses.
+#[test]
+fn no_circle_of_imports_inside_a_crate() {
+    let circles: Vec<String> = CRATE_SOURCES
+        .iter()
+        .filter_map(|dir| circle(&module_graph(dir)).map(|c| format!("{dir}: {}", c.join(" -> "))))
+        .collect();
+    assert!(
+        circles.is_empty(),
+        "modules that import each other in a circle:\n{}",
+        circles.join("\n")
+    );
+}
+
 /// The workspace's packages and the packages each depends on (normal and build dependencies;
 /// dev-dependencies are the tests'), from `cargo metadata`.
 fn dependencies() -> Vec<(String, Vec<String>)> {
@@ -387,4 +495,12 @@ fn the_checks_find_what_they_look_for() {
     ];
     let broken = broken_rules(&bad);
     assert_eq!(broken.len(), 3, "{broken:?}");
+    let graph = [("a", vec!["b"]), ("b", vec!["c"]), ("c", vec!["a"]), ("d", vec!["a"])]
+        .into_iter()
+        .map(|(m, to)| (m.to_string(), to.into_iter().map(String::from).collect()))
+        .collect();
+    assert_eq!(circle(&graph).map(|c| c.join(" ")), Some("a b c a".to_string()));
+    let mut open = graph;
+    open.get_mut("c").unwrap().clear();
+    assert_eq!(circle(&open), None, "a chain is no circle");
 }

@@ -3,7 +3,7 @@
 //! cookie), every answer leaves with the security headers, and [`inside`] keeps files to the
 //! folder.
 
-use crate::server::Shared;
+use crate::state::Shared;
 use axum::extract::{Request, State};
 use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::middleware::Next;

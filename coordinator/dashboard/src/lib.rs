@@ -16,6 +16,7 @@ mod data;
 mod guard;
 mod routes;
 mod server;
+mod state;
 
 pub use guard::inside;
 pub use server::{Dashboard, DashboardOptions, Live, TOKEN_VARIABLE};

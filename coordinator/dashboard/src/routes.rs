@@ -3,17 +3,16 @@
 
 use crate::data;
 use crate::guard::{inside, plain, refusal};
-use crate::server::{MAX_STREAMS, REPLAYS_KEPT, REPLAYS_WAITING, Shared, Signal, add_cpu};
+use crate::state::{MAX_STREAMS, REPLAYS_WAITING, Shared, Signal, add_cpu, stamp};
 use axum::extract::{Query, State};
 use axum::http::{HeaderValue, StatusCode, header};
 use axum::response::sse::{Event, KeepAlive, Sse};
 use axum::response::{IntoResponse, Response};
-use std::collections::{HashMap, VecDeque};
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::{Arc, Mutex};
-use std::time::SystemTime;
-use tokio::sync::{Semaphore, watch};
+use std::sync::Arc;
+use std::sync::atomic::Ordering;
+use tokio::sync::watch;
 
 pub(crate) type Params = Query<HashMap<String, String>>;
 
@@ -99,49 +98,6 @@ pub(crate) async fn cluster(State(shared): State<Shared>, Query(params): Params)
         })
     })
     .await
-}
-
-/// Replays made on demand, kept in memory (nothing is written), one made at a time.
-pub(crate) struct Replays {
-    pub(crate) kept: Mutex<VecDeque<(PathBuf, Stamp, Arc<str>)>>,
-    pub(crate) making: Semaphore,
-    pub(crate) waiting: AtomicUsize,
-}
-
-impl Default for Replays {
-    fn default() -> Replays {
-        Replays { kept: Mutex::default(), making: Semaphore::new(1), waiting: AtomicUsize::new(0) }
-    }
-}
-
-/// The sizes and times of the files a replay is made from: a new best makes a new replay.
-pub(crate) type Stamp = Vec<(u64, SystemTime)>;
-
-pub(crate) fn stamp(folder: &Path) -> Stamp {
-    ["best/controller.json", "best/trajectory.csv", runs::run::CHECKPOINT]
-        .iter()
-        .map(|f| {
-            std::fs::metadata(folder.join(f)).map_or((0, SystemTime::UNIX_EPOCH), |m| {
-                (m.len(), m.modified().unwrap_or(SystemTime::UNIX_EPOCH))
-            })
-        })
-        .collect()
-}
-
-impl Replays {
-    fn get(&self, folder: &Path, stamp: &Stamp) -> Option<Arc<str>> {
-        let kept = self.kept.lock().unwrap_or_else(|p| p.into_inner());
-        kept.iter().find(|(f, s, _)| f == folder && s == stamp).map(|(_, _, html)| html.clone())
-    }
-
-    fn keep(&self, folder: PathBuf, stamp: Stamp, html: Arc<str>) {
-        let mut kept = self.kept.lock().unwrap_or_else(|p| p.into_inner());
-        kept.retain(|(f, _, _)| *f != folder);
-        kept.push_back((folder, stamp, html));
-        while kept.len() > REPLAYS_KEPT {
-            kept.pop_front();
-        }
-    }
 }
 
 /// The replay of a run's best gait: the run's `best/viewer.html` if it has one, else made

@@ -12,14 +12,16 @@
 
 use crate::data;
 use crate::guard::guard;
-use crate::routes::{Replays, blocking, cluster, events, evolution, file, overview, run, viewer};
+use crate::routes::{blocking, cluster, events, evolution, file, overview, run, viewer};
+pub use crate::state::MAX_STREAMS;
+use crate::state::{Replays, Shared, Signal, add_cpu};
 use axum::Router;
 use axum::http::header;
 use axum::middleware::{self};
 use axum::response::{IntoResponse, Response};
 use axum::routing::get;
 use std::net::SocketAddr;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
@@ -39,16 +41,9 @@ const POLL: Duration = Duration::from_millis(400);
 /// Connections served at once; beyond, a connection gets a 503 and is closed. Inside `run
 /// --dashboard` they share the run's file limit, so this stays far below it.
 pub const MAX_CONNECTIONS: usize = 256;
-/// Event streams (open pages) at once.
-pub const MAX_STREAMS: usize = 32;
 /// A connection must send a whole request head within this, also between requests: a slow
 /// or idle client does not hold a connection for ever.
 pub const HEAD_TIMEOUT: Duration = Duration::from_secs(10);
-/// Replays kept in memory, and replay requests that may wait for the one being made (a
-/// replay simulates the run's best controller: about a CPU second).
-pub(crate) const REPLAYS_KEPT: usize = 8;
-pub(crate) const REPLAYS_WAITING: usize = 4;
-
 pub use runs::run::pool::Live;
 
 /// Where the dashboard listens and the token it asks for.
@@ -91,37 +86,6 @@ pub struct Dashboard {
     thread: Option<std::thread::JoinHandle<()>>,
     cpu: Arc<AtomicU64>,
     process_at_start: f64,
-}
-
-#[derive(Clone)]
-pub(crate) struct Shared {
-    pub(crate) root: Arc<PathBuf>,
-    pub(crate) token: Option<Arc<str>>,
-    /// The token's cookie, named by port: two dashboards on one host keep their own.
-    pub(crate) cookie: Arc<str>,
-    /// On a loopback bind, the host names a request may name (else any).
-    pub(crate) hosts: Option<Arc<Vec<String>>>,
-    pub(crate) live: Option<Live>,
-    /// CPU time of the dashboard's work (ns): its thread's, and the reads it hands to the
-    /// blocking pool, so that its cost beside a run can be told.
-    pub(crate) cpu: Arc<AtomicU64>,
-    /// What the one watcher of the folder last saw; every event stream subscribes to it.
-    pub(crate) signal: Arc<watch::Sender<Signal>>,
-    pub(crate) streams: Arc<Semaphore>,
-    pub(crate) replays: Arc<Replays>,
-}
-
-/// The folder's version and the live cluster's latest state, as the watcher last saw them.
-#[derive(Clone, Default)]
-pub(crate) struct Signal {
-    pub(crate) version: u64,
-    pub(crate) live: Option<Arc<str>>,
-    /// Counts the live states sent, so a stream sends each once.
-    pub(crate) live_seq: u64,
-}
-
-pub(crate) fn add_cpu(cpu: &AtomicU64, seconds: f64) {
-    cpu.fetch_add((seconds.max(0.0) * 1e9) as u64, Ordering::Relaxed);
 }
 
 impl Dashboard {
