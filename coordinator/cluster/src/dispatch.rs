@@ -14,8 +14,8 @@ use anyhow::{anyhow, bail};
 use protocol::EvaluationResult;
 use protocol::fnv::{FNV_OFFSET, fnv1a};
 use runs::evaluator::{Evaluator, Indexed};
+use runs::rows::DispatchRow;
 use std::collections::HashMap;
-use std::io::Write;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, mpsc};
 use std::time::Instant;
@@ -24,7 +24,7 @@ use std::time::Instant;
 pub struct ClusterEvaluator {
     pub(super) shared: Arc<Shared>,
     pub(super) run: usize,
-    pub(super) log: Option<std::io::BufWriter<std::fs::File>>,
+    pub(super) log: Option<csv::Writer<std::fs::File>>,
     /// Where `log` writes, for errors.
     pub(super) log_path: Option<std::path::PathBuf>,
     /// The best score among the run's results so far: a result above it is checked before
@@ -137,15 +137,17 @@ impl Evaluator for ClusterEvaluator {
                         self.shared.state.lock().expect("cluster state").stats.duplicates += 1;
                         continue;
                     }
-                    self.log_row(
+                    let timed = !result.wall_seconds.is_nan();
+                    self.log(DispatchRow {
                         generation,
                         individual,
                         attempt,
-                        &result.worker,
-                        "accepted",
-                        result.wall_seconds,
-                        result.cpu_seconds,
-                    )?;
+                        worker: result.worker.clone(),
+                        outcome: "accepted".into(),
+                        // A worker that measured no time (NaN) leaves both empty, as before.
+                        wall_seconds: timed.then_some(result.wall_seconds),
+                        cpu_seconds: timed.then_some(result.cpu_seconds),
+                    })?;
                     *slot = Some(Arrival {
                         result: result.result,
                         zid,
@@ -157,15 +159,15 @@ impl Evaluator for ClusterEvaluator {
                 }
                 Delivery::Retry { individual, attempt, worker, reason } => {
                     tracing::warn!(generation, individual, attempt, %worker, "re-queued: {reason}");
-                    self.log_row(
+                    self.log(DispatchRow {
                         generation,
                         individual,
                         attempt,
-                        &worker,
-                        &format!("requeued: {reason}"),
-                        f64::NAN,
-                        f64::NAN,
-                    )?;
+                        worker: worker.clone(),
+                        outcome: format!("requeued: {reason}"),
+                        wall_seconds: None,
+                        cpu_seconds: None,
+                    })?;
                 }
                 Delivery::Failed { individual, reason } => {
                     bail!(
@@ -184,7 +186,15 @@ impl Evaluator for ClusterEvaluator {
 
     fn served_from_cache(&mut self, generation: u32, individuals: &[u32]) -> anyhow::Result<()> {
         for &individual in individuals {
-            self.log_row(generation, individual, 0, "", "cached", f64::NAN, f64::NAN)?;
+            self.log(DispatchRow {
+                generation,
+                individual,
+                attempt: 0,
+                worker: String::new(),
+                outcome: "cached".into(),
+                wall_seconds: None,
+                cpu_seconds: None,
+            })?;
         }
         if let Some(log) = &mut self.log {
             log.flush().map_err(|e| self.log_error(e))?;
@@ -313,30 +323,30 @@ impl ClusterEvaluator {
         }
         let (zid, worker, attempt) = a.from[i].clone();
         if same {
-            return self.log_row(
+            return self.log(DispatchRow {
                 generation,
-                batch[i].individual,
+                individual: batch[i].individual,
                 attempt,
-                &worker,
-                "verified",
-                seconds,
-                seconds,
-            );
+                worker: worker.clone(),
+                outcome: "verified".into(),
+                wall_seconds: Some(seconds),
+                cpu_seconds: Some(seconds),
+            });
         }
         tracing::error!(
             run = %run, generation, individual = batch[i].individual, %worker,
             "a wrong result: fitness {} where this build gives {}; the worker is quarantined and its other results of the batch are redone here",
             a.results[i].score(), own.score()
         );
-        self.log_row(
+        self.log(DispatchRow {
             generation,
-            batch[i].individual,
+            individual: batch[i].individual,
             attempt,
-            &worker,
-            "wrong: replaced by this build's result, worker quarantined",
-            seconds,
-            seconds,
-        )?;
+            worker: worker.clone(),
+            outcome: "wrong: replaced by this build's result, worker quarantined".into(),
+            wall_seconds: Some(seconds),
+            cpu_seconds: Some(seconds),
+        })?;
         a.results[i] = own;
         self.shared.wake.notify_waiters();
         for (j, job) in batch.iter().enumerate() {
@@ -360,40 +370,21 @@ impl ClusterEvaluator {
         *result = (self.shared.simulator)(job.request);
         let seconds = t.elapsed().as_secs_f64();
         self.shared.state.lock().expect("cluster state").stats.redone += 1;
-        self.log_row(
+        self.log(DispatchRow {
             generation,
-            job.individual,
-            from.2,
-            &from.1,
-            "redone here: its worker is quarantined",
-            seconds,
-            seconds,
-        )
+            individual: job.individual,
+            attempt: from.2,
+            worker: from.1.clone(),
+            outcome: "redone here: its worker is quarantined".into(),
+            wall_seconds: Some(seconds),
+            cpu_seconds: Some(seconds),
+        })
     }
 
-    #[allow(clippy::too_many_arguments)]
-    fn log_row(
-        &mut self,
-        generation: u32,
-        individual: u32,
-        attempt: u32,
-        worker: &str,
-        outcome: &str,
-        wall: f64,
-        cpu: f64,
-    ) -> anyhow::Result<()> {
+    /// Writes `row` to the dispatch log, if there is one.
+    fn log(&mut self, row: DispatchRow) -> anyhow::Result<()> {
         if let Some(log) = &mut self.log {
-            let outcome = outcome.replace('"', "'");
-            let (wall, cpu) = if wall.is_nan() {
-                (String::new(), String::new())
-            } else {
-                (format!("{wall:.4}"), format!("{cpu:.4}"))
-            };
-            writeln!(
-                log,
-                "{generation},{individual},{attempt},{worker},\"{outcome}\",{wall},{cpu}"
-            )
-            .map_err(|e| self.log_error(e))?;
+            log.serialize(row).map_err(|e| self.log_error(e.into()))?;
         }
         Ok(())
     }

@@ -34,10 +34,10 @@ use anyhow::{Context, anyhow, bail};
 use protocol::keys;
 use queue::{RunQueue, Shared, State, WorkerState};
 use runs::evaluator::Evaluator;
+use runs::rows::DispatchRow;
 use runs::run::GenerationSummary;
 pub use runs::run::pool::{ClusterStatus, Evaluators, Live};
 use std::collections::VecDeque;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -266,21 +266,19 @@ impl Cluster {
         keys::check_chunk("run", run).map_err(anyhow::Error::msg)?;
         let log = match dispatch_log {
             None => None,
-            Some(path) if append && path.exists() => Some(std::io::BufWriter::new(
+            Some(path) if append && path.exists() => Some(runs::rows::writer(
                 std::fs::OpenOptions::new()
                     .append(true)
                     .open(path)
                     .with_context(|| format!("opening {}", path.display()))?,
             )),
             Some(path) => {
-                let mut f = std::io::BufWriter::new(
+                let mut f = runs::rows::writer(
                     std::fs::File::create(path)
                         .with_context(|| format!("creating {}", path.display()))?,
                 );
-                writeln!(
-                    f,
-                    "generation,individual,attempt,worker,outcome,wall_seconds,cpu_seconds"
-                )?;
+                f.write_record(DispatchRow::HEADER.split(','))
+                    .with_context(|| format!("writing {}", path.display()))?;
                 Some(f)
             }
         };

@@ -5,6 +5,7 @@
 
 use report::folders::{run_names, subfolders};
 use report::table::Table;
+use runs::rows::DispatchRow;
 use runs::run::RunConfig;
 use runs::suite::SUITE_FILE;
 use serde_json::{Value, json};
@@ -351,22 +352,18 @@ pub fn cluster(folder: &Path) -> anyhow::Result<Value> {
     for run in &runs {
         // A committed run may keep it only compressed.
         let Ok(Some(t)) = Table::read_either(&run.join("dispatch.csv")) else { continue };
-        let (Some(w), Some(o), Some(s)) =
-            (t.column(&["worker"]), t.column(&["outcome"]), t.column(&["wall_seconds"]))
-        else {
-            continue;
-        };
-        for r in 0..t.len() {
-            let outcome = t.text(r, o);
+        let Ok(rows) = t.rows::<DispatchRow>() else { continue };
+        for row in rows {
+            let outcome = row.outcome.as_str();
             if outcome == "cached" {
                 cached += 1;
                 continue;
             }
-            let worker = workers.entry(t.text(r, w).to_string()).or_default();
+            let worker = workers.entry(row.worker.clone()).or_default();
             match outcome {
                 "accepted" => {
                     worker.accepted += 1;
-                    worker.seconds += t.number(r, s).unwrap_or(0.0);
+                    worker.seconds += row.wall_seconds.unwrap_or(0.0);
                 }
                 "verified" => worker.verified += 1,
                 o if o.starts_with("requeued") => worker.requeued += 1,

@@ -8,6 +8,7 @@ use super::folders::RunState;
 use super::summary::{Best, COLUMNS, mean};
 use super::table::Table;
 use runs::config::LearnerName;
+use runs::rows::DispatchRow;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -34,13 +35,11 @@ impl BatchCost {
 /// A run's batches' costs, from its folder; None without its `dispatch.csv` (nor `.gz`).
 fn batch_costs(run: &Path, batches: usize) -> anyhow::Result<Option<Vec<BatchCost>>> {
     let Some(dispatch) = Table::read_either(&run.join("dispatch.csv"))? else { return Ok(None) };
-    let (generation, cpu) = (dispatch.require("generation")?, dispatch.require("cpu_seconds")?);
     let mut costs = vec![BatchCost::default(); batches];
-    for row in 0..dispatch.len() {
-        let g = dispatch.number(row, generation)? as usize;
+    for row in dispatch.rows::<DispatchRow>()? {
         // Rows of a batch after the checkpoint's last (a run stopped mid-batch) are left out.
         if let (Some(batch), Some(seconds)) =
-            (costs.get_mut(g), dispatch.optional_number(row, cpu)?)
+            (costs.get_mut(row.generation as usize), row.cpu_seconds)
             && seconds > 0.0
         {
             batch.simulations.push(seconds);

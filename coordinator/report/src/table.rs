@@ -57,6 +57,19 @@ impl Table {
         &self.path
     }
 
+    /// Every row as `T` (a row type of `runs::rows`), by the header's column names; an error
+    /// names the file and line.
+    pub fn rows<T: serde::de::DeserializeOwned>(&self) -> anyhow::Result<Vec<T>> {
+        self.rows
+            .iter()
+            .enumerate()
+            .map(|(i, row)| {
+                row.deserialize(Some(&self.header))
+                    .map_err(|e| anyhow::anyhow!("{}, line {}: {e}", self.path.display(), i + 2))
+            })
+            .collect()
+    }
+
     /// The number of data rows.
     pub fn len(&self) -> usize {
         self.rows.len()
@@ -148,6 +161,50 @@ mod tests {
         let e = format!("{:#}", Table::read_either(&plain).unwrap_err());
         assert!(e.contains("decompressing") && e.contains("evaluations.csv.gz"), "{e}");
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// Every committed `dispatch.csv.gz`, read through its row type and written again by it,
+    /// is the same bytes: the type reads what every earlier build wrote, and writes it so.
+    #[test]
+    fn every_committed_dispatch_log_reads_and_writes_back_the_same_through_its_row_type() {
+        fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
+            for entry in std::fs::read_dir(dir).unwrap() {
+                let path = entry.unwrap().path();
+                if path.is_dir() {
+                    walk(&path, out);
+                } else if path.file_name().is_some_and(|n| n == "dispatch.csv.gz") {
+                    out.push(path);
+                }
+            }
+        }
+        let mut logs = Vec::new();
+        walk(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/results"), &mut logs);
+        assert!(logs.len() > 1000, "{} committed dispatch logs", logs.len());
+        let mut rows = 0;
+        for log in &logs {
+            let mut text = String::new();
+            std::io::Read::read_to_string(
+                &mut flate2::read::GzDecoder::new(std::fs::File::open(log).unwrap()),
+                &mut text,
+            )
+            .unwrap();
+            let table = Table::parse(text.as_bytes(), log).unwrap();
+            let typed: Vec<runs::rows::DispatchRow> = table.rows().unwrap();
+            if text.is_empty() {
+                // Some committed infancies keep an empty log (0 bytes): no rows.
+                assert!(typed.is_empty());
+                continue;
+            }
+            let mut again = runs::rows::writer(Vec::new());
+            again.write_record(runs::rows::DispatchRow::HEADER.split(',')).unwrap();
+            for row in &typed {
+                again.serialize(row).unwrap();
+            }
+            let again = String::from_utf8(again.into_inner().unwrap()).unwrap();
+            assert!(again == text, "{} reads and writes back otherwise", log.display());
+            rows += typed.len();
+        }
+        assert!(rows > 10_000, "{rows} rows");
     }
 
     #[test]

@@ -11,6 +11,7 @@
 //! * [`suite`]: the grid of robots × targets × seeds (× learners).
 //! * [`evolve`]: body evolution with an ordinary run as each newborn's infancy.
 //! * [`relearn`]: bodies learned again from scratch with fresh seeds, in groups.
+//! * [`rows`]: one type per CSV row of the folders, written and read by that type.
 //!
 //! **Invariant:** no network, web server or plotting here (the crate's Cargo.toml cannot name
 //! them: a test reads it); learning itself is the learning crate's, which does no IO.
@@ -18,5 +19,6 @@ pub mod config;
 pub mod evaluator;
 pub mod evolve;
 pub mod relearn;
+pub mod rows;
 pub mod run;
 pub mod suite;

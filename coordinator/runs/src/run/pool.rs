@@ -6,6 +6,7 @@
 //! jobs share the cluster round-robin, so the pool stays busy while any run has work.
 
 use crate::evaluator::{Evaluator, LocalEvaluator, Slots};
+use crate::rows::{self, DispatchRow};
 use crate::run::{GenerationSummary, Progress, RunConfig, RunOutcome};
 use anyhow::Context;
 use protocol::Body;
@@ -255,25 +256,22 @@ impl Pool {
 }
 
 /// Before a resume: drops the dispatch rows of generations the checkpoint does not hold
-/// (they are evaluated again), so each evaluation stays counted once.
+/// (they are evaluated again), so each evaluation stays counted once; a last row cut short by
+/// the kill goes too.
 fn prune_dispatch_log(out: &std::path::Path) -> anyhow::Result<()> {
     let path = out.join("dispatch.csv");
     let Ok(text) = std::fs::read_to_string(&path) else { return Ok(()) };
     let done =
         crate::run::Checkpoint::read(&out.join(crate::run::CHECKPOINT))?.map_or(0, |c| c.done);
-    let kept: String = text
-        .lines()
-        .enumerate()
-        .filter(|(i, line)| {
-            *i == 0
-                || line
-                    .split(',')
-                    .next()
-                    .and_then(|g| g.parse::<u32>().ok())
-                    .is_some_and(|g| g < done)
-        })
-        .map(|(_, line)| format!("{line}\n"))
-        .collect();
-    protocol::files::write_atomic(&path, &kept)
+    // Rows end with a newline: text after the last one is a row the kill cut short.
+    let whole = &text[..text.rfind('\n').map_or(0, |i| i + 1)];
+    let rows: Vec<DispatchRow> = rows::read(whole.as_bytes(), &path)?;
+    let mut kept = rows::writer(Vec::new());
+    kept.write_record(DispatchRow::HEADER.split(','))?;
+    for row in rows.into_iter().filter(|r| r.generation < done) {
+        kept.serialize(row)?;
+    }
+    let kept = kept.into_inner().map_err(|e| anyhow::anyhow!("{}", e.error()))?;
+    protocol::files::write_atomic_bytes(&path, &kept)
         .with_context(|| format!("writing {}", path.display()))
 }

@@ -1,0 +1,131 @@
+//! One type per row of the CSV files a run folder holds, written and read by that type
+//! through the csv crate, in every crate that touches the file.
+//!
+//! The files stay byte for byte what earlier builds wrote, so that old folders read and
+//! resume and a new run's files compare with a committed run's. serde's own formats differ
+//! (a float as `1.0` or `-4.6e-8`, a free-text field without its quotes), so the fields are
+//! formatted here ([`format`]) and the writer ([`writer`]) only joins them.
+
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
+use std::io::Write;
+use std::path::Path;
+
+/// A CSV writer of rows whose fields are formatted by their types: no header (a file's
+/// header is written once, when it is made), no quoting of its own.
+pub fn writer<W: Write>(out: W) -> csv::Writer<W> {
+    csv::WriterBuilder::new()
+        .has_headers(false)
+        .quote_style(csv::QuoteStyle::Never)
+        .from_writer(out)
+}
+
+/// The rows of a CSV's `text` (its header first) as `T`, by the header's column names; a
+/// column `T` has a default for may be missing (a file of an older build). `path` names the
+/// file in errors, with the line.
+pub fn read<T: DeserializeOwned>(text: &[u8], path: &Path) -> anyhow::Result<Vec<T>> {
+    let mut reader = csv::ReaderBuilder::new().from_reader(text);
+    reader
+        .deserialize()
+        .enumerate()
+        .map(|(i, row)| row.map_err(|e| anyhow::anyhow!("{}, line {}: {e}", path.display(), i + 2)))
+        .collect()
+}
+
+/// How fields are written, as earlier builds wrote them.
+pub mod format {
+    use serde::Serializer;
+
+    /// Free text, always quoted, its own `"` made `'` (so that no escape is needed).
+    pub fn quoted<S: Serializer>(text: &str, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(&format_args!("\"{}\"", text.replace('"', "'")))
+    }
+
+    /// Seconds to four decimals; empty when not measured.
+    pub fn seconds<S: Serializer>(x: &Option<f64>, s: S) -> Result<S::Ok, S::Error> {
+        match x {
+            Some(v) => s.collect_str(&format_args!("{v:.4}")),
+            None => s.serialize_str(""),
+        }
+    }
+}
+
+/// A row of `dispatch.csv`: one attempt at one evaluation of a run's batch (or one served
+/// from the run's own results), by the cluster that sent it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DispatchRow {
+    pub generation: u32,
+    pub individual: u32,
+    /// 0 for a cached result; 1 for the first time a job was sent, 2 for the second...
+    pub attempt: u32,
+    /// The worker's name as it gave it; empty for a cached result.
+    pub worker: String,
+    /// `accepted`, `verified`, `cached`, `requeued: why`, `wrong: ...`, `redone here: ...`.
+    #[serde(serialize_with = "format::quoted")]
+    pub outcome: String,
+    /// The worker's wall and CPU seconds for the evaluation; empty when none was made.
+    #[serde(serialize_with = "format::seconds")]
+    pub wall_seconds: Option<f64>,
+    #[serde(serialize_with = "format::seconds")]
+    pub cpu_seconds: Option<f64>,
+}
+
+impl DispatchRow {
+    pub const HEADER: &'static str =
+        "generation,individual,attempt,worker,outcome,wall_seconds,cpu_seconds";
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn written(rows: &[DispatchRow]) -> String {
+        let mut w = writer(Vec::new());
+        for row in rows {
+            w.serialize(row).unwrap();
+        }
+        String::from_utf8(w.into_inner().unwrap()).unwrap()
+    }
+
+    #[test]
+    fn a_dispatch_row_is_written_as_before_and_reads_back() {
+        let rows = vec![
+            DispatchRow {
+                generation: 3,
+                individual: 7,
+                attempt: 1,
+                worker: "n1-4117".into(),
+                outcome: "accepted".into(),
+                wall_seconds: Some(0.43216),
+                cpu_seconds: Some(1.0),
+            },
+            DispatchRow {
+                generation: 3,
+                individual: 8,
+                attempt: 0,
+                worker: String::new(),
+                outcome: "requeued: the \"worker\" left, its link closed".into(),
+                wall_seconds: None,
+                cpu_seconds: None,
+            },
+        ];
+        let text = written(&rows);
+        assert_eq!(
+            text,
+            "3,7,1,n1-4117,\"accepted\",0.4322,1.0000\n3,8,0,,\"requeued: the 'worker' left, its link closed\",,\n"
+        );
+        let back: Vec<DispatchRow> =
+            read(format!("{}\n{text}", DispatchRow::HEADER).as_bytes(), Path::new("d.csv"))
+                .unwrap();
+        assert_eq!(back[1].outcome, "requeued: the 'worker' left, its link closed");
+        assert_eq!(back[0].wall_seconds, Some(0.4322));
+        assert_eq!(written(&back), text, "read and written again, the same bytes");
+        let bad = read::<DispatchRow>(
+            format!("{}\n1,2,x,w,\"a\",,\n", DispatchRow::HEADER).as_bytes(),
+            Path::new("d.csv"),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(bad.contains("d.csv, line 2"), "{bad}");
+    }
+}
