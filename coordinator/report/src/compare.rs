@@ -6,6 +6,7 @@
 use super::table::Table;
 use anyhow::{Context, bail};
 use protocol::{CpgParams, Layout};
+use runs::rows::EvaluationRow;
 use runs::run::RunConfig;
 use std::path::{Path, PathBuf};
 
@@ -84,37 +85,26 @@ fn descent(dir: &Path, from: u32, to: u32, threshold: f64) -> anyhow::Result<Opt
 }
 
 fn descent_of(t: &Table, from: u32, to: u32, threshold: f64) -> anyhow::Result<Option<Descent>> {
-    let (generation, individual, origin, parent, displacement, delta) = (
-        t.require("generation")?,
-        t.require("individual")?,
-        t.require("origin")?,
-        t.require("parent1")?,
-        t.require("displacement_m")?,
-        t.require("delta_deg")?,
-    );
-    let mutation = t.column(&["mutation"]);
-    struct Row<'a> {
+    struct Row {
         /// δ if it moved.
         mover_delta: Option<f64>,
-        origin: &'a str,
-        mutation: &'a str,
+        origin: String,
+        mutation: String,
         first_parent: Option<u32>,
     }
     if from.max(1) > to {
         return Ok(None); // generation 0 has no parents
     }
     let mut rows = std::collections::BTreeMap::new();
-    for k in 0..t.len() {
-        let moved = t.optional_number(k, displacement)?.is_some_and(|d| d >= threshold);
-        let mover_delta = if moved { t.optional_number(k, delta)? } else { None };
-        let first_parent = t.optional_number(k, parent)?.map(|p| p as u32);
+    for r in t.rows::<EvaluationRow>()? {
+        let moved = r.displacement_m.is_some_and(|d| d >= threshold);
         let row = Row {
-            mover_delta,
-            origin: t.text(k, origin),
-            mutation: mutation.map_or("", |c| t.text(k, c)),
-            first_parent,
+            mover_delta: if moved { r.delta_deg } else { None },
+            origin: r.origin,
+            mutation: r.mutation,
+            first_parent: r.parent1,
         };
-        rows.insert((t.number(k, generation)? as u32, t.number(k, individual)? as u32), row);
+        rows.insert((r.generation, r.individual as u32), row);
     }
     let (mut children, mut of_movers, mut kept, mut of_directed, mut directed_kept, mut reversed) =
         (0usize, 0usize, 0usize, 0usize, 0usize, 0usize);
@@ -369,16 +359,31 @@ pub fn delta_line(dir: &Path, label: String) -> anyhow::Result<super::plots::Del
 mod tests {
     use super::*;
 
+    /// An `evaluations.csv` of rows `generation,individual,origin,parent1,parent2,delta_deg,
+    /// displacement_m,mutation`, the other columns filled in.
+    fn evaluations(rows: &str) -> Table {
+        let mut csv = format!("{}\n", EvaluationRow::HEADER);
+        for row in rows.lines() {
+            let f: Vec<&str> = row.split(',').collect();
+            let mutation = f.get(7).copied().unwrap_or("");
+            csv += &format!(
+                "{},{},{},{},{},0.5,{},1,0,1,{},2,true,,{mutation}\n",
+                f[0], f[1], f[2], f[3], f[4], f[5], f[6]
+            );
+        }
+        Table::parse(csv.as_bytes(), Path::new("e.csv")).unwrap()
+    }
+
     #[test]
     fn descent_follows_first_parents_into_the_previous_generation() {
         // Generation 0: 0 a well-directed mover (δ 10°), 1 a mover at δ 50°, 2 does not move.
         // Generation 1: an elite (not counted), children of 0 (kept: δ 25°; lost: δ 40°;
         // reversed: δ 120°),
         // of 1 (a mover at δ 44°) and of 2 (a mover, but its parent was not).
-        let csv = "generation,individual,origin,parent1,parent2,delta_deg,displacement_m\n\
-                   0,0,random,,,10,0.5\n0,1,random,,,50,0.5\n0,2,random,,,5,0.01\n\
-                   1,0,elite,0,,10,0.5\n1,1,mutant,0,,25,0.4\n1,2,crossover,0,1,40,0.3\n1,3,mutant,1,,44,0.2\n1,4,mutant,2,,80,0.2\n1,5,mutant,0,,120,0.2\n";
-        let t = Table::parse(csv.as_bytes(), Path::new("e.csv")).unwrap();
+        let t = evaluations(
+            "0,0,random,,,10,0.5\n0,1,random,,,50,0.5\n0,2,random,,,5,0.01\n\
+             1,0,elite,0,,10,0.5\n1,1,mutant,0,,25,0.4\n1,2,crossover,0,1,40,0.3\n1,3,mutant,1,,44,0.2\n1,4,mutant,2,,80,0.2\n1,5,mutant,0,,120,0.2",
+        );
         let d = descent_of(&t, 1, 1, 0.1).unwrap().unwrap();
         assert_eq!(d.children, 5);
         assert_eq!(d.of_movers, 0.8);
@@ -395,10 +400,10 @@ mod tests {
 
     #[test]
     fn descent_names_the_mutation_where_it_is_recorded() {
-        let csv = "generation,individual,origin,parent1,parent2,delta_deg,displacement_m,mutation\n\
-                   0,0,initial,,,10,0.5,\n0,1,initial,,,12,0.5,\n\
-                   1,0,mutant,0,,11,0.4,weights\n1,1,mutant,0,,170,0.4,weights+node\n1,2,mutant,1,,15,0.4,weights\n1,3,clone,1,,12,0.5,\n";
-        let t = Table::parse(csv.as_bytes(), Path::new("e.csv")).unwrap();
+        let t = evaluations(
+            "0,0,initial,,,10,0.5,\n0,1,initial,,,12,0.5,\n\
+             1,0,mutant,0,,11,0.4,weights\n1,1,mutant,0,,170,0.4,weights+node\n1,2,mutant,1,,15,0.4,weights\n1,3,clone,1,,12,0.5,",
+        );
         let d = descent_of(&t, 1, 1, 0.1).unwrap().unwrap();
         let made: Vec<(&str, usize, usize, usize)> =
             d.by_making.iter().map(|m| (m.name.as_str(), m.children, m.kept, m.reversed)).collect();

@@ -99,21 +99,11 @@ pub fn objectives_of(run: &Path) -> anyhow::Result<Option<Vec<(f64, f64, f64)>>>
     let Some(table) = self::table::Table::read_either(&run.join("evaluations.csv"))? else {
         return Ok(None);
     };
-    let (d, a, f) = (
-        table.require("dist_projection_m")?,
-        table.require("delta_deg")?,
-        table.require("fitness")?,
-    );
-    let mut points = Vec::with_capacity(table.len());
-    for row in 0..table.len() {
-        if let (Some(d), Some(a), Some(f)) = (
-            table.optional_number(row, d)?,
-            table.optional_number(row, a)?,
-            table.optional_number(row, f)?,
-        ) {
-            points.push((d, a, f));
-        }
-    }
+    let points = table
+        .rows::<runs::rows::EvaluationRow>()?
+        .into_iter()
+        .filter_map(|r| Some((r.dist_projection_m?, r.delta_deg?, r.fitness?)))
+        .collect();
     Ok(Some(points))
 }
 

@@ -163,48 +163,68 @@ mod tests {
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
-    /// Every committed `dispatch.csv.gz`, read through its row type and written again by it,
-    /// is the same bytes: the type reads what every earlier build wrote, and writes it so.
-    #[test]
-    fn every_committed_dispatch_log_reads_and_writes_back_the_same_through_its_row_type() {
-        fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
+    /// Every committed `name` (compressed), read through its row type `T`, whose header is
+    /// `header`, and written again by it: the same bytes where the file has today's header,
+    /// and rows that read where it has an older one (a column added since is missing).
+    /// Returns the files and rows read.
+    fn committed_files_read_and_write_back<T>(name: &str, header: &str) -> (usize, usize)
+    where
+        T: serde::de::DeserializeOwned + serde::Serialize,
+    {
+        fn walk(dir: &Path, name: &str, out: &mut Vec<PathBuf>) {
             for entry in std::fs::read_dir(dir).unwrap() {
                 let path = entry.unwrap().path();
                 if path.is_dir() {
-                    walk(&path, out);
-                } else if path.file_name().is_some_and(|n| n == "dispatch.csv.gz") {
+                    walk(&path, name, out);
+                } else if path.file_name().is_some_and(|n| n == name) {
                     out.push(path);
                 }
             }
         }
-        let mut logs = Vec::new();
-        walk(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/results"), &mut logs);
-        assert!(logs.len() > 1000, "{} committed dispatch logs", logs.len());
+        let mut files = Vec::new();
+        let results = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/results");
+        walk(&results, &format!("{name}.gz"), &mut files);
         let mut rows = 0;
-        for log in &logs {
+        for file in &files {
             let mut text = String::new();
             std::io::Read::read_to_string(
-                &mut flate2::read::GzDecoder::new(std::fs::File::open(log).unwrap()),
+                &mut flate2::read::GzDecoder::new(std::fs::File::open(file).unwrap()),
                 &mut text,
             )
             .unwrap();
-            let table = Table::parse(text.as_bytes(), log).unwrap();
-            let typed: Vec<runs::rows::DispatchRow> = table.rows().unwrap();
-            if text.is_empty() {
-                // Some committed infancies keep an empty log (0 bytes): no rows.
-                assert!(typed.is_empty());
+            let typed: Vec<T> = Table::parse(text.as_bytes(), file).unwrap().rows().unwrap();
+            rows += typed.len();
+            // Some committed infancies keep an empty log (0 bytes): no rows.
+            if text.is_empty() || !text.starts_with(&format!("{header}\n")) {
                 continue;
             }
             let mut again = runs::rows::writer(Vec::new());
-            again.write_record(runs::rows::DispatchRow::HEADER.split(',')).unwrap();
+            again.write_record(header.split(',')).unwrap();
             for row in &typed {
                 again.serialize(row).unwrap();
             }
             let again = String::from_utf8(again.into_inner().unwrap()).unwrap();
-            assert!(again == text, "{} reads and writes back otherwise", log.display());
-            rows += typed.len();
+            assert!(again == text, "{} reads and writes back otherwise", file.display());
         }
-        assert!(rows > 10_000, "{rows} rows");
+        (files.len(), rows)
+    }
+
+    #[test]
+    fn every_committed_dispatch_log_reads_and_writes_back_the_same_through_its_row_type() {
+        use runs::rows::DispatchRow;
+        let (files, rows) =
+            committed_files_read_and_write_back::<DispatchRow>("dispatch.csv", DispatchRow::HEADER);
+        assert!(files > 1000 && rows > 10_000, "{files} files, {rows} rows");
+    }
+
+    #[test]
+    fn every_committed_evaluations_file_reads_and_writes_back_the_same_through_its_row_type() {
+        use runs::rows::EvaluationRow;
+        let (files, rows) = committed_files_read_and_write_back::<EvaluationRow>(
+            "evaluations.csv",
+            EvaluationRow::HEADER,
+        );
+        assert!(files > 1000 && rows > 100_000, "{files} files, {rows} rows");
     }
 
     #[test]

@@ -32,9 +32,35 @@ pub fn read<T: DeserializeOwned>(text: &[u8], path: &Path) -> anyhow::Result<Vec
         .collect()
 }
 
+/// One row as its line of CSV (newline included), for files that are appended to a line at a
+/// time.
+pub fn line<T: Serialize>(row: &T) -> anyhow::Result<String> {
+    let mut w = writer(Vec::new());
+    w.serialize(row)?;
+    let bytes = w.into_inner().map_err(|e| anyhow::anyhow!("{}", e.error()))?;
+    Ok(String::from_utf8(bytes)?)
+}
+
 /// How fields are written, as earlier builds wrote them.
 pub mod format {
     use serde::Serializer;
+
+    /// A number as Rust's `Display` writes it (the shortest text that reads back to the same
+    /// bits, never an exponent); empty when there is none.
+    pub fn number<S: Serializer>(x: &Option<f64>, s: S) -> Result<S::Ok, S::Error> {
+        match x {
+            Some(v) => s.collect_str(v),
+            None => s.serialize_str(""),
+        }
+    }
+
+    /// Free text quoted as [`quoted`] does; empty when there is none.
+    pub fn quoted_or_empty<S: Serializer>(text: &Option<String>, s: S) -> Result<S::Ok, S::Error> {
+        match text {
+            Some(t) => quoted(t, s),
+            None => s.serialize_str(""),
+        }
+    }
 
     /// Free text, always quoted, its own `"` made `'` (so that no escape is needed).
     pub fn quoted<S: Serializer>(text: &str, s: S) -> Result<S::Ok, S::Error> {
@@ -73,6 +99,46 @@ pub struct DispatchRow {
 impl DispatchRow {
     pub const HEADER: &'static str =
         "generation,individual,attempt,worker,outcome,wall_seconds,cpu_seconds";
+}
+
+/// A row of a run's `evaluations.csv`: one evaluation of a batch, its descent, its fitness
+/// and its measures. An invalid evaluation has no fitness, measures nor displacement.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EvaluationRow {
+    pub generation: u32,
+    pub individual: usize,
+    /// How the candidate was made (`initial`, `elite`, `mutant`, ...).
+    pub origin: String,
+    pub parent1: Option<u32>,
+    pub parent2: Option<u32>,
+    /// Eq. 5.
+    #[serde(serialize_with = "format::number")]
+    pub fitness: Option<f64>,
+    #[serde(serialize_with = "format::number")]
+    pub delta_deg: Option<f64>,
+    #[serde(serialize_with = "format::number")]
+    pub dist_projection_m: Option<f64>,
+    #[serde(serialize_with = "format::number")]
+    pub penalty: Option<f64>,
+    #[serde(serialize_with = "format::number")]
+    pub length_tra_m: Option<f64>,
+    /// |T1 − T0| of the core on the ground.
+    #[serde(serialize_with = "format::number")]
+    pub displacement_m: Option<f64>,
+    pub oscillating_hinges: usize,
+    pub valid: bool,
+    /// Why an invalid evaluation is invalid.
+    #[serde(serialize_with = "format::quoted_or_empty")]
+    pub reason: Option<String>,
+    /// What the mutation changed; absent from runs made before it was recorded.
+    #[serde(default)]
+    pub mutation: String,
+}
+
+impl EvaluationRow {
+    /// Columns are only ever added at the end, so that a run resumed from an older version
+    /// keeps its rows (padded with empty fields).
+    pub const HEADER: &'static str = "generation,individual,origin,parent1,parent2,fitness,delta_deg,dist_projection_m,penalty,length_tra_m,displacement_m,oscillating_hinges,valid,reason,mutation";
 }
 
 #[cfg(test)]

@@ -1,37 +1,36 @@
 //! The run's CSV files: opened for appending after the rows a checkpoint covers, and the
 //! `evaluations.csv` row of one evaluation.
 
+use crate::rows::EvaluationRow;
 use crate::run::{Batch, EvaluationFacts};
 use anyhow::{Context, bail};
 use protocol::Validity;
 use std::path::Path;
 
-pub(super) fn evaluation_row(g: &Batch, i: usize, facts: &EvaluationFacts) -> String {
+/// Evaluation `i` of batch `g` as its row of `evaluations.csv`.
+pub(super) fn evaluation_row(g: &Batch, i: usize, facts: &EvaluationFacts) -> EvaluationRow {
     let (r, origin) = (&g.results[i], &g.candidates[i].origin);
-    let parent = |p: Option<u32>| p.map_or(String::new(), |p| p.to_string());
-    let descent =
-        format!("{},{},{}", origin.making, parent(origin.parents[0]), parent(origin.parents[1]));
-    let mutation = origin.mutation.as_deref().unwrap_or_default();
     let reason = match &r.validity {
-        Validity::Valid => String::new(),
-        Validity::Invalid(why) => format!("\"{}\"", why.replace('"', "'")),
+        Validity::Valid => None,
+        Validity::Invalid(why) => Some(why.clone()),
     };
-    let generation = g.number;
-    match r.fitness {
-        Some(f) => format!(
-            "{generation},{i},{descent},{},{},{},{},{},{},{},true,{reason},{mutation}\n",
-            f.fitness,
-            f.delta.to_degrees(),
-            f.dist_projection,
-            f.penalty,
-            f.length_tra,
-            facts.displacement,
-            facts.oscillating_hinges
-        ),
-        None => format!(
-            "{generation},{i},{descent},,,,,,,{},false,{reason},{mutation}\n",
-            facts.oscillating_hinges
-        ),
+    let f = r.fitness;
+    EvaluationRow {
+        generation: g.number,
+        individual: i,
+        origin: origin.making.to_string(),
+        parent1: origin.parents[0],
+        parent2: origin.parents[1],
+        fitness: f.map(|f| f.fitness),
+        delta_deg: f.map(|f| f.delta.to_degrees()),
+        dist_projection_m: f.map(|f| f.dist_projection),
+        penalty: f.map(|f| f.penalty),
+        length_tra_m: f.map(|f| f.length_tra),
+        displacement_m: f.map(|_| facts.displacement),
+        oscillating_hinges: facts.oscillating_hinges,
+        valid: f.is_some(),
+        reason,
+        mutation: origin.mutation.clone().unwrap_or_default(),
     }
 }
 

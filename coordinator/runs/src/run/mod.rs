@@ -25,6 +25,7 @@ pub use summary::{EvaluationFacts, GenerationSummary};
 
 use crate::config::{EvaluationConfig, ExperimentConfig};
 use crate::evaluator::Evaluator;
+use crate::rows::{self, EvaluationRow};
 use anyhow::{Context, bail};
 use learn::{Candidate, Evaluated, Inherited, Learner, Told};
 use protocol::{
@@ -253,10 +254,6 @@ fn learn(job: Job<'_>, layout: &Layout, done: Done) -> anyhow::Result<RunOutcome
     Ok(RunOutcome { summaries, champions, interrupted, learner_stopped })
 }
 
-// Columns are only ever added at the end, so that a run resumed from an older version keeps
-// its rows (padded with empty fields).
-const EVALUATION_HEADER: &str = "generation,individual,origin,parent1,parent2,fitness,delta_deg,dist_projection_m,penalty,length_tra_m,displacement_m,oscillating_hinges,valid,reason,mutation";
-
 /// A run between two batches: what it has done, its open CSVs and its clock.
 struct Running<'a, 'l> {
     job: Job<'a>,
@@ -281,7 +278,7 @@ impl<'a, 'l> Running<'a, 'l> {
             done.first as usize,
         )?;
         let evaluations_csv =
-            folder::open(&out.join("evaluations.csv"), EVALUATION_HEADER, done.evaluations)?;
+            folder::open(&out.join("evaluations.csv"), EvaluationRow::HEADER, done.evaluations)?;
         Ok(Running {
             number: done.first,
             simulations: done.summaries.last().map_or(0, |s| s.simulations),
@@ -409,7 +406,7 @@ impl<'a, 'l> Running<'a, 'l> {
         let writing = |path: &Path| format!("writing {}", path.display());
         for (i, (result, facts)) in batch.results.iter().zip(facts).enumerate() {
             evaluations_csv
-                .write_all(folder::evaluation_row(batch, i, facts).as_bytes())
+                .write_all(rows::line(&folder::evaluation_row(batch, i, facts))?.as_bytes())
                 .with_context(|| writing(&evaluations_path))
                 .map_err(stopped)?;
             if let Validity::Invalid(why) = &result.validity {
