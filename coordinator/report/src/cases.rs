@@ -8,7 +8,7 @@ use super::folders::RunState;
 use super::summary::{Best, COLUMNS, mean};
 use super::table::Table;
 use runs::config::LearnerName;
-use runs::rows::DispatchRow;
+use runs::rows::{DispatchRow, GenerationRow};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -45,13 +45,10 @@ fn batch_costs(run: &Path, batches: usize) -> anyhow::Result<Option<Vec<BatchCos
             batch.simulations.push(seconds);
         }
     }
-    if let Some(generations) = Table::read_either(&run.join("generations.csv"))?
-        && let Some(learner) = generations.column(&["learner_seconds"])
-    {
-        let generation = generations.require("generation")?;
-        for row in 0..generations.len() {
-            if let Some(batch) = costs.get_mut(generations.number(row, generation)? as usize) {
-                batch.learner_seconds = generations.optional_number(row, learner)?;
+    if let Some(generations) = Table::read_either(&run.join("generations.csv"))? {
+        for row in generations.rows::<GenerationRow>()? {
+            if let Some(batch) = costs.get_mut(row.generation as usize) {
+                batch.learner_seconds = row.learner_seconds;
             }
         }
     }

@@ -167,7 +167,11 @@ mod tests {
     /// `header`, and written again by it: the same bytes where the file has today's header,
     /// and rows that read where it has an older one (a column added since is missing).
     /// Returns the files and rows read.
-    fn committed_files_read_and_write_back<T>(name: &str, header: &str) -> (usize, usize)
+    fn committed_files_read_and_write_back<T>(
+        name: &str,
+        header: &str,
+        of_this_kind: fn(&str) -> bool,
+    ) -> (usize, usize)
     where
         T: serde::de::DeserializeOwned + serde::Serialize,
     {
@@ -184,14 +188,24 @@ mod tests {
         let mut files = Vec::new();
         let results = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/results");
         walk(&results, &format!("{name}.gz"), &mut files);
+        walk(&results, name, &mut files);
         let mut rows = 0;
+        let mut read = 0;
         for file in &files {
             let mut text = String::new();
-            std::io::Read::read_to_string(
-                &mut flate2::read::GzDecoder::new(std::fs::File::open(file).unwrap()),
-                &mut text,
-            )
-            .unwrap();
+            if file.extension().is_some_and(|e| e == "gz") {
+                std::io::Read::read_to_string(
+                    &mut flate2::read::GzDecoder::new(std::fs::File::open(file).unwrap()),
+                    &mut text,
+                )
+                .unwrap();
+            } else {
+                text = std::fs::read_to_string(file).unwrap();
+            }
+            if !text.is_empty() && !of_this_kind(text.lines().next().unwrap_or_default()) {
+                continue; // another file of the same name (an evolution's generations.csv)
+            }
+            read += 1;
             let typed: Vec<T> = Table::parse(text.as_bytes(), file).unwrap().rows().unwrap();
             rows += typed.len();
             // Some committed infancies keep an empty log (0 bytes): no rows.
@@ -206,14 +220,17 @@ mod tests {
             let again = String::from_utf8(again.into_inner().unwrap()).unwrap();
             assert!(again == text, "{} reads and writes back otherwise", file.display());
         }
-        (files.len(), rows)
+        (read, rows)
     }
 
     #[test]
     fn every_committed_dispatch_log_reads_and_writes_back_the_same_through_its_row_type() {
         use runs::rows::DispatchRow;
-        let (files, rows) =
-            committed_files_read_and_write_back::<DispatchRow>("dispatch.csv", DispatchRow::HEADER);
+        let (files, rows) = committed_files_read_and_write_back::<DispatchRow>(
+            "dispatch.csv",
+            DispatchRow::HEADER,
+            |_| true,
+        );
         assert!(files > 1000 && rows > 10_000, "{files} files, {rows} rows");
     }
 
@@ -223,8 +240,21 @@ mod tests {
         let (files, rows) = committed_files_read_and_write_back::<EvaluationRow>(
             "evaluations.csv",
             EvaluationRow::HEADER,
+            |_| true,
         );
         assert!(files > 1000 && rows > 100_000, "{files} files, {rows} rows");
+    }
+
+    #[test]
+    fn every_committed_runs_generations_file_reads_and_writes_back_the_same_through_its_row_type() {
+        use runs::rows::GenerationRow;
+        // A run's, not an evolution's (which has `best_body` in the fourth column).
+        let (files, rows) = committed_files_read_and_write_back::<GenerationRow>(
+            "generations.csv",
+            GenerationRow::HEADER,
+            |header| header.starts_with("generation,best_fitness,mean_fitness,median_fitness,"),
+        );
+        assert!(files > 4000 && rows > 20_000, "{files} files, {rows} rows");
     }
 
     #[test]

@@ -54,6 +54,16 @@ pub mod format {
         }
     }
 
+    /// A number as `Display` writes it.
+    pub fn display<S: Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(x)
+    }
+
+    /// Seconds to three decimals (a generation's wall clock).
+    pub fn millis<S: Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(&format_args!("{x:.3}"))
+    }
+
     /// Free text quoted as [`quoted`] does; empty when there is none.
     pub fn quoted_or_empty<S: Serializer>(text: &Option<String>, s: S) -> Result<S::Ok, S::Error> {
         match text {
@@ -139,6 +149,54 @@ impl EvaluationRow {
     /// Columns are only ever added at the end, so that a run resumed from an older version
     /// keeps its rows (padded with empty fields).
     pub const HEADER: &'static str = "generation,individual,origin,parent1,parent2,fitness,delta_deg,dist_projection_m,penalty,length_tra_m,displacement_m,oscillating_hinges,valid,reason,mutation";
+}
+
+/// A row of a run's `generations.csv`: one batch's summary. Runs of older builds lack the
+/// last columns (`simulations`, `learner_seconds`; a resumed one has them empty), and the
+/// first runs the movers' columns (read as NaN, not measured) and the `_m` of two names.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GenerationRow {
+    pub generation: u32,
+    #[serde(serialize_with = "format::display")]
+    pub best_fitness: f64,
+    #[serde(serialize_with = "format::display")]
+    pub mean_fitness: f64,
+    #[serde(serialize_with = "format::display")]
+    pub median_fitness: f64,
+    #[serde(serialize_with = "format::display")]
+    pub best_delta_deg: f64,
+    #[serde(serialize_with = "format::display")]
+    pub mean_delta_deg: f64,
+    #[serde(serialize_with = "format::display", alias = "best_dist_projection")]
+    pub best_dist_projection_m: f64,
+    #[serde(serialize_with = "format::display", alias = "best_length_tra")]
+    pub best_length_tra_m: f64,
+    #[serde(serialize_with = "format::display", default = "not_measured")]
+    pub mover_share: f64,
+    #[serde(serialize_with = "format::display", default = "not_measured")]
+    pub mean_delta_deg_movers: f64,
+    #[serde(serialize_with = "format::display", default = "not_measured")]
+    pub mean_child_minus_parent: f64,
+    #[serde(serialize_with = "format::display", default = "not_measured")]
+    pub mean_oscillating_hinges: f64,
+    pub species: usize,
+    pub evaluations: usize,
+    #[serde(serialize_with = "format::millis")]
+    pub wall_seconds: f64,
+    #[serde(default)]
+    pub simulations: Option<usize>,
+    #[serde(serialize_with = "format::seconds", default)]
+    pub learner_seconds: Option<f64>,
+}
+
+/// What a column absent from an older file holds: not measured.
+fn not_measured() -> f64 {
+    f64::NAN
+}
+
+impl GenerationRow {
+    /// Columns are only ever added at the end (see [`EvaluationRow::HEADER`]).
+    pub const HEADER: &'static str = "generation,best_fitness,mean_fitness,median_fitness,best_delta_deg,mean_delta_deg,best_dist_projection_m,best_length_tra_m,mover_share,mean_delta_deg_movers,mean_child_minus_parent,mean_oscillating_hinges,species,evaluations,wall_seconds,simulations,learner_seconds";
 }
 
 #[cfg(test)]

@@ -25,7 +25,7 @@ pub use summary::{EvaluationFacts, GenerationSummary};
 
 use crate::config::{EvaluationConfig, ExperimentConfig};
 use crate::evaluator::Evaluator;
-use crate::rows::{self, EvaluationRow};
+use crate::rows::{self, EvaluationRow, GenerationRow};
 use anyhow::{Context, bail};
 use learn::{Candidate, Evaluated, Inherited, Learner, Told};
 use protocol::{
@@ -272,11 +272,8 @@ impl<'a, 'l> Running<'a, 'l> {
         let out = job.out;
         // Rows written after the checkpoint (a crash between the CSVs and the checkpoint) go:
         // the batch is evaluated again, with the same result.
-        let generations_csv = folder::open(
-            &out.join("generations.csv"),
-            summary::GENERATION_HEADER,
-            done.first as usize,
-        )?;
+        let generations_csv =
+            folder::open(&out.join("generations.csv"), GenerationRow::HEADER, done.first as usize)?;
         let evaluations_csv =
             folder::open(&out.join("evaluations.csv"), EvaluationRow::HEADER, done.evaluations)?;
         Ok(Running {
@@ -416,7 +413,7 @@ impl<'a, 'l> Running<'a, 'l> {
         let wall_seconds = *wall_before + started.elapsed().as_secs_f64();
         let summary = GenerationSummary::of(batch, facts, *evaluations, *simulations, wall_seconds);
         generations_csv
-            .write_all(summary.csv_row(learner_seconds).as_bytes())
+            .write_all(rows::line(&summary.row(learner_seconds))?.as_bytes())
             .and_then(|()| generations_csv.flush())
             .with_context(|| writing(&generations_path))
             .map_err(stopped)?;

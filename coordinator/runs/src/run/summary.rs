@@ -1,6 +1,7 @@
 //! What a run records of each generation and each evaluation: `generations.csv`'s rows and
 //! the facts beside each result.
 
+use crate::rows::GenerationRow;
 use crate::run::{Batch, RunConfig};
 use protocol::{Body, CpgParams, EvaluationResult, Layout};
 use serde::{Deserialize, Serialize};
@@ -37,8 +38,6 @@ pub struct GenerationSummary {
     /// (`run::cache`).
     pub simulations: usize,
 }
-
-pub(super) const GENERATION_HEADER: &str = "generation,best_fitness,mean_fitness,median_fitness,best_delta_deg,mean_delta_deg,best_dist_projection_m,best_length_tra_m,mover_share,mean_delta_deg_movers,mean_child_minus_parent,mean_oscillating_hinges,species,evaluations,wall_seconds,simulations,learner_seconds";
 
 /// A summary of checkpoint version 4, before the cache: every evaluation was simulated.
 #[derive(Deserialize)]
@@ -171,26 +170,27 @@ impl GenerationSummary {
     /// The row of `generations.csv`, with `learner_seconds`, the wall time the learner took
     /// to ask for and be told this batch (a measurement, like `wall_seconds`, so not part of
     /// the summary that the checkpoint keeps).
-    pub(super) fn csv_row(&self, learner_seconds: f64) -> String {
-        format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3},{},{learner_seconds:.4}\n",
-            self.generation,
-            self.best_fitness,
-            self.mean_fitness,
-            self.median_fitness,
-            self.best_delta_deg,
-            self.mean_delta_deg,
-            self.best_dist_projection,
-            self.best_length_tra,
-            self.mover_share,
-            self.mean_delta_deg_movers,
-            self.mean_child_minus_parent,
-            self.mean_oscillating_hinges,
-            self.species,
-            self.evaluations,
-            self.wall_seconds,
-            self.simulations
-        )
+    /// The summary as its row of `generations.csv`, with the learner's own seconds.
+    pub(super) fn row(&self, learner_seconds: f64) -> GenerationRow {
+        GenerationRow {
+            generation: self.generation,
+            best_fitness: self.best_fitness,
+            mean_fitness: self.mean_fitness,
+            median_fitness: self.median_fitness,
+            best_delta_deg: self.best_delta_deg,
+            mean_delta_deg: self.mean_delta_deg,
+            best_dist_projection_m: self.best_dist_projection,
+            best_length_tra_m: self.best_length_tra,
+            mover_share: self.mover_share,
+            mean_delta_deg_movers: self.mean_delta_deg_movers,
+            mean_child_minus_parent: self.mean_child_minus_parent,
+            mean_oscillating_hinges: self.mean_oscillating_hinges,
+            species: self.species,
+            evaluations: self.evaluations,
+            wall_seconds: self.wall_seconds,
+            simulations: Some(self.simulations),
+            learner_seconds: Some(learner_seconds),
+        }
     }
 }
 
