@@ -10,6 +10,7 @@ use super::table::Table;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use runs::relearn::{RelearnConfig, read_config, run_folder};
+use runs::rows::{GenerationRow, RelearnRow};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -51,19 +52,15 @@ pub fn mean_interval(values: &[f64]) -> (f64, f64) {
 /// the run has not spent its budget yet.
 fn best_of(run: &Path, budget: usize) -> anyhow::Result<Option<f64>> {
     let Some(table) = Table::read_either(&run.join("generations.csv"))? else { return Ok(None) };
-    let (best, evaluations) = (table.require("best_fitness")?, table.require("evaluations")?);
-    if table.is_empty() || table.number(table.len() - 1, evaluations)? < budget as f64 {
+    let rows: Vec<GenerationRow> = table.rows()?;
+    if rows.last().is_none_or(|r| r.evaluations < budget) {
         return Ok(None);
     }
-    let mut top = f64::NEG_INFINITY;
-    for row in 0..table.len() {
-        top = top.max(
-            table
-                .optional_number(row, best)?
-                .filter(|f| f.is_finite())
-                .unwrap_or(f64::NEG_INFINITY),
-        );
-    }
+    let top = rows
+        .iter()
+        .map(|r| r.best_fitness)
+        .filter(|f| f.is_finite())
+        .fold(f64::NEG_INFINITY, f64::max);
     Ok(Some(top).filter(|f| f.is_finite()))
 }
 
@@ -160,7 +157,7 @@ pub fn write(dir: &Path) -> anyhow::Result<(usize, usize)> {
         }
     }
     md.push_str("\n## Bodies\n\n| group | body | in its evolution | per seed | mean | 95% interval |\n|---|---|---|---|---|---|\n");
-    let mut csv = String::from("group,body,seed,best_fitness,evolved_fitness\n");
+    let mut csv = format!("{}\n", RelearnRow::HEADER);
     for r in &results {
         let values: Vec<f64> = r.fitness.iter().map(|f| f.1).collect();
         let (m, h) = mean_interval(&values);
@@ -177,14 +174,14 @@ pub fn write(dir: &Path) -> anyhow::Result<(usize, usize)> {
             number(m - h),
             number(m + h)
         )?;
-        for (s, f) in &r.fitness {
-            writeln!(
-                csv,
-                "{},{},{s},{f},{}",
-                r.group,
-                r.name,
-                r.evolved_fitness.map_or(String::new(), |f| f.to_string())
-            )?;
+        for &(seed, best_fitness) in &r.fitness {
+            csv += &runs::rows::line(&RelearnRow {
+                group: r.group.clone(),
+                body: r.name.clone(),
+                seed,
+                best_fitness,
+                evolved_fitness: r.evolved_fitness,
+            })?;
         }
     }
     for (name, text) in [("relearn.md", &md), ("relearn.csv", &csv)] {

@@ -258,6 +258,17 @@ mod tests {
     }
 
     #[test]
+    fn every_committed_relearn_table_reads_and_writes_back_the_same_through_its_row_type() {
+        use runs::rows::RelearnRow;
+        let (files, rows) = committed_files_read_and_write_back::<RelearnRow>(
+            "relearn.csv",
+            RelearnRow::HEADER,
+            |_| true,
+        );
+        assert!(files >= 7 && rows > 300, "{files} files, {rows} rows");
+    }
+
+    #[test]
     fn errors_name_the_file_line_and_column() {
         let t = table("generation,fitness\n0,0.5\n1,abc\n").unwrap();
         let e = format!("{:#}", t.number(1, 1).unwrap_err());

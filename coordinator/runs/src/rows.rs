@@ -199,6 +199,24 @@ impl GenerationRow {
     pub const HEADER: &'static str = "generation,best_fitness,mean_fitness,median_fitness,best_delta_deg,mean_delta_deg,best_dist_projection_m,best_length_tra_m,mover_share,mean_delta_deg_movers,mean_child_minus_parent,mean_oscillating_hinges,species,evaluations,wall_seconds,simulations,learner_seconds";
 }
 
+/// A row of a relearning's `relearn.csv`: one body's run of one seed.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RelearnRow {
+    pub group: String,
+    pub body: String,
+    pub seed: u64,
+    /// The run's best fitness.
+    #[serde(serialize_with = "format::display")]
+    pub best_fitness: f64,
+    /// The body's fitness in the evolution it came from; empty for a hand-made or random one.
+    #[serde(serialize_with = "format::number")]
+    pub evolved_fitness: Option<f64>,
+}
+
+impl RelearnRow {
+    pub const HEADER: &'static str = "group,body,seed,best_fitness,evolved_fitness";
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
