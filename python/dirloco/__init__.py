@@ -17,6 +17,9 @@ One evaluation
 Many evaluations
     Cluster(local_workers=N) or Cluster(listen="tcp/0.0.0.0:7447", cluster="lab");
     cluster.evaluate([(body, controller, target_deg), ...]) and evaluate_async(...)
+dirloco's learners on an evaluation of your own
+    learner = Learner("bo", body, 20.0, seed=1, evolution={"population": 5}); for c in
+    learner.ask(): learner.tell(c.id, simulate(body, c.controller) or a number of yours)
 dirloco's own work (the folders the command line writes)
     run(...), suite(...), evolve(...), relearn(...), report(...), coordinator(*args)
 
@@ -30,12 +33,14 @@ from ._dirloco import (
     Body,
     BodyError,
     BodyLimits,
+    Candidate,
     Cluster,
     CommandError,
     Controller,
     ControllerError,
     Evaluation,
     EvaluationError,
+    Learner,
     __version__,
     body_from_json,
     crossover,
@@ -52,12 +57,14 @@ __all__ = [
     "Body",
     "BodyError",
     "BodyLimits",
+    "Candidate",
     "Cluster",
     "CommandError",
     "Controller",
     "ControllerError",
     "Evaluation",
     "EvaluationError",
+    "Learner",
     "__version__",
     "body_from_json",
     "coordinator",

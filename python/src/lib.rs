@@ -12,6 +12,7 @@
 //! * [`controllers`]: `Controller`, the direct encoding's vector, controller files.
 //! * [`evaluation`]: `simulate` and its `Evaluation`.
 //! * [`cluster`]: `Cluster`, batches over the coordinator's Zenoh cluster.
+//! * [`learners`]: `Learner`, dirloco's learners by ask and tell, and its `Candidate`.
 //! * [`commands`]: the `coordinator` command line in this process (runs, suites, evolutions),
 //!   which `dirloco/_commands.py` wraps in typed functions.
 //! * [`interrupt`]: waiting without the GIL while Ctrl-C can still stop the wait.
@@ -23,6 +24,7 @@ mod controllers;
 mod errors;
 mod evaluation;
 mod interrupt;
+mod learners;
 
 use pyo3::prelude::*;
 
@@ -47,6 +49,8 @@ fn _dirloco(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<evaluation::Evaluation>()?;
     m.add_function(wrap_pyfunction!(evaluation::simulate, m)?)?;
     m.add_class::<cluster::Cluster>()?;
+    m.add_class::<learners::Learner>()?;
+    m.add_class::<learners::Candidate>()?;
     m.add_function(wrap_pyfunction!(commands::coordinator, m)?)?;
     Ok(())
 }
