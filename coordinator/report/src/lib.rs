@@ -224,6 +224,7 @@ pub fn write(dir: &Path, options: &ReportOptions) -> anyhow::Result<ReportSummar
     Ok(summary)
 }
 
+/// Writes `text` to `path` atomically, the error naming the file.
 fn write_file(path: &Path, text: &str) -> anyhow::Result<()> {
     protocol::files::write_atomic(path, text).with_context(|| format!("writing {}", path.display()))
 }

@@ -184,11 +184,8 @@ pub fn write(dir: &Path) -> anyhow::Result<(usize, usize)> {
             })?;
         }
     }
-    for (name, text) in [("relearn.md", &md), ("relearn.csv", &csv)] {
-        let path = dir.join(name);
-        protocol::files::write_atomic(&path, text)
-            .map_err(|e| anyhow::anyhow!("writing {}: {e}", path.display()))?;
-    }
+    super::write_file(&dir.join("relearn.md"), &md)?;
+    super::write_file(&dir.join("relearn.csv"), &csv)?;
     let title = format!(
         "learned again from scratch, target {:+}°, {} evaluations",
         config.target, config.infancy_evaluations
