@@ -1,6 +1,6 @@
 //! The `coordinator` command line: flags parsed into calls of the runs, cluster, report and
 //! dashboard crates, with progress bars. `main.rs` only calls [`cli::main`]; the Python package
-//! reaches the same commands through [`cli::execute`].
+//! builds the same specs (`runs::spec`) from keyword arguments.
 //!
 //! The crates under it, lowest first (ARCHITECTURE.md has the graph and what each may not use):
 //!

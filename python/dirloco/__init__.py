@@ -20,8 +20,9 @@ Many evaluations
 dirloco's learners on an evaluation of your own
     learner = Learner("bo", body, 20.0, seed=1, evolution={"population": 5}); for c in
     learner.ask(): learner.tell(c.id, simulate(body, c.controller) or a number of yours)
-dirloco's own work (the folders the command line writes)
-    run(...), suite(...), evolve(...), relearn(...), report(...), coordinator(*args)
+dirloco's own work (the folders the command line writes, and result objects)
+    result = run("gecko7", 20, "runs", learner="bo")[0]; result.best_fitness,
+    result.history["best_fitness"]; suite(...), evolve(...), relearn(...), report(...)
 
 Results are bit-identical to the command line's for the same input, whatever the number of
 workers. Errors are exceptions (BodyError, ControllerError, EvaluationError, CommandError)
@@ -50,7 +51,7 @@ from ._dirloco import (
     robots,
     simulate,
 )
-from ._commands import coordinator, evolve, relearn, report, run, suite
+from ._commands import EvolutionResult, RelearnResult, RunResult, SuiteResult, evolve, relearn, report, run, suite
 
 __all__ = [
     "BUILD_FINGERPRINT",
@@ -64,10 +65,13 @@ __all__ = [
     "ControllerError",
     "Evaluation",
     "EvaluationError",
+    "EvolutionResult",
     "Learner",
+    "RelearnResult",
+    "RunResult",
+    "SuiteResult",
     "__version__",
     "body_from_json",
-    "coordinator",
     "crossover",
     "evolve",
     "load_robot",

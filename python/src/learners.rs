@@ -54,7 +54,7 @@ struct Saved {
 }
 
 /// A Python value as TOML text, for `protocol::settings::set`.
-fn toml_text(value: &Bound<'_, PyAny>) -> PyResult<String> {
+pub(crate) fn toml_text(value: &Bound<'_, PyAny>) -> PyResult<String> {
     if let Ok(b) = value.extract::<bool>() {
         return Ok(b.to_string());
     }

@@ -17,7 +17,8 @@ def untimed(path):
 
 
 def test_a_run_from_python_is_the_command_lines(tmp_path, coordinator):
-    folders = dirloco.run("gecko7", 20, tmp_path / "py", seed=4, cluster="pytest-run-py", **SMALL)
+    results = dirloco.run("gecko7", 20, tmp_path / "py", seed=4, cluster="pytest-run-py", **SMALL)
+    folders = [r.folder for r in results]
     assert folders == [tmp_path / "py" / "gecko7_t20_s4"]
     run(coordinator, "run", "gecko7", "--target", "20", "--seed", "4", "--learner", "cmaes", "--generations", "2", "--population", "4", "--duration", "5", "--local-workers", "1", "--cluster", "pytest-run-cli", "--out", str(tmp_path / "cli"))
     cli = tmp_path / "cli" / "gecko7_t20_s4"
@@ -26,31 +27,69 @@ def test_a_run_from_python_is_the_command_lines(tmp_path, coordinator):
     assert untimed(folders[0] / "generations.csv") == untimed(cli / "generations.csv")
     # The figures and the replay page, as the command line attaches them.
     assert (folders[0] / "best" / "viewer.html").is_file()
-    # Resumed when finished, it changes nothing.
-    dirloco.run("gecko7", 20, tmp_path / "py", seed=4, resume=True, cluster="pytest-run-py", **SMALL)
+    # The result is the folder's: its history is generations.csv, its best the stored best.
+    result = results[0]
+    with open(cli / "generations.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert list(result.history["generation"]) == [int(r["generation"]) for r in rows]
+    assert list(result.history["best_fitness"]) == [float(r["best_fitness"]) for r in rows]
+    assert result.history["evaluations"][-1] == 8 and not result.interrupted
+    assert result.best_value == result.best_fitness == max(result.history["best_fitness"])
+    assert result.best_controller.to_json() == dirloco.Controller.load(cli / "best/controller.json", dirloco.robot("gecko7")).to_json()
+    again = dirloco.simulate(dirloco.robot("gecko7"), result.best_controller, 20, duration=5)
+    assert again == result.best_evaluation and again.fitness == result.best_fitness
+    # Resumed when finished, it changes nothing and gives the same result.
+    resumed = dirloco.run("gecko7", 20, tmp_path / "py", seed=4, resume=True, cluster="pytest-run-py", **SMALL)[0]
     assert untimed(folders[0] / "generations.csv") == untimed(cli / "generations.csv")
+    assert resumed.best_fitness == result.best_fitness
+    # The report of the folder, as `coordinator report` writes it.
+    assert dirloco.report(tmp_path / "py") == tmp_path / "py" / "report"
+    assert (tmp_path / "py" / "report" / "index.html").is_file()
 
 
-def test_a_refused_command_raises_the_command_lines_message(tmp_path, capsys):
-    with pytest.raises(dirloco.CommandError, match="--target"):
+def test_a_refused_command_raises_the_command_lines_message(tmp_path):
+    with pytest.raises(ValueError, match="target: NaN is not a finite number"):
         dirloco.run("gecko7", float("nan"), tmp_path, **SMALL)
-    with pytest.raises(dirloco.CommandError, match="unexpected argument '--no-such-flag'"):
-        dirloco.coordinator("run", "gecko7", "--target", "20", "--out", tmp_path, "--no-such-flag")
+    with pytest.raises(dirloco.CommandError, match="--target \\[400.0\\]: expected degrees in \\[-360, 360\\]"):
+        dirloco.run("gecko7", 400, tmp_path, **SMALL)
+    with pytest.raises(TypeError, match="run\\(\\) got an unexpected keyword argument 'generatons'"):
+        dirloco.run("gecko7", 20, tmp_path, generatons=3)
+    with pytest.raises(TypeError, match="evolve\\(\\) got an unexpected keyword argument 'bodys'"):
+        dirloco.evolve(tmp_path, bodys=3)
+    with pytest.raises(TypeError, match="population=.four.: invalid type"):
+        dirloco.run("gecko7", 20, tmp_path, population="four")
+    with pytest.raises(ValueError, match="rung `10y20`"):
+        dirloco.evolve(tmp_path, rung=["10y20"])
+    with pytest.raises(dirloco.CommandError, match="--local-workers 0 needs --listen"):
+        dirloco.run("gecko7", 20, tmp_path, local_workers=0)
     with pytest.raises(dirloco.CommandError, match="no built-in robot and no file named `no/such/robot.yaml`"):
         dirloco.run("no/such/robot.yaml", 20, tmp_path, **SMALL)
-    assert dirloco.coordinator("run", "--help") == 0
-    assert "--learner" in capsys.readouterr().out
+    with pytest.raises(dirloco.CommandError, match="the key starts with experiment. or profile."):
+        dirloco.run("gecko7", 20, tmp_path, set={"evolution.bodies": 3}, **SMALL)
+    # Nothing was written for a refused command.
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_an_evolution_from_python_is_the_command_lines(tmp_path, coordinator):
     tiny = dict(bodies=4, offspring=2, body_generations=2, infancy_evaluations=4, duration=2, learner="random")
-    out = dirloco.evolve(tmp_path / "py", target=20, seed=3, local_workers=2, cluster="pytest-evolve-py", **tiny)
+    result = dirloco.evolve(tmp_path / "py", target=20, seed=3, local_workers=2, cluster="pytest-evolve-py", **tiny)
+    out = result.folder
     assert out == tmp_path / "py"
     flags = [f"--{k.replace('_', '-')}={v}" for k, v in tiny.items()]
     run(coordinator, "evolve", "--target", "20", "--seed", "3", *flags, "--local-workers", "1", "--cluster", "pytest-evolve-cli", "--out", str(tmp_path / "cli"))
     for name in ("bodies.csv", "generations.csv"):
         assert untimed(out / name) == untimed(tmp_path / "cli" / name), name
     assert (out / "evolve.toml").read_text() == (tmp_path / "cli" / "evolve.toml").read_text()
+    # The result is the folder's: generations.csv and bodies.csv as columns, best/body.json.
+    with open(out / "generations.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert list(result.history["best_fitness"]) == [float(r["best_fitness"]) for r in rows]
+    with open(out / "bodies.csv", newline="") as f:
+        bodies = list(csv.DictReader(f))
+    assert result.generations == 2 and list(result.bodies["id"]) == [float(b["id"]) for b in bodies]
+    assert result.best_fitness == float(rows[-1]["best_fitness"]) == result.best_value
+    assert result.best_body == dirloco.load_robot(out / "best" / "body.json")
+    assert result.best_controller is not None and (out / "best" / "viewer.html").is_file()
 
 
 def same_runs(a, b):
@@ -80,16 +119,19 @@ duration_seconds = 3.0
 
 def test_a_suite_from_python_is_the_command_lines(tmp_path, coordinator):
     (tmp_path / "small.toml").write_text(SUITE)
-    out = dirloco.suite(tmp_path / "small.toml", tmp_path / "py", local_workers=2, cluster="pytest-suite-py")
-    assert out == tmp_path / "py"
+    result = dirloco.suite(tmp_path / "small.toml", tmp_path / "py", local_workers=2, cluster="pytest-suite-py")
+    out = result.folder
+    assert out == tmp_path / "py" and [r.name for r in result.runs] == ["gecko7_t-20_s5", "gecko7_t20_s5"]
     run(coordinator, "suite", str(tmp_path / "small.toml"), "--local-workers", "1", "--cluster", "pytest-suite-cli", "--out", str(tmp_path / "cli"))
     assert len(same_runs(out, tmp_path / "cli")) == 2
 
 
 def test_a_relearning_from_python_is_the_command_lines(tmp_path, coordinator):
     tiny = dict(seeds="1-2", infancy_evaluations=4, duration=2, learner="random")
-    out = dirloco.relearn(tmp_path / "py", robot=["gecko7", "babyA"], local_workers=2, cluster="pytest-relearn-py", **tiny)
-    assert (out / "relearn.md").is_file()
+    result = dirloco.relearn(tmp_path / "py", robot=["gecko7", "babyA"], local_workers=2, cluster="pytest-relearn-py", **tiny)
+    out = result.folder
+    assert (out / "relearn.md").is_file() and len(result.runs) == 4
+    assert sorted(set(result.table["body"])) == ["babyA", "gecko7"] and len(result.table["seed"]) == 4
     flags = [f"--{k.replace('_', '-')}={v}" for k, v in tiny.items()]
     run(coordinator, "relearn", "--robot", "gecko7", "--robot", "babyA", *flags, "--local-workers", "1", "--cluster", "pytest-relearn-cli", "--out", str(tmp_path / "cli"))
     assert len(same_runs(out, tmp_path / "cli")) == 4

@@ -398,7 +398,7 @@ fn crate_rules() -> Vec<Rule> {
         (
             "dirloco-cluster",
             &["dirloco-protocol", "dirloco-sim", "dirloco-serve", "dirloco-runs"],
-            &["axum", "hyper", "plotters", "indicatif", "clap", "rapier3d"],
+            &["axum", "hyper", "plotters", "indicatif", "rapier3d"],
         ),
         (
             "dirloco-report",
@@ -432,7 +432,7 @@ fn crate_rules() -> Vec<Rule> {
                 "dirloco-learn",
                 "dirloco-runs",
                 "dirloco-cluster",
-                "dirloco-coordinator",
+                "dirloco-report",
             ],
             &["zenoh", "tokio", "rapier3d", "axum", "plotters", "clap"],
         ),
@@ -473,6 +473,33 @@ fn each_crate_depends_only_on_what_its_job_needs() {
         "crate dependencies against ARCHITECTURE.md:\n{}",
         broken.join("\n")
     );
+}
+
+/// The Python wheel takes runs over the typed specs, not through the command line, so it
+/// links no web server: not the dashboard's axum and hyper, nor the coordinator binary's crate
+/// (issue 44). The command line does.
+#[test]
+fn the_wheel_links_no_web_server_and_the_command_line_does() {
+    let tree = |package: &str| {
+        let output = std::process::Command::new(env!("CARGO"))
+            .args(["tree", "--offline", "-e", "normal", "--prefix", "none", "-f", "{p}", "-p"])
+            .arg(package)
+            .current_dir(root())
+            .output()
+            .expect("cargo tree runs");
+        assert!(output.status.success(), "cargo tree: {}", String::from_utf8_lossy(&output.stderr));
+        let text = String::from_utf8(output.stdout).unwrap();
+        let names: Vec<String> =
+            text.lines().filter_map(|l| l.split_whitespace().next()).map(String::from).collect();
+        names
+    };
+    let linked = |names: &[String], name: &str| names.iter().any(|n| n == name);
+    let wheel = tree("dirloco-python");
+    for name in ["axum", "hyper", "dirloco-dashboard", "dirloco-coordinator", "indicatif"] {
+        assert!(!linked(&wheel, name), "the wheel links {name}");
+    }
+    let cli = tree("dirloco-coordinator");
+    assert!(linked(&cli, "axum") && linked(&cli, "dirloco-runs"), "the check would see them");
 }
 
 /// The checks can fail: each finds what it looks for in a file made to break it.

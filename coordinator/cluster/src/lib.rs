@@ -18,10 +18,13 @@
 //! The learner's threads are plain threads that block in [`ClusterEvaluator::evaluate`]; the
 //! dispatch tasks run on this crate's own multi-thread tokio runtime.
 //!
+//! - `backend`: where a command evaluates ([`backend::BackendSpec`], its flags), in this
+//!   process or on the cluster;
 //! - `queue`: the shared state, the runs' queues and the round robin over them;
 //! - `workers`: worker discovery by liveliness, one task per slot, one attempt per job;
 //! - `dispatch`: a run's [`ClusterEvaluator`] and its `dispatch.csv`.
 
+pub mod backend;
 pub mod bench;
 
 mod dispatch;

@@ -127,6 +127,48 @@ pub struct ReportOptions {
     pub reference: LearnerName,
 }
 
+/// What [`write_folder`] wrote, by the kind of folder it found.
+#[derive(Clone, Debug)]
+pub enum Written {
+    /// A relearning's relearn.md, relearn.csv and relearn.png in its folder: runs finished
+    /// of runs planned.
+    Relearning { dir: PathBuf, done: usize, planned: usize },
+    /// An evolution's figures, in this folder.
+    Evolution(PathBuf),
+    /// A folder of evolutions compared, in this folder.
+    Evolutions { dir: PathBuf, count: usize },
+    /// Runs or suites: `dir/report/`.
+    Runs(ReportSummary),
+}
+
+impl Written {
+    /// The folder the report went into.
+    pub fn folder(&self) -> &Path {
+        match self {
+            Written::Relearning { dir, .. } | Written::Evolution(dir) => dir,
+            Written::Evolutions { dir, .. } => dir,
+            Written::Runs(summary) => &summary.dir,
+        }
+    }
+}
+
+/// The report of whatever `dir` holds: a relearning, an evolution, a folder of evolutions,
+/// or runs and suites ([`write`]).
+pub fn write_folder(dir: &Path, options: &ReportOptions) -> anyhow::Result<Written> {
+    if runs::relearn::is_relearning(dir) {
+        let (done, planned) = relearn::write(dir)?;
+        return Ok(Written::Relearning { dir: dir.to_path_buf(), done, planned });
+    }
+    if runs::evolve::is_evolution(dir) {
+        return Ok(Written::Evolution(evolution::write(dir)?));
+    }
+    if evolutions::holds_evolutions(dir) {
+        let (dir, count) = evolutions::compare(dir)?;
+        return Ok(Written::Evolutions { dir, count });
+    }
+    Ok(Written::Runs(write(dir, options)?))
+}
+
 /// Writes `dir/report/`: figures (PNG and SVG), `summary.md`, `summary.csv` and `index.html`.
 pub fn write(dir: &Path, options: &ReportOptions) -> anyhow::Result<ReportSummary> {
     let runs = find_runs(dir)?;

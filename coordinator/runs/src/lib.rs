@@ -11,6 +11,7 @@
 //! * [`suite`]: the grid of robots × targets × seeds (× learners).
 //! * [`evolve`]: body evolution with an ordinary run as each newborn's infancy.
 //! * [`relearn`]: bodies learned again from scratch with fresh seeds, in groups.
+//! * [`spec`]: each command's spec (its flags as data) and what a run gave.
 //! * [`rows`]: one type per CSV row of the folders, written and read by that type.
 //!
 //! **Invariant:** no network, web server or plotting here (the crate's Cargo.toml cannot name
@@ -21,4 +22,5 @@ pub mod evolve;
 pub mod relearn;
 pub mod rows;
 pub mod run;
+pub mod spec;
 pub mod suite;

@@ -1,9 +1,9 @@
 //! Progress bars for runs and the cluster, and launching planned runs with them.
 
-use super::args::Backend;
 use super::args::DashboardArgs;
 use anyhow::Context;
 use cluster::ClusterStatus;
+use cluster::backend::Backend;
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use runs::run::pool::{Observer, PlannedRun};
 use runs::run::{GenerationSummary, Progress, RunOutcome};
@@ -152,23 +152,14 @@ impl Observer for Bars {
     }
 }
 
-/// How a command learns that it should stop after the batch in flight: from Ctrl-C (the
-/// binary), or from a flag its caller sets (a program embedding the command line, such as
-/// the Python package, which keeps SIGINT for itself).
-#[derive(Clone)]
-pub enum Stop {
-    CtrlC,
-    Flag(Arc<AtomicBool>),
-}
+/// How a command learns that it should stop after the batch in flight: the first Ctrl-C
+/// (SIGINT) sets the flag it polls, the second quits at once.
+pub struct Stop;
 
 impl Stop {
-    /// The flag the command polls. For [`Stop::CtrlC`] the first Ctrl-C (SIGINT) sets it and
-    /// the second quits at once; the handler can be installed once per process.
+    /// The flag the command polls; the handler can be installed once per process.
     pub(super) fn flag(&self) -> anyhow::Result<Arc<AtomicBool>> {
-        let flag = match self {
-            Stop::Flag(flag) => return Ok(flag.clone()),
-            Stop::CtrlC => Arc::new(AtomicBool::new(false)),
-        };
+        let flag = Arc::new(AtomicBool::new(false));
         let set = flag.clone();
         ctrlc::set_handler(move || {
             if set.swap(true, Ordering::SeqCst) {
@@ -206,19 +197,7 @@ pub(super) fn launch_runs(
     stop: &Stop,
 ) -> anyhow::Result<ExitCode> {
     let stop = stop.flag()?;
-    let how = match backend {
-        Backend::InProcess { threads } => format!("{threads} threads in this process"),
-        Backend::Cluster(o) => format!(
-            "{} local worker slots{}, cluster {:?}",
-            o.local_workers,
-            if o.listen.is_empty() {
-                String::new()
-            } else {
-                format!(", remote workers on {}", o.listen.join(" "))
-            },
-            o.cluster
-        ),
-    };
+    let how = backend.describe();
     eprintln!(
         "coordinator: {} run(s) of {} evaluations ({}), seed {}, on {how} -> {}",
         runs.len(),
@@ -244,29 +223,10 @@ pub(super) fn launch_runs(
                 eprintln!("coordinator: {e:#}");
             }
             Ok(outcome) => {
-                interrupted |= outcome.interrupted;
-                if let (Some(a), Some(b)) = (outcome.summaries.first(), outcome.summaries.last()) {
-                    // A learner without elites (BO, CMA-ES) can end below its best batch.
-                    let ever = outcome
-                        .summaries
-                        .iter()
-                        .map(|s| s.best_fitness)
-                        .fold(f64::NEG_INFINITY, f64::max);
-                    println!(
-                        "{}: generation 0 best {:.4} (δ {:.1}°), generation {} best {:.4} (δ {:.1}°, distProjection {:.3} m), best ever {ever:.4}; {} evaluations ({} simulated, the rest cached) in {:.0} s{} -> {}",
-                        r.name,
-                        a.best_fitness,
-                        a.best_delta_deg,
-                        b.generation,
-                        b.best_fitness,
-                        b.best_delta_deg,
-                        b.best_dist_projection,
-                        b.evaluations,
-                        b.simulations,
-                        b.wall_seconds,
-                        if outcome.interrupted { " (stopped early)" } else { "" },
-                        r.out.display()
-                    );
+                let result = runs::spec::RunResult::new(r, outcome);
+                interrupted |= result.interrupted;
+                if let Some(line) = result.summary_line() {
+                    println!("{line}");
                 }
             }
         }

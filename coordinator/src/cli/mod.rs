@@ -11,8 +11,6 @@ mod tools;
 use bars::Stop;
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
-use std::sync::Arc;
-use std::sync::atomic::AtomicBool;
 
 /// dirloco's learner: HyperNEAT evolves CPPNs that set a modular robot's CPG so that it walks
 /// in a commanded direction (Lan et al., PPSN 2018).
@@ -23,7 +21,8 @@ use std::sync::atomic::AtomicBool;
 #[command(name = "coordinator", version, about, long_about)]
 pub struct Cli {
     /// Log lines as text or as JSON objects (one per line), on stderr. RUST_LOG sets the
-    /// level (default `warn,coordinator=info`: warnings, and the coordinator's workers
+    /// level (default `warn,coordinator=info,runs=info,cluster=info`: warnings, and the
+    /// coordinator's workers
     /// joining and leaving, slots retired, jobs re-queued and invalid evaluations).
     #[arg(long, global = true, value_enum, default_value_t = LogFormat::Text)]
     log_format: LogFormat,
@@ -134,8 +133,8 @@ enum Command {
 /// Parses the command line, sets up the logs, runs the command and says how it ended.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
-    logs(cli.log_format, false);
-    match dispatch(cli.command, &Stop::CtrlC) {
+    logs(cli.log_format);
+    match dispatch(cli.command, &Stop) {
         Ok(code) => code,
         Err(err) => {
             eprintln!("coordinator: {err:#}");
@@ -144,68 +143,22 @@ pub fn main() -> ExitCode {
     }
 }
 
-/// How an embedded command ended.
-#[derive(Debug)]
-pub enum Ended {
-    /// Its exit status: 0 done, 130 stopped by the flag, 2 a run failed (said on stderr).
-    Status(u8),
-    /// `--help` or `--version`: the text, which the caller shows.
-    Help(String),
-}
-
-/// The command line run by another program (the Python package): `args` as the binary
-/// would get them (the first is the program's name), `stop` polled as Ctrl-C would be. The
-/// same folders and prints as the binary; a bad argument or a failed command is the error
-/// the binary would print. Logs go to stderr, set up by the first command of the process.
-pub fn execute(args: Vec<String>, stop: Arc<AtomicBool>) -> anyhow::Result<Ended> {
-    let cli = match Cli::try_parse_from(args) {
-        Ok(cli) => cli,
-        Err(e)
-            if matches!(
-                e.kind(),
-                clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion
-            ) =>
-        {
-            return Ok(Ended::Help(e.to_string()));
-        }
-        Err(e) => anyhow::bail!("{}", e.render()),
-    };
-    logs(cli.log_format, true);
-    // ExitCode hides its number; the commands return only these three.
-    let code = dispatch(cli.command, &Stop::Flag(stop))?;
-    Ok(Ended::Status(if code == ExitCode::SUCCESS {
-        0
-    } else if code == ExitCode::from(130) {
-        130
-    } else {
-        2
-    }))
-}
-
-/// The coordinator's logs on stderr, as the binary sets them up (RUST_LOG, default
-/// `warn,coordinator=info`), for a program that embeds the cluster (the Python package);
-/// nothing if the process has a subscriber already.
-pub fn log_to_stderr() {
-    logs(LogFormat::Text, true);
-}
-
-fn logs(format: LogFormat, embedded: bool) {
+fn logs(format: LogFormat) {
     // By default the coordinator's own decisions (workers joining and leaving, slots retired,
     // jobs re-queued, invalid evaluations) and everyone's warnings.
     let filter = tracing_subscriber::EnvFilter::try_from_default_env()
-        .unwrap_or_else(|_| "warn,coordinator=info".into());
+        .unwrap_or_else(|_| "warn,coordinator=info,runs=info,cluster=info".into());
     // Colours only on a terminal: a log file or journal gets plain text.
     let ansi = std::io::IsTerminal::is_terminal(&std::io::stderr());
     let logs = tracing_subscriber::fmt()
         .with_writer(std::io::stderr)
         .with_ansi(ansi)
         .with_env_filter(filter);
-    // An embedding program runs many commands in one process: the first one's logs stay.
     let set = match format {
         LogFormat::Text => logs.try_init(),
         LogFormat::Json => logs.json().try_init(),
     };
-    if set.is_err() && !embedded {
+    if set.is_err() {
         eprintln!("coordinator: the logs were set up already");
     }
 }
@@ -223,5 +176,69 @@ fn dispatch(command: Command, stop: &Stop) -> anyhow::Result<ExitCode> {
         Command::Compare(args) => tools::compare(args),
         Command::Replay(args) => tools::replay(args),
         Command::Dashboard(args) => tools::dashboard(args, stop),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    fn parse(args: &[&str]) -> Command {
+        let mut argv = vec!["coordinator"];
+        argv.extend(args);
+        Cli::try_parse_from(argv).map_err(|e| e.to_string()).expect("the flags parse").command
+    }
+
+    /// The Python package builds each spec from keywords with serde's defaults; the command
+    /// line from flags with clap's. Given the fewest arguments, both must be the same spec,
+    /// or `dirloco.run` and `coordinator run` would learn differently.
+    #[test]
+    fn the_specs_defaults_are_the_flags_defaults() {
+        let same = |a: &dyn std::fmt::Debug, b: &dyn std::fmt::Debug| {
+            assert_eq!(format!("{a:?}"), format!("{b:?}"));
+        };
+        let backend = cluster::backend::BackendSpec::default();
+        let Command::Run(run) = parse(&["run", "gecko7", "--target", "20", "--out", "o"]) else {
+            panic!("not run")
+        };
+        let keywords: ::runs::spec::RunSpec =
+            serde_json::from_value(json!({"robot": "gecko7", "target": [20.0], "out": "o"}))
+                .unwrap();
+        same(&run.spec, &keywords);
+        same(&run.cluster, &backend);
+        let Command::Suite(suite) = parse(&["suite", "s.toml", "--out", "o"]) else {
+            panic!("not suite")
+        };
+        let keywords: ::runs::spec::SuiteSpec =
+            serde_json::from_value(json!({"file": "s.toml", "out": "o"})).unwrap();
+        same(&suite.spec, &keywords);
+        let Command::Evolve(evolve) = parse(&["evolve", "--target", "20", "--out", "o"]) else {
+            panic!("not evolve")
+        };
+        let keywords: ::runs::spec::EvolveSpec =
+            serde_json::from_value(json!({"target": [20.0], "out": "o"})).unwrap();
+        same(&evolve.spec, &keywords);
+        same(&evolve.cluster, &backend);
+        let Command::Relearn(relearn) = parse(&["relearn", "--out", "o"]) else {
+            panic!("not relearn")
+        };
+        let keywords: ::runs::spec::RelearnSpec =
+            serde_json::from_value(json!({"out": "o"})).unwrap();
+        same(&relearn.spec, &keywords);
+        // And the check can fail: a keyword that is not the default is seen.
+        let other: ::runs::spec::RelearnSpec =
+            serde_json::from_value(json!({"out": "o", "top": 4})).unwrap();
+        assert_ne!(format!("{:?}", relearn.spec), format!("{other:?}"));
+        // Rungs as the command line writes them.
+        let Command::Evolve(evolve) =
+            parse(&["evolve", "--target", "20", "--out", "o", "--rung", "10x20"])
+        else {
+            panic!("not evolve")
+        };
+        let keywords: ::runs::spec::EvolveSpec =
+            serde_json::from_value(json!({"target": [20.0], "out": "o", "rung": ["10x20"]}))
+                .unwrap();
+        same(&evolve.spec, &keywords);
     }
 }

@@ -1,10 +1,10 @@
 //! The commands that read run folders or measure: `report`, `view`, `bench`, `compare`,
 //! `replay`.
 
-use super::args::Backend;
-use super::args::{ClusterArgs, sim_profile};
 use anyhow::{Context, bail};
 use clap::Args;
+use cluster::backend::{Backend, BackendSpec};
+use runs::spec::sim_profile;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -24,42 +24,33 @@ pub(super) struct ReportArgs {
 
 pub(super) fn report(args: ReportArgs) -> anyhow::Result<ExitCode> {
     let ReportArgs { dir, reference } = args;
-    if runs::relearn::is_relearning(&dir) {
-        let (done, planned) = report::relearn::write(&dir)?;
-        println!(
+    match report::write_folder(&dir, &report::ReportOptions { reference })? {
+        report::Written::Relearning { done, planned, .. } => println!(
             "a relearning, {done} of {planned} runs finished -> {0}/relearn.md, relearn.csv, relearn.png (and .svg)",
             dir.display()
-        );
-        return Ok(ExitCode::SUCCESS);
-    }
-    if runs::evolve::is_evolution(&dir) {
-        let out = report::evolution::write(&dir)?;
-        println!(
+        ),
+        report::Written::Evolution(out) => println!(
             "an evolution -> {}/{{fitness,descriptors,diversity,bodies,lineage}}.png (and .svg)",
             out.display()
-        );
-        return Ok(ExitCode::SUCCESS);
-    }
-    if report::evolutions::holds_evolutions(&dir) {
-        let (out, n) = report::evolutions::compare(&dir)?;
-        println!(
-            "{n} evolutions -> {0}/evolutions.png (and .svg), {0}/evolutions.md",
+        ),
+        report::Written::Evolutions { dir: out, count } => println!(
+            "{count} evolutions -> {0}/evolutions.png (and .svg), {0}/evolutions.md",
             out.display()
-        );
-        return Ok(ExitCode::SUCCESS);
-    }
-    let r = report::write(&dir, &report::ReportOptions { reference })?;
-    println!(
-        "{} of {} runs complete -> {}",
-        r.complete,
-        r.runs,
-        r.dir.join("index.html").display()
-    );
-    for (name, done, of) in &r.partial {
-        println!("  in progress or interrupted: {name} ({done}/{of} generations)");
-    }
-    for name in &r.missing {
-        println!("  not started: {name}");
+        ),
+        report::Written::Runs(r) => {
+            println!(
+                "{} of {} runs complete -> {}",
+                r.complete,
+                r.runs,
+                r.dir.join("index.html").display()
+            );
+            for (name, done, of) in &r.partial {
+                println!("  in progress or interrupted: {name} ({done}/{of} generations)");
+            }
+            for name in &r.missing {
+                println!("  not started: {name}");
+            }
+        }
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -107,7 +98,7 @@ pub(super) struct BenchArgs {
     #[arg(long)]
     min_slots: Option<usize>,
     #[command(flatten)]
-    cluster: ClusterArgs,
+    cluster: BackendSpec,
 }
 
 pub(super) fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
