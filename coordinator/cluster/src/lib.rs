@@ -280,7 +280,10 @@ impl Cluster {
                     std::fs::File::create(path)
                         .with_context(|| format!("creating {}", path.display()))?,
                 );
+                // Written through at once: a kill before the first row must not leave an
+                // empty file that a resume appends rows to without their header.
                 f.write_record(DispatchRow::HEADER.split(','))
+                    .and_then(|()| Ok(f.flush()?))
                     .with_context(|| format!("writing {}", path.display()))?;
                 Some(f)
             }

@@ -5,7 +5,7 @@
 
 use report::folders::{run_names, subfolders};
 use report::table::Table;
-use runs::rows::DispatchRow;
+use runs::rows::{DispatchRow, EvolutionRow, GenerationRow};
 use runs::run::RunConfig;
 use runs::suite::SUITE_FILE;
 use serde_json::{Value, json};
@@ -192,36 +192,32 @@ fn recently(time: Option<SystemTime>) -> bool {
     time.and_then(|t| t.elapsed().ok()).is_some_and(|age| age < RUNNING_WITHIN)
 }
 
-/// The generations written so far, or none if the file is not there yet.
-fn generations(folder: &Path) -> anyhow::Result<Option<Table>> {
+/// The rows of the folder's `generations.csv` as `T` (a run's or an evolution's), or none
+/// if the file is not there yet.
+fn generations<T: serde::de::DeserializeOwned>(folder: &Path) -> anyhow::Result<Option<Vec<T>>> {
     let path = folder.join("generations.csv");
     if !path.is_file() {
         return Ok(None);
     }
-    Table::read(&path).map(Some)
+    Table::read(&path)?.rows().map(Some)
 }
 
-/// A column as numbers (a missing column is all NaN: older runs lack some).
-fn column(table: &Table, name: &str) -> Vec<f64> {
-    match table.column(&[name]) {
-        Some(c) => (0..table.len()).map(|r| table.number(r, c).unwrap_or(f64::NAN)).collect(),
-        None => vec![f64::NAN; table.len()],
-    }
-}
+/// A curve of the page: its name and how a row gives its value (NaN for none).
+type Curve<T> = (&'static str, fn(&T) -> f64);
 
-/// `columns` of the folder's `generations.csv`, each as a JSON array (empty before the first
+/// `curves` of the folder's `generations.csv`, each as a JSON array (empty before the first
 /// generation).
-fn curves(folder: &Path, columns: &[&str]) -> anyhow::Result<serde_json::Map<String, Value>> {
-    let mut curves = serde_json::Map::new();
-    if let Some(t) = generations(folder)? {
-        for &c in columns {
-            curves.insert(
-                c.to_string(),
-                Value::Array(column(&t, c).into_iter().map(number).collect()),
-            );
+fn curves<T: serde::de::DeserializeOwned>(
+    folder: &Path,
+    curves: &[Curve<T>],
+) -> anyhow::Result<serde_json::Map<String, Value>> {
+    let mut columns = serde_json::Map::new();
+    if let Some(rows) = generations::<T>(folder)? {
+        for (name, value) in curves {
+            columns.insert(name.to_string(), rows.iter().map(|r| number(value(r))).collect());
         }
     }
-    Ok(curves)
+    Ok(columns)
 }
 
 fn run_row(folder: &Path, name: String, planned: Option<RunConfig>) -> anyhow::Result<Value> {
@@ -235,17 +231,18 @@ fn run_row(folder: &Path, name: String, planned: Option<RunConfig>) -> anyhow::R
     // Progress in evaluations, which every learner spends alike (a batch of BO is not a
     // generation of HyperNEAT).
     let budget = config.experiment.budget();
-    let table = generations(folder)?;
-    let (done, best, delta, evaluations, eta) = match &table {
-        Some(t) if !t.is_empty() => {
-            let best = column(t, "best_fitness");
-            let at = (0..best.len())
-                .max_by(|&a, &b| best[a].total_cmp(&best[b]).then(b.cmp(&a)))
+    let rows: Option<Vec<GenerationRow>> = generations(folder)?;
+    let (done, best, delta, evaluations, eta) = match rows.as_deref() {
+        Some(rows @ [.., last]) => {
+            // The best generation, the first of equals.
+            let at = (0..rows.len())
+                .max_by(|&a, &b| {
+                    rows[a].best_fitness.total_cmp(&rows[b].best_fitness).then(b.cmp(&a))
+                })
                 .unwrap_or(0);
-            let (wall, spent) = (column(t, "wall_seconds"), column(t, "evaluations"));
-            let done = t.len();
-            let eta = wall[done - 1] / spent[done - 1] * (budget as f64 - spent[done - 1]).max(0.0);
-            (done, best[at], column(t, "best_delta_deg")[at], spent[done - 1], eta)
+            let spent = last.evaluations as f64;
+            let eta = last.wall_seconds / spent * (budget as f64 - spent).max(0.0);
+            (rows.len(), rows[at].best_fitness, rows[at].best_delta_deg, spent, eta)
         }
         _ => (0, f64::NAN, f64::NAN, 0.0, f64::NAN),
     };
@@ -279,19 +276,19 @@ pub fn run(folder: &Path) -> anyhow::Result<Value> {
     let config: RunConfig =
         toml::from_str(&std::fs::read_to_string(folder.join("config.toml"))?)
             .map_err(|e| anyhow::anyhow!("{}: {e}", folder.join("config.toml").display()))?;
-    let curves = curves(
+    let curves = curves::<GenerationRow>(
         folder,
         &[
-            "generation",
-            "best_fitness",
-            "mean_fitness",
-            "best_delta_deg",
-            "mean_delta_deg",
-            "mover_share",
-            "evaluations",
-            "simulations",
-            "wall_seconds",
-            "species",
+            ("generation", |r| r.generation as f64),
+            ("best_fitness", |r| r.best_fitness),
+            ("mean_fitness", |r| r.mean_fitness),
+            ("best_delta_deg", |r| r.best_delta_deg),
+            ("mean_delta_deg", |r| r.mean_delta_deg),
+            ("mover_share", |r| r.mover_share),
+            ("evaluations", |r| r.evaluations as f64),
+            ("simulations", |r| r.simulations.map_or(f64::NAN, |n| n as f64)),
+            ("wall_seconds", |r| r.wall_seconds),
+            ("species", |r| r.species as f64),
         ],
     )?;
     // The Pareto front in (distProjection, δ) of the evaluations so far, as the report draws

@@ -7,6 +7,7 @@ use super::table::Table;
 use anyhow::{Context, bail};
 use protocol::{CpgParams, Layout};
 use runs::rows::EvaluationRow;
+use runs::rows::GenerationRow;
 use runs::run::RunConfig;
 use std::path::{Path, PathBuf};
 
@@ -169,30 +170,20 @@ fn descent_of(t: &Table, from: u32, to: u32, threshold: f64) -> anyhow::Result<O
 
 /// Reads the run in `dir` over generations `from..=to` (`to` = None: its last generation).
 pub fn window(dir: &Path, from: u32, to: Option<u32>) -> anyhow::Result<RunWindow> {
-    let t = generations(dir)?;
-    if t.is_empty() {
-        bail!("{} has no generation yet", t.path().display());
-    }
-    let generation = t.require("generation")?;
-    let to = match to {
-        Some(t) => t,
-        None => t.number(t.len() - 1, generation)? as u32,
-    };
+    let (path, rows) = generations(dir)?;
+    let Some(last) = rows.last() else { bail!("{} has no generation yet", path.display()) };
+    let to = to.unwrap_or(last.generation);
     if from > to {
         bail!("--from {from} is after --to {to}");
     }
     // The rows of generations from..=to, all of them.
-    let pick = |from: u32, to: u32| -> anyhow::Result<Vec<usize>> {
-        let mut picked = Vec::new();
-        for k in 0..t.len() {
-            if (from..=to).contains(&(t.number(k, generation)? as u32)) {
-                picked.push(k);
-            }
-        }
+    let pick = |from: u32, to: u32| -> anyhow::Result<Vec<&GenerationRow>> {
+        let picked: Vec<&GenerationRow> =
+            rows.iter().filter(|r| (from..=to).contains(&r.generation)).collect();
         if picked.len() != (to - from + 1) as usize {
             bail!(
                 "{} holds {} of generations {from}-{to}: the run is not that far yet",
-                t.path().display(),
+                path.display(),
                 picked.len()
             );
         }
@@ -200,21 +191,13 @@ pub fn window(dir: &Path, from: u32, to: Option<u32>) -> anyhow::Result<RunWindo
     };
     let picked = pick(from, to)?;
     let first = pick(0, to - from)?;
-    let mean_over = |rows: &[usize], names: &[&str]| -> anyhow::Result<Option<f64>> {
-        let Some(c) = t.column(names) else { return Ok(None) };
-        let mut sum = 0.0;
-        for &k in rows {
-            sum += t.number(k, c)?;
-        }
-        Ok(Some(sum / rows.len() as f64))
+    // A column older runs lack reads as NaN (not measured): its mean is none.
+    let mean_over = |rows: &[&GenerationRow], value: fn(&GenerationRow) -> f64| {
+        let mean = rows.iter().map(|r| value(r)).sum::<f64>() / rows.len() as f64;
+        (!mean.is_nan()).then_some(mean)
     };
-    let mean_of = |names: &[&str]| mean_over(&picked, names);
-    let at_to = |names: &[&str]| -> anyhow::Result<f64> {
-        let c = t
-            .column(names)
-            .with_context(|| format!("{} has no {} column", t.path().display(), names[0]))?;
-        t.number(*picked.last().expect("the window is not empty"), c)
-    };
+    let mean_of = |value: fn(&GenerationRow) -> f64| mean_over(&picked, value);
+    let at_to = *picked.last().expect("the window is not empty");
     let config: RunConfig = toml::from_str(&read(dir, "config.toml")?)
         .with_context(|| format!("{}/config.toml", dir.display()))?;
     let body = protocol::robot_file::parse(&read(dir, "body.json")?, "body.json")?;
@@ -235,26 +218,26 @@ pub fn window(dir: &Path, from: u32, to: Option<u32>) -> anyhow::Result<RunWindo
         dir: dir.to_path_buf(),
         from,
         to,
-        mover_share: mean_of(&["mover_share"])?,
-        mean_delta_deg: mean_of(&["mean_delta_deg"])?
-            .with_context(|| format!("{} has no mean_delta_deg column", t.path().display()))?,
-        mean_delta_deg_movers: mean_of(&["mean_delta_deg_movers"])?,
-        first_mean_delta_deg: mean_over(&first, &["mean_delta_deg"])?.expect("checked above"),
-        best_fitness: at_to(&["best_fitness"])?,
-        best_delta_deg: at_to(&["best_delta_deg"])?,
-        best_dist_projection: at_to(&["best_dist_projection_m", "best_dist_projection"])?,
+        mover_share: mean_of(|r| r.mover_share),
+        mean_delta_deg: mean_of(|r| r.mean_delta_deg).unwrap_or(f64::NAN),
+        mean_delta_deg_movers: mean_of(|r| r.mean_delta_deg_movers),
+        first_mean_delta_deg: mean_over(&first, |r| r.mean_delta_deg).unwrap_or(f64::NAN),
+        best_fitness: at_to.best_fitness,
+        best_delta_deg: at_to.best_delta_deg,
+        best_dist_projection: at_to.best_dist_projection_m,
         champion_oscillating: (oscillating, controller.oscillators.len()),
         descent: descent(dir, from, to, config.experiment.diagnostics.mover_displacement_m)?,
     })
 }
 
-/// A run folder's `generations.csv`.
-fn generations(dir: &Path) -> anyhow::Result<Table> {
+/// A run folder's `generations.csv`: its path and its rows.
+fn generations(dir: &Path) -> anyhow::Result<(std::path::PathBuf, Vec<GenerationRow>)> {
     let path = dir.join("generations.csv");
     if !path.is_file() {
         bail!("{} is missing: is {} a run folder?", path.display(), dir.display());
     }
-    Table::read(&path)
+    let rows = Table::read(&path)?.rows()?;
+    Ok((path, rows))
 }
 
 fn read(dir: &Path, name: &str) -> anyhow::Result<String> {
@@ -335,9 +318,7 @@ pub fn made_by_markdown(windows: &[RunWindow], depth: usize) -> Option<String> {
 /// The population's mean δ and share of movers per generation of the run in `dir`, from its
 /// `generations.csv` (no movers for a CSV that predates the column): one line of a figure.
 pub fn delta_line(dir: &Path, label: String) -> anyhow::Result<super::plots::DeltaLine> {
-    let t = generations(dir)?;
-    let (generation, delta) = (t.require("generation")?, t.require("mean_delta_deg")?);
-    let movers = t.column(&["mover_share"]);
+    let (_, rows) = generations(dir)?;
     let mut line = super::plots::DeltaLine {
         label,
         points: Vec::new(),
@@ -345,11 +326,11 @@ pub fn delta_line(dir: &Path, label: String) -> anyhow::Result<super::plots::Del
         colour: None,
         thin: false,
     };
-    for k in 0..t.len() {
-        let g = t.number(k, generation)? as u32;
-        line.points.push((g, t.number(k, delta)?));
-        if let Some(m) = movers {
-            line.movers.push((g, t.number(k, m)?));
+    for r in &rows {
+        line.points.push((r.generation, r.mean_delta_deg));
+        // NaN where the CSV predates the column: no movers.
+        if !r.mover_share.is_nan() {
+            line.movers.push((r.generation, r.mover_share));
         }
     }
     Ok(line)

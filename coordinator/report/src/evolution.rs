@@ -11,6 +11,7 @@ use learn::body::BodyEvolution;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use protocol::{Geometry, Layout, ModuleKind};
+use runs::rows::{BodyRow, EvolutionRow};
 use std::path::Path;
 
 /// A labelled line of a chart: its name and its (x, y) points.
@@ -19,21 +20,19 @@ pub(crate) type Series = (String, Vec<(f64, f64)>);
 /// A body drawn from above: its label and its modules' grid cells.
 type Drawn = (String, Vec<([i32; 2], ModuleKind)>);
 
-/// Per generation, the mean of a column over the bodies that survived it.
-pub(crate) fn per_generation(bodies: &Table, column: &str) -> anyhow::Result<Vec<(f64, f64)>> {
-    let (g, c, survived) =
-        (bodies.require("generation")?, bodies.require(column)?, bodies.require("survived")?);
-    let mut sums: std::collections::BTreeMap<u64, (f64, usize)> = Default::default();
-    for row in 0..bodies.len() {
-        if bodies.text(row, survived) != "true" {
-            continue;
-        }
-        if let Some(v) = bodies.optional_number(row, c)? {
-            let e = sums.entry(bodies.number(row, g)? as u64).or_default();
+/// Per generation, the mean of `value` over the bodies that survived it (where it has one).
+pub(crate) fn per_generation(
+    bodies: &[BodyRow],
+    value: impl Fn(&BodyRow) -> Option<f64>,
+) -> Vec<(f64, f64)> {
+    let mut sums: std::collections::BTreeMap<u32, (f64, usize)> = Default::default();
+    for body in bodies.iter().filter(|b| b.survived) {
+        if let Some(v) = value(body) {
+            let e = sums.entry(body.generation).or_default();
             *e = (e.0 + v, e.1 + 1);
         }
     }
-    Ok(sums.into_iter().map(|(g, (s, n))| (g as f64, s / n as f64)).collect())
+    sums.into_iter().map(|(g, (s, n))| (g as f64, s / n as f64)).collect()
 }
 
 /// Writes `DIR/report/`: `fitness`, `descriptors`, `diversity`, `bodies` and `lineage`, each
@@ -46,22 +45,14 @@ pub fn write(dir: &Path) -> anyhow::Result<std::path::PathBuf> {
     })?;
     let out = dir.join("report");
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
-    let generations = Table::read(&dir.join("generations.csv"))?;
-    let bodies = Table::read(&dir.join("bodies.csv"))?;
-    let (g, best, mean) = (
-        generations.require("generation")?,
-        generations.require("best_fitness")?,
-        generations.require("mean_fitness")?,
-    );
+    let generations: Vec<EvolutionRow> = Table::read(&dir.join("generations.csv"))?.rows()?;
+    let bodies: Vec<BodyRow> = Table::read(&dir.join("bodies.csv"))?.rows()?;
     let mut best_line = Vec::new();
     let mut mean_line = Vec::new();
-    for row in 0..generations.len() {
-        let x = generations.number(row, g)?;
-        if let (Some(b), Some(m)) =
-            (generations.optional_number(row, best)?, generations.optional_number(row, mean)?)
-        {
-            best_line.push((x, b));
-            mean_line.push((x, m));
+    for row in &generations {
+        if let (Some(b), Some(m)) = (row.best_fitness, row.mean_fitness) {
+            best_line.push((row.generation as f64, b));
+            mean_line.push((row.generation as f64, m));
         }
     }
     let title = format!(
@@ -81,15 +72,20 @@ pub fn write(dir: &Path) -> anyhow::Result<std::path::PathBuf> {
         (900, 560),
         lines_chart(&lines, "body generation", "learned fitness", &title)
     );
-    let counts: Vec<Series> = [("modules", "modules"), ("hinges", "hinges"), ("limbs", "limbs")]
-        .iter()
-        .map(|(label, c)| Ok((label.to_string(), per_generation(&bodies, c)?)))
-        .collect::<anyhow::Result<_>>()?;
-    let shares: Vec<Series> =
-        [("symmetry", "symmetry"), ("coverage", "coverage"), ("proportion", "proportion")]
-            .iter()
-            .map(|(label, c)| Ok((label.to_string(), per_generation(&bodies, c)?)))
-            .collect::<anyhow::Result<_>>()?;
+    type Column = fn(&BodyRow) -> Option<f64>;
+    let series = |columns: &[(&str, Column)]| -> Vec<Series> {
+        columns.iter().map(|(label, c)| (label.to_string(), per_generation(&bodies, c))).collect()
+    };
+    let counts = series(&[
+        ("modules", |b| Some(b.modules as f64)),
+        ("hinges", |b| Some(b.hinges as f64)),
+        ("limbs", |b| Some(b.limbs as f64)),
+    ]);
+    let shares = series(&[
+        ("symmetry", |b| Some(b.symmetry)),
+        ("coverage", |b| Some(b.coverage)),
+        ("proportion", |b| Some(b.proportion)),
+    ]);
     png_and_svg!(out, "descriptors", (1200, 480), two_charts(&counts, &shares, &title));
     let diversity = diversity(&bodies, &state, &config)?;
     png_and_svg!(out, "diversity", (1200, 480), diversity_charts(&diversity, &title));
@@ -123,20 +119,13 @@ pub fn write(dir: &Path) -> anyhow::Result<std::path::PathBuf> {
 /// infancies a survivor learned) and the mean spread (greatest less least) of the infancies
 /// selection reads, where bodies.csv has it (evolutions since issue 34).
 fn diversity(
-    bodies: &Table,
+    bodies: &[BodyRow],
     state: &BodyEvolution,
     config: &runs::evolve::EvolveConfig,
 ) -> anyhow::Result<(Vec<Series>, Vec<Series>)> {
-    let (g, id, survived) =
-        (bodies.require("generation")?, bodies.require("id")?, bodies.require("survived")?);
-    let mut survivors: std::collections::BTreeMap<u64, Vec<u32>> = Default::default();
-    for row in 0..bodies.len() {
-        if bodies.text(row, survived) == "true" {
-            survivors
-                .entry(bodies.number(row, g)? as u64)
-                .or_default()
-                .push(bodies.number(row, id)? as u32);
-        }
+    let mut survivors: std::collections::BTreeMap<u32, Vec<u32>> = Default::default();
+    for body in bodies.iter().filter(|b| b.survived) {
+        survivors.entry(body.generation).or_default().push(body.id);
     }
     let mut counts = vec![("distinct layouts of the survivors".to_string(), Vec::new())];
     for (generation, ids) in &survivors {
@@ -151,14 +140,14 @@ fn diversity(
         ));
     }
     let mut spreads = Vec::new();
-    if bodies.column(&["infancies"]).is_some() {
+    if bodies.iter().any(|b| b.infancies.is_some()) {
         counts.push((
             "infancies a survivor learned (mean)".to_string(),
-            per_generation(bodies, "infancies")?,
+            per_generation(bodies, |b| b.infancies.map(|n| n as f64)),
         ));
         spreads.push((
             "spread of a survivor's infancies (mean)".to_string(),
-            per_generation(bodies, "infancy_spread")?,
+            per_generation(bodies, |b| b.infancy_spread),
         ));
     }
     Ok((counts, spreads))

@@ -8,6 +8,7 @@ use super::table::Table;
 use anyhow::Context;
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use runs::rows::EvolutionRow;
 use std::path::Path;
 
 /// One evolution's `generations.csv`, read for the comparison.
@@ -27,42 +28,28 @@ struct Curve {
 
 fn read_curve(dir: &Path, name: &str) -> anyhow::Result<Curve> {
     let config = runs::evolve::read_config(dir)?;
-    let generations = Table::read(&dir.join("generations.csv"))?;
-    let (e, best, mean, wall, body) = (
-        generations.require("evaluations")?,
-        generations.require("best_fitness")?,
-        generations.require("mean_fitness")?,
-        generations.require("wall_seconds")?,
-        generations.require("best_body")?,
-    );
-    let newborns = generations.require("newborns")?;
-    // Issue 43's columns, with rungs or a simulated-time budget only.
-    let (simulated, rungs) =
-        (generations.column(&["simulated_seconds"]), generations.column(&["rung_bodies"]));
+    let generations: Vec<EvolutionRow> = Table::read(&dir.join("generations.csv"))?.rows()?;
     let mut points = Vec::new();
     let (mut wall_seconds, mut best_body, mut born, mut fully_learned, mut simulated_seconds) =
         (0.0, None, 0, 0, None);
-    for row in 0..generations.len() {
-        if let (Some(b), Some(m)) =
-            (generations.optional_number(row, best)?, generations.optional_number(row, mean)?)
-        {
-            points.push((generations.number(row, e)?, b, m));
+    for (i, row) in generations.iter().enumerate() {
+        if let (Some(b), Some(m)) = (row.best_fitness, row.mean_fitness) {
+            points.push((row.evaluations as f64, b, m));
         }
-        wall_seconds = generations.number(row, wall)?;
-        best_body = generations.optional_number(row, body)?.map(|b| b as u32);
-        let made = generations.number(row, newborns)? as usize;
-        born += made;
-        fully_learned += match rungs {
-            Some(c) => generations
-                .text(row, c)
-                .rsplit(';')
-                .next()
-                .and_then(|n| n.parse().ok())
-                .with_context(|| format!("{}: row {row}'s rung_bodies", dir.display()))?,
-            None => made,
+        wall_seconds = row.wall_seconds;
+        best_body = row.best_body;
+        born += row.newborns;
+        // Issue 43's columns, with rungs or a simulated-time budget only: the full infancy
+        // is the last rung.
+        fully_learned += match &row.rung_bodies {
+            Some(_) => row
+                .rung_counts()
+                .and_then(|counts| counts.last().copied())
+                .with_context(|| format!("{}: row {i}'s rung_bodies", dir.display()))?,
+            None => row.newborns,
         };
-        if let Some(c) = simulated {
-            simulated_seconds = Some(generations.number(row, c)?);
+        if let Some(s) = row.simulated_seconds {
+            simulated_seconds = Some(s);
         }
     }
     let simulated_seconds = match simulated_seconds {

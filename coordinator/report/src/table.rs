@@ -164,13 +164,14 @@ mod tests {
     }
 
     /// Every committed `name` (compressed), read through its row type `T`, whose header is
-    /// `header`, and written again by it: the same bytes where the file has today's header,
-    /// and rows that read where it has an older one (a column added since is missing).
-    /// Returns the files and rows read.
+    /// one of `headers`, and written again by it (`line`): the same bytes where the file has
+    /// one of today's headers, and rows that read where it has an older one (a column added
+    /// since is missing). Returns the files and rows read.
     fn committed_files_read_and_write_back<T>(
         name: &str,
-        header: &str,
+        headers: &[&str],
         of_this_kind: fn(&str) -> bool,
+        line: fn(&T) -> String,
     ) -> (usize, usize)
     where
         T: serde::de::DeserializeOwned + serde::Serialize,
@@ -209,15 +210,11 @@ mod tests {
             let typed: Vec<T> = Table::parse(text.as_bytes(), file).unwrap().rows().unwrap();
             rows += typed.len();
             // Some committed infancies keep an empty log (0 bytes): no rows.
-            if text.is_empty() || !text.starts_with(&format!("{header}\n")) {
+            let Some(header) = headers.iter().find(|h| text.starts_with(&format!("{h}\n"))) else {
                 continue;
-            }
-            let mut again = runs::rows::writer(Vec::new());
-            again.write_record(header.split(',')).unwrap();
-            for row in &typed {
-                again.serialize(row).unwrap();
-            }
-            let again = String::from_utf8(again.into_inner().unwrap()).unwrap();
+            };
+            let again: String =
+                std::iter::once(format!("{header}\n")).chain(typed.iter().map(line)).collect();
             assert!(again == text, "{} reads and writes back otherwise", file.display());
         }
         (read, rows)
@@ -228,8 +225,9 @@ mod tests {
         use runs::rows::DispatchRow;
         let (files, rows) = committed_files_read_and_write_back::<DispatchRow>(
             "dispatch.csv",
-            DispatchRow::HEADER,
+            &[DispatchRow::HEADER],
             |_| true,
+            |r| runs::rows::line(r).unwrap(),
         );
         assert!(files > 1000 && rows > 10_000, "{files} files, {rows} rows");
     }
@@ -239,8 +237,9 @@ mod tests {
         use runs::rows::EvaluationRow;
         let (files, rows) = committed_files_read_and_write_back::<EvaluationRow>(
             "evaluations.csv",
-            EvaluationRow::HEADER,
+            &[EvaluationRow::HEADER],
             |_| true,
+            |r| runs::rows::line(r).unwrap(),
         );
         assert!(files > 1000 && rows > 100_000, "{files} files, {rows} rows");
     }
@@ -251,8 +250,9 @@ mod tests {
         // A run's, not an evolution's (which has `best_body` in the fourth column).
         let (files, rows) = committed_files_read_and_write_back::<GenerationRow>(
             "generations.csv",
-            GenerationRow::HEADER,
+            &[GenerationRow::HEADER],
             |header| header.starts_with("generation,best_fitness,mean_fitness,median_fitness,"),
+            |r| runs::rows::line(r).unwrap(),
         );
         assert!(files > 4000 && rows > 20_000, "{files} files, {rows} rows");
     }
@@ -262,10 +262,40 @@ mod tests {
         use runs::rows::RelearnRow;
         let (files, rows) = committed_files_read_and_write_back::<RelearnRow>(
             "relearn.csv",
-            RelearnRow::HEADER,
+            &[RelearnRow::HEADER],
             |_| true,
+            |r| runs::rows::line(r).unwrap(),
         );
         assert!(files >= 7 && rows > 300, "{files} files, {rows} rows");
+    }
+
+    #[test]
+    fn every_committed_bodies_file_reads_and_writes_back_the_same_through_its_row_type() {
+        use runs::rows::BodyRow;
+        let screened = format!("{}{}", BodyRow::HEADER, BodyRow::RUNGS);
+        let (files, rows) = committed_files_read_and_write_back::<BodyRow>(
+            "bodies.csv",
+            &[BodyRow::HEADER, &screened],
+            |_| true,
+            |r| runs::rows::line_with(r, r.rungs().as_ref()).unwrap(),
+        );
+        // Before issue 34 (no `age` ...): read only; issue 34's and issue 43's: byte for byte.
+        assert!(files >= 25 && rows > 5_000, "{files} files, {rows} rows");
+    }
+
+    #[test]
+    fn every_committed_evolutions_generations_file_reads_and_writes_back_the_same_through_its_row_type()
+     {
+        use runs::rows::EvolutionRow;
+        let spent = format!("{}{}", EvolutionRow::HEADER, EvolutionRow::SPENT);
+        // An evolution's, not a run's (which has `median_fitness` in the fourth column).
+        let (files, rows) = committed_files_read_and_write_back::<EvolutionRow>(
+            "generations.csv",
+            &[EvolutionRow::HEADER, &spent],
+            |header| header.starts_with("generation,best_fitness,mean_fitness,best_body,"),
+            |r| runs::rows::line_with(r, r.spent().as_ref()).unwrap(),
+        );
+        assert!(files >= 15 && rows > 150, "{files} files, {rows} rows");
     }
 
     #[test]

@@ -1,5 +1,8 @@
-//! One type per row of the CSV files a run folder holds, written and read by that type
-//! through the csv crate, in every crate that touches the file.
+//! One type per row of the CSV files a run folder and an evolution folder hold, written and
+//! read by that type through the csv crate, in every crate that touches the file
+//! (`dispatch.csv`, `evaluations.csv`, a run's and an evolution's `generations.csv`,
+//! `bodies.csv`, `relearn.csv`). Columns a later issue appended and that only some folders
+//! have are read as absent where missing and written after the row ([`line_with`]).
 //!
 //! The files stay byte for byte what earlier builds wrote, so that old folders read and
 //! resume and a new run's files compare with a committed run's. serde's own formats differ
@@ -215,6 +218,160 @@ pub struct RelearnRow {
 
 impl RelearnRow {
     pub const HEADER: &'static str = "group,body,seed,best_fitness,evolved_fitness";
+}
+
+/// One row as its line of CSV, with `tail`'s fields after its own (the columns a later
+/// issue appended, written only where they apply).
+pub fn line_with<T: Serialize, U: Serialize>(row: &T, tail: Option<&U>) -> anyhow::Result<String> {
+    let line = line(row)?;
+    match tail {
+        None => Ok(line),
+        Some(tail) => Ok(format!("{},{}", line.trim_end(), self::line(tail)?)),
+    }
+}
+
+/// A number that is NaN when there is none, as `number` writes it: empty.
+pub fn finite(x: f64) -> Option<f64> {
+    x.is_finite().then_some(x)
+}
+
+/// A row of an evolution's `bodies.csv`: one body in one generation, every body of the
+/// population before selection and every newborn. Evolutions before issue 34 lack the
+/// columns from `age` on; issue 43's (`rung`...) are written only with rungs ([`BodyRungs`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BodyRow {
+    pub generation: u32,
+    pub id: u32,
+    /// The generation it was born in.
+    pub born: u32,
+    pub parent1: Option<u32>,
+    pub parent2: Option<u32>,
+    /// How it was made (`random`, `mutation`, `crossover`).
+    pub operator: String,
+    pub modules: usize,
+    pub hinges: usize,
+    pub limbs: usize,
+    pub extremities: usize,
+    #[serde(serialize_with = "format::display")]
+    pub symmetry: f64,
+    #[serde(serialize_with = "format::display")]
+    pub coverage: f64,
+    #[serde(serialize_with = "format::display")]
+    pub proportion: f64,
+    /// What selection reads; empty for a body that has not learned (a cheap rung's).
+    #[serde(serialize_with = "format::number")]
+    pub fitness: Option<f64>,
+    #[serde(serialize_with = "format::number")]
+    pub delta_deg: Option<f64>,
+    #[serde(serialize_with = "format::number")]
+    pub dist_projection_m: Option<f64>,
+    #[serde(serialize_with = "format::number")]
+    pub learning_gain: Option<f64>,
+    pub evaluations: usize,
+    /// Whether it is in the population after selection.
+    pub survived: bool,
+    #[serde(default)]
+    pub age: Option<u32>,
+    #[serde(default)]
+    pub infancies: Option<usize>,
+    /// Each infancy's fitness, `;` between, in the order learned; scratch ones apart.
+    #[serde(default)]
+    pub infancy_fitness: String,
+    #[serde(default)]
+    pub scratch_fitness: String,
+    /// The greatest less the least of the infancies selection reads.
+    #[serde(serialize_with = "format::number", default)]
+    pub infancy_spread: Option<f64>,
+    #[serde(default, skip_serializing)]
+    pub rung: Option<usize>,
+    #[serde(default, skip_serializing)]
+    pub rung_fitness: Option<String>,
+    #[serde(default, skip_serializing)]
+    pub rung_evaluations: Option<usize>,
+}
+
+/// Issue 43's columns of [`BodyRow`]: the last rung a body learned (the full infancy is rung
+/// `rungs.len()`), its fitness in each cheap rung (`;` between) and their evaluations.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct BodyRungs {
+    pub rung: usize,
+    pub rung_fitness: String,
+    pub rung_evaluations: usize,
+}
+
+impl BodyRow {
+    pub const HEADER: &'static str = "generation,id,born,parent1,parent2,operator,modules,hinges,limbs,extremities,symmetry,coverage,proportion,fitness,delta_deg,dist_projection_m,learning_gain,evaluations,survived,age,infancies,infancy_fitness,scratch_fitness,infancy_spread";
+    pub const RUNGS: &'static str = ",rung,rung_fitness,rung_evaluations";
+
+    /// Issue 43's columns, where the row has them.
+    pub fn rungs(&self) -> Option<BodyRungs> {
+        Some(BodyRungs {
+            rung: self.rung?,
+            rung_fitness: self.rung_fitness.clone().unwrap_or_default(),
+            rung_evaluations: self.rung_evaluations?,
+        })
+    }
+}
+
+/// A row of an evolution's `generations.csv`: the population after one generation's
+/// selection. Evolutions before issue 34 lack the last three columns; issue 43's
+/// (`simulated_seconds`, `rung_bodies`) are written only with rungs or a simulated-time
+/// budget ([`EvolutionSpent`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EvolutionRow {
+    pub generation: u32,
+    /// Of the population after selection; empty if none has a fitness.
+    #[serde(serialize_with = "format::number")]
+    pub best_fitness: Option<f64>,
+    #[serde(serialize_with = "format::number")]
+    pub mean_fitness: Option<f64>,
+    pub best_body: Option<u32>,
+    pub population: usize,
+    pub newborns: usize,
+    pub newborns_without_fitness: usize,
+    pub evaluations: usize,
+    #[serde(serialize_with = "format::display")]
+    pub wall_seconds: f64,
+    #[serde(default)]
+    pub distinct_layouts: Option<usize>,
+    /// Infancy runs (on every target) this generation, and how many survivors learned again.
+    #[serde(default)]
+    pub infancies: Option<usize>,
+    #[serde(default)]
+    pub remeasured: Option<usize>,
+    #[serde(default, skip_serializing)]
+    pub simulated_seconds: Option<f64>,
+    #[serde(default, skip_serializing)]
+    pub rung_bodies: Option<String>,
+}
+
+/// Issue 43's columns of [`EvolutionRow`]: the seconds simulated so far, and the bodies that
+/// finished each rung this generation (`;` between, the full infancy last).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct EvolutionSpent {
+    #[serde(serialize_with = "format::display")]
+    pub simulated_seconds: f64,
+    pub rung_bodies: String,
+}
+
+impl EvolutionRow {
+    pub const HEADER: &'static str = "generation,best_fitness,mean_fitness,best_body,population,newborns,newborns_without_fitness,evaluations,wall_seconds,distinct_layouts,infancies,remeasured";
+    pub const SPENT: &'static str = ",simulated_seconds,rung_bodies";
+
+    /// Issue 43's columns, where the row has them.
+    pub fn spent(&self) -> Option<EvolutionSpent> {
+        Some(EvolutionSpent {
+            simulated_seconds: self.simulated_seconds?,
+            rung_bodies: self.rung_bodies.clone().unwrap_or_default(),
+        })
+    }
+
+    /// The bodies that finished each rung, the full infancy last; None without the column,
+    /// or where a count is not a number.
+    pub fn rung_counts(&self) -> Option<Vec<usize>> {
+        let text = self.rung_bodies.as_ref()?;
+        text.split(';').map(|n| n.trim().parse().ok()).collect()
+    }
 }
 
 #[cfg(test)]

@@ -7,7 +7,8 @@ use clap::Args;
 use cluster::ClusterStatus;
 use cluster::backend::BackendSpec;
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
-use runs::evolve::{EvolveObserver, GenerationRow};
+use runs::evolve::EvolveObserver;
+use runs::rows::EvolutionRow;
 use runs::run::pool::{Observer, PlannedRun};
 use runs::run::{GenerationSummary, Progress, RunOutcome};
 use runs::spec::{EvolveSpec, experiment_name};
@@ -212,13 +213,13 @@ impl EvolveObserver for EvolveBars {
         self.batches.set_message(format!("generation {generation}: {newborns} newborns learning"));
     }
 
-    fn generation(&self, row: &GenerationRow) {
+    fn generation(&self, row: &EvolutionRow) {
         self.generations.set_position(row.generation as u64 + 1);
         self.generations.set_message(format!(
             "best {:.4} (b{:05})  mean {:.4}  population {}  newborns without fitness {}  evaluations {}",
-            row.best_fitness,
+            row.best_fitness.unwrap_or(f64::NAN),
             row.best_body.unwrap_or(0),
-            row.mean_fitness,
+            row.mean_fitness.unwrap_or(f64::NAN),
             row.population,
             row.newborns_without_fitness,
             row.evaluations

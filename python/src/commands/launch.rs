@@ -5,7 +5,8 @@
 use crate::errors;
 use cluster::backend::Backend;
 use pyo3::prelude::*;
-use runs::evolve::{EvolveConfig, EvolveObserver, EvolveOutcome, GenerationRow};
+use runs::evolve::{EvolveConfig, EvolveObserver, EvolveOutcome};
+use runs::rows::EvolutionRow;
 use runs::run::pool::{Observer, PlannedRun};
 use runs::run::{GenerationSummary, Progress, RunOutcome};
 use runs::spec::RunResult;
@@ -164,13 +165,13 @@ impl Observer for Evolution {
 }
 
 impl EvolveObserver for Evolution {
-    fn generation(&self, row: &GenerationRow) {
+    fn generation(&self, row: &EvolutionRow) {
         eprintln!(
             "dirloco: body generation {}: best {:.4} (b{:05}), mean {:.4}, {} evaluations",
             row.generation,
-            row.best_fitness,
+            row.best_fitness.unwrap_or(f64::NAN),
             row.best_body.unwrap_or(0),
-            row.mean_fitness,
+            row.mean_fitness.unwrap_or(f64::NAN),
             row.evaluations
         );
     }

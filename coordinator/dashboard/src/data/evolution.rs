@@ -7,16 +7,14 @@ use super::*;
 pub(super) fn evolution_row(folder: &Path, name: String) -> anyhow::Result<Value> {
     let config = runs::evolve::read_config(folder)?;
     let total = config.evolution.body_generations;
-    let (done, best, mean, evaluations) = match generations(folder)? {
-        Some(t) if !t.is_empty() => {
-            let n = t.len();
-            (
-                n,
-                column(&t, "best_fitness")[n - 1],
-                column(&t, "mean_fitness")[n - 1],
-                column(&t, "evaluations")[n - 1],
-            )
-        }
+    let rows: Option<Vec<EvolutionRow>> = generations(folder)?;
+    let (done, best, mean, evaluations) = match rows.as_deref() {
+        Some(rows @ [.., last]) => (
+            rows.len(),
+            last.best_fitness.unwrap_or(f64::NAN),
+            last.mean_fitness.unwrap_or(f64::NAN),
+            last.evaluations as f64,
+        ),
         _ => (0, f64::NAN, f64::NAN, 0.0),
     };
     let state = if done >= total as usize {
@@ -61,9 +59,15 @@ fn newest_infancy(folder: &Path) -> Option<SystemTime> {
 /// cell, for drawing from above), the lineage of the best, and its newborns' infancies.
 pub fn evolution(folder: &Path) -> anyhow::Result<Value> {
     let (config, state) = runs::evolve::read(folder)?;
-    let curves = curves(
+    let curves = curves::<EvolutionRow>(
         folder,
-        &["generation", "best_fitness", "mean_fitness", "evaluations", "wall_seconds"],
+        &[
+            ("generation", |r| r.generation as f64),
+            ("best_fitness", |r| r.best_fitness.unwrap_or(f64::NAN)),
+            ("mean_fitness", |r| r.mean_fitness.unwrap_or(f64::NAN)),
+            ("evaluations", |r| r.evaluations as f64),
+            ("wall_seconds", |r| r.wall_seconds),
+        ],
     )?;
     let (mut bodies, mut lineage, mut newborns, mut replay) =
         (Vec::new(), Vec::new(), Vec::new(), None);
@@ -91,10 +95,9 @@ pub fn evolution(folder: &Path) -> anyhow::Result<Value> {
         for &id in &e.newborns {
             for &target in &config.targets {
                 let (_, run) = runs::evolve::infancy_folder(folder, id, target);
-                let spent = generations(&run)
-                    .ok()
-                    .flatten()
-                    .map_or(0.0, |t| column(&t, "evaluations").last().copied().unwrap_or(0.0));
+                let rows: Option<Vec<GenerationRow>> = generations(&run).ok().flatten();
+                let spent = rows.and_then(|r| r.last().map(|r| r.evaluations as f64));
+                let spent = spent.unwrap_or(0.0);
                 newborns.push(json!({ "id": id, "target": target, "evaluations": spent }));
             }
         }

@@ -1,6 +1,7 @@
 //! An evolution's files: its config, checkpoint, CSVs and best body.
 
 use super::{EvolveConfig, descriptors, infancy_folder};
+use crate::rows::{self, BodyRow, BodyRungs, EvolutionRow};
 use crate::run::folder::{open, write};
 use anyhow::{Context, bail};
 use learn::body::{BodyEvolution, EvolutionSettings};
@@ -15,21 +16,6 @@ const CHECKPOINT: &str = "evolution.bin";
 const MAGIC: &[u8] = b"dirloco-evolution/3\n";
 const MAGIC_V2: &[u8] = b"dirloco-evolution/2\n";
 const MAGIC_V1: &[u8] = b"dirloco-evolution/1\n";
-/// Issue 34 appended: the body's age, its infancies, each one's fitness (`;` between, in the
-/// order learned; scratch ones apart), and the spread (greatest less least) of those
-/// selection reads. `fitness` is what selection reads.
-const BODIES_HEADER: &str = "generation,id,born,parent1,parent2,operator,modules,hinges,limbs,extremities,symmetry,coverage,proportion,fitness,delta_deg,dist_projection_m,learning_gain,evaluations,survived,age,infancies,infancy_fitness,scratch_fitness,infancy_spread";
-/// Issue 34 appended: the distinct layouts of the population, the infancy runs of the
-/// generation (per body and target set), and the survivors re-measured.
-const GENERATIONS_HEADER: &str = "generation,best_fitness,mean_fitness,best_body,population,newborns,newborns_without_fitness,evaluations,wall_seconds,distinct_layouts,infancies,remeasured";
-/// Issue 43 appends, only with rungs: the last rung a body learned (the full infancy is rung
-/// `rungs.len()`), its fitness in each cheap rung (`;` between) and their evaluations.
-const BODIES_RUNGS: &str = ",rung,rung_fitness,rung_evaluations";
-/// Issue 43 appends, only with rungs or a simulated-time budget: the simulated seconds
-/// spent so far, and the bodies that finished each rung this generation (`;` between, the
-/// full infancy last).
-const GENERATIONS_RUNGS: &str = ",simulated_seconds,rung_bodies";
-
 /// An evolution folder's `evolve.toml`, without decoding its checkpoint.
 pub fn read_config(out: &Path) -> anyhow::Result<EvolveConfig> {
     let path = out.join(CONFIG);
@@ -159,30 +145,6 @@ impl Checkpoint {
     }
 }
 
-/// A row of `generations.csv`.
-#[derive(Clone, Debug, Serialize)]
-pub struct GenerationRow {
-    pub generation: u32,
-    /// Of the population after selection (NaN if none has a fitness).
-    pub best_fitness: f64,
-    pub mean_fitness: f64,
-    pub best_body: Option<u32>,
-    pub population: usize,
-    pub newborns: usize,
-    pub newborns_without_fitness: usize,
-    pub evaluations: usize,
-    pub wall_seconds: f64,
-    pub distinct_layouts: usize,
-    /// Infancy runs (on every target) this generation, and how many survivors learned again.
-    pub infancies: usize,
-    pub remeasured: usize,
-    /// Seconds simulated so far.
-    pub simulated_seconds: f64,
-    /// The bodies that finished each rung this generation, the full infancy last (one number
-    /// without rungs: the newborns that learned).
-    pub rung_bodies: Vec<usize>,
-}
-
 /// What an evolution has spent when a generation ends.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct Spent {
@@ -201,19 +163,15 @@ pub(super) struct Csvs {
     simulated: bool,
 }
 
-fn number(x: f64) -> String {
-    if x.is_finite() { x.to_string() } else { String::new() }
-}
-
 impl Csvs {
     /// Opens both CSVs after the rows the checkpoint covers (rows written after it go).
     /// With rungs or a simulated-time budget, the issue-43 columns are appended.
     pub fn open(out: &Path, at: &Checkpoint, settings: &EvolutionSettings) -> anyhow::Result<Csvs> {
         let rungs = settings.screened();
         let simulated = rungs || settings.max_simulated_seconds > 0.0;
-        let bodies = format!("{BODIES_HEADER}{}", if rungs { BODIES_RUNGS } else { "" });
+        let bodies = format!("{}{}", BodyRow::HEADER, if rungs { BodyRow::RUNGS } else { "" });
         let generations =
-            format!("{GENERATIONS_HEADER}{}", if simulated { GENERATIONS_RUNGS } else { "" });
+            format!("{}{}", EvolutionRow::HEADER, if simulated { EvolutionRow::SPENT } else { "" });
         Ok(Csvs {
             bodies: open(&out.join("bodies.csv"), &bodies, at.rows.0)?,
             generations: open(&out.join("generations.csv"), &generations, at.rows.1)?,
@@ -238,22 +196,22 @@ impl Csvs {
         geometry: &protocol::Geometry,
         settings: &EvolutionSettings,
         (infancies, remeasured): (usize, usize),
-    ) -> anyhow::Result<GenerationRow> {
+    ) -> anyhow::Result<EvolutionRow> {
         let writing = |file: &str| format!("writing {}", self.out.join(file).display());
         for &id in before.iter().chain(&e.newborns) {
-            let row = self.body_row(e, id, geometry, settings)?;
-            self.bodies.write_all(row.as_bytes()).with_context(|| writing("bodies.csv"))?;
+            let (row, rungs) = self.body_row(e, id, geometry, settings)?;
+            let line = rows::line_with(&row, rungs.as_ref())?;
+            self.bodies.write_all(line.as_bytes()).with_context(|| writing("bodies.csv"))?;
             self.rows.0 += 1;
         }
         self.bodies.flush().with_context(|| writing("bodies.csv"))?;
         let fitness: Vec<f64> = e.population.iter().map(|&id| e.body(id).score()).collect();
-        let row = GenerationRow {
+        let row = EvolutionRow {
             generation: e.generation,
-            best_fitness: fitness.first().copied().unwrap_or(f64::NAN),
-            mean_fitness: if fitness.is_empty() {
-                f64::NAN
-            } else {
-                fitness.iter().sum::<f64>() / fitness.len() as f64
+            best_fitness: fitness.first().copied().and_then(rows::finite),
+            mean_fitness: match fitness.is_empty() {
+                true => None,
+                false => rows::finite(fitness.iter().sum::<f64>() / fitness.len() as f64),
             },
             best_body: e.population.first().copied(),
             population: e.population.len(),
@@ -265,13 +223,19 @@ impl Csvs {
                 .count(),
             evaluations: spent.evaluations,
             wall_seconds: spent.wall_seconds,
-            distinct_layouts: e.distinct_layouts(settings, geometry),
-            infancies,
-            remeasured,
-            simulated_seconds: spent.simulated_seconds,
-            rung_bodies: (0..=settings.rungs.len()).map(|k| e.cohort(k, settings).len()).collect(),
+            distinct_layouts: Some(e.distinct_layouts(settings, geometry)),
+            infancies: Some(infancies),
+            remeasured: Some(remeasured),
+            simulated_seconds: Some(spent.simulated_seconds),
+            rung_bodies: Some(
+                (0..=settings.rungs.len())
+                    .map(|k| e.cohort(k, settings).len().to_string())
+                    .collect::<Vec<_>>()
+                    .join(";"),
+            ),
         };
-        let line = self.generation_line(&row);
+        let spent = row.spent().filter(|_| self.simulated);
+        let line = rows::line_with(&row, spent.as_ref())?;
         self.generations
             .write_all(line.as_bytes())
             .and_then(|()| self.generations.flush())
@@ -280,17 +244,17 @@ impl Csvs {
         Ok(row)
     }
 
-    /// Body `id`'s row of `bodies.csv` in generation `e.generation`.
+    /// Body `id`'s row of `bodies.csv` in generation `e.generation`, with issue 43's columns
+    /// when the evolution has rungs.
     fn body_row(
         &self,
         e: &BodyEvolution,
         id: u32,
         geometry: &protocol::Geometry,
         settings: &EvolutionSettings,
-    ) -> anyhow::Result<String> {
+    ) -> anyhow::Result<(BodyRow, Option<BodyRungs>)> {
         let b = e.body(id);
         let d = descriptors(e, id, geometry, settings)?;
-        let parent = |p: Option<u32>| p.map_or(String::new(), |p| p.to_string());
         // A newborn that stopped at a cheap rung has no infancy: its row has no fitness.
         let unlearned = learn::body::Learned {
             fitness: None,
@@ -320,76 +284,49 @@ impl Csvs {
             .collect();
         let spread = read.iter().copied().fold(f64::NEG_INFINITY, f64::max)
             - read.iter().copied().fold(f64::INFINITY, f64::min);
-        let row = format!(
-            "{},{id},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
-            e.generation,
-            b.generation,
-            parent(b.parents[0]),
-            parent(b.parents[1]),
-            b.variation.name(),
-            d.modules,
-            d.hinges,
-            d.limbs,
-            d.extremities,
-            d.symmetry,
-            d.coverage,
-            d.proportion,
-            l.fitness.map_or(String::new(), |f| f.to_string()),
-            number(l.delta_deg),
-            number(l.dist_projection),
-            number(l.gain),
-            l.evaluations,
-            e.population.contains(&id),
-            e.generation - b.generation,
-            b.infancies.len(),
-            list(false),
-            list(true),
-            number(spread)
-        );
-        let row = if self.rungs {
-            let rung = if b.learned.is_some() {
-                settings.rungs.len()
-            } else {
-                b.rungs.len().saturating_sub(1)
-            };
-            let fitness = b
+        let row = BodyRow {
+            generation: e.generation,
+            id,
+            born: b.generation,
+            parent1: b.parents[0],
+            parent2: b.parents[1],
+            operator: b.variation.name().to_string(),
+            modules: d.modules,
+            hinges: d.hinges,
+            limbs: d.limbs,
+            extremities: d.extremities,
+            symmetry: d.symmetry,
+            coverage: d.coverage,
+            proportion: d.proportion,
+            fitness: l.fitness,
+            delta_deg: rows::finite(l.delta_deg),
+            dist_projection_m: rows::finite(l.dist_projection),
+            learning_gain: rows::finite(l.gain),
+            evaluations: l.evaluations,
+            survived: e.population.contains(&id),
+            age: Some(e.generation - b.generation),
+            infancies: Some(b.infancies.len()),
+            infancy_fitness: list(false),
+            scratch_fitness: list(true),
+            infancy_spread: rows::finite(spread),
+            rung: None,
+            rung_fitness: None,
+            rung_evaluations: None,
+        };
+        let rungs = self.rungs.then(|| BodyRungs {
+            rung: match b.learned.is_some() {
+                true => settings.rungs.len(),
+                false => b.rungs.len().saturating_sub(1),
+            },
+            rung_fitness: b
                 .rungs
                 .iter()
                 .map(|r| r.fitness.map_or(String::new(), |f| f.to_string()))
                 .collect::<Vec<_>>()
-                .join(";");
-            let evaluations: usize = b.rungs.iter().map(|r| r.evaluations).sum();
-            format!("{},{rung},{fitness},{evaluations}\n", row.trim_end())
-        } else {
-            row
-        };
-        Ok(row)
-    }
-
-    /// A generation's row of `generations.csv`.
-    fn generation_line(&self, row: &GenerationRow) -> String {
-        let line = format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{}\n",
-            row.generation,
-            number(row.best_fitness),
-            number(row.mean_fitness),
-            row.best_body.map_or(String::new(), |b| b.to_string()),
-            row.population,
-            row.newborns,
-            row.newborns_without_fitness,
-            row.evaluations,
-            row.wall_seconds,
-            row.distinct_layouts,
-            row.infancies,
-            row.remeasured
-        );
-        if self.simulated {
-            let bodies =
-                row.rung_bodies.iter().map(|n| n.to_string()).collect::<Vec<_>>().join(";");
-            format!("{},{},{bodies}\n", line.trim_end(), row.simulated_seconds)
-        } else {
-            line
-        }
+                .join(";"),
+            rung_evaluations: b.rungs.iter().map(|r| r.evaluations).sum(),
+        });
+        Ok((row, rungs))
     }
 }
 

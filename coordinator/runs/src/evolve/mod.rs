@@ -38,7 +38,7 @@ pub trait EvolveObserver: Observer {
     /// A generation's newborns start (or resume) learning.
     fn learning(&self, _generation: u32, _newborns: usize) {}
     /// A generation has ended.
-    fn generation(&self, _row: &folder::GenerationRow) {}
+    fn generation(&self, _row: &crate::rows::EvolutionRow) {}
     /// The evolution has ended and its best body is in `best` (`best/body.json`); its
     /// infancy's champion on the first target is in `infancy_best` (what the command line
     /// makes the replay page `best/viewer.html` of).
@@ -47,7 +47,7 @@ pub trait EvolveObserver: Observer {
     }
 }
 
-pub use folder::{GenerationRow, read_config};
+pub use folder::read_config;
 
 /// How an evolution ended.
 #[derive(Clone, Debug)]

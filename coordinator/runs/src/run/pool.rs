@@ -275,3 +275,21 @@ fn prune_dispatch_log(out: &std::path::Path) -> anyhow::Result<()> {
     protocol::files::write_atomic_bytes(&path, &kept)
         .with_context(|| format!("writing {}", path.display()))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A kill between a dispatch log's creation and its first row leaves it empty (build
+    /// 9cf3a354 then appended rows to it without a header): on resume it gets its header.
+    #[test]
+    fn a_resumed_dispatch_log_has_its_header_even_when_the_kill_left_it_empty() {
+        let dir = std::env::temp_dir().join(format!("dirloco-prune-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("dispatch.csv"), "").unwrap();
+        prune_dispatch_log(&dir).unwrap();
+        let text = std::fs::read_to_string(dir.join("dispatch.csv")).unwrap();
+        assert_eq!(text, format!("{}\n", DispatchRow::HEADER));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
