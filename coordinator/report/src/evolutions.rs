@@ -79,14 +79,15 @@ fn simulated_by_infancies(dir: &Path, config: &runs::evolve::EvolveConfig) -> an
         else {
             continue;
         };
-        if let (Some(c), false) = (t.column(&["simulations"]), t.is_empty()) {
-            total += t.number(t.len() - 1, c)? * seconds;
+        // A run of a build before the column counts none.
+        let rows: Vec<runs::rows::GenerationRow> = t.rows()?;
+        if let Some(n) = rows.last().and_then(|r| r.simulations) {
+            total += n as f64 * seconds;
         }
     }
     Ok(total)
 }
 
-/// The mean of `values`, or NaN for none.
 /// Whether `dir` holds evolution folders (each with its evolve.toml).
 pub fn holds_evolutions(dir: &Path) -> bool {
     super::folders::subfolders(dir, runs::evolve::is_evolution).is_ok_and(|names| !names.is_empty())
