@@ -153,7 +153,8 @@ impl Observer for Bars {
 }
 
 /// How a command learns that it should stop after the batch in flight: the first Ctrl-C
-/// (SIGINT) sets the flag it polls, the second quits at once.
+/// (SIGINT), SIGTERM (what SLURM sends at a job's time limit, and `kill`) or SIGHUP sets the
+/// flag it polls; the second quits at once. Either way `--resume` continues exactly.
 pub struct Stop;
 
 impl Stop {
@@ -166,10 +167,10 @@ impl Stop {
                 std::process::exit(130);
             }
             eprintln!(
-                "\ncoordinator: stopping after the batch in flight (Ctrl-C again to quit at once)"
+                "\ncoordinator: stopping after the batch in flight (Ctrl-C or SIGTERM again to quit at once); --resume continues"
             );
         })
-        .context("installing the Ctrl-C handler")?;
+        .context("installing the handler of Ctrl-C and SIGTERM")?;
         Ok(flag)
     }
 }
