@@ -59,7 +59,10 @@ def test_a_refused_command_raises_the_command_lines_message(tmp_path):
     with pytest.raises(TypeError, match="population=.four.: invalid type"):
         dirloco.run("gecko7", 20, tmp_path, population="four")
     with pytest.raises(ValueError, match="rung `10y20`"):
-        dirloco.evolve(tmp_path, rung=["10y20"])
+        dirloco.evolve(tmp_path, rung="10y20")
+    # One value where the flag repeats is a list of one: the address is checked, not the type.
+    with pytest.raises(dirloco.CommandError, match="--in-process evaluates without Zenoh"):
+        dirloco.run("gecko7", 20, tmp_path, listen="tcp/127.0.0.1:0", in_process=True)
     with pytest.raises(dirloco.CommandError, match="--local-workers 0 needs --listen"):
         dirloco.run("gecko7", 20, tmp_path, local_workers=0)
     with pytest.raises(dirloco.CommandError, match="no built-in robot and no file named `no/such/robot.yaml`"):

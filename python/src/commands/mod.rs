@@ -25,7 +25,7 @@ use std::path::PathBuf;
 /// `coordinator run`: returns one dict per target (see `dirloco.run`).
 #[pyfunction(signature = (**options))]
 pub fn run(py: Python<'_>, options: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<Py<PyDict>>> {
-    let mut o = Options::new("run", options, &["target"])?;
+    let mut o = Options::new("run", options, &["target", "listen"])?;
     let mut spec: RunSpec = o.take()?;
     spec.shorter = o.take()?;
     spec.settings = o.take()?;
@@ -42,7 +42,7 @@ pub fn run(py: Python<'_>, options: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<
 /// `coordinator suite`: returns one dict per run.
 #[pyfunction(signature = (**options))]
 pub fn suite(py: Python<'_>, options: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<Py<PyDict>>> {
-    let mut o = Options::new("suite", options, &[])?;
+    let mut o = Options::new("suite", options, &["robots", "targets", "listen"])?;
     let mut spec: SuiteSpec = o.take()?;
     spec.shorter = o.take()?;
     let backend: BackendSpec = o.take()?;
@@ -56,7 +56,7 @@ pub fn suite(py: Python<'_>, options: Option<&Bound<'_, PyDict>>) -> PyResult<Ve
 /// `coordinator evolve`: returns the evolution's dict.
 #[pyfunction(signature = (**options))]
 pub fn evolve(py: Python<'_>, options: Option<&Bound<'_, PyDict>>) -> PyResult<Py<PyDict>> {
-    let mut o = Options::new("evolve", options, &["target"])?;
+    let mut o = Options::new("evolve", options, &["target", "rung", "listen"])?;
     let mut spec: EvolveSpec = o.take()?;
     spec.settings = o.take()?;
     let backend: BackendSpec = o.take()?;
@@ -71,7 +71,7 @@ pub fn evolve(py: Python<'_>, options: Option<&Bound<'_, PyDict>>) -> PyResult<P
 /// `coordinator relearn`: returns the relearning's dict.
 #[pyfunction(signature = (**options))]
 pub fn relearn(py: Python<'_>, options: Option<&Bound<'_, PyDict>>) -> PyResult<Py<PyDict>> {
-    let mut o = Options::new("relearn", options, &[])?;
+    let mut o = Options::new("relearn", options, &["evolution", "robot", "listen"])?;
     let mut spec: RelearnSpec = o.take()?;
     spec.settings = o.take()?;
     let backend: BackendSpec = o.take()?;
