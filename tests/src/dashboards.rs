@@ -38,19 +38,16 @@ pub fn synthetic_suite(dir: &Path) -> PathBuf {
                 std::fs::create_dir_all(&run).unwrap();
                 let text = run_config(robot, target, seed);
                 std::fs::write(run.join("config.toml"), text).unwrap();
+                // The layout `coordinator run` writes today (runs::rows::GenerationRow).
                 let mut csv = String::from(
-                    "generation,best_fitness,mean_fitness,best_delta_deg,mean_delta_deg,mover_share,evaluations,wall_seconds\n",
+                    "generation,best_fitness,mean_fitness,median_fitness,best_delta_deg,mean_delta_deg,best_dist_projection_m,best_length_tra_m,mover_share,mean_delta_deg_movers,mean_child_minus_parent,mean_oscillating_hinges,species,evaluations,wall_seconds,simulations,learner_seconds\n",
                 );
                 for g in 0..(n % 7 + 1) {
+                    let (best, mean) = (0.1 * g as f64, 0.05 * g as f64);
+                    let (delta, mean_delta) = (30.0 - g as f64, 60.0 - g as f64);
+                    let (evaluations, wall) = (20 * (g + 1), 10 * (g + 1));
                     csv.push_str(&format!(
-                        "{g},{},{},{},{},{},{},{}\n",
-                        0.1 * g as f64,
-                        0.05 * g as f64,
-                        30.0 - g as f64,
-                        60.0 - g as f64,
-                        0.5,
-                        20 * (g + 1),
-                        10 * (g + 1)
+                        "{g},{best},{mean},{mean},{delta},{mean_delta},0.5,0.6,0.5,{mean_delta},0,4,1,{evaluations},{wall}.000,{evaluations},0.0100\n"
                     ));
                 }
                 std::fs::write(run.join("generations.csv"), csv).unwrap();
