@@ -1,6 +1,6 @@
 //! What the work gave, as Python dicts: folders as paths, the best as dirloco objects, and
-//! each history as a dict of columns (lists, which `dirloco/_commands.py` makes NumPy
-//! arrays; `pandas.DataFrame(history)` takes either).
+//! each history as a dict of its CSV's columns (lists, which `dirloco/_commands.py` makes
+//! NumPy arrays; `pandas.DataFrame(history)` takes either).
 
 use crate::bodies::Body;
 use crate::controllers::Controller;
@@ -10,7 +10,6 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use runs::evolve::EvolveOutcome;
 use runs::spec::RunResult;
-use serde_json::Value;
 use std::path::Path;
 
 /// A run: its name, folder, target, best (fitness, controller, evaluation, where it was
@@ -33,13 +32,9 @@ pub(super) fn run(py: Python<'_>, r: &RunResult) -> PyResult<Py<PyDict>> {
         let evaluation = Evaluation::new(best.result.clone(), r.target_deg);
         d.set_item("best_evaluation", Py::new(py, evaluation)?)?;
     }
-    let rows: Vec<Value> = r
-        .history
-        .iter()
-        .map(serde_json::to_value)
-        .collect::<Result<_, _>>()
-        .map_err(errors::command)?;
-    d.set_item("history", columns_of_values(py, &rows)?)?;
+    // generations.csv's columns, in its order and with its names: the whole run's, resumed
+    // or not.
+    d.set_item("history", csv_columns(py, &r.folder.join("generations.csv"))?)?;
     Ok(d.unbind())
 }
 
@@ -90,28 +85,6 @@ pub(super) fn relearning(
     }
     d.set_item("runs", runs)?;
     Ok(d.unbind())
-}
-
-/// Rows of one shape (JSON objects, fields in order) as a dict of columns.
-fn columns_of_values<'py>(py: Python<'py>, rows: &[Value]) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    let Some(Value::Object(first)) = rows.first() else { return Ok(d) };
-    for key in first.keys() {
-        let column = PyList::empty(py);
-        for row in rows {
-            match row.get(key) {
-                Some(Value::Number(n)) if n.is_u64() => column.append(n.as_u64())?,
-                Some(Value::Number(n)) if n.is_i64() => column.append(n.as_i64())?,
-                Some(Value::Number(n)) => column.append(n.as_f64())?,
-                Some(Value::Bool(b)) => column.append(b)?,
-                Some(Value::String(s)) => column.append(s)?,
-                // serde_json writes NaN as null: a summary's NaN (no valid evaluation).
-                _ => column.append(f64::NAN)?,
-            }
-        }
-        d.set_item(key, column)?;
-    }
-    Ok(d)
 }
 
 /// A CSV file as a dict of columns, by its header: a column of numbers (an empty field NaN)
