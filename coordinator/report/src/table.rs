@@ -1,6 +1,6 @@
-//! A run folder's CSV (`generations.csv`, `evaluations.csv`) read back by its header: columns
-//! by name, and errors that name the file and line. What reads runs back (`compare`) goes
-//! through here, so a column renamed or a row cut short by a crash is one clear error.
+//! A folder's CSV (`generations.csv`, `evaluations.csv`, `bodies.csv`, ...) read back by its
+//! header into the row types of `runs::rows`, plain or gzip-compressed, with errors that name
+//! the file and line: a column renamed or a row cut short by a crash is one clear error.
 
 use anyhow::Context;
 use std::path::{Path, PathBuf};
@@ -53,21 +53,10 @@ impl Table {
         Ok(Table { path: path.to_path_buf(), header, rows })
     }
 
-    pub fn path(&self) -> &Path {
-        &self.path
-    }
-
     /// Every row as `T` (a row type of `runs::rows`), by the header's column names; an error
-    /// names the file and line.
+    /// names the file and line, and the column where one field is at fault.
     pub fn rows<T: serde::de::DeserializeOwned>(&self) -> anyhow::Result<Vec<T>> {
-        self.rows
-            .iter()
-            .enumerate()
-            .map(|(i, row)| {
-                row.deserialize(Some(&self.header))
-                    .map_err(|e| anyhow::anyhow!("{}, line {}: {e}", self.path.display(), i + 2))
-            })
-            .collect()
+        self.rows.iter().map(|row| runs::rows::record(row, &self.header, &self.path)).collect()
     }
 
     /// The number of data rows.
@@ -77,51 +66,6 @@ impl Table {
 
     pub fn is_empty(&self) -> bool {
         self.rows.is_empty()
-    }
-
-    /// The first of `names` that is a column (older runs spell some columns differently).
-    pub fn column(&self, names: &[&str]) -> Option<usize> {
-        names.iter().find_map(|n| self.header.iter().position(|h| h == *n))
-    }
-
-    /// The column `name`, or an error saying the file lacks it.
-    pub fn require(&self, name: &str) -> anyhow::Result<usize> {
-        self.column(&[name])
-            .with_context(|| format!("{} has no {name} column", self.path.display()))
-    }
-
-    /// Row `row`'s field in column `column`, as written.
-    pub fn text(&self, row: usize, column: usize) -> &str {
-        self.rows[row].get(column).expect("every row has the header's fields (checked by parse)")
-    }
-
-    /// Row `row`'s field in column `column` as a number; an empty or malformed field is an
-    /// error naming the file and line.
-    pub fn number(&self, row: usize, column: usize) -> anyhow::Result<f64> {
-        let v = self.text(row, column);
-        v.parse().with_context(|| {
-            format!(
-                "{} line {}, column {}: {v:?} is not a number",
-                self.path.display(),
-                self.line(row),
-                &self.header[column]
-            )
-        })
-    }
-
-    /// Like [`Table::number`], but an empty field is `None` (a missing value, e.g. the
-    /// parents of a generation-0 individual).
-    pub fn optional_number(&self, row: usize, column: usize) -> anyhow::Result<Option<f64>> {
-        if self.text(row, column).is_empty() {
-            Ok(None)
-        } else {
-            self.number(row, column).map(Some)
-        }
-    }
-
-    /// The file's line number of data row `row` (the header is line 1).
-    fn line(&self, row: usize) -> u64 {
-        self.rows[row].position().map_or(row as u64 + 2, |p| p.line())
     }
 }
 
@@ -133,14 +77,23 @@ mod tests {
         Table::parse(text.as_bytes(), Path::new("g.csv"))
     }
 
+    /// A small row type for the tests.
+    #[derive(Debug, PartialEq, serde::Deserialize)]
+    struct Row {
+        generation: u32,
+        fitness: Option<f64>,
+        #[serde(default)]
+        reason: String,
+    }
+
     #[test]
     fn columns_by_name_and_quoted_fields() {
         let t = table("generation,fitness,reason\n0,0.5,\n1,,\"fell, then flipped\"\n").unwrap();
         assert_eq!(t.len(), 2);
-        assert_eq!(t.column(&["best", "fitness"]), Some(1));
-        assert_eq!(t.number(0, 1).unwrap(), 0.5);
-        assert_eq!(t.optional_number(1, 1).unwrap(), None);
-        assert_eq!(t.text(1, 2), "fell, then flipped");
+        let rows: Vec<Row> = t.rows().unwrap();
+        assert_eq!(rows[0].fitness, Some(0.5));
+        assert_eq!(rows[1].fitness, None);
+        assert_eq!(rows[1].reason, "fell, then flipped");
     }
 
     #[test]
@@ -153,7 +106,8 @@ mod tests {
         std::io::Write::write_all(&mut gz, b"generation,fitness\n0,0.25\n").unwrap();
         std::fs::write(dir.join("evaluations.csv.gz"), gz.finish().unwrap()).unwrap();
         let t = Table::read_either(&plain).unwrap().unwrap();
-        assert_eq!((t.len(), t.number(0, 1).unwrap()), (1, 0.25));
+        let rows: Vec<Row> = t.rows().unwrap();
+        assert_eq!((t.len(), rows[0].fitness), (1, Some(0.25)));
         std::fs::write(&plain, "generation,fitness\n0,0.5\n1,0.75\n").unwrap();
         assert_eq!(Table::read_either(&plain).unwrap().unwrap().len(), 2, "the plain file first");
         std::fs::write(dir.join("evaluations.csv.gz"), b"not gzip").unwrap();
@@ -301,10 +255,15 @@ mod tests {
     #[test]
     fn errors_name_the_file_line_and_column() {
         let t = table("generation,fitness\n0,0.5\n1,abc\n").unwrap();
-        let e = format!("{:#}", t.number(1, 1).unwrap_err());
-        assert!(e.contains("g.csv line 3, column fitness") && e.contains("\"abc\""), "{e}");
-        let e = format!("{:#}", t.require("delta_deg").unwrap_err());
-        assert!(e.contains("g.csv has no delta_deg column"), "{e}");
+        let e = format!("{:#}", t.rows::<Row>().unwrap_err());
+        assert!(e.contains("g.csv, line 3, column fitness") && e.contains("\"abc\""), "{e}");
+        #[derive(Debug, serde::Deserialize)]
+        #[allow(dead_code)]
+        struct Measured {
+            delta_deg: f64,
+        }
+        let e = format!("{:#}", t.rows::<Measured>().unwrap_err());
+        assert!(e.contains("g.csv") && e.contains("missing field `delta_deg`"), "{e}");
         let e = format!("{:#}", table("generation,fitness\n0,0.5\n1\n").unwrap_err());
         assert!(e.contains("g.csv") && e.contains("line: 3"), "a row cut short: {e}");
     }

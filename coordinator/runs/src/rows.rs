@@ -25,14 +25,41 @@ pub fn writer<W: Write>(out: W) -> csv::Writer<W> {
 
 /// The rows of a CSV's `text` (its header first) as `T`, by the header's column names; a
 /// column `T` has a default for may be missing (a file of an older build). `path` names the
-/// file in errors, with the line.
+/// file in errors, with the line ([`record`]).
 pub fn read<T: DeserializeOwned>(text: &[u8], path: &Path) -> anyhow::Result<Vec<T>> {
     let mut reader = csv::ReaderBuilder::new().from_reader(text);
+    let header = reader
+        .headers()
+        .map_err(|e| anyhow::anyhow!("{}: no header row: {e}", path.display()))?
+        .clone();
     reader
-        .deserialize()
-        .enumerate()
-        .map(|(i, row)| row.map_err(|e| anyhow::anyhow!("{}, line {}: {e}", path.display(), i + 2)))
+        .records()
+        .map(|r| record(&r.map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?, &header, path))
         .collect()
+}
+
+/// One record of a CSV as `T`, by `header`'s column names. An error names the file and the
+/// line, and the column and its text where one field is at fault.
+pub fn record<T: DeserializeOwned>(
+    record: &csv::StringRecord,
+    header: &csv::StringRecord,
+    path: &Path,
+) -> anyhow::Result<T> {
+    record.deserialize(Some(header)).map_err(|e| {
+        let line = record.position().map_or(0, |p| p.line());
+        let csv::ErrorKind::Deserialize { err, .. } = e.kind() else {
+            return anyhow::anyhow!("{}, line {line}: {e}", path.display());
+        };
+        let field = err.field().map(|f| f as usize);
+        match field.and_then(|f| Some((header.get(f)?, record.get(f)?))) {
+            Some((name, text)) => anyhow::anyhow!(
+                "{}, line {line}, column {name}: {text:?}: {}",
+                path.display(),
+                err.kind()
+            ),
+            None => anyhow::anyhow!("{}, line {line}: {}", path.display(), err.kind()),
+        }
+    })
 }
 
 /// One row as its line of CSV (newline included), for files that are appended to a line at a
@@ -425,6 +452,6 @@ mod tests {
         )
         .unwrap_err()
         .to_string();
-        assert!(bad.contains("d.csv, line 2"), "{bad}");
+        assert!(bad.contains("d.csv, line 2, column attempt: \"x\""), "{bad}");
     }
 }
