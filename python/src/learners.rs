@@ -116,6 +116,18 @@ fn experiment(name: &str, settings: Option<&Bound<'_, PyDict>>) -> PyResult<Expe
     Ok(experiment)
 }
 
+/// What a learner is told for a result of the user's own: `fitness` (also its distance, which
+/// NSGA-II's first objective reads) and `delta` (radians, its second); nothing simulated.
+fn own_result(fitness: f64, delta: f64) -> EvaluationResult {
+    let f = Fitness { fitness, delta, dist_projection: fitness, penalty: 0.0, length_tra: 0.0 };
+    EvaluationResult {
+        trajectory: Vec::new(),
+        fitness: Some(f),
+        validity: Validity::Valid,
+        sim_seconds: 0.0,
+    }
+}
+
 #[pymethods]
 impl Learner {
     #[new]
@@ -191,37 +203,13 @@ impl Learner {
                     "candidate {id}: objectives ({a}, {b}) must be finite"
                 )));
             }
-            let f = Fitness {
-                fitness: -a,
-                delta: b.to_radians(),
-                dist_projection: -a,
-                penalty: 0.0,
-                length_tra: 0.0,
-            };
-            EvaluationResult {
-                trajectory: Vec::new(),
-                fitness: Some(f),
-                validity: Validity::Valid,
-                sim_seconds: 0.0,
-            }
+            own_result(-a, b.to_radians())
         } else {
             let x: f64 = result.extract()?;
             if x.is_nan() {
                 return Err(PyValueError::new_err(format!("candidate {id}: the fitness is NaN")));
             }
-            let f = Fitness {
-                fitness: x,
-                delta: 0.0,
-                dist_projection: x,
-                penalty: 0.0,
-                length_tra: 0.0,
-            };
-            EvaluationResult {
-                trajectory: Vec::new(),
-                fitness: Some(f),
-                validity: Validity::Valid,
-                sim_seconds: 0.0,
-            }
+            own_result(x, 0.0)
         };
         *slot = Some(told);
         if self.told.iter().all(Option::is_some) {

@@ -86,7 +86,7 @@ pub(super) fn evolution(
 ) -> PyResult<(EvolveOutcome, Option<PathBuf>)> {
     let folder = out.to_path_buf();
     let (outcome, infancy_best) = off_the_gil(py, move |stop| {
-        let observer = Evolution { lines: Lines::new(&[]), infancy_best: Mutex::new(None) };
+        let observer = Evolution { infancy_best: Mutex::new(None) };
         let outcome = backend.start().and_then(|pool| {
             let outcome = runs::evolve::evolve(&config, &folder, &pool, &observer, stop, resume);
             pool.shutdown();
@@ -137,11 +137,8 @@ impl Progress for RunLine<'_> {
 
 impl Observer for Lines {
     fn run(&self, index: usize) -> Box<dyn Progress + '_> {
-        match self.budgets.get(index) {
-            Some((name, budget)) => Box::new(RunLine { name, budget: *budget, tenths: 0 }),
-            // An evolution's infancies: its generations say enough.
-            None => Box::new(()),
-        }
+        let (name, budget) = &self.budgets[index];
+        Box::new(RunLine { name, budget: *budget, tenths: 0 })
     }
 
     fn finished(&self, run: &PlannedRun, outcome: &RunOutcome) -> anyhow::Result<()> {
@@ -149,18 +146,19 @@ impl Observer for Lines {
     }
 }
 
+/// An evolution's observer: its infancies' figures, a line per body generation, its best.
 struct Evolution {
-    lines: Lines,
     infancy_best: Mutex<Option<PathBuf>>,
 }
 
 impl Observer for Evolution {
-    fn run(&self, index: usize) -> Box<dyn Progress + '_> {
-        self.lines.run(index)
+    fn run(&self, _index: usize) -> Box<dyn Progress + '_> {
+        // The infancies: the body generations' lines say enough.
+        Box::new(())
     }
 
     fn finished(&self, run: &PlannedRun, outcome: &RunOutcome) -> anyhow::Result<()> {
-        self.lines.finished(run, outcome)
+        report::draw_run(run, outcome)
     }
 }
 
