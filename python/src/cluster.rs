@@ -202,6 +202,17 @@ impl Cluster {
         })
     }
 
+    /// The endpoints remote workers connect to, each with the port it is bound to: a
+    /// `listen="tcp/0.0.0.0:0"` asks for any free port, and this says which (a job script
+    /// starts its workers with it). Empty without `listen`.
+    #[getter]
+    fn listening(&self) -> PyResult<Vec<String>> {
+        match &*self.inner.cluster.lock().expect("the cluster") {
+            Some(c) => Ok(c.listening().to_vec()),
+            None => Err(closed()),
+        }
+    }
+
     /// The cluster now, as a dict: workers, slots, busy, queued, completed, per_second,
     /// requeued, verified, mismatches, quarantined, ...
     fn status<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {

@@ -4,7 +4,9 @@
 use crate::*;
 use std::path::Path;
 
-pub fn evolve(dir: &Path, out: &str, workers: &str, extra: &[&str]) -> Proc {
+/// The arguments of the tests' evolution of `body_generations` generations (4 bodies, 3
+/// newborns each, 10 evaluations of 4 s, seed 3) in `out`.
+pub fn evolution_args(out: &Path, body_generations: u32) -> Vec<String> {
     let mut args: Vec<String> = [
         "evolve",
         "--target",
@@ -13,22 +15,25 @@ pub fn evolve(dir: &Path, out: &str, workers: &str, extra: &[&str]) -> Proc {
         "4",
         "--offspring",
         "3",
-        "--body-generations",
-        "4",
         "--infancy-evaluations",
         "10",
         "--duration",
         "4",
         "--seed",
         "3",
-        "--local-workers",
-        workers,
-        "--out",
     ]
     .iter()
     .map(|s| s.to_string())
     .collect();
-    args.push(dir.join(out).display().to_string());
+    args.extend(["--body-generations".into(), body_generations.to_string()]);
+    args.extend(["--out".into(), out.display().to_string()]);
+    args
+}
+
+/// The tests' evolution of 4 generations in `dir/out`, on `workers` local workers.
+pub fn evolve(dir: &Path, out: &str, workers: &str, extra: &[&str]) -> Proc {
+    let mut args = evolution_args(&dir.join(out), 4);
+    args.extend(["--local-workers".into(), workers.into()]);
     args.extend(extra.iter().map(|s| s.to_string()));
     Proc::start(out, &bin("coordinator"), &args, &dir.join(format!("{out}-{}.log", extra.len())))
 }

@@ -8,6 +8,7 @@
 pub mod chaos;
 pub mod dashboards;
 pub mod evolutions;
+pub mod slurm;
 
 use anyhow::{Context, anyhow, bail};
 use std::path::{Path, PathBuf};

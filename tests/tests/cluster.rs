@@ -49,6 +49,22 @@ fn two_processes_equal_the_in_process_run() {
 }
 
 #[test]
+fn a_listening_port_of_zero_is_chosen_and_told() {
+    // --listen tcp/127.0.0.1:0: any free port; the coordinator says which on stderr and in
+    // OUT/listening, where a job script reads it (deploy/slurm/dirloco.sbatch).
+    let (mut c, run) = coordinator(dir(), "port-zero", GENERATIONS, 0, &[]);
+    let told = run.parent().unwrap().join("listening");
+    wait_for("OUT/listening", RUN_TIMEOUT, || told.is_file());
+    let endpoint = std::fs::read_to_string(&told).unwrap();
+    let port: u16 = endpoint.trim().strip_prefix("tcp/127.0.0.1:").unwrap().parse().unwrap();
+    assert_ne!(port, 0, "{endpoint}");
+    let _w = worker(dir(), "port-zero-worker", port, 2, &[]);
+    c.wait_success(RUN_TIMEOUT);
+    assert!(c.log_text().contains(&format!("listening for workers on tcp/127.0.0.1:{port}")));
+    assert_same_run(&run, &reference(GENERATIONS));
+}
+
+#[test]
 fn three_workers_give_the_same_run_as_one() {
     let port = free_port();
     let (mut c, out) = coordinator(dir(), "three-workers", GENERATIONS, port, &[]);

@@ -26,6 +26,7 @@
 
 pub mod backend;
 pub mod bench;
+pub mod endpoint;
 
 mod dispatch;
 mod queue;
@@ -155,6 +156,7 @@ pub struct Cluster {
     shared: Arc<Shared>,
     local_stop: Option<tokio::sync::oneshot::Sender<()>>,
     local_done: Option<tokio::task::JoinHandle<anyhow::Result<serve::ServeStats>>>,
+    listening: Vec<String>,
 }
 
 impl Cluster {
@@ -188,10 +190,19 @@ impl Cluster {
                 options.verify_share
             );
         }
-        let config = router_config(&options.listen, options.zenoh_config.as_deref())?;
+        let mut config = router_config(&options.listen, options.zenoh_config.as_deref())?;
         let listening: Vec<String> =
             serde_json::from_str(&config.get_json("listen/endpoints").unwrap_or_default())
                 .unwrap_or_default();
+        // A port 0 is chosen here, so that the coordinator can tell workers (and a job
+        // script) where it listens.
+        let listening = listening
+            .iter()
+            .map(|e| endpoint::with_free_port(e))
+            .collect::<anyhow::Result<Vec<String>>>()?;
+        if !listening.is_empty() {
+            serve::set(&mut config, "listen/endpoints", &serde_json::to_string(&listening)?)?;
+        }
         for endpoint in listening.iter().filter(|e| plain_and_exposed(e)) {
             tracing::warn!(
                 "listening on {endpoint}: plain TCP on an address other hosts can reach, so anyone who can reach the port can join as a worker or read the jobs; deploy/coordinator-tls.json5 (with --zenoh-config, and deploy/worker-tls.json5 on the workers) adds TLS and a password"
@@ -202,9 +213,12 @@ impl Cluster {
             .thread_name("dirloco-cluster")
             .enable_all()
             .build()?;
-        let session = runtime.block_on(async { zenoh::open(config).await }).map_err(|e| {
-            anyhow!("opening the Zenoh session (listening on {:?}): {e}", options.listen)
-        })?;
+        let session = runtime
+            .block_on(async { zenoh::open(config).await })
+            .map_err(|e| anyhow!("opening the Zenoh session (listening on {listening:?}): {e}"))?;
+        for endpoint in &listening {
+            tracing::info!("listening for workers on {endpoint}");
+        }
         let shared = Arc::new(Shared {
             options: options.clone(),
             state: Mutex::new(State::default()),
@@ -246,7 +260,13 @@ impl Cluster {
                 })));
             local_stop = Some(tx);
         }
-        Ok(Cluster { runtime, session, shared, local_stop, local_done })
+        Ok(Cluster { runtime, session, shared, local_stop, local_done, listening })
+    }
+
+    /// The endpoints workers connect to, each with its bound port (a port 0 given is the
+    /// port chosen); empty when nothing listens.
+    pub fn listening(&self) -> &[String] {
+        &self.listening
     }
 
     fn stop_local(&mut self) {
@@ -366,6 +386,10 @@ impl Evaluators for Cluster {
 
     fn live(&self) -> Option<Live> {
         Some(Cluster::live(self))
+    }
+
+    fn listening(&self) -> Vec<String> {
+        Cluster::listening(self).to_vec()
     }
 
     fn shutdown(self: Box<Self>) {

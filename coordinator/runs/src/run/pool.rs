@@ -65,9 +65,18 @@ pub trait Evaluators: Sync {
     fn live(&self) -> Option<Live> {
         None
     }
+    /// The endpoints remote workers connect to, with their bound ports; empty: none.
+    fn listening(&self) -> Vec<String> {
+        Vec::new()
+    }
     /// Ends them (the cluster's local worker and session).
     fn shutdown(self: Box<Self>) {}
 }
+
+/// The file of an output folder that says where its coordinator listens for workers: one
+/// endpoint a line, with the port bound (a job script reads the port of `--listen
+/// tcp/0.0.0.0:0` there).
+pub const LISTENING_FILE: &str = "listening";
 
 /// The cluster's status as JSON, for as long as it is kept (the dashboard's live view).
 pub type Live = Arc<dyn Fn() -> serde_json::Value + Send + Sync>;
@@ -248,6 +257,27 @@ impl Pool {
     /// The evaluators' live status for the dashboard; None in process.
     pub fn live(&self) -> Option<Live> {
         self.evaluators.live()
+    }
+
+    /// See [`Evaluators::listening`].
+    pub fn listening(&self) -> Vec<String> {
+        self.evaluators.listening()
+    }
+
+    /// Writes where the pool listens into `out`'s [`LISTENING_FILE`] (creating `out`), and
+    /// returns it; nothing where it does not listen.
+    pub fn write_listening(&self, out: &Path) -> anyhow::Result<Vec<String>> {
+        let listening = self.listening();
+        if !listening.is_empty() {
+            let path = out.join(LISTENING_FILE);
+            // Whole or not at all: a script polls for the file and reads it at once.
+            let part = out.join(format!("{LISTENING_FILE}.part"));
+            std::fs::create_dir_all(out)
+                .and_then(|()| std::fs::write(&part, listening.join("\n") + "\n"))
+                .and_then(|()| std::fs::rename(&part, &path))
+                .with_context(|| format!("writing {}", path.display()))?;
+        }
+        Ok(listening)
     }
 
     pub fn shutdown(self) {
