@@ -138,3 +138,20 @@ def test_a_relearning_from_python_is_the_command_lines(tmp_path, coordinator):
     flags = [f"--{k.replace('_', '-')}={v}" for k, v in tiny.items()]
     run(coordinator, "relearn", "--robot", "gecko7", "--robot", "babyA", *flags, "--local-workers", "1", "--cluster", "pytest-relearn-cli", "--out", str(tmp_path / "cli"))
     assert len(same_runs(out, tmp_path / "cli")) == 4
+
+
+def test_a_listening_port_of_zero_is_told_in_the_folder(tmp_path):
+    # listen="tcp/127.0.0.1:0": any free port, written to OUT/listening as the command line does
+    # (a job script reads it); the local workers still evaluate the run.
+    options = dict(SMALL, generations=1)
+    result = dirloco.run("gecko7", 20, tmp_path, seed=4, listen="tcp/127.0.0.1:0", cluster="pytest-port-zero", **options)[0]
+    told = (tmp_path / "listening").read_text().strip()
+    host, port = told.rsplit(":", 1)
+    assert host == "tcp/127.0.0.1" and int(port) > 0, told
+    assert result.history["evaluations"][-1] == 4
+    # A Cluster says where it listens too.
+    with dirloco.Cluster(listen="tcp/127.0.0.1:0", local_workers=1, cluster="pytest-port-zero-cluster") as cluster:
+        (endpoint,) = cluster.listening
+        assert endpoint.startswith("tcp/127.0.0.1:") and not endpoint.endswith(":0"), endpoint
+    with dirloco.Cluster(local_workers=1, cluster="pytest-no-listen") as cluster:
+        assert cluster.listening == []

@@ -34,7 +34,7 @@ pub fn run(py: Python<'_>, options: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<
     let runs = spec.plan().map_err(errors::command)?;
     let backend =
         backend.backend(&experiment_name(&spec.out, "experiment")).map_err(errors::command)?;
-    let finished = launch::runs(py, runs, backend)?;
+    let finished = launch::runs(py, runs, &spec.out, backend)?;
     launch::replay_pages(&finished)?;
     finished.iter().map(|r| results::run(py, r)).collect()
 }
@@ -49,7 +49,7 @@ pub fn suite(py: Python<'_>, options: Option<&Bound<'_, PyDict>>) -> PyResult<Ve
     o.done()?;
     let runs = spec.plan().map_err(errors::command)?;
     let backend = backend.backend(&experiment_name(&spec.out, "suite")).map_err(errors::command)?;
-    let finished = launch::runs(py, runs, backend)?;
+    let finished = launch::runs(py, runs, &spec.out, backend)?;
     finished.iter().map(|r| results::run(py, r)).collect()
 }
 
@@ -79,7 +79,7 @@ pub fn relearn(py: Python<'_>, options: Option<&Bound<'_, PyDict>>) -> PyResult<
     let runs = spec.plan().map_err(errors::command)?;
     let backend =
         backend.backend(&experiment_name(&spec.out, "relearn")).map_err(errors::command)?;
-    let finished = launch::runs(py, runs, backend)?;
+    let finished = launch::runs(py, runs, &spec.out, backend)?;
     ::report::relearn::write(&spec.out)
         .map_err(|e| errors::command(e.context("the relearning's table")))?;
     results::relearning(py, &spec.out, &finished)
