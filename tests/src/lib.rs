@@ -9,6 +9,7 @@ pub mod chaos;
 pub mod dashboards;
 pub mod evolutions;
 pub mod slurm;
+pub mod tls;
 
 use anyhow::{Context, anyhow, bail};
 use std::path::{Path, PathBuf};

@@ -2,37 +2,12 @@
 //! deploy/make-certs.sh: the right worker serves, a worker with the wrong password is refused,
 //! and an observer may watch the generation summaries.
 
+use harness::tls::{config, credentials};
 use harness::*;
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::Path;
 use std::time::Duration;
 
 const GENERATIONS: u32 = 3;
-
-/// Certificates and a password file for `localhost`, in `dir`.
-fn credentials(dir: &Path) {
-    let status = Command::new(workspace().join("deploy/make-certs.sh"))
-        .arg(dir)
-        .args(["localhost", "127.0.0.1"])
-        .status()
-        .expect("running make-certs.sh");
-    assert!(status.success(), "deploy/make-certs.sh failed");
-    std::fs::write(dir.join("users.txt"), "worker:right-password\nobserver:watching\n").unwrap();
-}
-
-/// A deploy/ config with its /etc/dirloco/ paths moved to `dir` and `edit` applied.
-fn config(dir: &Path, file: &str, name: &str, edit: &[(&str, &str)]) -> PathBuf {
-    let mut text = std::fs::read_to_string(workspace().join("deploy").join(file))
-        .unwrap()
-        .replace("/etc/dirloco/", &format!("{}/", dir.display()));
-    for (from, to) in edit {
-        assert!(text.contains(from), "{file} has no {from:?}");
-        text = text.replace(from, to);
-    }
-    let path = dir.join(format!("{name}.json5"));
-    std::fs::write(&path, text).unwrap();
-    path
-}
 
 /// A test-side session from a worker config that gives up after a few seconds.
 async fn open(file: &Path, endpoint: &str) -> zenoh::Result<zenoh::Session> {
@@ -45,7 +20,7 @@ async fn open(file: &Path, endpoint: &str) -> zenoh::Result<zenoh::Session> {
 
 fn secured_cluster(coordinator_file: &str, cluster: &str, acl: bool) {
     let dir = scratch(&format!("security-{cluster}"));
-    credentials(&dir);
+    credentials(&dir, &["localhost", "127.0.0.1"]);
     let reference = reference_run(GENERATIONS, &dir);
     let port = free_port();
     let endpoint = format!("tls/localhost:{port}");

@@ -1,7 +1,9 @@
 //! deploy/slurm/ on a real SLURM (22.05, Debian's packages): one slurmctld and two nodes,
 //! each a slurmd in a network namespace of its own, joined by a bridge
 //! (tests/slurm-cluster.sh). The jobs are submitted with sbatch as a lab submits them, and
-//! their folders compared with in-process runs.
+//! their folders compared with in-process runs: refusals, a run over both nodes, one over
+//! TLS with no worker on the coordinator's node, an evolution stopped and requeued twice, and
+//! a job of workers joining a running one and cancelled mid-run.
 //!
 //! Ignored by default (it needs root, network namespaces and the SLURM packages); `.ci/run`
 //! installs slurmctld, slurmd, slurm-client and munge and runs it, and there it fails rather
@@ -16,6 +18,7 @@
 
 use harness::evolutions::{assert_same_evolution, read};
 use harness::slurm::SlurmCluster;
+use harness::tls;
 use harness::*;
 use std::path::Path;
 use std::time::Duration;
@@ -119,6 +122,35 @@ fn dirloco_on_a_slurm_cluster_of_two_nodes() {
     let port = listening.trim().strip_prefix("tcp/0.0.0.0:").expect("the bound endpoint");
     assert!(port.parse::<u16>().is_ok_and(|p| p > 0), "{listening}");
     assert_eq!(read(&out.join("connect")).trim(), format!("tcp/10.202.0.11:{port}"));
+
+    // Over TLS with a password (deploy/'s configs as shipped, the certificate for the first
+    // node's address), and the coordinator's node left to the coordinator: the same run,
+    // every evaluation by the other node's worker.
+    let secrets = dir.join("tls");
+    std::fs::create_dir_all(&secrets).unwrap();
+    tls::credentials(&secrets, &["n1", "10.202.0.11"]);
+    let coordinator_tls = tls::config(&secrets, "coordinator-tls.json5", "coordinator", &[]);
+    let worker_tls =
+        tls::config(&secrets, "worker-tls.json5", "worker", &[("CHANGE-ME", "right-password")]);
+    let out = dir.join("tls-run");
+    let mut args = vec![
+        "--tls".into(),
+        worker_tls.display().to_string(),
+        "--no-worker-here".into(),
+        coordinator.clone(),
+    ];
+    args.extend(experiment_args(GENERATIONS, &out));
+    args.extend(["--zenoh-config".into(), coordinator_tls.display().to_string()]);
+    let job = slurm.sbatch(&dir, &["--nodes=2"], &dirloco, &args);
+    let end = slurm.wait_finished(&dir, job, JOB);
+    assert_eq!((end.state.as_str(), end.exit_code), ("COMPLETED", 0), "{end:?}\n{}", slurm.logs());
+    assert_same_run(&out.join(RUN), &reference);
+    let rows = assert_counted_once(&out.join(RUN), GENERATIONS, 20);
+    assert!(
+        rows.iter().filter(|r| r.outcome == "accepted").all(|r| r.worker.starts_with("n2/")),
+        "a worker on n1"
+    );
+    assert!(read(&out.join("connect")).starts_with("tls/10.202.0.11:"));
 
     // An evolution stopped twice and requeued, once as at its time limit (SIGTERM to the
     // batch shell, which requeues the job itself) and once from outside (scontrol requeue:
