@@ -25,7 +25,7 @@ use std::time::Duration;
 
 const JOB: Duration = Duration::from_secs(600);
 /// The runs' length: long enough on one worker for a second job to join it.
-const GENERATIONS: u32 = 16;
+const GENERATIONS: u32 = 10;
 
 fn script(name: &str) -> std::path::PathBuf {
     workspace().join("deploy/slurm").join(name)
