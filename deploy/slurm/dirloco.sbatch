@@ -47,6 +47,12 @@ die() {
 }
 usage="usage: sbatch dirloco.sbatch [--worker PATH] [--slots N] [--no-worker-here] [--address ADDR] [--tls CONFIG] [--no-requeue] COORDINATOR run|suite|evolve|relearn ARGS... --out FOLDER"
 
+# The help is the comment at the top of this file; it works outside a job too.
+help() {
+    sed -n '2,/^set /p' "$0" | grep '^#' | grep -v '^#SBATCH' | sed 's/^# \{0,1\}//'
+    exit 0
+}
+[[ ${1:-} == -h || ${1:-} == --help ]] && help
 [[ -n ${SLURM_JOB_ID:-} ]] || die "not inside a SLURM job: submit it with sbatch ($usage)"
 worker= slots= here=1 address= scheme=tcp worker_config= requeue=1
 while (($#)); do
@@ -57,7 +63,7 @@ while (($#)); do
         --address) address=${2:-}; shift 2 || die "--address needs an address" ;;
         --tls) scheme=tls worker_config=${2:-}; shift 2 || die "--tls needs the workers' Zenoh config" ;;
         --no-requeue) requeue=0; shift ;;
-        -h | --help) echo "$usage"; exit 0 ;;
+        -h | --help) help ;;
         -*) die "unknown option $1 ($usage)" ;;
         *) break ;;
     esac

@@ -30,6 +30,12 @@ die() {
 }
 usage="usage: sbatch workers.sbatch [--worker PATH] [--slots N] [--cluster NAME] [--tls CONFIG] FOLDER|tcp/HOST:PORT"
 
+# The help is the comment at the top of this file; it works outside a job too.
+help() {
+    sed -n '2,/^set /p' "$0" | grep '^#' | grep -v '^#SBATCH' | sed 's/^# \{0,1\}//'
+    exit 0
+}
+[[ ${1:-} == -h || ${1:-} == --help ]] && help
 [[ -n ${SLURM_JOB_ID:-} ]] || die "not inside a SLURM job: submit it with sbatch ($usage)"
 worker=worker slots= cluster= worker_config=
 while (($#)); do
@@ -38,7 +44,7 @@ while (($#)); do
         --slots) slots=${2:-}; shift 2 || die "--slots needs a number" ;;
         --cluster) cluster=${2:-}; shift 2 || die "--cluster needs a name" ;;
         --tls) worker_config=${2:-}; shift 2 || die "--tls needs the workers' Zenoh config" ;;
-        -h | --help) echo "$usage"; exit 0 ;;
+        -h | --help) help ;;
         -*) die "unknown option $1 ($usage)" ;;
         *) break ;;
     esac

@@ -73,6 +73,16 @@ fn dirloco_on_a_slurm_cluster_of_two_nodes() {
     };
     let (mut reference_run, reference) = reference;
 
+    // Each script's help works anywhere, a job or not.
+    for s in [&dirloco, &workers] {
+        let help = std::process::Command::new(s).arg("--help").output().unwrap();
+        let text = String::from_utf8_lossy(&help.stdout);
+        assert!(
+            help.status.success() && text.contains("Options") && text.contains("sbatch"),
+            "{s:?} --help: {text}"
+        );
+    }
+
     // Refused at the start of the job, before any worker: no command, no --out, another
     // command, addresses that are none, the wildcard the coordinator listens on, a folder
     // with no coordinator. One node each, side by side.
