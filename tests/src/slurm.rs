@@ -2,7 +2,7 @@
 //! per node, each node a network namespace on a bridge), and its jobs as the tests see them:
 //! submitted with sbatch, read back with scontrol.
 
-use crate::workspace;
+use crate::{wait_for, workspace};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
@@ -94,15 +94,9 @@ impl SlurmCluster {
 
     /// Waits (at most `timeout`) until the job is RUNNING.
     pub fn wait_running(&self, job: u32, timeout: Duration) {
-        let start = Instant::now();
-        while self.field(job, "JobState").as_deref() != Some("RUNNING") {
-            assert!(
-                start.elapsed() < timeout,
-                "job {job} not running after {timeout:?}: {:?}",
-                self.field(job, "JobState")
-            );
-            std::thread::sleep(Duration::from_millis(100));
-        }
+        wait_for(&format!("job {job} to run"), timeout, || {
+            self.field(job, "JobState").as_deref() == Some("RUNNING")
+        });
     }
 
     /// Waits (at most `timeout`) until the job has ended for good; what it ended as.

@@ -188,18 +188,6 @@ fn distinct<T: Ord + ToString>(values: impl Iterator<Item = T>) -> String {
     values.iter().map(T::to_string).collect::<Vec<_>>().join(",")
 }
 
-/// Says where the pool listens for workers, on stderr and in OUT/listening (a job script
-/// waits for that file to learn the port of `--listen tcp/0.0.0.0:0`).
-pub(super) fn say_listening(
-    pool: &runs::run::pool::Pool,
-    out: &std::path::Path,
-) -> anyhow::Result<()> {
-    for endpoint in pool.write_listening(out)? {
-        eprintln!("coordinator: listening for workers on {endpoint}");
-    }
-    Ok(())
-}
-
 /// Runs every planned run at once with progress bars, prints a line per run, and says how it
 /// ended: 0 all done, 130 stopped by Ctrl-C, 2 a run failed.
 pub(super) fn launch_runs(
@@ -220,7 +208,7 @@ pub(super) fn launch_runs(
         out.display()
     );
     let pool = backend.start()?;
-    say_listening(&pool, out)?;
+    pool.write_listening(out)?;
     let page = dashboard.start(out, &pool)?;
     let bars = Bars::new(runs);
     let outcomes = pool.run_all(runs, &bars, &stop);

@@ -67,7 +67,7 @@ pub(super) fn evolve(args: EvolveArgs, stop: &Stop) -> anyhow::Result<ExitCode> 
     }
     let bars = EvolveBars::new(config.evolution.body_generations);
     let pool = backend.start()?;
-    super::bars::say_listening(&pool, out)?;
+    pool.write_listening(out)?;
     let page = dashboard.start(out, &pool)?;
     let outcome = runs::evolve::evolve(&config, out, &pool, &bars, &stop, spec.resume);
     pool.shutdown();

@@ -44,7 +44,7 @@ pub(super) fn runs(
     let out = out.to_path_buf();
     let (runs, outcomes) = off_the_gil(py, move |stop| {
         let outcomes = backend.start().and_then(|pool| {
-            say_listening(&pool, &out)?;
+            pool.write_listening(&out)?;
             let outcomes = pool.run_all(&runs, &Lines::new(&runs), stop);
             pool.shutdown();
             outcomes
@@ -91,7 +91,7 @@ pub(super) fn evolution(
     let (outcome, infancy_best) = off_the_gil(py, move |stop| {
         let observer = Evolution { infancy_best: Mutex::new(None) };
         let outcome = backend.start().and_then(|pool| {
-            say_listening(&pool, &folder)?;
+            pool.write_listening(&folder)?;
             let outcome = runs::evolve::evolve(&config, &folder, &pool, &observer, stop, resume);
             pool.shutdown();
             outcome
@@ -104,14 +104,6 @@ pub(super) fn evolution(
             .map_err(|e| errors::command(e.context("the evolution's figures")))?;
     }
     Ok((outcome, infancy_best))
-}
-
-/// Where the pool listens for workers, on stderr and in OUT/listening (as the command line).
-fn say_listening(pool: &runs::run::pool::Pool, out: &Path) -> anyhow::Result<()> {
-    for endpoint in pool.write_listening(out)? {
-        eprintln!("dirloco: listening for workers on {endpoint}");
-    }
-    Ok(())
 }
 
 /// Progress as lines on stderr: a notebook shows them, and a log keeps them.

@@ -264,9 +264,9 @@ impl Pool {
         self.evaluators.listening()
     }
 
-    /// Writes where the pool listens into `out`'s [`LISTENING_FILE`] (creating `out`), and
-    /// returns it; nothing where it does not listen.
-    pub fn write_listening(&self, out: &Path) -> anyhow::Result<Vec<String>> {
+    /// Writes where the pool listens into `out`'s [`LISTENING_FILE`] (creating `out`);
+    /// nothing where it does not listen. (The cluster's log says it on stderr.)
+    pub fn write_listening(&self, out: &Path) -> anyhow::Result<()> {
         let listening = self.listening();
         if !listening.is_empty() {
             let path = out.join(LISTENING_FILE);
@@ -277,7 +277,7 @@ impl Pool {
                 .and_then(|()| std::fs::rename(&part, &path))
                 .with_context(|| format!("writing {}", path.display()))?;
         }
-        Ok(listening)
+        Ok(())
     }
 
     pub fn shutdown(self) {
