@@ -3,7 +3,7 @@
 //! every suite and resumed, each suite compared at the end with an undisturbed run of it.
 //!
 //! `cargo run --profile ci -p dirloco-tests --bin chaos -- --minutes 30` runs it; CI runs a
-//! two-minute version (`tests/tests/chaos.rs`).
+//! one-minute version (`tests/tests/chaos.rs`).
 
 use crate::{Proc, bin, free_port, lines, run_differences};
 use anyhow::{Context, bail};

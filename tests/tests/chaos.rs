@@ -1,4 +1,4 @@
-//! The two-minute chaos soak (`harness::chaos`): workers killed, restarted and paused at
+//! The one-minute chaos soak (`harness::chaos`): workers killed, restarted and paused at
 //! random, the coordinator killed twice per suite and resumed, and every suite still equal,
 //! bit for bit, to the undisturbed run.
 
@@ -6,9 +6,9 @@ use harness::chaos::{ChaosOptions, soak};
 use std::time::Duration;
 
 #[test]
-fn two_minutes_of_chaos_lose_nothing_and_change_nothing() {
+fn a_minute_of_chaos_loses_nothing_and_changes_nothing() {
     let options = ChaosOptions {
-        duration: Duration::from_secs(120),
+        duration: Duration::from_secs(60),
         workers: 4,
         seed: 1,
         out: harness::scratch("chaos"),

@@ -166,13 +166,14 @@ fn evaluate_sanely(name: &str, seed: u64, req: &EvaluationRequest) -> sim::evalu
     e
 }
 
-/// 50 random controllers per robot: every evaluation completes, valid, with finite fitness,
-/// no explosion, and every hinge within its range (up to a small solver tolerance).
+/// 20 random controllers per robot: every evaluation completes, valid, with finite fitness,
+/// no explosion, and every hinge within its range (up to a small solver tolerance). (Gentler
+/// than the bang-bang ones below; 50 a robot took some 120 s of CI's 30 minutes.)
 #[test]
-fn fifty_random_controllers_per_robot_stay_sane() {
+fn twenty_random_controllers_per_robot_stay_sane() {
     on_every_robot(|name| {
         let mut worst_angle: f64 = 0.0;
-        for seed in 1..=50 {
+        for seed in 1..=20 {
             let e = evaluate_sanely(name, seed, &request(name, seed));
             worst_angle = worst_angle.max(e.diagnostics.max_hinge_angle);
         }
