@@ -113,7 +113,7 @@ class Cluster:
         cls,
         local_workers: Optional[int] = None,
         listen: Optional[Union[str, Sequence[str]]] = None,
-        cluster: str = "dirloco",
+        cluster: str = "default",
         zenoh_config: Optional[_PathLike] = None,
         job_timeout: float = 120.0,
         verify_share: float = 0.02,

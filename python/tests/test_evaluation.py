@@ -152,6 +152,24 @@ def test_a_cluster_against_a_worker_serve_process(worker):
     assert status["mismatches"] == 0 and status["verified"] >= len(items) and status["completed"] >= len(items)
 
 
+def test_a_cluster_and_a_worker_serve_meet_when_neither_names_the_cluster(worker):
+    # Both sides' default key space is the same: a Cluster with only `listen` serves a plain
+    # `worker serve --connect`, as the README's first remote example does.
+    with dirloco.Cluster(listen="tcp/127.0.0.1:0", verify_share=0.0) as cluster:
+        (endpoint,) = cluster.listening
+        serve = subprocess.Popen([worker, "serve", "--connect", endpoint, "--slots", "1"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        try:
+            assert cluster.wait_for_workers(1, timeout=60) >= 1
+            body, controller, target = batch()[0]
+            (result,) = cluster.evaluate([(body, controller, target)], duration=5.0)
+            status = cluster.status()
+        finally:
+            serve.terminate()
+            serve.wait(timeout=30)
+    assert result.same_bits(dirloco.simulate(body, controller, target, duration=5.0))
+    assert status["completed"] >= 1
+
+
 CTRL_C = """
 import signal, sys, time, dirloco
 # A shell's background job (nohup ... &, as CI may run) starts with SIGINT ignored, and Python
