@@ -26,18 +26,7 @@ import os
 import statistics
 import sys
 
-from stats import mann_whitney_exact, mann_whitney_normal, spearman
-
-
-def relearned(path):
-    bodies = {}
-    with open(path, newline="") as f:
-        for row in csv.DictReader(f):
-            body = bodies.setdefault(row["body"], {"group": row["group"], "runs": [], "evolved": None})
-            body["runs"].append(float(row["best_fitness"]))
-            if row["evolved_fitness"]:
-                body["evolved"] = float(row["evolved_fitness"])
-    return bodies
+from stats import mann_whitney_exact, mann_whitney_normal, relearned, spearman
 
 
 def lineage(folder):

@@ -14,21 +14,10 @@ Tests over bodies use the normal approximation with tie and continuity correctio
 relearn.md does; the per-evolution test enumerates every split.
 """
 
-import csv
 import statistics
 import sys
 
-from stats import mann_whitney_exact, mann_whitney_normal
-
-
-def bodies(path, only=None):
-    out = {}
-    with open(path, newline="") as f:
-        for row in csv.DictReader(f):
-            if only and row["group"] not in only:
-                continue
-            out.setdefault(row["body"], {"group": row["group"], "runs": []})["runs"].append(float(row["best_fitness"]))
-    return out
+from stats import mann_whitney_exact, mann_whitney_normal, relearned
 
 
 def interval(values):
@@ -43,8 +32,8 @@ def interval(values):
 def main():
     if len(sys.argv) != 3:
         sys.exit(__doc__)
-    b = bodies(sys.argv[1])
-    b.update(bodies(sys.argv[2], only={"random"}))
+    b = relearned(sys.argv[1])
+    b.update(relearned(sys.argv[2], only={"random"}))
     groups = {}
     for name, body in b.items():
         groups.setdefault(body["group"], []).append((name, statistics.mean(body["runs"]), len(body["runs"])))

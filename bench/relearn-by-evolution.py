@@ -11,29 +11,24 @@ whether selection's number predicts what the body can learn.
   python3 bench/relearn-by-evolution.py docs/results/evolution_robust/relearn/relearn.csv
 """
 
-import csv
 import itertools
 import statistics
 import sys
 
-from stats import mann_whitney_exact, spearman
+from stats import mann_whitney_exact, relearned, spearman
 
 
 if len(sys.argv) != 2:
     sys.exit(__doc__)
-bodies = {}
-with open(sys.argv[1], newline="") as f:
-    for row in csv.DictReader(f):
-        entry = bodies.setdefault(row["body"], {"group": row["group"], "evolved": row["evolved_fitness"], "runs": []})
-        entry["runs"].append(float(row["best_fitness"]))
+bodies = relearned(sys.argv[1])
 evolutions = {}
 for name, body in bodies.items():
-    if not body["evolved"]:
+    if body["evolved"] is None:
         continue  # hand-made or random: not from an evolution
     evolution = name.rsplit("_b", 1)[0]
     evolutions.setdefault(evolution, {"group": body["group"], "relearned": [], "evolved": []})
     evolutions[evolution]["relearned"].append(statistics.mean(body["runs"]))
-    evolutions[evolution]["evolved"].append(float(body["evolved"]))
+    evolutions[evolution]["evolved"].append(body["evolved"])
 
 print("| evolution | bodies | fitness in the evolution (mean) | re-learned (mean) | re-learned / evolution |")
 print("|---|---|---|---|---|")
@@ -46,14 +41,14 @@ print()
 print("| group | evolutions | mean of the evolutions' means | Spearman (evolution's fitness, re-learned), bodies |")
 print("|---|---|---|---|")
 for group, means in groups.items():
-    xs = [float(b["evolved"]) for b in bodies.values() if b["group"] == group]
+    xs = [b["evolved"] for b in bodies.values() if b["group"] == group]
     ys = [statistics.mean(b["runs"]) for b in bodies.values() if b["group"] == group]
     print(f"| {group} | {len(means)} | {statistics.mean(means):.3f} | {spearman(xs, ys):+.2f} ({len(xs)}) |")
 print()
 # Hand-made and random bodies are each independent: their unit stays the body.
 others = {}
 for body in bodies.values():
-    if not body["evolved"]:
+    if body["evolved"] is None:
         others.setdefault(body["group"], []).append(statistics.mean(body["runs"]))
 units = list(groups.items()) + [(g, v) for g, v in others.items()]
 for (g, a), (h, b) in itertools.combinations(units, 2):

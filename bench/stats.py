@@ -1,8 +1,25 @@
 """Rank statistics the bench scripts share (stdlib only): tie-averaged ranks, Spearman's rho
-over them, and an exact two-sided Mann-Whitney test for small groups."""
+over them, and an exact two-sided Mann-Whitney test for small groups; and the reader of a
+relearning table (coordinator relearn's relearn.csv) they share."""
 
+import csv
 import itertools
 import statistics
+
+
+def relearned(path, only=None):
+    """{body: {"group", "evolved" (its fitness in its evolution, None for a hand-made or random
+    body), "runs" (each seed's best fitness, in the table's order)}}, of the groups in `only`
+    or all."""
+    bodies = {}
+    with open(path, newline="") as f:
+        for row in csv.DictReader(f):
+            if only and row["group"] not in only:
+                continue
+            evolved = float(row["evolved_fitness"]) if row["evolved_fitness"] else None
+            body = bodies.setdefault(row["body"], {"group": row["group"], "evolved": evolved, "runs": []})
+            body["runs"].append(float(row["best_fitness"]))
+    return bodies
 
 
 def ranks(values):

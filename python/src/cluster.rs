@@ -141,11 +141,12 @@ impl Cluster {
     /// Opens the cluster. `local_workers`: simulations this process runs at once (default:
     /// one per core without `listen`, none with it). `listen`: endpoint(s) remote workers
     /// connect to, e.g. "tcp/0.0.0.0:7447". `cluster`: the key space `dirloco/<cluster>/`,
-    /// which the workers' `--cluster` must match (both default to "default"). `zenoh_config`: a JSON5 file for TLS and
-    /// passwords (deploy/coordinator-tls.json5). `job_timeout`: seconds before a job goes to
-    /// another worker. `verify_share`: the share of remote results evaluated again here
-    /// (besides every batch's best). `allow_mixed_builds`: give work to workers of another
-    /// build, refused by default because their results may differ.
+    /// which the workers' `--cluster` must match (both default to "default").
+    /// `zenoh_config`: a JSON5 file for TLS and passwords (deploy/coordinator-tls.json5).
+    /// `job_timeout`: seconds before a job goes to another worker. `verify_share`: the share
+    /// of remote results evaluated again here (besides every batch's best).
+    /// `allow_mixed_builds`: give work to workers of another build, refused by default
+    /// because their results may differ.
     #[new]
     #[pyo3(signature = (local_workers = None, listen = None, cluster = "default", zenoh_config = None, job_timeout = 120.0, verify_share = 0.02, allow_mixed_builds = false, max_attempts = 5))]
     #[allow(clippy::too_many_arguments)]
